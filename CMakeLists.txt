@@ -1,0 +1,75 @@
+cmake_minimum_required(VERSION 3.25)
+project(hiersah VERSION 0.1.0 LANGUAGES C CXX)
+
+# Build options -------------------------------------------------------------
+option(HS_COUNTERS "Compile the work counters in (checks need them; lean timing builds turn them off)" ON)
+option(HS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(HS_WERROR "Treat warnings as errors" OFF)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+
+add_compile_options(-Wall -Wextra)
+if(HS_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(HS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_definitions(HS_ENABLE_COUNTERS=$<IF:$<BOOL:${HS_COUNTERS}>,1,0>)
+add_compile_definitions(HS_VERSION="${PROJECT_VERSION}")
+
+find_package(Threads REQUIRED)
+include(cmake/deps.cmake)
+
+# Modules: each directory is one library; files are picked up by glob so that
+# adding a source file needs no edit here. Layering (DESIGN.md):
+# scenes <- builders <- analysis <- proofs_check <- cli
+include_directories(${CMAKE_SOURCE_DIR})
+
+file(GLOB HS_SCENES_SRC CONFIGURE_DEPENDS scenes/*.c scenes/*.cpp)
+add_library(hs_scenes STATIC ${HS_SCENES_SRC})
+target_link_libraries(hs_scenes PUBLIC hs_dep_tinygltf hs_dep_geographiclib m)
+
+file(GLOB HS_BUILDERS_SRC CONFIGURE_DEPENDS builders/*.c)
+add_library(hs_builders STATIC ${HS_BUILDERS_SRC})
+target_link_libraries(hs_builders PUBLIC hs_scenes Threads::Threads m)
+
+file(GLOB HS_ANALYSIS_SRC CONFIGURE_DEPENDS analysis/*.c)
+if(HS_ANALYSIS_SRC)
+  add_library(hs_analysis STATIC ${HS_ANALYSIS_SRC})
+else()
+  add_library(hs_analysis INTERFACE)
+endif()
+target_link_libraries(hs_analysis INTERFACE hs_builders hs_dep_png m)
+
+file(GLOB HS_PROOFS_SRC CONFIGURE_DEPENDS proofs_check/*.c proofs_check/*.cpp)
+if(HS_PROOFS_SRC)
+  add_library(hs_proofs STATIC ${HS_PROOFS_SRC})
+  target_link_libraries(hs_proofs PUBLIC hs_analysis hs_dep_cgal)
+  set(HS_TOP_LIB hs_proofs)
+else()
+  set(HS_TOP_LIB hs_analysis)
+endif()
+
+file(GLOB HS_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
+add_executable(hiersah ${HS_CLI_SRC})
+target_link_libraries(hiersah PRIVATE ${HS_TOP_LIB})
+# The C++ adapters need the C++ runtime at link time.
+set_target_properties(hiersah PROPERTIES LINKER_LANGUAGE CXX)
+
+enable_testing()
+add_subdirectory(tests)
+file(GLOB HS_BENCH_CMAKE CONFIGURE_DEPENDS analysis/bench/CMakeLists.txt)
+if(HS_BENCH_CMAKE)
+  add_subdirectory(analysis/bench)
+endif()

@@ -1,0 +1,54 @@
+# Required Debian packages. Each is wrapped in an INTERFACE target so that
+# only the module that may use it links it (DESIGN.md layering).
+find_package(PkgConfig REQUIRED)
+
+pkg_check_modules(TINYGLTF QUIET tinygltf)
+find_path(TINYGLTF_HEADER tiny_gltf.h)
+if(NOT TINYGLTF_FOUND OR NOT TINYGLTF_HEADER)
+  message(FATAL_ERROR "tinygltf not found: install the Debian package libtinygltf-dev "
+                      "(apt-get install libtinygltf-dev), or run ./test.sh which installs it")
+endif()
+add_library(hs_dep_tinygltf INTERFACE)
+target_include_directories(hs_dep_tinygltf INTERFACE ${TINYGLTF_INCLUDE_DIRS})
+target_link_libraries(hs_dep_tinygltf INTERFACE ${TINYGLTF_LINK_LIBRARIES})
+find_path(NLOHMANN_JSON_HEADER nlohmann/json.hpp)
+if(NOT NLOHMANN_JSON_HEADER)
+  message(FATAL_ERROR "nlohmann/json.hpp not found (tinygltf needs it): install nlohmann-json3-dev")
+endif()
+
+pkg_check_modules(GEOGRAPHICLIB QUIET geographiclib)
+if(NOT GEOGRAPHICLIB_FOUND)
+  message(FATAL_ERROR "GeographicLib not found: install the Debian package libgeographiclib-dev")
+endif()
+add_library(hs_dep_geographiclib INTERFACE)
+target_include_directories(hs_dep_geographiclib INTERFACE ${GEOGRAPHICLIB_INCLUDE_DIRS})
+target_link_libraries(hs_dep_geographiclib INTERFACE ${GEOGRAPHICLIB_LINK_LIBRARIES})
+
+find_path(CGAL_HEADER CGAL/Exact_predicates_exact_constructions_kernel.h)
+find_library(GMP_LIB gmp)
+find_library(MPFR_LIB mpfr)
+if(NOT CGAL_HEADER OR NOT GMP_LIB OR NOT MPFR_LIB)
+  message(FATAL_ERROR "CGAL not found: install the Debian package libcgal-dev "
+                      "(it brings libgmp-dev and libmpfr-dev)")
+endif()
+add_library(hs_dep_cgal INTERFACE)
+target_include_directories(hs_dep_cgal INTERFACE ${CGAL_HEADER})
+target_compile_options(hs_dep_cgal INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-frounding-math>)
+target_link_libraries(hs_dep_cgal INTERFACE ${MPFR_LIB} ${GMP_LIB})
+
+find_package(PNG)
+if(NOT PNG_FOUND)
+  message(FATAL_ERROR "libpng not found: install the Debian package libpng-dev")
+endif()
+add_library(hs_dep_png INTERFACE)
+target_link_libraries(hs_dep_png INTERFACE PNG::PNG)
+
+# Optional peer for side-by-side benchmarks only.
+find_library(EMBREE_LIB embree3)
+find_path(EMBREE_HEADER embree3/rtcore.h)
+if(EMBREE_LIB AND EMBREE_HEADER)
+  set(HS_HAVE_EMBREE ON)
+  message(STATUS "Embree 3 found: benchmarks will compare against it")
+else()
+  set(HS_HAVE_EMBREE OFF)
+endif()

@@ -1,0 +1,58 @@
+/* scenes/gen.h: deterministic generated scene families.
+ *
+ * A scene is a pure function of (family, n, seed, occluded, options): the
+ * same inputs give the same bytes on every machine. n is the requested
+ * triangle count; a family meets it exactly or as nearly as its structure
+ * allows (hs_scene.requested_n keeps the request; `info` prints both).
+ * Every family ships views named "near" and "far", and can add `occluded`
+ * extra triangles sealed inside a closed box, invisible from every view
+ * outside it, so that n grows while the visible set stays the same.
+ *
+ * Families (DESIGN.md "Scenes"):
+ *   courtyard   instanced buildings around courts; leaf fanout in the
+ *               thousands (the paper's Courtyard 64)
+ *   conference  a room of clustered furniture (the paper's Conference)
+ *   city        buildings placed by latitude/longitude (GeographicLib),
+ *               local east-north-up, or raw Earth-centred (ecef = 1)
+ *   forest      many instances of a few tree meshes
+ *   soup        no hierarchy: one root over all triangles
+ *   random      adversarial: a hierarchy grouping triangles at random
+ *   chain       adversarial: fanout-1 chains above every mesh
+ *   wide        adversarial: one node of fanout n
+ *   overlap     adversarial: siblings whose bounds overlap heavily
+ *   hard        adversarial numerics: huge offsets, slivers, zero-area and
+ *               axis-aligned planar triangles, coincident duplicates
+ * Ownership: the returned scene is the caller's (hs_scene_free).
+ * Complexity: O(n) time and memory (instanced families store less). */
+#ifndef HS_GEN_H
+#define HS_GEN_H
+
+#include "scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct hs_gen_params {
+    const char *family;
+    uint64_t n;        /* requested triangles (0: the family's default) */
+    uint64_t seed;
+    uint64_t occluded; /* extra sealed-in triangles (0: none) */
+    int ecef;          /* city only: 1 = raw Earth-centred coordinates */
+} hs_gen_params;
+
+/* NULL-terminated list of family names, in the order above. */
+const char *const *hs_gen_families(void);
+/* One-line description of a family, or NULL if unknown. */
+const char *hs_gen_family_help(const char *family);
+/* Default n of a family (what `gen FAMILY` makes without --n). */
+uint64_t hs_gen_default_n(const char *family);
+
+/* Generates the scene. HS_ERR_INPUT for an unknown family or an n the
+ * family cannot make (the message says the range). */
+hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

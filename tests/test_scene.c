@@ -1,0 +1,201 @@
+/* tests/test_scene.c: scene model, validation and the input hierarchy. */
+#include <math.h>
+
+#include "check.h"
+#include "scenes/hier.h"
+#include "scenes/scene.h"
+
+/* A unit quad (2 triangles) in the xy plane, as a new mesh. */
+static uint32_t add_quad(hs_scene *s) {
+    float *p = hs_xmalloc(12 * sizeof(float));
+    float v[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    memcpy(p, v, sizeof v);
+    uint32_t *ix = hs_xmalloc(6 * sizeof(uint32_t));
+    uint32_t i[6] = {0, 1, 2, 0, 2, 3};
+    memcpy(ix, i, sizeof i);
+    return hs_scene_add_mesh(s, "quad", 4, p, 2, ix);
+}
+
+static void translate(double m[16], double x, double y, double z) {
+    hs_mat_identity(m);
+    m[12] = x;
+    m[13] = y;
+    m[14] = z;
+}
+
+static void mat_trs(void) {
+    double t[3] = {1, 2, 3}, q[4] = {0, 0, 0.70710678118654752, 0.70710678118654752},
+           s[3] = {2, 2, 2}, m[16], p[3] = {1, 0, 0}, o[3];
+    hs_mat_from_trs(t, q, s, m);
+    hs_mat_apply(m, p, o);
+    /* 90 degrees about z maps x to y; scale 2; then translate. */
+    CHECK(fabs(o[0] - 1) < 1e-12 && fabs(o[1] - 4) < 1e-12 && fabs(o[2] - 3) < 1e-12);
+    double a[16], b[16], ab[16];
+    translate(a, 1, 0, 0);
+    translate(b, 0, 5, 0);
+    hs_mat_mul(a, b, ab);
+    CHECK(ab[12] == 1 && ab[13] == 5);
+}
+
+static void cycle_detected(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t a = hs_scene_add_node(s, "a", NULL, HS_NONE);
+    uint32_t b = hs_scene_add_node(s, "b", NULL, HS_NONE);
+    uint32_t c = hs_scene_add_node(s, "c", NULL, HS_NONE);
+    hs_scene_add_child(s, a, b);
+    hs_scene_add_child(s, b, c);
+    hs_scene_add_child(s, c, a);
+    hs_scene_add_root(s, a);
+    hs_err err;
+    CHECK(hs_scene_validate(s, &err) == HS_ERR_INPUT);
+    CHECK(strstr(err.msg, "cycle") != NULL);
+    hs_scene_free(s);
+}
+
+static void bad_index(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t m = add_quad(s);
+    s->meshes[m].idx[4] = 9;
+    uint32_t n = hs_scene_add_node(s, "n", NULL, m);
+    hs_scene_add_root(s, n);
+    hs_err err;
+    CHECK(hs_scene_validate(s, &err) == HS_ERR_INPUT);
+    CHECK(strstr(err.msg, "vertex 9") != NULL);
+    s->meshes[m].idx[4] = 2;
+    s->meshes[m].pos[3] = NAN;
+    CHECK(hs_scene_validate(s, &err) == HS_ERR_INPUT);
+    CHECK(strstr(err.msg, "non-finite") != NULL);
+    hs_scene_free(s);
+}
+
+/* A subtree (node with a mesh) shared by two parents: legal instancing. */
+static void instancing_dag(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t m = add_quad(s);
+    double t[16];
+    uint32_t leaf = hs_scene_add_node(s, "leaf", NULL, m);
+    translate(t, 10, 0, 0);
+    uint32_t p1 = hs_scene_add_node(s, "p1", NULL, HS_NONE);
+    uint32_t p2 = hs_scene_add_node(s, "p2", t, HS_NONE);
+    uint32_t root = hs_scene_add_node(s, "root", NULL, HS_NONE);
+    hs_scene_add_child(s, p1, leaf);
+    hs_scene_add_child(s, p2, leaf);
+    hs_scene_add_child(s, root, p1);
+    hs_scene_add_child(s, root, p2);
+    hs_scene_add_root(s, root);
+    hs_err err;
+    CHECK_OK(hs_scene_validate(s, &err), &err);
+    hs_scene_stats st;
+    hs_scene_stats_get(s, &st);
+    CHECK_EQ_U(st.triangles, 4);
+    CHECK_EQ_U(st.instances, 2);
+    CHECK_EQ_U(st.depth, 3);
+    hs_hier *h;
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    CHECK_OK(hs_hier_validate(h, &err), &err);
+    CHECK_EQ_U(h->ntris, 4);
+    CHECK(h->bounds.lo.x == 0 && h->bounds.hi.x == 11);
+    /* root, p1, p2, leaf x2, mesh x2 */
+    CHECK_EQ_U(h->nnodes, 7);
+    CHECK_EQ_U(h->fanout_max, 2);
+    hs_hier_free(h);
+    hs_scene_free(s);
+}
+
+static void hier_layout(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t m = add_quad(s);
+    uint32_t root = hs_scene_add_node(s, "root", NULL, m);
+    for (int i = 0; i < 5; i++) {
+        double t[16];
+        translate(t, 0, 0, i + 1);
+        uint32_t c = hs_scene_add_node(s, NULL, t, m);
+        hs_scene_add_child(s, root, c);
+    }
+    hs_scene_add_root(s, root);
+    hs_err err;
+    CHECK_OK(hs_scene_validate(s, &err), &err);
+    hs_hier *h;
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    CHECK_OK(hs_hier_validate(h, &err), &err);
+    CHECK_EQ_U(h->ntris, 12);
+    CHECK_EQ_U(h->nodes[0].nchildren, 6); /* mesh instance + 5 nodes */
+    CHECK_EQ_U(h->nodes[0].kind, HS_HNODE_SCENE);
+    CHECK_EQ_U(h->nodes[1].kind, HS_HNODE_MESH);
+    CHECK(h->bounds.hi.z == 5);
+    hs_hier_stats hst;
+    CHECK_OK(hs_hier_stats_get(h, &hst, &err), &err);
+    CHECK_EQ_U(hst.levels, 3);
+    CHECK_EQ_U(hst.level_nodes[0], 1);
+    CHECK_EQ_U(hst.level_fanout_max[0], 6);
+    hs_hier_stats_free(&hst);
+    hs_hier_free(h);
+    hs_scene_free(s);
+}
+
+/* Grouping a 1000-triangle mesh by 10: three levels of groups, index order. */
+static void mesh_group(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t nt = 1000;
+    float *p = hs_xmalloc(sizeof(float) * 9 * nt);
+    uint32_t *ix = hs_xmalloc(sizeof(uint32_t) * 3 * nt);
+    for (uint32_t i = 0; i < nt; i++) {
+        float x = (float)i;
+        float v[9] = {x, 0, 0, x + 1, 0, 0, x, 1, 0};
+        memcpy(p + 9 * i, v, sizeof v);
+        for (int k = 0; k < 3; k++) ix[3 * i + k] = 3 * i + k;
+    }
+    uint32_t m = hs_scene_add_mesh(s, "strip", 3 * nt, p, nt, ix);
+    hs_scene_add_root(s, hs_scene_add_node(s, NULL, NULL, m));
+    hs_err err;
+    hs_hier *h;
+    hs_hier_opts o = {10};
+    CHECK_OK(hs_hier_from_scene(s, &o, &h, &err), &err);
+    CHECK_OK(hs_hier_validate(h, &err), &err);
+    CHECK_EQ_U(h->fanout_max, 10);
+    /* scene, mesh, 10 groups of 100, 100 groups of 10 */
+    CHECK_EQ_U(h->nnodes, 2 + 10 + 100);
+    /* Index order kept: triangle k of the mesh is primitive k. */
+    for (uint32_t i = 0; i < nt; i++) CHECK(h->tris[i].v[0].x == (float)i);
+    hs_hier_free(h);
+    hs_hier_opts bad = {1};
+    CHECK(hs_hier_from_scene(s, &bad, &h, &err) == HS_ERR_INPUT);
+    hs_scene_free(s);
+}
+
+static void multi_root(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t m = add_quad(s);
+    hs_scene_add_root(s, hs_scene_add_node(s, NULL, NULL, m));
+    hs_scene_add_root(s, hs_scene_add_node(s, NULL, NULL, m));
+    hs_err err;
+    hs_hier *h;
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    CHECK_OK(hs_hier_validate(h, &err), &err);
+    CHECK_EQ_U(h->nodes[0].nchildren, 2);
+    CHECK_EQ_U(h->nodes[0].src, HS_NONE);
+    CHECK_EQ_U(h->ntris, 4);
+    hs_hier_free(h);
+    hs_scene_free(s);
+}
+
+static void prune_empty(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t m = add_quad(s);
+    uint32_t root = hs_scene_add_node(s, NULL, NULL, HS_NONE);
+    hs_scene_add_child(s, root, hs_scene_add_node(s, "empty", NULL, HS_NONE));
+    hs_scene_add_child(s, root, hs_scene_add_node(s, "full", NULL, m));
+    hs_scene_add_root(s, root);
+    hs_err err;
+    hs_hier *h;
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    CHECK_OK(hs_hier_validate(h, &err), &err);
+    CHECK_EQ_U(h->pruned_empty, 1);
+    CHECK_EQ_U(h->nodes[0].nchildren, 1);
+    hs_hier_free(h);
+    hs_scene_free(s);
+}
+
+HS_TEST_MAIN(HS_CASE(mat_trs), HS_CASE(cycle_detected), HS_CASE(bad_index),
+             HS_CASE(instancing_dag), HS_CASE(hier_layout), HS_CASE(mesh_group),
+             HS_CASE(multi_root), HS_CASE(prune_empty))
