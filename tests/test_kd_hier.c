@@ -1,0 +1,406 @@
+/* tests/test_kd_hier.c: the from-hierarchy k-d methods `hier` and
+ * `hier-scan` (builders/kd_hier.c) on hand-made scenes: validity, the cut
+ * bound x < a + F_I, lazy == eager, locality (never below the cut), the
+ * sorted-order lever, and quality against a soup build. */
+#include "check.h"
+#include "kd_testlib.h"
+#include "builders/kd_hier.h"
+
+static hs_kd_tree *build_p(const hs_hier *h, const hs_kd_params *p, hs_counters *c) {
+    hs_kd_tree *t = NULL;
+    hs_err err;
+    if (c) memset(c, 0, sizeof *c);
+    if (hs_kd_build(h, p, c, &t, &err) != HS_OK) {
+        fprintf(stderr, "build: %s\n", err.msg);
+        return NULL;
+    }
+    return t;
+}
+
+static hs_kd_tree *build(const hs_hier *h, hs_kd_method m, hs_refine_order o,
+                         unsigned dig, int lazy, hs_counters *c) {
+    hs_kd_params p;
+    hs_kd_params_default(&p, m);
+    p.order = o;
+    p.dig = dig;
+    p.lazy = lazy;
+    return build_p(h, &p, c);
+}
+
+static hs_hier *scene_hier(hs_scene *s, uint32_t group) {
+    hs_hier *h = tl_hier(s, group);
+    hs_scene_free(s);
+    return h;
+}
+
+/* Valid tree, repeatable counters, the cut bound, and (dig = 0) no node
+ * over it; with the allowance on, still valid. */
+static void check_method(hs_hier *h, hs_kd_method m, hs_refine_order o) {
+    CHECK(h);
+    hs_counters c1, c2;
+    hs_kd_tree *t = build(h, m, o, 0, 0, &c1), *t2 = build(h, m, o, 0, 0, &c2);
+    CHECK(t && t2);
+    char msg[512];
+    CHECK_MSG(tl_validate(t, msg), "%s", msg);
+    CHECK(memcmp(&c1, &c2, sizeof c1) == 0);
+    CHECK(tl_same_node(t->root, t2->root, msg));
+    uint64_t bound = t->params.a + h->fanout_max;
+    CHECK_EQ_U(c1.cut_over, 0);
+    CHECK_MSG(c1.cut_max < bound, "cut_max %llu, a + F_I = %llu",
+              (unsigned long long)c1.cut_max, (unsigned long long)bound);
+    CHECK_EQ_U(c1.cut_nodes, t->nodes);
+    CHECK_EQ_U(c1.allowance, 0);
+    CHECK(c1.refinements > 0);
+    hs_kd_free(t);
+    hs_kd_free(t2);
+    /* Default allowance. */
+    t = build(h, m, o, 4, 0, &c1);
+    CHECK(t);
+    CHECK_MSG(tl_validate(t, msg), "dig 4: %s", msg);
+    CHECK_EQ_U(c1.cut_over, 0);
+    hs_kd_free(t);
+}
+
+static void valid_fifo(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 1), 0);
+    check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+    hs_hier_free(h);
+}
+static void valid_area(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 1), 0);
+    check_method(h, HS_KD_HIER, HS_REFINE_AREA);
+    hs_hier_free(h);
+}
+static void valid_scan_fifo(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 1), 0);
+    check_method(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO);
+    hs_hier_free(h);
+}
+static void valid_scan_area(void) {
+    hs_hier *h = scene_hier(tl_conference(9, 6, 6, 2), 0);
+    check_method(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+    hs_hier_free(h);
+}
+static void valid_conference(void) {
+    hs_hier *h = scene_hier(tl_conference(9, 6, 6, 2), 0);
+    check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+    hs_hier_free(h);
+}
+/* Mesh grouping (--mesh-group 16): deep binary-ish hierarchy in meshes. */
+static void valid_grouped(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 5), 16);
+    CHECK(h && h->fanout_max <= 16);
+    check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+    check_method(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO);
+    hs_hier_free(h);
+}
+static void valid_hard(void) {
+    hs_hier *h = scene_hier(tl_hard(3), 0);
+    check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+    check_method(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+    hs_hier_free(h);
+}
+
+/* A random (bad) hierarchy: every group spans the whole scene. The tree
+ * must still be valid (quality and speed are not promised). */
+static void random_hierarchy(void) {
+    hs_hier *h = scene_hier(tl_soup(6000, 40, 1, 1.0, 7), 0);
+    check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+    check_method(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+    hs_hier_free(h);
+}
+
+/* The section-9 allowance: 12 groups of ~250 triangles, each spanning the
+ * whole scene, a = 4. No plane beats the leaf over the regular cut (the
+ * groups straddle every plane); digging on 16 (a + F_I) elements refines
+ * them all and the build goes on below, inheriting the deep cut. */
+static void allowance(void) {
+    hs_hier *h = scene_hier(tl_soup(3000, 12, 1, 1.0, 8), 0);
+    CHECK(h);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 4;
+    p.dig = 0;
+    hs_counters c0, c4;
+    hs_kd_tree *t0 = build_p(h, &p, &c0);
+    p.dig = 16;
+    hs_kd_tree *t4 = build_p(h, &p, &c4);
+    CHECK(t0 && t4);
+    char msg[512];
+    CHECK_MSG(tl_validate(t0, msg), "%s", msg);
+    CHECK_MSG(tl_validate(t4, msg), "%s", msg);
+    CHECK_EQ_U(c0.allowance, 0);
+    CHECK_EQ_U(c0.cut_over, 0);
+    CHECK(c4.allowance > 0);
+    CHECK_EQ_U(c4.cut_over, 0); /* big cuts only below an allowance */
+    double k0 = tl_csam(t0), k4 = tl_csam(t4);
+    printf("C_SAM dig 0: %.2f (%llu nodes), dig 16: %.2f (%llu nodes, %llu allowances)\n", k0,
+           (unsigned long long)t0->nodes, k4, (unsigned long long)t4->nodes,
+           (unsigned long long)c4.allowance);
+    CHECK_EQ_U(t0->nodes, 1); /* one leaf of everything */
+    CHECK(k4 < k0 / 10);      /* digging beats the big leaf */
+    hs_kd_free(t0);
+    hs_kd_free(t4);
+    hs_hier_free(h);
+}
+
+/* Lazy + expand_all is the eager tree node for node, with the same work. */
+static void lazy_case(hs_hier *h, hs_kd_method m, hs_refine_order o) {
+    hs_counters ce, cl, cx;
+    hs_kd_tree *e = build(h, m, o, 4, 0, &ce), *l = build(h, m, o, 4, 1, &cl);
+    CHECK(e && l);
+    memset(&cx, 0, sizeof cx);
+    hs_err err;
+    CHECK_OK(hs_kd_expand_all(l, &cx, &err), &err);
+    char msg[512];
+    CHECK_MSG(tl_same_node(e->root, l->root, msg), "%s %s: %s", hs_kd_method_name(m),
+              o == HS_REFINE_AREA ? "area" : "fifo", msg);
+    CHECK_EQ_U(e->nodes, l->nodes);
+    CHECK_EQ_U(e->refs, l->refs);
+    hs_counters_add(&cl, &cx);
+    CHECK_EQ_U(cl.candidates, ce.candidates);
+    CHECK_EQ_U(cl.refinements, ce.refinements);
+    CHECK_EQ_U(cl.prims_touched, ce.prims_touched);
+    CHECK_EQ_U(cl.cut_sum, ce.cut_sum);
+    CHECK_EQ_U(cx.expansions, e->nodes);
+    hs_kd_free(e);
+    hs_kd_free(l);
+}
+
+static void lazy_equals_eager(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 9), 0);
+    CHECK(h);
+    lazy_case(h, HS_KD_HIER, HS_REFINE_FIFO);
+    lazy_case(h, HS_KD_HIER, HS_REFINE_AREA);
+    lazy_case(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO);
+    lazy_case(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+    hs_hier_free(h);
+    h = scene_hier(tl_soup(4000, 12, 1, 1.0, 8), 0); /* with allowances */
+    CHECK(h);
+    lazy_case(h, HS_KD_HIER, HS_REFINE_FIFO);
+    lazy_case(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO);
+    hs_hier_free(h);
+}
+
+/* Audit: every node record read is the root or a child of a refined node,
+ * every triangle read is a direct primitive of a refined node. */
+static int audit_ok(const hs_hier *h, const hs_kd_hier_audit *a, char *msg) {
+    for (uint32_t i = 1; i < h->nnodes; i++)
+        if (a->node_read[i] && !a->node_refined[h->nodes[i].parent]) {
+            sprintf(msg, "node %u read but its parent %u was never refined", i,
+                    h->nodes[i].parent);
+            return 0;
+        }
+    for (uint32_t i = 0; i < h->nnodes; i++) {
+        const hs_hnode *n = &h->nodes[i];
+        for (uint32_t k = 0; k < n->ndirect; k++)
+            if (a->prim_read[n->prim_first + k] && !a->node_refined[i]) {
+                sprintf(msg, "primitive %u read but its node %u was never refined",
+                        n->prim_first + k, i);
+                return 0;
+            }
+        if (a->node_refined[i] && !a->node_read[i]) {
+            sprintf(msg, "node %u refined without being read", i);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static void audit_new(hs_kd_hier_audit *a, const hs_hier *h) {
+    memset(a, 0, sizeof *a);
+    a->node_read = hs_xcalloc(h->nnodes, 1);
+    a->node_refined = hs_xcalloc(h->nnodes, 1);
+    a->prim_read = hs_xcalloc(h->ntris ? h->ntris : 1, 1);
+}
+static void audit_free(hs_kd_hier_audit *a) {
+    hs_free(a->node_read);
+    hs_free(a->node_refined);
+    hs_free(a->prim_read);
+}
+static uint64_t count_set(const uint8_t *v, uint32_t n) {
+    uint64_t k = 0;
+    for (uint32_t i = 0; i < n; i++) k += v[i];
+    return k;
+}
+
+/* The lazy hier build's first split reads a handful of nodes and far fewer
+ * than n triangles (here none: the cut stops at the buildings), and
+ * everything it reads is justified by a refinement; the eager build's reads
+ * are too, and prims_touched counts exactly the triangle reads. */
+static void locality(void) {
+    hs_hier *h = scene_hier(tl_courtyard(8, 8, 8, 10), 0);
+    CHECK(h);
+    char msg[512];
+    for (int m = 0; m < 2; m++) {
+        hs_kd_method meth = m ? HS_KD_HIER_SCAN : HS_KD_HIER;
+        hs_kd_hier_audit a;
+        audit_new(&a, h);
+        hs__kd_hier_set_audit(&a);
+        hs_counters c;
+        hs_kd_tree *l = build(h, meth, HS_REFINE_FIFO, 4, 1, &c);
+        CHECK(l);
+        CHECK(hs_kd_expand(l, l->root, &c) < 3);
+        uint64_t nodes_read = count_set(a.node_read, h->nnodes);
+        printf("%s lazy root: %llu of %u primitives touched, %llu of %u nodes read, "
+               "%llu refinements\n",
+               hs_kd_method_name(meth), (unsigned long long)c.prims_touched, h->ntris,
+               (unsigned long long)nodes_read, h->nnodes, (unsigned long long)c.refinements);
+        CHECK(c.prims_touched * 20 < h->ntris);
+        CHECK_EQ_U(c.prims_touched, a.prims_read);
+        CHECK(nodes_read < h->nnodes);
+        CHECK_MSG(audit_ok(h, &a, msg), "lazy root: %s", msg);
+        /* Expanding one path to a leaf keeps reads justified. */
+        hs_kd_node *n = l->root;
+        while (hs_kd_expand(l, n, &c) < 3) n = &n->p.child[0];
+        CHECK_MSG(audit_ok(h, &a, msg), "lazy path: %s", msg);
+        CHECK(count_set(a.prim_read, h->ntris) < h->ntris / 4);
+        hs_kd_free(l);
+        audit_free(&a);
+
+        audit_new(&a, h);
+        hs__kd_hier_set_audit(&a);
+        hs_kd_tree *e = build(h, meth, HS_REFINE_AREA, 4, 0, &c);
+        hs__kd_hier_set_audit(NULL);
+        CHECK(e);
+        CHECK_EQ_U(c.prims_touched, a.prims_read);
+        CHECK_MSG(audit_ok(h, &a, msg), "eager: %s", msg);
+        /* Every primitive is read at least once by a full build. */
+        CHECK_EQ_U(count_set(a.prim_read, h->ntris), h->ntris);
+        hs_kd_free(e);
+        audit_free(&a);
+    }
+    hs_hier_free(h);
+}
+
+/* The sorted-order lever: inherited events equal a fresh sort at every node,
+ * re-sorting every node gives the identical tree, and it costs more sort
+ * work. */
+static void sorted_order(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 11), 0);
+    CHECK(h);
+    for (int m = 0; m < 2; m++) {
+        hs_kd_method meth = m ? HS_KD_HIER_SCAN : HS_KD_HIER;
+        hs_kd_hier_audit a;
+        memset(&a, 0, sizeof a);
+        a.verify = 1;
+        hs__kd_hier_set_audit(&a);
+        hs_counters ci, cr;
+        hs_kd_tree *ti = build(h, meth, HS_REFINE_FIFO, 4, 0, &ci);
+        CHECK(ti);
+        CHECK(a.events_verified > ti->nodes / 2);
+        CHECK_EQ_U(a.event_mismatch, 0);
+        a.verify = 0;
+        a.resort = 1;
+        hs_kd_tree *tr = build(h, meth, HS_REFINE_FIFO, 4, 0, &cr);
+        hs__kd_hier_set_audit(NULL);
+        CHECK(tr);
+        char msg[512];
+        CHECK_MSG(tl_same_node(ti->root, tr->root, msg), "%s", msg);
+        CHECK_EQ_U(ci.candidates, cr.candidates);
+        printf("%s sort_work: inherited %llu, re-sorted %llu\n", hs_kd_method_name(meth),
+               (unsigned long long)ci.sort_work, (unsigned long long)cr.sort_work);
+        CHECK(ci.sort_work * 2 < cr.sort_work);
+        hs_kd_free(ti);
+        hs_kd_free(tr);
+    }
+    hs_hier_free(h);
+}
+
+/* On well-structured scenes the hierarchy trees cost about what a soup
+ * build over all primitives costs (the paper: indistinguishable). */
+static void quality_case(hs_hier *h, const char *name) {
+    hs_counters c;
+    hs_kd_tree *s = build(h, HS_KD_SCAN, HS_REFINE_FIFO, 4, 0, &c);
+    hs_kd_tree *a = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
+    hs_kd_tree *b = build(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO, 4, 0, &c);
+    hs_kd_tree *d = build(h, HS_KD_HIER, HS_REFINE_AREA, 4, 0, &c);
+    CHECK(s && a && b && d);
+    double cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
+    printf("%s: C_SAM scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name, cs, ca, cb,
+           cd);
+    CHECK_MSG(ca <= cs * 1.05, "hier %g vs scan %g", ca, cs);
+    CHECK_MSG(cb <= cs * 1.05, "hier-scan %g vs scan %g", cb, cs);
+    CHECK_MSG(cd <= cs * 1.05, "hier/area %g vs scan %g", cd, cs);
+    hs_kd_free(s);
+    hs_kd_free(a);
+    hs_kd_free(b);
+    hs_kd_free(d);
+}
+
+static void quality(void) {
+    hs_hier *h = scene_hier(tl_courtyard(8, 8, 8, 12), 0);
+    CHECK(h);
+    quality_case(h, "courtyard");
+    hs_hier_free(h);
+    h = scene_hier(tl_conference(16, 6, 6, 13), 0);
+    CHECK(h);
+    quality_case(h, "conference");
+    hs_hier_free(h);
+}
+
+static void empty_scene(void) {
+    hs_scene *s = hs_scene_new();
+    hs_scene_add_root(s, hs_scene_add_node(s, "empty", NULL, HS_NONE));
+    hs_hier *h = scene_hier(s, 0);
+    CHECK(h);
+    for (int m = 0; m < 2; m++) {
+        hs_counters c;
+        hs_kd_tree *t = build(h, m ? HS_KD_HIER_SCAN : HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
+        CHECK(t);
+        CHECK(hs_kd_kind(t->root) == HS_KD_LEAF && t->root->u.count == 0);
+        CHECK_EQ_U(t->nodes, 1);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+}
+
+/* One triangle, and one mesh of many identical triangles (nothing can
+ * separate them: a leaf, not a dive to the depth cap). */
+static void tiny_and_duplicates(void) {
+    hs_scene *s = hs_scene_new();
+    tl_mesh m = {0};
+    for (int i = 0; i < 40; i++)
+        tl_tri(&m, tl_vert(&m, 0, 0, 0), tl_vert(&m, 1, 0, 0), tl_vert(&m, 0, 1, 0.5));
+    uint32_t me = tl_mesh_add(s, &m, "dups");
+    tl_mesh one = {0};
+    tl_tri(&one, tl_vert(&one, 5, 5, 5), tl_vert(&one, 6, 5, 5), tl_vert(&one, 5, 6, 5));
+    uint32_t mo = tl_mesh_add(s, &one, "one");
+    uint32_t r = hs_scene_add_node(s, NULL, NULL, me);
+    hs_scene_add_child(s, r, hs_scene_add_node(s, NULL, NULL, mo));
+    hs_scene_add_root(s, r);
+    hs_hier *h = scene_hier(s, 0);
+    CHECK(h);
+    for (int k = 0; k < 2; k++) {
+        hs_counters c;
+        hs_kd_tree *t = build(h, k ? HS_KD_HIER_SCAN : HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
+        CHECK(t);
+        char msg[512];
+        CHECK_MSG(tl_validate(t, msg), "%s", msg);
+        CHECK(t->depth_max < t->params.max_depth);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+}
+
+static void bad_params(void) {
+    hs_hier *h = scene_hier(tl_soup(100, 4, 0, 1.0, 1), 0);
+    CHECK(h);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 1;
+    hs_kd_tree *t = NULL;
+    hs_err err;
+    CHECK(hs_kd_build(h, &p, NULL, &t, &err) == HS_ERR_INPUT && !t);
+    hs_kd_params_default(&p, HS_KD_HIER_SCAN);
+    p.scan_samples = 5000;
+    CHECK(hs_kd_build(h, &p, NULL, &t, &err) == HS_ERR_INPUT && !t);
+    hs_hier_free(h);
+}
+
+HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
+             HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
+             HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
+             HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order),
+             HS_CASE(quality), HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
+             HS_CASE(bad_params))

@@ -1,0 +1,340 @@
+/* tests/test_kd_scan.c: the split evaluators (builders/sah_eval.h) against
+ * brute force, and the `scan` k-d method on hand-made scenes. */
+#include "check.h"
+#include "kd_testlib.h"
+#include "builders/sah_eval.h"
+
+/* ==== evaluators ======================================================== */
+
+/* Random boxes on a coarse grid (shared bounds, flat boxes, boxes on the
+ * voxel boundary), weights 1..4. */
+static hs_wbox *random_boxes(size_t m, hs_aabb vox, int grid, uint64_t seed) {
+    hs_rng r;
+    hs_rng_seed(&r, seed);
+    hs_wbox *b = hs_xmalloc(m * sizeof *b);
+    for (size_t i = 0; i < m; i++) {
+        float lo[3], hi[3];
+        for (int k = 0; k < 3; k++) {
+            float vl = hs_vget(vox.lo, k), vh = hs_vget(vox.hi, k);
+            float a = vl + (vh - vl) * (float)hs_rng_below(&r, (uint32_t)grid + 1) / grid;
+            float c = vl + (vh - vl) * (float)hs_rng_below(&r, (uint32_t)grid + 1) / grid;
+            if (hs_rng_below(&r, 5) == 0) c = a; /* flat */
+            lo[k] = hs_minf(a, c);
+            hi[k] = hs_maxf(a, c);
+        }
+        b[i].box = (hs_aabb){{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
+        b[i].weight = 1 + hs_rng_below(&r, 4);
+        b[i].id = (uint32_t)i;
+    }
+    return b;
+}
+
+/* O(m^2) reference: every bound strictly inside, both planar sides. */
+static double brute_best(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah *sah) {
+    double best = INFINITY;
+    double A = hs_aabb_area(vox);
+    int flat = hs_aabb_flat(vox);
+    for (int k = 0; k < 3; k++)
+        for (size_t j = 0; j < 2 * m; j++) {
+            float p = j % 2 ? hs_vget(b[j / 2].box.hi, k) : hs_vget(b[j / 2].box.lo, k);
+            if (!(p > hs_vget(vox.lo, k) && p < hs_vget(vox.hi, k))) continue;
+            for (int pb = 0; pb < 2; pb++) {
+                double nl = 0, nr = 0;
+                for (size_t i = 0; i < m; i++) {
+                    int s = hs_sah_side(&b[i].box, k, p, pb);
+                    if (s & HS_SIDE_BELOW) nl += b[i].weight;
+                    if (s & HS_SIDE_ABOVE) nr += b[i].weight;
+                }
+                double al, ar;
+                hs_sah_halves(vox, k, p, &al, &ar);
+                double c = hs_sah_split(sah, A, al, ar, nl, nr, flat);
+                if (c < best) best = c;
+            }
+        }
+    return best;
+}
+
+static void sweep_bruteforce(void) {
+    hs_sah sah = hs_sah_default();
+    hs_aabb vox = {{-1, 0, 2}, {3, 1, 2.5f}};
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    for (uint64_t seed = 1; seed <= 40; seed++) {
+        size_t m = 1 + (size_t)(seed * 7 % 90);
+        hs_wbox *b = random_boxes(m, vox, 8 + (int)(seed % 5), seed);
+        hs_split sp;
+        CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &sp, &err), &err);
+        double ref = brute_best(b, m, vox, &sah);
+        CHECK_MSG(fabs(sp.cost - ref) <= 1e-9 * ref, "seed %llu: sweep %.12g brute %.12g",
+                  (unsigned long long)seed, sp.cost, ref);
+        /* The reported counts are the ones of the chosen plane. */
+        double nl = 0, nr = 0;
+        for (size_t i = 0; i < m; i++) {
+            int sd = hs_sah_side(&b[i].box, sp.axis, sp.pos, sp.planar_below);
+            if (sd & HS_SIDE_BELOW) nl += b[i].weight;
+            if (sd & HS_SIDE_ABOVE) nr += b[i].weight;
+        }
+        CHECK(nl == sp.nl && nr == sp.nr);
+        CHECK(sp.pos > hs_vget(vox.lo, sp.axis) && sp.pos < hs_vget(vox.hi, sp.axis));
+        hs_free(b);
+    }
+    hs_sah_scratch_free(s);
+}
+
+/* Any order of the same boxes gives the same plane (lazy == eager relies on
+ * it), for the sweep and the scan. */
+static void order_independent(void) {
+    hs_sah sah = hs_sah_default();
+    hs_aabb vox = {{0, 0, 0}, {10, 10, 10}};
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    size_t m = 3000;
+    hs_wbox *b = random_boxes(m, vox, 40, 99);
+    hs_split a1, a2, b1, b2;
+    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &a1, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, NULL, &b1, &err), &err);
+    hs_rng r;
+    hs_rng_seed(&r, 5);
+    for (size_t i = m; i-- > 1;) {
+        size_t j = hs_rng_below(&r, (uint32_t)i + 1);
+        hs_wbox t = b[i];
+        b[i] = b[j];
+        b[j] = t;
+    }
+    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &a2, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, NULL, &b2, &err), &err);
+    CHECK(a1.axis == a2.axis && a1.pos == a2.pos && a1.cost == a2.cost &&
+          a1.planar_below == a2.planar_below);
+    CHECK(b1.axis == b2.axis && b1.pos == b2.pos && b1.cost == b2.cost &&
+          b1.planar_below == b2.planar_below && b1.candidates == b2.candidates);
+    hs_free(b);
+    hs_sah_scratch_free(s);
+}
+
+/* Scan is never better than the exact optimum, costs far fewer planes, and
+ * on smooth random input lands within a few percent of it. */
+static void scan_vs_sweep(void) {
+    hs_sah sah = hs_sah_default();
+    hs_aabb vox = {{0, 0, 0}, {100, 50, 20}};
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    for (uint64_t seed = 1; seed <= 10; seed++) {
+        size_t m = 2000 + 500 * seed;
+        hs_wbox *b = random_boxes(m, vox, 100000, seed);
+        hs_split ex, sc;
+        hs_counters c1, c2;
+        memset(&c1, 0, sizeof c1);
+        memset(&c2, 0, sizeof c2);
+        CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, &c1, &ex, &err), &err);
+        CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, &c2, &sc, &err), &err);
+        CHECK(sc.cost >= ex.cost * (1 - 1e-12));
+        CHECK_MSG(sc.cost <= ex.cost * 1.03, "seed %llu: scan %g exact %g",
+                  (unsigned long long)seed, sc.cost, ex.cost);
+        CHECK(c2.candidates < c1.candidates / 4);
+        CHECK(c2.sort_work < c1.sort_work / 4);
+        CHECK_EQ_U(c1.candidates, ex.candidates);
+        hs_free(b);
+    }
+    hs_sah_scratch_free(s);
+}
+
+/* A flat sheet of many boxes at x = 3.1372549 (off every sample) next to
+ * sparse clutter: the exact optimum cuts exactly at the sheet, and the scan
+ * must find that very plane through its refinement step. */
+static void scan_finds_flat_sheet(void) {
+    hs_sah sah = hs_sah_default();
+    hs_aabb vox = {{0, 0, 0}, {10, 10, 10}};
+    size_t m = 1500;
+    hs_wbox *b = hs_xmalloc(m * sizeof *b);
+    hs_rng r;
+    hs_rng_seed(&r, 3);
+    const float X = 3.1372549f;
+    for (size_t i = 0; i < m; i++) {
+        float y = (float)hs_rng_range(&r, 0, 9.5), z = (float)hs_rng_range(&r, 0, 9.5);
+        if (i < 1200) {
+            b[i].box = (hs_aabb){{X, y, z}, {X, y + 0.5f, z + 0.5f}};
+        } else {
+            float x = (float)hs_rng_range(&r, 0, 9.8);
+            b[i].box = (hs_aabb){{x, y, z}, {x + 0.2f, y + 0.5f, z + 0.5f}};
+        }
+        b[i].weight = 1;
+        b[i].id = (uint32_t)i;
+    }
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    hs_split ex, sc;
+    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, NULL, &sc, &err), &err);
+    CHECK(ex.axis == 0 && ex.pos == X);
+    CHECK_MSG(sc.axis == 0 && sc.pos == X, "scan chose axis %d at %.9g", sc.axis, (double)sc.pos);
+    CHECK(sc.cost == ex.cost);
+    hs_free(b);
+    hs_sah_scratch_free(s);
+}
+
+/* Small inputs (m <= 2 S) are swept exactly; bad sample counts are refused. */
+static void scan_small_is_sweep(void) {
+    hs_sah sah = hs_sah_default();
+    hs_aabb vox = {{0, 0, 0}, {1, 1, 1}};
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    hs_wbox *b = random_boxes(64, vox, 16, 8);
+    hs_split a, c;
+    CHECK_OK(hs_sah_sweep(b, 64, vox, &sah, s, NULL, &a, &err), &err);
+    CHECK_OK(hs_sah_scan(b, 64, vox, &sah, 32, s, NULL, &c, &err), &err);
+    CHECK(a.cost == c.cost && a.pos == c.pos && a.axis == c.axis);
+    CHECK(hs_sah_scan(b, 64, vox, &sah, 1, s, NULL, &c, &err) == HS_ERR_INPUT);
+    CHECK(strstr(err.msg, "samples") != NULL);
+    /* Nothing to split: no boxes, or a voxel flat on every axis. */
+    CHECK_OK(hs_sah_sweep(b, 0, vox, &sah, s, NULL, &a, &err), &err);
+    CHECK(!a.found);
+    hs_aabb pt = {{1, 1, 1}, {1, 1, 1}};
+    for (int i = 0; i < 64; i++) b[i].box = pt;
+    CHECK_OK(hs_sah_scan(b, 64, pt, &sah, 32, s, NULL, &a, &err), &err);
+    CHECK(!a.found);
+    hs_free(b);
+    hs_sah_scratch_free(s);
+}
+
+/* Event keys sort like the floats they hold (negative, -0, +0, huge). */
+static void event_keys(void) {
+    float v[] = {-1e30f, -2.5f, -1e-30f, -0.0f, 0.0f, 1e-30f, 1.0f, 3e38f};
+    for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+        hs_sah_event e = hs_sah_event_make(v[i], 12345, HS_EV_PLANAR);
+        CHECK(hs_sah_event_pos(e) == v[i]);
+        CHECK(hs_sah_event_elem(e) == 12345 && hs_sah_event_type(e) == HS_EV_PLANAR);
+        if (i > 0) {
+            hs_sah_event p = hs_sah_event_make(v[i - 1], 0, 0);
+            CHECK((e >> 32) >= (p >> 32));
+            CHECK(((e >> 32) == (p >> 32)) == (v[i] == v[i - 1]));
+        }
+    }
+    /* Radix and insertion sorts agree with a reference ordering. */
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    hs_rng r;
+    hs_rng_seed(&r, 11);
+    size_t n = 5000;
+    hs_sah_event *a = hs_xmalloc(n * sizeof *a);
+    for (size_t i = 0; i < n; i++)
+        a[i] = hs_sah_event_make((float)hs_rng_range(&r, -1000, 1000), (uint32_t)i, 0);
+    CHECK_OK(hs_sah_sort(a, n, s, NULL, &err), &err);
+    for (size_t i = 1; i < n; i++) CHECK((a[i] >> 32) >= (a[i - 1] >> 32));
+    hs_free(a);
+    hs_sah_scratch_free(s);
+}
+
+/* ==== the scan builder ================================================== */
+
+static hs_kd_tree *build(const hs_hier *h, int lazy, hs_counters *c) {
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_SCAN);
+    p.lazy = lazy;
+    hs_kd_tree *t = NULL;
+    hs_err err;
+    if (c) memset(c, 0, sizeof *c);
+    if (hs_kd_build(h, &p, c, &t, &err) != HS_OK) {
+        fprintf(stderr, "build: %s\n", err.msg);
+        return NULL;
+    }
+    return t;
+}
+
+static void check_scene(hs_scene *s) {
+    hs_hier *h = tl_hier(s, 0);
+    hs_scene_free(s);
+    CHECK(h);
+    hs_counters c1, c2;
+    hs_kd_tree *t = build(h, 0, &c1), *t2 = build(h, 0, &c2);
+    CHECK(t && t2);
+    char msg[512];
+    CHECK_MSG(tl_validate(t, msg), "%s", msg);
+    CHECK(memcmp(&c1, &c2, sizeof c1) == 0); /* repeatable counters */
+    CHECK(tl_same_node(t->root, t2->root, msg));
+    CHECK_EQ_U(c1.nodes, t->nodes);
+    CHECK_EQ_U(c1.prims_touched, h->ntris);
+    CHECK(c1.candidates > 0 && c1.sift > 0);
+    hs_kd_free(t);
+    hs_kd_free(t2);
+    hs_hier_free(h);
+}
+
+static void valid_soup(void) { check_scene(tl_soup(20000, 1, 0, 1.0, 1)); }
+static void valid_courtyard(void) { check_scene(tl_courtyard(4, 4, 8, 2)); }
+static void valid_hard(void) { check_scene(tl_hard(3)); }
+
+/* Lazy build: the root's state needs every primitive (prims_touched = n
+ * before the first split); fully expanded it is the eager tree. */
+static void lazy_equals_eager(void) {
+    hs_scene *s = tl_courtyard(4, 4, 8, 4);
+    hs_hier *h = tl_hier(s, 0);
+    hs_scene_free(s);
+    CHECK(h);
+    hs_counters ce, cl;
+    hs_kd_tree *e = build(h, 0, &ce), *l = build(h, 1, &cl);
+    CHECK(e && l);
+    CHECK_EQ_U(l->nodes, 0);
+    CHECK_EQ_U(cl.prims_touched, h->ntris);
+    hs_counters cx;
+    memset(&cx, 0, sizeof cx);
+    CHECK(hs_kd_expand(l, l->root, &cx) < 3);
+    CHECK_EQ_U(cx.sift, h->ntris); /* the first split sifts all n */
+    hs_err err;
+    CHECK_OK(hs_kd_expand_all(l, &cx, &err), &err);
+    char msg[512];
+    CHECK_MSG(tl_same_node(e->root, l->root, msg), "%s", msg);
+    CHECK_EQ_U(e->nodes, l->nodes);
+    CHECK_EQ_U(e->refs, l->refs);
+    CHECK_MSG(tl_validate(l, msg), "%s", msg);
+    /* Same work in the end, lazily or not. */
+    hs_counters_add(&cl, &cx);
+    CHECK_EQ_U(cl.candidates, ce.candidates);
+    CHECK_EQ_U(cl.sift, ce.sift);
+    hs_kd_free(e);
+    hs_kd_free(l);
+    hs_hier_free(h);
+}
+
+static void empty_scene(void) {
+    hs_scene *s = hs_scene_new();
+    hs_scene_add_root(s, hs_scene_add_node(s, "empty", NULL, HS_NONE));
+    hs_hier *h = tl_hier(s, 0);
+    hs_scene_free(s);
+    CHECK(h);
+    CHECK_EQ_U(h->ntris, 0);
+    hs_kd_tree *t = build(h, 0, NULL);
+    CHECK(t);
+    CHECK(hs_kd_kind(t->root) == HS_KD_LEAF && t->root->u.count == 0);
+    CHECK_EQ_U(t->nodes, 1);
+    hs_kd_free(t);
+    hs_hier_free(h);
+}
+
+/* Scan trees cost little more than the exact sweep would give: compare with
+ * a scan run whose sample count makes every node an exact sweep. */
+static void quality_vs_exact(void) {
+    hs_scene *s = tl_soup(30000, 1, 0, 0.8, 6);
+    hs_hier *h = tl_hier(s, 0);
+    hs_scene_free(s);
+    CHECK(h);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_SCAN);
+    hs_kd_tree *a = NULL, *b = NULL;
+    hs_err err;
+    CHECK_OK(hs_kd_build(h, &p, NULL, &a, &err), &err);
+    p.scan_samples = 4096; /* m <= 8192: exact below the top levels */
+    CHECK_OK(hs_kd_build(h, &p, NULL, &b, &err), &err);
+    double ca = tl_csam(a), cb = tl_csam(b);
+    printf("C_SAM scan(32) %.3f scan(4096) %.3f\n", ca, cb);
+    CHECK_MSG(ca <= cb * 1.05, "scan %g vs near-exact %g", ca, cb);
+    hs_kd_free(a);
+    hs_kd_free(b);
+    hs_hier_free(h);
+}
+
+HS_TEST_MAIN(HS_CASE(sweep_bruteforce), HS_CASE(order_independent),
+             HS_CASE(scan_vs_sweep), HS_CASE(scan_finds_flat_sheet),
+             HS_CASE(scan_small_is_sweep), HS_CASE(event_keys),
+             HS_CASE(valid_soup), HS_CASE(valid_courtyard), HS_CASE(valid_hard),
+             HS_CASE(lazy_equals_eager), HS_CASE(empty_scene),
+             HS_CASE(quality_vs_exact))
