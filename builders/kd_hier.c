@@ -50,40 +50,113 @@ static hs_kd_hier_audit *g_audit;
 
 void hs__kd_hier_set_audit(hs_kd_hier_audit *a) { g_audit = a; }
 
-/* ==== states ============================================================ */
+/* ==== states ============================================================
+ * States come from a pool of size classes (4 per power of two) with free
+ * lists: a build allocates two and frees one per node, mostly small, and
+ * malloc's per-call cost and heap trimming showed up in profiles. */
 
 typedef struct hstate {
+    uint64_t wsum;   /* total weight of the cut */
     uint32_t n;      /* cut elements */
+    uint32_t nnode;  /* of which hierarchy nodes (refinable) */
     uint32_t has_ev; /* 1: the events below are valid */
     uint32_t nev[3];
-    uint32_t dug;    /* 1: the cut holds elements refined by a section-9
+    uint16_t dug;    /* 1: the cut holds elements refined by a section-9
                         allowance above (and still >= a + F_I of them) */
-    /* then: hs_wbox el[n]; hs_sah_event ev[nev[0] + nev[1] + nev[2]] */
+    uint16_t cls;    /* pool size class */
+    uint32_t pad;
+    /* then: hs_wbox el[n + 1]; hs_sah_event ev[nev[0] + nev[1] + nev[2] + 1]
+     * (one slack slot each for branch-free writes) */
 } hstate;
+
+enum { POOL_CLASSES = 80, POOL_BIG = 0xffff };
+
+typedef struct pool {
+    void *head[POOL_CLASSES];
+} pool;
+
+/* Size class of n bytes: sizes 64, 80, 96, 112, 128, 160, ... */
+static unsigned pool_class(size_t n, size_t *size) {
+    if (n <= 64) {
+        *size = 64;
+        return 0;
+    }
+    size_t v = n - 1;
+    unsigned e = 63u - (unsigned)__builtin_clzll((unsigned long long)v); /* 2^e <= v */
+    unsigned q = (unsigned)(v >> (e - 2)) & 3u;
+    *size = (size_t)(5 + q) << (e - 2);
+    return 4 * (e - 6) + q + 1;
+}
+
+static void *pool_get(pool *p, size_t n, uint16_t *cls) {
+    size_t size;
+    unsigned c = pool_class(n, &size);
+    if (c >= POOL_CLASSES) {
+        *cls = POOL_BIG;
+        return hs_trymalloc(n);
+    }
+    *cls = (uint16_t)c;
+    void *b = p->head[c];
+    if (b) {
+        memcpy(&p->head[c], b, sizeof(void *));
+        return b;
+    }
+    return hs_trymalloc(size);
+}
+
+static void pool_put(pool *p, void *b, uint16_t cls) {
+    if (!b) return;
+    if (cls == POOL_BIG) {
+        hs_free(b);
+        return;
+    }
+    memcpy(b, &p->head[cls], sizeof(void *));
+    p->head[cls] = b;
+}
+
+static void pool_free(pool *p) {
+    for (unsigned c = 0; c < POOL_CLASSES; c++)
+        while (p->head[c]) {
+            void *b = p->head[c];
+            memcpy(&p->head[c], b, sizeof(void *));
+            hs_free(b);
+        }
+}
 
 static inline hs_wbox *st_el(hstate *s) { return (hs_wbox *)(s + 1); }
 static inline hs_sah_event *st_ev(hstate *s, int k) {
-    hs_sah_event *e = (hs_sah_event *)(st_el(s) + s->n);
+    hs_sah_event *e = (hs_sah_event *)(st_el(s) + s->n + 1);
     for (int j = 0; j < k; j++) e += s->nev[j];
     return e;
 }
 
-static hstate *state_new(uint32_t n, int has_ev, const uint32_t nev[3]) {
-    size_t evs = has_ev ? (size_t)nev[0] + nev[1] + nev[2] : 0;
-    hstate *s = hs_trymalloc(sizeof(hstate) + (size_t)n * sizeof(hs_wbox) +
-                             evs * sizeof(hs_sah_event));
+static hstate *state_new(pool *p, uint32_t n, int has_ev, const uint32_t nev[3]) {
+    size_t evs = has_ev ? (size_t)nev[0] + nev[1] + nev[2] + 1 : 0;
+    uint16_t cls;
+    hstate *s = pool_get(p, sizeof(hstate) + ((size_t)n + 1) * sizeof(hs_wbox) +
+                                evs * sizeof(hs_sah_event),
+                         &cls);
     if (!s) return NULL;
     s->n = n;
     s->has_ev = has_ev ? 1 : 0;
     for (int k = 0; k < 3; k++) s->nev[k] = has_ev ? nev[k] : 0;
     s->dug = 0;
+    s->cls = cls;
+    s->pad = 0;
+    s->nnode = 0;
+    s->wsum = 0;
     return s;
+}
+
+static void state_free(pool *p, hstate *s) {
+    if (s) pool_put(p, s, s->cls);
 }
 
 /* A cut being worked on: points into a state or into the context's buffers. */
 typedef struct cutv {
     hs_wbox *el;
-    uint32_t n;
+    uint32_t n, nnode;
+    uint64_t wsum;
     int has_ev;
     hs_sah_event *ev[3];
     uint32_t nev[3];
@@ -93,6 +166,8 @@ static cutv view_of(hstate *s) {
     cutv v;
     v.el = st_el(s);
     v.n = s->n;
+    v.nnode = s->nnode;
+    v.wsum = s->wsum;
     v.has_ev = (int)s->has_ev;
     for (int k = 0; k < 3; k++) {
         v.ev[k] = s->has_ev ? st_ev(s, k) : NULL;
@@ -135,6 +210,7 @@ typedef struct hctx {
     vbuf raw, dead, remap, heap, evtmp, evnew, side, rb, ra, refs, stk;
     hs_kd_hier_audit *audit;
     int resort;
+    pool pool;
 } hctx;
 
 /* ==== reads of the hierarchy (the only ones the method makes) ========== */
@@ -232,7 +308,7 @@ static uint32_t heap_pop(uint32_t *hp, size_t *n, const hs_wbox *raw) {
 static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
                         hs_counters *c, uint64_t *refined, hs_err *err) {
     *refined = 0;
-    if (cv->n >= target) return HS_OK;
+    if (cv->n >= target || !cv->nnode) return HS_OK;
     size_t i0 = 0, n0 = cv->n;
     while (i0 < n0 && hs_href_is_prim(cv->el[i0].id)) i0++;
     if (i0 == n0) return HS_OK;
@@ -299,9 +375,13 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
     uint32_t *remap = vgrow(&x->remap, (n0 ? n0 : 1) * sizeof(uint32_t));
     if (!out || !remap) goto oom;
     size_t m = 0;
+    uint32_t nnode = 0;
+    uint64_t wsum = 0;
     for (size_t i = 0; i < total; i++) {
         if (dead[i]) continue;
         if (i < n0) remap[i] = (uint32_t)m;
+        nnode += !hs_href_is_prim(raw[i].id);
+        wsum += raw[i].weight;
         out[m++] = raw[i];
     }
     size_t m_old = 0;
@@ -312,6 +392,8 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
     memset(&r, 0, sizeof r);
     r.el = out;
     r.n = (uint32_t)m;
+    r.nnode = nnode;
+    r.wsum = wsum;
     r.has_ev = keep;
     if (keep) {
         size_t nnew = m - m_old;
@@ -343,12 +425,6 @@ oom:
 }
 
 /* ==== evaluation ======================================================== */
-
-static uint64_t weight_of(const cutv *cv) {
-    uint64_t w = 0;
-    for (uint32_t i = 0; i < cv->n; i++) w += cv->el[i].weight;
-    return w;
-}
 
 /* Fresh sorted events of cv into slot sl. */
 static hs_status fresh_events(hctx *x, cutv *cv, int sl, hs_counters *c, hs_err *err) {
@@ -414,7 +490,8 @@ static hs_status evaluate(hctx *x, cutv *cv, int sl, hs_aabb vox, uint64_t wsum,
     }
     hs_split_none(sp);
     for (int k = 0; k < 3; k++)
-        hs_sah_sweep_axis(cv->ev[k], cv->nev[k], cv->el, wsum, k, vox, &x->sah, c, sp);
+        hs_sah_sweep_axis(cv->ev[k], cv->nev[k], cv->el, cv->n, wsum, k, vox, &x->sah, c,
+                          sp);
     return HS_OK;
 }
 
@@ -474,7 +551,7 @@ static hs_status make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
     out->leaf = 1;
     out->refs = dst;
     out->nrefs = (uint32_t)nref;
-    hs_free(s);
+    state_free(&x->pool, s);
     return HS_OK;
 oom:
     return hs_fail(err, HS_ERR_NOMEM, "out of memory (leaf below a cut of %u)", cv->n);
@@ -482,6 +559,21 @@ oom:
 
 /* ==== split ============================================================= */
 
+static inline void clip_hi(hs_aabb *b, int axis, float pos) {
+    if (axis == 0) b->hi.x = hs_minf(b->hi.x, pos);
+    else if (axis == 1) b->hi.y = hs_minf(b->hi.y, pos);
+    else b->hi.z = hs_minf(b->hi.z, pos);
+}
+static inline void clip_lo(hs_aabb *b, int axis, float pos) {
+    if (axis == 0) b->lo.x = hs_maxf(b->lo.x, pos);
+    else if (axis == 1) b->lo.y = hs_maxf(b->lo.y, pos);
+    else b->lo.z = hs_maxf(b->lo.z, pos);
+}
+
+/* Sift: every element goes below, above or both; the children's lists keep
+ * the cut's order and, when events are kept, the events' sorted order.
+ * Writes are branch-free (each output has one slack slot): the sides are
+ * data-dependent and mispredicted branches dominated this loop. */
 static hs_status make_children(hctx *x, hstate *s, const cutv *cv,
                                const hs_split *sp, int dug, hs_counters *c,
                                hs_kd_decision *out, hs_err *err) {
@@ -495,53 +587,77 @@ static hs_status make_children(hctx *x, hstate *s, const cutv *cv,
     if (!side || !rb || !ra)
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (sift of %u)", n);
     uint32_t nb = 0, na = 0, evb[3] = {0, 0, 0}, eva[3] = {0, 0, 0};
+    uint32_t kb = 0, ka = 0;
+    uint64_t wb = 0, wa = 0;
     for (uint32_t i = 0; i < n; i++) {
         const hs_aabb *b = &cv->el[i].box;
-        int sd = hs_sah_side(b, axis, pos, sp->planar_below);
+        unsigned sd = (unsigned)hs_sah_side(b, axis, pos, sp->planar_below);
+        unsigned below = sd & 1u, above = sd >> 1;
+        unsigned isnode = !hs_href_is_prim(cv->el[i].id);
+        uint64_t w = cv->el[i].weight;
         side[i] = (uint8_t)sd;
-        if (sd & HS_SIDE_BELOW) rb[i] = nb++;
-        if (sd & HS_SIDE_ABOVE) ra[i] = na++;
+        rb[i] = nb;
+        ra[i] = na;
+        nb += below;
+        na += above;
+        kb += below & isnode;
+        ka += above & isnode;
+        wb += below * w;
+        wa += above * w;
         if (inherit) {
-            for (int k = 0; k < 3; k++) {
-                uint32_t ne = hs_vget(b->lo, k) == hs_vget(b->hi, k) ? 1 : 2;
-                if (sd & HS_SIDE_BELOW) evb[k] += ne;
-                if (sd & HS_SIDE_ABOVE) eva[k] += ne;
-            }
+            uint32_t e0 = 2u - (b->lo.x == b->hi.x), e1 = 2u - (b->lo.y == b->hi.y),
+                     e2 = 2u - (b->lo.z == b->hi.z);
+            evb[0] += below * e0;
+            evb[1] += below * e1;
+            evb[2] += below * e2;
+            eva[0] += above * e0;
+            eva[1] += above * e1;
+            eva[2] += above * e2;
         }
     }
     HS_COUNT(c, sift, n);
     HS_COUNT_MAX(c, node_sift_max, n);
-    hstate *lo = state_new(nb, inherit, evb), *hi = state_new(na, inherit, eva);
+    /* Children always carry their events: measured, a fresh sort of even
+     * a few elements costs more than copying them. */
+    hstate *lo = state_new(&x->pool, nb, inherit, evb);
+    hstate *hi = state_new(&x->pool, na, inherit, eva);
     if (!lo || !hi) {
-        hs_free(lo);
-        hs_free(hi);
+        state_free(&x->pool, lo);
+        state_free(&x->pool, hi);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (children of %u + %u)", nb, na);
     }
     lo->dug = dug && nb >= x->a + x->fi;
     hi->dug = dug && na >= x->a + x->fi;
+    lo->nnode = kb;
+    hi->nnode = ka;
+    lo->wsum = wb;
+    hi->wsum = wa;
     hs_wbox *elb = st_el(lo), *ela = st_el(hi);
     for (uint32_t i = 0; i < n; i++) {
-        const hs_wbox *e = &cv->el[i];
-        if (side[i] & HS_SIDE_BELOW) {
-            elb[rb[i]] = *e;
-            elb[rb[i]].box = hs_sah_clip_below(e->box, axis, pos);
-        }
-        if (side[i] & HS_SIDE_ABOVE) {
-            ela[ra[i]] = *e;
-            ela[ra[i]].box = hs_sah_clip_above(e->box, axis, pos);
-        }
+        hs_wbox e = cv->el[i];
+        hs_wbox f = e;
+        clip_hi(&e.box, axis, pos);
+        clip_lo(&f.box, axis, pos);
+        elb[rb[i]] = e; /* not below: rb[i] is the next slot (or the slack) */
+        ela[ra[i]] = f;
     }
     if (inherit) {
         uint32_t pk = (uint32_t)(hs_sah_event_make(pos, 0, 0) >> 32);
+        hs_sah_event endk = hs_sah_event_make(pos, 0, HS_EV_END);
+        hs_sah_event startk = hs_sah_event_make(pos, 0, HS_EV_START);
         for (int k = 0; k < 3; k++) {
             const hs_sah_event *ev = cv->ev[k];
             hs_sah_event *ob = st_ev(lo, k), *oa = st_ev(hi, k);
             uint32_t jb = 0, ja = 0, ne = cv->nev[k];
             if (k != axis) {
                 for (uint32_t j = 0; j < ne; j++) {
-                    uint32_t i = hs_sah_event_elem(ev[j]);
-                    if (side[i] & HS_SIDE_BELOW) ob[jb++] = hs_sah_event_renumber(ev[j], rb[i]);
-                    if (side[i] & HS_SIDE_ABOVE) oa[ja++] = hs_sah_event_renumber(ev[j], ra[i]);
+                    hs_sah_event e = ev[j];
+                    uint32_t i = hs_sah_event_elem(e);
+                    unsigned sd = side[i];
+                    ob[jb] = hs_sah_event_renumber(e, rb[i]);
+                    jb += sd & 1u;
+                    oa[ja] = hs_sah_event_renumber(e, ra[i]);
+                    ja += sd >> 1;
                 }
             } else {
                 /* Below: events up to the plane keep their order; the only
@@ -550,20 +666,22 @@ static hs_status make_children(hctx *x, hstate *s, const cutv *cv,
                  * only earlier events are straddlers' starts, which move to
                  * the plane (the front). */
                 for (uint32_t j = 0; j < ne; j++) {
-                    uint32_t i = hs_sah_event_elem(ev[j]);
-                    uint32_t key = (uint32_t)(ev[j] >> 32);
-                    if (side[i] & HS_SIDE_BELOW)
-                        ob[jb++] = key <= pk ? hs_sah_event_renumber(ev[j], rb[i])
-                                             : hs_sah_event_make(pos, rb[i], HS_EV_END);
-                    if (side[i] & HS_SIDE_ABOVE)
-                        oa[ja++] = key >= pk ? hs_sah_event_renumber(ev[j], ra[i])
-                                             : hs_sah_event_make(pos, ra[i], HS_EV_START);
+                    hs_sah_event e = ev[j];
+                    uint32_t i = hs_sah_event_elem(e);
+                    uint32_t key = (uint32_t)(e >> 32);
+                    unsigned sd = side[i];
+                    hs_sah_event eb = key <= pk ? e : endk;
+                    hs_sah_event ea = key >= pk ? e : startk;
+                    ob[jb] = hs_sah_event_renumber(eb, rb[i]);
+                    jb += sd & 1u;
+                    oa[ja] = hs_sah_event_renumber(ea, ra[i]);
+                    ja += sd >> 1;
                 }
             }
             HS_CHECK(jb == evb[k] && ja == eva[k]);
         }
     }
-    hs_free(s);
+    state_free(&x->pool, s);
     out->leaf = 0;
     out->axis = axis;
     out->pos = pos;
@@ -578,6 +696,7 @@ static void fini(void *vctx) {
     hctx *x = vctx;
     if (!x) return;
     hs_sah_scratch_free(x->scr);
+    pool_free(&x->pool);
     for (int s = 0; s < 2; s++) {
         hs_free(x->sl[s].el.p);
         for (int k = 0; k < 3; k++) hs_free(x->sl[s].ev[k].p);
@@ -618,7 +737,7 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctx,
     uint32_t nev[3];
     for (int k = 0; k < 3; k++)
         nev[k] = keep ? (hs_vget(b.lo, k) == hs_vget(b.hi, k) ? 1 : 2) : 0;
-    hstate *s = state_new(keep ? 1 : 0, !x->resort, nev);
+    hstate *s = state_new(&x->pool, keep ? 1 : 0, !x->resort, nev);
     if (!s) {
         fini(x);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory");
@@ -628,6 +747,8 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctx,
         e->box = b;
         e->weight = r->nprims;
         e->id = 0;
+        s->nnode = 1;
+        s->wsum = r->nprims;
         if (s->has_ev)
             for (int k = 0; k < 3; k++) hs_sah_events(e, 1, 0, k, st_ev(s, k));
     }
@@ -659,6 +780,10 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     hctx *x = vctx;
     hstate *s = vst;
     cutv w = view_of(s);
+    if (w.n == 0) {
+        record_cut(x, 0, 0, c);
+        return make_leaf(x, s, &w, vox, c, out, err);
+    }
     if (depth >= x->t->params.max_depth) {
         record_cut(x, w.n, (int)s->dug, c);
         return make_leaf(x, s, &w, vox, c, out, err);
@@ -669,7 +794,7 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     record_cut(x, w.n, (int)s->dug, c);
     if (w.n == 0) return make_leaf(x, s, &w, vox, c, out, err);
 
-    uint64_t wsum = weight_of(&w);
+    uint64_t wsum = w.wsum;
     hs_split sp;
     st = evaluate(x, &w, 0, vox, wsum, c, &sp, err);
     if (st != HS_OK) return st;
@@ -687,7 +812,7 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
         if (nref) {
             HS_COUNT(c, allowance, 1);
             HS_COUNT_MAX(c, cut_max, w2.n);
-            uint64_t wsum2 = weight_of(&w2);
+            uint64_t wsum2 = w2.wsum;
             hs_split sp2;
             st = evaluate(x, &w2, 1, vox, wsum2, c, &sp2, err);
             if (st != HS_OK) return st;
@@ -701,8 +826,8 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
 }
 
 static void free_state(void *ctx, void *st) {
-    (void)ctx;
-    hs_free(st);
+    hctx *x = ctx;
+    state_free(&x->pool, st);
 }
 
 const hs_kd_ops hs__kd_hier_ops = {init_hier, decide, free_state, fini};

@@ -47,6 +47,7 @@ static int grow(hs_sah_event **buf, size_t *cap, size_t n) {
 void hs_split_none(hs_split *s) {
     memset(s, 0, sizeof *s);
     s->cost = INFINITY;
+    s->rank = INFINITY;
     s->planar_below = 1;
 }
 
@@ -139,95 +140,126 @@ void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
 
 /* ==== sweep ============================================================ */
 
-/* Voxel geometry for costing planes on one axis: the same arithmetic as
- * hs_aabb_area, so a child's area is what hs_aabb_area would give. */
+/* Voxel geometry for costing planes on one axis. Candidates are ranked by
+ * cost * (area / 2), which needs no division per plane:
+ *   rank = C_I * H + K_I * (h_l * N_L + h_r * N_R)   (times 1 - bonus)
+ * with h the half areas of the children and H the voxel's; the chosen
+ * plane's cost is then computed with hs_sah_split itself. A voxel of zero
+ * area (flat on two axes) has hs_sah_split's p = 1/2 for both children. */
 typedef struct axis_geom {
-    double area, lo, hi, d1, d2; /* d1, d2: extents on the other axes */
-    int flat;
+    const hs_sah *sah;
+    double lo, hi, s12, p12; /* other axes' extents: sum and product */
+    double area, cih, ki, keep;
+    int flat, zero;
 } axis_geom;
 
-static axis_geom geom(hs_aabb vox, int axis) {
+static axis_geom geom(hs_aabb vox, int axis, const hs_sah *sah) {
     axis_geom g;
+    g.sah = sah;
     g.area = hs_aabb_area(vox);
     g.flat = hs_aabb_flat(vox);
+    g.zero = !(g.area > 0);
     g.lo = hs_vget(vox.lo, axis);
     g.hi = hs_vget(vox.hi, axis);
     int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-    g.d1 = (double)hs_vget(vox.hi, a1) - hs_vget(vox.lo, a1);
-    g.d2 = (double)hs_vget(vox.hi, a2) - hs_vget(vox.lo, a2);
+    double d1 = (double)hs_vget(vox.hi, a1) - hs_vget(vox.lo, a1);
+    double d2 = (double)hs_vget(vox.hi, a2) - hs_vget(vox.lo, a2);
+    g.s12 = d1 + d2;
+    g.p12 = d1 * d2;
+    g.cih = sah->c_i * (g.zero ? 1.0 : g.area / 2);
+    g.ki = sah->k_i;
+    g.keep = 1.0 - sah->empty_bonus;
     return g;
 }
 
-static inline double slab_area(const axis_geom *g, double d) {
-    return 2.0 * (d * (g->d1 + g->d2) + g->d1 * g->d2);
+static inline void take(const axis_geom *g, int axis, float p, int below,
+                        double nl, double nr, double hl, double hr, double rank,
+                        hs_split *best) {
+    best->found = 1;
+    best->axis = axis;
+    best->pos = p;
+    best->planar_below = below;
+    best->rank = rank;
+    best->nl = nl;
+    best->nr = nr;
+    best->hl_ = hl;
+    best->hr_ = hr;
+    best->area_ = g->area;
+    best->flat_ = g->flat;
+    best->sah_ = g->sah;
+    best->dirty_ = 1;
+}
+
+/* The chosen plane's cost, by the one definition (sah.h). */
+static void finish(hs_split *best) {
+    if (!best->dirty_) return;
+    best->cost = hs_sah_split(best->sah_, best->area_, 2 * best->hl_, 2 * best->hr_,
+                              best->nl, best->nr, best->flat_);
+    best->dirty_ = 0;
 }
 
 /* Costs the plane at p with counts below nl, above nr and np flat boxes on
- * it; updates best. */
-static inline void cost_plane(const axis_geom *g, const hs_sah *sah, int axis,
-                              float p, uint64_t nl, uint64_t nr, uint64_t np,
-                              hs_split *best) {
-    double al = slab_area(g, (double)p - g->lo), ar = slab_area(g, g->hi - (double)p);
-    double c = hs_sah_split(sah, g->area, al, ar, (double)(nl + np), (double)nr, g->flat);
-    if (c < best->cost) {
-        best->found = 1;
-        best->axis = axis;
-        best->pos = p;
-        best->planar_below = 1;
-        best->cost = c;
-        best->nl = (double)(nl + np);
-        best->nr = (double)nr;
+ * it (tried on either side); updates best on a strictly better rank. */
+static inline void cost_plane(const axis_geom *g, int axis, float p, uint64_t nl,
+                              uint64_t nr, uint64_t np, hs_split *best) {
+    double hl = 0.5, hr = 0.5;
+    if (!g->zero) {
+        hl = ((double)p - g->lo) * g->s12 + g->p12;
+        hr = (g->hi - (double)p) * g->s12 + g->p12;
     }
+    double a = (double)(nl + np), b = (double)nr;
+    double r = g->cih + g->ki * (hl * a + hr * b);
+    if ((a == 0 || b == 0) && !g->flat) r *= g->keep;
+    if (r < best->rank) take(g, axis, p, 1, a, b, hl, hr, r, best);
     if (np) {
-        c = hs_sah_split(sah, g->area, al, ar, (double)nl, (double)(nr + np), g->flat);
-        if (c < best->cost) {
-            best->found = 1;
-            best->axis = axis;
-            best->pos = p;
-            best->planar_below = 0;
-            best->cost = c;
-            best->nl = (double)nl;
-            best->nr = (double)(nr + np);
-        }
+        a = (double)nl;
+        b = (double)(nr + np);
+        r = g->cih + g->ki * (hl * a + hr * b);
+        if ((a == 0 || b == 0) && !g->flat) r *= g->keep;
+        if (r < best->rank) take(g, axis, p, 0, a, b, hl, hr, r, best);
     }
 }
 
 /* Sweep from a state just above some position: nl boxes start at or below
- * it, nr end above it. Events must be sorted by position. */
+ * it, nr end above it. Events must be sorted by position. b == NULL: every
+ * weight is 1. */
 static uint64_t sweep_from(const hs_sah_event *ev, size_t n, const hs_wbox *b,
                            uint64_t nl, uint64_t nr, int axis,
-                           const axis_geom *g, const hs_sah *sah,
-                           hs_split *best) {
+                           const axis_geom *g, hs_split *best) {
     uint64_t cands = 0;
     size_t i = 0;
     while (i < n) {
         uint32_t key = (uint32_t)(ev[i] >> 32);
-        uint64_t pe = 0, pp = 0, ps = 0;
-        do {
-            uint64_t w = b[hs_sah_event_elem(ev[i])].weight;
-            unsigned t = hs_sah_event_type(ev[i]);
-            if (t == HS_EV_START) ps += w;
-            else if (t == HS_EV_END) pe += w;
-            else pp += w;
-            i++;
-        } while (i < n && (uint32_t)(ev[i] >> 32) == key);
-        nr -= pe + pp;
+        uint64_t cnt[4] = {0, 0, 0, 0};
+        if (b) {
+            do {
+                cnt[hs_sah_event_type(ev[i])] += b[hs_sah_event_elem(ev[i])].weight;
+                i++;
+            } while (i < n && (uint32_t)(ev[i] >> 32) == key);
+        } else {
+            do {
+                cnt[hs_sah_event_type(ev[i])]++;
+                i++;
+            } while (i < n && (uint32_t)(ev[i] >> 32) == key);
+        }
+        nr -= cnt[HS_EV_END] + cnt[HS_EV_PLANAR];
         float p = hs__sah_funkey(key);
         if ((double)p > g->lo && (double)p < g->hi) {
             cands++;
-            cost_plane(g, sah, axis, p, nl, nr, pp, best);
+            cost_plane(g, axis, p, nl, nr, cnt[HS_EV_PLANAR], best);
         }
-        nl += ps + pp;
+        nl += cnt[HS_EV_START] + cnt[HS_EV_PLANAR];
     }
     return cands;
 }
 
 void hs_sah_sweep_axis(const hs_sah_event *ev, size_t n, const hs_wbox *b,
-                       uint64_t wsum, int axis, hs_aabb vox, const hs_sah *sah,
-                       hs_counters *c, hs_split *best) {
-    axis_geom g = geom(vox, axis);
-    if (!(g.lo < g.hi)) return;
-    uint64_t k = sweep_from(ev, n, b, 0, wsum, axis, &g, sah, best);
+                       size_t m, uint64_t wsum, int axis, hs_aabb vox,
+                       const hs_sah *sah, hs_counters *c, hs_split *best) {
+    if (!(hs_vget(vox.lo, axis) < hs_vget(vox.hi, axis))) return;
+    axis_geom g = geom(vox, axis, sah);
+    uint64_t k = sweep_from(ev, n, wsum == m ? NULL : b, 0, wsum, axis, &g, best);
+    finish(best);
     best->candidates += k;
     HS_COUNT(c, candidates, k);
 }
@@ -254,7 +286,7 @@ hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox,
         size_t n = hs_sah_events(b, m, 0, k, s->ev[k]);
         hs_status st = hs_sah_sort(s->ev[k], n, s, c, err);
         if (st != HS_OK) return st;
-        hs_sah_sweep_axis(s->ev[k], n, b, wsum, k, vox, sah, c, out);
+        hs_sah_sweep_axis(s->ev[k], n, b, m, wsum, k, vox, sah, c, out);
     }
     return HS_OK;
 }
@@ -304,7 +336,7 @@ hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
     float *samp[3];
     uint64_t *locnt[3], *hicnt[3], *plan[3];
     for (int k = 0; k < 3; k++) {
-        g[k] = geom(vox, k);
+        g[k] = geom(vox, k, sah);
         samp[k] = s->samp + k * S;
         locnt[k] = s->bins + (3 * k + 0) * (S + 1);
         hicnt[k] = s->bins + (3 * k + 1) * (S + 1);
@@ -354,12 +386,12 @@ hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
             /* nl: boxes with lo < s_i (fewer than i+1 samples <= lo);
              * nr: boxes with hi > s_i (at least i+1 samples < hi). Flat boxes
              * on s_i are in neither. */
-            double before = ax.cost;
-            cost_plane(&g[k], sah, k, samp[k][i], nl, nr, plan[k][i + 1], &ax);
-            if (ax.cost < before) bestidx[k] = (int)i;
+            double before = ax.rank;
+            cost_plane(&g[k], k, samp[k][i], nl, nr, plan[k][i + 1], &ax);
+            if (ax.rank < before) bestidx[k] = (int)i;
             cands++;
         }
-        if (ax.cost < out->cost) *out = ax;
+        if (ax.rank < out->rank) *out = ax;
     }
     /* Refinement: exact candidates at box bounds strictly between the best
      * sample's neighbours, swept from the exact counts at the lower
@@ -397,8 +429,10 @@ hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
         if (bestidx[k] < 0 || !nev[k]) continue;
         hs_status st = hs_sah_sort(s->ev[k], nev[k], s, c, err);
         if (st != HS_OK) return st;
-        cands += sweep_from(s->ev[k], nev[k], b, nl0[k], nr0[k], k, &g[k], sah, out);
+        cands += sweep_from(s->ev[k], nev[k], wsum == m ? NULL : b, nl0[k], nr0[k], k,
+                            &g[k], out);
     }
+    finish(out);
     out->candidates += cands;
     HS_COUNT(c, candidates, cands);
     return HS_OK;

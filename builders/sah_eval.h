@@ -58,6 +58,11 @@ typedef struct hs_split {
     double cost;      /* hs_sah_split of the plane; +inf when !found */
     double nl, nr;    /* weighted counts below / above (planar included) */
     uint64_t candidates; /* planes costed by this call */
+    /* internal: ranking (cost * area / 2) and the chosen plane's inputs, so
+     * that hs_sah_split runs once per call, not per improvement */
+    double rank, hl_, hr_, area_;
+    const hs_sah *sah_;
+    int flat_, dirty_;
 } hs_split;
 
 #define HS_SAH_MAX_ELEMS (1u << 30)
@@ -118,13 +123,13 @@ hs_status hs_sah_sort(hs_sah_event *ev, size_t n, hs_sah_scratch *s,
 void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
                   size_t nb, hs_sah_event *out);
 
-/* Sweeps n position-sorted events of one axis (element indices index b;
- * wsum = total weight of the elements that have events here) and replaces
- * *best when a plane is strictly cheaper. Order of events at one position
- * does not matter. Counts candidates (also into best->candidates). */
+/* Sweeps n position-sorted events of one axis (element indices index
+ * b[0..m); wsum = their total weight) and replaces *best when a plane is
+ * strictly cheaper. Order of events at one position does not matter.
+ * Counts candidates (also into best->candidates). */
 void hs_sah_sweep_axis(const hs_sah_event *ev, size_t n, const hs_wbox *b,
-                       uint64_t wsum, int axis, hs_aabb vox, const hs_sah *sah,
-                       hs_counters *c, hs_split *best);
+                       size_t m, uint64_t wsum, int axis, hs_aabb vox,
+                       const hs_sah *sah, hs_counters *c, hs_split *best);
 
 /* Sets *s to "no candidate" (cost +inf). */
 void hs_split_none(hs_split *s);

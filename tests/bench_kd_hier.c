@@ -1,1 +1,136 @@
-int main(void){return 0;}
+/* tests/bench_kd_hier.c: timing program for the k-d methods (not a test).
+ *
+ *   bench_kd_hier [--scene courtyard|conference|soup] [--n N] [--reps R]
+ *                 [--a A] [--samples S] [--dig D] [--order fifo|area]
+ *                 [--resort] [--lazy-root] [method...]
+ *
+ * Builds the hand-made scene of tests/kd_testlib.h with about N triangles
+ * (default 10^6), then each method (default: sort scan hier hier-scan) R
+ * times (default 3), and prints one line per method: best wall time, best
+ * thread CPU time, Mtri/s (from the CPU time), C_SAM, nodes, leaves, references per primitive, depth, and, when
+ * counters are compiled in, work figures and cut statistics. Use a lean
+ * Release build (-DHS_COUNTERS=OFF) for the times; a counters build for the
+ * work figures. --resort turns off the sorted-order lever of hier (for
+ * before/after numbers). --lazy-root builds lazily and expands only the root. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdlib.h>
+#include <time.h>
+
+#include <stdio.h>
+#include "kd_testlib.h"
+#include "builders/kd_hier.h"
+
+/* Thread CPU seconds: less disturbed than wall time by other processes
+ * sharing the cores. */
+static double cpu_now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int main(int argc, char **argv) {
+    const char *scene = "courtyard";
+    uint64_t n = 1000000;
+    int reps = 3, resort = 0, lazy_root = 0;
+    hs_kd_params base;
+    hs_kd_params_default(&base, HS_KD_HIER);
+    const char *methods[8];
+    int nm = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--scene") && i + 1 < argc) scene = argv[++i];
+        else if (!strcmp(a, "--n") && i + 1 < argc) n = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(a, "--reps") && i + 1 < argc) reps = atoi(argv[++i]);
+        else if (!strcmp(a, "--a") && i + 1 < argc) base.a = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(a, "--samples") && i + 1 < argc) base.scan_samples = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(a, "--dig") && i + 1 < argc) base.dig = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(a, "--order") && i + 1 < argc)
+            base.order = !strcmp(argv[++i], "area") ? HS_REFINE_AREA : HS_REFINE_FIFO;
+        else if (!strcmp(a, "--resort")) resort = 1;
+        else if (!strcmp(a, "--lazy-root")) lazy_root = 1;
+        else if (a[0] != '-' && nm < 8) methods[nm++] = a;
+        else {
+            fprintf(stderr, "usage: see tests/bench_kd_hier.c\n");
+            return 2;
+        }
+    }
+    if (!nm) {
+        methods[nm++] = "sort";
+        methods[nm++] = "scan";
+        methods[nm++] = "hier";
+        methods[nm++] = "hier-scan";
+    }
+    hs_scene *s;
+    if (!strcmp(scene, "courtyard")) {
+        int r = 11, g = (int)ceil(sqrt((double)n / (12.0 * r * r)));
+        s = tl_courtyard(g, g, r, 1);
+    } else if (!strcmp(scene, "conference")) {
+        int t = (int)ceil((double)n / 1920.0);
+        s = tl_conference(t, 6, 6, 1);
+    } else if (!strcmp(scene, "soup")) {
+        s = tl_soup((uint32_t)n, 1, 0, 100.0 / cbrt((double)n), 1);
+    } else {
+        fprintf(stderr, "unknown scene %s\n", scene);
+        return 2;
+    }
+    hs_hier *h = tl_hier(s, 0);
+    hs_scene_free(s);
+    if (!h) return 1;
+    printf("# scene %s: %u triangles, %u hierarchy nodes, F_I %u, counters %s\n", scene,
+           h->ntris, h->nnodes, h->fanout_max, HS_ENABLE_COUNTERS ? "on" : "off");
+    hs_kd_hier_audit audit;
+    memset(&audit, 0, sizeof audit);
+    audit.resort = resort;
+    if (resort) hs__kd_hier_set_audit(&audit);
+    for (int mi = 0; mi < nm; mi++) {
+        hs_kd_params p = base;
+        if (!hs_kd_method_parse(methods[mi], &p.method)) {
+            fprintf(stderr, "unknown method %s\n", methods[mi]);
+            return 2;
+        }
+        p.lazy = lazy_root;
+        double best = 1e30, best_cpu = 1e30;
+        hs_counters c;
+        hs_kd_tree *keep = NULL;
+        for (int r = 0; r < reps; r++) {
+            memset(&c, 0, sizeof c);
+            hs_kd_tree *t = NULL;
+            hs_err err;
+            double t0 = hs_now(), c0 = cpu_now();
+            hs_status st = hs_kd_build(h, &p, &c, &t, &err);
+            if (st == HS_OK && lazy_root) hs_kd_expand(t, t->root, &c);
+            double dt = hs_now() - t0, dc = cpu_now() - c0;
+            if (dc < best_cpu) best_cpu = dc;
+            if (st != HS_OK) {
+                printf("%-10s failed: %s\n", methods[mi], err.msg);
+                break;
+            }
+            if (dt < best) best = dt;
+            hs_kd_free(keep);
+            keep = t;
+        }
+        if (!keep) continue;
+        printf("%-10s n %u time %.3f s (cpu %.3f s)  %.2f Mtri/s  C_SAM %.2f  nodes %llu "
+               "leaves %llu refs/prim %.2f depth %llu",
+               methods[mi], h->ntris, best, best_cpu, h->ntris / best_cpu / 1e6,
+               lazy_root ? 0 : tl_csam(keep),
+               (unsigned long long)keep->nodes, (unsigned long long)keep->leaves,
+               (double)keep->refs / (h->ntris ? h->ntris : 1),
+               (unsigned long long)keep->depth_max);
+        if (HS_ENABLE_COUNTERS)
+            printf("  work %llu cand %llu sort_work %llu sift %llu refine %llu touched %llu "
+                   "cut_max %llu cut_mean %.1f allowance %llu",
+                   (unsigned long long)hs_counters_work(&c), (unsigned long long)c.candidates,
+                   (unsigned long long)c.sort_work, (unsigned long long)c.sift,
+                   (unsigned long long)c.refinements, (unsigned long long)c.prims_touched,
+                   (unsigned long long)c.cut_max,
+                   c.cut_nodes ? (double)c.cut_sum / c.cut_nodes : 0.0,
+                   (unsigned long long)c.allowance);
+        printf("\n");
+        fflush(stdout);
+        hs_kd_free(keep);
+    }
+    hs__kd_hier_set_audit(NULL);
+    hs_hier_free(h);
+    return 0;
+}
