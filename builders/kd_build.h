@@ -1,0 +1,51 @@
+/* builders/kd_build.h: the contract between the k-d driver (kdtree.c) and
+ * the split methods (kd_sort.c, kd_scan.c, kd_hier.c). Private to builders/.
+ *
+ * A method works one node at a time. The driver owns the output nodes and
+ * the order of work; the method owns the per-node build state (an event
+ * list, a primitive list, a cut). decide() looks at one node's state and
+ * voxel and either makes a leaf (filling refs from hs__kd_refs) or picks a
+ * plane and produces the two children's states. The eager driver applies it
+ * depth first; the lazy driver stores the state in an unbuilt node and
+ * applies it when traversal asks. decide() must therefore depend only on
+ * (state, voxel, depth) and the method's read-only context, never on the
+ * order in which nodes are decided: that is what makes lazy == eager.
+ *
+ * Counting: the driver counts nodes, leaves, leaf_refs, depth_max and
+ * expansions; a method counts candidates, sorted, sort_work, sift,
+ * refinements, clips, prims_touched and the cut figures. */
+#ifndef HS_KD_BUILD_H
+#define HS_KD_BUILD_H
+
+#include "kdtree.h"
+
+typedef struct hs_kd_decision {
+    int leaf;        /* 1: leaf with refs/nrefs; 0: split */
+    uint32_t *refs;  /* leaf: from hs__kd_refs (may be NULL when nrefs = 0) */
+    uint32_t nrefs;
+    int axis;        /* split */
+    float pos;       /* split plane; strictly inside the voxel on axis */
+    void *below, *above; /* split: the children's states */
+} hs_kd_decision;
+
+typedef struct hs_kd_ops {
+    /* Creates the method's context and the root's state (voxel t->bounds). */
+    hs_status (*init)(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
+                      hs_err *err);
+    /* Decides one node and consumes st (frees it or hands it to a child).
+     * depth: root = 0; at depth >= t->params.max_depth it must make a leaf. */
+    hs_status (*decide)(void *ctx, void *st, hs_aabb vox, unsigned depth,
+                        hs_counters *c, hs_kd_decision *out, hs_err *err);
+    /* Frees a state that will never be decided (unbuilt nodes at free). */
+    void (*free_state)(void *ctx, void *st);
+    void (*fini)(void *ctx);
+} hs_kd_ops;
+
+/* Leaf storage of n references in the tree's arena; NULL on OOM. Call only
+ * from decide(). */
+uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
+
+extern const hs_kd_ops hs__kd_sort_ops, hs__kd_sort_clip_ops, hs__kd_scan_ops,
+    hs__kd_hier_ops, hs__kd_hier_scan_ops;
+
+#endif

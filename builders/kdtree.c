@@ -1,0 +1,350 @@
+/* builders/kdtree.c: the k-d driver: eager and lazy application of a split
+ * method, node storage, expansion, freeing. */
+#include "kd_build.h"
+
+#include <pthread.h>
+#include <string.h>
+
+#include "arena.h"
+
+typedef struct pending {
+    void *state;
+    hs_aabb vox;
+    unsigned depth;
+} pending;
+
+struct hs_kd_impl {
+    hs_arena *arena;
+    const hs_kd_ops *ops;
+    void *ctx;
+    pthread_mutex_t lock;
+};
+
+static const char *const method_names[HS_KD_NMETHODS] = {
+    "sort", "sort-clip", "scan", "hier", "hier-scan"};
+
+const char *hs_kd_method_name(hs_kd_method m) {
+    return (unsigned)m < HS_KD_NMETHODS ? method_names[m] : "?";
+}
+
+int hs_kd_method_parse(const char *s, hs_kd_method *out) {
+    for (int i = 0; i < HS_KD_NMETHODS; i++)
+        if (strcmp(s, method_names[i]) == 0) {
+            *out = (hs_kd_method)i;
+            return 1;
+        }
+    return 0;
+}
+
+void hs_kd_params_default(hs_kd_params *p, hs_kd_method m) {
+    memset(p, 0, sizeof *p);
+    p->method = m;
+    p->sah = hs_sah_default();
+    p->a = 50;
+    p->order = HS_REFINE_FIFO;
+    p->scan_samples = 32;
+    p->dig = 4;
+}
+
+static const hs_kd_ops *ops_of(hs_kd_method m) {
+    switch (m) {
+    case HS_KD_SORT: return &hs__kd_sort_ops;
+    case HS_KD_SORT_CLIP: return &hs__kd_sort_clip_ops;
+    case HS_KD_SCAN: return &hs__kd_scan_ops;
+    case HS_KD_HIER: return &hs__kd_hier_ops;
+    case HS_KD_HIER_SCAN: return &hs__kd_hier_scan_ops;
+    default: return NULL;
+    }
+}
+
+uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n) {
+    return hs_arena_alloc(t->impl->arena, (size_t)n * sizeof(uint32_t));
+}
+
+/* Applies one decision to node n: writes the leaf or the inner node and
+ * returns the new children (or NULL for a leaf). The node's kind is stored
+ * last, with release semantics, so lazy readers never see half a node. */
+static hs_kd_node *apply(hs_kd_tree *t, hs_kd_node *n, const hs_kd_decision *d,
+                         unsigned depth, hs_counters *c) {
+    HS_COUNT(c, nodes, 1);
+    t->nodes++;
+    if (depth > t->depth_max) t->depth_max = depth;
+    HS_COUNT_MAX(c, depth_max, depth);
+    if (d->leaf) {
+        HS_COUNT(c, leaves, 1);
+        HS_COUNT(c, leaf_refs, d->nrefs);
+        t->leaves++;
+        t->refs += d->nrefs;
+        n->u.count = d->nrefs;
+        n->p.refs = d->refs;
+        __atomic_store_n(&n->kind, HS_KD_LEAF, __ATOMIC_RELEASE);
+        return NULL;
+    }
+    hs_kd_node *ch = hs_arena_alloc(t->impl->arena, 2 * sizeof(hs_kd_node));
+    if (!ch) return NULL;
+    memset(ch, 0, 2 * sizeof(hs_kd_node));
+    n->u.split = d->pos;
+    n->p.child = ch;
+    __atomic_store_n(&n->kind, (uint32_t)d->axis, __ATOMIC_RELEASE);
+    return ch;
+}
+
+static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo,
+                         hs_aabb *hi) {
+    *lo = vox;
+    *hi = vox;
+    if (axis == 0) { lo->hi.x = pos; hi->lo.x = pos; }
+    else if (axis == 1) { lo->hi.y = pos; hi->lo.y = pos; }
+    else { lo->hi.z = pos; hi->lo.z = pos; }
+}
+
+static hs_status check_decision(const hs_kd_decision *d, hs_aabb vox,
+                                hs_err *err) {
+    if (d->leaf) return HS_OK;
+    if (d->axis < 0 || d->axis > 2 || !(d->pos > hs_vget(vox.lo, d->axis)) ||
+        !(d->pos < hs_vget(vox.hi, d->axis)))
+        return hs_fail(err, HS_ERR_INTERNAL,
+                       "split method chose plane %g on axis %d outside the "
+                       "voxel [%g, %g]",
+                       (double)d->pos, d->axis,
+                       d->axis >= 0 && d->axis <= 2 ? (double)hs_vget(vox.lo, d->axis) : 0.0,
+                       d->axis >= 0 && d->axis <= 2 ? (double)hs_vget(vox.hi, d->axis) : 0.0);
+    return HS_OK;
+}
+
+static hs_status make_unbuilt(hs_kd_tree *t, hs_kd_node *n, void *state,
+                              hs_aabb vox, unsigned depth) {
+    pending *p = hs_trymalloc(sizeof *p);
+    if (!p) return HS_ERR_NOMEM;
+    p->state = state;
+    p->vox = vox;
+    p->depth = depth;
+    n->p.pending = p;
+    n->u.count = 0;
+    __atomic_store_n(&n->kind, HS_KD_UNBUILT, __ATOMIC_RELEASE);
+    t->unbuilt++;
+    return HS_OK;
+}
+
+typedef struct work {
+    hs_kd_node *node;
+    void *state;
+    hs_aabb vox;
+    unsigned depth;
+} work;
+
+/* Eager: decides depth first, below child first. Stack depth <= max_depth+2
+ * entries per level, bounded by 2 * (max_depth + 2). */
+static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
+                             hs_err *err) {
+    struct hs_kd_impl *im = t->impl;
+    size_t cap = 2 * ((size_t)t->params.max_depth + 4), sp = 0;
+    work *stk = hs_trymalloc(cap * sizeof(work));
+    if (!stk) {
+        im->ops->free_state(im->ctx, root);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (build stack)");
+    }
+    stk[sp++] = (work){t->root, root, t->bounds, 0};
+    hs_status st = HS_OK;
+    while (sp) {
+        work w = stk[--sp];
+        hs_kd_decision d;
+        memset(&d, 0, sizeof d);
+        st = im->ops->decide(im->ctx, w.state, w.vox, w.depth, c, &d, err);
+        if (st == HS_OK) st = check_decision(&d, w.vox, err);
+        if (st != HS_OK) break;
+        hs_kd_node *ch = apply(t, w.node, &d, w.depth, c);
+        if (d.leaf) continue;
+        if (!ch) {
+            im->ops->free_state(im->ctx, d.below);
+            im->ops->free_state(im->ctx, d.above);
+            st = hs_fail(err, HS_ERR_NOMEM, "out of memory (tree nodes)");
+            break;
+        }
+        hs_aabb lo, hi;
+        child_voxels(w.vox, d.axis, d.pos, &lo, &hi);
+        HS_CHECK(sp + 2 <= cap);
+        stk[sp++] = (work){&ch[1], d.above, hi, w.depth + 1};
+        stk[sp++] = (work){&ch[0], d.below, lo, w.depth + 1};
+    }
+    while (sp) {
+        sp--;
+        im->ops->free_state(im->ctx, stk[sp].state);
+    }
+    hs_free(stk);
+    return st;
+}
+
+hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params,
+                      hs_counters *c, hs_kd_tree **out, hs_err *err) {
+    *out = NULL;
+    hs_kd_params p;
+    if (params)
+        p = *params;
+    else
+        hs_kd_params_default(&p, HS_KD_SORT);
+    const hs_kd_ops *ops = ops_of(p.method);
+    if (!ops) return hs_fail(err, HS_ERR_INPUT, "unknown k-d builder %d", (int)p.method);
+    if (p.a < 2) return hs_fail(err, HS_ERR_INPUT, "--a must be at least 2 (got %u)", p.a);
+    if (p.scan_samples < 2 || p.scan_samples > 4096)
+        return hs_fail(err, HS_ERR_INPUT, "scan samples must be in 2..4096 (got %u)",
+                       p.scan_samples);
+    if (!(p.sah.c_i > 0) || !(p.sah.k_i > 0) || !(p.sah.empty_bonus >= 0) ||
+        !(p.sah.empty_bonus < 1))
+        return hs_fail(err, HS_ERR_INPUT, "bad SAH constants");
+    if (p.max_depth == 0) p.max_depth = hs_depth_cap(h->ntris);
+    if (p.max_depth > 200) return hs_fail(err, HS_ERR_INPUT, "depth cap %u is above 200", p.max_depth);
+
+    double t0 = hs_now();
+    hs_kd_tree *t = hs_trycalloc(1, sizeof *t);
+    struct hs_kd_impl *im = hs_trycalloc(1, sizeof *im);
+    if (!t || !im) {
+        hs_free(t);
+        hs_free(im);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+    }
+    t->impl = im;
+    t->hier = h;
+    t->params = p;
+    t->bounds = h->bounds;
+    im->ops = ops;
+    pthread_mutex_init(&im->lock, NULL);
+    im->arena = hs_arena_new(0);
+    if (!im->arena || !(t->root = hs_arena_alloc(im->arena, sizeof(hs_kd_node)))) {
+        hs_kd_free(t);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+    }
+    memset(t->root, 0, sizeof *t->root);
+    void *root = NULL;
+    hs_status st = ops->init(t, c, &im->ctx, &root, err);
+    if (st != HS_OK) {
+        hs_kd_free(t);
+        return st;
+    }
+    if (p.lazy) {
+        if (make_unbuilt(t, t->root, root, t->bounds, 0) != HS_OK) {
+            ops->free_state(im->ctx, root);
+            hs_kd_free(t);
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+        }
+    } else {
+        st = build_eager(t, root, c, err);
+        if (st != HS_OK) {
+            hs_kd_free(t);
+            return st;
+        }
+    }
+    t->build_seconds = hs_now() - t0;
+    *out = t;
+    return HS_OK;
+}
+
+uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
+    uint32_t k = hs_kd_kind(n);
+    if (k != HS_KD_UNBUILT) return k;
+    struct hs_kd_impl *im = t->impl;
+    pthread_mutex_lock(&im->lock);
+    k = n->kind;
+    if (k == HS_KD_UNBUILT) {
+        pending *p = n->p.pending;
+        hs_kd_decision d;
+        memset(&d, 0, sizeof d);
+        hs_err err;
+        hs_status st = im->ops->decide(im->ctx, p->state, p->vox, p->depth, c, &d, &err);
+        if (st == HS_OK) st = check_decision(&d, p->vox, &err);
+        HS_CHECK(st == HS_OK || st == HS_ERR_NOMEM);
+        if (st == HS_OK) {
+            hs_kd_node *ch = apply(t, n, &d, p->depth, c);
+            HS_COUNT(c, expansions, 1);
+            t->unbuilt--;
+            if (!d.leaf) {
+                HS_CHECK(ch != NULL);
+                hs_aabb lo, hi;
+                child_voxels(p->vox, d.axis, d.pos, &lo, &hi);
+                HS_CHECK(make_unbuilt(t, &ch[0], d.below, lo, p->depth + 1) == HS_OK);
+                HS_CHECK(make_unbuilt(t, &ch[1], d.above, hi, p->depth + 1) == HS_OK);
+            }
+            hs_free(p);
+            k = n->kind;
+        }
+    }
+    pthread_mutex_unlock(&im->lock);
+    return k;
+}
+
+hs_status hs_kd_expand_all(hs_kd_tree *t, hs_counters *c, hs_err *err) {
+    /* Same order as the eager driver: depth first, below child first. */
+    size_t cap = 2 * ((size_t)t->params.max_depth + 4), sp = 0;
+    hs_kd_node **stk = hs_trymalloc(cap * sizeof *stk);
+    if (!stk) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+    stk[sp++] = t->root;
+    while (sp) {
+        hs_kd_node *n = stk[--sp];
+        uint32_t k = hs_kd_expand(t, n, c);
+        if (k == HS_KD_UNBUILT) {
+            hs_free(stk);
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory expanding the tree");
+        }
+        if (k < 3) {
+            HS_CHECK(sp + 2 <= cap);
+            stk[sp++] = &n->p.child[1];
+            stk[sp++] = &n->p.child[0];
+        }
+    }
+    hs_free(stk);
+    return HS_OK;
+}
+
+static void free_pending(hs_kd_tree *t, hs_kd_node *n) {
+    for (;;) {
+        if (n->kind == HS_KD_UNBUILT) {
+            pending *p = n->p.pending;
+            t->impl->ops->free_state(t->impl->ctx, p->state);
+            hs_free(p);
+            n->kind = HS_KD_LEAF;
+            n->u.count = 0;
+            return;
+        }
+        if (n->kind == HS_KD_LEAF) return;
+        free_pending(t, &n->p.child[0]);
+        n = &n->p.child[1];
+    }
+}
+
+void hs_kd_free(hs_kd_tree *t) {
+    if (!t) return;
+    struct hs_kd_impl *im = t->impl;
+    if (im) {
+        if (t->root && t->unbuilt) free_pending(t, t->root);
+        if (im->ops && im->ctx) im->ops->fini(im->ctx);
+        hs_arena_free(im->arena);
+        pthread_mutex_destroy(&im->lock);
+        hs_free(im);
+    }
+    hs_free(t);
+}
+
+uint64_t hs_kd_distinct_refs(const hs_kd_tree *t) {
+    uint8_t *seen = hs_xcalloc(t->hier->ntris ? t->hier->ntris : 1, 1);
+    uint64_t distinct = 0;
+    size_t cap = 2 * ((size_t)t->params.max_depth + 4), sp = 0;
+    const hs_kd_node **stk = hs_xmalloc(cap * sizeof *stk);
+    stk[sp++] = t->root;
+    while (sp) {
+        const hs_kd_node *n = stk[--sp];
+        uint32_t k = hs_kd_kind(n);
+        if (k == HS_KD_LEAF) {
+            for (uint32_t i = 0; i < n->u.count; i++)
+                if (!seen[n->p.refs[i]]) {
+                    seen[n->p.refs[i]] = 1;
+                    distinct++;
+                }
+        } else if (k < 3) {
+            stk[sp++] = &n->p.child[1];
+            stk[sp++] = &n->p.child[0];
+        }
+    }
+    hs_free(stk);
+    hs_free(seen);
+    return distinct;
+}
