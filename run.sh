@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# run.sh: the demo on an embedded default. Installs what is needed, builds
+# hiersah, generates the default scene (courtyard, 500k triangles, seed 1),
+# writes it as glTF, reads it back and prints its statistics.
+# Everything it prints can be reproduced with the commands it echoes.
+set -euo pipefail
+cd "$(dirname "$0")"
+source scripts/setup.sh
+hs_setup
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release >build-release.configure.log 2>&1 ||
+    { cat build-release.configure.log; exit 1; }
+cmake --build build-release -j "$jobs" --target hiersah >build-release.build.log 2>&1 ||
+    { tail -40 build-release.build.log; exit 1; }
+hs=build-release/hiersah
+mkdir -p out
+run() { echo "\$ $*"; "$@"; echo; }
+run $hs gen courtyard --n 500k --seed 1 -o out/courtyard.glb
+run $hs info out/courtyard.glb
