@@ -2,7 +2,6 @@ cmake_minimum_required(VERSION 3.25)
 project(hiersah VERSION 0.1.0 LANGUAGES C CXX)
 
 # Build options -------------------------------------------------------------
-option(HS_COUNTERS "Compile the work counters in (checks need them; lean timing builds turn them off)" ON)
 option(HS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(HS_WERROR "Treat warnings as errors" OFF)
 
@@ -25,7 +24,6 @@ if(HS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-add_compile_definitions(HS_ENABLE_COUNTERS=$<IF:$<BOOL:${HS_COUNTERS}>,1,0>)
 add_compile_definitions(HS_VERSION="${PROJECT_VERSION}")
 
 find_package(Threads REQUIRED)
@@ -41,31 +39,41 @@ add_library(hs_scenes STATIC ${HS_SCENES_SRC})
 target_link_libraries(hs_scenes PUBLIC hs_dep_tinygltf hs_dep_geographiclib m)
 
 file(GLOB HS_BUILDERS_SRC CONFIGURE_DEPENDS builders/*.c)
-add_library(hs_builders STATIC ${HS_BUILDERS_SRC})
-target_link_libraries(hs_builders PUBLIC hs_scenes Threads::Threads m)
-
 file(GLOB HS_ANALYSIS_SRC CONFIGURE_DEPENDS analysis/*.c)
-if(HS_ANALYSIS_SRC)
-  add_library(hs_analysis STATIC ${HS_ANALYSIS_SRC})
-else()
-  add_library(hs_analysis INTERFACE)
-endif()
-target_link_libraries(hs_analysis INTERFACE hs_builders hs_dep_png m)
-
 file(GLOB HS_PROOFS_SRC CONFIGURE_DEPENDS proofs_check/*.c proofs_check/*.cpp)
-if(HS_PROOFS_SRC)
-  add_library(hs_proofs STATIC ${HS_PROOFS_SRC})
-  target_link_libraries(hs_proofs PUBLIC hs_analysis hs_dep_cgal)
-  set(HS_TOP_LIB hs_proofs)
-else()
-  set(HS_TOP_LIB hs_analysis)
-endif()
-
 file(GLOB HS_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
-add_executable(hiersah ${HS_CLI_SRC})
-target_link_libraries(hiersah PRIVATE ${HS_TOP_LIB})
-# The C++ adapters need the C++ runtime at link time.
-set_target_properties(hiersah PROPERTIES LINKER_LANGUAGE CXX)
+
+# Everything above scenes/ is built twice: with the work counters compiled
+# in (hiersah: checks, counters, tests) and compiled out (hiersah-lean:
+# timings and benchmarks, DESIGN.md "Counters"). Both must make the same
+# trees. hs_module_set(<suffix> <counters 0|1> <exe name>) defines
+# hs_builders<suffix>, hs_analysis<suffix>, hs_proofs<suffix> and the exe,
+# and sets HS_TOP_LIB<suffix> to the top library for tests and benchmarks.
+function(hs_module_set sfx counters exe)
+  add_library(hs_builders${sfx} STATIC ${HS_BUILDERS_SRC})
+  target_compile_definitions(hs_builders${sfx} PUBLIC HS_ENABLE_COUNTERS=${counters})
+  target_link_libraries(hs_builders${sfx} PUBLIC hs_scenes Threads::Threads m)
+  if(HS_ANALYSIS_SRC)
+    add_library(hs_analysis${sfx} STATIC ${HS_ANALYSIS_SRC})
+  else()
+    add_library(hs_analysis${sfx} INTERFACE)
+  endif()
+  target_link_libraries(hs_analysis${sfx} INTERFACE hs_builders${sfx} hs_dep_png m)
+  set(top hs_analysis${sfx})
+  if(HS_PROOFS_SRC)
+    add_library(hs_proofs${sfx} STATIC ${HS_PROOFS_SRC})
+    target_link_libraries(hs_proofs${sfx} PUBLIC hs_analysis${sfx} hs_dep_cgal)
+    set(top hs_proofs${sfx})
+  endif()
+  add_executable(${exe} ${HS_CLI_SRC})
+  target_link_libraries(${exe} PRIVATE ${top})
+  # The C++ adapters need the C++ runtime at link time.
+  set_target_properties(${exe} PROPERTIES LINKER_LANGUAGE CXX)
+  set(HS_TOP_LIB${sfx} ${top} PARENT_SCOPE)
+endfunction()
+
+hs_module_set("" 1 hiersah)
+hs_module_set("_lean" 0 hiersah-lean)
 
 enable_testing()
 add_subdirectory(tests)
