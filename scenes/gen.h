@@ -48,6 +48,15 @@ const char *hs_gen_family_help(const char *family);
 /* Default n of a family (what `gen FAMILY` makes without --n). */
 uint64_t hs_gen_default_n(const char *family);
 
+/* Smallest n a family can make (0 if unknown). Every family makes exactly
+ * n + occluded world-space triangles for any n in [hs_gen_min_n, HS_GEN_MAX_N]
+ * (a filler mesh of the remainder pads the family's regular structure). */
+uint64_t hs_gen_min_n(const char *family);
+#define HS_GEN_MAX_N (1ull << 30)
+/* Smallest non-zero --occluded: the sealing box has 12 triangles and holds
+ * at least one more. At most HS_GEN_MAX_N. */
+#define HS_GEN_OCCLUDED_MIN 16u
+
 /* Generates the scene. HS_ERR_INPUT for an unknown family or an n the
  * family cannot make (the message says the range). */
 hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err);
