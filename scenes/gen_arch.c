@@ -72,3 +72,124 @@ void hs__gable(hs__mb *b, double x0, double x1, double z0, double z1, double y,
     hs__mb_t(b, d, r1, e);
     hs__mb_quad(b, a, d, e, c); /* underside */
 }
+
+void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
+              const hs__wallspec *w) {
+    uint32_t nb = w->bays, nf = w->floors;
+    if (!nb || !nf) return;
+    /* Grid lines: s breaks at every opening edge, y breaks per floor (the
+     * door's bay is handled as one tall opening on the ground floor). */
+    uint32_t ns = 2 * nb + 2, ny = 2 * nf + 2;
+    double sb[2 * 64 + 2], yb[2 * 64 + 2];
+    if (nb > 64 || nf > 64) return;
+    sb[0] = 0;
+    for (uint32_t i = 0; i < nb; i++) {
+        double c = len * (i + 0.5) / nb;
+        sb[1 + 2 * i] = c - 0.5 * w->win_w;
+        sb[2 + 2 * i] = c + 0.5 * w->win_w;
+    }
+    sb[ns - 1] = len;
+    yb[0] = 0;
+    for (uint32_t j = 0; j < nf; j++) {
+        double fl = w->base + j * w->floor_h;
+        yb[1 + 2 * j] = fl + w->sill;
+        yb[2 + 2 * j] = fl + w->sill + w->win_h;
+    }
+    yb[ny - 1] = height;
+    /* The openings must fit the wall with room around them. */
+    for (uint32_t k = 1; k < ns; k++)
+        if (!(sb[k] > sb[k - 1])) return;
+    for (uint32_t k = 1; k < ny; k++)
+        if (!(yb[k] > yb[k - 1])) return;
+    uint32_t db = w->door ? nb / 2 : UINT32_MAX;
+    /* Grid vertices (the door's bay gets its own at y = 0 below). */
+    uint32_t first = b->nv;
+    for (uint32_t yj = 0; yj < ny; yj++)
+        for (uint32_t si = 0; si < ns; si++) {
+            double p[3];
+            fpoint(f, sb[si], yb[yj], 0, p);
+            hs__mb_v(b, p[0], p[1], p[2]);
+        }
+    int right = (f->ua == 0 ? (f->na == 2 ? 1 : -1) : (f->na == 0 ? -1 : 1)) * f->us * f->ns;
+    for (uint32_t yj = 0; yj + 1 < ny; yj++)
+        for (uint32_t si = 0; si + 1 < ns; si++) {
+            int win = (si & 1) && (yj & 1);
+            uint32_t bay = si / 2, fl = yj / 2;
+            /* Below the door: part of the door opening, not wall. */
+            if (bay == db && (si & 1) && yj == 0) continue;
+            if (win && !(bay == db && fl == 0)) {
+                double s0 = sb[si], s1 = sb[si + 1], y0 = yb[yj], y1 = yb[yj + 1];
+                hs__fquad(b, f, s0, s1, y0, y1, -0.15);     /* pane */
+                hs__fbox(b, f, s0 - 0.1, s1 + 0.1, y0 - 0.22, y0, 0, 0.32); /* sill */
+                /* Reveals: the four sides of the opening. */
+                double q[8][3];
+                fpoint(f, s0, y0, 0, q[0]); fpoint(f, s1, y0, 0, q[1]);
+                fpoint(f, s1, y1, 0, q[2]); fpoint(f, s0, y1, 0, q[3]);
+                fpoint(f, s0, y0, -0.15, q[4]); fpoint(f, s1, y0, -0.15, q[5]);
+                fpoint(f, s1, y1, -0.15, q[6]); fpoint(f, s0, y1, -0.15, q[7]);
+                uint32_t v[8];
+                for (int k = 0; k < 8; k++) v[k] = hs__mb_v(b, q[k][0], q[k][1], q[k][2]);
+                for (int k = 0; k < 4; k++) hs__mb_quad(b, v[k], v[4 + k], v[4 + (k + 1) % 4], v[(k + 1) % 4]);
+                if (w->mullion) {
+                    double sm = 0.5 * (s0 + s1), yt = y0 + 0.62 * (y1 - y0);
+                    hs__fbox(b, f, sm - 0.06, sm + 0.06, y0, y1, -0.15, -0.05);
+                    hs__fbox(b, f, s0, s1, yt - 0.05, yt + 0.05, -0.15, -0.05);
+                }
+                continue;
+            }
+            if (bay == db && fl == 0 && win) continue; /* the door, below */
+            uint32_t a = first + yj * ns + si;
+            if (right > 0)
+                hs__mb_quad(b, a, a + 1, a + ns + 1, a + ns);
+            else
+                hs__mb_quad(b, a, a + ns, a + ns + 1, a + 1);
+        }
+    if (db != UINT32_MAX) {
+        /* The door: one opening from the ground to the first window head,
+         * a recessed leaf, reveals, a step and a hood. */
+        double s0 = sb[2 * db + 1], s1 = sb[2 * db + 2], y1 = yb[2];
+        hs__fquad(b, f, s0, s1, 0, y1, -0.25);
+        double q[6][3];
+        fpoint(f, s0, 0, 0, q[0]); fpoint(f, s0, y1, 0, q[1]); fpoint(f, s1, y1, 0, q[2]);
+        fpoint(f, s1, 0, 0, q[3]);
+        fpoint(f, s0, 0, -0.25, q[4]); fpoint(f, s0, y1, -0.25, q[5]);
+        uint32_t v[8];
+        for (int k = 0; k < 4; k++) v[k] = hs__mb_v(b, q[k][0], q[k][1], q[k][2]);
+        v[4] = hs__mb_v(b, q[4][0], q[4][1], q[4][2]);
+        v[5] = hs__mb_v(b, q[5][0], q[5][1], q[5][2]);
+        fpoint(f, s1, y1, -0.25, q[0]);
+        fpoint(f, s1, 0, -0.25, q[1]);
+        v[6] = hs__mb_v(b, q[0][0], q[0][1], q[0][2]);
+        v[7] = hs__mb_v(b, q[1][0], q[1][1], q[1][2]);
+        hs__mb_quad(b, v[0], v[4], v[5], v[1]); /* left reveal */
+        hs__mb_quad(b, v[1], v[5], v[6], v[2]); /* head */
+        hs__mb_quad(b, v[2], v[6], v[7], v[3]); /* right reveal */
+        hs__fbox(b, f, s0 - 0.4, s1 + 0.4, 0, 0.15, 0, 0.6);         /* step */
+        hs__fbox(b, f, s0 - 0.3, s1 + 0.3, y1 + 0.1, y1 + 0.3, 0, 0.8); /* hood */
+    }
+    for (uint32_t i = 0; w->pilasters && i <= nb; i++) {
+        double s = len * i / nb;
+        double s0 = s - 0.25 < 0 ? 0 : s - 0.25, s1 = s + 0.25 > len ? len : s + 0.25;
+        hs__fbox(b, f, s0, s1, 0, height - 0.3, 0, 0.18);
+    }
+    for (uint32_t j = 1; w->strings && j < nf; j++) {
+        double y = w->base + j * w->floor_h;
+        hs__fbox(b, f, 0, len, y - 0.12, y + 0.08, 0, 0.22);
+    }
+    if (w->cornice) {
+        hs__fbox(b, f, -0.1, len + 0.1, height - 0.45, height - 0.2, 0, 0.35);
+        hs__fbox(b, f, -0.2, len + 0.2, height - 0.2, height, 0, 0.5);
+    }
+    for (uint32_t j = 1; w->balconies && j < nf; j++)
+        for (uint32_t i = 0; i < nb; i++) {
+            if ((i + j) & 1) continue;
+            double c = len * (i + 0.5) / nb, hw = 0.5 * w->win_w + 0.35;
+            double y = w->base + j * w->floor_h;
+            hs__fbox(b, f, c - hw, c + hw, y - 0.15, y, 0, 1.0);       /* slab */
+            hs__fbox(b, f, c - hw, c + hw, y + 0.95, y + 1.05, 0.9, 1.0); /* rail */
+            for (int k = 0; k < 5; k++) {
+                double sk = c - hw + 0.1 + (2 * hw - 0.2) * k / 4;
+                hs__fbox(b, f, sk - 0.04, sk + 0.04, y, y + 0.95, 0.9, 0.98);
+            }
+        }
+}

@@ -29,6 +29,24 @@ void hs__fquad(hs__mb *b, const hs__facade *f, double s0, double s1,
 #define HS__WINDOW_MULLION_TRIS 50u
 void hs__window(hs__mb *b, const hs__facade *f, double s, double y, double w,
                 double h, int mullion);
+/* A wall with a grid of window openings, tessellated around them: wall
+ * quads share a grid of vertices, each opening has a pane recessed by
+ * 0.15 m and four reveal quads, and a sill box below it. Options add a
+ * mullion cross in each opening, balconies (slab, rail, balusters) on the
+ * upper floors, pilasters between bays, a string course at every floor, a
+ * door instead of the middle ground-floor window, and a cornice. The wall
+ * spans s in [0, len] and y in [0, height] of facade f. */
+typedef struct hs__wallspec {
+    uint32_t bays, floors;
+    double base;      /* height of the first floor above the ground */
+    double floor_h;   /* floor to floor */
+    double sill;      /* sill above the floor */
+    double win_w, win_h;
+    int mullion, balconies, pilasters, strings, door, cornice;
+} hs__wallspec;
+void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
+              const hs__wallspec *w);
+
 /* A column of radius r from y0 to y1 at (x, z) with a square base and
  * capital: 2*seg + 24 triangles (open shaft, closed boxes). */
 void hs__column(hs__mb *b, double x, double z, double y0, double y1, double r,

@@ -31,9 +31,9 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define CELL 110.0  /* court pitch */
-#define RING 42.0   /* distance of building centres from the court centre */
-#define SLOT 24.0   /* spacing of the three buildings along a side */
+#define CELL 130.0  /* court pitch */
+#define RING 50.0   /* distance of building centres from the court centre */
+#define SLOT 28.0   /* spacing of the three buildings along a side */
 
 typedef struct btype {
     const char *name;
@@ -63,124 +63,138 @@ static hs__facade facade(int k, double W, double D) {
     return f;
 }
 
-/* Rows of windows on the four facades: per floor nf front/back and ns on
- * the sides. */
-static void windows(hs__mb *b, double W, double D, uint32_t floors, double fh,
-                    double y0, uint32_t nf, uint32_t ns, double ww, double wh,
-                    int mullion) {
-    for (int k = 0; k < 4; k++) {
+/* The walls of a W x D body of the given height: the front (court side,
+ * facade 0) with spec fr, the back with bk, the sides with sd; from facade
+ * k0 to k1 - 1. */
+static void walls(hs__mb *b, double W, double D, double height, const hs__wallspec *fr,
+                  const hs__wallspec *bk, const hs__wallspec *sd, int k0, int k1) {
+    for (int k = k0; k < k1; k++) {
         hs__facade f = facade(k, W, D);
-        double len = k < 2 ? W : D;
-        uint32_t cnt = k < 2 ? nf : ns;
-        for (uint32_t fl = 0; fl < floors; fl++)
-            for (uint32_t i = 0; i < cnt; i++)
-                hs__window(b, &f, len * (i + 0.5) / cnt, y0 + fl * fh + 0.9, ww, wh, mullion);
+        hs__wall(b, &f, k < 2 ? W : D, height, k == 0 ? fr : k == 1 ? bk : sd);
     }
 }
 
 static btype hall(hs__gen *g, hs__mb *b) {
     btype t = {"hall", hs__gen_node(g, HS_NONE, "hall", NULL, HS_NONE), 0};
-    const double W = 18, D = 12, H = 10.8;
-    hs__mb_box(b, -W / 2, 0.6, -D / 2, W / 2, H, D / 2);
-    hs__mb_box(b, -W / 2 - 0.2, 0, -D / 2 - 0.2, W / 2 + 0.2, 0.6, D / 2 + 0.2);
-    hs__mb_box(b, -W / 2 - 0.3, H - 0.4, -D / 2 - 0.3, W / 2 + 0.3, H, D / 2 + 0.3);
-    windows(b, W, D, 3, 3.4, 0.6, 6, 4, 1.3, 1.9, 0);
+    const double W = 24, D = 14, H = 12.6;
+    hs__wallspec fr = {8, 3, 0.6, 4.0, 1.0, 1.5, 2.2, 1, 0, 1, 1, 1, 1};
+    hs__wallspec bk = {8, 3, 0.6, 4.0, 1.0, 1.5, 2.2, 0, 0, 0, 1, 0, 1};
+    hs__wallspec sd = {4, 3, 0.6, 4.0, 1.0, 1.5, 2.2, 0, 0, 0, 1, 0, 1};
+    walls(b, W, D, H, &fr, &bk, &sd, 0, 1);
+    part(g, b, t.node, "hall/front", &t.tris);
+    walls(b, W, D, H, &fr, &bk, &sd, 1, 4);
+    hs__mb_box(b, -W / 2 - 0.2, 0, -D / 2 - 0.2, W / 2 + 0.2, 0.6, D / 2 + 0.2); /* plinth */
     part(g, b, t.node, "hall/body", &t.tris);
-    hs__gable(b, -W / 2 - 0.4, W / 2 + 0.4, -D / 2 - 0.4, D / 2 + 0.4, H, 4, 8, 3);
-    hs__mb_box(b, -5, H + 1, -2, -4, H + 5, -1);
-    hs__mb_box(b, 4, H + 1, 1, 5, H + 5, 2);
+    hs__gable(b, -W / 2 - 0.5, W / 2 + 0.5, -D / 2 - 0.5, D / 2 + 0.5, H, 5, 24, 8);
+    for (int i = 0; i < 4; i++) {
+        double x = -7.5 + 5 * i;
+        hs__mb_box(b, x - 0.9, H + 0.8, D / 2 - 2.2, x + 0.9, H + 2.6, D / 2 - 1.0); /* dormer */
+        hs__gable(b, x - 1.0, x + 1.0, D / 2 - 2.3, D / 2 - 0.9, H + 2.6, 0.9, 1, 1);
+    }
+    hs__mb_box(b, -8, H + 2, -3, -7, H + 7, -2); /* chimneys */
+    hs__mb_box(b, 7, H + 2, -3, 8, H + 7, -2);
     part(g, b, t.node, "hall/roof", &t.tris);
-    for (int i = 0; i < 6; i++) hs__column(b, -6.5 + 2.6 * i, D / 2 + 2.2, 0, 7.2, 0.32, 12);
-    hs__mb_box(b, -7.4, 7.2, D / 2 + 1.2, 7.4, 8.0, D / 2 + 3.0); /* entablature */
-    hs__gable(b, -7.4, 7.4, D / 2 + 1.2, D / 2 + 3.0, 8.0, 1.2, 1, 1); /* pediment */
+    for (int i = 0; i < 6; i++) hs__column(b, -6.5 + 2.6 * i, D / 2 + 2.6, 0, 8.2, 0.36, 16);
+    hs__mb_box(b, -7.6, 8.2, D / 2 + 1.4, 7.6, 9.2, D / 2 + 3.4); /* entablature */
+    hs__gable(b, -7.6, 7.6, D / 2 + 1.4, D / 2 + 3.4, 9.2, 1.5, 2, 1); /* pediment */
     part(g, b, t.node, "hall/portico", &t.tris);
     return t;
 }
 
 static btype house(hs__gen *g, hs__mb *b) {
     btype t = {"house", hs__gen_node(g, HS_NONE, "house", NULL, HS_NONE), 0};
-    const double W = 14, D = 11, H = 16.4;
-    hs__mb_box(b, -W / 2, 0.4, -D / 2, W / 2, H, D / 2);
+    const double W = 18, D = 12, H = 16.7;
+    hs__wallspec fr = {6, 5, 0.4, 3.2, 0.9, 1.2, 1.8, 1, 1, 0, 1, 1, 1};
+    hs__wallspec bk = {6, 5, 0.4, 3.2, 0.9, 1.2, 1.8, 0, 0, 0, 1, 0, 0};
+    hs__wallspec sd = {3, 5, 0.4, 3.2, 0.9, 1.2, 1.8, 0, 0, 0, 0, 0, 0};
+    walls(b, W, D, H, &fr, &bk, &sd, 0, 1);
+    part(g, b, t.node, "house/front", &t.tris);
+    walls(b, W, D, H, &fr, &bk, &sd, 1, 4);
     hs__mb_box(b, -W / 2 - 0.2, 0, -D / 2 - 0.2, W / 2 + 0.2, 0.4, D / 2 + 0.2);
-    for (int f = 1; f <= 4; f++)
-        hs__mb_box(b, -W / 2 - 0.12, 0.4 + 3.2 * f - 0.15, -D / 2 - 0.12, W / 2 + 0.12,
-                   0.4 + 3.2 * f + 0.1, D / 2 + 0.12);
-    windows(b, W, D, 5, 3.2, 0.4, 5, 3, 1.1, 1.7, 0);
     part(g, b, t.node, "house/body", &t.tris);
-    hs__gable(b, -W / 2 - 0.3, W / 2 + 0.3, -D / 2 - 0.3, D / 2 + 0.3, H, 4.5, 6, 3);
+    hs__gable(b, -W / 2 - 0.3, W / 2 + 0.3, -D / 2 - 0.3, D / 2 + 0.3, H, 4.5, 18, 8);
     for (int i = 0; i < 3; i++) {
-        double x = -4 + 4 * i;
-        hs__mb_box(b, x - 0.9, H + 0.6, D / 2 - 1.6, x + 0.9, H + 2.2, D / 2 - 0.6);
-        hs__gable(b, x - 1.0, x + 1.0, D / 2 - 1.7, D / 2 - 0.5, H + 2.2, 0.8, 1, 1);
+        double x = -5 + 5 * i;
+        hs__mb_box(b, x - 0.9, H + 0.6, D / 2 - 1.8, x + 0.9, H + 2.2, D / 2 - 0.7);
+        hs__gable(b, x - 1.0, x + 1.0, D / 2 - 1.9, D / 2 - 0.6, H + 2.2, 0.8, 1, 1);
     }
+    hs__mb_box(b, -4, H + 1.5, -1.5, -3, H + 6, -0.5);
     part(g, b, t.node, "house/roof", &t.tris);
-    hs__column(b, -1.4, D / 2 + 1.6, 0, 3.2, 0.18, 12);
-    hs__column(b, 1.4, D / 2 + 1.6, 0, 3.2, 0.18, 12);
-    hs__mb_box(b, -2, 3.2, D / 2, 2, 3.5, D / 2 + 2.1);
+    hs__column(b, -1.6, D / 2 + 1.8, 0, 3.4, 0.2, 16);
+    hs__column(b, 1.6, D / 2 + 1.8, 0, 3.4, 0.2, 16);
+    hs__mb_box(b, -2.3, 3.4, D / 2, 2.3, 3.7, D / 2 + 2.4);
     part(g, b, t.node, "house/porch", &t.tris);
     return t;
 }
 
 static btype arcade(hs__gen *g, hs__mb *b) {
     btype t = {"arcade", hs__gen_node(g, HS_NONE, "arcade", NULL, HS_NONE), 0};
-    const double W = 20, D = 12, H = 8.4;
-    /* Ground floor recessed 3 m behind the arcade; upper floor full depth. */
-    hs__mb_box(b, -W / 2, 0, -D / 2, W / 2, 4.2, D / 2 - 3);
-    hs__mb_box(b, -W / 2, 4.2, -D / 2, W / 2, H, D / 2);
-    hs__mb_box(b, -W / 2 - 0.2, 4.0, -D / 2 - 0.2, W / 2 + 0.2, 4.3, D / 2 + 0.2);
-    windows(b, W, D, 1, 4.2, 4.2, 8, 5, 1.2, 1.8, 0);
-    /* Ground-floor windows on the back and the sides. */
+    const double W = 26, D = 14, H = 9.0, R = 3.0; /* R: arcade depth */
+    /* Upper floor: the full footprint from 4.4 m up. */
+    hs__wallspec up = {10, 1, 0.0, 4.6, 1.0, 1.3, 2.2, 1, 0, 0, 0, 0, 1};
+    hs__facade f = facade(0, W, D);
+    f.o[1] = 4.4;
+    hs__wall(b, &f, W, H - 4.4, &up);
+    /* Ground floor front: recessed behind the arcade, with a door. */
+    hs__wallspec gr = {10, 1, 0.0, 4.4, 0.9, 1.3, 2.4, 0, 0, 0, 0, 1, 0};
+    hs__facade fi = facade(0, W, D - 2 * R);
+    fi.o[2] -= R;
+    hs__wall(b, &fi, W, 4.4, &gr);
+    /* Underside of the upper floor over the arcade. */
+    double uo[3] = {-W / 2, 4.4, D / 2 - R}, uu[3] = {W, 0, 0}, uv[3] = {0, 0, R};
+    hs__mb_panel(b, uo, uu, uv, 10, 1);
+    part(g, b, t.node, "arcade/front", &t.tris);
+    /* Back and sides: two floors. */
+    hs__wallspec bk = {10, 2, 0.2, 4.4, 1.0, 1.3, 2.2, 0, 0, 0, 1, 0, 1};
+    hs__wallspec sd = {4, 2, 0.2, 4.4, 1.0, 1.3, 2.2, 0, 0, 0, 1, 0, 1};
     for (int k = 1; k < 4; k++) {
-        hs__facade f = facade(k, W, k == 1 ? D : D);
-        double len = k == 1 ? W : D - 3;
-        uint32_t cnt = k == 1 ? 8 : 4;
-        if (k >= 2) f.o[2] += k == 2 ? -3 : 0;
-        for (uint32_t i = 0; i < cnt; i++) hs__window(b, &f, len * (i + 0.5) / cnt, 0.9, 1.2, 1.8, 0);
+        hs__facade fk = facade(k, W, D);
+        hs__wall(b, &fk, k == 1 ? W : D, H, k == 1 ? &bk : &sd);
     }
-    hs__facade inner = facade(0, W, D - 6); /* the recessed wall, z = D/2 - 3 */
-    for (uint32_t i = 0; i < 8; i++) hs__window(b, &inner, W * (i + 0.5) / 8, 0.9, 1.2, 2.0, 0);
     part(g, b, t.node, "arcade/body", &t.tris);
-    hs__mb_box(b, -W / 2, H, -D / 2, W / 2, H + 0.2, D / 2);
-    hs__mb_box(b, -W / 2 - 0.3, H - 0.4, -D / 2 - 0.3, W / 2 + 0.3, H, D / 2 + 0.3);
-    hs__mb_box(b, -W / 2, H, D / 2 - 0.3, W / 2, H + 1.0, D / 2);
+    double ro[3] = {-W / 2, H, D / 2}, ru[3] = {W, 0, 0}, rv[3] = {0, 0, -D};
+    hs__mb_panel(b, ro, ru, rv, 24, 12);
+    hs__mb_box(b, -W / 2, H, D / 2 - 0.3, W / 2, H + 0.15, D / 2);      /* parapet base */
+    hs__mb_box(b, -W / 2, H + 0.9, D / 2 - 0.3, W / 2, H + 1.05, D / 2); /* rail */
+    for (int i = 0; i < 24; i++) {
+        double x = -W / 2 + 0.5 + (W - 1) * i / 23;
+        hs__mb_box(b, x - 0.08, H + 0.15, D / 2 - 0.25, x + 0.08, H + 0.9, D / 2 - 0.05);
+    }
     hs__mb_box(b, -W / 2, H, -D / 2, W / 2, H + 1.0, -D / 2 + 0.3);
     hs__mb_box(b, -W / 2, H, -D / 2, -W / 2 + 0.3, H + 1.0, D / 2);
     hs__mb_box(b, W / 2 - 0.3, H, -D / 2, W / 2, H + 1.0, D / 2);
     part(g, b, t.node, "arcade/roof", &t.tris);
-    for (int i = 0; i < 8; i++) hs__column(b, -8.75 + 2.5 * i, D / 2 - 0.5, 0, 4.0, 0.28, 16);
-    hs__mb_box(b, -W / 2, 3.8, D / 2 - 1.0, W / 2, 4.2, D / 2); /* beam */
+    for (int i = 0; i <= 10; i++) hs__column(b, -W / 2 + 0.4 + (W - 0.8) * i / 10, D / 2 - 0.4, 0, 4.0, 0.3, 16);
+    hs__mb_box(b, -W / 2, 4.0, D / 2 - 0.8, W / 2, 4.4, D / 2); /* beam */
     part(g, b, t.node, "arcade/columns", &t.tris);
     return t;
 }
 
 static btype chapel(hs__gen *g, hs__mb *b) {
     btype t = {"chapel", hs__gen_node(g, HS_NONE, "chapel", NULL, HS_NONE), 0};
-    const double W = 20, D = 12, H = 9;
-    hs__mb_box(b, -W / 2, 0, -D / 2, W / 2, H, D / 2);
-    hs__facade fr = facade(0, W, D), bk = facade(1, W, D), l = facade(2, W, D),
-               r = facade(3, W, D);
-    for (int i = 0; i < 5; i++) {
-        hs__window(b, &fr, W * (i + 0.5) / 5, 1.6, 1.6, 5.2, 1);
-        hs__window(b, &bk, W * (i + 0.5) / 5, 1.6, 1.6, 5.2, 1);
-    }
-    hs__window(b, &l, D / 2, 1.6, 2.4, 6.0, 1);
-    hs__window(b, &r, D / 2, 1.6, 2.4, 6.0, 1);
-    for (int i = 0; i <= 5; i++) {
-        double x = -W / 2 + W * i / 5;
-        hs__fbox(b, &fr, x + W / 2 - 0.35, x + W / 2 + 0.35, 0, 6.5, 0, 0.9);
-        hs__fbox(b, &bk, x + W / 2 - 0.35, x + W / 2 + 0.35, 0, 6.5, 0, 0.9);
+    const double W = 22, D = 14, H = 10;
+    hs__wallspec fr = {6, 1, 0.3, 9.7, 1.4, 1.9, 5.6, 1, 0, 1, 0, 1, 1};
+    hs__wallspec bk = {6, 1, 0.3, 9.7, 1.4, 1.9, 5.6, 1, 0, 1, 0, 0, 1};
+    hs__wallspec sd = {2, 1, 0.3, 9.7, 1.4, 2.4, 6.2, 1, 0, 0, 0, 0, 1};
+    walls(b, W, D, H, &fr, &bk, &sd, 0, 1);
+    part(g, b, t.node, "chapel/front", &t.tris);
+    walls(b, W, D, H, &fr, &bk, &sd, 1, 4);
+    for (int i = 0; i <= 6; i++) {
+        /* Buttresses on the long walls. */
+        double x = -W / 2 + W * i / 6;
+        hs__mb_box(b, x - 0.35, 0, D / 2, x + 0.35, 7.0, D / 2 + 1.0);
+        hs__mb_box(b, x - 0.35, 0, -D / 2 - 1.0, x + 0.35, 7.0, -D / 2);
     }
     part(g, b, t.node, "chapel/body", &t.tris);
-    hs__gable(b, -W / 2 - 0.5, W / 2 + 0.5, -D / 2 - 0.5, D / 2 + 0.5, H, 7, 10, 4);
+    hs__gable(b, -W / 2 - 0.5, W / 2 + 0.5, -D / 2 - 0.5, D / 2 + 0.5, H, 8, 22, 10);
     part(g, b, t.node, "chapel/roof", &t.tris);
-    /* Belfry over the west end: a base, four posts, a spire. */
-    double bx = -W / 2 + 2.5;
-    hs__mb_box(b, bx - 1.6, H + 2, -1.6, bx + 1.6, H + 8.5, 1.6);
+    double bx = -W / 2 + 3;
+    hs__mb_box(b, bx - 1.8, H + 3, -1.8, bx + 1.8, H + 10, 1.8);
     for (int k = 0; k < 4; k++)
-        hs__column(b, bx + ((k & 1) ? 1.3 : -1.3), (k & 2) ? 1.3 : -1.3, H + 8.5, H + 11.5,
-                   0.22, 12);
-    hs__mb_box(b, bx - 1.7, H + 11.5, -1.7, bx + 1.7, H + 12, 1.7);
-    hs__mb_cone(b, bx, 0, H + 12, H + 18, 1.7, 0, 16, 1);
+        hs__column(b, bx + ((k & 1) ? 1.45 : -1.45), (k & 2) ? 1.45 : -1.45, H + 10, H + 13.5,
+                   0.25, 16);
+    hs__mb_box(b, bx - 1.9, H + 13.5, -1.9, bx + 1.9, H + 14.1, 1.9);
+    hs__mb_cone(b, bx, 0, H + 14.1, H + 21, 1.9, 0, 24, 1);
     part(g, b, t.node, "chapel/belfry", &t.tris);
     return t;
 }
@@ -197,8 +211,8 @@ hs_status hs__gen_courtyard(hs__gen *g) {
     types[3] = chapel(g, &b);
     /* Court furniture: ground, fountain, two trees, a fence. */
     double go[3] = {-CELL / 2, 0, -CELL / 2}, gu[3] = {CELL, 0, 0}, gv[3] = {0, 0, CELL};
-    hs__mb_panel(&b, go, gu, gv, 16, 16);
-    uint32_t ground = hs__mb_commit(g, &b, "ground"), ground_t = 512;
+    hs__mb_panel(&b, go, gu, gv, 40, 40); /* 3.25 m flagstones */
+    uint32_t ground_t = b.nt, ground = hs__mb_commit(g, &b, "ground");
     hs__mb_cyl(&b, 0, 0, 0, 0.6, 4, 32, 1);
     hs__mb_cyl(&b, 0, 0, 0.6, 2.0, 0.4, 16, 1);
     hs__mb_cone(&b, 0, 0, 2.0, 2.6, 0.5, 1.6, 32, 1);
