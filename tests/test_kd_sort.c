@@ -1,0 +1,656 @@
+/* tests/test_kd_sort.c: the exact SAH k-d builders sort and sort-clip.
+ *
+ * Every tree built here passes hs_kd_validate; builds repeat exactly
+ * (counters and trees); lazy + expand_all equals eager node for node; a
+ * copy of the methods compiled without counters makes the same trees; every
+ * split decision of small trees is checked against a brute-force SAH
+ * minimum; sort-clip is no worse than sort on a typical scene. */
+#include <math.h>
+
+#include "builders/kd_build.h"
+#include "builders/kd_validate.h"
+#include "check.h"
+#include "scenes/hier.h"
+#include "scenes/scene.h"
+
+/* ==== scenes =========================================================== */
+
+typedef struct tribuf {
+    hs_tri *t;
+    uint32_t n, cap;
+} tribuf;
+
+static void tb_add(tribuf *b, hs_tri t) {
+    if (b->n == b->cap) {
+        b->cap = b->cap ? 2 * b->cap : 256;
+        b->t = hs_xrealloc(b->t, b->cap * sizeof *b->t);
+    }
+    b->t[b->n++] = t;
+}
+
+static hs_tri tri(float ax, float ay, float az, float bx, float by, float bz,
+                  float cx, float cy, float cz) {
+    hs_tri t = {{{ax, ay, az}, {bx, by, bz}, {cx, cy, cz}}};
+    return t;
+}
+
+/* Axis-aligned quad on axis a at coordinate c, spanning [u0,u1]x[v0,v1] on
+ * the other two axes (two triangles). */
+static void tb_quad(tribuf *b, int a, float c, float u0, float u1, float v0, float v1) {
+    float p[4][3];
+    float uv[4][2] = {{u0, v0}, {u1, v0}, {u1, v1}, {u0, v1}};
+    for (int i = 0; i < 4; i++) {
+        p[i][a] = c;
+        p[i][(a + 1) % 3] = uv[i][0];
+        p[i][(a + 2) % 3] = uv[i][1];
+    }
+    tb_add(b, tri(p[0][0], p[0][1], p[0][2], p[1][0], p[1][1], p[1][2], p[2][0], p[2][1], p[2][2]));
+    tb_add(b, tri(p[0][0], p[0][1], p[0][2], p[2][0], p[2][1], p[2][2], p[3][0], p[3][1], p[3][2]));
+}
+
+static void tb_box(tribuf *b, float x0, float y0, float z0, float x1, float y1, float z1) {
+    tb_quad(b, 0, x0, y0, y1, z0, z1);
+    tb_quad(b, 0, x1, y0, y1, z0, z1);
+    tb_quad(b, 1, y0, z0, z1, x0, x1);
+    tb_quad(b, 1, y1, z0, z1, x0, x1);
+    tb_quad(b, 2, z0, x0, x1, y0, y1);
+    tb_quad(b, 2, z1, x0, x1, y0, y1);
+}
+
+/* n random triangles of size ~ 'size' in [0,1]^3 (+ offset). */
+static void tb_random(tribuf *b, uint32_t n, double size, double offset, uint64_t seed) {
+    hs_rng r;
+    hs_rng_seed(&r, seed);
+    for (uint32_t i = 0; i < n; i++) {
+        double c[3] = {hs_rng_unit(&r), hs_rng_unit(&r), hs_rng_unit(&r)};
+        float v[9];
+        for (int k = 0; k < 9; k++)
+            v[k] = (float)(offset + c[k % 3] + hs_rng_range(&r, -size, size));
+        tb_add(b, tri(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]));
+    }
+}
+
+/* The hierarchy of a scene with one mesh (3 vertices per triangle) under
+ * one root node. */
+static hs_hier *hier_of(const tribuf *b) {
+    hs_scene *s = hs_scene_new();
+    uint32_t root = hs_scene_add_node(s, "root", NULL, HS_NONE);
+    if (b->n) {
+        float *pos = hs_xmalloc((size_t)b->n * 9 * sizeof(float));
+        uint32_t *idx = hs_xmalloc((size_t)b->n * 3 * sizeof(uint32_t));
+        for (uint32_t i = 0; i < b->n; i++)
+            for (int v = 0; v < 3; v++) {
+                pos[9 * i + 3 * v + 0] = b->t[i].v[v].x;
+                pos[9 * i + 3 * v + 1] = b->t[i].v[v].y;
+                pos[9 * i + 3 * v + 2] = b->t[i].v[v].z;
+                idx[3 * i + v] = 3 * i + (uint32_t)v;
+            }
+        uint32_t m = hs_scene_add_mesh(s, "m", 3 * b->n, pos, b->n, idx);
+        uint32_t nd = hs_scene_add_node(s, "n", NULL, m);
+        hs_scene_add_child(s, root, nd);
+    }
+    hs_scene_add_root(s, root);
+    hs_err err;
+    hs_hier *h = NULL;
+    if (hs_scene_validate(s, &err) != HS_OK || hs_hier_from_scene(s, NULL, &h, &err) != HS_OK) {
+        fprintf(stderr, "scene setup failed: %s\n", err.msg);
+        exit(1);
+    }
+    hs_scene_free(s);
+    return h;
+}
+
+/* ==== tree helpers ===================================================== */
+
+static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
+    *lo = vox;
+    *hi = vox;
+    if (axis == 0) { lo->hi.x = pos; hi->lo.x = pos; }
+    else if (axis == 1) { lo->hi.y = pos; hi->lo.y = pos; }
+    else { lo->hi.z = pos; hi->lo.z = pos; }
+}
+
+/* Node-for-node equality: kinds, plane bits, leaf reference lists. */
+static int tree_equal(const hs_kd_node *a, const hs_kd_node *b, unsigned depth) {
+    for (;;) {
+        if (a->kind != b->kind) {
+            fprintf(stderr, "kind %u vs %u at depth %u\n", a->kind, b->kind, depth);
+            return 0;
+        }
+        if (a->kind == HS_KD_UNBUILT) return 1;
+        if (a->kind == HS_KD_LEAF) {
+            if (a->u.count != b->u.count ||
+                (a->u.count && memcmp(a->p.refs, b->p.refs, a->u.count * sizeof(uint32_t)))) {
+                fprintf(stderr, "leaves differ at depth %u (%u vs %u refs)\n", depth,
+                        a->u.count, b->u.count);
+                return 0;
+            }
+            return 1;
+        }
+        if (memcmp(&a->u.split, &b->u.split, sizeof(float))) {
+            fprintf(stderr, "planes %.9g vs %.9g at depth %u\n", (double)a->u.split,
+                    (double)b->u.split, depth);
+            return 0;
+        }
+        if (!tree_equal(&a->p.child[0], &b->p.child[0], depth + 1)) return 0;
+        a = &a->p.child[1];
+        b = &b->p.child[1];
+        depth++;
+    }
+}
+
+/* C_SAM (builders/sah.h): C_I + sum (SA_child / SA) cost(child); leaf K_I N. */
+static double csam(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
+    if (n->kind == HS_KD_LEAF) return hs_sah_leaf(s, n->u.count);
+    hs_aabb l, r;
+    child_voxels(vox, (int)n->kind, n->u.split, &l, &r);
+    double A = hs_aabb_area(vox), al = hs_aabb_area(l), ar = hs_aabb_area(r);
+    double pl = A > 0 ? al / A : 0.5, pr = A > 0 ? ar / A : 0.5;
+    return s->c_i + pl * csam(&n->p.child[0], l, s) + pr * csam(&n->p.child[1], r, s);
+}
+
+/* Expands the first 'levels' levels of a lazy tree. */
+static void expand_levels(hs_kd_tree *t, hs_kd_node *n, unsigned levels, hs_counters *c) {
+    if (!levels) return;
+    uint32_t k = hs_kd_expand(t, n, c);
+    if (k < 3) {
+        expand_levels(t, &n->p.child[0], levels - 1, c);
+        expand_levels(t, &n->p.child[1], levels - 1, c);
+    }
+}
+
+typedef struct result {
+    double csam, refs_per_prim;
+    uint64_t nodes, leaves, depth;
+} result;
+
+static hs_kd_params params_of(hs_kd_method m) {
+    hs_kd_params p;
+    hs_kd_params_default(&p, m);
+    return p;
+}
+
+/* The per-scene battery for one method. Returns 0 on failure (after
+ * printing why). */
+static int battery(const tribuf *b, hs_kd_method m, unsigned max_depth, result *res) {
+    hs_hier *h = hier_of(b);
+    hs_kd_params p = params_of(m);
+    p.max_depth = max_depth;
+    int clipped = m == HS_KD_SORT_CLIP;
+    hs_err err;
+    hs_counters c1, c2, cl, ce;
+    memset(&c1, 0, sizeof c1);
+    memset(&c2, 0, sizeof c2);
+    memset(&cl, 0, sizeof cl);
+    memset(&ce, 0, sizeof ce);
+    hs_kd_tree *t1 = NULL, *t2 = NULL, *tl = NULL, *tp = NULL;
+    int ok = 0;
+#define FAIL_IF(cond, ...)                                                   \
+    do {                                                                     \
+        if (cond) {                                                          \
+            fprintf(stderr, "%s (%u triangles): ", hs_kd_method_name(m), b->n); \
+            fprintf(stderr, __VA_ARGS__);                                    \
+            fputc('\n', stderr);                                             \
+            goto out;                                                        \
+        }                                                                    \
+    } while (0)
+    FAIL_IF(hs_kd_build(h, &p, &c1, &t1, &err) != HS_OK, "build: %s", err.msg);
+    FAIL_IF(hs_kd_validate(t1, clipped, &err) != HS_OK, "validate: %s", err.msg);
+    FAIL_IF(hs_kd_build(h, &p, &c2, &t2, &err) != HS_OK, "rebuild: %s", err.msg);
+    FAIL_IF(memcmp(&c1, &c2, sizeof c1) != 0, "counters differ between two runs");
+    FAIL_IF(!tree_equal(t1->root, t2->root, 0), "trees differ between two runs");
+    FAIL_IF(t1->nodes != t2->nodes || t1->refs != t2->refs, "tree figures differ");
+
+    /* Lazy, fully expanded == eager, and the same work in total. */
+    p.lazy = 1;
+    FAIL_IF(hs_kd_build(h, &p, &cl, &tl, &err) != HS_OK, "lazy build: %s", err.msg);
+    FAIL_IF(tl->unbuilt != 1 || tl->nodes != 0, "lazy tree is not a single unbuilt root");
+    FAIL_IF(hs_kd_validate(tl, clipped, &err) != HS_OK, "validate unbuilt: %s", err.msg);
+    FAIL_IF(hs_kd_expand_all(tl, &ce, &err) != HS_OK, "expand_all: %s", err.msg);
+    FAIL_IF(hs_kd_validate(tl, clipped, &err) != HS_OK, "validate expanded: %s", err.msg);
+    FAIL_IF(!tree_equal(t1->root, tl->root, 0), "lazy tree differs from eager");
+    FAIL_IF(tl->unbuilt != 0 || tl->nodes != t1->nodes, "lazy figures differ");
+    hs_counters_add(&cl, &ce);
+    FAIL_IF(cl.candidates != c1.candidates || cl.sorted != c1.sorted ||
+                cl.sort_work != c1.sort_work || cl.sift != c1.sift || cl.clips != c1.clips ||
+                cl.prims_touched != c1.prims_touched || cl.nodes != c1.nodes ||
+                cl.leaf_refs != c1.leaf_refs || cl.expansions != (HS_ENABLE_COUNTERS ? t1->nodes : 0),
+            "lazy work differs from eager (candidates %llu vs %llu)",
+            (unsigned long long)cl.candidates, (unsigned long long)c1.candidates);
+
+    /* A partly expanded lazy tree validates, and frees its pending states. */
+    FAIL_IF(hs_kd_build(h, &p, NULL, &tp, &err) != HS_OK, "lazy build: %s", err.msg);
+    expand_levels(tp, tp->root, 3, NULL);
+    FAIL_IF(hs_kd_validate(tp, clipped, &err) != HS_OK, "validate partial: %s", err.msg);
+
+#if HS_ENABLE_COUNTERS
+    FAIL_IF(c1.nodes != t1->nodes || c1.leaf_refs != t1->refs, "driver counters");
+    FAIL_IF(c1.prims_touched < b->n, "prims_touched %llu < n", (unsigned long long)c1.prims_touched);
+    FAIL_IF(!clipped && (c1.clips || c1.prims_touched != b->n), "sort clipped");
+    FAIL_IF(c1.node_sift_max > c1.sift || c1.node_candidates_max > c1.candidates,
+            "per-node maxima above totals");
+    FAIL_IF(t1->nodes > 1 && (!c1.sift || !c1.candidates), "no sift / candidates counted");
+    FAIL_IF(c1.sort_work < c1.sorted && c1.sorted > 1, "sort_work");
+#endif
+    res->csam = csam(t1->root, t1->bounds, &p.sah);
+    res->refs_per_prim = b->n ? (double)t1->refs / b->n : 0;
+    res->nodes = t1->nodes;
+    res->leaves = t1->leaves;
+    res->depth = t1->depth_max;
+    printf("  %-9s n=%u nodes=%llu leaves=%llu refs/prim=%.3f depth=%llu C_SAM=%.4f\n",
+           hs_kd_method_name(m), b->n, (unsigned long long)t1->nodes,
+           (unsigned long long)t1->leaves, res->refs_per_prim,
+           (unsigned long long)t1->depth_max, res->csam);
+    ok = 1;
+out:
+#undef FAIL_IF
+    hs_kd_free(t1);
+    hs_kd_free(t2);
+    hs_kd_free(tl);
+    hs_kd_free(tp);
+    hs_hier_free(h);
+    return ok;
+}
+
+static int both(const tribuf *b, result *rs, result *rc) {
+    result a, c;
+    if (!battery(b, HS_KD_SORT, 0, rs ? rs : &a)) return 0;
+    if (!battery(b, HS_KD_SORT_CLIP, 0, rc ? rc : &c)) return 0;
+    return 1;
+}
+
+/* ==== cases ============================================================ */
+
+static void random_small(void) {
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        tribuf b = {0};
+        tb_random(&b, 300, 0.05, 0, seed);
+        CHECK(both(&b, NULL, NULL));
+        hs_free(b.t);
+    }
+}
+
+static void random_large(void) {
+    tribuf b = {0};
+    tb_random(&b, 100000, 0.01, 0, 7);
+    result rs, rc;
+    CHECK(both(&b, &rs, &rc));
+    CHECK(rs.refs_per_prim < 4 && rs.nodes > 10000);
+    hs_free(b.t);
+}
+
+/* Flat axis-aligned geometry: a ground grid of quads sharing edges, boxes
+ * standing on it (faces on shared planes), walls on the root voxel's faces,
+ * a sheet inside the volume. */
+static void grid(void) {
+    tribuf b = {0};
+    int k = 24;
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < k; j++) {
+            tb_quad(&b, 2, 0.0f, (float)i / k, (float)(i + 1) / k, (float)j / k,
+                    (float)(j + 1) / k);
+            if ((i + j) % 3 == 0)
+                tb_box(&b, (float)i / k, (float)j / k, 0.0f, (float)(i + 1) / k,
+                       (float)(j + 1) / k, 0.5f / k * (float)(1 + (i * j) % 5));
+        }
+    result rs, rc;
+    CHECK(both(&b, &rs, &rc));
+    hs_free(b.t);
+}
+
+static void flat_planes(void) {
+    tribuf b = {0};
+    tb_quad(&b, 2, 0.0f, 0, 1, 0, 1);  /* ground = root voxel face */
+    tb_quad(&b, 0, 0.0f, 0, 1, 0, 1);  /* wall x = 0 */
+    tb_quad(&b, 0, 1.0f, 0, 1, 0, 1);  /* wall x = 1 */
+    tb_quad(&b, 1, 0.0f, 0, 1, 0, 1);  /* wall y = 0 */
+    for (int i = 0; i < 16; i++)       /* a sheet of small quads at z = 0.5 */
+        for (int j = 0; j < 16; j++)
+            tb_quad(&b, 2, 0.5f, i / 16.0f, (i + 1) / 16.0f, j / 16.0f, (j + 1) / 16.0f);
+    tb_random(&b, 200, 0.03, 0, 3);
+    CHECK(both(&b, NULL, NULL));
+    /* Only flat geometry: a flat root voxel (zero extent in z). */
+    tribuf f = {0};
+    for (int i = 0; i < 20; i++)
+        for (int j = 0; j < 20; j++)
+            tb_quad(&f, 2, 0.25f, i / 20.0f, (i + 1) / 20.0f, j / 20.0f, (j + 1) / 20.0f);
+    result rs;
+    CHECK(both(&f, &rs, NULL));
+    CHECK(rs.leaves > 1); /* it does split the sheet, in x and y */
+    hs_free(b.t);
+    hs_free(f.t);
+}
+
+static void duplicates(void) {
+    tribuf b = {0};
+    for (int i = 0; i < 64; i++) tb_add(&b, tri(0.2f, 0.2f, 0.2f, 0.6f, 0.3f, 0.4f, 0.3f, 0.7f, 0.5f));
+    for (int i = 0; i < 32; i++) tb_quad(&b, 1, 0.5f, 0.1f, 0.9f, 0.1f, 0.9f);
+    tb_random(&b, 300, 0.05, 0, 11);
+    CHECK(both(&b, NULL, NULL));
+    /* Nothing but one triangle, many times: a leaf (no split helps). */
+    tribuf d = {0};
+    for (int i = 0; i < 100; i++) tb_add(&d, tri(0, 0, 0, 1, 0, 0, 0, 1, 1));
+    result rs;
+    CHECK(both(&d, &rs, NULL));
+    CHECK_EQ_U(rs.nodes, 1);
+    hs_free(b.t);
+    hs_free(d.t);
+}
+
+static void slivers(void) {
+    tribuf b = {0};
+    hs_rng r;
+    hs_rng_seed(&r, 5);
+    for (int i = 0; i < 500; i++) {
+        float x = (float)hs_rng_unit(&r), y = (float)hs_rng_unit(&r), z = (float)hs_rng_unit(&r);
+        float w = 1e-6f * (float)hs_rng_unit(&r);
+        int a = i % 3;
+        if (a == 0) tb_add(&b, tri(0, y, z, 1, y + w, z, 0.5f, y, z + w));
+        else if (a == 1) tb_add(&b, tri(x, 0, z, x + w, 1, z, x, 0.5f, z + w));
+        else tb_add(&b, tri(x, y, 0, x + w, y, 1, x, y + w, 0.5f));
+    }
+    /* Zero-area ones: points and segments. */
+    for (int i = 0; i < 50; i++) {
+        float x = (float)hs_rng_unit(&r), y = (float)hs_rng_unit(&r);
+        tb_add(&b, tri(x, y, 0.3f, x, y, 0.3f, x, y, 0.3f));
+        tb_add(&b, tri(x, 0, y, x, 1, y, x, 0.5f, y));
+    }
+    CHECK(both(&b, NULL, NULL));
+    hs_free(b.t);
+}
+
+static void one_triangle(void) {
+    tribuf b = {0};
+    tb_add(&b, tri(0, 0, 0, 1, 0, 0, 0, 1, 0.5f));
+    result rs, rc;
+    CHECK(both(&b, &rs, &rc));
+    CHECK_EQ_U(rs.nodes, 1);
+    CHECK(rs.refs_per_prim == 1.0);
+    hs_free(b.t);
+}
+
+static void empty(void) {
+    tribuf b = {0};
+    result rs, rc;
+    CHECK(both(&b, &rs, &rc));
+    CHECK_EQ_U(rs.nodes, 1);
+    CHECK_EQ_U(rs.leaves, 1);
+    CHECK_EQ_U(rc.nodes, 1);
+}
+
+/* Large coordinates: float ulps of 1/64 relative to triangles of size
+ * 0.05; clipping must stay conservative. */
+static void huge_offset(void) {
+    tribuf b = {0};
+    tb_random(&b, 2000, 0.05, 1e6, 13);
+    CHECK(both(&b, NULL, NULL));
+    hs_free(b.t);
+    tribuf c = {0};
+    tb_random(&c, 2000, 0.05, -3e4, 17);
+    CHECK(both(&c, NULL, NULL));
+    hs_free(c.t);
+}
+
+static void depth_cap(void) {
+    tribuf b = {0};
+    tb_random(&b, 2000, 0.02, 0, 19);
+    result r1, r2;
+    CHECK(battery(&b, HS_KD_SORT, 1, &r1));
+    CHECK(r1.depth <= 1 && r1.nodes == 3);
+    CHECK(battery(&b, HS_KD_SORT_CLIP, 3, &r2));
+    CHECK(r2.depth <= 3);
+    hs_free(b.t);
+}
+
+/* ---- brute-force SAH check of every decision (sort) ------------------- */
+
+typedef struct bf {
+    const hs_hier *h;
+    const hs_sah *sah;
+    unsigned max_depth;
+    uint32_t *set, *tmp;
+    uint8_t *in;
+    const char *fail;
+    uint64_t checked;
+} bf;
+
+/* Collects the distinct primitives referenced below n into out. */
+static uint32_t below_set(const hs_kd_node *n, uint8_t *in, uint32_t *out, uint32_t k) {
+    if (n->kind == HS_KD_LEAF) {
+        for (uint32_t i = 0; i < n->u.count; i++)
+            if (!in[n->p.refs[i]]) {
+                in[n->p.refs[i]] = 1;
+                out[k++] = n->p.refs[i];
+            }
+        return k;
+    }
+    k = below_set(&n->p.child[0], in, out, k);
+    return below_set(&n->p.child[1], in, out, k);
+}
+
+/* SAH cost of the plane (a, s) over set: planar primitives on the cheaper
+ * side; counts by O(N) scan. */
+static double bf_cost(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox, int a, float s) {
+    uint32_t nl = 0, nr = 0, np = 0;
+    for (uint32_t i = 0; i < N; i++) {
+        hs_aabb b = hs_aabb_intersect(hs_tri_bounds(&x->h->tris[set[i]]), x->h->bounds);
+        float lo = hs_vget(b.lo, a), hi = hs_vget(b.hi, a);
+        if (lo == s && hi == s) np++;
+        else {
+            nl += lo < s;
+            nr += hi > s;
+        }
+    }
+    double al, ar;
+    hs_sah_halves(vox, a, s, &al, &ar);
+    double A = hs_aabb_area(vox);
+    int flat = hs_aabb_flat(vox);
+    double cl = hs_sah_split(x->sah, A, al, ar, nl + np, nr, flat);
+    double cr = hs_sah_split(x->sah, A, al, ar, nl, nr + np, flat);
+    return cl < cr ? cl : cr;
+}
+
+static double bf_best(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox) {
+    double best = INFINITY;
+    for (int a = 0; a < 3; a++)
+        for (uint32_t i = 0; i < N; i++) {
+            hs_aabb b = hs_aabb_intersect(hs_tri_bounds(&x->h->tris[set[i]]), x->h->bounds);
+            float cand[2] = {hs_vget(b.lo, a), hs_vget(b.hi, a)};
+            for (int j = 0; j < 2; j++) {
+                float s = cand[j];
+                if (!(s > hs_vget(vox.lo, a) && s < hs_vget(vox.hi, a))) continue;
+                double c = bf_cost(x, set, N, vox, a, s);
+                if (c < best) best = c;
+            }
+        }
+    return best;
+}
+
+static int close_to(double a, double b) { return fabs(a - b) <= 1e-9 * fmax(1.0, fabs(b)); }
+
+static void bf_walk(bf *x, const hs_kd_node *n, hs_aabb vox, unsigned depth) {
+    if (x->fail) return;
+    memset(x->in, 0, x->h->ntris);
+    uint32_t N = below_set(n, x->in, x->set, 0);
+    double leaf = hs_sah_leaf(x->sah, N);
+    double best = N && depth < x->max_depth ? bf_best(x, x->set, N, vox) : INFINITY;
+    x->checked++;
+    if (n->kind == HS_KD_LEAF) {
+        if (depth < x->max_depth && N && best < leaf && !close_to(best, leaf)) {
+            fprintf(stderr, "leaf of %u at depth %u: split cost %.12g < leaf %.12g\n", N, depth,
+                    best, leaf);
+            x->fail = "leaf where a split is cheaper";
+        }
+        return;
+    }
+    double here = bf_cost(x, x->set, N, vox, (int)n->kind, n->u.split);
+    if (!close_to(here, best) || !(here < leaf)) {
+        fprintf(stderr, "node of %u at depth %u: plane cost %.12g, best %.12g, leaf %.12g\n", N,
+                depth, here, best, leaf);
+        x->fail = "split is not the SAH minimum";
+        return;
+    }
+    hs_aabb l, r;
+    child_voxels(vox, (int)n->kind, n->u.split, &l, &r);
+    bf_walk(x, &n->p.child[0], l, depth + 1);
+    bf_walk(x, &n->p.child[1], r, depth + 1);
+}
+
+static void sah_exact(void) {
+    for (uint64_t seed = 21; seed <= 24; seed++) {
+        tribuf b = {0};
+        tb_random(&b, 150, 0.08, 0, seed);
+        if (seed == 24) { /* planar primitives in candidate planes */
+            tb_quad(&b, 2, 0.5f, 0.1f, 0.6f, 0.2f, 0.9f);
+            tb_quad(&b, 0, 0.25f, 0.0f, 1.0f, 0.0f, 0.5f);
+            tb_quad(&b, 2, 0.0f, 0, 1, 0, 1);
+        }
+        hs_hier *h = hier_of(&b);
+        hs_kd_params p = params_of(HS_KD_SORT);
+        hs_kd_tree *t = NULL;
+        hs_err err;
+        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+        bf x = {h, &t->params.sah, t->params.max_depth, hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
+                NULL, hs_xmalloc(h->ntris + 1), NULL, 0};
+        bf_walk(&x, t->root, t->bounds, 0);
+        printf("  seed %llu: %llu decisions checked, %llu nodes\n", (unsigned long long)seed,
+               (unsigned long long)x.checked, (unsigned long long)t->nodes);
+        CHECK_MSG(!x.fail, "%s", x.fail);
+        CHECK(x.checked == t->nodes && t->nodes > 20);
+        hs_free(x.set);
+        hs_free(x.in);
+        hs_kd_free(t);
+        hs_hier_free(h);
+        hs_free(b.t);
+    }
+}
+
+/* sort-clip on a typical scene: fewer references, no worse C_SAM. */
+static void clip_better(void) {
+    for (uint64_t seed = 31; seed <= 32; seed++) {
+        tribuf b = {0};
+        tb_random(&b, 5000, 0.06, 0, seed);
+        result rs, rc;
+        CHECK(both(&b, &rs, &rc));
+        CHECK_MSG(rc.refs_per_prim <= rs.refs_per_prim, "refs/prim clip %.4f > sort %.4f",
+                  rc.refs_per_prim, rs.refs_per_prim);
+        CHECK_MSG(rc.csam <= rs.csam, "C_SAM clip %.4f > sort %.4f", rc.csam, rs.csam);
+        hs_free(b.t);
+    }
+}
+
+/* ---- counters compiled out -------------------------------------------- */
+
+extern const hs_kd_ops hs_test_lean_sort_ops, hs_test_lean_sort_clip_ops;
+
+static void **lean_blocks;
+static size_t lean_nblocks, lean_cap;
+
+static void *lean_alloc(size_t bytes) {
+    if (lean_nblocks == lean_cap) {
+        lean_cap = lean_cap ? 2 * lean_cap : 1024;
+        lean_blocks = hs_xrealloc(lean_blocks, lean_cap * sizeof *lean_blocks);
+    }
+    return lean_blocks[lean_nblocks++] = hs_xmalloc(bytes ? bytes : 1);
+}
+
+/* The lean copy's leaf storage (hs__kd_refs renamed). */
+uint32_t *hs_test_lean_refs(hs_kd_tree *t, uint32_t n);
+uint32_t *hs_test_lean_refs(hs_kd_tree *t, uint32_t n) {
+    (void)t;
+    return lean_alloc((size_t)n * sizeof(uint32_t));
+}
+
+/* A minimal eager driver (depth first) over the lean ops. */
+static int lean_node(const hs_kd_ops *ops, void *ctx, void *st, hs_kd_node *n, hs_aabb vox,
+                     unsigned depth) {
+    hs_kd_decision d;
+    memset(&d, 0, sizeof d);
+    hs_err err;
+    if (ops->decide(ctx, st, vox, depth, NULL, &d, &err) != HS_OK) {
+        fprintf(stderr, "lean decide: %s\n", err.msg);
+        return 0;
+    }
+    if (d.leaf) {
+        n->kind = HS_KD_LEAF;
+        n->u.count = d.nrefs;
+        n->p.refs = d.refs;
+        return 1;
+    }
+    hs_kd_node *ch = lean_alloc(2 * sizeof(hs_kd_node));
+    n->kind = (uint32_t)d.axis;
+    n->u.split = d.pos;
+    n->p.child = ch;
+    hs_aabb l, r;
+    child_voxels(vox, d.axis, d.pos, &l, &r);
+    int ok = lean_node(ops, ctx, d.below, &ch[0], l, depth + 1);
+    if (ok) return lean_node(ops, ctx, d.above, &ch[1], r, depth + 1);
+    ops->free_state(ctx, d.above);
+    return 0;
+}
+
+static void lean_identical(void) {
+    tribuf b = {0};
+    tb_random(&b, 3000, 0.04, 0, 41);
+    tb_quad(&b, 2, 0.0f, 0, 1, 0, 1);
+    for (int i = 0; i < 8; i++) tb_box(&b, i / 8.0f, 0.1f, 0.0f, (i + 0.5f) / 8.0f, 0.3f, 0.2f);
+    hs_hier *h = hier_of(&b);
+    for (int m = 0; m < 2; m++) {
+        hs_kd_params p = params_of(m ? HS_KD_SORT_CLIP : HS_KD_SORT);
+        hs_counters c;
+        memset(&c, 0, sizeof c);
+        hs_kd_tree *t = NULL;
+        hs_err err;
+        CHECK_OK(hs_kd_build(h, &p, &c, &t, &err), &err);
+        hs_kd_tree lt;
+        memset(&lt, 0, sizeof lt);
+        lt.hier = h;
+        lt.bounds = h->bounds;
+        lt.params = t->params;
+        const hs_kd_ops *ops = m ? &hs_test_lean_sort_clip_ops : &hs_test_lean_sort_ops;
+        void *ctx = NULL, *root = NULL;
+        hs_kd_node lroot;
+        memset(&lroot, 0, sizeof lroot);
+        CHECK_OK(ops->init(&lt, NULL, &ctx, &root, &err), &err);
+        int ok = lean_node(ops, ctx, root, &lroot, lt.bounds, 0);
+        ops->fini(ctx);
+        int same = ok && tree_equal(t->root, &lroot, 0);
+        for (size_t i = 0; i < lean_nblocks; i++) hs_free(lean_blocks[i]);
+        lean_nblocks = 0;
+        printf("  %s: counted build (%llu nodes) %s lean build\n", hs_kd_method_name(p.method),
+               (unsigned long long)t->nodes, same ? "==" : "!=");
+        hs_kd_free(t);
+        CHECK(same);
+    }
+    hs_free(lean_blocks);
+    lean_blocks = NULL;
+    lean_cap = 0;
+    hs_hier_free(h);
+    hs_free(b.t);
+}
+
+static void bad_input(void) {
+    tribuf b = {0};
+    tb_random(&b, 50, 0.05, 0, 51);
+    hs_hier *h = hier_of(&b);
+    hs_err err;
+    hs_kd_tree *t = NULL;
+    hs_kd_params p = params_of(HS_KD_SORT);
+    h->tris[7].v[1].y = NAN;
+    CHECK(hs_kd_build(h, &p, NULL, &t, &err) == HS_ERR_INPUT && t == NULL);
+    CHECK_MSG(strstr(err.msg, "triangle 7") && strstr(err.msg, "non-finite"), "%s", err.msg);
+    h->tris[7].v[1].y = 0.5f;
+    /* A hierarchy whose bounds miss a triangle. */
+    h->tris[9].v[0].x = h->tris[9].v[1].x = h->tris[9].v[2].x = 5.0f;
+    p.method = HS_KD_SORT_CLIP;
+    CHECK(hs_kd_build(h, &p, NULL, &t, &err) == HS_ERR_INPUT && t == NULL);
+    CHECK_MSG(strstr(err.msg, "triangle 9") && strstr(err.msg, "outside"), "%s", err.msg);
+    hs_hier_free(h);
+    hs_free(b.t);
+}
+
+HS_TEST_MAIN(HS_CASE(random_small), HS_CASE(random_large), HS_CASE(grid),
+             HS_CASE(flat_planes), HS_CASE(duplicates), HS_CASE(slivers),
+             HS_CASE(one_triangle), HS_CASE(empty), HS_CASE(huge_offset),
+             HS_CASE(depth_cap), HS_CASE(sah_exact), HS_CASE(clip_better),
+             HS_CASE(lean_identical), HS_CASE(bad_input))
