@@ -45,6 +45,13 @@ typedef struct hs_kd_ops {
  * from decide(). */
 uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
 
+/* hs_kd_build with an explicit split method (NULL: the one params->method
+ * names). Test hook: tests drive the real driver, eager and lazy, with a
+ * reference method of their own (tests/refbuild.h). */
+hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
+                           const hs_kd_ops *method, hs_counters *c,
+                           hs_kd_tree **out, hs_err *err);
+
 extern const hs_kd_ops hs__kd_sort_ops, hs__kd_sort_clip_ops, hs__kd_scan_ops,
     hs__kd_hier_ops, hs__kd_hier_scan_ops;
 

@@ -62,8 +62,12 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n) {
 }
 
 /* Applies one decision to node n: writes the leaf or the inner node and
- * returns the new children (or NULL for a leaf). The node's kind is stored
- * last, with release semantics, so lazy readers never see half a node. */
+ * returns the new children (or NULL for a leaf). A leaf's kind is stored
+ * last, with release semantics, so lazy readers never see half a node. An
+ * inner node's kind is left for the caller to publish (publish_inner) once
+ * its children are valid nodes: a lazy reader that saw the axis before the
+ * children were marked unbuilt would read zeroed children as x-splits with
+ * no child array. */
 static hs_kd_node *apply(hs_kd_tree *t, hs_kd_node *n, const hs_kd_decision *d,
                          unsigned depth, hs_counters *c) {
     HS_COUNT(c, nodes, 1);
@@ -85,8 +89,11 @@ static hs_kd_node *apply(hs_kd_tree *t, hs_kd_node *n, const hs_kd_decision *d,
     memset(ch, 0, 2 * sizeof(hs_kd_node));
     n->u.split = d->pos;
     n->p.child = ch;
-    __atomic_store_n(&n->kind, (uint32_t)d->axis, __ATOMIC_RELEASE);
     return ch;
+}
+
+static void publish_inner(hs_kd_node *n, int axis) {
+    __atomic_store_n(&n->kind, (uint32_t)axis, __ATOMIC_RELEASE);
 }
 
 static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo,
@@ -161,6 +168,7 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
             st = hs_fail(err, HS_ERR_NOMEM, "out of memory (tree nodes)");
             break;
         }
+        publish_inner(w.node, d.axis);
         hs_aabb lo, hi;
         child_voxels(w.vox, d.axis, d.pos, &lo, &hi);
         HS_CHECK(sp + 2 <= cap);
@@ -177,13 +185,19 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
 
 hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params,
                       hs_counters *c, hs_kd_tree **out, hs_err *err) {
+    return hs__kd_build_ops(h, params, NULL, c, out, err);
+}
+
+hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
+                           const hs_kd_ops *method, hs_counters *c,
+                           hs_kd_tree **out, hs_err *err) {
     *out = NULL;
     hs_kd_params p;
     if (params)
         p = *params;
     else
         hs_kd_params_default(&p, HS_KD_SORT);
-    const hs_kd_ops *ops = ops_of(p.method);
+    const hs_kd_ops *ops = method ? method : ops_of(p.method);
     if (!ops) return hs_fail(err, HS_ERR_INPUT, "unknown k-d builder %d", (int)p.method);
     if (p.a < 2) return hs_fail(err, HS_ERR_INPUT, "--a must be at least 2 (got %u)", p.a);
     if (p.scan_samples < 2 || p.scan_samples > 4096)
@@ -263,6 +277,7 @@ uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
                 child_voxels(p->vox, d.axis, d.pos, &lo, &hi);
                 HS_CHECK(make_unbuilt(t, &ch[0], d.below, lo, p->depth + 1) == HS_OK);
                 HS_CHECK(make_unbuilt(t, &ch[1], d.above, hi, p->depth + 1) == HS_OK);
+                publish_inner(n, d.axis);
             }
             hs_free(p);
             k = n->kind;

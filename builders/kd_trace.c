@@ -1,0 +1,445 @@
+/* builders/kd_trace.c: watertight ray/triangle test, k-d traversal, brute
+ * force, camera rays and the threaded view tracer (see kd_trace.h). */
+#define _POSIX_C_SOURCE 200809L
+#include "kd_trace.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* The edge functions must be evaluated exactly as written (one rounding per
+ * product and per difference) for the watertightness argument to hold. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+/* gamma(3) = 3 eps / (1 - 3 eps), eps = 2^-24: the relative error of a
+ * slab distance (subtraction, reciprocal, product). */
+#define GAMMA3 (3.0f * 0x1p-24f / (1.0f - 3.0f * 0x1p-24f))
+#define ROOT_FAR (1.0f + 2.0f * GAMMA3)
+/* Relative margin of the node interval decisions (>= 4 gamma(3)). */
+#define NODE_HI (1.0f + 0x1p-20f)
+#define NODE_LO (1.0f - 0x1p-20f)
+/* A stacked node is skipped only if it starts beyond t_best * TERM: far
+ * above the rounding of both the plane distances and the hit distance. */
+#define TERM (1.0f + 0x1p-16f)
+/* Stack entries: one per inner level at most; trees are <= 200 deep. */
+#define STACK_MAX 256
+
+/* ==== ray set-up and the triangle test ================================ */
+
+int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
+    float o[3] = {ray->org.x, ray->org.y, ray->org.z};
+    float d[3] = {ray->dir.x, ray->dir.y, ray->dir.z};
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(o[a]) || !isfinite(d[a])) return 0;
+        p->org[a] = o[a];
+        p->dir[a] = d[a];
+        p->inv[a] = 1.0f / d[a]; /* +-inf for +-0: the sign is kept */
+    }
+    if (isnan(ray->tmin) || isnan(ray->tmax)) return 0;
+    float ax = fabsf(d[0]), ay = fabsf(d[1]), az = fabsf(d[2]);
+    int kz = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
+    if (d[kz] == 0.0f) return 0;
+    int kx = kz + 1 == 3 ? 0 : kz + 1;
+    int ky = kx + 1 == 3 ? 0 : kx + 1;
+    if (d[kz] < 0.0f) { /* keep the winding: swap x and y */
+        int s = kx;
+        kx = ky;
+        ky = s;
+    }
+    p->kx = kx;
+    p->ky = ky;
+    p->kz = kz;
+    p->sx = d[kx] / d[kz];
+    p->sy = d[ky] / d[kz];
+    p->sz = 1.0f / d[kz];
+    return 1;
+}
+
+int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
+               float *tout, float *uout, float *vout) {
+    float A[3], B[3], C[3];
+    memcpy(A, &tri->v[0], sizeof A);
+    memcpy(B, &tri->v[1], sizeof B);
+    memcpy(C, &tri->v[2], sizeof C);
+    for (int a = 0; a < 3; a++) {
+        A[a] -= p->org[a];
+        B[a] -= p->org[a];
+        C[a] -= p->org[a];
+    }
+    const int kx = p->kx, ky = p->ky, kz = p->kz;
+    const float ax = A[kx] - p->sx * A[kz], ay = A[ky] - p->sy * A[kz];
+    const float bx = B[kx] - p->sx * B[kz], by = B[ky] - p->sy * B[kz];
+    const float cx = C[kx] - p->sx * C[kz], cy = C[ky] - p->sy * C[kz];
+    float U = cx * by - cy * bx;
+    float V = ax * cy - ay * cx;
+    float W = bx * ay - by * ax;
+    /* A nonzero float edge value has the exact sign (rounding is monotonic),
+     * so mixed signs are a miss before any fallback. */
+    if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f))
+        return 0;
+    if (U == 0.0f || V == 0.0f || W == 0.0f) {
+        /* Products of two floats are exact in double; one rounding left. */
+        U = (float)((double)cx * (double)by - (double)cy * (double)bx);
+        V = (float)((double)ax * (double)cy - (double)ay * (double)cx);
+        W = (float)((double)bx * (double)ay - (double)by * (double)ax);
+        if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f))
+            return 0;
+    }
+    const float det = U + V + W;
+    if (det == 0.0f) return 0;
+    const float az = p->sz * A[kz], bz = p->sz * B[kz], cz = p->sz * C[kz];
+    const float T = U * az + V * bz + W * cz;
+    if (det > 0.0f ? T < 0.0f : T > 0.0f) return 0; /* behind the origin */
+    float t = T / det + 0.0f;                        /* -0 becomes +0 */
+    if (!(t >= tmin && t <= tmax)) return 0;
+    /* Rounding can give a zero-area triangle a sliver of sheared area. */
+    if (hs_tri_degenerate(tri)) return 0;
+    *tout = t;
+    *uout = V / det;
+    *vout = W / det;
+    return 1;
+}
+
+static void hit_clear(hs_hit *hit, float tmax) {
+    hit->t = tmax;
+    hit->u = hit->v = 0.0f;
+    hit->prim = HS_NONE;
+    hit->flags = 0;
+}
+
+int hs_intersect_tri(const hs_ray *ray, const hs_tri *tri, hs_hit *hit) {
+    hit_clear(hit, ray->tmax);
+    hs_ray_pre p;
+    if (!hs_ray_prepare(ray, &p)) return 0;
+    float tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f, t, u, v;
+    if (!hs_ray_tri(&p, tri, tmin, ray->tmax, &t, &u, &v)) return 0;
+    hit->t = t;
+    hit->u = u;
+    hit->v = v;
+    hit->prim = 0;
+    return 1;
+}
+
+/* Brute force over tris[0..n) on a prepared ray; ties to the lower index. */
+static int brute(const hs_tri *tris, uint32_t n, const hs_ray_pre *p, float tmin,
+                 hs_hit *hit) {
+    float best = hit->t;
+    uint32_t bp = HS_NONE;
+    for (uint32_t i = 0; i < n; i++) {
+        float t, u, v;
+        /* Same rule as the traversal: closer, or first at equal t. */
+        if (hs_ray_tri(p, &tris[i], tmin, best, &t, &u, &v) && (t < best || bp == HS_NONE)) {
+            best = t;
+            bp = i;
+            hit->u = u;
+            hit->v = v;
+        }
+    }
+    hit->t = best;
+    hit->prim = bp;
+    return bp != HS_NONE;
+}
+
+int hs_brute_intersect(const hs_hier *h, const hs_ray *ray, hs_hit *hit) {
+    hit_clear(hit, ray->tmax);
+    hs_ray_pre p;
+    if (!hs_ray_prepare(ray, &p)) return 0;
+    float tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
+    return brute(h->tris, h->ntris, &p, tmin, hit);
+}
+
+/* ==== k-d traversal =================================================== */
+
+/* Slab test against the root box; NaN slabs (0 * inf: origin on a face of
+ * a parallel ray) constrain nothing. The exit is enlarged (Ize 2013). */
+static int clip_box(const hs_aabb *b, const hs_ray_pre *p, float *t0, float *t1) {
+    const float lo[3] = {b->lo.x, b->lo.y, b->lo.z}, hi[3] = {b->hi.x, b->hi.y, b->hi.z};
+    float n0 = *t0, n1 = *t1;
+    for (int a = 0; a < 3; a++) {
+        float tn = (lo[a] - p->org[a]) * p->inv[a];
+        float tf = (hi[a] - p->org[a]) * p->inv[a];
+        if (tn > tf) {
+            float s = tn;
+            tn = tf;
+            tf = s;
+        }
+        tf *= ROOT_FAR;
+        if (tn > n0) n0 = tn;
+        if (tf < n1) n1 = tf;
+    }
+    *t0 = n0;
+    *t1 = n1;
+    return n0 <= n1;
+}
+
+typedef struct entry {
+    hs_kd_node *n;
+    float t0, t1;
+} entry;
+
+int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
+                         hs_counters *ctr, hs_ray_cost *cost) {
+    hit_clear(hit, ray->tmax);
+    uint32_t nv = 0, nt = 0;
+    hs_ray_pre p;
+    const hs_hier *h = t->hier;
+    int ok = hs_ray_prepare(ray, &p);
+    const float tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
+    float t0 = tmin, t1 = ray->tmax;
+    if (!ok || !h->ntris || !t->root || !clip_box(&t->bounds, &p, &t0, &t1)) goto done;
+    {
+        const hs_tri *tris = h->tris;
+        float best = ray->tmax, bu = 0.0f, bv = 0.0f;
+        uint32_t bp = HS_NONE;
+        entry stk[STACK_MAX];
+        unsigned sp = 0;
+        hs_kd_node *n = t->root;
+        for (;;) {
+            uint32_t k = hs_kd_kind(n);
+            if (k == HS_KD_UNBUILT) {
+                k = hs_kd_expand(t, n, ctr);
+                if (k == HS_KD_UNBUILT) goto fallback;
+            }
+            nv++;
+            if (k < 3) {
+                hs_kd_node *ch = n->p.child;
+                const float s = n->u.split, o = p.org[k], d = p.dir[k];
+                if (d == 0.0f) { /* parallel: the side the origin is on */
+                    if (o < s) {
+                        n = &ch[0];
+                    } else if (o > s) {
+                        n = &ch[1];
+                    } else { /* in the plane: both, same interval */
+                        if (sp == STACK_MAX) goto fallback;
+                        stk[sp++] = (entry){&ch[1], t0, t1};
+                        n = &ch[0];
+                    }
+                    continue;
+                }
+                const float ts = (s - o) * p.inv[k];
+                const int f = signbit(d) ? 1 : 0; /* child entered first */
+                if (ts > t1 * NODE_HI) {
+                    n = &ch[f];
+                } else if (ts < t0 * NODE_LO) {
+                    n = &ch[f ^ 1];
+                } else {
+                    if (sp == STACK_MAX) goto fallback;
+                    stk[sp++] = (entry){&ch[f ^ 1], ts > t0 ? ts : t0, t1};
+                    if (ts < t1) t1 = ts;
+                    n = &ch[f];
+                }
+                continue;
+            }
+            if (k == HS_KD_LEAF) {
+                const uint32_t cnt = n->u.count;
+                const uint32_t *refs = n->p.refs;
+                nt += cnt;
+                for (uint32_t i = 0; i < cnt; i++) {
+                    const uint32_t pr = refs[i];
+                    float th, u, v;
+                    if (hs_ray_tri(&p, &tris[pr], tmin, best, &th, &u, &v) &&
+                        (th < best || pr < bp)) {
+                        best = th;
+                        bp = pr;
+                        bu = u;
+                        bv = v;
+                    }
+                }
+            }
+            /* Next node on the stack, unless it starts beyond the best hit. */
+            if (!sp) break;
+            entry e = stk[--sp];
+            if (e.t0 > best * TERM) break;
+            n = e.n;
+            t0 = e.t0;
+            t1 = e.t1;
+        }
+        hit->t = best;
+        hit->u = bu;
+        hit->v = bv;
+        hit->prim = bp;
+        goto done;
+    }
+fallback:
+    hit_clear(hit, ray->tmax);
+    hit->flags = HS_HIT_FALLBACK;
+    brute(h->tris, h->ntris, &p, tmin, hit);
+    nt += h->ntris;
+done:
+    HS_COUNT(ctr, rays, 1);
+    HS_COUNT(ctr, nodes_visited, nv);
+    HS_COUNT(ctr, tris_tested, nt);
+    HS_COUNT(ctr, hits, hit->prim != HS_NONE);
+    if (cost) {
+        cost->nodes = nv;
+        cost->tris = nt;
+    }
+    return hit->prim != HS_NONE;
+}
+
+int hs_kd_intersect(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_counters *ctr) {
+    return hs_kd_intersect_cost(t, ray, hit, ctr, NULL);
+}
+
+/* ==== camera ========================================================== */
+
+static double dot3(const double a[3], const double b[3]) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static void cross3(const double a[3], const double b[3], double o[3]) {
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+static int finite3(const double a[3]) {
+    return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]);
+}
+
+hs_status hs_camera_init(hs_camera *c, const hs_view *v, uint32_t w, uint32_t h,
+                         hs_err *err) {
+    memset(c, 0, sizeof *c);
+    const char *name = v->name ? v->name : "(unnamed)";
+    if (w == 0 || h == 0)
+        return hs_fail(err, HS_ERR_INPUT, "image size %ux%u: both sides must be at least 1", w, h);
+    if (w > HS_TRACE_MAX_SIDE || h > HS_TRACE_MAX_SIDE ||
+        (uint64_t)w * h > HS_TRACE_MAX_PIXELS)
+        return hs_fail(err, HS_ERR_LIMIT,
+                       "image size %ux%u is above the limit (side %u, %u pixels)", w, h,
+                       HS_TRACE_MAX_SIDE, HS_TRACE_MAX_PIXELS);
+    if (!finite3(v->eye) || !finite3(v->target) || !finite3(v->up) ||
+        !isfinite(v->fov_y) || !isfinite(v->aspect))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: non-finite eye, target, up, fov or aspect", name);
+    if (!(v->fov_y > 0.0 && v->fov_y < 180.0))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: fov_y %g must be in (0, 180) degrees", name,
+                       v->fov_y);
+    if (v->aspect < 0.0)
+        return hs_fail(err, HS_ERR_INPUT, "view %s: negative aspect %g", name, v->aspect);
+    double f[3] = {v->target[0] - v->eye[0], v->target[1] - v->eye[1], v->target[2] - v->eye[2]};
+    double fl = sqrt(dot3(f, f));
+    if (!(fl > 0.0) || !isfinite(fl))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: eye and target coincide", name);
+    double ul = sqrt(dot3(v->up, v->up));
+    if (!(ul > 0.0) || !isfinite(ul))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: zero up vector", name);
+    for (int i = 0; i < 3; i++) c->fwd[i] = f[i] / fl;
+    double up[3] = {v->up[0] / ul, v->up[1] / ul, v->up[2] / ul}, r[3];
+    cross3(c->fwd, up, r);
+    double rl = sqrt(dot3(r, r));
+    if (!(rl > 1e-9))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: up vector is parallel to the view direction",
+                       name);
+    for (int i = 0; i < 3; i++) c->right[i] = r[i] / rl;
+    cross3(c->right, c->fwd, c->up);
+    for (int i = 0; i < 3; i++) c->eye[i] = v->eye[i];
+    if (!isfinite((float)v->eye[0]) || !isfinite((float)v->eye[1]) || !isfinite((float)v->eye[2]))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: eye overflows float", name);
+    c->tan_half_y = tan(v->fov_y * (3.14159265358979323846 / 360.0));
+    c->aspect = v->aspect > 0.0 ? v->aspect : (double)w / (double)h;
+    c->w = w;
+    c->h = h;
+    return HS_OK;
+}
+
+hs_ray hs_camera_ray(const hs_camera *c, uint32_t x, uint32_t y) {
+    double px = (2.0 * (x + 0.5) / c->w - 1.0) * c->tan_half_y * c->aspect;
+    double py = (1.0 - 2.0 * (y + 0.5) / c->h) * c->tan_half_y;
+    double d[3];
+    for (int i = 0; i < 3; i++) d[i] = c->fwd[i] + px * c->right[i] + py * c->up[i];
+    double l = sqrt(dot3(d, d));
+    hs_ray r;
+    r.org = (hs_vec3){(float)c->eye[0], (float)c->eye[1], (float)c->eye[2]};
+    r.dir = (hs_vec3){(float)(d[0] / l), (float)(d[1] / l), (float)(d[2] / l)};
+    r.tmin = 0.0f;
+    r.tmax = FLT_MAX;
+    return r;
+}
+
+/* ==== tracing a view ================================================== */
+
+unsigned hs_trace_default_threads(void) {
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (unsigned)(n > 1024 ? 1024 : n) : 1u;
+}
+
+typedef struct job {
+    _Alignas(64) hs_counters ctr; /* own cache lines: no false sharing */
+    hs_kd_tree *t;
+    const hs_camera *cam;
+    hs_hit *hits;
+    uint32_t *cost;
+    unsigned k, nthreads;
+    uint64_t nhits, fallbacks;
+    pthread_t tid;
+    int started;
+} job;
+
+static void *run_rows(void *arg) {
+    job *j = arg;
+    const hs_camera *cam = j->cam;
+    const uint32_t w = cam->w, h = cam->h;
+    for (uint32_t y = j->k; y < h; y += j->nthreads) {
+        for (uint32_t x = 0; x < w; x++) {
+            hs_ray r = hs_camera_ray(cam, x, y);
+            hs_hit hit;
+            hs_ray_cost rc;
+            j->nhits += (uint64_t)hs_kd_intersect_cost(j->t, &r, &hit, &j->ctr, &rc);
+            j->fallbacks += (hit.flags & HS_HIT_FALLBACK) != 0;
+            size_t i = (size_t)y * w + x;
+            if (j->hits) j->hits[i] = hit;
+            if (j->cost) j->cost[i] = rc.nodes + rc.tris;
+        }
+    }
+    return NULL;
+}
+
+hs_status hs_trace_view(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
+                        unsigned threads, hs_hit *hits, uint32_t *cost,
+                        hs_counters *ctr, hs_trace_stats *stats, hs_err *err) {
+    hs_camera cam;
+    hs_status st = hs_camera_init(&cam, v, w, h, err);
+    if (st != HS_OK) return st;
+    if (threads == 0) threads = hs_trace_default_threads();
+    if (threads > h) threads = h;
+    if (threads > 1024) threads = 1024;
+    job *jobs = aligned_alloc(64, sizeof(job) * threads);
+    if (!jobs) return hs_fail(err, HS_ERR_NOMEM, "out of memory (%u trace threads)", threads);
+    memset(jobs, 0, sizeof(job) * threads);
+    double t0 = hs_now();
+    for (unsigned k = 0; k < threads; k++) {
+        jobs[k].t = t;
+        jobs[k].cam = &cam;
+        jobs[k].hits = hits;
+        jobs[k].cost = cost;
+        jobs[k].k = k;
+        jobs[k].nthreads = threads;
+    }
+    /* Thread 0's rows run on the calling thread. */
+    for (unsigned k = 1; k < threads; k++)
+        jobs[k].started = pthread_create(&jobs[k].tid, NULL, run_rows, &jobs[k]) == 0;
+    run_rows(&jobs[0]);
+    for (unsigned k = 1; k < threads; k++) {
+        if (jobs[k].started)
+            pthread_join(jobs[k].tid, NULL);
+        else
+            run_rows(&jobs[k]);
+    }
+    double secs = hs_now() - t0;
+    hs_trace_stats s;
+    memset(&s, 0, sizeof s);
+    s.rays = (uint64_t)w * h;
+    s.threads = threads;
+    s.seconds = secs;
+    s.rays_per_s = secs > 0.0 ? (double)s.rays / secs : 0.0;
+    for (unsigned k = 0; k < threads; k++) {
+        if (ctr) hs_counters_add(ctr, &jobs[k].ctr);
+        s.hits += jobs[k].nhits;
+        s.fallbacks += jobs[k].fallbacks;
+    }
+    free(jobs);
+    if (stats) *stats = s;
+    return HS_OK;
+}

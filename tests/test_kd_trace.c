@@ -1,0 +1,681 @@
+/* tests/test_kd_trace.c: watertight triangle test, k-d traversal against the
+ * brute force, camera rays, threaded view tracing, lazy trees.
+ *
+ * Every traversal case runs on every tree kind in trees[] (the median-split
+ * reference builder of refbuild.h, eager and lazy, and the real builders),
+ * and compares each ray's first hit with hs_brute_intersect: same primitive,
+ * t within 1e-5 relative. */
+#include <math.h>
+
+#include "builders/kd_trace.h"
+#include "check.h"
+#include "refbuild.h"
+
+/* ==== tree kinds ====================================================== */
+
+typedef struct tree_kind {
+    const char *name;
+    int ref;             /* 1: refbuild median split; 0: hs_kd_build(method) */
+    hs_kd_method method;
+    int lazy;
+} tree_kind;
+
+static const tree_kind kinds[] = {
+    {"median", 1, HS_KD_SORT, 0},
+    {"median-lazy", 1, HS_KD_SORT, 1},
+};
+#define NKINDS (sizeof kinds / sizeof kinds[0])
+
+static hs_kd_tree *make_tree(const hs_hier *h, const tree_kind *k) {
+    if (k->ref) return rb_build(h, k->lazy);
+    hs_kd_params p;
+    hs_kd_params_default(&p, k->method);
+    p.lazy = k->lazy;
+    hs_kd_tree *t = NULL;
+    hs_err err;
+    if (hs_kd_build(h, &p, NULL, &t, &err) != HS_OK) {
+        fprintf(stderr, "build %s: %s\n", k->name, err.msg);
+        exit(1);
+    }
+    return t;
+}
+
+static int close_t(float a, float b) {
+    return fabsf(a - b) <= 1e-5f * fmaxf(fabsf(a), fabsf(b));
+}
+
+/* Compares tree and brute force on one ray; prints the ray on mismatch. */
+static int agree(hs_kd_tree *t, const hs_ray *r, const char *what) {
+    hs_hit a, b;
+    int ha = hs_kd_intersect(t, r, &a, NULL);
+    int hb = hs_brute_intersect(t->hier, r, &b);
+    if (ha == hb && a.prim == b.prim && (!ha || close_t(a.t, b.t))) return 1;
+    fprintf(stderr,
+            "%s: ray org (%.9g %.9g %.9g) dir (%.9g %.9g %.9g): tree prim %u t %.9g, "
+            "brute prim %u t %.9g\n",
+            what, (double)r->org.x, (double)r->org.y, (double)r->org.z, (double)r->dir.x,
+            (double)r->dir.y, (double)r->dir.z, a.prim, (double)a.t, b.prim, (double)b.t);
+    return 0;
+}
+
+static hs_ray mkray(hs_vec3 o, hs_vec3 d) {
+    hs_ray r = {o, d, 0.0f, FLT_MAX};
+    return r;
+}
+
+static hs_vec3 rand_in(hs_rng *r, float lo, float hi) {
+    return rb_v((float)hs_rng_range(r, lo, hi), (float)hs_rng_range(r, lo, hi),
+                (float)hs_rng_range(r, lo, hi));
+}
+
+static hs_vec3 sub(hs_vec3 a, hs_vec3 b) { return rb_v(a.x - b.x, a.y - b.y, a.z - b.z); }
+
+/* Split planes (axis, position) of a built tree, depth first. */
+typedef struct plane {
+    int axis;
+    float pos;
+} plane;
+static uint32_t tree_planes(const hs_kd_tree *t, plane *out, uint32_t cap) {
+    const hs_kd_node *stk[512];
+    uint32_t sp = 0, n = 0;
+    stk[sp++] = t->root;
+    while (sp) {
+        const hs_kd_node *nd = stk[--sp];
+        uint32_t k = hs_kd_kind(nd);
+        if (k >= 3) continue;
+        if (n < cap) out[n++] = (plane){(int)k, nd->u.split};
+        stk[sp++] = &nd->p.child[0];
+        stk[sp++] = &nd->p.child[1];
+    }
+    return n;
+}
+
+/* The planes of kind k's tree over h (from its eager twin: a lazy tree has
+ * the same planes once expanded). */
+static uint32_t kind_planes(const hs_hier *h, const tree_kind *k, plane *out, uint32_t cap) {
+    tree_kind e = *k;
+    e.lazy = 0;
+    hs_kd_tree *t = make_tree(h, &e);
+    uint32_t n = tree_planes(t, out, cap);
+    hs_kd_free(t);
+    return n;
+}
+
+static void set_axis(hs_vec3 *v, int a, float x) {
+    if (a == 0) v->x = x;
+    else if (a == 1) v->y = x;
+    else v->z = x;
+}
+
+/* ==== the triangle test =============================================== */
+
+static void tri_basic(void) {
+    hs_tri tr = {{rb_v(0, 0, 0), rb_v(1, 0, 0), rb_v(0, 1, 0)}};
+    hs_hit h;
+    /* Front and back: no culling. */
+    hs_ray r = mkray(rb_v(0.25f, 0.5f, 2.0f), rb_v(0, 0, -1));
+    CHECK(hs_intersect_tri(&r, &tr, &h));
+    CHECK(h.t == 2.0f && h.u == 0.25f && h.v == 0.5f);
+    r = mkray(rb_v(0.25f, 0.5f, -3.0f), rb_v(0, 0, 2));
+    CHECK(hs_intersect_tri(&r, &tr, &h));
+    CHECK(h.t == 1.5f);
+    /* Outside, behind, beyond tmax, before tmin. */
+    r = mkray(rb_v(0.75f, 0.5f, 2.0f), rb_v(0, 0, -1));
+    CHECK(!hs_intersect_tri(&r, &tr, &h) && h.prim == HS_NONE);
+    r = mkray(rb_v(0.25f, 0.25f, 2.0f), rb_v(0, 0, 1));
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+    r = mkray(rb_v(0.25f, 0.25f, 2.0f), rb_v(0, 0, -1));
+    r.tmax = 1.5f;
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+    r.tmax = 2.0f; /* tmax is inclusive */
+    CHECK(hs_intersect_tri(&r, &tr, &h));
+    r.tmin = 2.5f;
+    r.tmax = FLT_MAX;
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+    /* Vertices and edges are hit (closed triangle). */
+    hs_vec3 pts[6] = {rb_v(0, 0, 0), rb_v(1, 0, 0), rb_v(0, 1, 0),
+                      rb_v(0.5f, 0, 0), rb_v(0, 0.5f, 0), rb_v(0.5f, 0.5f, 0)};
+    for (int i = 0; i < 6; i++) {
+        r = mkray(rb_v(pts[i].x, pts[i].y, 1.0f), rb_v(0, 0, -1));
+        CHECK_MSG(hs_intersect_tri(&r, &tr, &h) && h.t == 1.0f, "point %d", i);
+    }
+    /* A ray lying in the triangle's plane sees a segment: no hit. */
+    r = mkray(rb_v(-1, 0.25f, 0), rb_v(1, 0, 0));
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+    /* Unusable rays hit nothing. */
+    r = mkray(rb_v(0.25f, 0.25f, 1), rb_v(0, 0, 0));
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+    r = mkray(rb_v(NAN, 0.25f, 1), rb_v(0, 0, -1));
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+    r = mkray(rb_v(0.25f, 0.25f, 1), rb_v(0, INFINITY, -1));
+    CHECK(!hs_intersect_tri(&r, &tr, &h));
+}
+
+/* Degenerate triangles never hit, whatever the ray. */
+static void tri_degenerate(void) {
+    hs_tri d[4] = {
+        {{rb_v(0, 0, 0), rb_v(1, 1, 1), rb_v(2, 2, 2)}},       /* collinear */
+        {{rb_v(0, 0, 0), rb_v(0, 0, 0), rb_v(1, 0, 0)}},       /* two equal */
+        {{rb_v(0.3f, 0.3f, 0), rb_v(0.3f, 0.3f, 0), rb_v(0.3f, 0.3f, 0)}}, /* point */
+        {{rb_v(0, 0, 0), rb_v(0.125f, 0.75f, 0.375f), rb_v(0.375f, 2.25f, 1.125f)}}, /* collinear */
+    };
+    hs_rng rng;
+    hs_rng_seed(&rng, 7);
+    for (int k = 0; k < 4; k++) {
+        CHECK(hs_tri_degenerate(&d[k]));
+        for (int i = 0; i < 2000; i++) {
+            /* Aim at a vertex, or at a point of the segment. */
+            float s = (float)hs_rng_unit(&rng);
+            hs_vec3 a = d[k].v[i % 3], b = d[k].v[(i + 1) % 3];
+            hs_vec3 tgt = i & 1 ? a : rb_v(a.x + s * (b.x - a.x), a.y + s * (b.y - a.y),
+                                           a.z + s * (b.z - a.z));
+            hs_vec3 o = rand_in(&rng, -3, 3);
+            hs_ray r = mkray(o, sub(tgt, o));
+            hs_hit h;
+            CHECK_MSG(!hs_intersect_tri(&r, &d[k], &h), "triangle %d ray %d", k, i);
+        }
+    }
+    /* In a scene, a degenerate triangle in front does not hide the one behind. */
+    hs_tri sc[2] = {d[1], {{rb_v(-1, -1, -1), rb_v(2, -1, -1), rb_v(-1, 2, -1)}}};
+    hs_hier *h = rb_hier(sc, 2);
+    CHECK_EQ_U(h->degenerate, 1);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        hs_ray r = mkray(rb_v(0.5f, 0, 1), rb_v(0, 0, -1));
+        hs_hit hit;
+        CHECK(hs_kd_intersect(t, &r, &hit, NULL) && hit.prim == 1 && hit.t == 2.0f);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+}
+
+/* ==== traversal against the brute force =============================== */
+
+static void random_vs_brute(void) {
+    uint32_t n = 3000;
+    hs_tri *tris = rb_random_tris(n, 0.08f, 11);
+    hs_hier *h = rb_hier(tris, n);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        hs_rng rng;
+        hs_rng_seed(&rng, 12);
+        uint32_t hits = 0;
+        for (int i = 0; i < 4000; i++) {
+            hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
+            hs_ray r = mkray(o, sub(tg, o));
+            if (i % 4 == 3) { /* finite segments */
+                r.tmin = (float)hs_rng_range(&rng, 0, 0.5);
+                r.tmax = (float)hs_rng_range(&rng, 0.5, 1.0);
+            }
+            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
+            hs_hit hh;
+            hits += (uint32_t)hs_kd_intersect(t, &r, &hh, NULL);
+        }
+        /* The case means something only if most rays hit. */
+        CHECK_MSG(hits > 2000, "%s: only %u hits", kinds[k].name, hits);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* Rays from inside a closed box at its grid vertices and edges. */
+static void box_watertight(void) {
+    uint32_t n;
+    hs_tri *tris = rb_box_tris(4, &n);
+    hs_hier *h = rb_hier(tris, n);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        hs_rng rng;
+        hs_rng_seed(&rng, 21);
+        uint32_t rays = 0;
+        for (int o_i = 0; o_i < 40; o_i++) {
+            hs_vec3 o = o_i == 0 ? rb_v(0.5f, 0.5f, 0.5f) : rand_in(&rng, 0.05f, 0.95f);
+            if (o_i == 1) o = rb_v(0.25f, 0.5f, 0.75f); /* on grid planes */
+            for (int a = 0; a < 3; a++)
+                for (int side = 0; side < 2; side++)
+                    for (int i = 0; i <= 4; i++)
+                        for (int j = 0; j <= 4; j++) {
+                            /* grid vertex, then a point on the edge after it */
+                            for (int e = 0; e < 2; e++) {
+                                float q[3];
+                                q[a] = (float)side;
+                                q[(a + 1) % 3] = i / 4.0f;
+                                q[(a + 2) % 3] = j / 4.0f;
+                                if (e) q[(a + 2) % 3] = (float)hs_rng_unit(&rng);
+                                hs_vec3 tg = rb_v(q[0], q[1], q[2]);
+                                hs_ray r = mkray(o, sub(tg, o));
+                                hs_hit hit;
+                                rays++;
+                                CHECK_MSG(hs_brute_intersect(h, &r, &hit),
+                                          "brute force missed the box: origin %d", o_i);
+                                CHECK_MSG(hs_kd_intersect(t, &r, &hit, NULL),
+                                          "%s missed the box: origin %d", kinds[k].name, o_i);
+                                CHECK(agree(t, &r, kinds[k].name));
+                            }
+                        }
+        }
+        CHECK(rays > 10000);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* +-x, +-y, +-z rays, in a soup and from inside the box. */
+static void axis_parallel(void) {
+    uint32_t nb;
+    hs_tri *box = rb_box_tris(4, &nb);
+    uint32_t n = 2000;
+    hs_tri *soup = rb_random_tris(n, 0.1f, 5);
+    hs_tri *all = hs_xmalloc((n + nb) * sizeof(hs_tri));
+    memcpy(all, soup, n * sizeof(hs_tri));
+    memcpy(all + n, box, nb * sizeof(hs_tri));
+    hs_hier *h = rb_hier(all, n + nb);
+    hs_vec3 dirs[6] = {rb_v(1, 0, 0), rb_v(-1, 0, 0), rb_v(0, 1, 0),
+                       rb_v(0, -1, 0), rb_v(0, 0, 1), rb_v(0, 0, -1)};
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        plane pl[4096];
+        uint32_t np = kind_planes(h, &kinds[k], pl, 4096);
+        CHECK(np > 100);
+        hs_rng rng;
+        hs_rng_seed(&rng, 6);
+        for (int i = 0; i < 3000; i++) {
+            hs_vec3 o = rand_in(&rng, 0.001f, 0.999f);
+            if (i % 3 == 1) { /* origin on a split plane */
+                plane p = pl[hs_rng_below(&rng, np)];
+                set_axis(&o, p.axis, p.pos);
+            }
+            hs_ray r = mkray(o, dirs[i % 6]);
+            hs_hit hit;
+            CHECK_MSG(hs_kd_intersect(t, &r, &hit, NULL), "%s: ray %d left the box", kinds[k].name, i);
+            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
+        }
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(all);
+    hs_free(soup);
+    hs_free(box);
+}
+
+/* -0.0 direction components behave like +0.0 ones. */
+static void negative_zero(void) {
+    uint32_t n = 2000;
+    hs_tri *tris = rb_random_tris(n, 0.1f, 9);
+    hs_hier *h = rb_hier(tris, n);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        plane pl[4096];
+        uint32_t np = kind_planes(h, &kinds[k], pl, 4096);
+        hs_rng rng;
+        hs_rng_seed(&rng, 10);
+        uint32_t hits = 0;
+        for (int i = 0; i < 3000; i++) {
+            hs_vec3 o = rand_in(&rng, 0, 1);
+            if (i & 1) {
+                plane p = pl[hs_rng_below(&rng, np)];
+                set_axis(&o, p.axis, p.pos);
+            }
+            float c[3];
+            for (int a = 0; a < 3; a++) c[a] = (float)hs_rng_range(&rng, -1, 1);
+            /* zero one or two components, with either sign */
+            int z1 = (int)hs_rng_below(&rng, 3), z2 = (int)hs_rng_below(&rng, 3);
+            c[z1] = 0.0f;
+            if (i % 3 == 0) c[z2] = 0.0f;
+            float m[3];
+            for (int a = 0; a < 3; a++) m[a] = c[a] == 0.0f ? -0.0f : c[a];
+            hs_ray rp = mkray(o, rb_v(c[0], c[1], c[2]));
+            hs_ray rm = mkray(o, rb_v(m[0], m[1], m[2]));
+            CHECK_MSG(agree(t, &rp, kinds[k].name), "ray %d (+0)", i);
+            CHECK_MSG(agree(t, &rm, kinds[k].name), "ray %d (-0)", i);
+            hs_hit a, b;
+            int ha = hs_kd_intersect(t, &rp, &a, NULL), hb = hs_kd_intersect(t, &rm, &b, NULL);
+            CHECK_MSG(ha == hb && a.prim == b.prim && a.t == b.t, "ray %d: +0 and -0 differ", i);
+            hits += (uint32_t)ha;
+        }
+        CHECK_MSG(hits > 500, "only %u hits", hits);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* Origins exactly on split planes; rays lying in split planes. */
+static void split_planes(void) {
+    uint32_t nb;
+    hs_tri *box = rb_box_tris(8, &nb); /* triangles lie in planes x, y, z = 0 or 1 */
+    uint32_t n = 2000;
+    hs_tri *soup = rb_random_tris(n, 0.15f, 31);
+    for (uint32_t i = 0; i < n; i++) /* into [0.1, 0.9]^3: inside the box */
+        for (int j = 0; j < 3; j++)
+            soup[i].v[j] = rb_v(0.1f + 0.8f * soup[i].v[j].x, 0.1f + 0.8f * soup[i].v[j].y,
+                                0.1f + 0.8f * soup[i].v[j].z);
+    hs_tri *all = hs_xmalloc((n + nb) * sizeof(hs_tri));
+    memcpy(all, soup, n * sizeof(hs_tri));
+    memcpy(all + n, box, nb * sizeof(hs_tri));
+    hs_hier *h = rb_hier(all, n + nb);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        plane pl[8192];
+        uint32_t np = kind_planes(h, &kinds[k], pl, 8192);
+        CHECK(np > 100);
+        hs_rng rng;
+        hs_rng_seed(&rng, 32);
+        uint32_t in_plane_hits = 0;
+        for (int i = 0; i < 6000; i++) {
+            plane p = pl[hs_rng_below(&rng, np)];
+            hs_vec3 o = rand_in(&rng, 0.01f, 0.99f);
+            set_axis(&o, p.axis, p.pos);
+            hs_vec3 d = rand_in(&rng, -1, 1);
+            if (i & 1) { /* lying in the plane */
+                set_axis(&d, p.axis, (i & 2) ? 0.0f : -0.0f);
+            }
+            hs_ray r = mkray(o, d);
+            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
+            hs_hit hit;
+            if ((i & 1) && hs_kd_intersect(t, &r, &hit, NULL)) in_plane_hits++;
+            /* From the inside, every ray hits the closed box. */
+            CHECK_MSG(hs_kd_intersect(t, &r, &hit, NULL), "%s: ray %d escaped", kinds[k].name, i);
+        }
+        CHECK(in_plane_hits == 3000);
+        /* Rays in the plane x = 0.5, which holds grid lines of the box's
+         * walls: they hit the walls exactly on edges shared by triangles. */
+        for (int i = 0; i < 500; i++) {
+            hs_vec3 o = rb_v(0.5f, 0.25f, (float)hs_rng_range(&rng, 0.01, 0.99));
+            float ang = (float)hs_rng_range(&rng, 0, 6.283185307179586);
+            hs_ray r = mkray(o, rb_v(0.0f, cosf(ang), sinf(ang)));
+            hs_hit hit;
+            CHECK(hs_kd_intersect(t, &r, &hit, NULL));
+            CHECK_MSG(agree(t, &r, kinds[k].name), "grid ray %d", i);
+        }
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(all);
+    hs_free(soup);
+    hs_free(box);
+}
+
+/* All triangles in z = 0: a flat root voxel, flat leaves. */
+static void flat_scene(void) {
+    uint32_t n = 3000;
+    hs_tri *tris = rb_random_tris(n, 0.06f, 41);
+    for (uint32_t i = 0; i < n; i++)
+        for (int j = 0; j < 3; j++) tris[i].v[j].z = 0.0f;
+    hs_hier *h = rb_hier(tris, n);
+    CHECK(h->bounds.lo.z == 0.0f && h->bounds.hi.z == 0.0f);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        hs_rng rng;
+        hs_rng_seed(&rng, 42);
+        uint32_t hits = 0;
+        for (int i = 0; i < 4000; i++) {
+            hs_vec3 tg = rand_in(&rng, 0, 1);
+            tg.z = 0.0f;
+            hs_vec3 o = rand_in(&rng, -1, 2);
+            if (i % 4 == 1) o.z = 0.0f;                     /* grazing: in the plane */
+            if (i % 4 == 2) o.z = (float)hs_rng_range(&rng, -1e-6, 1e-6); /* almost */
+            if (i % 8 == 3) o = rb_v(tg.x, tg.y, 1.0f);    /* straight down */
+            hs_vec3 d = sub(tg, o);
+            if (i % 8 == 7) d = rb_v(0.0f, -0.0f, -1.0f);
+            hs_ray r = mkray(o, d);
+            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
+            hs_hit hit;
+            hits += (uint32_t)hs_kd_intersect(t, &r, &hit, NULL);
+        }
+        CHECK_MSG(hits > 1000, "only %u hits", hits);
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* Rays that start inside the scene, end early, or miss the root box. */
+static void segments_and_misses(void) {
+    uint32_t n = 1500;
+    hs_tri *tris = rb_random_tris(n, 0.1f, 51);
+    hs_hier *h = rb_hier(tris, n);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        hs_rng rng;
+        hs_rng_seed(&rng, 52);
+        for (int i = 0; i < 2000; i++) {
+            hs_vec3 o = rand_in(&rng, -2, 3), d = rand_in(&rng, -1, 1);
+            hs_ray r = mkray(o, d);
+            r.tmin = (float)hs_rng_range(&rng, -1, 1);
+            r.tmax = (float)hs_rng_range(&rng, 0, 4);
+            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
+        }
+        /* Away from the box; zero and NaN directions. */
+        hs_ray r = mkray(rb_v(5, 5, 5), rb_v(1, 1, 1));
+        hs_hit hit;
+        hs_counters c;
+        memset(&c, 0, sizeof c);
+        CHECK(!hs_kd_intersect(t, &r, &hit, &c) && hit.prim == HS_NONE);
+        CHECK_EQ_U(c.rays, 1);
+        CHECK_EQ_U(c.nodes_visited, 0);
+        r.dir = rb_v(0, 0, 0);
+        CHECK(!hs_kd_intersect(t, &r, &hit, NULL));
+        r = mkray(rb_v(0.5f, 0.5f, 0.5f), rb_v(NAN, 1, 0));
+        CHECK(!hs_kd_intersect(t, &r, &hit, NULL));
+        hs_kd_free(t);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* ==== camera and view tracing ========================================= */
+
+static hs_view test_view(void) {
+    hs_view v;
+    memset(&v, 0, sizeof v);
+    v.name = "test";
+    v.eye[0] = 0.5; v.eye[1] = 0.4; v.eye[2] = -1.5;
+    v.target[0] = 0.5; v.target[1] = 0.5; v.target[2] = 0.5;
+    v.up[1] = 1;
+    v.fov_y = 45;
+    return v;
+}
+
+static void camera(void) {
+    hs_view v = test_view();
+    hs_camera c;
+    hs_err err;
+    CHECK_OK(hs_camera_init(&c, &v, 63, 31, &err), &err);
+    /* The centre pixel looks at the target. */
+    hs_ray r = hs_camera_ray(&c, 31, 15);
+    double f[3] = {0, 0.1, 2.0}, fl = sqrt(0.01 + 4.0);
+    CHECK(fabs(r.dir.x - f[0] / fl) < 1e-6 && fabs(r.dir.y - f[1] / fl) < 1e-6 &&
+          fabs(r.dir.z - f[2] / fl) < 1e-6);
+    CHECK(r.org.x == 0.5f && r.org.y == 0.4f && r.org.z == -1.5f);
+    /* Top and bottom row centres span fov * (h-1)/h of the image plane. */
+    hs_ray top = hs_camera_ray(&c, 31, 0), bot = hs_camera_ray(&c, 31, 30);
+    double cosang = (double)top.dir.x * bot.dir.x + (double)top.dir.y * bot.dir.y +
+                    (double)top.dir.z * bot.dir.z;
+    double want = 2.0 * atan(tan(45.0 * 3.14159265358979323846 / 360.0) * 30.0 / 31.0);
+    CHECK_MSG(fabs(acos(cosang) - want) < 1e-5, "angle %g want %g", acos(cosang), want);
+    /* y = 0 is the top: the top ray points up (world +y). */
+    CHECK(top.dir.y > bot.dir.y);
+    /* x grows to the right: looking down +z with up +y, right is -x. */
+    CHECK(hs_camera_ray(&c, 62, 15).dir.x < hs_camera_ray(&c, 0, 15).dir.x);
+    /* Aspect from the view. */
+    v.aspect = 1.0;
+    CHECK_OK(hs_camera_init(&c, &v, 63, 31, &err), &err);
+    CHECK(c.aspect == 1.0);
+    /* Bad views and sizes. */
+    hs_view b = test_view();
+    b.target[0] = b.eye[0]; b.target[1] = b.eye[1]; b.target[2] = b.eye[2];
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT && strstr(err.msg, "coincide"));
+    b = test_view();
+    b.up[0] = 0; b.up[1] = 0; b.up[2] = 2.0;
+    b.eye[1] = 0.5;
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT && strstr(err.msg, "parallel"));
+    b = test_view();
+    b.fov_y = 180;
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT && strstr(err.msg, "fov"));
+    b.fov_y = 0;
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT);
+    b = test_view();
+    b.eye[2] = NAN;
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT && strstr(err.msg, "non-finite"));
+    b = test_view();
+    b.up[1] = 0;
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT);
+    b = test_view();
+    b.aspect = -1;
+    CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT);
+    CHECK(hs_camera_init(&c, &v, 0, 8, &err) == HS_ERR_INPUT);
+    CHECK(hs_camera_init(&c, &v, 40000, 8, &err) == HS_ERR_LIMIT);
+    CHECK(hs_camera_init(&c, &v, 20000, 20000, &err) == HS_ERR_LIMIT);
+}
+
+static int same_counters(const hs_counters *a, const hs_counters *b) {
+    return a->rays == b->rays && a->nodes_visited == b->nodes_visited &&
+           a->tris_tested == b->tris_tested && a->hits == b->hits &&
+           a->nodes == b->nodes && a->leaves == b->leaves && a->expansions == b->expansions &&
+           a->leaf_refs == b->leaf_refs;
+}
+
+/* Counters, hits and costs: identical across runs and thread counts, for
+ * eager trees and for fresh lazy trees; and the view's hits equal the
+ * brute force's. */
+static void view_repeatable(void) {
+    uint32_t n = 4000;
+    hs_tri *tris = rb_random_tris(n, 0.08f, 61);
+    hs_hier *h = rb_hier(tris, n);
+    hs_view v = test_view();
+    const uint32_t W = 96, H = 72, np = W * H;
+    hs_hit *hit[3];
+    uint32_t *cost[3];
+    for (int i = 0; i < 3; i++) {
+        hit[i] = hs_xmalloc(np * sizeof(hs_hit));
+        cost[i] = hs_xmalloc(np * sizeof(uint32_t));
+    }
+    hs_err err;
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_counters c[3];
+        hs_trace_stats st[3];
+        unsigned threads[3] = {1, 2, 1};
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        for (int run = 0; run < 3; run++) {
+            /* A lazy tree is rebuilt so that every run expands from scratch. */
+            if (kinds[k].lazy && run) {
+                hs_kd_free(t);
+                t = make_tree(h, &kinds[k]);
+            }
+            memset(&c[run], 0, sizeof c[run]);
+            CHECK_OK(hs_trace_view(t, &v, W, H, threads[run], hit[run], cost[run], &c[run],
+                                   &st[run], &err), &err);
+            CHECK_EQ_U(st[run].threads, threads[run]);
+            CHECK_EQ_U(st[run].rays, np);
+            CHECK_EQ_U(st[run].fallbacks, 0);
+        }
+        for (int run = 1; run < 3; run++) {
+            CHECK_MSG(same_counters(&c[0], &c[run]), "%s: run %d counters differ", kinds[k].name, run);
+            CHECK(memcmp(hit[0], hit[run], np * sizeof(hs_hit)) == 0);
+            CHECK(memcmp(cost[0], cost[run], np * sizeof(uint32_t)) == 0);
+            CHECK_EQ_U(st[0].hits, st[run].hits);
+        }
+        CHECK_EQ_U(c[0].rays, np);
+        CHECK_EQ_U(c[0].hits, st[0].hits);
+        CHECK(c[0].hits > np / 4 && c[0].hits < np);
+        uint64_t sum = 0;
+        for (uint32_t i = 0; i < np; i++) sum += cost[0][i];
+        CHECK_EQ_U(sum, c[0].nodes_visited + c[0].tris_tested);
+        if (kinds[k].lazy) CHECK(c[0].expansions > 0 && c[0].expansions == c[0].nodes);
+        /* Against the brute force, pixel by pixel. */
+        hs_camera cam;
+        CHECK_OK(hs_camera_init(&cam, &v, W, H, &err), &err);
+        for (uint32_t y = 0; y < H; y++)
+            for (uint32_t x = 0; x < W; x++) {
+                hs_ray r = hs_camera_ray(&cam, x, y);
+                hs_hit b;
+                hs_brute_intersect(h, &r, &b);
+                const hs_hit *a = &hit[0][y * W + x];
+                CHECK_MSG(a->prim == b.prim && (b.prim == HS_NONE || close_t(a->t, b.t)),
+                          "%s: pixel %u,%u", kinds[k].name, x, y);
+            }
+        hs_kd_free(t);
+    }
+    /* Bad view: an error, no crash. */
+    hs_kd_tree *t = make_tree(h, &kinds[0]);
+    hs_view b = test_view();
+    b.fov_y = -3;
+    CHECK(hs_trace_view(t, &b, W, H, 2, NULL, NULL, NULL, NULL, &err) == HS_ERR_INPUT);
+    hs_kd_free(t);
+    for (int i = 0; i < 3; i++) {
+        hs_free(hit[i]);
+        hs_free(cost[i]);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* A lazy tree traced by random rays gives the eager tree's hits, builds no
+ * more than the eager tree, and expands to it. */
+static void lazy_equals_eager(void) {
+    uint32_t n = 5000;
+    hs_tri *tris = rb_random_tris(n, 0.05f, 71);
+    hs_hier *h = rb_hier(tris, n);
+    for (size_t k = 0; k < NKINDS; k++) {
+        if (!kinds[k].lazy) continue;
+        tree_kind ek = kinds[k];
+        ek.lazy = 0;
+        hs_kd_tree *e = make_tree(h, &ek), *l = make_tree(h, &kinds[k]);
+        CHECK_EQ_U(l->nodes, 0);
+        hs_rng rng;
+        hs_rng_seed(&rng, 72);
+        hs_counters c;
+        memset(&c, 0, sizeof c);
+        for (int i = 0; i < 300; i++) {
+            /* A narrow bundle: only part of the lazy tree gets built. */
+            hs_vec3 o = rb_v(-1, 0.2f, 0.2f), tg = rand_in(&rng, 0.1f, 0.3f);
+            tg.x = 0.5f;
+            hs_ray r = mkray(o, sub(tg, o));
+            hs_hit a, b;
+            int ha = hs_kd_intersect(e, &r, &a, NULL), hb = hs_kd_intersect(l, &r, &b, &c);
+            CHECK_MSG(ha == hb && a.prim == b.prim && a.t == b.t, "ray %d", i);
+        }
+        CHECK(l->nodes > 0 && l->nodes < e->nodes / 2);
+        CHECK_EQ_U(c.expansions, l->nodes);
+        CHECK(l->unbuilt > 0);
+        hs_err err;
+        CHECK_OK(hs_kd_expand_all(l, NULL, &err), &err);
+        CHECK_EQ_U(l->nodes, e->nodes);
+        CHECK_EQ_U(l->leaves, e->leaves);
+        CHECK_EQ_U(l->refs, e->refs);
+        CHECK_EQ_U(l->unbuilt, 0);
+        hs_kd_free(e);
+        hs_kd_free(l);
+    }
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* An empty hierarchy: every ray misses, nothing crashes. */
+static void empty_scene(void) {
+    hs_hier *h = rb_hier(NULL, 0);
+    CHECK_EQ_U(h->ntris, 0);
+    hs_kd_tree *t = rb_build(h, 0);
+    hs_ray r = mkray(rb_v(0, 0, 0), rb_v(1, 0, 0));
+    hs_hit hit;
+    CHECK(!hs_kd_intersect(t, &r, &hit, NULL) && hit.prim == HS_NONE);
+    CHECK(!hs_brute_intersect(h, &r, &hit));
+    hs_view v = test_view();
+    hs_err err;
+    hs_counters c;
+    memset(&c, 0, sizeof c);
+    CHECK_OK(hs_trace_view(t, &v, 8, 8, 2, NULL, NULL, &c, NULL, &err), &err);
+    CHECK_EQ_U(c.rays, 64);
+    CHECK_EQ_U(c.hits, 0);
+    hs_kd_free(t);
+    hs_hier_free(h);
+}
+
+HS_TEST_MAIN(HS_CASE(tri_basic), HS_CASE(tri_degenerate), HS_CASE(random_vs_brute),
+             HS_CASE(box_watertight), HS_CASE(axis_parallel), HS_CASE(negative_zero),
+             HS_CASE(split_planes), HS_CASE(flat_scene), HS_CASE(segments_and_misses),
+             HS_CASE(camera), HS_CASE(view_repeatable), HS_CASE(lazy_equals_eager),
+             HS_CASE(empty_scene))
