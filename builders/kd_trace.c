@@ -372,7 +372,8 @@ typedef struct job {
     hs_hit *hits;
     uint32_t *cost;
     unsigned k, nthreads;
-    uint64_t nhits, fallbacks;
+    uint64_t nhits, fallbacks, nodes, tris;
+    uint32_t cost_max;
     pthread_t tid;
     int started;
 } job;
@@ -388,6 +389,9 @@ static void *run_rows(void *arg) {
             hs_ray_cost rc;
             j->nhits += (uint64_t)hs_kd_intersect_cost(j->t, &r, &hit, &j->ctr, &rc);
             j->fallbacks += (hit.flags & HS_HIT_FALLBACK) != 0;
+            j->nodes += rc.nodes;
+            j->tris += rc.tris;
+            if (rc.nodes + rc.tris > j->cost_max) j->cost_max = rc.nodes + rc.tris;
             size_t i = (size_t)y * w + x;
             if (j->hits) j->hits[i] = hit;
             if (j->cost) j->cost[i] = rc.nodes + rc.tris;
@@ -438,6 +442,9 @@ hs_status hs_trace_view(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
         if (ctr) hs_counters_add(ctr, &jobs[k].ctr);
         s.hits += jobs[k].nhits;
         s.fallbacks += jobs[k].fallbacks;
+        s.nodes_visited += jobs[k].nodes;
+        s.tris_tested += jobs[k].tris;
+        if (jobs[k].cost_max > s.cost_max) s.cost_max = jobs[k].cost_max;
     }
     free(jobs);
     if (stats) *stats = s;

@@ -137,6 +137,9 @@ hs_ray hs_camera_ray(const hs_camera *c, uint32_t x, uint32_t y);
 
 typedef struct hs_trace_stats {
     uint64_t rays, hits;
+    /* Traversal cost, kept also when counters are compiled out. */
+    uint64_t nodes_visited, tris_tested;
+    uint32_t cost_max;   /* largest nodes + triangles of one ray */
     uint64_t fallbacks;  /* rays that fell back to brute force (OOM) */
     unsigned threads;    /* threads actually used */
     double seconds;      /* wall clock of the trace */

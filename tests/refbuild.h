@@ -142,7 +142,7 @@ static void rb_fini(void *ctx) {
 static const hs_kd_ops rb_ops = {rb_init, rb_decide, rb_state_free, rb_fini};
 
 /* Median-split tree over h (lazy: only the root, expanded by traversal). */
-static hs_kd_tree *rb_build(const hs_hier *h, int lazy) {
+static inline hs_kd_tree *rb_build(const hs_hier *h, int lazy) {
     hs_kd_params p;
     hs_kd_params_default(&p, HS_KD_SORT);
     p.lazy = lazy;
@@ -159,7 +159,7 @@ static hs_kd_tree *rb_build(const hs_hier *h, int lazy) {
 /* ==== scenes ========================================================== */
 
 /* A hierarchy over a triangle soup (one mesh, one node; order kept). */
-static hs_hier *rb_hier(const hs_tri *tris, uint32_t n) {
+static inline hs_hier *rb_hier(const hs_tri *tris, uint32_t n) {
     hs_scene *s = hs_scene_new();
     float *pos = hs_xmalloc((size_t)(n ? n : 1) * 9 * sizeof(float));
     uint32_t *idx = hs_xmalloc((size_t)(n ? n : 1) * 3 * sizeof(uint32_t));
@@ -180,13 +180,13 @@ static hs_hier *rb_hier(const hs_tri *tris, uint32_t n) {
     return h;
 }
 
-static hs_vec3 rb_v(float x, float y, float z) {
+static inline hs_vec3 rb_v(float x, float y, float z) {
     hs_vec3 v = {x, y, z};
     return v;
 }
 
 /* n random triangles in [0,1]^3, edges up to 'size' long. */
-static hs_tri *rb_random_tris(uint32_t n, float size, uint64_t seed) {
+static inline hs_tri *rb_random_tris(uint32_t n, float size, uint64_t seed) {
     hs_rng r;
     hs_rng_seed(&r, seed);
     hs_tri *t = hs_xmalloc((n ? n : 1) * sizeof(hs_tri));
@@ -204,7 +204,7 @@ static hs_tri *rb_random_tris(uint32_t n, float size, uint64_t seed) {
 /* The closed surface of the box [0,1]^3 (whose corners are exact), each face
  * a g x g grid of quads split into 2 triangles: 12 g^2 triangles sharing
  * every edge and vertex exactly. */
-static hs_tri *rb_box_tris(uint32_t g, uint32_t *n_out) {
+static inline hs_tri *rb_box_tris(uint32_t g, uint32_t *n_out) {
     uint32_t n = 12 * g * g, k = 0;
     hs_tri *t = hs_xmalloc(n * sizeof(hs_tri));
     for (int axis = 0; axis < 3; axis++)

@@ -1,0 +1,585 @@
+/* tests/test_metrics.c: C_SAM, q and shape figures of k-d trees, measured
+ * ray cost, the JSON writer, and the PNG render and heatmap. */
+#define _POSIX_C_SOURCE 200809L
+#include <dirent.h>
+#include <math.h>
+#include <png.h>
+#include <unistd.h>
+
+#include "analysis/image.h"
+#include "analysis/metrics.h"
+#include "check.h"
+#include "refbuild.h"
+
+/* ==== hand-made trees ================================================= */
+
+/* A tree whose nodes the test lays out itself (no driver): root + leaves. */
+typedef struct handmade {
+    hs_kd_tree *t;
+    hs_kd_node *nodes;
+    uint32_t *refs;
+} handmade;
+
+static void handmade_free(handmade *m) {
+    hs_free(m->nodes);
+    hs_free(m->refs);
+    hs_kd_free(m->t); /* no impl: frees the struct only */
+}
+
+static hs_kd_tree *bare_tree(const hs_hier *h, hs_aabb bounds) {
+    hs_kd_tree *t = hs_xcalloc(1, sizeof *t);
+    t->hier = h;
+    t->bounds = bounds;
+    hs_kd_params_default(&t->params, HS_KD_SORT);
+    t->params.max_depth = 20;
+    return t;
+}
+
+static hs_aabb box(float x0, float y0, float z0, float x1, float y1, float z1) {
+    hs_aabb b = {{x0, y0, z0}, {x1, y1, z1}};
+    return b;
+}
+
+/* n small triangles spread along x in [0, len]. */
+static hs_hier *row_hier(uint32_t n, float len) {
+    hs_tri *t = hs_xmalloc(n * sizeof(hs_tri));
+    for (uint32_t i = 0; i < n; i++) {
+        float x = len * (i + 0.5f) / n;
+        t[i].v[0] = rb_v(x, 0, 0);
+        t[i].v[1] = rb_v(x, 1, 0);
+        t[i].v[2] = rb_v(x, 0, 1);
+    }
+    t[0].v[0].x = 0;
+    t[n - 1].v[0].x = len;
+    hs_hier *h = rb_hier(t, n);
+    hs_free(t);
+    return h;
+}
+
+/* Root split at x = 1 of [0,4]x[0,1]x[0,1]: left leaf 2 refs, right 5. */
+static void csam_one_split(void) {
+    hs_hier *h = row_hier(6, 4.0f);
+    handmade m = {bare_tree(h, box(0, 0, 0, 4, 1, 1)), hs_xcalloc(3, sizeof(hs_kd_node)),
+                  hs_xmalloc(7 * sizeof(uint32_t))};
+    uint32_t r[7] = {0, 1, 1, 2, 3, 4, 5};
+    memcpy(m.refs, r, sizeof r);
+    m.nodes[0].kind = 0;
+    m.nodes[0].u.split = 1.0f;
+    m.nodes[0].p.child = &m.nodes[1];
+    m.nodes[1].kind = HS_KD_LEAF;
+    m.nodes[1].u.count = 2;
+    m.nodes[1].p.refs = m.refs;
+    m.nodes[2].kind = HS_KD_LEAF;
+    m.nodes[2].u.count = 5;
+    m.nodes[2].p.refs = m.refs + 2;
+    m.t->root = &m.nodes[0];
+    hs_kd_metrics km;
+    hs_err err;
+    CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
+    /* SA = 2(4 + 1 + 4) = 18, SA_L = 2(1 + 1 + 1) = 6, SA_R = 2(3 + 1 + 3) = 14. */
+    const hs_sah sets[2] = {hs_sah_default(), hs_sah_pbrt()};
+    const hs_kd_cost *got[2] = {&km.cost_default, &km.cost_pbrt};
+    for (int i = 0; i < 2; i++) {
+        double want = sets[i].c_i + 6.0 / 18.0 * sets[i].k_i * 2 + 14.0 / 18.0 * sets[i].k_i * 5;
+        CHECK_MSG(fabs(got[i]->c_sam - want) < 1e-12 * want, "%s: C_SAM %.17g want %.17g",
+                  sets[i].name, got[i]->c_sam, want);
+        CHECK(fabs(got[i]->inner_part - sets[i].c_i) < 1e-15);
+        double c = sets[i].k_i * 3.5;
+        CHECK(fabs(got[i]->c_leaf - c) < 1e-12);
+        double q = pow(want / (c * 6.0), 1.0 / log2(6.0));
+        CHECK_MSG(fabs(got[i]->q - q) < 1e-12, "q %.17g want %.17g", got[i]->q, q);
+        CHECK(strcmp(got[i]->sah.name, sets[i].name) == 0);
+    }
+    CHECK(km.cost_tree.c_sam == km.cost_default.c_sam);
+    CHECK_EQ_U(km.prims, 6);
+    CHECK_EQ_U(km.nodes, 3);
+    CHECK_EQ_U(km.inner, 1);
+    CHECK_EQ_U(km.leaves, 2);
+    CHECK_EQ_U(km.empty_leaves, 0);
+    CHECK_EQ_U(km.refs, 7);
+    CHECK_EQ_U(km.distinct, 6);
+    CHECK_EQ_U(km.depth_max, 1);
+    CHECK(km.depth_mean == 1.0);
+    CHECK(fabs(km.refs_per_prim - 7.0 / 6.0) < 1e-15);
+    CHECK(km.refs_per_leaf == 3.5);
+    CHECK_EQ_U(km.leaf_max, 5);
+    CHECK_EQ_U(km.leaf_hist[2], 1); /* 2 refs: bucket [2, 4) */
+    CHECK_EQ_U(km.leaf_hist[3], 1); /* 5 refs: bucket [4, 8) */
+    CHECK(km.complete && km.unbuilt == 0);
+    hs_kd_cost kc;
+    hs_sah pb = hs_sah_pbrt();
+    CHECK_OK(hs_kd_cost_get(m.t, &pb, &kc, &err), &err);
+    CHECK(kc.c_sam == km.cost_pbrt.c_sam);
+    /* An empty leaf costs nothing, counts as a leaf, not in c. */
+    m.nodes[1].u.count = 0;
+    CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
+    double want = 1.0 + 14.0 / 18.0 * 1.5 * 5;
+    CHECK(fabs(km.cost_default.c_sam - want) < 1e-12);
+    CHECK(fabs(km.cost_default.c_leaf - 1.5 * 5) < 1e-12);
+    CHECK_EQ_U(km.empty_leaves, 1);
+    CHECK_EQ_U(km.leaf_hist[0], 1);
+    CHECK_EQ_U(km.distinct, 5);
+    /* A reference past the hierarchy is reported, not followed. */
+    m.refs[3] = 99;
+    CHECK(hs_kd_metrics_get(m.t, &km, &err) == HS_ERR_INTERNAL && strstr(err.msg, "99"));
+    handmade_free(&m);
+    hs_hier_free(h);
+}
+
+/* One leaf holding all n primitives: C_SAM = K_I n = c, so
+ * q = (1/n)^(1/log2 n) = 1/2 whatever n; undefined for n = 1. */
+static void q_leaf_only(void) {
+    uint32_t ns[4] = {2, 10, 1000, 65536};
+    for (int i = 0; i < 4; i++) {
+        uint32_t n = ns[i];
+        hs_hier *h = row_hier(n, 3.0f);
+        handmade m = {bare_tree(h, h->bounds), hs_xcalloc(1, sizeof(hs_kd_node)),
+                      hs_xmalloc(n * sizeof(uint32_t))};
+        for (uint32_t k = 0; k < n; k++) m.refs[k] = k;
+        m.nodes[0].kind = HS_KD_LEAF;
+        m.nodes[0].u.count = n;
+        m.nodes[0].p.refs = m.refs;
+        m.t->root = m.nodes;
+        hs_kd_metrics km;
+        hs_err err;
+        CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
+        CHECK(fabs(km.cost_default.c_sam - 1.5 * n) < 1e-9 * n);
+        CHECK(fabs(km.cost_pbrt.c_sam - 80.0 * n) < 1e-9 * n);
+        CHECK_MSG(fabs(km.cost_default.q - 0.5) < 1e-12, "n %u: q %.17g", n, km.cost_default.q);
+        CHECK(fabs(km.cost_pbrt.q - 0.5) < 1e-12);
+        CHECK_EQ_U(km.depth_max, 0);
+        CHECK_EQ_U(km.leaf_hist[32 - __builtin_clz(n)], 1);
+        handmade_free(&m);
+        hs_hier_free(h);
+    }
+    CHECK(isnan(hs_quality(1.5, 1.5, 1.0)));
+    CHECK(isnan(hs_quality(0.0, 1.5, 10.0)));
+    CHECK(isnan(hs_quality(3.0, 0.0, 10.0)));
+    CHECK(fabs(hs_quality(8.0, 1.0, 64.0) - pow(8.0 / 64.0, 1.0 / 6.0)) < 1e-15);
+}
+
+/* Independent recursive C_SAM (the definition, read literally). */
+static double rec_cost(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
+    uint32_t k = hs_kd_kind(n);
+    if (k == HS_KD_LEAF) return s->k_i * n->u.count;
+    if (k == HS_KD_UNBUILT) return 0.0;
+    hs_aabb lo = vox, hi = vox;
+    if (k == 0) { lo.hi.x = n->u.split; hi.lo.x = n->u.split; }
+    else if (k == 1) { lo.hi.y = n->u.split; hi.lo.y = n->u.split; }
+    else { lo.hi.z = n->u.split; hi.lo.z = n->u.split; }
+    double a = hs_aabb_area(vox);
+    double pl = a > 0 ? hs_aabb_area(lo) / a : 0.5, ph = a > 0 ? hs_aabb_area(hi) / a : 0.5;
+    return s->c_i + pl * rec_cost(&n->p.child[0], lo, s) + ph * rec_cost(&n->p.child[1], hi, s);
+}
+
+static void csam_recursive(void) {
+    uint32_t n = 5000;
+    hs_tri *tris = rb_random_tris(n, 0.05f, 81);
+    hs_hier *h = rb_hier(tris, n);
+    hs_kd_tree *t = rb_build(h, 0);
+    hs_kd_metrics km;
+    hs_err err;
+    CHECK_OK(hs_kd_metrics_get(t, &km, &err), &err);
+    hs_sah d = hs_sah_default(), p = hs_sah_pbrt();
+    double cd = rec_cost(t->root, t->bounds, &d), cp = rec_cost(t->root, t->bounds, &p);
+    CHECK_MSG(fabs(km.cost_default.c_sam - cd) < 1e-9 * cd, "%.17g vs %.17g", km.cost_default.c_sam, cd);
+    CHECK(fabs(km.cost_pbrt.c_sam - cp) < 1e-9 * cp);
+    /* Shape figures agree with the driver's own counts. */
+    CHECK_EQ_U(km.nodes, t->nodes);
+    CHECK_EQ_U(km.leaves, t->leaves);
+    CHECK_EQ_U(km.refs, t->refs);
+    CHECK_EQ_U(km.depth_max, t->depth_max);
+    CHECK_EQ_U(km.distinct, hs_kd_distinct_refs(t));
+    CHECK_EQ_U(km.distinct, n);
+    CHECK_EQ_U(km.inner + km.leaves, km.nodes);
+    uint64_t hsum = 0;
+    for (int i = 0; i < HS_METRICS_HIST; i++) hsum += km.leaf_hist[i];
+    CHECK_EQ_U(hsum, km.leaves);
+    /* q from the recursive cost and the definition. */
+    double c = 1.5 * (double)t->refs / (double)(km.leaves - km.empty_leaves);
+    double q = pow(cd / (c * n), 1.0 / log2((double)n));
+    CHECK_MSG(fabs(km.cost_default.q - q) < 1e-9, "q %.17g want %.17g", km.cost_default.q, q);
+    /* Far cheaper than one leaf (K_I n), although q, normalised by the mean
+     * leaf cost, rates that leaf at 1/2 and this tree above it. */
+    CHECK(cd < 0.05 * 1.5 * n);
+    CHECK(km.cost_default.q > 0 && km.cost_default.q < 1);
+    CHECK(km.refs_per_leaf > 1 && km.refs_per_leaf <= 4.0 + 1e-9);
+    CHECK(km.refs_per_prim >= 1.0);
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+static hs_view test_view(void) {
+    hs_view v;
+    memset(&v, 0, sizeof v);
+    v.name = "metrics \"view\"";
+    v.eye[0] = 0.5; v.eye[1] = 0.6; v.eye[2] = -1.6;
+    v.target[0] = 0.5; v.target[1] = 0.5; v.target[2] = 0.5;
+    v.up[1] = 1;
+    v.fov_y = 40;
+    return v;
+}
+
+/* A lazy tree: the built part's cost, unbuilt mass, q withheld; once fully
+ * expanded, the eager tree's figures exactly. */
+static void lazy_partial(void) {
+    uint32_t n = 5000;
+    hs_tri *tris = rb_random_tris(n, 0.05f, 91);
+    hs_hier *h = rb_hier(tris, n);
+    hs_kd_tree *e = rb_build(h, 0), *l = rb_build(h, 1);
+    hs_kd_metrics me, ml;
+    hs_ray_metrics rm;
+    hs_err err;
+    CHECK_OK(hs_kd_metrics_get(e, &me, &err), &err);
+    CHECK_OK(hs_kd_metrics_get(l, &ml, &err), &err);
+    CHECK(!ml.complete && ml.unbuilt == 1 && ml.nodes == 0 && ml.unbuilt_prob == 1.0);
+    CHECK(ml.cost_default.c_sam == 0.0 && isnan(ml.cost_default.q));
+    hs_view v = test_view();
+    v.fov_y = 8; /* a narrow view: part of the tree */
+    CHECK_OK(hs_kd_metrics_rays(l, &v, 16, 16, 2, &rm, NULL, &err), &err);
+    CHECK(rm.expansions > 0 && rm.expansions == l->nodes);
+    CHECK_OK(hs_kd_metrics_get(l, &ml, &err), &err);
+    CHECK(!ml.complete && ml.unbuilt > 0);
+    CHECK(ml.unbuilt_prob > 0 && ml.unbuilt_prob < 1.0 * ml.unbuilt);
+    CHECK(ml.nodes < me.nodes);
+    CHECK(ml.cost_default.c_sam > 0 && ml.cost_default.c_sam < me.cost_default.c_sam);
+    CHECK(isnan(ml.cost_default.q) && isnan(ml.cost_pbrt.q));
+    CHECK_OK(hs_kd_expand_all(l, NULL, &err), &err);
+    CHECK_OK(hs_kd_metrics_get(l, &ml, &err), &err);
+    CHECK(ml.complete);
+    CHECK(ml.cost_default.c_sam == me.cost_default.c_sam);
+    CHECK(ml.cost_pbrt.q == me.cost_pbrt.q);
+    CHECK(memcmp(ml.leaf_hist, me.leaf_hist, sizeof me.leaf_hist) == 0);
+    hs_kd_free(e);
+    hs_kd_free(l);
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* Mean nodes and triangles per ray equal the counters; repeatable across
+ * thread counts. */
+static void ray_metrics(void) {
+    uint32_t n = 3000;
+    hs_tri *tris = rb_random_tris(n, 0.08f, 101);
+    hs_hier *h = rb_hier(tris, n);
+    hs_kd_tree *t = rb_build(h, 0);
+    hs_view v = test_view();
+    hs_ray_metrics a, b;
+    hs_counters c;
+    memset(&c, 0, sizeof c);
+    hs_err err;
+    CHECK_OK(hs_kd_metrics_rays(t, &v, 40, 30, 1, &a, &c, &err), &err);
+    CHECK_OK(hs_kd_metrics_rays(t, &v, 40, 30, 2, &b, NULL, &err), &err);
+    CHECK_EQ_U(a.rays, 1200);
+    CHECK_EQ_U(a.hits, c.hits);
+    CHECK(fabs(a.nodes_per_ray * 1200 - (double)c.nodes_visited) < 1e-6);
+    CHECK(fabs(a.tris_per_ray * 1200 - (double)c.tris_tested) < 1e-6);
+    CHECK(a.nodes_per_ray == b.nodes_per_ray && a.tris_per_ray == b.tris_per_ray);
+    CHECK(a.cost_max == b.cost_max && a.hits == b.hits);
+    CHECK(a.nodes_per_ray > 1 && a.tris_per_ray > 1 && a.cost_max >= a.cost_per_ray);
+    CHECK(a.expansions == 0 && a.threads == 1 && b.threads == 2);
+    hs_view bad = v;
+    bad.fov_y = 200;
+    CHECK(hs_kd_metrics_rays(t, &bad, 40, 30, 1, &a, NULL, &err) == HS_ERR_INPUT);
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* ==== JSON ============================================================ */
+
+/* A strict JSON validator (RFC 8259 grammar, no extensions). */
+static const char *js_ws(const char *p) {
+    while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r') p++;
+    return p;
+}
+static const char *js_value(const char *p, int depth);
+static const char *js_string(const char *p) {
+    if (*p++ != '"') return NULL;
+    while (*p != '"') {
+        if ((unsigned char)*p < 0x20) return NULL;
+        if (*p == '\\') {
+            p++;
+            if (*p == 'u') {
+                for (int i = 1; i <= 4; i++)
+                    if (!strchr("0123456789abcdefABCDEF", p[i]) || !p[i]) return NULL;
+                p += 4;
+            } else if (!*p || !strchr("\"\\/bfnrt", *p)) {
+                return NULL;
+            }
+        }
+        p++;
+    }
+    return p + 1;
+}
+static const char *js_number(const char *p) {
+    if (*p == '-') p++;
+    if (*p == '0') p++;
+    else if (*p >= '1' && *p <= '9') while (*p >= '0' && *p <= '9') p++;
+    else return NULL;
+    if (*p == '.') {
+        p++;
+        if (!(*p >= '0' && *p <= '9')) return NULL;
+        while (*p >= '0' && *p <= '9') p++;
+    }
+    if (*p == 'e' || *p == 'E') {
+        p++;
+        if (*p == '+' || *p == '-') p++;
+        if (!(*p >= '0' && *p <= '9')) return NULL;
+        while (*p >= '0' && *p <= '9') p++;
+    }
+    return p;
+}
+static const char *js_value(const char *p, int depth) {
+    if (depth > 64) return NULL;
+    p = js_ws(p);
+    if (*p == '{' || *p == '[') {
+        char close = *p == '{' ? '}' : ']';
+        int obj = *p == '{';
+        p = js_ws(p + 1);
+        if (*p == close) return p + 1;
+        for (;;) {
+            if (obj) {
+                p = js_string(js_ws(p));
+                if (!p) return NULL;
+                p = js_ws(p);
+                if (*p++ != ':') return NULL;
+            }
+            p = js_value(p, depth + 1);
+            if (!p) return NULL;
+            p = js_ws(p);
+            if (*p == ',') { p++; continue; }
+            if (*p == close) return p + 1;
+            return NULL;
+        }
+    }
+    if (*p == '"') return js_string(p);
+    if (!strncmp(p, "true", 4)) return p + 4;
+    if (!strncmp(p, "false", 5)) return p + 5;
+    if (!strncmp(p, "null", 4)) return p + 4;
+    return js_number(p);
+}
+static int json_valid(const char *s) {
+    const char *e = js_value(s, 0);
+    return e && *js_ws(e) == '\0';
+}
+
+static char *json_of(const hs_kd_metrics *m, const hs_ray_metrics *r) {
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    hs_kd_metrics_json(m, r, f);
+    fclose(f);
+    return buf;
+}
+
+static void json_output(void) {
+    /* The validator itself rejects what it must. */
+    CHECK(json_valid("{\"a\":[1,2.5e-3,null,true],\"b\":{\"c\":\"x\\\"y\"}}"));
+    CHECK(!json_valid("{\"a\":nan}") && !json_valid("{\"a\":1,}") && !json_valid("{\"a\" 1}"));
+    uint32_t n = 2000;
+    hs_tri *tris = rb_random_tris(n, 0.08f, 111);
+    hs_hier *h = rb_hier(tris, n);
+    hs_kd_tree *t = rb_build(h, 1);
+    hs_kd_metrics km;
+    hs_ray_metrics rm;
+    hs_err err;
+    hs_view v = test_view();
+    CHECK_OK(hs_kd_metrics_rays(t, &v, 20, 20, 1, &rm, NULL, &err), &err);
+    CHECK_OK(hs_kd_metrics_get(t, &km, &err), &err);
+    /* Incomplete lazy tree: q is NaN and must come out as null. */
+    char *s = json_of(&km, &rm);
+    CHECK_MSG(json_valid(s), "%s", s);
+    CHECK(strstr(s, "\"q\":null") && strstr(s, "\"complete\":false"));
+    CHECK(strstr(s, "\"view\":\"metrics \\\"view\\\"\""));
+    CHECK(strstr(s, "\"rays\":{") && strstr(s, "\"nodes_per_ray\":"));
+    CHECK(!strstr(s, "nan") && !strstr(s, "inf"));
+    free(s);
+    CHECK_OK(hs_kd_expand_all(t, NULL, &err), &err);
+    CHECK_OK(hs_kd_metrics_get(t, &km, &err), &err);
+    s = json_of(&km, NULL);
+    CHECK_MSG(json_valid(s), "%s", s);
+    CHECK(!strstr(s, "\"q\":null") && strstr(s, "\"complete\":true"));
+    CHECK(strstr(s, "\"rays\":null}"));
+    CHECK(strstr(s, "\"sah\":\"pbrt\"") && strstr(s, "\"sah\":\"default\""));
+    char want[64];
+    snprintf(want, sizeof want, "\"prims\":%u,", n);
+    CHECK(strstr(s, want));
+    free(s);
+    /* The text summary names the figures. */
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    hs_kd_metrics_print(&km, &rm, f, 2);
+    fclose(f);
+    CHECK(strstr(buf, "C_SAM") && strstr(buf, "q ") && strstr(buf, "rays"));
+    free(buf);
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* ==== images ========================================================== */
+
+typedef struct png_data {
+    uint32_t w, h;
+    uint8_t *rgb;
+} png_data;
+
+static int png_load(const char *path, png_data *out) {
+    png_image img;
+    memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&img, path)) return 0;
+    img.format = PNG_FORMAT_RGB;
+    out->w = img.width;
+    out->h = img.height;
+    out->rgb = hs_xmalloc(PNG_IMAGE_SIZE(img));
+    if (!png_image_finish_read(&img, NULL, out->rgb, 0, NULL)) {
+        hs_free(out->rgb);
+        return 0;
+    }
+    return 1;
+}
+
+static uint32_t distinct_colours(const png_data *p, uint32_t y0, uint32_t y1) {
+    /* Up to 64 distinct colours is enough to tell "not constant". */
+    uint32_t seen[64], ns = 0;
+    for (uint32_t y = y0; y < y1; y++)
+        for (uint32_t x = 0; x < p->w; x++) {
+            const uint8_t *c = p->rgb + 3 * ((size_t)y * p->w + x);
+            uint32_t v = (uint32_t)c[0] << 16 | (uint32_t)c[1] << 8 | c[2];
+            uint32_t i = 0;
+            while (i < ns && seen[i] != v) i++;
+            if (i == ns && ns < 64) seen[ns++] = v;
+        }
+    return ns;
+}
+
+/* Files in dir other than '.' and '..'. */
+static int dir_entries(const char *dir) {
+    DIR *d = opendir(dir);
+    int n = 0;
+    for (struct dirent *e; d && (e = readdir(d));)
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
+    if (d) closedir(d);
+    return n;
+}
+
+static void png_images(void) {
+    char dir[] = "/tmp/hs_metrics_XXXXXX";
+    CHECK(mkdtemp(dir));
+    char rpath[256], hpath[256];
+    snprintf(rpath, sizeof rpath, "%s/render.png", dir);
+    snprintf(hpath, sizeof hpath, "%s/heat.png", dir);
+    uint32_t n = 3000;
+    hs_tri *tris = rb_random_tris(n, 0.08f, 121);
+    hs_hier *h = rb_hier(tris, n);
+    hs_kd_tree *t = rb_build(h, 0);
+    hs_view v = test_view();
+    hs_err err;
+    const uint32_t W = 160, H = 120;
+    CHECK_OK(hs_render_png(t, &v, W, H, rpath, &err), &err);
+    CHECK_OK(hs_heatmap_png(t, &v, W, H, hpath, &err), &err);
+    CHECK_EQ_U(dir_entries(dir), 2); /* no temporary files left */
+    png_data r, m;
+    CHECK(png_load(rpath, &r));
+    CHECK_EQ_U(r.w, W);
+    CHECK_EQ_U(r.h, H);
+    CHECK(distinct_colours(&r, 0, H) > 8);
+    /* Corner pixel: the view misses the cube there (background). */
+    CHECK(r.rgb[0] == 18 && r.rgb[1] == 20 && r.rgb[2] == 28);
+    CHECK(png_load(hpath, &m));
+    CHECK_EQ_U(m.w, W);
+    CHECK_EQ_U(m.h, H + hs_heatmap_legend_height(W));
+    CHECK(distinct_colours(&m, 0, H) > 8);
+    /* The scale bar runs from viridis(0) to viridis(1). */
+    uint8_t v0[3], v1[3];
+    hs_viridis(0, v0);
+    hs_viridis(1, v1);
+    size_t bar = (size_t)(H + 4 + 5) * W;
+    CHECK(memcmp(m.rgb + 3 * (bar + 4), v0, 3) == 0);
+    CHECK(memcmp(m.rgb + 3 * (bar + W - 5), v1, 3) == 0);
+    /* Labels: light text pixels under both ends of the bar. */
+    int left = 0, right = 0;
+    for (uint32_t y = H + 18; y < m.h; y++)
+        for (uint32_t x = 0; x < W; x++) {
+            const uint8_t *c = m.rgb + 3 * ((size_t)y * W + x);
+            if (c[0] == 232 && c[1] == 232 && c[2] == 232) {
+                if (x < W / 4) left++;
+                if (x > 3 * W / 4) right++;
+            }
+        }
+    CHECK(left > 5 && right > 5);
+    hs_free(r.rgb);
+    hs_free(m.rgb);
+    /* Errors leave nothing behind. */
+    char bad[300];
+    snprintf(bad, sizeof bad, "%s/no/such/dir/x.png", dir);
+    CHECK(hs_render_png(t, &v, W, H, bad, &err) == HS_ERR_IO);
+    CHECK(hs_heatmap_png(t, &v, W, H, bad, &err) == HS_ERR_IO);
+    hs_view bv = v;
+    bv.fov_y = 0;
+    char p3[256];
+    snprintf(p3, sizeof p3, "%s/bad.png", dir);
+    CHECK(hs_render_png(t, &bv, W, H, p3, &err) == HS_ERR_INPUT);
+    CHECK(hs_heatmap_png(t, &bv, W, H, p3, &err) == HS_ERR_INPUT);
+    CHECK(hs_heatmap_png(t, &v, 0, H, p3, &err) == HS_ERR_INPUT);
+    CHECK_EQ_U(dir_entries(dir), 2);
+    /* A larger image switches the legend to scale 2. */
+    CHECK(hs_heatmap_legend_height(640) == 2 * hs_heatmap_legend_height(W));
+    remove(rpath);
+    remove(hpath);
+    rmdir(dir);
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_free(tris);
+}
+
+/* viridis: matplotlib's end points and a monotone lightness. */
+static void colormap(void) {
+    uint8_t c[3];
+    hs_viridis(0.0, c);
+    CHECK(abs(c[0] - 68) <= 4 && abs(c[1] - 1) <= 4 && abs(c[2] - 84) <= 4);
+    hs_viridis(1.0, c);
+    CHECK(abs(c[0] - 253) <= 4 && abs(c[1] - 231) <= 4 && abs(c[2] - 37) <= 4);
+    hs_viridis(0.5, c); /* matplotlib: (33, 145, 140) */
+    CHECK(abs(c[0] - 33) <= 4 && abs(c[1] - 145) <= 4 && abs(c[2] - 140) <= 4);
+    double prev = -1;
+    for (int i = 0; i <= 64; i++) {
+        hs_viridis(i / 64.0, c);
+        double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        CHECK_MSG(luma > prev, "step %d", i);
+        prev = luma;
+    }
+    uint8_t lo[3], nanc[3];
+    hs_viridis(-5, lo);
+    hs_viridis(NAN, nanc);
+    hs_viridis(0, c);
+    CHECK(!memcmp(lo, c, 3) && !memcmp(nanc, c, 3));
+}
+
+/* A constant cost image still gets a valid heatmap. */
+static void heatmap_constant(void) {
+    char dir[] = "/tmp/hs_heat_XXXXXX";
+    CHECK(mkdtemp(dir));
+    char path[256];
+    snprintf(path, sizeof path, "%s/c.png", dir);
+    uint32_t cost[12 * 7];
+    for (int i = 0; i < 12 * 7; i++) cost[i] = 17;
+    hs_err err;
+    CHECK_OK(hs_heatmap_write(path, cost, 12, 7, NULL, &err), &err);
+    png_data p;
+    CHECK(png_load(path, &p));
+    CHECK_EQ_U(p.w, 12);
+    CHECK_EQ_U(p.h, 7 + hs_heatmap_legend_height(12));
+    CHECK_EQ_U(distinct_colours(&p, 0, 7), 1);
+    hs_free(p.rgb);
+    remove(path);
+    rmdir(dir);
+}
+
+HS_TEST_MAIN(HS_CASE(csam_one_split), HS_CASE(q_leaf_only), HS_CASE(csam_recursive),
+             HS_CASE(lazy_partial), HS_CASE(ray_metrics), HS_CASE(json_output),
+             HS_CASE(png_images), HS_CASE(colormap), HS_CASE(heatmap_constant))
