@@ -59,21 +59,25 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
     return 1;
 }
 
-int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
-               float *tout, float *uout, float *vout) {
-    float A[3], B[3], C[3];
-    memcpy(A, &tri->v[0], sizeof A);
-    memcpy(B, &tri->v[1], sizeof B);
-    memcpy(C, &tri->v[2], sizeof C);
-    for (int a = 0; a < 3; a++) {
-        A[a] -= p->org[a];
-        B[a] -= p->org[a];
-        C[a] -= p->org[a];
-    }
+/* The test proper, inlined into the leaf loops. The vertex components are
+ * read through the triangle's float storage (hs_tri is 9 packed floats) so
+ * that the permuted axes index memory directly. */
+_Static_assert(sizeof(hs_tri) == 9 * sizeof(float), "hs_tri must be 9 packed floats");
+
+#if defined(__GNUC__)
+#define HS_INLINE inline __attribute__((always_inline))
+#else
+#define HS_INLINE inline
+#endif
+static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
+                           float *tout, float *uout, float *vout) {
+    const float *f = &tri->v[0].x;
     const int kx = p->kx, ky = p->ky, kz = p->kz;
-    const float ax = A[kx] - p->sx * A[kz], ay = A[ky] - p->sy * A[kz];
-    const float bx = B[kx] - p->sx * B[kz], by = B[ky] - p->sy * B[kz];
-    const float cx = C[kx] - p->sx * C[kz], cy = C[ky] - p->sy * C[kz];
+    const float ox = p->org[kx], oy = p->org[ky], oz = p->org[kz];
+    const float Az = f[kz] - oz, Bz = f[3 + kz] - oz, Cz = f[6 + kz] - oz;
+    const float ax = (f[kx] - ox) - p->sx * Az, ay = (f[ky] - oy) - p->sy * Az;
+    const float bx = (f[3 + kx] - ox) - p->sx * Bz, by = (f[3 + ky] - oy) - p->sy * Bz;
+    const float cx = (f[6 + kx] - ox) - p->sx * Cz, cy = (f[6 + ky] - oy) - p->sy * Cz;
     float U = cx * by - cy * bx;
     float V = ax * cy - ay * cx;
     float W = bx * ay - by * ax;
@@ -91,8 +95,7 @@ int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
     }
     const float det = U + V + W;
     if (det == 0.0f) return 0;
-    const float az = p->sz * A[kz], bz = p->sz * B[kz], cz = p->sz * C[kz];
-    const float T = U * az + V * bz + W * cz;
+    const float T = U * (p->sz * Az) + V * (p->sz * Bz) + W * (p->sz * Cz);
     if (det > 0.0f ? T < 0.0f : T > 0.0f) return 0; /* behind the origin */
     float t = T / det + 0.0f;                        /* -0 becomes +0 */
     if (!(t >= tmin && t <= tmax)) return 0;
@@ -102,6 +105,11 @@ int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
     *uout = V / det;
     *vout = W / det;
     return 1;
+}
+
+int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
+               float *tout, float *uout, float *vout) {
+    return tri_test(p, tri, tmin, tmax, tout, uout, vout);
 }
 
 static void hit_clear(hs_hit *hit, float tmax) {
@@ -132,7 +140,7 @@ static int brute(const hs_tri *tris, uint32_t n, const hs_ray_pre *p, float tmin
     for (uint32_t i = 0; i < n; i++) {
         float t, u, v;
         /* Same rule as the traversal: closer, or first at equal t. */
-        if (hs_ray_tri(p, &tris[i], tmin, best, &t, &u, &v) && (t < best || bp == HS_NONE)) {
+        if (tri_test(p, &tris[i], tmin, best, &t, &u, &v) && (t < best || bp == HS_NONE)) {
             best = t;
             bp = i;
             hit->u = u;
@@ -200,7 +208,7 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
         hs_kd_node *n = t->root;
         for (;;) {
             uint32_t k = hs_kd_kind(n);
-            if (k == HS_KD_UNBUILT) {
+            if (__builtin_expect(k == HS_KD_UNBUILT, 0)) {
                 k = hs_kd_expand(t, n, ctr);
                 if (k == HS_KD_UNBUILT) goto fallback;
             }
@@ -241,7 +249,7 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
                 for (uint32_t i = 0; i < cnt; i++) {
                     const uint32_t pr = refs[i];
                     float th, u, v;
-                    if (hs_ray_tri(&p, &tris[pr], tmin, best, &th, &u, &v) &&
+                    if (tri_test(&p, &tris[pr], tmin, best, &th, &u, &v) &&
                         (th < best || pr < bp)) {
                         best = th;
                         bp = pr;

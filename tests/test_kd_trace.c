@@ -8,6 +8,7 @@
 #include <math.h>
 
 #include "builders/kd_trace.h"
+#include "builders/kd_validate.h"
 #include "check.h"
 #include "refbuild.h"
 
@@ -26,15 +27,23 @@ static const tree_kind kinds[] = {
 };
 #define NKINDS (sizeof kinds / sizeof kinds[0])
 
+/* Builds (and validates, hs_kd_validate) a tree of kind k; exits on error. */
 static hs_kd_tree *make_tree(const hs_hier *h, const tree_kind *k) {
-    if (k->ref) return rb_build(h, k->lazy);
-    hs_kd_params p;
-    hs_kd_params_default(&p, k->method);
-    p.lazy = k->lazy;
     hs_kd_tree *t = NULL;
     hs_err err;
-    if (hs_kd_build(h, &p, NULL, &t, &err) != HS_OK) {
-        fprintf(stderr, "build %s: %s\n", k->name, err.msg);
+    if (k->ref) {
+        t = rb_build(h, k->lazy);
+    } else {
+        hs_kd_params p;
+        hs_kd_params_default(&p, k->method);
+        p.lazy = k->lazy;
+        if (hs_kd_build(h, &p, NULL, &t, &err) != HS_OK) {
+            fprintf(stderr, "build %s: %s\n", k->name, err.msg);
+            exit(1);
+        }
+    }
+    if (hs_kd_validate(t, k->method == HS_KD_SORT_CLIP && !k->ref, &err) != HS_OK) {
+        fprintf(stderr, "%s tree does not validate: %s\n", k->name, err.msg);
         exit(1);
     }
     return t;
@@ -642,7 +651,9 @@ static void lazy_equals_eager(void) {
         CHECK_EQ_U(c.expansions, l->nodes);
         CHECK(l->unbuilt > 0);
         hs_err err;
+        CHECK_OK(hs_kd_validate(l, 0, &err), &err); /* partly built */
         CHECK_OK(hs_kd_expand_all(l, NULL, &err), &err);
+        CHECK_OK(hs_kd_validate(l, 0, &err), &err);
         CHECK_EQ_U(l->nodes, e->nodes);
         CHECK_EQ_U(l->leaves, e->leaves);
         CHECK_EQ_U(l->refs, e->refs);
