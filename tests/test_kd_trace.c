@@ -292,9 +292,9 @@ static void axis_parallel(void) {
         hs_rng_seed(&rng, 6);
         for (int i = 0; i < 3000; i++) {
             hs_vec3 o = rand_in(&rng, 0.001f, 0.999f);
-            if (i % 3 == 1) { /* origin on a split plane */
+            if (i % 3 == 1) { /* origin on a split plane inside the box */
                 plane p = pl[hs_rng_below(&rng, np)];
-                set_axis(&o, p.axis, p.pos);
+                if (p.pos > 0.0f && p.pos < 1.0f) set_axis(&o, p.axis, p.pos);
             }
             hs_ray r = mkray(o, dirs[i % 6]);
             hs_hit hit;
