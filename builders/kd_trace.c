@@ -38,6 +38,7 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
         p->org[a] = o[a];
         p->dir[a] = d[a];
         p->inv[a] = 1.0f / d[a]; /* +-inf for +-0: the sign is kept */
+        p->neg[a] = signbit(d[a]) ? 1 : 0;
     }
     if (isnan(ray->tmin) || isnan(ray->tmax)) return 0;
     float ax = fabsf(d[0]), ay = fabsf(d[1]), az = fabsf(d[2]);
@@ -215,21 +216,13 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
             nv++;
             if (k < 3) {
                 hs_kd_node *ch = n->p.child;
-                const float s = n->u.split, o = p.org[k], d = p.dir[k];
-                if (d == 0.0f) { /* parallel: the side the origin is on */
-                    if (o < s) {
-                        n = &ch[0];
-                    } else if (o > s) {
-                        n = &ch[1];
-                    } else { /* in the plane: both, same interval */
-                        if (sp == STACK_MAX) goto fallback;
-                        stk[sp++] = (entry){&ch[1], t0, t1};
-                        n = &ch[0];
-                    }
-                    continue;
-                }
-                const float ts = (s - o) * p.inv[k];
-                const int f = signbit(d) ? 1 : 0; /* child entered first */
+                /* A zero direction component (+0 or -0) needs no branch:
+                 * inv = +-inf makes ts = +-inf, so the interval tests send
+                 * the ray to the side its origin is on, and an origin in
+                 * the plane gives ts = 0 * inf = NaN, which fails both
+                 * tests: both children, with the whole interval. */
+                const float ts = (n->u.split - p.org[k]) * p.inv[k];
+                const int f = p.neg[k]; /* child entered first */
                 if (ts > t1 * NODE_HI) {
                     n = &ch[f];
                 } else if (ts < t0 * NODE_LO) {

@@ -18,13 +18,15 @@
  * k-d traversal: stack based, front to back. The ray is clipped to the root
  * box with the slab test, the exit distance enlarged by 1 + 2 gamma(3)
  * (Ize 2013, "Robust BVH ray traversal"); a NaN slab (origin on a face of a
- * parallel ray) constrains nothing. At an inner node a ray with a zero
- * direction component (+0 or -0) goes to the side its origin is on, to
- * both sides when it lies in the plane; otherwise the child it enters first
- * is chosen by the sign bit of the direction and the plane distance decides
- * which children the interval [t0, t1] reaches, with a relative margin of
- * 2^-20 so that no child the exact ray touches is skipped (origins on split
- * planes and flat voxels included).
+ * parallel ray) constrains nothing. At an inner node the child the ray
+ * enters first is chosen by the sign bit of the direction and the plane
+ * distance ts decides which children the interval [t0, t1] reaches, with a
+ * relative margin of 2^-20 so that no child the exact ray touches is
+ * skipped (origins on split planes and flat voxels included). A zero
+ * direction component (+0 or -0) makes ts = +-inf, which sends the ray to
+ * the side its origin is on, or NaN when the ray lies in the plane, which
+ * sends it to both children with its whole interval (IEEE arithmetic; do
+ * not build this file with -ffast-math).
  * Overlapping references: a primitive may sit in several leaves. The
  * traversal keeps the best hit found so far, whatever leaf it came from,
  * and stops only when the next node on the stack starts beyond it (entry
@@ -78,6 +80,7 @@ typedef struct hs_ray_pre {
     int kx, ky, kz;
     float sx, sy, sz;
     float org[3], dir[3], inv[3];
+    int neg[3]; /* sign bit of dir: the child a ray enters first */
 } hs_ray_pre;
 
 /* 0 if the ray is unusable (a non-finite component, zero direction, NaN
