@@ -4,6 +4,7 @@
 
 #include <inttypes.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* ==== the tree walk =================================================== */
@@ -199,11 +200,16 @@ hs_status hs_kd_metrics_rays(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32
 
 /* ==== output ========================================================== */
 
+/* Shortest of %.15g / %.17g that reads back as x; null if not finite. */
 static void jnum(FILE *f, double x) {
-    if (isfinite(x))
-        fprintf(f, "%.17g", x);
-    else
+    if (!isfinite(x)) {
         fputs("null", f);
+        return;
+    }
+    char b[40];
+    snprintf(b, sizeof b, "%.15g", x);
+    if (strtod(b, NULL) != x) snprintf(b, sizeof b, "%.17g", x);
+    fputs(b, f);
 }
 
 static void jstr(FILE *f, const char *s) {
@@ -224,13 +230,15 @@ static void jstr(FILE *f, const char *s) {
 }
 
 static void jcost(FILE *f, const hs_kd_cost *c) {
-    fputs("{\"sah\":", f);
+    fputs("{\"sah\":{\"name\":", f);
     jstr(f, c->sah.name);
     fputs(",\"c_i\":", f);
     jnum(f, c->sah.c_i);
     fputs(",\"k_i\":", f);
     jnum(f, c->sah.k_i);
-    fputs(",\"c_sam\":", f);
+    fputs(",\"empty_bonus\":", f);
+    jnum(f, c->sah.empty_bonus);
+    fputs("},\"c_sam\":", f);
     jnum(f, c->c_sam);
     fputs(",\"c_sam_inner\":", f);
     jnum(f, c->inner_part);
@@ -245,7 +253,7 @@ static void jcost(FILE *f, const hs_kd_cost *c) {
 
 void hs_kd_metrics_json(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f) {
     fprintf(f,
-            "{\"prims\":%" PRIu64 ",\"nodes\":%" PRIu64 ",\"inner\":%" PRIu64
+            "{\"format\":\"hiersah-kdmetrics\",\"version\":1,\"prims\":%" PRIu64 ",\"nodes\":%" PRIu64 ",\"inner\":%" PRIu64
             ",\"leaves\":%" PRIu64 ",\"empty_leaves\":%" PRIu64 ",\"unbuilt\":%" PRIu64
             ",\"refs\":%" PRIu64 ",\"distinct\":%" PRIu64 ",\"leaf_max\":%" PRIu64
             ",\"depth_max\":%u",

@@ -402,7 +402,9 @@ static void json_output(void) {
     CHECK_MSG(json_valid(s), "%s", s);
     CHECK(!strstr(s, "\"q\":null") && strstr(s, "\"complete\":true"));
     CHECK(strstr(s, "\"rays\":null}"));
-    CHECK(strstr(s, "\"sah\":\"pbrt\"") && strstr(s, "\"sah\":\"default\""));
+    CHECK(strstr(s, "\"sah\":{\"name\":\"pbrt\",\"c_i\":1,\"k_i\":80,\"empty_bonus\":0.5}"));
+    CHECK(strstr(s, "\"sah\":{\"name\":\"default\""));
+    CHECK(!strncmp(s, "{\"format\":\"hiersah-kdmetrics\",\"version\":1,", 40));
     char want[64];
     snprintf(want, sizeof want, "\"prims\":%u,", n);
     CHECK(strstr(s, want));
