@@ -475,6 +475,91 @@ static void segments_and_misses(void) {
     hs_free(tris);
 }
 
+/* Numerically hard geometry: a scene far from the origin, slivers,
+ * coincident duplicates (the tie rule picks the lower index), and
+ * axis-aligned planar triangles lying on each other's planes. */
+static void hard_geometry(void) {
+    hs_rng rng;
+    hs_rng_seed(&rng, 131);
+    /* (a) 2000 triangles of size ~40 in a 1000^3 cube at 1e6 (float ulp 0.06). */
+    uint32_t n = 2000;
+    hs_tri *far_t = rb_random_tris(n, 0.04f, 132);
+    for (uint32_t i = 0; i < n; i++)
+        for (int j = 0; j < 3; j++) {
+            hs_vec3 *v = &far_t[i].v[j];
+            *v = rb_v(1e6f + 1000.0f * v->x, -2e6f + 1000.0f * v->y, 5e5f + 1000.0f * v->z);
+        }
+    /* (b) slivers, duplicates, planar axis-aligned quads in [0,1]^3. */
+    uint32_t m = 3000, k = 0;
+    hs_tri *hard = hs_xmalloc(m * sizeof(hs_tri));
+    while (k < m) {
+        hs_vec3 c = rand_in(&rng, 0, 1);
+        uint32_t kind = hs_rng_below(&rng, 3);
+        if (kind == 0) { /* sliver: long and 1e-6 wide */
+            hs_vec3 d = rand_in(&rng, -0.1f, 0.1f);
+            hard[k++] = (hs_tri){{c, rb_v(c.x + d.x, c.y + d.y, c.z + d.z),
+                                  rb_v(c.x + 0.5f * d.x, c.y + 0.5f * d.y + 1e-6f, c.z + 0.5f * d.z)}};
+        } else if (kind == 1 && k + 2 <= m) { /* a triangle and its exact duplicate */
+            hs_tri t = {{c, rb_v(c.x + 0.05f, c.y, c.z), rb_v(c.x, c.y + 0.05f, c.z + 0.02f)}};
+            hard[k++] = t;
+            hard[k++] = t;
+        } else { /* axis-aligned, on a coarse grid of planes */
+            int a = (int)hs_rng_below(&rng, 3);
+            float q = (float)hs_rng_below(&rng, 8) / 8.0f;
+            hs_vec3 p0 = c, p1 = rb_v(c.x + 0.06f, c.y + 0.03f, c.z + 0.06f),
+                    p2 = rb_v(c.x - 0.02f, c.y + 0.06f, c.z + 0.03f);
+            set_axis(&p0, a, q);
+            set_axis(&p1, a, q);
+            set_axis(&p2, a, q);
+            hard[k++] = (hs_tri){{p0, p1, p2}};
+        }
+    }
+    struct { hs_tri *t; uint32_t n; } sc[2] = {{far_t, n}, {hard, m}};
+    for (int si = 0; si < 2; si++) {
+        hs_hier *h = rb_hier(sc[si].t, sc[si].n);
+        for (size_t ki = 0; ki < NKINDS; ki++) {
+            hs_kd_tree *t = make_tree(h, &kinds[ki]);
+            plane pl[8192];
+            uint32_t np = kind_planes(h, &kinds[ki], pl, 8192);
+            uint32_t hits = 0, dup_hits = 0;
+            for (int i = 0; i < 3000; i++) {
+                hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
+                if (i % 5 == 1 && np) {
+                    plane p = pl[hs_rng_below(&rng, np)];
+                    set_axis(&o, p.axis, p.pos);
+                }
+                if (si == 0) {
+                    o = rb_v(1e6f + 1000.0f * o.x, -2e6f + 1000.0f * o.y, 5e5f + 1000.0f * o.z);
+                    tg = rb_v(1e6f + 1000.0f * tg.x, -2e6f + 1000.0f * tg.y, 5e5f + 1000.0f * tg.z);
+                    if (i % 5 == 1 && np) {
+                        plane p = pl[hs_rng_below(&rng, np)];
+                        set_axis(&o, p.axis, p.pos);
+                    }
+                }
+                hs_ray r = mkray(o, sub(tg, o));
+                if (i % 7 == 3) set_axis(&r.dir, (int)hs_rng_below(&rng, 3), -0.0f);
+                CHECK_MSG(agree(t, &r, kinds[ki].name), "scene %d ray %d", si, i);
+                hs_hit hit;
+                if (hs_kd_intersect(t, &r, &hit, NULL)) {
+                    hits++;
+                    /* A duplicate pair is hit at its first member. */
+                    if (si == 1 && hit.prim + 1 < m &&
+                        !memcmp(&hard[hit.prim], &hard[hit.prim + 1], sizeof(hs_tri)))
+                        dup_hits++;
+                    CHECK(si == 0 || hit.prim == 0 ||
+                          memcmp(&hard[hit.prim], &hard[hit.prim - 1], sizeof(hs_tri)));
+                }
+            }
+            CHECK_MSG(hits > 300, "scene %d %s: %u hits", si, kinds[ki].name, hits);
+            if (si == 1) CHECK(dup_hits > 50);
+            hs_kd_free(t);
+        }
+        hs_hier_free(h);
+    }
+    hs_free(far_t);
+    hs_free(hard);
+}
+
 /* ==== camera and view tracing ========================================= */
 
 static hs_view test_view(void) {
@@ -688,5 +773,6 @@ static void empty_scene(void) {
 HS_TEST_MAIN(HS_CASE(tri_basic), HS_CASE(tri_degenerate), HS_CASE(random_vs_brute),
              HS_CASE(box_watertight), HS_CASE(axis_parallel), HS_CASE(negative_zero),
              HS_CASE(split_planes), HS_CASE(flat_scene), HS_CASE(segments_and_misses),
+             HS_CASE(hard_geometry),
              HS_CASE(camera), HS_CASE(view_repeatable), HS_CASE(lazy_equals_eager),
              HS_CASE(empty_scene))
