@@ -2,43 +2,50 @@
  * trees built from the input hierarchy (Hunt, Mark & Fussell 2007, sections
  * 5, 7 and 9).
  *
- * Per-node state: the cut, a list of hs_href (hierarchy nodes and
- * primitives) whose geometry together covers the node's geometry inside
- * its voxel, each with its box clipped to the voxel and weighted by the
- * primitives below it; in FIFO order (the order elements entered the cut);
- * and, when available, each axis's start/end/planar events in sorted order.
+ * Per-node state: the cut, a set of hierarchy nodes and primitives that
+ * together cover the node's geometry inside its voxel. Each element is an
+ * id (a primitive p is id p, hierarchy node i is id n + i) weighted by the
+ * primitives below it, and is stored only as its start/end/planar events on
+ * the three axes (sah_eval.h), at its own bounds (a straddler keeps its
+ * bounds: counts inside the voxel do not change, Wald & Havran 2006). The
+ * cut's hierarchy nodes are also listed, in index order, which is the order
+ * FIFO refinement reaches them (the hierarchy is numbered breadth first).
+ * Events are kept sorted by position from parent to child (`hier`, and
+ * `hier-scan` below 2 S elements), or in pairs in no order (`hier-scan`
+ * above 2 S, where they are only binned).
  *
  * decide():
  *  1. refine: while the cut has fewer than a elements, replace a node by its
- *     children (FIFO: the oldest node first, as in the paper; AREA: the one
- *     whose clipped box has the largest surface area), dropping children
- *     whose box misses the closed voxel. The cut then has x < a + F_I
- *     elements, or is fully refined with fewer (section 5).
- *  2. choose the plane over the cut's weighted boxes: exact sweep (`hier`)
- *     or scan (`hier-scan`, section 7; the sweep when x <= 2 S). The sweep
- *     runs on the events kept sorted from the parent: only refined-in
- *     elements are sorted and merged, straddlers' clipped bounds move to the
- *     plane, which keeps the order; so a node's work is O(x) plus the sort
- *     of what it refined.
+ *     children (FIFO: smallest index first, i.e. breadth first as in the
+ *     paper; AREA: the node whose box clipped to the voxel has the largest
+ *     surface area), dropping children whose box misses the closed voxel.
+ *     The cut then has x < a + F_I elements, or fewer when fully refined
+ *     (section 5). The new elements' events are sorted and merged into the
+ *     kept ones: the parent's order is never re-sorted (the constant-factor
+ *     lever of DESIGN.md's pitfalls).
+ *  2. choose the plane over the weighted cut: exact sweep (`hier`), scan
+ *     (`hier-scan`, section 7, cuts above 2 S; the sweep below).
  *  3. no plane beats the leaf cost K_I * (total weight): the section-9
- *     allowance refines a copy of the cut on up to dig * (a + F_I) elements
- *     and tries again (counted in `allowance`). The children inherit that
- *     deeper cut; a node's cut is >= a + F_I only below such an allowance
- *     (else cut_over counts it: Observation 2's bound broken).
- *  4. leaf: the cut is expanded down to primitives whose triangle bounds
+ *     allowance refines the cut further, up to dig * (a + F_I) elements, and
+ *     tries again (`allowance`). If that finds a plane, the children inherit
+ *     the deeper cut (marked `dug` while it stays >= a + F_I; outside that a
+ *     cut of a + F_I or more counts in cut_over: Observation 2 broken).
+ *  4. leaf: the cut's nodes are expanded down to the primitives whose bounds
  *     overlap the closed voxel. Split: each element goes below, above, or
- *     (straddling) to both, its box clipped to the child voxel (sift).
- * The method never reads below the cut: hierarchy nodes are read only when
- * their parent is refined (and the root at init), triangles only when they
- * enter the cut or a leaf; all reads go through rd_node / rd_tri, which
+ *     (straddling) both, classified in one pass over the split axis' events
+ *     (sift), and the three lists are spliced into the children in order.
+ * The method never reads below the cut: a hierarchy node record is read only
+ * once its parent is refined (the root at init) and a triangle only when it
+ * enters the cut or a leaf; every read goes through rd_node / rd_tri, which
  * count prims_touched and feed the audit of kd_hier.h.
  *
- * Complexity (Observation 2): O(x log x) per node for a cut that refines
- * much, O(x) otherwise, so O(n) for a tree of O(n) nodes; a lazy build does
- * O(v + log n) (Observation 3). Memory per state: 32 bytes per element plus
- * 8 per event (48 per element when events are kept).
- * Failure: decide() leaves its state intact when it fails (HS_ERR_NOMEM or
- * HS_ERR_LIMIT), so a lazy node simply stays unbuilt. */
+ * Complexity (Observation 2): a node costs O(x) plus the sort of what it
+ * refined, so O(n) for a tree of O(n) nodes; a lazy build O(v + log n)
+ * (Observation 3). Memory per state: 8 bytes per event (<= 6 per element)
+ * and 4 per cut node; the context holds n + nnodes bytes of element classes
+ * and nnodes weights.
+ * Failure: decide() leaves its state a valid state of the same node when it
+ * fails (HS_ERR_NOMEM, HS_ERR_LIMIT), so a lazy node stays unbuilt. */
 #include "kd_hier.h"
 
 #include <stdlib.h>
@@ -50,24 +57,9 @@ static hs_kd_hier_audit *g_audit;
 
 void hs__kd_hier_set_audit(hs_kd_hier_audit *a) { g_audit = a; }
 
-/* ==== states ============================================================
- * States come from a pool of size classes (4 per power of two) with free
- * lists: a build allocates two and frees one per node, mostly small, and
- * malloc's per-call cost and heap trimming showed up in profiles. */
-
-typedef struct hstate {
-    uint64_t wsum;   /* total weight of the cut */
-    uint32_t n;      /* cut elements */
-    uint32_t nnode;  /* of which hierarchy nodes (refinable) */
-    uint32_t has_ev; /* 1: the events below are valid */
-    uint32_t nev[3];
-    uint16_t dug;    /* 1: the cut holds elements refined by a section-9
-                        allowance above (and still >= a + F_I of them) */
-    uint16_t cls;    /* pool size class */
-    uint32_t pad;
-    /* then: hs_wbox el[n + 1]; hs_sah_event ev[nev[0] + nev[1] + nev[2] + 1]
-     * (one slack slot each for branch-free writes) */
-} hstate;
+/* ==== state pool ========================================================
+ * A build allocates two states and frees one per node, mostly small ones:
+ * size classes (4 per power of two) with free lists instead of malloc. */
 
 enum { POOL_CLASSES = 80, POOL_BIG = 0xffff };
 
@@ -105,7 +97,6 @@ static void *pool_get(pool *p, size_t n, uint16_t *cls) {
 }
 
 static void pool_put(pool *p, void *b, uint16_t cls) {
-    if (!b) return;
     if (cls == POOL_BIG) {
         hs_free(b);
         return;
@@ -123,28 +114,40 @@ static void pool_free(pool *p) {
         }
 }
 
-static inline hs_wbox *st_el(hstate *s) { return (hs_wbox *)(s + 1); }
+/* ==== states ============================================================ */
+
+typedef struct hstate {
+    uint64_t wsum;   /* total weight of the cut */
+    uint32_t nel;    /* cut elements x */
+    uint32_t nnode;  /* of which hierarchy nodes */
+    uint32_t cnt[3]; /* events per axis */
+    uint16_t sorted; /* events sorted by position */
+    uint16_t dug;    /* deep cut inherited from a section-9 allowance */
+    uint16_t cls;    /* pool size class */
+    uint16_t pad;
+    /* then: uint32_t nodes[node_slots(nnode)];
+     *       hs_sah_event ev[cnt[0] + 1], [cnt[1] + 1], [cnt[2] + 1]
+     * (one slack slot per list for the branch-free splice) */
+} hstate;
+
+static inline size_t node_slots(uint32_t nnode) { return ((size_t)nnode + 2) & ~(size_t)1; }
+static inline uint32_t *st_nodes(hstate *s) { return (uint32_t *)(s + 1); }
 static inline hs_sah_event *st_ev(hstate *s, int k) {
-    hs_sah_event *e = (hs_sah_event *)(st_el(s) + s->n + 1);
-    for (int j = 0; j < k; j++) e += s->nev[j];
+    hs_sah_event *e = (hs_sah_event *)(st_nodes(s) + node_slots(s->nnode));
+    for (int j = 0; j < k; j++) e += (size_t)s->cnt[j] + 1;
     return e;
 }
 
-static hstate *state_new(pool *p, uint32_t n, int has_ev, const uint32_t nev[3]) {
-    size_t evs = has_ev ? (size_t)nev[0] + nev[1] + nev[2] + 1 : 0;
+static hstate *state_new(pool *p, uint32_t nnode, const size_t cnt[3]) {
+    size_t bytes = sizeof(hstate) + node_slots(nnode) * sizeof(uint32_t) +
+                   (cnt[0] + cnt[1] + cnt[2] + 3) * sizeof(hs_sah_event);
     uint16_t cls;
-    hstate *s = pool_get(p, sizeof(hstate) + ((size_t)n + 1) * sizeof(hs_wbox) +
-                                evs * sizeof(hs_sah_event),
-                         &cls);
+    hstate *s = pool_get(p, bytes, &cls);
     if (!s) return NULL;
-    s->n = n;
-    s->has_ev = has_ev ? 1 : 0;
-    for (int k = 0; k < 3; k++) s->nev[k] = has_ev ? nev[k] : 0;
-    s->dug = 0;
+    memset(s, 0, sizeof *s);
+    s->nnode = nnode;
+    for (int k = 0; k < 3; k++) s->cnt[k] = (uint32_t)cnt[k];
     s->cls = cls;
-    s->pad = 0;
-    s->nnode = 0;
-    s->wsum = 0;
     return s;
 }
 
@@ -152,31 +155,31 @@ static void state_free(pool *p, hstate *s) {
     if (s) pool_put(p, s, s->cls);
 }
 
-/* A cut being worked on: points into a state or into the context's buffers. */
+/* A cut being worked on: points into a state or into the context. */
 typedef struct cutv {
-    hs_wbox *el;
-    uint32_t n, nnode;
     uint64_t wsum;
-    int has_ev;
+    uint32_t nel, nnode;
+    int sorted;
+    uint32_t *nodes;
     hs_sah_event *ev[3];
-    uint32_t nev[3];
+    size_t cnt[3];
 } cutv;
 
 static cutv view_of(hstate *s) {
     cutv v;
-    v.el = st_el(s);
-    v.n = s->n;
-    v.nnode = s->nnode;
     v.wsum = s->wsum;
-    v.has_ev = (int)s->has_ev;
+    v.nel = s->nel;
+    v.nnode = s->nnode;
+    v.sorted = s->sorted;
+    v.nodes = st_nodes(s);
     for (int k = 0; k < 3; k++) {
-        v.ev[k] = s->has_ev ? st_ev(s, k) : NULL;
-        v.nev[k] = s->has_ev ? s->nev[k] : 0;
+        v.ev[k] = st_ev(s, k);
+        v.cnt[k] = s->cnt[k];
     }
     return v;
 }
 
-/* ==== context and buffers ============================================== */
+/* ==== context =========================================================== */
 
 typedef struct vbuf {
     void *p;
@@ -194,24 +197,42 @@ static void *vgrow(vbuf *b, size_t bytes) {
     return p;
 }
 
+/* Element classes (cls[id]): side after the split in bits 0-1, "refined
+ * away" in bit 2 (during one refinement only), flat axes in bits 3-5 (fixed
+ * per element: they give the children's list sizes). */
+enum { C_L = 1, C_R = 2, C_B = 3, C_SIDE = 3, C_DEAD = 4, C_FLAT_SHIFT = 3 };
+
 /* Output buffers of one refinement slot (0: the node's cut, 1: allowance). */
 typedef struct slot {
-    vbuf el, ev[3];
+    vbuf nodes, ev[3];
 } slot;
 
 typedef struct hctx {
     hs_kd_tree *t;
     const hs_hier *h;
+    uint32_t n;        /* primitives: ids below n */
     int scan;
     size_t a, samples2, fi, allow;
     hs_sah sah;
     hs_sah_scratch *scr;
+    uint8_t *cls;      /* n + nnodes element classes */
+    uint32_t *wnode;   /* nnodes: nprims of the nodes that entered a cut */
     slot sl[2];
-    vbuf raw, dead, remap, heap, evtmp, evnew, side, rb, ra, refs, stk;
+    vbuf work, heap, evnew[3], evtmp, refs, stk;
     hs_kd_hier_audit *audit;
     int resort;
     pool pool;
+    /* pack[side][cls]: events per axis (16 bits each) and the element
+     * (bits 48..63) that an element of class cls adds below (0) or above
+     * (1) */
+    uint64_t pack[2][64];
 } hctx;
+
+/* Weights of a cut's ids; a cut of primitives only takes the fast path. */
+static inline hs_sah_weights weights(const hctx *x, const cutv *cv) {
+    hs_sah_weights w = {x->n, cv->nnode ? x->wnode : NULL};
+    return w;
+}
 
 /* ==== reads of the hierarchy (the only ones the method makes) ========== */
 
@@ -237,62 +258,46 @@ static inline void mark_refined(hctx *x, uint32_t i, hs_counters *c) {
     if (x->audit && x->audit->node_refined) x->audit->node_refined[i] = 1;
 }
 
-/* Appends node ni's children that overlap vox to raw[*total...] (room for
- * its fanout must exist). Returns how many were appended. */
-static uint32_t expand_node(hctx *x, uint32_t ni, hs_aabb vox, hs_wbox *raw,
-                            size_t *total, hs_counters *c) {
-    const hs_hnode *nd = rd_node(x, ni);
-    mark_refined(x, ni, c);
-    uint32_t added = 0;
-    for (uint32_t k = 0; k < nd->ndirect; k++) {
-        uint32_t p = nd->prim_first + k;
-        hs_aabb b = rd_tri(x, p, c);
-        if (!hs_aabb_overlaps(b, vox)) continue;
-        hs_wbox *e = &raw[(*total)++];
-        e->box = hs_aabb_intersect(b, vox);
-        e->weight = 1;
-        e->id = hs_href_prim(p);
-        added++;
-    }
-    for (uint32_t k = 0; k < nd->nchildren; k++) {
-        uint32_t ci = nd->child_first + k;
-        const hs_hnode *ch = rd_node(x, ci);
-        if (!ch->nprims || !hs_aabb_overlaps(ch->box, vox)) continue;
-        hs_wbox *e = &raw[(*total)++];
-        e->box = hs_aabb_intersect(ch->box, vox);
-        e->weight = ch->nprims;
-        e->id = ci;
-        added++;
-    }
-    return added;
+static inline unsigned flat_bits(const hs_aabb *b) {
+    return (unsigned)(b->lo.x == b->hi.x) | (unsigned)(b->lo.y == b->hi.y) << 1 |
+           (unsigned)(b->lo.z == b->hi.z) << 2;
+}
+
+/* An element enters a cut: its class and events (to evnew[k] at *ne). */
+static inline void enter(hctx *x, uint32_t id, const hs_aabb *b, hs_sah_event *ev[3],
+                         size_t ne[3]) {
+    x->cls[id] = (uint8_t)(flat_bits(b) << C_FLAT_SHIFT);
+    for (int k = 0; k < 3; k++) ne[k] = (size_t)(hs_sah_emit(ev[k] + ne[k], b, k, id) - ev[k]);
 }
 
 /* ==== refinement ======================================================== */
 
-/* Max-heap on (clipped area, then smaller href) over raw indices. */
-static inline int heap_before(const hs_wbox *raw, uint32_t i, uint32_t j) {
-    double ai = hs_aabb_area(raw[i].box), aj = hs_aabb_area(raw[j].box);
-    if (ai != aj) return ai > aj;
-    return raw[i].id < raw[j].id;
+/* Max-heap of node ids on (clipped area, then smaller index). */
+typedef struct hitem {
+    double area;
+    uint32_t node;
+} hitem;
+static inline int hbefore(const hitem *a, const hitem *b) {
+    return a->area != b->area ? a->area > b->area : a->node < b->node;
 }
-static void heap_push(uint32_t *hp, size_t *n, const hs_wbox *raw, uint32_t v) {
+static void heap_push(hitem *hp, size_t *n, hitem v) {
     size_t i = (*n)++;
     while (i > 0) {
         size_t p = (i - 1) / 2;
-        if (!heap_before(raw, v, hp[p])) break;
+        if (!hbefore(&v, &hp[p])) break;
         hp[i] = hp[p];
         i = p;
     }
     hp[i] = v;
 }
-static uint32_t heap_pop(uint32_t *hp, size_t *n, const hs_wbox *raw) {
-    uint32_t top = hp[0], v = hp[--(*n)];
+static hitem heap_pop(hitem *hp, size_t *n) {
+    hitem top = hp[0], v = hp[--(*n)];
     size_t i = 0;
     for (;;) {
         size_t l = 2 * i + 1, r = l + 1, b = i;
-        uint32_t bv = v;
-        if (l < *n && heap_before(raw, hp[l], bv)) { b = l; bv = hp[l]; }
-        if (r < *n && heap_before(raw, hp[r], bv)) { b = r; bv = hp[r]; }
+        const hitem *bv = &v;
+        if (l < *n && hbefore(&hp[l], bv)) { b = l; bv = &hp[l]; }
+        if (r < *n && hbefore(&hp[r], bv)) { b = r; bv = &hp[r]; }
         if (b == i) break;
         hp[i] = hp[b];
         i = b;
@@ -301,223 +306,240 @@ static uint32_t heap_pop(uint32_t *hp, size_t *n, const hs_wbox *raw) {
     return top;
 }
 
-/* Refines cut *cv until it holds >= target elements or nothing is left to
- * refine; the result goes to slot sl's buffers and *cv points at it.
- * Events: kept sorted (filter + sort of the new ones + merge) when the input
- * has them and they will be used; *refined counts the nodes refined. */
+static int cmp_u32(const void *a, const void *b) {
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Refines cut *cv until it holds >= target elements or no node is left;
+ * the result goes to slot sl's buffers and *cv points at it. *refined
+ * counts the nodes refined. The new events are sorted and merged when the
+ * cut is sorted and stays so (hier; hier-scan up to 2 S), else appended. */
 static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
                         hs_counters *c, uint64_t *refined, hs_err *err) {
     *refined = 0;
-    if (cv->n >= target || !cv->nnode) return HS_OK;
-    size_t i0 = 0, n0 = cv->n;
-    while (i0 < n0 && hs_href_is_prim(cv->el[i0].id)) i0++;
-    if (i0 == n0) return HS_OK;
-
-    size_t cap = n0 + x->fi + 16;
-    hs_wbox *raw = vgrow(&x->raw, cap * sizeof(hs_wbox));
-    if (!raw) goto oom;
-    memcpy(raw, cv->el, n0 * sizeof(hs_wbox));
-    size_t total = n0, alive = n0;
-    uint8_t *dead = vgrow(&x->dead, cap);
-    if (!dead) goto oom;
-    memset(dead, 0, n0);
-
-#define ENSURE_ROOM()                                                         \
-    do {                                                                      \
-        if (total + x->fi + 1 > cap) {                                        \
-            cap = 2 * (total + x->fi + 1);                                    \
-            raw = vgrow(&x->raw, cap * sizeof(hs_wbox));                      \
-            dead = vgrow(&x->dead, cap);                                      \
-            if (!raw || !dead) goto oom;                                      \
-        }                                                                     \
-    } while (0)
-
-    if (x->t->params.order == HS_REFINE_AREA) {
-        uint32_t *hp = vgrow(&x->heap, cap * sizeof(uint32_t));
-        if (!hp) goto oom;
-        size_t nh = 0;
-        for (size_t i = i0; i < n0; i++)
-            if (!hs_href_is_prim(raw[i].id)) heap_push(hp, &nh, raw, (uint32_t)i);
-        while (nh && alive < target) {
-            ENSURE_ROOM();
-            hp = vgrow(&x->heap, cap * sizeof(uint32_t));
-            if (!hp) goto oom;
-            uint32_t i = heap_pop(hp, &nh, raw);
-            size_t before = total;
-            uint32_t add = expand_node(x, raw[i].id, vox, raw, &total, c);
-            memset(dead + before, 0, add);
-            dead[i] = 1;
-            alive = alive - 1 + add;
-            (*refined)++;
-            for (size_t j = before; j < total; j++)
-                if (!hs_href_is_prim(raw[j].id)) heap_push(hp, &nh, raw, (uint32_t)j);
-        }
-    } else {
-        for (size_t i = i0; i < total && alive < target; i++) {
-            if (hs_href_is_prim(raw[i].id)) continue;
-            ENSURE_ROOM();
-            size_t before = total;
-            uint32_t add = expand_node(x, raw[i].id, vox, raw, &total, c);
-            memset(dead + before, 0, add);
-            dead[i] = 1;
-            alive = alive - 1 + add;
-            (*refined)++;
+    if (cv->nel >= target || !cv->nnode) return HS_OK;
+    size_t wcap = (size_t)cv->nnode + x->fi + 16;
+    uint32_t *W = vgrow(&x->work, wcap * sizeof(uint32_t));
+    if (!W) goto oom;
+    memcpy(W, cv->nodes, cv->nnode * sizeof(uint32_t));
+    size_t nw = cv->nnode, q = 0; /* FIFO: W[0..q) refined, W[q..nw) queued */
+    size_t ecap = 2 * (size_t)x->fi + 16, ne[3] = {0, 0, 0};
+    hs_sah_event *ev[3];
+    for (int k = 0; k < 3; k++)
+        if (!(ev[k] = vgrow(&x->evnew[k], ecap * sizeof(hs_sah_event)))) goto oom;
+    uint64_t nel = cv->nel, wsum = cv->wsum;
+    int area = x->t->params.order == HS_REFINE_AREA;
+    hitem *hp = NULL;
+    size_t nh = 0;
+    if (area) {
+        if (!(hp = vgrow(&x->heap, wcap * sizeof(hitem)))) goto oom;
+        for (size_t i = 0; i < nw; i++) {
+            hitem it = {hs_aabb_area(hs_aabb_intersect(rd_node(x, W[i])->box, vox)), W[i]};
+            heap_push(hp, &nh, it);
         }
     }
-#undef ENSURE_ROOM
-    if (alive >= HS_SAH_MAX_ELEMS)
-        return hs_fail(err, HS_ERR_LIMIT, "cut of %zu elements (limit %u)", alive,
-                       HS_SAH_MAX_ELEMS - 1);
-
-    /* Compact (stable: old survivors first, in order, then the new ones). */
-    slot *S = &x->sl[sl];
-    hs_wbox *out = vgrow(&S->el, (alive ? alive : 1) * sizeof(hs_wbox));
-    uint32_t *remap = vgrow(&x->remap, (n0 ? n0 : 1) * sizeof(uint32_t));
-    if (!out || !remap) goto oom;
-    size_t m = 0;
-    uint32_t nnode = 0;
-    uint64_t wsum = 0;
-    for (size_t i = 0; i < total; i++) {
-        if (dead[i]) continue;
-        if (i < n0) remap[i] = (uint32_t)m;
-        nnode += !hs_href_is_prim(raw[i].id);
-        wsum += raw[i].weight;
-        out[m++] = raw[i];
-    }
-    size_t m_old = 0;
-    for (size_t i = 0; i < n0; i++) m_old += !dead[i];
-
-    int keep = cv->has_ev && !x->resort && !(x->scan && m > x->samples2);
-    cutv r;
-    memset(&r, 0, sizeof r);
-    r.el = out;
-    r.n = (uint32_t)m;
-    r.nnode = nnode;
-    r.wsum = wsum;
-    r.has_ev = keep;
-    if (keep) {
-        size_t nnew = m - m_old;
-        hs_sah_event *tmp = vgrow(&x->evtmp, (2 * (size_t)n0 + 1) * sizeof(hs_sah_event));
-        hs_sah_event *nw = vgrow(&x->evnew, (2 * nnew + 1) * sizeof(hs_sah_event));
-        if (!tmp || !nw) goto oom;
-        for (int k = 0; k < 3; k++) {
-            size_t f = 0;
-            for (uint32_t j = 0; j < cv->nev[k]; j++) {
-                hs_sah_event e = cv->ev[k][j];
-                uint32_t i = hs_sah_event_elem(e);
-                if (!dead[i]) tmp[f++] = hs_sah_event_renumber(e, remap[i]);
+    for (;;) {
+        if (nel >= target) break;
+        uint32_t ni;
+        if (area) {
+            if (!nh) break;
+            ni = heap_pop(hp, &nh).node;
+        } else {
+            if (q == nw) break;
+            ni = W[q++];
+        }
+        const hs_hnode *nd = rd_node(x, ni);
+        /* Room for the children: events and queue entries. */
+        size_t need = (size_t)nd->ndirect + nd->nchildren;
+        if (ne[0] + 2 * need > ecap || ne[1] + 2 * need > ecap || ne[2] + 2 * need > ecap) {
+            ecap = 2 * (ne[0] + ne[1] + ne[2] + 2 * need);
+            for (int k = 0; k < 3; k++)
+                if (!(ev[k] = vgrow(&x->evnew[k], ecap * sizeof(hs_sah_event)))) goto oom;
+        }
+        if (nw + need > wcap) {
+            wcap = 2 * (nw + need);
+            if (!(W = vgrow(&x->work, wcap * sizeof(uint32_t)))) goto oom;
+            if (area && !(hp = vgrow(&x->heap, wcap * sizeof(hitem)))) goto oom;
+        }
+        mark_refined(x, ni, c);
+        (*refined)++;
+        x->cls[x->n + ni] |= C_DEAD;
+        nel--;
+        wsum -= x->wnode[ni];
+        for (uint32_t k = 0; k < nd->ndirect; k++) {
+            uint32_t p = nd->prim_first + k;
+            hs_aabb b = rd_tri(x, p, c);
+            if (!hs_aabb_overlaps(b, vox)) continue;
+            enter(x, p, &b, ev, ne);
+            nel++;
+            wsum++;
+        }
+        for (uint32_t k = 0; k < nd->nchildren; k++) {
+            uint32_t ci = nd->child_first + k;
+            const hs_hnode *ch = rd_node(x, ci);
+            if (!ch->nprims || !hs_aabb_overlaps(ch->box, vox)) continue;
+            enter(x, x->n + ci, &ch->box, ev, ne);
+            x->wnode[ci] = ch->nprims;
+            nel++;
+            wsum += ch->nprims;
+            W[nw++] = ci;
+            if (area) {
+                hitem it = {hs_aabb_area(hs_aabb_intersect(ch->box, vox)), ci};
+                heap_push(hp, &nh, it);
             }
-            size_t nn = hs_sah_events(out + m_old, nnew, (uint32_t)m_old, k, nw);
-            hs_status st = hs_sah_sort(nw, nn, x->scr, c, err);
-            if (st != HS_OK) return st;
-            hs_sah_event *dst = vgrow(&S->ev[k], (f + nn + 1) * sizeof(hs_sah_event));
-            if (!dst) goto oom;
-            hs_sah_merge(tmp, f, nw, nn, dst);
-            HS_COUNT(c, sort_work, f + nn);
-            r.ev[k] = dst;
-            r.nev[k] = (uint32_t)(f + nn);
         }
     }
+    if (nel >= HS_SAH_MAX_IDS)
+        return hs_fail(err, HS_ERR_LIMIT, "cut of %llu elements", (unsigned long long)nel);
+
+    /* The surviving nodes, in index order: FIFO appends in order already
+     * (a refined node's children come after every queued node, breadth-first
+     * numbering); AREA needs a sort. */
+    slot *S = &x->sl[sl];
+    uint32_t *nodes = vgrow(&S->nodes, (nw + 1) * sizeof(uint32_t));
+    if (!nodes) goto oom;
+    size_t nn = 0;
+    for (size_t i = area ? 0 : q; i < nw; i++)
+        if (!(x->cls[x->n + W[i]] & C_DEAD)) nodes[nn++] = W[i];
+    if (area) qsort(nodes, nn, sizeof(uint32_t), cmp_u32);
+
+    /* hier-scan: a big batch of new elements in a big cut is left unsorted
+     * (the cut is scanned); otherwise the new elements are merged in. */
+    size_t old_dead = 0;
+    for (uint32_t i = 0; i < cv->nnode; i++) old_dead += (x->cls[x->n + cv->nodes[i]] & C_DEAD) != 0;
+    uint64_t nnew = nel - (cv->nel - old_dead);
+    int keep = cv->sorted && !(x->scan && nel > x->samples2 && nnew > x->samples2);
+    cutv r;
+    r.wsum = wsum;
+    r.nel = (uint32_t)nel;
+    r.nnode = (uint32_t)nn;
+    r.sorted = keep;
+    r.nodes = nodes;
+    hs_status st = HS_OK;
+    for (int k = 0; k < 3; k++) {
+        hs_sah_event *out = vgrow(&S->ev[k], (cv->cnt[k] + ne[k] + 1) * sizeof(hs_sah_event));
+        hs_sah_event *tmp = keep ? vgrow(&x->evtmp, (cv->cnt[k] + 1) * sizeof(hs_sah_event))
+                                 : out;
+        if (!out || !tmp) goto oom;
+        size_t f = 0;
+        for (size_t j = 0; j < cv->cnt[k]; j++) {
+            hs_sah_event e = cv->ev[k][j];
+            tmp[f] = e;
+            f += !(x->cls[hs_sah_event_id(e)] & C_DEAD);
+        }
+        /* New elements refined in this same call leave too. */
+        size_t g = 0;
+        for (size_t j = 0; j < ne[k]; j++) {
+            hs_sah_event e = ev[k][j];
+            ev[k][g] = e;
+            g += !(x->cls[hs_sah_event_id(e)] & C_DEAD);
+        }
+        ne[k] = g;
+        if (keep) {
+            st = hs_sah_sort(ev[k], ne[k], x->scr, c, err);
+            if (st != HS_OK) break;
+            hs_sah_merge(tmp, f, ev[k], ne[k], out);
+            HS_COUNT(c, sort_work, f + ne[k]); /* the merge's comparisons */
+        } else {
+            memcpy(out + f, ev[k], ne[k] * sizeof(hs_sah_event));
+        }
+        r.ev[k] = out;
+        r.cnt[k] = f + ne[k];
+        out[r.cnt[k]] = HS_SAH_SENTINEL;
+    }
+    for (size_t i = 0; i < nw; i++) x->cls[x->n + W[i]] &= (uint8_t)~C_DEAD;
+    if (st != HS_OK) return st;
     *cv = r;
     return HS_OK;
 oom:
-    return hs_fail(err, HS_ERR_NOMEM, "out of memory (refining a cut of %u)", cv->n);
+    for (size_t i = 0; W && i < nw; i++) x->cls[x->n + W[i]] &= (uint8_t)~C_DEAD;
+    return hs_fail(err, HS_ERR_NOMEM, "out of memory (refining a cut of %u)", cv->nel);
 }
 
 /* ==== evaluation ======================================================== */
-
-/* Fresh sorted events of cv into slot sl. */
-static hs_status fresh_events(hctx *x, cutv *cv, int sl, hs_counters *c, hs_err *err) {
-    for (int k = 0; k < 3; k++) {
-        hs_sah_event *e = vgrow(&x->sl[sl].ev[k], (2 * (size_t)cv->n + 1) * sizeof(hs_sah_event));
-        if (!e) return hs_fail(err, HS_ERR_NOMEM, "out of memory (events of %u)", cv->n);
-        size_t n = hs_sah_events(cv->el, cv->n, 0, k, e);
-        hs_status st = hs_sah_sort(e, n, x->scr, c, err);
-        if (st != HS_OK) return st;
-        cv->ev[k] = e;
-        cv->nev[k] = (uint32_t)n;
-    }
-    cv->has_ev = 1;
-    return HS_OK;
-}
 
 static int cmp_u64(const void *a, const void *b) {
     uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
     return x < y ? -1 : x > y;
 }
 
-/* Audit: inherited events must be exactly the fresh ones (as a multiset). */
+/* Audit: kept events must be exactly the cut's own (as multisets) and in
+ * position order. Reads the hierarchy directly (not the method's reads). */
 static void verify_events(hctx *x, const cutv *cv) {
     x->audit->events_verified++;
     int bad = 0;
+    size_t cap = 2 * (size_t)cv->nel + 2;
+    uint64_t *a = malloc(cap * sizeof *a), *b = malloc(cap * sizeof *b);
+    if (!a || !b) bad = 1;
     for (int k = 0; k < 3 && !bad; k++) {
-        size_t n = 2 * (size_t)cv->n + 1;
-        uint64_t *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b);
-        if (!a || !b) {
-            free(a);
-            free(b);
+        size_t na = 0;
+        const hs_sah_event *e = cv->ev[k];
+        for (size_t j = 0; j < cv->cnt[k]; j++) {
+            if (j && hs_sah_event_order(e[j]) < hs_sah_event_order(e[j - 1])) bad = 1;
+            if (cv->sorted && j + 1 == cv->cnt[k] && e[j + 1] != HS_SAH_SENTINEL) bad = 1;
+            if (hs_sah_event_type(e[j]) == HS_EV_END) continue;
+            uint32_t id = hs_sah_event_id(e[j]);
+            hs_aabb bx = id < x->n ? hs_tri_bounds(&x->h->tris[id]) : x->h->nodes[id - x->n].box;
+            if (na + 2 > cap) {
+                bad = 1;
+                break;
+            }
+            na = (size_t)(hs_sah_emit(a + na, &bx, k, id) - a);
+        }
+        if (bad || na != cv->cnt[k]) {
             bad = 1;
             break;
         }
-        size_t na = hs_sah_events(cv->el, cv->n, 0, k, a);
-        if (na != cv->nev[k]) bad = 1;
-        for (size_t j = 1; j < cv->nev[k] && !bad; j++)
-            if ((cv->ev[k][j] >> 32) < (cv->ev[k][j - 1] >> 32)) bad = 1;
-        if (!bad) {
-            memcpy(b, cv->ev[k], na * sizeof *b);
-            qsort(a, na, sizeof *a, cmp_u64);
-            qsort(b, na, sizeof *b, cmp_u64);
-            bad = memcmp(a, b, na * sizeof *a) != 0;
-        }
-        free(a);
-        free(b);
+        memcpy(b, e, na * sizeof *b);
+        qsort(a, na, sizeof *a, cmp_u64);
+        qsort(b, na, sizeof *b, cmp_u64);
+        bad = memcmp(a, b, na * sizeof *a) != 0;
     }
+    free(a);
+    free(b);
     if (bad) x->audit->event_mismatch++;
 }
 
-static hs_status evaluate(hctx *x, cutv *cv, int sl, hs_aabb vox, uint64_t wsum,
-                          hs_counters *c, hs_split *sp, hs_err *err) {
-    if (x->scan && cv->n > x->samples2) {
-        cv->has_ev = 0;
-        return hs_sah_scan(cv->el, cv->n, vox, &x->sah, x->t->params.scan_samples,
-                           x->scr, c, sp, err);
-    }
-    if (!cv->has_ev || x->resort) {
-        hs_status st = fresh_events(x, cv, sl, c, err);
-        if (st != HS_OK) return st;
+static hs_status evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c,
+                          hs_split *sp, hs_err *err) {
+    hs_sah_weights wt = weights(x, cv);
+    if (!cv->sorted || x->resort) {
+        if (x->scan && cv->nel > x->samples2)
+            return hs_sah_scan_events(cv->ev, cv->cnt, wt, cv->wsum, vox, &x->sah,
+                                      x->t->params.scan_samples, x->scr, c, sp, err);
+        for (int k = 0; k < 3; k++) {
+            hs_status st = hs_sah_sort(cv->ev[k], cv->cnt[k], x->scr, c, err);
+            if (st != HS_OK) return st;
+        }
+        cv->sorted = 1;
     } else if (x->audit && x->audit->verify) {
         verify_events(x, cv);
     }
     hs_split_none(sp);
-    for (int k = 0; k < 3; k++)
-        hs_sah_sweep_axis(cv->ev[k], cv->nev[k], cv->el, cv->n, wsum, k, vox, &x->sah, c,
-                          sp);
+    hs_sah_sweep3(cv->ev, wt, cv->wsum, vox, &x->sah, c, sp);
     return HS_OK;
 }
 
 /* ==== leaves ============================================================ */
 
-/* Expands cv down to primitives overlapping the closed voxel. */
+/* The cut's primitives, then its nodes expanded down to the primitives that
+ * overlap the closed voxel (depth first, children in order). */
 static hs_status make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
                            hs_counters *c, hs_kd_decision *out, hs_err *err) {
-    size_t nref = 0, rcap = (size_t)cv->n + 64;
+    size_t nref = 0, rcap = (size_t)cv->nel + 64;
     uint32_t *refs = vgrow(&x->refs, rcap * sizeof(uint32_t));
     if (!refs) goto oom;
-    for (uint32_t i = 0; i < cv->n; i++) {
-        hs_href r = cv->el[i].id;
-        if (hs_href_is_prim(r)) {
-            if (nref == rcap) {
-                rcap *= 2;
-                if (!(refs = vgrow(&x->refs, rcap * sizeof(uint32_t)))) goto oom;
-            }
-            refs[nref++] = hs_href_index(r);
-            continue;
-        }
-        /* Depth-first below a cut node, children in order. */
+    for (size_t j = 0; j < cv->cnt[0]; j++) {
+        hs_sah_event e = cv->ev[0][j];
+        uint32_t id = hs_sah_event_id(e);
+        if (hs_sah_event_type(e) != HS_EV_END && id < x->n) refs[nref++] = id;
+    }
+    for (uint32_t i = 0; i < cv->nnode; i++) {
         size_t sp = 0, scap = 64;
         uint32_t *stk = vgrow(&x->stk, scap * sizeof(uint32_t));
         if (!stk) goto oom;
-        stk[sp++] = r;
+        stk[sp++] = cv->nodes[i];
         while (sp) {
             uint32_t ni = stk[--sp];
             const hs_hnode *nd = rd_node(x, ni);
@@ -542,10 +564,20 @@ static hs_status make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
         }
     }
     if (nref > UINT32_MAX) return hs_fail(err, HS_ERR_LIMIT, "leaf of %zu references", nref);
+    /* Canonical order (by index): a leaf does not depend on event order. */
+    if (nref <= 16) {
+        for (size_t i = 1; i < nref; i++) {
+            uint32_t v = refs[i];
+            size_t j = i;
+            for (; j > 0 && refs[j - 1] > v; j--) refs[j] = refs[j - 1];
+            refs[j] = v;
+        }
+    } else {
+        qsort(refs, nref, sizeof(uint32_t), cmp_u32);
+    }
     uint32_t *dst = NULL;
     if (nref) {
-        dst = hs__kd_refs(x->t, (uint32_t)nref);
-        if (!dst) goto oom;
+        if (!(dst = hs__kd_refs(x->t, (uint32_t)nref))) goto oom;
         memcpy(dst, refs, nref * sizeof(uint32_t));
     }
     out->leaf = 1;
@@ -554,139 +586,131 @@ static hs_status make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
     state_free(&x->pool, s);
     return HS_OK;
 oom:
-    return hs_fail(err, HS_ERR_NOMEM, "out of memory (leaf below a cut of %u)", cv->n);
+    return hs_fail(err, HS_ERR_NOMEM, "out of memory (leaf below a cut of %u)", cv->nel);
 }
 
 /* ==== split ============================================================= */
 
-static inline void clip_hi(hs_aabb *b, int axis, float pos) {
-    if (axis == 0) b->hi.x = hs_minf(b->hi.x, pos);
-    else if (axis == 1) b->hi.y = hs_minf(b->hi.y, pos);
-    else b->hi.z = hs_minf(b->hi.z, pos);
-}
-static inline void clip_lo(hs_aabb *b, int axis, float pos) {
-    if (axis == 0) b->lo.x = hs_maxf(b->lo.x, pos);
-    else if (axis == 1) b->lo.y = hs_maxf(b->lo.y, pos);
-    else b->lo.z = hs_maxf(b->lo.z, pos);
+/* Copies one list into the two children by class, keeping order: each
+ * event is written to both outputs and the cursors advance by the class
+ * bits (no branch: the sides are data-dependent; the extra write lands in
+ * the list's slack slot). */
+static inline void splice(const hs_sah_event *e, size_t m, const uint8_t *cls,
+                          hs_sah_event *l, hs_sah_event *r, size_t *nl, size_t *nr) {
+    size_t a = 0, b = 0;
+    for (size_t i = 0; i < m; i++) {
+        hs_sah_event ev = e[i];
+        unsigned k = cls[hs_sah_event_id(ev)] & C_SIDE;
+        l[a] = ev;
+        a += k & 1u;
+        r[b] = ev;
+        b += k >> 1;
+    }
+    *nl = a;
+    *nr = b;
 }
 
-/* Sift: every element goes below, above or both; the children's lists keep
- * the cut's order and, when events are kept, the events' sorted order.
- * Writes are branch-free (each output has one slack slot): the sides are
- * data-dependent and mispredicted branches dominated this loop. */
 static hs_status make_children(hctx *x, hstate *s, const cutv *cv,
                                const hs_split *sp, int dug, hs_counters *c,
                                hs_kd_decision *out, hs_err *err) {
-    uint32_t n = cv->n;
-    int inherit = cv->has_ev && !x->resort;
     int axis = sp->axis;
-    float pos = sp->pos;
-    uint8_t *side = vgrow(&x->side, (size_t)n + 1);
-    uint32_t *rb = vgrow(&x->rb, ((size_t)n + 1) * sizeof(uint32_t));
-    uint32_t *ra = vgrow(&x->ra, ((size_t)n + 1) * sizeof(uint32_t));
-    if (!side || !rb || !ra)
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory (sift of %u)", n);
-    uint32_t nb = 0, na = 0, evb[3] = {0, 0, 0}, eva[3] = {0, 0, 0};
-    uint32_t kb = 0, ka = 0;
-    uint64_t wb = 0, wa = 0;
-    for (uint32_t i = 0; i < n; i++) {
-        const hs_aabb *b = &cv->el[i].box;
-        unsigned sd = (unsigned)hs_sah_side(b, axis, pos, sp->planar_below);
-        unsigned below = sd & 1u, above = sd >> 1;
-        unsigned isnode = !hs_href_is_prim(cv->el[i].id);
-        uint64_t w = cv->el[i].weight;
-        side[i] = (uint8_t)sd;
-        rb[i] = nb;
-        ra[i] = na;
-        nb += below;
-        na += above;
-        kb += below & isnode;
-        ka += above & isnode;
-        wb += below * w;
-        wa += above * w;
-        if (inherit) {
-            uint32_t e0 = 2u - (b->lo.x == b->hi.x), e1 = 2u - (b->lo.y == b->hi.y),
-                     e2 = 2u - (b->lo.z == b->hi.z);
-            evb[0] += below * e0;
-            evb[1] += below * e1;
-            evb[2] += below * e2;
-            eva[0] += above * e0;
-            eva[1] += above * e1;
-            eva[2] += above * e2;
+    uint8_t *cls = x->cls;
+    uint32_t kp = hs_sah_fkey(sp->pos);
+    uint8_t in_plane = sp->planar_below ? C_L : C_R;
+    const hs_sah_event *ea = cv->ev[axis];
+    size_t ma = cv->cnt[axis];
+    /* Classify in one pass (an element's start precedes its end). An
+     * element's class is final at its end or planar event: there it adds
+     * its events per axis and itself to the children's sizes, from a table
+     * of packed 16-bit counts (flushed before they can overflow). */
+    size_t cl[3] = {0, 0, 0}, cr[3] = {0, 0, 0};
+    uint64_t wl = 0, wr = 0, el = 0, er = 0;
+    hs_sah_weights wt = weights(x, cv);
+    uint64_t accl = 0, accr = 0;
+    size_t since = 0;
+    for (size_t j = 0; j < ma; j++) {
+        hs_sah_event e = ea[j];
+        uint32_t k = hs_sah_event_key(e), id = hs_sah_event_id(e);
+        unsigned t = hs_sah_event_type(e);
+        unsigned v = cls[id], keep = v & ~(unsigned)C_SIDE;
+        if (t == HS_EV_START) {
+            cls[id] = (uint8_t)(keep | (k >= kp ? C_R : C_B));
+            continue;
         }
-    }
-    HS_COUNT(c, sift, n);
-    HS_COUNT_MAX(c, node_sift_max, n);
-    /* Children always carry their events: measured, a fresh sort of even
-     * a few elements costs more than copying them. */
-    hstate *lo = state_new(&x->pool, nb, inherit, evb);
-    hstate *hi = state_new(&x->pool, na, inherit, eva);
-    if (!lo || !hi) {
-        state_free(&x->pool, lo);
-        state_free(&x->pool, hi);
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory (children of %u + %u)", nb, na);
-    }
-    lo->dug = dug && nb >= x->a + x->fi;
-    hi->dug = dug && na >= x->a + x->fi;
-    lo->nnode = kb;
-    hi->nnode = ka;
-    lo->wsum = wb;
-    hi->wsum = wa;
-    hs_wbox *elb = st_el(lo), *ela = st_el(hi);
-    for (uint32_t i = 0; i < n; i++) {
-        hs_wbox e = cv->el[i];
-        hs_wbox f = e;
-        clip_hi(&e.box, axis, pos);
-        clip_lo(&f.box, axis, pos);
-        elb[rb[i]] = e; /* not below: rb[i] is the next slot (or the slack) */
-        ela[ra[i]] = f;
-    }
-    if (inherit) {
-        uint32_t pk = (uint32_t)(hs_sah_event_make(pos, 0, 0) >> 32);
-        hs_sah_event endk = hs_sah_event_make(pos, 0, HS_EV_END);
-        hs_sah_event startk = hs_sah_event_make(pos, 0, HS_EV_START);
-        for (int k = 0; k < 3; k++) {
-            const hs_sah_event *ev = cv->ev[k];
-            hs_sah_event *ob = st_ev(lo, k), *oa = st_ev(hi, k);
-            uint32_t jb = 0, ja = 0, ne = cv->nev[k];
-            if (k != axis) {
-                for (uint32_t j = 0; j < ne; j++) {
-                    hs_sah_event e = ev[j];
-                    uint32_t i = hs_sah_event_elem(e);
-                    unsigned sd = side[i];
-                    ob[jb] = hs_sah_event_renumber(e, rb[i]);
-                    jb += sd & 1u;
-                    oa[ja] = hs_sah_event_renumber(e, ra[i]);
-                    ja += sd >> 1;
-                }
-            } else {
-                /* Below: events up to the plane keep their order; the only
-                 * later events of below-going elements are straddlers' ends,
-                 * which move to the plane (the end of the list). Above: the
-                 * only earlier events are straddlers' starts, which move to
-                 * the plane (the front). */
-                for (uint32_t j = 0; j < ne; j++) {
-                    hs_sah_event e = ev[j];
-                    uint32_t i = hs_sah_event_elem(e);
-                    uint32_t key = (uint32_t)(e >> 32);
-                    unsigned sd = side[i];
-                    hs_sah_event eb = key <= pk ? e : endk;
-                    hs_sah_event ea = key >= pk ? e : startk;
-                    ob[jb] = hs_sah_event_renumber(eb, rb[i]);
-                    jb += sd & 1u;
-                    oa[ja] = hs_sah_event_renumber(ea, ra[i]);
-                    ja += sd >> 1;
-                }
+        if (t == HS_EV_END) v = k <= kp ? keep | C_L : v;
+        else v = keep | (k < kp ? C_L : (k > kp ? C_R : in_plane));
+        cls[id] = (uint8_t)v;
+        accl += x->pack[0][v];
+        accr += x->pack[1][v];
+        if (wt.w) {
+            uint64_t w = hs_sah_weight(wt, id);
+            wl += (v & 1u) * w;
+            wr += ((v >> 1) & 1u) * w;
+        }
+        if (++since == 16384) {
+            for (int a = 0; a < 3; a++) {
+                cl[a] += (accl >> (16 * a)) & 0xffff;
+                cr[a] += (accr >> (16 * a)) & 0xffff;
             }
-            HS_CHECK(jb == evb[k] && ja == eva[k]);
+            el += accl >> 48;
+            er += accr >> 48;
+            accl = accr = 0;
+            since = 0;
         }
+    }
+    for (int a = 0; a < 3; a++) {
+        cl[a] += (accl >> (16 * a)) & 0xffff;
+        cr[a] += (accr >> (16 * a)) & 0xffff;
+    }
+    el += accl >> 48;
+    er += accr >> 48;
+    if (!wt.w) {
+        wl = el;
+        wr = er;
+    }
+    HS_COUNT(c, sift, cv->nel);
+    HS_COUNT_MAX(c, node_sift_max, cv->nel);
+    uint32_t nl = 0, nr = 0;
+    for (uint32_t i = 0; i < cv->nnode; i++) {
+        unsigned k = cls[x->n + cv->nodes[i]] & C_SIDE;
+        nl += k & 1u;
+        nr += k >> 1;
+    }
+    hstate *L = state_new(&x->pool, nl, cl), *R = L ? state_new(&x->pool, nr, cr) : NULL;
+    if (!L || !R) {
+        if (L) state_free(&x->pool, L);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (children of a cut of %u)", cv->nel);
+    }
+    int sorted = cv->sorted && !x->resort;
+    L->nel = (uint32_t)el;
+    R->nel = (uint32_t)er;
+    L->wsum = wl;
+    R->wsum = wr;
+    L->sorted = R->sorted = (uint16_t)sorted;
+    L->dug = dug && el >= x->a + x->fi;
+    R->dug = dug && er >= x->a + x->fi;
+    uint32_t *ln = st_nodes(L), *rn = st_nodes(R), a = 0, b = 0;
+    for (uint32_t i = 0; i < cv->nnode; i++) {
+        uint32_t ni = cv->nodes[i];
+        unsigned k = cls[x->n + ni] & C_SIDE;
+        ln[a] = ni;
+        a += k & 1u;
+        rn[b] = ni;
+        b += k >> 1;
+    }
+    for (int k = 0; k < 3; k++) {
+        size_t gl, gr;
+        splice(cv->ev[k], cv->cnt[k], cls, st_ev(L, k), st_ev(R, k), &gl, &gr);
+        HS_CHECK(gl == cl[k] && gr == cr[k]);
+        st_ev(L, k)[gl] = HS_SAH_SENTINEL;
+        st_ev(R, k)[gr] = HS_SAH_SENTINEL;
     }
     state_free(&x->pool, s);
     out->leaf = 0;
     out->axis = axis;
-    out->pos = pos;
-    out->below = lo;
-    out->above = hi;
+    out->pos = sp->pos;
+    out->below = L;
+    out->above = R;
     return HS_OK;
 }
 
@@ -697,31 +721,43 @@ static void fini(void *vctx) {
     if (!x) return;
     hs_sah_scratch_free(x->scr);
     pool_free(&x->pool);
+    hs_free(x->cls);
+    hs_free(x->wnode);
     for (int s = 0; s < 2; s++) {
-        hs_free(x->sl[s].el.p);
+        hs_free(x->sl[s].nodes.p);
         for (int k = 0; k < 3; k++) hs_free(x->sl[s].ev[k].p);
     }
-    vbuf *bs[] = {&x->raw, &x->dead, &x->remap, &x->heap, &x->evtmp, &x->evnew,
-                  &x->side, &x->rb, &x->ra, &x->refs, &x->stk};
+    vbuf *bs[] = {&x->work, &x->heap, &x->evnew[0], &x->evnew[1], &x->evnew[2],
+                  &x->evtmp, &x->refs, &x->stk};
     for (size_t i = 0; i < sizeof bs / sizeof bs[0]; i++) hs_free(bs[i]->p);
     hs_free(x);
 }
 
-static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctx,
-                             void **root, int scan, hs_err *err) {
-    (void)c;
+static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan,
+                             hs_err *err) {
     *ctx = NULL;
     *root = NULL;
     const hs_hier *h = t->hier;
     if (!h->nnodes) return hs_fail(err, HS_ERR_INPUT, "hierarchy has no root node");
+    if ((uint64_t)h->ntris + h->nnodes >= HS_SAH_MAX_IDS)
+        return hs_fail(err, HS_ERR_LIMIT,
+                       "from-hierarchy builds take fewer than %u primitives and nodes "
+                       "(got %u + %u)",
+                       HS_SAH_MAX_IDS, h->ntris, h->nnodes);
     hctx *x = hs_trycalloc(1, sizeof *x);
-    if (!x || !(x->scr = hs_sah_scratch_new())) {
+    if (!x) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+    x->scr = hs_sah_scratch_new();
+    x->cls = hs_trycalloc((size_t)h->ntris + h->nnodes, 1);
+    x->wnode = hs_trycalloc(h->nnodes, sizeof(uint32_t));
+    if (!x->scr || !x->cls || !x->wnode) {
         fini(x);
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (%u primitives, %u nodes)", h->ntris,
+                       h->nnodes);
     }
     const hs_kd_params *p = &t->params;
     x->t = t;
     x->h = h;
+    x->n = h->ntris;
     x->scan = scan;
     x->a = p->a;
     x->samples2 = 2 * (size_t)p->scan_samples;
@@ -731,27 +767,33 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctx,
     x->audit = g_audit;
     x->resort = g_audit ? g_audit->resort : 0;
 
+    for (unsigned v = 0; v < 64; v++) {
+        unsigned f = v >> C_FLAT_SHIFT;
+        uint64_t ev = (uint64_t)(2 - (f & 1u)) | (uint64_t)(2 - ((f >> 1) & 1u)) << 16 |
+                      (uint64_t)(2 - ((f >> 2) & 1u)) << 32 | (uint64_t)1 << 48;
+        x->pack[0][v] = (v & C_L) ? ev : 0;
+        x->pack[1][v] = (v & C_R) ? ev : 0;
+    }
     const hs_hnode *r = rd_node(x, 0);
-    hs_aabb b = hs_aabb_intersect(r->box, t->bounds);
     int keep = r->nprims && hs_aabb_overlaps(r->box, t->bounds);
-    uint32_t nev[3];
-    for (int k = 0; k < 3; k++)
-        nev[k] = keep ? (hs_vget(b.lo, k) == hs_vget(b.hi, k) ? 1 : 2) : 0;
-    hstate *s = state_new(&x->pool, keep ? 1 : 0, !x->resort, nev);
+    size_t cnt[3] = {0, 0, 0};
+    unsigned f = flat_bits(&r->box);
+    for (int k = 0; k < 3; k++) cnt[k] = keep ? 2 - ((f >> k) & 1u) : 0;
+    hstate *s = state_new(&x->pool, keep ? 1 : 0, cnt);
     if (!s) {
         fini(x);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory");
     }
+    s->sorted = !x->resort;
     if (keep) {
-        hs_wbox *e = st_el(s);
-        e->box = b;
-        e->weight = r->nprims;
-        e->id = 0;
-        s->nnode = 1;
+        s->nel = 1;
         s->wsum = r->nprims;
-        if (s->has_ev)
-            for (int k = 0; k < 3; k++) hs_sah_events(e, 1, 0, k, st_ev(s, k));
+        st_nodes(s)[0] = 0;
+        x->wnode[0] = r->nprims;
+        x->cls[x->n] = (uint8_t)(f << C_FLAT_SHIFT);
+        for (int k = 0; k < 3; k++) hs_sah_emit(st_ev(s, k), &r->box, k, x->n);
     }
+    for (int k = 0; k < 3; k++) st_ev(s, k)[cnt[k]] = HS_SAH_SENTINEL;
     *ctx = x;
     *root = s;
     return HS_OK;
@@ -759,11 +801,13 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctx,
 
 static hs_status init_hier(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
                            hs_err *err) {
-    return init_common(t, c, ctx, root, 0, err);
+    (void)c;
+    return init_common(t, ctx, root, 0, err);
 }
 static hs_status init_hier_scan(hs_kd_tree *t, hs_counters *c, void **ctx,
                                 void **root, hs_err *err) {
-    return init_common(t, c, ctx, root, 1, err);
+    (void)c;
+    return init_common(t, ctx, root, 1, err);
 }
 
 /* Cut figures of one node; cut_over flags a cut at or above a + F_I that no
@@ -780,44 +824,37 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     hctx *x = vctx;
     hstate *s = vst;
     cutv w = view_of(s);
-    if (w.n == 0) {
-        record_cut(x, 0, 0, c);
-        return make_leaf(x, s, &w, vox, c, out, err);
-    }
-    if (depth >= x->t->params.max_depth) {
-        record_cut(x, w.n, (int)s->dug, c);
+    if (w.nel == 0 || depth >= x->t->params.max_depth) {
+        record_cut(x, w.nel, s->dug, c);
         return make_leaf(x, s, &w, vox, c, out, err);
     }
     uint64_t nref;
     hs_status st = refine(x, &w, x->a, vox, 0, c, &nref, err);
     if (st != HS_OK) return st;
-    record_cut(x, w.n, (int)s->dug, c);
-    if (w.n == 0) return make_leaf(x, s, &w, vox, c, out, err);
+    record_cut(x, w.nel, s->dug, c);
+    if (w.nel == 0) return make_leaf(x, s, &w, vox, c, out, err);
 
-    uint64_t wsum = w.wsum;
     hs_split sp;
-    st = evaluate(x, &w, 0, vox, wsum, c, &sp, err);
+    st = evaluate(x, &w, vox, c, &sp, err);
     if (st != HS_OK) return st;
     HS_COUNT_MAX(c, node_candidates_max, sp.candidates);
-    if (sp.found && sp.cost < hs_sah_leaf(&x->sah, (double)wsum))
-        return make_children(x, s, &w, &sp, (int)s->dug, c, out, err);
+    if (sp.found && sp.cost < hs_sah_leaf(&x->sah, (double)w.wsum))
+        return make_children(x, s, &w, &sp, s->dug, c, out, err);
 
-    /* Section 9: dig deeper before giving up. The children inherit the
-     * deeper cut (marked dug while it stays >= a + F_I), so they do not
-     * repeat the digging. */
-    if (x->allow > w.n) {
+    /* Section 9: dig deeper before giving up. */
+    if (x->allow > w.nel) {
         cutv w2 = w;
         st = refine(x, &w2, x->allow, vox, 1, c, &nref, err);
         if (st != HS_OK) return st;
         if (nref) {
             HS_COUNT(c, allowance, 1);
-            HS_COUNT_MAX(c, cut_max, w2.n);
-            uint64_t wsum2 = w2.wsum;
+            HS_COUNT_MAX(c, cut_max, w2.nel);
+            if (w2.nel == 0) return make_leaf(x, s, &w2, vox, c, out, err);
             hs_split sp2;
-            st = evaluate(x, &w2, 1, vox, wsum2, c, &sp2, err);
+            st = evaluate(x, &w2, vox, c, &sp2, err);
             if (st != HS_OK) return st;
             HS_COUNT_MAX(c, node_candidates_max, sp2.candidates);
-            if (w2.n && sp2.found && sp2.cost < hs_sah_leaf(&x->sah, (double)wsum2))
+            if (sp2.found && sp2.cost < hs_sah_leaf(&x->sah, (double)w2.wsum))
                 return make_children(x, s, &w2, &sp2, 1, c, out, err);
             return make_leaf(x, s, &w2, vox, c, out, err);
         }

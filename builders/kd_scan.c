@@ -43,9 +43,9 @@ static hs_status init(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
     *ctx = NULL;
     *root = NULL;
     const hs_hier *h = t->hier;
-    if (h->ntris >= HS_SAH_MAX_ELEMS)
+    if (h->ntris >= HS_SAH_MAX_IDS)
         return hs_fail(err, HS_ERR_LIMIT, "scan builder: %u primitives (limit %u)",
-                       h->ntris, HS_SAH_MAX_ELEMS - 1);
+                       h->ntris, HS_SAH_MAX_IDS - 1);
     sctx *x = hs_trycalloc(1, sizeof *x);
     sstate *s = x ? state_new(h->ntris) : NULL;
     if (x) x->scr = hs_sah_scratch_new();

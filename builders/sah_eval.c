@@ -10,10 +10,14 @@
 #include <stdlib.h>
 
 struct hs_sah_scratch {
-    hs_sah_event *ev[3]; /* per-axis event lists (sweep, scan refinement) */
+    hs_sah_event *ev[3]; /* per-axis event lists (box API, scan refinement) */
     size_t evcap[3];
     hs_sah_event *tmp; /* radix sort buffer */
     size_t tmpcap;
+    hs_sah_event *rev; /* scan refinement's events */
+    size_t revcap;
+    uint32_t *w;       /* box API: weights */
+    size_t wcap;
     float *samp;       /* 3 * S sample positions */
     uint64_t *bins;    /* 3 * 3 * (S + 1) counters */
     size_t sampcap;    /* S the two above have room for */
@@ -27,6 +31,8 @@ void hs_sah_scratch_free(hs_sah_scratch *s) {
     if (!s) return;
     for (int k = 0; k < 3; k++) hs_free(s->ev[k]);
     hs_free(s->tmp);
+    hs_free(s->rev);
+    hs_free(s->w);
     hs_free(s->samp);
     hs_free(s->bins);
     hs_free(s);
@@ -51,29 +57,14 @@ void hs_split_none(hs_split *s) {
     s->planar_below = 1;
 }
 
-size_t hs_sah_events(const hs_wbox *b, size_t m, uint32_t base, int axis,
-                     hs_sah_event *out) {
-    size_t n = 0;
-    for (size_t i = 0; i < m; i++) {
-        float lo = hs_vget(b[i].box.lo, axis), hi = hs_vget(b[i].box.hi, axis);
-        uint32_t e = base + (uint32_t)i;
-        if (lo == hi) {
-            out[n++] = hs_sah_event_make(lo, e, HS_EV_PLANAR);
-        } else {
-            out[n++] = hs_sah_event_make(lo, e, HS_EV_START);
-            out[n++] = hs_sah_event_make(hi, e, HS_EV_END);
-        }
-    }
-    return n;
-}
-
 /* ==== sorting ========================================================== */
 
 static void insertion_sort(hs_sah_event *a, size_t n) {
     for (size_t i = 1; i < n; i++) {
         hs_sah_event v = a[i];
+        uint64_t k = hs_sah_event_order(v);
         size_t j = i;
-        while (j > 0 && a[j - 1] > v) {
+        while (j > 0 && hs_sah_event_order(a[j - 1]) > k) {
             a[j] = a[j - 1];
             j--;
         }
@@ -81,32 +72,67 @@ static void insertion_sort(hs_sah_event *a, size_t n) {
     }
 }
 
-/* LSD radix sort on the position word (4 byte passes, a pass skipped when
- * all keys share that byte). Stable, so the element order within one
- * position is the input order. */
+/* Quicksort (median of three, smaller side first, insertion sort below 24)
+ * for the mid sizes where the radix sort's histograms cost more than the
+ * sort. Not stable; the sweep does not care. */
+static void quick_sort(hs_sah_event *a, size_t n) {
+    while (n > 24) {
+        size_t m = n / 2;
+        uint64_t x = hs_sah_event_order(a[0]), y = hs_sah_event_order(a[m]),
+                 z = hs_sah_event_order(a[n - 1]);
+        uint64_t piv = x < y ? (y < z ? y : (x < z ? z : x)) : (x < z ? x : (y < z ? z : y));
+        size_t i = 0, j = n - 1;
+        for (;;) {
+            while (hs_sah_event_order(a[i]) < piv) i++;
+            while (hs_sah_event_order(a[j]) > piv) j--;
+            if (i >= j) break;
+            hs_sah_event t = a[i];
+            a[i] = a[j];
+            a[j] = t;
+            i++;
+            j--;
+        }
+        /* [0, j] <= piv <= [j + 1, n) */
+        size_t nl = j + 1, nr = n - nl;
+        if (nl < nr) {
+            quick_sort(a, nl);
+            a += nl;
+            n = nr;
+        } else {
+            quick_sort(a + nl, nr);
+            n = nl;
+        }
+    }
+    insertion_sort(a, n);
+}
+
+/* Stable LSD radix sort on bits 30..63 (position and type) in passes of 12,
+ * 11 and 11 bits; a pass whose digit all keys share is skipped. */
 static void radix_sort(hs_sah_event *a, size_t n, hs_sah_event *tmp) {
-    uint32_t hist[4][256];
+    static const int shift[3] = {30, 42, 53};
+    static const uint32_t size[3] = {4096, 2048, 2048};
+    uint32_t hist[4096 + 2048 + 2048];
+    uint32_t *h[3] = {hist, hist + 4096, hist + 6144};
     memset(hist, 0, sizeof hist);
     for (size_t i = 0; i < n; i++) {
-        uint32_t k = (uint32_t)(a[i] >> 32);
-        hist[0][k & 255]++;
-        hist[1][(k >> 8) & 255]++;
-        hist[2][(k >> 16) & 255]++;
-        hist[3][k >> 24]++;
+        hs_sah_event e = a[i];
+        h[0][(e >> 30) & 0xfff]++;
+        h[1][(e >> 42) & 0x7ff]++;
+        h[2][(e >> 53) & 0x7ff]++;
     }
     hs_sah_event *src = a, *dst = tmp;
-    for (int p = 0; p < 4; p++) {
-        uint32_t first = (uint32_t)(src[0] >> (32 + 8 * p)) & 255;
-        if (hist[p][first] == n) continue; /* one bucket: nothing moves */
+    for (int p = 0; p < 3; p++) {
+        uint32_t mask = size[p] - 1;
+        if (h[p][(src[0] >> shift[p]) & mask] == n) continue;
         uint32_t sum = 0;
-        for (int b = 0; b < 256; b++) {
-            uint32_t c = hist[p][b];
-            hist[p][b] = sum;
+        for (uint32_t d = 0; d < size[p]; d++) {
+            uint32_t c = h[p][d];
+            h[p][d] = sum;
             sum += c;
         }
         for (size_t i = 0; i < n; i++) {
-            uint32_t b = (uint32_t)(src[i] >> (32 + 8 * p)) & 255;
-            dst[hist[p][b]++] = src[i];
+            hs_sah_event e = src[i];
+            dst[h[p][(e >> shift[p]) & mask]++] = e;
         }
         hs_sah_event *t = src;
         src = dst;
@@ -119,8 +145,8 @@ hs_status hs_sah_sort(hs_sah_event *ev, size_t n, hs_sah_scratch *s,
                       hs_counters *c, hs_err *err) {
     HS_COUNT(c, sorted, n);
     HS_COUNT(c, sort_work, hs_sort_cost(n));
-    if (n <= 48) {
-        insertion_sort(ev, n);
+    if (n < 1024) {
+        quick_sort(ev, n);
         return HS_OK;
     }
     if (n > UINT32_MAX) return hs_fail(err, HS_ERR_LIMIT, "event sort of %zu events", n);
@@ -133,7 +159,8 @@ hs_status hs_sah_sort(hs_sah_event *ev, size_t n, hs_sah_scratch *s,
 void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
                   size_t nb, hs_sah_event *out) {
     size_t i = 0, j = 0, k = 0;
-    while (i < na && j < nb) out[k++] = (b[j] >> 32) < (a[i] >> 32) ? b[j++] : a[i++];
+    while (i < na && j < nb)
+        out[k++] = hs_sah_event_order(b[j]) < hs_sah_event_order(a[i]) ? b[j++] : a[i++];
     while (i < na) out[k++] = a[i++];
     while (j < nb) out[k++] = b[j++];
 }
@@ -220,220 +247,287 @@ static inline void cost_plane(const axis_geom *g, int axis, float p, uint64_t nl
     }
 }
 
-/* Sweep from a state just above some position: nl boxes start at or below
- * it, nr end above it. Events must be sorted by position. b == NULL: every
- * weight is 1. */
-static uint64_t sweep_from(const hs_sah_event *ev, size_t n, const hs_wbox *b,
-                           uint64_t nl, uint64_t nr, int axis,
-                           const axis_geom *g, hs_split *best) {
+/* Sweep from a state just above some position: nl weight starts at or
+ * below it, nr ends above it. Events must be sorted by position. */
+static uint64_t sweep_from(const hs_sah_event *ev, size_t n, hs_sah_weights wt,
+                           uint64_t nl, uint64_t nr, int axis, const axis_geom *g,
+                           hs_split *best) {
     uint64_t cands = 0;
     size_t i = 0;
+    uint32_t klo = hs_sah_fkey((float)g->lo), khi = hs_sah_fkey((float)g->hi);
     while (i < n) {
-        uint32_t key = (uint32_t)(ev[i] >> 32);
+        uint32_t key = hs_sah_event_key(ev[i]);
         uint64_t cnt[4] = {0, 0, 0, 0};
-        if (b) {
+        if (wt.w) {
             do {
-                cnt[hs_sah_event_type(ev[i])] += b[hs_sah_event_elem(ev[i])].weight;
+                cnt[hs_sah_event_type(ev[i])] += hs_sah_weight(wt, hs_sah_event_id(ev[i]));
                 i++;
-            } while (i < n && (uint32_t)(ev[i] >> 32) == key);
+            } while (i < n && hs_sah_event_key(ev[i]) == key);
         } else {
             do {
                 cnt[hs_sah_event_type(ev[i])]++;
                 i++;
-            } while (i < n && (uint32_t)(ev[i] >> 32) == key);
+            } while (i < n && hs_sah_event_key(ev[i]) == key);
         }
         nr -= cnt[HS_EV_END] + cnt[HS_EV_PLANAR];
-        float p = hs__sah_funkey(key);
-        if ((double)p > g->lo && (double)p < g->hi) {
+        if (key > klo && key < khi) {
             cands++;
-            cost_plane(g, axis, p, nl, nr, cnt[HS_EV_PLANAR], best);
+            cost_plane(g, axis, hs_sah_funkey(key), nl, nr, cnt[HS_EV_PLANAR], best);
         }
         nl += cnt[HS_EV_START] + cnt[HS_EV_PLANAR];
     }
     return cands;
 }
 
-void hs_sah_sweep_axis(const hs_sah_event *ev, size_t n, const hs_wbox *b,
-                       size_t m, uint64_t wsum, int axis, hs_aabb vox,
-                       const hs_sah *sah, hs_counters *c, hs_split *best) {
-    if (!(hs_vget(vox.lo, axis) < hs_vget(vox.hi, axis))) return;
-    axis_geom g = geom(vox, axis, sah);
-    uint64_t k = sweep_from(ev, n, wsum == m ? NULL : b, 0, wsum, axis, &g, best);
+/* One axis of hs_sah_sweep3: W&H's typed runs (ends, planars, starts at
+ * one position) up to the sentinel. UNIT: every weight is 1. */
+#define SWEEP_RUNS(UNIT)                                                      \
+    for (;;) {                                                                \
+        hs_sah_event e0 = *e;                                                 \
+        if (e0 == HS_SAH_SENTINEL) break;                                     \
+        uint32_t key = (uint32_t)(e0 >> 32);                                  \
+        uint64_t o = hs_sah_event_order(e0) & ~(uint64_t)3;                   \
+        uint64_t pe = 0, pp = 0, ps = 0;                                      \
+        while (hs_sah_event_order(*e) == o) {                                 \
+            pe += UNIT ? 1 : hs_sah_weight(wt, hs_sah_event_id(*e));          \
+            e++;                                                              \
+        }                                                                     \
+        while (hs_sah_event_order(*e) == o + 1) {                             \
+            pp += UNIT ? 1 : hs_sah_weight(wt, hs_sah_event_id(*e));          \
+            e++;                                                              \
+        }                                                                     \
+        while (hs_sah_event_order(*e) == o + 2) {                             \
+            ps += UNIT ? 1 : hs_sah_weight(wt, hs_sah_event_id(*e));          \
+            e++;                                                              \
+        }                                                                     \
+        nr -= pe + pp;                                                        \
+        if (key > klo && key < khi) {                                         \
+            cands++;                                                          \
+            cost_plane(&g, k, hs_sah_funkey(key), nl, nr, pp, best);          \
+        }                                                                     \
+        nl += ps + pp;                                                        \
+    }
+
+void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
+                   hs_aabb vox, const hs_sah *sah, hs_counters *c, hs_split *best) {
+    double d[3] = {(double)vox.hi.x - vox.lo.x, (double)vox.hi.y - vox.lo.y,
+                   (double)vox.hi.z - vox.lo.z};
+    axis_geom g;
+    g.sah = sah;
+    g.area = hs_aabb_area(vox);
+    g.flat = hs_aabb_flat(vox);
+    g.zero = !(g.area > 0);
+    g.cih = sah->c_i * (g.zero ? 1.0 : g.area / 2);
+    g.ki = sah->k_i;
+    g.keep = 1.0 - sah->empty_bonus;
+    uint64_t cands = 0;
+    for (int k = 0; k < 3; k++) {
+        if (!(d[k] > 0)) continue;
+        g.lo = hs_vget(vox.lo, k);
+        g.hi = hs_vget(vox.hi, k);
+        g.s12 = d[(k + 1) % 3] + d[(k + 2) % 3];
+        g.p12 = d[(k + 1) % 3] * d[(k + 2) % 3];
+        uint32_t klo = hs_sah_fkey((float)g.lo), khi = hs_sah_fkey((float)g.hi);
+        const hs_sah_event *e = ev[k];
+        uint64_t nl = 0, nr = wsum;
+        if (!wt.w) {
+            SWEEP_RUNS(1)
+        } else {
+            SWEEP_RUNS(0)
+        }
+    }
     finish(best);
-    best->candidates += k;
-    HS_COUNT(c, candidates, k);
+    best->candidates += cands;
+    HS_COUNT(c, candidates, cands);
+}
+#undef SWEEP_RUNS
+
+/* ==== scan ============================================================= */
+
+hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
+                             hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
+                             const hs_sah *sah, unsigned samples, hs_sah_scratch *s,
+                             hs_counters *c, hs_split *out, hs_err *err) {
+    hs_split_none(out);
+    if (samples < 2 || samples > 4096)
+        return hs_fail(err, HS_ERR_INPUT, "scan samples must be in 2..4096 (got %u)", samples);
+    size_t S = samples;
+    if (S > s->sampcap) {
+        float *sp = hs_tryrealloc(s->samp, 3 * S * sizeof(float));
+        if (sp) s->samp = sp;
+        uint64_t *bp = hs_tryrealloc(s->bins, 9 * (S + 1) * sizeof(uint64_t) + S * 4);
+        if (bp) s->bins = bp;
+        if (!sp || !bp) return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan bins)");
+        s->sampcap = S;
+    }
+    uint64_t cands = 0;
+    for (int k = 0; k < 3; k++) {
+        axis_geom g = geom(vox, k, sah);
+        if (!(g.lo < g.hi)) continue;
+        /* Samples strictly inside the voxel, strictly increasing (a tiny
+         * voxel may hold fewer distinct floats than samples), and their
+         * keys: all comparisons below are on keys. */
+        float *samp = s->samp + k * S;
+        uint64_t *locnt = s->bins + (3 * k + 0) * (S + 1), *hicnt = locnt + (S + 1),
+                 *plan = hicnt + (S + 1);
+        uint32_t *skey = (uint32_t *)(s->bins + 9 * (S + 1));
+        memset(locnt, 0, 3 * (S + 1) * sizeof(uint64_t));
+        uint32_t ns = 0;
+        for (size_t i = 1; i <= S; i++) {
+            float p = (float)(g.lo + (g.hi - g.lo) * (double)i / (double)(S + 1));
+            if ((double)p > g.lo && (double)p < g.hi && (ns == 0 || p > samp[ns - 1])) {
+                skey[ns] = hs_sah_fkey(p);
+                samp[ns++] = p;
+            }
+        }
+        if (!ns) continue;
+        float flo = (float)g.lo;
+        float fscale = (float)((double)(ns == S ? S + 1 : ns) / (g.hi - g.lo));
+        /* Binning: locnt[j] = weight of elements with j samples <= lo,
+         * hicnt[j] = with j samples < hi, plan[j] = flat elements lying on
+         * sample j-1. Then below(sample i) = sum locnt[0..i] and
+         * above(sample i) = wsum - sum hicnt[0..i]. The bin is guessed from
+         * the position and corrected against the sample keys (exact). */
+        const hs_sah_event *e = ev[k];
+        for (size_t j = 0; j < nev[k]; j++) {
+            hs_sah_event ej = e[j];
+            uint32_t key = hs_sah_event_key(ej);
+            unsigned t = hs_sah_event_type(ej);
+            uint64_t w = hs_sah_weight(wt, hs_sah_event_id(ej));
+            float f = (hs_sah_funkey(key) - flo) * fscale;
+            uint32_t b = f > 0 ? (f < (float)ns ? (uint32_t)f : ns) : 0;
+            if (t == HS_EV_END) { /* samples < hi */
+                while (b < ns && skey[b] < key) b++;
+                while (b > 0 && skey[b - 1] >= key) b--;
+                hicnt[b] += w;
+            } else { /* samples <= lo */
+                while (b < ns && skey[b] <= key) b++;
+                while (b > 0 && skey[b - 1] > key) b--;
+                locnt[b] += w;
+                if (t == HS_EV_PLANAR) {
+                    uint32_t bh = b && skey[b - 1] == key ? b - 1 : b;
+                    hicnt[bh] += w;
+                    if (bh != b) plan[b] += w;
+                }
+            }
+        }
+        hs_split ax;
+        hs_split_none(&ax);
+        int bi = -1;
+        uint64_t nl = 0, nr = wsum;
+        for (uint32_t i = 0; i < ns; i++) {
+            nl += locnt[i];
+            nr -= hicnt[i];
+            double before = ax.rank;
+            cost_plane(&g, k, samp[i], nl, nr, plan[i + 1], &ax);
+            if (ax.rank < before) bi = (int)i;
+            cands++;
+        }
+        if (ax.rank < out->rank) *out = ax;
+        if (bi < 0) continue;
+        /* Refinement: exact candidates at the events strictly between the
+         * best sample's neighbours A and B, swept from the exact counts at
+         * A (below: lo <= A, above: hi > A). */
+        uint32_t kA = hs_sah_fkey(bi > 0 ? samp[bi - 1] : flo);
+        uint32_t kB = hs_sah_fkey((uint32_t)bi + 1 < ns ? samp[bi + 1] : (float)g.hi);
+        if (!grow(&s->rev, &s->revcap, nev[k] + 1))
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan refinement)");
+        hs_sah_event *in = s->rev;
+        uint64_t nl0 = 0, nr0 = 0;
+        size_t q = 0;
+        for (size_t j = 0; j < nev[k]; j++) {
+            hs_sah_event ej = e[j];
+            uint32_t key = hs_sah_event_key(ej);
+            unsigned t = hs_sah_event_type(ej);
+            uint64_t w = hs_sah_weight(wt, hs_sah_event_id(ej));
+            if (key > kA && key < kB) {
+                in[q++] = ej;
+                if (t != HS_EV_START) nr0 += w; /* ends inside: above A */
+            } else {
+                if (key <= kA && t != HS_EV_END) nl0 += w;
+                if (key >= kB && t != HS_EV_START) nr0 += w;
+            }
+        }
+        if (!q) continue;
+        hs_status st = hs_sah_sort(in, q, s, c, err);
+        if (st != HS_OK) return st;
+        cands += sweep_from(in, q, wt, nl0, nr0, k, &g, out);
+    }
+    finish(out);
+    out->candidates += cands;
+    HS_COUNT(c, candidates, cands);
+    return HS_OK;
 }
 
-static uint64_t weight_sum(const hs_wbox *b, size_t m) {
-    uint64_t w = 0;
-    for (size_t i = 0; i < m; i++) w += b[i].weight;
-    return w;
+/* ==== box API ========================================================== */
+
+/* Events of b[0..m) per axis (id = index) and their weights, in scratch. */
+static hs_status box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s,
+                            size_t nev[3], hs_sah_weights *wt, uint64_t *wsum,
+                            hs_err *err) {
+    if (m >= HS_SAH_MAX_IDS)
+        return hs_fail(err, HS_ERR_LIMIT, "%zu boxes in one node (limit %u)", m,
+                       HS_SAH_MAX_IDS - 1);
+    uint64_t sum = 0;
+    for (size_t i = 0; i < m; i++) sum += b[i].weight;
+    *wsum = sum;
+    wt->unit = 0;
+    wt->w = NULL;
+    if (sum != m) { /* not all 1 */
+        if (m > s->wcap) {
+            uint32_t *w = hs_tryrealloc(s->w, m * sizeof *w);
+            if (!w) return hs_fail(err, HS_ERR_NOMEM, "out of memory (%zu boxes)", m);
+            s->w = w;
+            s->wcap = m;
+        }
+        for (size_t i = 0; i < m; i++) s->w[i] = b[i].weight;
+        wt->unit = 0;
+        wt->w = s->w;
+    }
+    for (int k = 0; k < 3; k++) {
+        if (!grow(&s->ev[k], &s->evcap[k], 2 * m + 1))
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory (events of %zu boxes)", m);
+        hs_sah_event *o = s->ev[k];
+        for (size_t i = 0; i < m; i++) o = hs_sah_emit(o, &b[i].box, k, (uint32_t)i);
+        nev[k] = (size_t)(o - s->ev[k]);
+        *o = HS_SAH_SENTINEL;
+    }
+    return HS_OK;
 }
 
 hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox,
                        const hs_sah *sah, hs_sah_scratch *s, hs_counters *c,
                        hs_split *out, hs_err *err) {
     hs_split_none(out);
-    if (m >= HS_SAH_MAX_ELEMS)
-        return hs_fail(err, HS_ERR_LIMIT, "%zu boxes in one node (limit %u)", m,
-                       HS_SAH_MAX_ELEMS);
     if (m == 0) return HS_OK;
-    uint64_t wsum = weight_sum(b, m);
+    size_t nev[3];
+    hs_sah_weights wt;
+    uint64_t wsum;
+    hs_status st = box_events(b, m, s, nev, &wt, &wsum, err);
+    if (st != HS_OK) return st;
     for (int k = 0; k < 3; k++) {
         if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
-        if (!grow(&s->ev[k], &s->evcap[k], 2 * m))
-            return hs_fail(err, HS_ERR_NOMEM, "out of memory (events of %zu boxes)", m);
-        size_t n = hs_sah_events(b, m, 0, k, s->ev[k]);
-        hs_status st = hs_sah_sort(s->ev[k], n, s, c, err);
+        st = hs_sah_sort(s->ev[k], nev[k], s, c, err);
         if (st != HS_OK) return st;
-        hs_sah_sweep_axis(s->ev[k], n, b, m, wsum, k, vox, sah, c, out);
     }
+    hs_sah_event *evs[3] = {s->ev[0], s->ev[1], s->ev[2]};
+    hs_sah_sweep3(evs, wt, wsum, vox, sah, c, out);
     return HS_OK;
-}
-
-/* ==== scan ============================================================= */
-
-/* Number of samples s[0..ns) that are <= x (le = 1) or < x (le = 0), from a
- * uniform-grid guess corrected against the actual sample values. */
-static inline uint32_t bin_of(const float *s, uint32_t ns, float x, double lo,
-                              double scale, int le) {
-    double f = ((double)x - lo) * scale;
-    uint32_t j = f <= 0 ? 0 : (f >= ns ? ns : (uint32_t)f);
-    if (le) {
-        while (j < ns && s[j] <= x) j++;
-        while (j > 0 && s[j - 1] > x) j--;
-    } else {
-        while (j < ns && s[j] < x) j++;
-        while (j > 0 && s[j - 1] >= x) j--;
-    }
-    return j;
 }
 
 hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
                       const hs_sah *sah, unsigned samples, hs_sah_scratch *s,
                       hs_counters *c, hs_split *out, hs_err *err) {
-    if (samples < 2 || samples > 4096)
+    if (samples < 2 || samples > 4096) {
+        hs_split_none(out);
         return hs_fail(err, HS_ERR_INPUT, "scan samples must be in 2..4096 (got %u)", samples);
+    }
     if (m <= 2 * (size_t)samples) return hs_sah_sweep(b, m, vox, sah, s, c, out, err);
-    hs_split_none(out);
-    if (m >= HS_SAH_MAX_ELEMS)
-        return hs_fail(err, HS_ERR_LIMIT, "%zu boxes in one node (limit %u)", m,
-                       HS_SAH_MAX_ELEMS);
-    size_t S = samples;
-    if (S > s->sampcap) {
-        float *sp = hs_tryrealloc(s->samp, 3 * S * sizeof(float));
-        if (sp) s->samp = sp;
-        uint64_t *bp = hs_tryrealloc(s->bins, 9 * (S + 1) * sizeof(uint64_t));
-        if (bp) s->bins = bp;
-        if (!sp || !bp) return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan bins)");
-        s->sampcap = S;
-    }
-    /* Samples strictly inside the voxel, strictly increasing (tiny voxels
-     * may have fewer distinct floats than samples). */
-    uint32_t ns[3];
-    double scale[3], vlo[3];
-    axis_geom g[3];
-    float *samp[3];
-    uint64_t *locnt[3], *hicnt[3], *plan[3];
-    for (int k = 0; k < 3; k++) {
-        g[k] = geom(vox, k, sah);
-        samp[k] = s->samp + k * S;
-        locnt[k] = s->bins + (3 * k + 0) * (S + 1);
-        hicnt[k] = s->bins + (3 * k + 1) * (S + 1);
-        plan[k] = s->bins + (3 * k + 2) * (S + 1);
-        memset(locnt[k], 0, 3 * (S + 1) * sizeof(uint64_t));
-        ns[k] = 0;
-        vlo[k] = g[k].lo;
-        scale[k] = 0;
-        if (!(g[k].lo < g[k].hi)) continue;
-        for (size_t i = 1; i <= S; i++) {
-            float p = (float)(g[k].lo + (g[k].hi - g[k].lo) * (double)i / (double)(S + 1));
-            if ((double)p > g[k].lo && (double)p < g[k].hi &&
-                (ns[k] == 0 || p > samp[k][ns[k] - 1]))
-                samp[k][ns[k]++] = p;
-        }
-        scale[k] = (double)(S + 1) / (g[k].hi - g[k].lo);
-        if (ns[k] != S) scale[k] = (double)ns[k] / (g[k].hi - g[k].lo);
-    }
-    /* Binning: locnt[j] = weight of boxes with j samples <= lo, hicnt[j] =
-     * weight with j samples < hi, plan[j] = flat boxes lying on sample j-1
-     * (1-based j). Then below(sample i) = sum locnt[0..i], above(sample i) =
-     * sum hicnt[i+1..ns] (0-based i). */
-    for (size_t e = 0; e < m; e++) {
-        uint64_t w = b[e].weight;
-        for (int k = 0; k < 3; k++) {
-            if (!ns[k]) continue;
-            float lo = hs_vget(b[e].box.lo, k), hi = hs_vget(b[e].box.hi, k);
-            uint32_t bl = bin_of(samp[k], ns[k], lo, vlo[k], scale[k], 1);
-            uint32_t bh = lo == hi ? (bl && samp[k][bl - 1] == lo ? bl - 1 : bl)
-                                   : bin_of(samp[k], ns[k], hi, vlo[k], scale[k], 0);
-            locnt[k][bl] += w;
-            hicnt[k][bh] += w;
-            if (bl != bh) plan[k][bl] += w; /* flat, exactly on sample bl-1 */
-        }
-    }
-    uint64_t wsum = weight_sum(b, m);
-    int bestidx[3] = {-1, -1, -1};
-    uint64_t cands = 0;
-    for (int k = 0; k < 3; k++) {
-        if (!ns[k]) continue;
-        hs_split ax;
-        hs_split_none(&ax);
-        uint64_t nl = 0, nr = wsum;
-        for (uint32_t i = 0; i < ns[k]; i++) {
-            nl += locnt[k][i];
-            nr -= hicnt[k][i];
-            /* nl: boxes with lo < s_i (fewer than i+1 samples <= lo);
-             * nr: boxes with hi > s_i (at least i+1 samples < hi). Flat boxes
-             * on s_i are in neither. */
-            double before = ax.rank;
-            cost_plane(&g[k], k, samp[k][i], nl, nr, plan[k][i + 1], &ax);
-            if (ax.rank < before) bestidx[k] = (int)i;
-            cands++;
-        }
-        if (ax.rank < out->rank) *out = ax;
-    }
-    /* Refinement: exact candidates at box bounds strictly between the best
-     * sample's neighbours, swept from the exact counts at the lower
-     * neighbour A: below = lo <= A, above = hi > A. */
-    double A[3], B[3];
-    uint64_t nl0[3] = {0, 0, 0}, nr0[3] = {0, 0, 0};
-    size_t nev[3] = {0, 0, 0};
-    for (int k = 0; k < 3; k++) {
-        if (bestidx[k] < 0) continue;
-        int i = bestidx[k];
-        A[k] = i > 0 ? (double)samp[k][i - 1] : g[k].lo;
-        B[k] = (uint32_t)i + 1 < ns[k] ? (double)samp[k][i + 1] : g[k].hi;
-        if (!grow(&s->ev[k], &s->evcap[k], 2 * m))
-            return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan refinement)");
-    }
-    for (size_t e = 0; e < m; e++) {
-        uint64_t w = b[e].weight;
-        for (int k = 0; k < 3; k++) {
-            if (bestidx[k] < 0) continue;
-            double lo = hs_vget(b[e].box.lo, k), hi = hs_vget(b[e].box.hi, k);
-            if (lo <= A[k]) nl0[k] += w;
-            if (hi > A[k]) nr0[k] += w;
-            if (lo == hi) {
-                if (lo > A[k] && lo < B[k])
-                    s->ev[k][nev[k]++] = hs_sah_event_make((float)lo, (uint32_t)e, HS_EV_PLANAR);
-            } else {
-                if (lo > A[k] && lo < B[k])
-                    s->ev[k][nev[k]++] = hs_sah_event_make((float)lo, (uint32_t)e, HS_EV_START);
-                if (hi > A[k] && hi < B[k])
-                    s->ev[k][nev[k]++] = hs_sah_event_make((float)hi, (uint32_t)e, HS_EV_END);
-            }
-        }
-    }
-    for (int k = 0; k < 3; k++) {
-        if (bestidx[k] < 0 || !nev[k]) continue;
-        hs_status st = hs_sah_sort(s->ev[k], nev[k], s, c, err);
-        if (st != HS_OK) return st;
-        cands += sweep_from(s->ev[k], nev[k], wsum == m ? NULL : b, nl0[k], nr0[k], k,
-                            &g[k], out);
-    }
-    finish(out);
-    out->candidates += cands;
-    HS_COUNT(c, candidates, cands);
-    return HS_OK;
+    size_t nev[3];
+    hs_sah_weights wt;
+    uint64_t wsum;
+    hs_status st = box_events(b, m, s, nev, &wt, &wsum, err);
+    if (st != HS_OK) return st;
+    hs_sah_event *evs[3] = {s->ev[0], s->ev[1], s->ev[2]};
+    return hs_sah_scan_events(evs, nev, wt, wsum, vox, sah, samples, s, c, out, err);
 }

@@ -1,11 +1,15 @@
 /* tests/bench_kd_hier.c: timing program for the k-d methods (not a test).
  *
- *   bench_kd_hier [--scene courtyard|conference|soup] [--n N] [--reps R]
- *                 [--a A] [--samples S] [--dig D] [--order fifo|area]
- *                 [--resort] [--lazy-root] [method...]
+ *   bench_kd_hier [--scene FAMILY|tl-courtyard|tl-conference|tl-soup] [--n N]
+ *                 [--seed S] [--mesh-group K] [--reps R] [--a A] [--samples S]
+ *                 [--dig D] [--order fifo|area] [--resort] [--lazy-root]
+ *                 [method...]
  *
- * Builds the hand-made scene of tests/kd_testlib.h with about N triangles
- * (default 10^6), then each method (default: sort scan hier hier-scan) R
+ * Makes a scene of about N triangles (default 10^6): a generated family
+ * (scenes/gen.h: courtyard, conference, ...; default courtyard) or one of
+ * the hand-made scenes of tests/kd_testlib.h (tl-*); its hierarchy with
+ * --mesh-group K (default 0: off); then builds each method (default: sort
+ * scan hier hier-scan) R
  * times (default 3), and prints one line per method: best wall time, best
  * thread CPU time, Mtri/s (from the CPU time), C_SAM, nodes, leaves, references per primitive, depth, and, when
  * counters are compiled in, work figures and cut statistics. Use a lean
@@ -19,6 +23,7 @@
 #include <stdio.h>
 #include "kd_testlib.h"
 #include "builders/kd_hier.h"
+#include "scenes/gen.h"
 
 /* Thread CPU seconds: less disturbed than wall time by other processes
  * sharing the cores. */
@@ -30,7 +35,8 @@ static double cpu_now(void) {
 
 int main(int argc, char **argv) {
     const char *scene = "courtyard";
-    uint64_t n = 1000000;
+    uint64_t n = 1000000, seed = 1;
+    uint32_t group = 0;
     int reps = 3, resort = 0, lazy_root = 0;
     hs_kd_params base;
     hs_kd_params_default(&base, HS_KD_HIER);
@@ -41,6 +47,8 @@ int main(int argc, char **argv) {
         if (!strcmp(a, "--scene") && i + 1 < argc) scene = argv[++i];
         else if (!strcmp(a, "--n") && i + 1 < argc) n = strtoull(argv[++i], NULL, 10);
         else if (!strcmp(a, "--reps") && i + 1 < argc) reps = atoi(argv[++i]);
+        else if (!strcmp(a, "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(a, "--mesh-group") && i + 1 < argc) group = (uint32_t)atoi(argv[++i]);
         else if (!strcmp(a, "--a") && i + 1 < argc) base.a = (unsigned)atoi(argv[++i]);
         else if (!strcmp(a, "--samples") && i + 1 < argc) base.scan_samples = (unsigned)atoi(argv[++i]);
         else if (!strcmp(a, "--dig") && i + 1 < argc) base.dig = (unsigned)atoi(argv[++i]);
@@ -60,24 +68,34 @@ int main(int argc, char **argv) {
         methods[nm++] = "hier";
         methods[nm++] = "hier-scan";
     }
-    hs_scene *s;
-    if (!strcmp(scene, "courtyard")) {
+    hs_scene *s = NULL;
+    if (!strcmp(scene, "tl-courtyard")) {
         int r = 11, g = (int)ceil(sqrt((double)n / (12.0 * r * r)));
-        s = tl_courtyard(g, g, r, 1);
-    } else if (!strcmp(scene, "conference")) {
+        s = tl_courtyard(g, g, r, seed);
+    } else if (!strcmp(scene, "tl-conference")) {
         int t = (int)ceil((double)n / 1920.0);
-        s = tl_conference(t, 6, 6, 1);
-    } else if (!strcmp(scene, "soup")) {
-        s = tl_soup((uint32_t)n, 1, 0, 100.0 / cbrt((double)n), 1);
+        s = tl_conference(t, 6, 6, seed);
+    } else if (!strcmp(scene, "tl-soup")) {
+        s = tl_soup((uint32_t)n, 1, 0, 100.0 / cbrt((double)n), seed);
     } else {
-        fprintf(stderr, "unknown scene %s\n", scene);
-        return 2;
+        hs_gen_params gp;
+        memset(&gp, 0, sizeof gp);
+        gp.family = scene;
+        gp.n = n;
+        gp.seed = seed;
+        hs_err err;
+        if (hs_gen(&gp, &s, &err) != HS_OK) {
+            fprintf(stderr, "gen %s: %s\n", scene, err.msg);
+            return 2;
+        }
     }
-    hs_hier *h = tl_hier(s, 0);
+    hs_hier *h = tl_hier(s, group);
     hs_scene_free(s);
     if (!h) return 1;
-    printf("# scene %s: %u triangles, %u hierarchy nodes, F_I %u, counters %s\n", scene,
-           h->ntris, h->nnodes, h->fanout_max, HS_ENABLE_COUNTERS ? "on" : "off");
+    printf("# scene %s (seed %llu, mesh-group %u): %u triangles, %u hierarchy nodes, F_I %u, "
+           "counters %s\n",
+           scene, (unsigned long long)seed, group, h->ntris, h->nnodes, h->fanout_max,
+           HS_ENABLE_COUNTERS ? "on" : "off");
     hs_kd_hier_audit audit;
     memset(&audit, 0, sizeof audit);
     audit.resort = resort;

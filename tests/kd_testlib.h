@@ -17,6 +17,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "builders/kdtree.h"
@@ -437,6 +438,46 @@ static inline int tl_validate(const hs_kd_tree *t, char *msg) {
         }
     }
     return 1;
+}
+
+static inline int tl_cmp_u32(const void *a, const void *b) {
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Same planes and leaves holding the same primitive sets (any order). */
+static inline int tl_same_sets(const hs_kd_node *a, const hs_kd_node *b, char *msg) {
+    uint32_t ka = hs_kd_kind(a), kb = hs_kd_kind(b);
+    if (ka != kb) {
+        sprintf(msg, "kinds differ: %u vs %u", ka, kb);
+        return 0;
+    }
+    if (ka == HS_KD_LEAF) {
+        uint32_t n = a->u.count;
+        if (n != b->u.count) {
+            sprintf(msg, "leaves differ (%u vs %u refs)", n, b->u.count);
+            return 0;
+        }
+        uint32_t *x = hs_xmalloc((n + 1) * sizeof *x), *y = hs_xmalloc((n + 1) * sizeof *y);
+        if (n) {
+            memcpy(x, a->p.refs, n * sizeof *x);
+            memcpy(y, b->p.refs, n * sizeof *y);
+        }
+        qsort(x, n, sizeof *x, tl_cmp_u32);
+        qsort(y, n, sizeof *y, tl_cmp_u32);
+        int same = !n || memcmp(x, y, n * sizeof *x) == 0;
+        hs_free(x);
+        hs_free(y);
+        if (!same) sprintf(msg, "leaves of %u refs hold different primitives", n);
+        return same;
+    }
+    if (ka == HS_KD_UNBUILT) return 1;
+    if (a->u.split != b->u.split) {
+        sprintf(msg, "planes differ: %g vs %g", (double)a->u.split, (double)b->u.split);
+        return 0;
+    }
+    return tl_same_sets(&a->p.child[0], &b->p.child[0], msg) &&
+           tl_same_sets(&a->p.child[1], &b->p.child[1], msg);
 }
 
 /* Node-for-node equality of two trees (both fully built). */

@@ -308,24 +308,54 @@ static void sorted_order(void) {
 }
 
 /* On well-structured scenes the hierarchy trees cost about what a soup
- * build over all primitives costs (the paper: indistinguishable). */
+ * build over all primitives with the same evaluator costs (the paper:
+ * "virtually indistinguishable"): hier against sort (both exact sweeps),
+ * hier-scan against scan. (Greedy SAH trees vary by several percent with
+ * small changes of the candidates, in both directions; on the conference
+ * scene the exact soup tree is the most expensive of all.) */
 static void quality_case(hs_hier *h, const char *name) {
     hs_counters c;
+    hs_kd_tree *so = build(h, HS_KD_SORT, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *s = build(h, HS_KD_SCAN, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *a = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *b = build(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *d = build(h, HS_KD_HIER, HS_REFINE_AREA, 4, 0, &c);
-    CHECK(s && a && b && d);
-    double cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
-    printf("%s: C_SAM scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name, cs, ca, cb,
-           cd);
-    CHECK_MSG(ca <= cs * 1.05, "hier %g vs scan %g", ca, cs);
+    CHECK(so && s && a && b && d);
+    double cso = tl_csam(so), cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
+    printf("%s: C_SAM sort %.2f scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name, cso,
+           cs, ca, cb, cd);
+    CHECK_MSG(ca <= cso * 1.05, "hier %g vs sort %g", ca, cso);
+    CHECK_MSG(cd <= cso * 1.05, "hier/area %g vs sort %g", cd, cso);
     CHECK_MSG(cb <= cs * 1.05, "hier-scan %g vs scan %g", cb, cs);
-    CHECK_MSG(cd <= cs * 1.05, "hier/area %g vs scan %g", cd, cs);
+    hs_kd_free(so);
     hs_kd_free(s);
     hs_kd_free(a);
     hs_kd_free(b);
     hs_kd_free(d);
+}
+
+/* With a cut that holds everything from the root on (a = 2^30), hier is the
+ * exact soup sweep: the very tree of the independent `sort` method. */
+static void unbounded_cut_is_sort(void) {
+    hs_hier *h = scene_hier(tl_conference(9, 6, 6, 13), 0);
+    CHECK(h);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 1u << 30;
+    hs_counters c;
+    hs_kd_tree *a = build_p(h, &p, &c);
+    hs_kd_params_default(&p, HS_KD_SORT);
+    hs_kd_tree *b = build_p(h, &p, NULL);
+    CHECK(a && b);
+    char msg[512];
+    CHECK_EQ_U(c.cut_max, h->ntris);
+    CHECK_EQ_U(a->nodes, b->nodes);
+    CHECK_EQ_U(a->refs, b->refs);
+    CHECK(tl_csam(a) == tl_csam(b));
+    CHECK_MSG(tl_same_sets(a->root, b->root, msg), "%s", msg);
+    hs_kd_free(a);
+    hs_kd_free(b);
+    hs_hier_free(h);
 }
 
 static void quality(void) {
@@ -402,5 +432,5 @@ HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
              HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
              HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order),
-             HS_CASE(quality), HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
+             HS_CASE(quality), HS_CASE(unbounded_cut_is_sort), HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
              HS_CASE(bad_params))

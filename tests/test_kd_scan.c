@@ -200,11 +200,11 @@ static void scan_small_is_sweep(void) {
 static void event_keys(void) {
     float v[] = {-1e30f, -2.5f, -1e-30f, -0.0f, 0.0f, 1e-30f, 1.0f, 3e38f};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
-        hs_sah_event e = hs_sah_event_make(v[i], 12345, HS_EV_PLANAR);
+        hs_sah_event e = hs_sah_event_make(v[i], HS_EV_PLANAR, 12345);
         CHECK(hs_sah_event_pos(e) == v[i]);
-        CHECK(hs_sah_event_elem(e) == 12345 && hs_sah_event_type(e) == HS_EV_PLANAR);
+        CHECK(hs_sah_event_id(e) == 12345 && hs_sah_event_type(e) == HS_EV_PLANAR);
         if (i > 0) {
-            hs_sah_event p = hs_sah_event_make(v[i - 1], 0, 0);
+            hs_sah_event p = hs_sah_event_make(v[i - 1], HS_EV_END, 0);
             CHECK((e >> 32) >= (p >> 32));
             CHECK(((e >> 32) == (p >> 32)) == (v[i] == v[i - 1]));
         }
@@ -217,7 +217,7 @@ static void event_keys(void) {
     size_t n = 5000;
     hs_sah_event *a = hs_xmalloc(n * sizeof *a);
     for (size_t i = 0; i < n; i++)
-        a[i] = hs_sah_event_make((float)hs_rng_range(&r, -1000, 1000), (uint32_t)i, 0);
+        a[i] = hs_sah_event_make((float)hs_rng_range(&r, -1000, 1000), HS_EV_END, (uint32_t)i);
     CHECK_OK(hs_sah_sort(a, n, s, NULL, &err), &err);
     for (size_t i = 1; i < n; i++) CHECK((a[i] >> 32) >= (a[i - 1] >> 32));
     hs_free(a);
