@@ -263,6 +263,22 @@ static inline unsigned flat_bits(const hs_aabb *b) {
            (unsigned)(b->lo.z == b->hi.z) << 2;
 }
 
+/* Whether an element with bounds b belongs in voxel v: on every axis it
+ * reaches into v's interior, or it is flat there and lies in v's closed
+ * extent. This is the rule the split itself applies (an element that only
+ * touches the plane from one side goes to that side alone), so refinement
+ * does not bring back what a split left out. A flat element on a face is
+ * kept on both sides: which side a split above gave it is not known here
+ * (it was inside a node then). */
+static inline int belongs(const hs_aabb *b, const hs_aabb *v) {
+    for (int k = 0; k < 3; k++) {
+        float lo = hs_vget(b->lo, k), hi = hs_vget(b->hi, k);
+        float vl = hs_vget(v->lo, k), vh = hs_vget(v->hi, k);
+        if (lo == hi ? (lo < vl || lo > vh) : !(lo < vh && hi > vl)) return 0;
+    }
+    return 1;
+}
+
 /* An element enters a cut: its class and events (to evnew[k] at *ne). */
 static inline void enter(hctx *x, uint32_t id, const hs_aabb *b, hs_sah_event *ev[3],
                          size_t ne[3]) {
@@ -370,7 +386,7 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
         for (uint32_t k = 0; k < nd->ndirect; k++) {
             uint32_t p = nd->prim_first + k;
             hs_aabb b = rd_tri(x, p, c);
-            if (!hs_aabb_overlaps(b, vox)) continue;
+            if (!belongs(&b, &vox)) continue;
             enter(x, p, &b, ev, ne);
             nel++;
             wsum++;
@@ -378,7 +394,7 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
         for (uint32_t k = 0; k < nd->nchildren; k++) {
             uint32_t ci = nd->child_first + k;
             const hs_hnode *ch = rd_node(x, ci);
-            if (!ch->nprims || !hs_aabb_overlaps(ch->box, vox)) continue;
+            if (!ch->nprims || !belongs(&ch->box, &vox)) continue;
             enter(x, x->n + ci, &ch->box, ev, ne);
             x->wnode[ci] = ch->nprims;
             nel++;
@@ -550,7 +566,8 @@ static hs_status make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
             }
             for (uint32_t k = 0; k < nd->ndirect; k++) {
                 uint32_t p = nd->prim_first + k;
-                if (hs_aabb_overlaps(rd_tri(x, p, c), vox)) refs[nref++] = p;
+                hs_aabb b = rd_tri(x, p, c);
+                if (belongs(&b, &vox)) refs[nref++] = p;
             }
             if (sp + nd->nchildren > scap) {
                 while (sp + nd->nchildren > scap) scap *= 2;
@@ -559,7 +576,7 @@ static hs_status make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
             for (uint32_t k = nd->nchildren; k-- > 0;) {
                 uint32_t ci = nd->child_first + k;
                 const hs_hnode *ch = rd_node(x, ci);
-                if (ch->nprims && hs_aabb_overlaps(ch->box, vox)) stk[sp++] = ci;
+                if (ch->nprims && belongs(&ch->box, &vox)) stk[sp++] = ci;
             }
         }
     }

@@ -279,8 +279,31 @@ static uint64_t sweep_from(const hs_sah_event *ev, size_t n, hs_sah_weights wt,
     return cands;
 }
 
+static int g_faces = 1;
+int hs__sah_face_candidates(int on) {
+    int was = g_faces;
+    g_faces = on != 0;
+    return was;
+}
+
+/* Face candidates (below) only where the face slab keeps a real area. */
+static inline int face_ok(const axis_geom *g) {
+    return g_faces && !g->zero && g->p12 >= 0x1p-20 * (g->area / 2);
+}
+
 /* One axis of hs_sah_sweep3: W&H's typed runs (ends, planars, starts at
- * one position) up to the sentinel. UNIT: every weight is 1. */
+ * one position) up to the sentinel. UNIT: every weight is 1.
+ * Besides the positions strictly inside the voxel, flat elements lying on a
+ * voxel face get a candidate one float inside that face (lo+ = the next
+ * float above lo, hi- below hi): it cuts the empty space off a ground
+ * plane or a wall that lies on the voxel's boundary, which no element
+ * bound inside the voxel can do (DESIGN.md pitfalls). Counts there are
+ * exact when no event lies between the face and that float (else that
+ * event's own candidate is the same plane). The guard `faces`: no such
+ * candidate in a voxel that is itself a sliver across the axis (the other
+ * two extents' face is under 2^-20 of the voxel's area): its child would
+ * have next to no area and hide its elements at no cost (DESIGN.md
+ * pitfalls). */
 #define SWEEP_RUNS(UNIT)                                                      \
     for (;;) {                                                                \
         hs_sah_event e0 = *e;                                                 \
@@ -300,12 +323,21 @@ static uint64_t sweep_from(const hs_sah_event *ev, size_t n, hs_sah_weights wt,
             ps += UNIT ? 1 : hs_sah_weight(wt, hs_sah_event_id(*e));          \
             e++;                                                              \
         }                                                                     \
+        if (key == khi && pp && faces && prev < kdn && kdn > klo) {           \
+            cands++;                                                          \
+            cost_plane(&g, k, hs_sah_funkey(kdn), nl, nr, 0, best);           \
+        }                                                                     \
         nr -= pe + pp;                                                        \
         if (key > klo && key < khi) {                                         \
             cands++;                                                          \
             cost_plane(&g, k, hs_sah_funkey(key), nl, nr, pp, best);          \
         }                                                                     \
         nl += ps + pp;                                                        \
+        if (key == klo && pp && faces && kin < khi && (*e >> 32) != kin) {    \
+            cands++;                                                          \
+            cost_plane(&g, k, hs_sah_funkey(kin), nl, nr, 0, best);           \
+        }                                                                     \
+        prev = key;                                                           \
     }
 
 void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
@@ -328,6 +360,10 @@ void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
         g.s12 = d[(k + 1) % 3] + d[(k + 2) % 3];
         g.p12 = d[(k + 1) % 3] * d[(k + 2) % 3];
         uint32_t klo = hs_sah_fkey((float)g.lo), khi = hs_sah_fkey((float)g.hi);
+        uint32_t kin = hs_sah_fkey(nextafterf((float)g.lo, INFINITY));
+        uint32_t kdn = hs_sah_fkey(nextafterf((float)g.hi, -INFINITY));
+        uint32_t prev = 0;
+        int faces = face_ok(&g);
         const hs_sah_event *e = ev[k];
         uint64_t nl = 0, nr = wsum;
         if (!wt.w) {
@@ -389,11 +425,30 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
          * above(sample i) = wsum - sum hicnt[0..i]. The bin is guessed from
          * the position and corrected against the sample keys (exact). */
         const hs_sah_event *e = ev[k];
+        /* Face candidates as in the sweep (lo+ and hi-): the counts of the
+         * elements at or beyond each face, and whether an event sits on the
+         * float next to it. */
+        uint32_t klo = hs_sah_fkey(flo), khi = hs_sah_fkey((float)g.hi);
+        uint32_t kin = hs_sah_fkey(nextafterf(flo, INFINITY));
+        uint32_t kdn = hs_sah_fkey(nextafterf((float)g.hi, -INFINITY));
+        uint64_t lo_start = 0, lo_end = 0, lo_flat = 0, hi_start = 0, hi_end = 0, hi_flat = 0;
+        int lo_block = 0, hi_block = 0;
         for (size_t j = 0; j < nev[k]; j++) {
             hs_sah_event ej = e[j];
             uint32_t key = hs_sah_event_key(ej);
             unsigned t = hs_sah_event_type(ej);
             uint64_t w = hs_sah_weight(wt, hs_sah_event_id(ej));
+            if (key <= klo) {
+                if (t != HS_EV_END) lo_start += w;
+                if (t != HS_EV_START) lo_end += w;
+                if (t == HS_EV_PLANAR && key == klo) lo_flat += w;
+            } else if (key >= khi) {
+                if (t != HS_EV_END) hi_start += w;
+                if (t != HS_EV_START) hi_end += w;
+                if (t == HS_EV_PLANAR && key == khi) hi_flat += w;
+            }
+            lo_block |= key == kin;
+            hi_block |= key == kdn;
             float f = (hs_sah_funkey(key) - flo) * fscale;
             uint32_t b = f > 0 ? (f < (float)ns ? (uint32_t)f : ns) : 0;
             if (t == HS_EV_END) { /* samples < hi */
@@ -423,13 +478,21 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
             if (ax.rank < before) bi = (int)i;
             cands++;
         }
+        if (lo_flat && !lo_block && kin < khi && face_ok(&g)) {
+            cands++;
+            cost_plane(&g, k, hs_sah_funkey(kin), lo_start, wsum - lo_end, 0, &ax);
+        }
+        if (hi_flat && !hi_block && kdn > klo && face_ok(&g)) {
+            cands++;
+            cost_plane(&g, k, hs_sah_funkey(kdn), wsum - hi_start, hi_end, 0, &ax);
+        }
         if (ax.rank < out->rank) *out = ax;
         if (bi < 0) continue;
         /* Refinement: exact candidates at the events strictly between the
          * best sample's neighbours A and B, swept from the exact counts at
          * A (below: lo <= A, above: hi > A). */
-        uint32_t kA = hs_sah_fkey(bi > 0 ? samp[bi - 1] : flo);
-        uint32_t kB = hs_sah_fkey((uint32_t)bi + 1 < ns ? samp[bi + 1] : (float)g.hi);
+        uint32_t kA = bi > 0 ? hs_sah_fkey(samp[bi - 1]) : klo;
+        uint32_t kB = (uint32_t)bi + 1 < ns ? hs_sah_fkey(samp[bi + 1]) : khi;
         if (!grow(&s->rev, &s->revcap, nev[k] + 1))
             return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan refinement)");
         hs_sah_event *in = s->rev;

@@ -9,7 +9,8 @@
  * when hi_k > s (a straddler on both sides), and an element flat in k lying
  * exactly on s goes to the cheaper side (Wald & Havran 2006's planar rule;
  * hs_split.planar_below says which). Only planes strictly inside the voxel
- * are candidates, so no child of zero width is ever proposed. Bounds outside
+ * are candidates, so no child of zero width is ever proposed (flat elements
+ * on a voxel face get the plane one float inside it). Bounds outside
  * the voxel are fine (an element straddling the voxel keeps its bounds; the
  * counts at positions inside the voxel are the same as with clipped ones).
  *
@@ -62,6 +63,11 @@ typedef struct hs_split {
     const hs_sah *sah_;
     int flat_, dirty_;
 } hs_split;
+
+/* Test hook: 0 turns the face candidates (one float inside a voxel face
+ * that flat elements lie on; see hs_sah_sweep3) off for later calls, 1 on
+ * (the default). Returns the previous setting. Not thread-safe. */
+int hs__sah_face_candidates(int on);
 
 /* Sets *s to "no candidate" (cost +inf). */
 void hs_split_none(hs_split *s);
@@ -140,8 +146,12 @@ void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
 
 /* Sweeps the three axes' events, each list sorted by (position, type) and
  * followed by HS_SAH_SENTINEL (wsum = the elements' total weight), and
- * replaces *best when a plane ranks strictly better. Counts candidates
- * (also into best->candidates). */
+ * replaces *best when a plane ranks strictly better. Candidates: every
+ * event position strictly inside the voxel, and, where flat elements lie
+ * on a voxel face, the float next to that face inside the voxel (it cuts
+ * the empty space off a ground plane or wall on the boundary; not in a
+ * voxel that is a sliver across the axis). Counts candidates (also into
+ * best->candidates). */
 void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
                    hs_aabb vox, const hs_sah *sah, hs_counters *c, hs_split *best);
 

@@ -100,54 +100,70 @@ int main(int argc, char **argv) {
     memset(&audit, 0, sizeof audit);
     audit.resort = resort;
     if (resort) hs__kd_hier_set_audit(&audit);
+    /* Rounds over the methods, so that a load change on a shared machine
+     * hits every method alike; each keeps its best time. */
+    hs_kd_params p[8];
+    double best[8], best_cpu[8];
+    hs_counters cnt[8];
+    int failed[8];
     for (int mi = 0; mi < nm; mi++) {
-        hs_kd_params p = base;
-        if (!hs_kd_method_parse(methods[mi], &p.method)) {
+        p[mi] = base;
+        if (!hs_kd_method_parse(methods[mi], &p[mi].method)) {
             fprintf(stderr, "unknown method %s\n", methods[mi]);
             return 2;
         }
-        p.lazy = lazy_root;
-        double best = 1e30, best_cpu = 1e30;
-        hs_counters c;
-        hs_kd_tree *keep = NULL;
-        for (int r = 0; r < reps; r++) {
+        p[mi].lazy = lazy_root;
+        best[mi] = best_cpu[mi] = 1e30;
+        failed[mi] = 0;
+    }
+    for (int r = 0; r < reps; r++) {
+        for (int mi = 0; mi < nm; mi++) {
+            if (failed[mi]) continue;
+            hs_counters c;
             memset(&c, 0, sizeof c);
             hs_kd_tree *t = NULL;
             hs_err err;
             double t0 = hs_now(), c0 = cpu_now();
-            hs_status st = hs_kd_build(h, &p, &c, &t, &err);
+            hs_status st = hs_kd_build(h, &p[mi], &c, &t, &err);
             if (st == HS_OK && lazy_root) hs_kd_expand(t, t->root, &c);
             double dt = hs_now() - t0, dc = cpu_now() - c0;
-            if (dc < best_cpu) best_cpu = dc;
             if (st != HS_OK) {
                 printf("%-10s failed: %s\n", methods[mi], err.msg);
-                break;
+                failed[mi] = 1;
+                continue;
             }
-            if (dt < best) best = dt;
-            hs_kd_free(keep);
-            keep = t;
+            if (dc < best_cpu[mi]) best_cpu[mi] = dc;
+            if (dt < best[mi]) best[mi] = dt;
+            cnt[mi] = c;
+            if (r + 1 == reps) {
+                printf("%-10s n %u time %.3f s (cpu %.3f s)  %.2f Mtri/s  C_SAM %.2f  nodes %llu "
+                       "leaves %llu refs/prim %.2f depth %llu",
+                       methods[mi], h->ntris, best[mi], best_cpu[mi],
+                       h->ntris / best_cpu[mi] / 1e6, lazy_root ? 0 : tl_csam(t),
+                       (unsigned long long)t->nodes, (unsigned long long)t->leaves,
+                       (double)t->refs / (h->ntris ? h->ntris : 1),
+                       (unsigned long long)t->depth_max);
+                if (HS_ENABLE_COUNTERS)
+                    printf("  work %llu cand %llu sort_work %llu sift %llu refine %llu touched "
+                           "%llu cut_max %llu cut_mean %.1f allowance %llu",
+                           (unsigned long long)hs_counters_work(&c),
+                           (unsigned long long)c.candidates, (unsigned long long)c.sort_work,
+                           (unsigned long long)c.sift, (unsigned long long)c.refinements,
+                           (unsigned long long)c.prims_touched, (unsigned long long)c.cut_max,
+                           c.cut_nodes ? (double)c.cut_sum / c.cut_nodes : 0.0,
+                           (unsigned long long)c.allowance);
+                printf("\n");
+                fflush(stdout);
+            }
+            hs_kd_free(t);
         }
-        if (!keep) continue;
-        printf("%-10s n %u time %.3f s (cpu %.3f s)  %.2f Mtri/s  C_SAM %.2f  nodes %llu "
-               "leaves %llu refs/prim %.2f depth %llu",
-               methods[mi], h->ntris, best, best_cpu, h->ntris / best_cpu / 1e6,
-               lazy_root ? 0 : tl_csam(keep),
-               (unsigned long long)keep->nodes, (unsigned long long)keep->leaves,
-               (double)keep->refs / (h->ntris ? h->ntris : 1),
-               (unsigned long long)keep->depth_max);
-        if (HS_ENABLE_COUNTERS)
-            printf("  work %llu cand %llu sort_work %llu sift %llu refine %llu touched %llu "
-                   "cut_max %llu cut_mean %.1f allowance %llu",
-                   (unsigned long long)hs_counters_work(&c), (unsigned long long)c.candidates,
-                   (unsigned long long)c.sort_work, (unsigned long long)c.sift,
-                   (unsigned long long)c.refinements, (unsigned long long)c.prims_touched,
-                   (unsigned long long)c.cut_max,
-                   c.cut_nodes ? (double)c.cut_sum / c.cut_nodes : 0.0,
-                   (unsigned long long)c.allowance);
-        printf("\n");
-        fflush(stdout);
-        hs_kd_free(keep);
     }
+    if (nm >= 2 && !failed[0])
+        for (int mi = 1; mi < nm; mi++)
+            if (!failed[mi])
+                printf("# %s / %s: %.2fx (cpu)\n", methods[0], methods[mi],
+                       best_cpu[0] / best_cpu[mi]);
+    (void)cnt;
     hs__kd_hier_set_audit(NULL);
     hs_hier_free(h);
     return 0;

@@ -20,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "builders/kd_validate.h"
 #include "builders/kdtree.h"
 #include "scenes/hier.h"
 #include "scenes/scene.h"
@@ -414,8 +415,19 @@ static inline int tl_covered(const hs_kd_node *n, hs_aabb b, uint32_t p) {
     return 1;
 }
 
-/* Full validation: structure, counts, soundness, completeness. */
+/* Full validation: structure, counts, soundness, completeness; then the
+ * project's validator (builders/kd_validate.h) on top. */
+static inline int tl_validate_own(const hs_kd_tree *t, char *msg);
 static inline int tl_validate(const hs_kd_tree *t, char *msg) {
+    if (!tl_validate_own(t, msg)) return 0;
+    hs_err err;
+    if (hs_kd_validate(t, 0, &err) != HS_OK) {
+        snprintf(msg, 512, "hs_kd_validate: %.480s", err.msg);
+        return 0;
+    }
+    return 1;
+}
+static inline int tl_validate_own(const hs_kd_tree *t, char *msg) {
     tl_stats st;
     memset(&st, 0, sizeof st);
     msg[0] = 0;

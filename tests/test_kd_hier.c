@@ -5,6 +5,8 @@
 #include "check.h"
 #include "kd_testlib.h"
 #include "builders/kd_hier.h"
+#include "builders/sah_eval.h"
+#include "scenes/gen.h"
 
 static hs_kd_tree *build_p(const hs_hier *h, const hs_kd_params *p, hs_counters *c) {
     hs_kd_tree *t = NULL;
@@ -309,53 +311,36 @@ static void sorted_order(void) {
 
 /* On well-structured scenes the hierarchy trees cost about what a soup
  * build over all primitives with the same evaluator costs (the paper:
- * "virtually indistinguishable"): hier against sort (both exact sweeps),
- * hier-scan against scan. (Greedy SAH trees vary by several percent with
- * small changes of the candidates, in both directions; on the conference
- * scene the exact soup tree is the most expensive of all.) */
+ * "virtually indistinguishable"): hier against the exact soup sweep (hier
+ * with a = 2^30: one cut of every primitive from the root on), hier-scan
+ * against scan; and the two evaluators against each other. (Greedy SAH
+ * trees move by a few percent with small changes of the candidates, in
+ * both directions.) */
 static void quality_case(hs_hier *h, const char *name) {
     hs_counters c;
-    hs_kd_tree *so = build(h, HS_KD_SORT, HS_REFINE_FIFO, 4, 0, &c);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 1u << 30;
+    hs_kd_tree *ex = build_p(h, &p, &c);
     hs_kd_tree *s = build(h, HS_KD_SCAN, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *a = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *b = build(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *d = build(h, HS_KD_HIER, HS_REFINE_AREA, 4, 0, &c);
-    CHECK(so && s && a && b && d);
-    double cso = tl_csam(so), cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
-    printf("%s: C_SAM sort %.2f scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name, cso,
-           cs, ca, cb, cd);
-    CHECK_MSG(ca <= cso * 1.05, "hier %g vs sort %g", ca, cso);
-    CHECK_MSG(cd <= cso * 1.05, "hier/area %g vs sort %g", cd, cso);
+    CHECK(ex && s && a && b && d);
+    double cex = tl_csam(ex), cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
+    printf("%s: C_SAM exact soup %.2f scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name,
+           cex, cs, ca, cb, cd);
+    CHECK_MSG(ca <= cex * 1.05, "hier %g vs exact soup %g", ca, cex);
+    CHECK_MSG(cd <= cex * 1.05, "hier/area %g vs exact soup %g", cd, cex);
     CHECK_MSG(cb <= cs * 1.05, "hier-scan %g vs scan %g", cb, cs);
-    hs_kd_free(so);
+    /* Across evaluators the greedy trees differ more (9% on the hand-made
+     * conference room): a sanity bound only. */
+    CHECK_MSG(cs <= cex * 1.15 && cex <= cs * 1.15, "scan %g vs exact %g", cs, cex);
+    hs_kd_free(ex);
     hs_kd_free(s);
     hs_kd_free(a);
     hs_kd_free(b);
     hs_kd_free(d);
-}
-
-/* With a cut that holds everything from the root on (a = 2^30), hier is the
- * exact soup sweep: the very tree of the independent `sort` method. */
-static void unbounded_cut_is_sort(void) {
-    hs_hier *h = scene_hier(tl_conference(9, 6, 6, 13), 0);
-    CHECK(h);
-    hs_kd_params p;
-    hs_kd_params_default(&p, HS_KD_HIER);
-    p.a = 1u << 30;
-    hs_counters c;
-    hs_kd_tree *a = build_p(h, &p, &c);
-    hs_kd_params_default(&p, HS_KD_SORT);
-    hs_kd_tree *b = build_p(h, &p, NULL);
-    CHECK(a && b);
-    char msg[512];
-    CHECK_EQ_U(c.cut_max, h->ntris);
-    CHECK_EQ_U(a->nodes, b->nodes);
-    CHECK_EQ_U(a->refs, b->refs);
-    CHECK(tl_csam(a) == tl_csam(b));
-    CHECK_MSG(tl_same_sets(a->root, b->root, msg), "%s", msg);
-    hs_kd_free(a);
-    hs_kd_free(b);
-    hs_hier_free(h);
 }
 
 static void quality(void) {
@@ -368,6 +353,57 @@ static void quality(void) {
     quality_case(h, "conference");
     hs_hier_free(h);
 }
+
+/* The generated families (scenes/gen.h): valid trees from both orders and
+ * both evaluators, lazy == eager, and costs close to the exact soup's. */
+static void generated(void) {
+    const char *fam[] = {"courtyard", "conference"};
+    for (int f = 0; f < 2; f++) {
+        hs_gen_params gp;
+        memset(&gp, 0, sizeof gp);
+        gp.family = fam[f];
+        gp.n = 40000;
+        gp.seed = 3;
+        hs_scene *s = NULL;
+        hs_err err;
+        CHECK_OK(hs_gen(&gp, &s, &err), &err);
+        hs_hier *h = scene_hier(s, 0);
+        CHECK(h);
+        check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+        check_method(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+        lazy_case(h, HS_KD_HIER, HS_REFINE_AREA);
+        quality_case(h, fam[f]);
+        hs_hier_free(h);
+    }
+}
+
+/* With a cut that holds everything from the root on (a = 2^30), hier is the
+ * exact soup sweep: the very tree of the independent `sort` method (which
+ * has no face candidates: they are turned off here). */
+static void unbounded_cut_is_sort(void) {
+    hs_hier *h = scene_hier(tl_conference(9, 6, 6, 13), 0);
+    CHECK(h);
+    hs__sah_face_candidates(0);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 1u << 30;
+    hs_counters c;
+    hs_kd_tree *a = build_p(h, &p, &c);
+    hs_kd_params_default(&p, HS_KD_SORT);
+    hs_kd_tree *b = build_p(h, &p, NULL);
+    hs__sah_face_candidates(1);
+    CHECK(a && b);
+    char msg[512];
+    CHECK_EQ_U(c.cut_max, h->ntris);
+    CHECK_EQ_U(a->nodes, b->nodes);
+    CHECK_EQ_U(a->refs, b->refs);
+    CHECK(tl_csam(a) == tl_csam(b));
+    CHECK_MSG(tl_same_sets(a->root, b->root, msg), "%s", msg);
+    hs_kd_free(a);
+    hs_kd_free(b);
+    hs_hier_free(h);
+}
+
 
 static void empty_scene(void) {
     hs_scene *s = hs_scene_new();
@@ -432,5 +468,6 @@ HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
              HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
              HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order),
-             HS_CASE(quality), HS_CASE(unbounded_cut_is_sort), HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
+             HS_CASE(quality), HS_CASE(generated), HS_CASE(unbounded_cut_is_sort),
+             HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
              HS_CASE(bad_params))

@@ -29,15 +29,26 @@ static hs_wbox *random_boxes(size_t m, hs_aabb vox, int grid, uint64_t seed) {
     return b;
 }
 
-/* O(m^2) reference: every bound strictly inside, both planar sides. */
+/* O(m^2) reference: every bound strictly inside, both planar sides, and
+ * one float inside a face that a flat box lies on. */
 static double brute_best(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah *sah) {
     double best = INFINITY;
     double A = hs_aabb_area(vox);
     int flat = hs_aabb_flat(vox);
     for (int k = 0; k < 3; k++)
-        for (size_t j = 0; j < 2 * m; j++) {
-            float p = j % 2 ? hs_vget(b[j / 2].box.hi, k) : hs_vget(b[j / 2].box.lo, k);
-            if (!(p > hs_vget(vox.lo, k) && p < hs_vget(vox.hi, k))) continue;
+        for (size_t j = 0; j < 2 * m + 2; j++) {
+            float vl = hs_vget(vox.lo, k), vh = hs_vget(vox.hi, k), p;
+            if (j < 2 * m) {
+                p = j % 2 ? hs_vget(b[j / 2].box.hi, k) : hs_vget(b[j / 2].box.lo, k);
+            } else {
+                float face = j == 2 * m ? vl : vh;
+                int any = 0;
+                for (size_t i = 0; i < m; i++)
+                    any |= hs_vget(b[i].box.lo, k) == face && hs_vget(b[i].box.hi, k) == face;
+                if (!any) continue;
+                p = nextafterf(face, j == 2 * m ? INFINITY : -INFINITY);
+            }
+            if (!(p > vl && p < vh)) continue;
             for (int pb = 0; pb < 2; pb++) {
                 double nl = 0, nr = 0;
                 for (size_t i = 0; i < m; i++) {
@@ -135,6 +146,42 @@ static void scan_vs_sweep(void) {
         CHECK_EQ_U(c1.candidates, ex.candidates);
         hs_free(b);
     }
+    hs_sah_scratch_free(s);
+}
+
+/* A ground sheet lying on the voxel's floor and nothing else low down: the
+ * only plane that cuts the empty space off it lies one float above the
+ * floor; the sweep and the scan both find it (without it the exact sweep
+ * has no candidate at all on that axis and leaves the sheet in a tall leaf:
+ * DESIGN.md pitfalls). */
+static void face_candidates(void) {
+    hs_sah sah = hs_sah_default();
+    hs_aabb vox = {{0, 0, 0}, {10, 10, 10}};
+    size_t m = 200;
+    hs_wbox *b = hs_xmalloc(m * sizeof *b);
+    for (size_t i = 0; i < m; i++) {
+        float x = (float)(i % 20) * 0.5f, y = (float)(i / 20) * 1.0f;
+        b[i].box = (hs_aabb){{x, y, 0}, {x + 0.5f, y + 1.0f, 0}};
+        b[i].weight = 1;
+        b[i].id = (uint32_t)i;
+    }
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    hs_split ex, sc;
+    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
+    CHECK_OK(hs_sah_scan(b, 2, vox, &sah, 32, s, NULL, &sc, &err), &err);
+    float up = nextafterf(0.0f, 1.0f);
+    CHECK_MSG(ex.axis == 2 && ex.pos == up, "sweep chose axis %d at %g", ex.axis, (double)ex.pos);
+    CHECK(ex.nl == (double)m && ex.nr == 0);
+    CHECK(ex.cost < hs_sah_leaf(&sah, (double)m));
+    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 16, s, NULL, &sc, &err), &err);
+    CHECK_MSG(sc.axis == 2 && sc.pos == up, "scan chose axis %d at %g", sc.axis, (double)sc.pos);
+    CHECK(sc.cost == ex.cost);
+    /* The same on the ceiling: one float below it, the sheet above. */
+    for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 10;
+    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
+    CHECK(ex.axis == 2 && ex.pos == nextafterf(10.0f, 0.0f) && ex.nr == (double)m && ex.nl == 0);
+    hs_free(b);
     hs_sah_scratch_free(s);
 }
 
@@ -333,7 +380,7 @@ static void quality_vs_exact(void) {
 }
 
 HS_TEST_MAIN(HS_CASE(sweep_bruteforce), HS_CASE(order_independent),
-             HS_CASE(scan_vs_sweep), HS_CASE(scan_finds_flat_sheet),
+             HS_CASE(scan_vs_sweep), HS_CASE(scan_finds_flat_sheet), HS_CASE(face_candidates),
              HS_CASE(scan_small_is_sweep), HS_CASE(event_keys),
              HS_CASE(valid_soup), HS_CASE(valid_courtyard), HS_CASE(valid_hard),
              HS_CASE(lazy_equals_eager), HS_CASE(empty_scene),
