@@ -1,4 +1,51 @@
-/* cli/main.c: placeholder entry point until the verbs land. */
+/* cli/main.c: the `hiersah` command: dispatch to verbs. */
 #include <stdio.h>
-#include "builders/kdtree.h"
-int main(void) { printf("hiersah %s\n", HS_VERSION); return 0; }
+#include <string.h>
+
+#include "cli.h"
+
+typedef struct verb {
+    const char *name;
+    int (*fn)(int argc, char **argv);
+    const char *summary;
+} verb;
+
+static const verb verbs[] = {
+    {"gen", cmd_gen, "generate a scene family and write it as glTF"},
+    {"info", cmd_info, "print a scene's statistics and its input hierarchy"},
+};
+
+static void usage(FILE *f) {
+    fprintf(f,
+            "usage: hiersah VERB [options]   (hiersah VERB --help for a verb)\n"
+            "\n"
+            "hiersah builds SAH k-d trees and BVHs from scene hierarchies,\n"
+            "eagerly and lazily, counts the work of every build, and checks\n"
+            "the claims of Hunt, Mark & Fussell 2007 on real and generated\n"
+            "scenes.\n\nverbs:\n");
+    for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
+        fprintf(f, "  %-10s %s\n", verbs[i].name, verbs[i].summary);
+    fprintf(f, "\n  --help     this text\n  --version  print the version\n"
+               "\nexit status: 0 ok, 1 a checked claim failed, 2 bad input or "
+               "usage, 3 internal error\n");
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return CLI_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("hiersah %s\n", HS_VERSION);
+        return CLI_OK;
+    }
+    for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
+        if (!strcmp(argv[1], verbs[i].name)) return verbs[i].fn(argc - 1, argv + 1);
+    fprintf(stderr, "hiersah: unknown verb '%s'\n", argv[1]);
+    usage(stderr);
+    return CLI_USAGE;
+}

@@ -1,0 +1,70 @@
+/* cli/cli.h: shared pieces of the `hiersah` verbs: argument parsing, scene
+ * input (a glTF file or a generated family), exit codes, output helpers.
+ *
+ * Exit codes: 0 success; 1 a checked claim failed; 2 bad input or usage
+ * (malformed file, unknown option); 3 out of memory or internal error.
+ * Results go to stdout (tables, or JSON lines with --json); diagnostics and
+ * progress to stderr. */
+#ifndef HS_CLI_H
+#define HS_CLI_H
+
+#include <stdio.h>
+
+#include "scenes/hier.h"
+#include "scenes/scene.h"
+
+enum { CLI_OK = 0, CLI_FAILED = 1, CLI_USAGE = 2, CLI_INTERNAL = 3 };
+
+/* Argument cursor over a verb's argv (argv[0] is the verb). */
+typedef struct cli_args {
+    int argc, i;
+    char **argv;
+    const char *verb;
+} cli_args;
+
+/* If argv[i] is the option `name` ("--n"), consumes it and its value
+ * ("--n 5" or "--n=5") into *val and returns 1; a missing value prints an
+ * error and exits 2. */
+int cli_opt(cli_args *a, const char *name, const char **val);
+/* If argv[i] is the flag `name`, consumes it and returns 1. */
+int cli_flag(cli_args *a, const char *name);
+/* Parses a whole number in [lo, hi] (accepts 1e6, 10k, 2M) or exits 2. */
+unsigned long long cli_uint(const char *opt, const char *s,
+                            unsigned long long lo, unsigned long long hi);
+double cli_double(const char *opt, const char *s, double lo, double hi);
+/* Prints "hiersah VERB: message" to stderr and exits with code. */
+void cli_die(const cli_args *a, int code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4), noreturn))
+#endif
+    ;
+/* Exit code for an hs_status. */
+int cli_code(int status);
+
+/* Where a verb's scene comes from: a file, or --family with gen options. */
+typedef struct cli_scene_src {
+    const char *file;
+    const char *family;
+    unsigned long long n, seed, occluded;
+    int ecef;
+    unsigned mesh_group;
+} cli_scene_src;
+
+/* Consumes a scene-source option if argv[i] is one (--family, --n, --seed,
+ * --occluded, --ecef, --mesh-group); returns 1 if it did. */
+int cli_scene_opt(cli_args *a, cli_scene_src *src);
+/* Loads or generates the scene (exits 2 with "FILE: problem" on bad
+ * input), and builds its hierarchy if h is non-NULL. */
+hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src,
+                         hs_hier **h);
+/* Help text for the scene-source options, for verbs' --help. */
+extern const char cli_scene_help[];
+
+/* Verbs. Each gets argv starting at the verb name. */
+int cmd_gen(int argc, char **argv);
+int cmd_info(int argc, char **argv);
+
+/* JSON string output with escaping. */
+void cli_json_str(FILE *f, const char *s);
+
+#endif

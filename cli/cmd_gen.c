@@ -1,0 +1,83 @@
+/* cli/cmd_gen.c: `hiersah gen FAMILY ... -o FILE` */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "scenes/gen.h"
+#include "scenes/gltf.h"
+
+static void help(FILE *f) {
+    fprintf(f,
+            "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef]\n"
+            "                   -o FILE.glb|FILE.gltf [--json]\n"
+            "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
+            "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
+            "  --n N          requested triangles (k, M suffixes; default per family)\n"
+            "  --seed S       seed (default 1)\n"
+            "  --occluded M   add M triangles sealed inside a closed box that no view\n"
+            "                 sees: n grows, the visible set stays the same\n"
+            "  --ecef         city: raw Earth-centred coordinates instead of local ENU\n"
+            "  -o FILE        output file (required)\n"
+            "  --json         print the summary as one JSON line\n\nfamilies:\n");
+    for (const char *const *f2 = hs_gen_families(); *f2; f2++)
+        fprintf(f, "  %-11s %s (default n %llu)\n", *f2, hs_gen_family_help(*f2),
+                (unsigned long long)hs_gen_default_n(*f2));
+}
+
+int cmd_gen(int argc, char **argv) {
+    cli_args a = {argc, 1, argv, "gen"};
+    cli_scene_src src;
+    memset(&src, 0, sizeof src);
+    const char *out = NULL, *v;
+    int json = 0;
+    while (a.i < argc) {
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
+        if (cli_opt(&a, "-o", &v) || cli_opt(&a, "--output", &v)) { out = v; continue; }
+        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_scene_opt(&a, &src)) continue;
+        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (src.family) cli_die(&a, CLI_USAGE, "more than one FAMILY given ('%s')", argv[a.i]);
+        src.family = argv[a.i++];
+    }
+    if (!src.family) { help(stderr); return CLI_USAGE; }
+    if (!hs_gen_family_help(src.family))
+        cli_die(&a, CLI_USAGE, "unknown family '%s' (see hiersah gen --help)", src.family);
+    if (!out) cli_die(&a, CLI_USAGE, "no output file: give -o FILE.glb");
+    if (src.mesh_group) cli_die(&a, CLI_USAGE, "--mesh-group applies when reading a scene, not to gen");
+    double t0 = hs_now();
+    hs_scene *s = cli_scene_load(&a, &src, NULL);
+    double t1 = hs_now();
+    hs_scene_stats ss;
+    hs_scene_stats_get(s, &ss);
+    hs_err err = {{0}};
+    hs_status st = hs_gltf_save(s, out, &err);
+    double t2 = hs_now();
+    if (st != HS_OK) {
+        hs_scene_free(s);
+        cli_die(&a, cli_code(st), "%s: %s", out, err.msg);
+    }
+    unsigned long long req = s->requested_n;
+    if (json) {
+        printf("{\"family\":");
+        cli_json_str(stdout, src.family);
+        printf(",\"seed\":%llu,\"requested_n\":%llu,\"n\":%llu,\"occluded\":%llu,"
+               "\"meshes\":%u,\"nodes\":%u,\"instances\":%llu,\"gen_s\":%.3f,\"write_s\":%.3f,\"file\":",
+               (unsigned long long)s->seed, req, (unsigned long long)ss.triangles,
+               (unsigned long long)s->occluded_tris, ss.meshes, ss.nodes,
+               (unsigned long long)ss.instances, t1 - t0, t2 - t1);
+        cli_json_str(stdout, out);
+        printf("}\n");
+    } else {
+        printf("family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);
+        printf("triangles   %llu (requested %llu%s)\n", (unsigned long long)ss.triangles, req,
+               ss.triangles == req ? ", exact" : ", nearest the family makes");
+        if (s->occluded_tris)
+            printf("occluded    %llu triangles sealed out of view\n", (unsigned long long)s->occluded_tris);
+        printf("meshes      %u, nodes %u, instances %llu, views %u\n", ss.meshes, ss.nodes,
+               (unsigned long long)ss.instances, ss.views);
+        printf("time        generate %.3f s, write %.3f s\n", t1 - t0, t2 - t1);
+        printf("wrote       %s\n", out);
+    }
+    hs_scene_free(s);
+    return 0;
+}

@@ -1,0 +1,171 @@
+/* cli/common.c: argument parsing and scene input shared by the verbs. */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "scenes/gen.h"
+#include "scenes/gltf.h"
+
+void cli_die(const cli_args *a, int code, const char *fmt, ...) {
+    fprintf(stderr, "hiersah %s: ", a && a->verb ? a->verb : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    exit(code);
+}
+
+int cli_code(int st) {
+    switch (st) {
+    case HS_OK: return CLI_OK;
+    case HS_ERR_INPUT:
+    case HS_ERR_IO:
+    case HS_ERR_LIMIT: return CLI_USAGE;
+    default: return CLI_INTERNAL;
+    }
+}
+
+int cli_opt(cli_args *a, const char *name, const char **val) {
+    const char *s = a->argv[a->i];
+    size_t n = strlen(name);
+    if (strncmp(s, name, n) != 0) return 0;
+    if (s[n] == '=') {
+        *val = s + n + 1;
+        a->i++;
+        return 1;
+    }
+    if (s[n] != '\0') return 0;
+    if (a->i + 1 >= a->argc) cli_die(a, CLI_USAGE, "option %s needs a value", name);
+    *val = a->argv[a->i + 1];
+    a->i += 2;
+    return 1;
+}
+
+int cli_flag(cli_args *a, const char *name) {
+    if (strcmp(a->argv[a->i], name) != 0) return 0;
+    a->i++;
+    return 1;
+}
+
+unsigned long long cli_uint(const char *opt, const char *s,
+                            unsigned long long lo, unsigned long long hi) {
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end != s && (*end == 'k' || *end == 'K')) { v *= 1e3; end++; }
+    else if (end != s && (*end == 'M' || *end == 'm')) { v *= 1e6; end++; }
+    else if (end != s && (*end == 'G' || *end == 'g')) { v *= 1e9; end++; }
+    if (end == s || *end || errno || !(v >= 0) || v != floor(v) || v > 1.8e19) {
+        fprintf(stderr, "hiersah: %s: '%s' is not a whole number\n", opt, s);
+        exit(CLI_USAGE);
+    }
+    unsigned long long u = (unsigned long long)v;
+    if (u < lo || u > hi) {
+        fprintf(stderr, "hiersah: %s: %llu is out of range [%llu, %llu]\n", opt, u, lo, hi);
+        exit(CLI_USAGE);
+    }
+    return u;
+}
+
+double cli_double(const char *opt, const char *s, double lo, double hi) {
+    char *end;
+    double v = strtod(s, &end);
+    if (end == s || *end || !isfinite(v)) {
+        fprintf(stderr, "hiersah: %s: '%s' is not a number\n", opt, s);
+        exit(CLI_USAGE);
+    }
+    if (v < lo || v > hi) {
+        fprintf(stderr, "hiersah: %s: %g is out of range [%g, %g]\n", opt, v, lo, hi);
+        exit(CLI_USAGE);
+    }
+    return v;
+}
+
+const char cli_scene_help[] =
+    "scene (a file, or a generated family):\n"
+    "  FILE               a .gltf or .glb file\n"
+    "  --family F         generate family F instead (see `hiersah gen --help`)\n"
+    "  --n N              requested triangles (family default if omitted)\n"
+    "  --seed S           generator seed (default 1)\n"
+    "  --occluded M       add M triangles sealed out of every view\n"
+    "  --ecef             city family: raw Earth-centred coordinates\n"
+    "  --mesh-group K     group each mesh's triangles in index order into\n"
+    "                     hierarchy nodes of at most K (default 0: off)\n";
+
+int cli_scene_opt(cli_args *a, cli_scene_src *src) {
+    const char *v;
+    if (cli_opt(a, "--family", &v)) { src->family = v; return 1; }
+    if (cli_opt(a, "--n", &v)) { src->n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS); return 1; }
+    if (cli_opt(a, "--seed", &v)) { src->seed = cli_uint("--seed", v, 0, UINT64_MAX); return 1; }
+    if (cli_opt(a, "--occluded", &v)) {
+        src->occluded = cli_uint("--occluded", v, 0, HS_HIER_MAX_PRIMS);
+        return 1;
+    }
+    if (cli_flag(a, "--ecef")) { src->ecef = 1; return 1; }
+    if (cli_opt(a, "--mesh-group", &v)) {
+        src->mesh_group = (unsigned)cli_uint("--mesh-group", v, 0, 1u << 30);
+        if (src->mesh_group == 1) cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
+        return 1;
+    }
+    return 0;
+}
+
+hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **h) {
+    hs_err err = {{0}};
+    hs_scene *s = NULL;
+    hs_status st;
+    const char *what;
+    if (src->file && src->family)
+        cli_die(a, CLI_USAGE, "give a FILE or --family, not both");
+    if (src->file) {
+        what = src->file;
+        hs_gltf_report rep;
+        memset(&rep, 0, sizeof rep);
+        st = hs_gltf_load(src->file, &s, &rep, &err);
+        if (st == HS_OK && rep.skipped_primitives)
+            fprintf(stderr, "hiersah %s: %s: warning: skipped %u primitives that are not TRIANGLES\n",
+                    a->verb, src->file, rep.skipped_primitives);
+        if (st == HS_OK && rep.warnings)
+            fprintf(stderr, "hiersah %s: %s: warning: %s%s\n", a->verb, src->file,
+                    rep.first_warning, rep.warnings > 1 ? " (and more)" : "");
+    } else if (src->family) {
+        what = src->family;
+        hs_gen_params gp = {src->family, src->n, src->seed ? src->seed : 1, src->occluded, src->ecef};
+        st = hs_gen(&gp, &s, &err);
+    } else {
+        cli_die(a, CLI_USAGE, "no scene: give a FILE or --family F (see --help)");
+    }
+    if (st == HS_OK) st = hs_scene_validate(s, &err);
+    if (st != HS_OK) {
+        hs_scene_free(s);
+        cli_die(a, cli_code(st), "%s: %s", what, err.msg);
+    }
+    if (h) {
+        hs_hier_opts ho = {src->mesh_group};
+        st = hs_hier_from_scene(s, &ho, h, &err);
+        if (st == HS_OK && (*h)->ntris == 0) {
+            hs_hier_free(*h);
+            st = hs_fail(&err, HS_ERR_INPUT, "the scene has no triangles");
+        }
+        if (st != HS_OK) {
+            hs_scene_free(s);
+            cli_die(a, cli_code(st), "%s: %s", what, err.msg);
+        }
+    }
+    return s;
+}
+
+void cli_json_str(FILE *f, const char *s) {
+    fputc('"', f);
+    for (; s && *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+    fputc('"', f);
+}
