@@ -63,6 +63,9 @@ extern const char cli_scene_help[];
 /* Verbs. Each gets argv starting at the verb name. */
 int cmd_gen(int argc, char **argv);
 int cmd_info(int argc, char **argv);
+int cmd_build(int argc, char **argv);
+int cmd_trace(int argc, char **argv);
+int cmd_render(int argc, char **argv);
 
 /* JSON string output with escaping. */
 void cli_json_str(FILE *f, const char *s);

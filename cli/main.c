@@ -13,6 +13,9 @@ typedef struct verb {
 static const verb verbs[] = {
     {"gen", cmd_gen, "generate a scene family and write it as glTF"},
     {"info", cmd_info, "print a scene's statistics and its input hierarchy"},
+    {"build", cmd_build, "build a k-d tree: time, work counters, C_SAM, q"},
+    {"trace", cmd_trace, "build and trace a view: rays/s, hits, cost per ray, v"},
+    {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
 };
 
 static void usage(FILE *f) {

@@ -1,0 +1,114 @@
+/* cli/cmd_build.c: `hiersah build FILE|--family F --kd M ...` */
+#include <string.h>
+
+#include "analysis/kd_dump.h"
+#include "analysis/metrics.h"
+#include "builders/kd_validate.h"
+#include "kdopts.h"
+
+static void help(FILE *f) {
+    fprintf(f,
+            "usage: hiersah build FILE|--family F [--kd M] [options] [--json]\n"
+            "                     [--validate] [--dump tree.json [--dump-triangles]]\n"
+            "\nBuilds a k-d tree and prints build time, the work counters, C_SAM and\n"
+            "q (for the tree's SAH set and for the default and pbrt sets), depth,\n"
+            "leaf sizes and references per primitive. A --lazy tree is left with\n"
+            "its root unbuilt unless --expand-all is given.\n\n%s\n%s"
+            "  --expand-all       lazy: expand every node after the build\n"
+            "  --validate         check soundness and completeness of every leaf\n"
+            "                     (exit 1 if the tree is wrong)\n"
+            "  --dump FILE        write the tree as JSON (docs/formats.md)\n"
+            "  --dump-triangles   include the world-space triangles in the dump\n"
+            "  --json             one JSON object on one line\n"
+            "\nhiersah-lean is the same program with the counters compiled out:\n"
+            "use it for timings.\n",
+            cli_scene_help, cli_kd_help);
+}
+
+int cmd_build(int argc, char **argv) {
+    cli_args a = {argc, 1, argv, "build"};
+    cli_scene_src src;
+    memset(&src, 0, sizeof src);
+    hs_kd_params p;
+    cli_kd_defaults(&p);
+    const char *dump = NULL;
+    int json = 0, validate = 0, dump_tris = 0, expand_all = 0;
+    while (a.i < argc) {
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
+        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_flag(&a, "--validate")) { validate = 1; continue; }
+        if (cli_flag(&a, "--dump-triangles")) { dump_tris = 1; continue; }
+        if (cli_flag(&a, "--expand-all")) { expand_all = 1; continue; }
+        if (cli_opt(&a, "--dump", &dump)) continue;
+        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
+        src.file = argv[a.i++];
+    }
+    if (expand_all && !p.lazy) cli_die(&a, CLI_USAGE, "--expand-all needs --lazy");
+    hs_hier *h = NULL;
+    hs_scene *s = cli_scene_load(&a, &src, &h);
+    const char *what = src.file ? src.file : src.family;
+    hs_counters c;
+    memset(&c, 0, sizeof c);
+    double t0 = hs_now();
+    hs_kd_tree *t = cli_kd_build(&a, h, &p, &c);
+    double t1 = hs_now();
+    hs_err err = {{0}};
+    if (expand_all) {
+        hs_status st = hs_kd_expand_all(t, &c, &err);
+        if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+    }
+    double t2 = hs_now();
+    hs_kd_metrics m;
+    hs_status st = hs_kd_metrics_get(t, &m, &err);
+    if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+    int valid = -1;
+    char vmsg[sizeof err.msg] = "";
+    if (validate) {
+        valid = hs_kd_validate(t, p.method == HS_KD_SORT_CLIP, &err) == HS_OK;
+        if (!valid) memcpy(vmsg, err.msg, sizeof vmsg);
+    }
+    if (dump) {
+        st = hs_kd_dump_json(t, dump_tris, dump, &err);
+        if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+    }
+    if (json) {
+        printf("{\"scene\":");
+        cli_json_str(stdout, what);
+        printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"order\":\"%s\",\"samples\":%u,"
+               "\"dig\":%u,\"max_depth\":%u,\"sah\":\"%s\",\"counters_compiled\":%d,"
+               "\"build_s\":%.6f,\"expand_s\":%.6f,\"counters\":",
+               h->ntris, hs_kd_method_name(p.method), p.lazy, p.a,
+               p.order == HS_REFINE_AREA ? "area" : "fifo", p.scan_samples, p.dig,
+               t->params.max_depth, p.sah.name, HS_ENABLE_COUNTERS, t1 - t0, t2 - t1);
+        hs_counters_json(&c, stdout);
+        printf(",\"metrics\":");
+        hs_kd_metrics_json(&m, NULL, stdout);
+        if (validate) printf(",\"valid\":%s", valid ? "true" : "false");
+        printf("}\n");
+    } else {
+        printf("scene           %s (%u triangles, F_I %u)\n", what, h->ntris, h->fanout_max);
+        printf("builder         %s%s", hs_kd_method_name(p.method), p.lazy ? " (lazy)" : "");
+        if (p.method == HS_KD_HIER || p.method == HS_KD_HIER_SCAN)
+            printf(", a %u, order %s, dig %u", p.a, p.order == HS_REFINE_AREA ? "area" : "fifo", p.dig);
+        if (p.method == HS_KD_SCAN || p.method == HS_KD_HIER_SCAN) printf(", %u samples", p.scan_samples);
+        printf(", depth cap %u, SAH %s\n", t->params.max_depth, p.sah.name);
+        printf("build time      %.3f s (%.2f M triangles/s)%s\n", t1 - t0,
+               t1 > t0 ? h->ntris / (t1 - t0) / 1e6 : 0.0,
+               HS_ENABLE_COUNTERS ? " with counters; use hiersah-lean for timings" : " (lean)");
+        if (expand_all) printf("expand time     %.3f s\n", t2 - t1);
+        if (HS_ENABLE_COUNTERS) {
+            printf("counters\n");
+            hs_counters_print(&c, stdout, 2);
+        }
+        printf("tree\n");
+        hs_kd_metrics_print(&m, NULL, stdout, 2);
+        if (validate) printf("validate        %s%s\n", valid ? "ok" : "FAILED: ", vmsg);
+        if (dump) printf("dump            %s\n", dump);
+    }
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    return valid == 0 ? CLI_FAILED : CLI_OK;
+}

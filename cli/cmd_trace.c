@@ -1,0 +1,190 @@
+/* cli/cmd_trace.c: `hiersah trace ... [--view V] [--res WxH]` and
+ * `hiersah render ... -o image.png [--heatmap]` */
+#include <string.h>
+
+#include "analysis/image.h"
+#include "analysis/metrics.h"
+#include "kdopts.h"
+
+static void help_trace(FILE *f) {
+    fprintf(f,
+            "usage: hiersah trace FILE|--family F [--kd M] [options] [--view V]...\n"
+            "                     [--res WxH] [--threads T] [--json]\n"
+            "\nBuilds a k-d tree and traces the primary rays of one or more views.\n"
+            "Prints rays/s, hits, nodes and triangles per ray; for a --lazy tree\n"
+            "also the nodes the rays built, n, v (distinct primitives referenced by\n"
+            "built leaves) and the distinct primitives hit.\n\n%s\n%s"
+            "  --view V           near (default) | far | a view name | all; repeatable\n"
+            "  --res WxH          image size (default 1024x768)\n"
+            "  --threads T        tracing threads (default: one per processor)\n"
+            "  --json             one JSON object per view, one per line\n",
+            cli_scene_help, cli_kd_help);
+}
+
+static uint64_t distinct_hits(const hs_hit *hits, size_t m, uint32_t n) {
+    uint8_t *seen = hs_xcalloc(n ? n : 1, 1);
+    uint64_t d = 0;
+    for (size_t i = 0; i < m; i++)
+        if (hits[i].prim != HS_NONE && hits[i].prim < n && !seen[hits[i].prim]) {
+            seen[hits[i].prim] = 1;
+            d++;
+        }
+    hs_free(seen);
+    return d;
+}
+
+int cmd_trace(int argc, char **argv) {
+    cli_args a = {argc, 1, argv, "trace"};
+    cli_scene_src src;
+    memset(&src, 0, sizeof src);
+    hs_kd_params p;
+    cli_kd_defaults(&p);
+    const char *views[16], *v;
+    int nviews = 0, json = 0;
+    uint32_t w = 1024, hh = 768;
+    unsigned threads = 0;
+    while (a.i < argc) {
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help_trace(stdout); return 0; }
+        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_opt(&a, "--view", &v)) {
+            if (nviews == 16) cli_die(&a, CLI_USAGE, "at most 16 --view options");
+            views[nviews++] = v;
+            continue;
+        }
+        if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); continue; }
+        if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 0, 256); continue; }
+        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
+        src.file = argv[a.i++];
+    }
+    if (!nviews) views[nviews++] = "near";
+    hs_hier *h = NULL;
+    hs_scene *s = cli_scene_load(&a, &src, &h);
+    const char *what = src.file ? src.file : src.family;
+    /* Expand "all" into the scene's views. */
+    const char *list[64];
+    int nl = 0;
+    for (int i = 0; i < nviews; i++) {
+        if (!strcmp(views[i], "all")) {
+            for (uint32_t k = 0; k < s->nviews && nl < 64; k++) list[nl++] = s->views[k].name;
+        } else if (nl < 64) {
+            list[nl++] = views[i];
+        }
+    }
+    if (!nl) cli_die(&a, CLI_USAGE, "%s has no views", what);
+    hs_hit *hits = hs_xmalloc((size_t)w * hh * sizeof(hs_hit));
+    for (int i = 0; i < nl; i++) {
+        const hs_view *view = cli_view(&a, s, h, list[i]);
+        /* Each view gets a fresh tree so that lazy figures are per view. */
+        hs_counters cb, ct;
+        memset(&cb, 0, sizeof cb);
+        memset(&ct, 0, sizeof ct);
+        double t0 = hs_now();
+        hs_kd_tree *t = cli_kd_build(&a, h, &p, &cb);
+        double t1 = hs_now();
+        hs_trace_stats ts;
+        hs_err err = {{0}};
+        hs_status st = hs_trace_view(t, view, w, hh, threads, hits, NULL, &ct, &ts, &err);
+        if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+        uint64_t dh = distinct_hits(hits, (size_t)w * hh, h->ntris);
+        uint64_t vv = hs_kd_distinct_refs(t);
+        double nodes_ray = ts.rays ? (double)ts.nodes_visited / ts.rays : 0;
+        double tris_ray = ts.rays ? (double)ts.tris_tested / ts.rays : 0;
+        if (json) {
+            printf("{\"scene\":");
+            cli_json_str(stdout, what);
+            printf(",\"view\":");
+            cli_json_str(stdout, view->name);
+            printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"width\":%u,\"height\":%u,\"threads\":%u,"
+                   "\"build_s\":%.6f,\"trace_s\":%.6f,\"rays\":%llu,\"hits\":%llu,"
+                   "\"rays_per_s\":%.1f,\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,"
+                   "\"cost_max\":%u,\"built_nodes\":%llu,\"v\":%llu,\"distinct_hit\":%llu,"
+                   "\"build_counters\":",
+                   h->ntris, hs_kd_method_name(p.method), p.lazy, w, hh, ts.threads, t1 - t0,
+                   ts.seconds, (unsigned long long)ts.rays, (unsigned long long)ts.hits,
+                   ts.rays_per_s, nodes_ray, tris_ray, ts.cost_max,
+                   (unsigned long long)t->nodes, (unsigned long long)vv, (unsigned long long)dh);
+            hs_counters_json(&cb, stdout);
+            printf(",\"trace_counters\":");
+            hs_counters_json(&ct, stdout);
+            printf("}\n");
+        } else {
+            printf("scene           %s (n = %u triangles), view %s, %ux%u, %u threads\n", what,
+                   h->ntris, view->name, w, hh, ts.threads);
+            printf("builder         %s%s: %.3f s\n", hs_kd_method_name(p.method),
+                   p.lazy ? " (lazy: root only; the rest is built while tracing)" : "", t1 - t0);
+            printf("trace           %.3f s, %.2f M rays/s (%.2f M rays/s per thread)\n", ts.seconds,
+                   ts.rays_per_s / 1e6, ts.threads ? ts.rays_per_s / 1e6 / ts.threads : 0.0);
+            printf("rays            %llu, hits %llu (%.1f%%)\n", (unsigned long long)ts.rays,
+                   (unsigned long long)ts.hits, ts.rays ? 100.0 * ts.hits / ts.rays : 0.0);
+            printf("per ray         %.2f nodes, %.2f triangles (max cost %u)\n", nodes_ray, tris_ray,
+                   ts.cost_max);
+            printf("tree            %llu nodes built, v = %llu primitives referenced, %llu "
+                   "distinct primitives hit\n",
+                   (unsigned long long)t->nodes, (unsigned long long)vv, (unsigned long long)dh);
+            if (p.lazy && HS_ENABLE_COUNTERS)
+                printf("lazy work       %llu (build at set-up %llu, while tracing %llu; %llu expansions)\n",
+                       (unsigned long long)(hs_counters_work(&cb) + hs_counters_work(&ct)),
+                       (unsigned long long)hs_counters_work(&cb),
+                       (unsigned long long)hs_counters_work(&ct), (unsigned long long)ct.expansions);
+            if (i + 1 < nl) printf("\n");
+        }
+        hs_kd_free(t);
+    }
+    hs_free(hits);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    return 0;
+}
+
+static void help_render(FILE *f) {
+    fprintf(f,
+            "usage: hiersah render FILE|--family F [--kd M] [options] -o IMAGE.png\n"
+            "                      [--heatmap] [--view V] [--res WxH]\n"
+            "\nBuilds a k-d tree and writes a shaded image of a view, or with\n"
+            "--heatmap the per-pixel traversal cost (nodes visited + triangles\n"
+            "tested) with a colour scale.\n\n%s\n%s"
+            "  --view V           near (default) | far | a view name\n"
+            "  --res WxH          image size (default 800x600)\n"
+            "  --heatmap          traversal-cost image instead of shading\n"
+            "  -o FILE            output PNG (required)\n",
+            cli_scene_help, cli_kd_help);
+}
+
+int cmd_render(int argc, char **argv) {
+    cli_args a = {argc, 1, argv, "render"};
+    cli_scene_src src;
+    memset(&src, 0, sizeof src);
+    hs_kd_params p;
+    cli_kd_defaults(&p);
+    const char *view = "near", *out = NULL, *v;
+    int heat = 0;
+    uint32_t w = 800, hh = 600;
+    while (a.i < argc) {
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help_render(stdout); return 0; }
+        if (cli_flag(&a, "--heatmap")) { heat = 1; continue; }
+        if (cli_opt(&a, "--view", &view)) continue;
+        if (cli_opt(&a, "-o", &out) || cli_opt(&a, "--output", &out)) continue;
+        if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); continue; }
+        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
+        src.file = argv[a.i++];
+    }
+    if (!out) cli_die(&a, CLI_USAGE, "no output file: give -o IMAGE.png");
+    hs_hier *h = NULL;
+    hs_scene *s = cli_scene_load(&a, &src, &h);
+    const hs_view *vw = cli_view(&a, s, h, view);
+    hs_kd_tree *t = cli_kd_build(&a, h, &p, NULL);
+    hs_err err = {{0}};
+    hs_status st = heat ? hs_heatmap_png(t, vw, w, hh, out, &err)
+                        : hs_render_png(t, vw, w, hh, out, &err);
+    if (st != HS_OK) cli_die(&a, cli_code(st), "%s: %s", out, err.msg);
+    printf("wrote %s (%s of view %s, %ux%u, %s)\n", out, heat ? "traversal-cost heatmap" : "shaded image",
+           vw->name, w, hh, hs_kd_method_name(p.method));
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    return 0;
+}
