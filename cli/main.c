@@ -16,6 +16,7 @@ static const verb verbs[] = {
     {"build", cmd_build, "build a k-d tree: time, work counters, C_SAM, q"},
     {"trace", cmd_trace, "build and trace a view: rays/s, hits, cost per ray, v"},
     {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
+    {"table1", cmd_table1, "the paper's Table 1: lazy x scan x hier on near and far views"},
 };
 
 static void usage(FILE *f) {
