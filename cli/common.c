@@ -142,7 +142,8 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
     if (st == HS_OK) st = hs_scene_validate(s, &err);
     if (st != HS_OK) {
         hs_scene_free(s);
-        cli_die(a, cli_code(st), "%s: %s", what, err.msg);
+        if (src->file) cli_die(a, cli_code(st), "%s: %s", what, err.msg);
+        cli_die(a, cli_code(st), "%s", err.msg); /* gen messages name the family */
     }
     if (h) {
         hs_hier_opts ho = {src->mesh_group};
