@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # run.sh: the demo on an embedded default. Installs what is needed, builds
 # hiersah, generates the default scene (courtyard, 500k triangles, seed 1),
-# writes it as glTF, reads it back and prints its statistics.
+# writes it as glTF, reads it back and prints its statistics, builds the
+# k-d trees from soup and from the hierarchy, traces the near view, renders
+# it, and reproduces the paper's Table 1 on it.
 # Everything it prints can be reproduced with the commands it echoes.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -10,10 +12,16 @@ hs_setup
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release >build-release.configure.log 2>&1 ||
     { cat build-release.configure.log; exit 1; }
-cmake --build build-release -j "$jobs" --target hiersah >build-release.build.log 2>&1 ||
+cmake --build build-release -j "$jobs" --target hiersah hiersah-lean >build-release.build.log 2>&1 ||
     { tail -40 build-release.build.log; exit 1; }
 hs=build-release/hiersah
 mkdir -p out
 run() { echo "\$ $*"; "$@"; echo; }
 run $hs gen courtyard --n 500k --seed 1 -o out/courtyard.glb
 run $hs info out/courtyard.glb
+run build-release/hiersah-lean build out/courtyard.glb --kd sort
+run build-release/hiersah-lean build out/courtyard.glb --kd hier-scan
+run $hs trace out/courtyard.glb --kd hier-scan --lazy --view near --view far
+run $hs render out/courtyard.glb --kd hier-scan --view far -o out/courtyard-far.png
+run $hs render out/courtyard.glb --kd hier-scan --view far --heatmap -o out/courtyard-far-heat.png
+run $hs table1 --scene courtyard --n 500k

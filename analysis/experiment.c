@@ -47,8 +47,8 @@ hs_status hs_run_config(const hs_hier *h, const hs_kd_params *p, const hs_view *
         r->trace1_s = s1.seconds;
         r->trace2_s = s2.seconds;
         r->trace_s = s2.seconds;
-        double expand = s1.seconds - s2.seconds;
-        r->build_s = r->setup_s + (p->lazy && expand > 0 ? expand : 0);
+        r->expand_s = t->expand_seconds;
+        r->build_s = r->setup_s + r->expand_s;
         r->rays = s2.rays;
         r->hits = s2.hits;
         r->nodes_per_ray = s2.rays ? (double)s2.nodes_visited / s2.rays : 0;
@@ -68,11 +68,11 @@ hs_status hs_run_config(const hs_hier *h, const hs_kd_params *p, const hs_view *
 
 void hs_run_json(const hs_run *r, FILE *f) {
     fprintf(f,
-            "{\"n\":%u,\"build_s\":%.6f,\"trace_s\":%.6f,\"setup_s\":%.6f,\"trace1_s\":%.6f,"
+            "{\"n\":%u,\"build_s\":%.6f,\"trace_s\":%.6f,\"setup_s\":%.6f,\"expand_s\":%.6f,\"trace1_s\":%.6f,"
             "\"trace2_s\":%.6f,\"nodes_built\":%llu,\"v\":%llu,\"distinct_hit\":%llu,"
             "\"rays\":%llu,\"hits\":%llu,\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,"
             "\"c_sam\":%.6f,\"complete\":%s,\"work\":%llu,\"build\":",
-            r->n, r->build_s, r->trace_s, r->setup_s, r->trace1_s, r->trace2_s,
+            r->n, r->build_s, r->trace_s, r->setup_s, r->expand_s, r->trace1_s, r->trace2_s,
             (unsigned long long)r->nodes_built, (unsigned long long)r->v,
             (unsigned long long)r->distinct_hit, (unsigned long long)r->rays,
             (unsigned long long)r->hits, r->nodes_per_ray, r->tris_per_ray, r->c_sam,

@@ -5,7 +5,8 @@
  * view's primary rays once (a lazy tree is built as rays enter it), then
  * traces them again over the now-built tree:
  *   build_s = build time                        (eager)
- *           = set-up time + (trace1_s - trace2_s)  (lazy: expansion time)
+ *           = set-up time + expansion time        (lazy: the wall clock
+ *             spent deciding nodes inside hs_kd_expand during trace 1)
  *   trace_s = trace2_s (the same warm trace for every configuration)
  * Work is counted exactly: build work = work(build) + work(first trace),
  * which for lazy trees is the expansion work (counters.h "work"). In a lean
@@ -24,7 +25,7 @@ extern "C" {
 
 typedef struct hs_run {
     uint32_t n;            /* primitives */
-    double setup_s, trace1_s, trace2_s;
+    double setup_s, expand_s, trace1_s, trace2_s;
     double build_s, trace_s;
     hs_counters build;     /* build + expansion work of the first trace */
     hs_counters trace;     /* traversal counters of the second trace */

@@ -260,6 +260,7 @@ uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
     pthread_mutex_lock(&im->lock);
     k = n->kind;
     if (k == HS_KD_UNBUILT) {
+        double t0 = hs_now();
         pending *p = n->p.pending;
         hs_kd_decision d;
         memset(&d, 0, sizeof d);
@@ -282,6 +283,7 @@ uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
             hs_free(p);
             k = n->kind;
         }
+        t->expand_seconds += hs_now() - t0;
     }
     pthread_mutex_unlock(&im->lock);
     return k;

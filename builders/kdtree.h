@@ -92,6 +92,8 @@ typedef struct hs_kd_tree {
     /* Built so far (a lazy tree grows these as it is expanded). */
     uint64_t nodes, leaves, refs, unbuilt, depth_max;
     double build_seconds;  /* eager build, or lazy set-up, wall clock */
+    double expand_seconds; /* lazy: wall clock spent deciding nodes in
+                              hs_kd_expand (under the lock), summed */
     struct hs_kd_impl *impl; /* private */
 } hs_kd_tree;
 

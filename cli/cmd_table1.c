@@ -36,6 +36,7 @@ static void help(FILE *f) {
             "  --res WxH          image size (default 1024x768)\n"
             "  --threads T        tracing threads (default 1)\n"
             "  --a N, --samples S as for build\n"
+            "  --repeat R         timings: the fastest of R runs (default 3)\n"
             "  --json             one JSON object per configuration and view\n");
 }
 
@@ -50,8 +51,8 @@ int cmd_table1(int argc, char **argv) {
     memset(&src, 0, sizeof src);
     const char *scene = "courtyard", *v, *res = "1024x768";
     int json = 0, timing_lines = 0;
-    unsigned threads = 1, A = 50, samples = 32;
-    char nbuf[32] = "", sbuf[32] = "", tbuf[32], abuf[32], smbuf[32];
+    unsigned threads = 1, A = 50, samples = 32, repeat = 3;
+    char nbuf[32] = "", sbuf[32] = "", tbuf[32], abuf[32], smbuf[32], rbuf[32];
     while (a.i < argc) {
         if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
         if (cli_flag(&a, "--json")) { json = 1; continue; }
@@ -71,6 +72,7 @@ int cmd_table1(int argc, char **argv) {
         if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 1, 256); continue; }
         if (cli_opt(&a, "--a", &v)) { A = (unsigned)cli_uint("--a", v, 2, 1u << 24); continue; }
         if (cli_opt(&a, "--samples", &v)) { samples = (unsigned)cli_uint("--samples", v, 2, 4096); continue; }
+        if (cli_opt(&a, "--repeat", &v)) { repeat = (unsigned)cli_uint("--repeat", v, 1, 100); continue; }
         cli_die(&a, CLI_USAGE, "unknown argument '%s' (see --help)", argv[a.i]);
     }
     uint32_t w, hh;
@@ -91,6 +93,10 @@ int cmd_table1(int argc, char **argv) {
     }
     cell cells[8][2];
     memset(cells, 0, sizeof cells);
+    /* The counting run needs one pass (counts are exact); timing passes keep
+     * the fastest of `repeat` runs. */
+    int lean_child = HS_ENABLE_COUNTERS && !timing_lines && cli_lean_path();
+    unsigned reps = lean_child ? 1 : repeat;
     int total = 16, done = 0;
     for (int c = 0; c < 8; c++)
         for (int k = 0; k < 2; k++) {
@@ -100,10 +106,14 @@ int cmd_table1(int argc, char **argv) {
             p.a = A;
             p.scan_samples = samples;
             hs_err err = {{0}};
-            hs_status st = hs_run_config(h, &p, views[k], w, hh, threads, &cells[c][k].r, &err);
-            if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
-            cells[c][k].build_s = cells[c][k].r.build_s;
-            cells[c][k].trace_s = cells[c][k].r.trace_s;
+            for (unsigned rep = 0; rep < reps; rep++) {
+                hs_run r;
+                hs_status st = hs_run_config(h, &p, views[k], w, hh, threads, &r, &err);
+                if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+                if (rep == 0 || r.build_s < cells[c][k].build_s) cells[c][k].build_s = r.build_s;
+                if (rep == 0 || r.trace_s < cells[c][k].trace_s) cells[c][k].trace_s = r.trace_s;
+                if (rep == 0) cells[c][k].r = r;
+            }
             if (timing_lines)
                 printf("T %d %d %.9f %.9f\n", c, k, cells[c][k].build_s, cells[c][k].trace_s);
             hs_progress("table1", (double)++done / total);
@@ -115,6 +125,7 @@ int cmd_table1(int argc, char **argv) {
     snprintf(tbuf, sizeof tbuf, "%u", threads);
     snprintf(abuf, sizeof abuf, "%u", A);
     snprintf(smbuf, sizeof smbuf, "%u", samples);
+    snprintf(rbuf, sizeof rbuf, "%u", repeat);
     char *args[20];
     int na = 0;
     args[na++] = "table1";
@@ -131,8 +142,10 @@ int cmd_table1(int argc, char **argv) {
     args[na++] = abuf;
     args[na++] = "--samples";
     args[na++] = smbuf;
+    args[na++] = "--repeat";
+    args[na++] = rbuf;
     args[na] = NULL;
-    if (HS_ENABLE_COUNTERS && cli_lean_path()) {
+    if (lean_child) {
         fprintf(stderr, "hiersah table1: timing the same runs with %s\n", cli_lean_path());
         char *out = cli_lean_run(args);
         if (!out) cli_die(&a, CLI_INTERNAL, "the lean timing run failed");
@@ -170,7 +183,9 @@ int cmd_table1(int argc, char **argv) {
     } else {
         printf("Table 1: %s, n = %u; %ux%u primary rays, %u thread%s; a = %u, %u scan samples\n",
                what, h->ntris, w, hh, threads, threads > 1 ? "s" : "", A, samples);
-        printf("times from %s\n\n", timing);
+        printf("times from %s, fastest of %u runs; lazy build time = set-up + time spent\n"
+               "expanding nodes during the first trace; trace time = a second trace of the built tree\n\n",
+               timing, repeat);
         printf("%-16s", "");
         for (int k = 0; k < 2; k++)
             printf("| %-9s v=%-8llu hit=%-8llu ", vname[k], (unsigned long long)cells[0][k].r.v,
