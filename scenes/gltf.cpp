@@ -38,7 +38,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
+#include <sstream>
 #include <map>
 #include <memory>
 #include <new>
@@ -556,43 +556,247 @@ Container parse_container(const std::vector<unsigned char> &d) {
     return c;
 }
 
-/* Long strings (data URIs) are cut to a prefix while parsing: the checks
- * need their start and their decoded length only, and tinygltf decodes the
- * full text itself. A cut string ends in "\x01<k>", k indexing cut[]. */
+/* Long strings are cut before parsing (precut): the checks need the start
+ * of a data URI and its decoded length only. In the DOM a cut string is its
+ * first 256 bytes and "\x01<k>", k indexing Parsed::cut. In a .gltf, long
+ * base64 data URIs under "uri" are also decoded here (tinygltf 2.7.0's decoder and its string copies take
+ * ~15 s for 10^7 triangles) and the JSON given to tinygltf names them
+ * "\u0001hsmem<k>" instead, served from memory by the file callbacks. */
 struct CutString {
-    size_t len;  /* original length */
-    size_t pad;  /* trailing '=' characters */
+    size_t len;      /* length (unescaped) */
+    size_t pad;      /* trailing '=' characters */
+    int64_t blob;    /* index in Parsed::blobs, -1 if not decoded here */
+    bool bad;        /* decoded here, but not valid base64 */
+    size_t start, end; /* raw span of the JSON string, quotes included */
 };
 
-json parse_json(const char *s, size_t n, std::vector<CutString> &cut) {
-    const int kMaxDepth = 256;
-    bool too_deep = false;
-    json::parser_callback_t cb = [&](int depth, json::parse_event_t ev, json &v) {
-        if (depth > kMaxDepth) too_deep = true;
-        if (ev == json::parse_event_t::value && v.is_string()) {
-            const std::string &str = v.get_ref<const std::string &>();
-            if (str.size() > 4096) {
-                CutString c{str.size(), 0};
-                while (c.pad < 2 && c.pad < str.size() && str[str.size() - 1 - c.pad] == '=') c.pad++;
-                std::string p = str.substr(0, 256) + '\x01' + std::to_string(cut.size());
-                cut.push_back(c);
-                v = p;
-            }
+struct Parsed {
+    json root;
+    std::vector<CutString> cut;
+    std::vector<std::vector<unsigned char>> blobs;
+};
+
+/* Strict base64 (standard alphabet, '=' only at the end); false if invalid. */
+bool base64_decode_strict(const char *s, size_t n, std::vector<unsigned char> &out) {
+    static const struct Table {
+        int8_t v[256];
+        Table() {
+            memset(v, -1, sizeof v);
+            const char *a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+            for (int i = 0; i < 64; i++) v[(unsigned char)a[i]] = (int8_t)i;
         }
-        return true;
-    };
-    json j;
-    try {
-        j = json::parse(s, s + n, cb, true, false);
-    } catch (const json::exception &e) { /* parse_error, out_of_range (number overflow) */
-        std::string w = e.what();
-        size_t p = w.find("] ");
-        fail(HS_ERR_INPUT, "JSON %s: %s", e.id == 406 ? "number out of range" : "syntax error",
-             (p == std::string::npos ? w : w.substr(p + 2)).c_str());
+    } table; /* initialized once, thread-safely (C++11 statics) */
+    const int8_t *T = table.v;
+    if (n % 4) return false;
+    size_t pad = 0;
+    while (pad < 2 && n > pad && s[n - 1 - pad] == '=') pad++;
+    out.resize(n / 4 * 3 - pad);
+    size_t o = 0;
+    for (size_t i = 0; i < n; i += 4) {
+        int v[4];
+        for (int k = 0; k < 4; k++) {
+            unsigned char c = (unsigned char)s[i + k];
+            v[k] = (c == '=' && i + k >= n - pad) ? 0 : T[c];
+            if (v[k] < 0) return false;
+        }
+        uint32_t w = (uint32_t)v[0] << 18 | (uint32_t)v[1] << 12 | (uint32_t)v[2] << 6 | (uint32_t)v[3];
+        if (o < out.size()) out[o++] = (unsigned char)(w >> 16);
+        if (o < out.size()) out[o++] = (unsigned char)(w >> 8);
+        if (o < out.size()) out[o++] = (unsigned char)w;
     }
-    if (too_deep) fail(HS_ERR_INPUT, "JSON is nested deeper than %d levels", kMaxDepth);
-    if (!j.is_object()) fail(HS_ERR_INPUT, "the JSON root is not an object");
-    return j;
+    return true;
+}
+
+/* Builds the DOM like nlohmann's json_sax_dom_parser, but cuts long
+ * strings and stops at a nesting limit (tinygltf recurses on extras). The
+ * callback-based parse is not an option: its end_object scans the parent,
+ * quadratic in the number of nodes. */
+struct DomSax {
+    Parsed &out;
+    const char *base; /* the original text (cut spans index it) */
+    bool decode_uris;
+    std::vector<json *> stack;
+    json *elem = nullptr;
+    std::string last_key, error;
+    static const size_t kMaxDepth = 256;
+
+    template <class V> json *put(V &&v) {
+        if (stack.empty()) {
+            out.root = json(std::forward<V>(v));
+            return &out.root;
+        }
+        json *top = stack.back();
+        if (top->is_array()) {
+            top->emplace_back(std::forward<V>(v));
+            return &top->back();
+        }
+        *elem = json(std::forward<V>(v));
+        return elem;
+    }
+    bool null() { put(nullptr); return true; }
+    bool boolean(bool v) { put(v); return true; }
+    bool number_integer(json::number_integer_t v) { put(v); return true; }
+    bool number_unsigned(json::number_unsigned_t v) { put(v); return true; }
+    bool number_float(json::number_float_t v, const std::string &) { put(v); return true; }
+    bool string(std::string &v) {
+        size_t k = cut_index(v);
+        if (k == SIZE_MAX) {
+            put(std::move(v));
+            return true;
+        }
+        /* A string cut by precut(): decode it if it is a data URI. */
+        CutString &c = out.cut[k];
+        const char *str = base + c.start + 1;
+        size_t n = c.end - c.start - 2;
+        std::string unesc;
+        if (memchr(str, '\\', n)) { /* escapes (rare): unescape a copy */
+            unesc = json::parse(std::string(base + c.start, c.end - c.start)).get<std::string>();
+            str = unesc.data();
+            n = unesc.size();
+        }
+        c.len = n;
+        while (c.pad < 2 && c.pad < n && str[n - 1 - c.pad] == '=') c.pad++;
+        const char *b64 = n > 5 && memcmp(str, "data:", 5) == 0 ? strstr_n(str, n, ";base64,") : nullptr;
+        if (decode_uris && b64 && !stack.empty() && stack.back()->is_object() && last_key == "uri") {
+            out.blobs.emplace_back();
+            c.bad = !base64_decode_strict(b64 + 8, n - (size_t)(b64 + 8 - str), out.blobs.back());
+            c.blob = (int64_t)out.blobs.size() - 1;
+        }
+        put(std::string(str, std::min<size_t>(n, 256)) + '\x01' + std::to_string(k));
+        return true;
+    }
+    static const char *strstr_n(const char *s, size_t n, const char *needle) {
+        size_t m = strlen(needle);
+        for (size_t i = 0; i + m <= n && i < 512; i++)
+            if (memcmp(s + i, needle, m) == 0) return s + i;
+        return nullptr;
+    }
+    /* The index of a precut() placeholder "\x01cut<k>", or SIZE_MAX. */
+    size_t cut_index(const std::string &v) const {
+        if (v.size() < 5 || v.size() > 24 || v.compare(0, 4, "\x01" "cut") != 0) return SIZE_MAX;
+        char *e = nullptr;
+        unsigned long long k = strtoull(v.c_str() + 4, &e, 10);
+        return e && !*e && k < out.cut.size() ? (size_t)k : SIZE_MAX;
+    }
+    bool binary(json::binary_t &) {
+        error = "binary value in JSON";
+        return false;
+    }
+    bool start_object(size_t) {
+        if (stack.size() >= kMaxDepth) return deep();
+        stack.push_back(put(json::value_t::object));
+        return true;
+    }
+    bool key(std::string &k) {
+        elem = &(*stack.back())[k];
+        last_key = k;
+        return true;
+    }
+    bool end_object() {
+        stack.pop_back();
+        return true;
+    }
+    bool start_array(size_t) {
+        if (stack.size() >= kMaxDepth) return deep();
+        stack.push_back(put(json::value_t::array));
+        return true;
+    }
+    bool end_array() {
+        stack.pop_back();
+        return true;
+    }
+    bool deep() {
+        error = "JSON is nested deeper than " + std::to_string(kMaxDepth) + " levels";
+        return false;
+    }
+    template <class E> bool parse_error(size_t, const std::string &, const E &ex) {
+        std::string w = ex.what();
+        size_t p = w.find("] ");
+        error = std::string(ex.id == 406 ? "JSON number out of range: " : "JSON syntax error: ") +
+                (p == std::string::npos ? w : w.substr(p + 2));
+        return false;
+    }
+};
+
+/* Copies the JSON text with every string token longer than 4096 bytes
+ * replaced by "\u0001cut<k>" (its raw span recorded in out.cut): nlohmann's
+ * lexer then never copies a data URI character by character. The scan only
+ * tracks quotes and escapes; the parser validates everything else. */
+std::string precut(const char *s, size_t n, Parsed &out) {
+    std::string o;
+    size_t at = 0, i = 0;
+    while (i < n) {
+        if (s[i] != '"') {
+            i++;
+            continue;
+        }
+        size_t start = i++;
+        while (i < n && s[i] != '"') i += s[i] == '\\' ? 2 : 1;
+        if (i >= n) break; /* unterminated: left to the parser */
+        size_t end = ++i;
+        if (end - start - 2 > 4096) {
+            if (o.empty()) o.reserve(n / 8);
+            o.append(s + at, start - at);
+            o += "\"\\u0001cut" + std::to_string(out.cut.size()) + "\"";
+            out.cut.push_back(CutString{end - start - 2, 0, -1, false, start, end});
+            at = end;
+        }
+    }
+    if (out.cut.empty()) return std::string();
+    o.append(s + at, n - at);
+    return o;
+}
+
+void parse_json(const char *s, size_t n, bool decode_uris, Parsed &out) {
+    std::string cut = precut(s, n, out);
+    const char *t = cut.empty() ? s : cut.data();
+    size_t tn = cut.empty() ? n : cut.size();
+    DomSax sax{out, s, decode_uris, {}, nullptr, {}, {}};
+    bool ok = json::sax_parse(t, t + tn, &sax, json::input_format_t::json, true, false);
+    if (!ok || !sax.error.empty())
+        fail(HS_ERR_INPUT, "%s", sax.error.empty() ? "JSON syntax error" : sax.error.c_str());
+    if (!out.root.is_object()) fail(HS_ERR_INPUT, "the JSON root is not an object");
+}
+
+/* The JSON text for tinygltf: decoded data URIs replaced by their names. */
+std::string rewrite_json(const char *s, size_t n, const Parsed &p) {
+    std::string o;
+    size_t at = 0;
+    for (const CutString &c : p.cut) {
+        if (c.blob < 0) continue;
+        o.append(s + at, c.start - at);
+        o += "\"\\u0001hsmem" + std::to_string(c.blob) + "\"";
+        at = c.end;
+    }
+    o.append(s + at, n - at);
+    return o;
+}
+
+const char kMemPrefix[] = "\x01hsmem";
+
+/* The blob a tinygltf file name refers to, or -1. */
+int64_t mem_blob(const std::string &path, const Parsed &p) {
+    size_t slash = path.find_last_of('/');
+    std::string b = slash == std::string::npos ? path : path.substr(slash + 1);
+    if (b.compare(0, sizeof kMemPrefix - 1, kMemPrefix) != 0) return -1;
+    char *e = nullptr;
+    unsigned long long k = strtoull(b.c_str() + sizeof kMemPrefix - 1, &e, 10);
+    return e && !*e && k < p.blobs.size() ? (int64_t)k : -1;
+}
+
+bool mem_exists(const std::string &path, void *u) {
+    return mem_blob(path, *(Parsed *)u) >= 0 || tinygltf::FileExists(path, nullptr);
+}
+std::string mem_expand(const std::string &path, void *) { return path; }
+bool mem_read(std::vector<unsigned char> *out, std::string *err, const std::string &path, void *u) {
+    Parsed &p = *(Parsed *)u;
+    int64_t k = mem_blob(path, p);
+    if (k < 0) return tinygltf::ReadWholeFile(out, err, path, nullptr);
+    out->swap(p.blobs[(size_t)k]); /* read once: the buffer takes it over */
+    return true;
+}
+bool mem_write(std::string *err, const std::string &path, const std::vector<unsigned char> &d, void *) {
+    return tinygltf::WriteWholeFile(err, path, d, nullptr);
 }
 
 /* Decoded length of a base64 data URI, or -1 if it is not one tinygltf
@@ -983,8 +1187,9 @@ std::string url_decode(const std::string &s) { /* as tinygltf's dlib::urldecode 
 }
 
 /* Returns the declared byteLength of every buffer. */
-std::vector<uint64_t> check_layout(const json &root, const Container &c, const std::string &basedir,
-                                   const std::vector<CutString> &cut) {
+std::vector<uint64_t> check_layout(const Parsed &pj, const Container &c, const std::string &basedir) {
+    const json &root = pj.root;
+    const std::vector<CutString> &cut = pj.cut;
     std::vector<uint64_t> buf_len, bv_off, bv_len, bv_stride;
     if (root.contains("buffers")) {
         size_t i = 0;
@@ -1008,8 +1213,14 @@ std::vector<uint64_t> check_layout(const json &root, const Container &c, const s
                     if (uri.find(";base64,") == std::string::npos)
                         fail(HS_ERR_INPUT, "buffer %zu: only base64 data URIs are supported", i);
                     int64_t dl = data_uri_bytes(uri, cut);
+                    size_t mark = uri.find('\x01');
+                    if (mark == 256) { /* decoded while parsing: its size is exact */
+                        size_t k = strtoull(uri.c_str() + mark + 1, nullptr, 10);
+                        if (k < cut.size() && cut[k].blob >= 0)
+                            dl = cut[k].bad ? -1 : (int64_t)pj.blobs[(size_t)cut[k].blob].size();
+                    }
                     if (dl < 0)
-                        fail(HS_ERR_INPUT, "buffer %zu: its data URI is not valid base64 (length)", i);
+                        fail(HS_ERR_INPUT, "buffer %zu: its data URI is not valid base64", i);
                     if (dl != len)
                         fail(HS_ERR_INPUT, "buffer %zu: its data URI decodes to %lld bytes but byteLength is %lld",
                              i, (long long)dl, (long long)len);
@@ -1548,27 +1759,35 @@ hs_scene *load_impl(const char *path, hs_gltf_report &rep) {
     std::string basedir = dir_of(path);
     bool quantized;
     std::vector<uint64_t> buf_len;
+    Parsed pj;
     {
-        std::vector<CutString> cut;
-        json root = parse_json(c.json, c.json_len, cut);
+        parse_json(c.json, c.json_len, !c.glb, pj);
+        const json &root = pj.root;
         check_version(root);
         SchemaWalk{root}.object(root, S_root, "");
         check_extensions(root, warn);
-        buf_len = check_layout(root, c, basedir, cut);
+        buf_len = check_layout(pj, c, basedir);
         quantized = str_in(root, "extensionsUsed", "KHR_mesh_quantization") ||
                     str_in(root, "extensionsRequired", "KHR_mesh_quantization");
         if (root.contains("nodes") && root["nodes"].size() >= HS_NONE)
             fail(HS_ERR_LIMIT, "too many nodes");
     }
+    pj.root = json(); /* the DOM is not needed any more */
+    std::string text;
+    if (!pj.blobs.empty()) text = rewrite_json(c.json, c.json_len, pj);
 
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(skip_image, nullptr);
+    tinygltf::FsCallbacks fs = {mem_exists, mem_expand, mem_read, mem_write, &pj};
+    loader.SetFsCallbacks(fs);
     tinygltf::Model model;
     std::string terr, twarn;
     bool ok = c.glb ? loader.LoadBinaryFromMemory(&model, &terr, &twarn, data.data(),
                                                   (unsigned int)data.size(), basedir)
-                    : loader.LoadASCIIFromString(&model, &terr, &twarn, c.json,
-                                                 (unsigned int)c.json_len, basedir);
+                    : text.empty() ? loader.LoadASCIIFromString(&model, &terr, &twarn, c.json,
+                                                                (unsigned int)c.json_len, basedir)
+                                   : loader.LoadASCIIFromString(&model, &terr, &twarn, text.data(),
+                                                                (unsigned int)text.size(), basedir);
     {
         size_t a = 0;
         while (a < twarn.size()) {
@@ -1668,14 +1887,162 @@ std::string utf8_clean(const char *s) {
     return o;
 }
 
-/* Removes the temporary file unless committed. */
+/* Closes and removes the temporary file unless committed. */
 struct TempFile {
     std::string path;
+    FILE *path_open = nullptr;
     bool keep = false;
     ~TempFile() {
+        if (path_open) fclose(path_open);
         if (!keep && !path.empty()) remove(path.c_str());
     }
 };
+
+/* Streams bytes, optionally base64-encoded, to a FILE. */
+struct Out {
+    FILE *f;
+    const std::string &name;
+    Out(FILE *file, const std::string &n) : f(file), name(n) {}
+    bool b64 = false;
+    unsigned char carry[3] = {0, 0, 0};
+    size_t ncarry = 0;
+    uint64_t written = 0;
+
+    void raw(const void *d, size_t n) {
+        if (n && fwrite(d, 1, n, f) != n)
+            fail(HS_ERR_IO, "write error on '%s': %s", name.c_str(), strerror(errno));
+        written += n;
+    }
+    void put(const void *d, size_t n) {
+        if (!b64) {
+            raw(d, n);
+            return;
+        }
+        static const char T[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        const unsigned char *p = (const unsigned char *)d;
+        char buf[4 * 4096];
+        size_t o = 0;
+        while (n) {
+            while (ncarry < 3 && n) {
+                carry[ncarry++] = *p++;
+                n--;
+            }
+            if (ncarry < 3) break;
+            /* whole groups straight from the input */
+            uint32_t w = (uint32_t)carry[0] << 16 | (uint32_t)carry[1] << 8 | carry[2];
+            ncarry = 0;
+            buf[o++] = T[w >> 18];
+            buf[o++] = T[w >> 12 & 63];
+            buf[o++] = T[w >> 6 & 63];
+            buf[o++] = T[w & 63];
+            for (; n >= 3 && o + 4 <= sizeof buf; n -= 3, p += 3) {
+                w = (uint32_t)p[0] << 16 | (uint32_t)p[1] << 8 | p[2];
+                buf[o++] = T[w >> 18];
+                buf[o++] = T[w >> 12 & 63];
+                buf[o++] = T[w >> 6 & 63];
+                buf[o++] = T[w & 63];
+            }
+            if (o + 4 > sizeof buf) {
+                raw(buf, o);
+                o = 0;
+            }
+        }
+        raw(buf, o);
+    }
+    void b64_end() {
+        static const char T[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        if (ncarry) {
+            uint32_t w = (uint32_t)carry[0] << 16 | (ncarry > 1 ? (uint32_t)carry[1] << 8 : 0);
+            char q[4] = {T[w >> 18], T[w >> 12 & 63], ncarry > 1 ? T[w >> 6 & 63] : '=', '='};
+            raw(q, 4);
+            ncarry = 0;
+        }
+        b64 = false;
+    }
+};
+
+void put32(Out &o, uint32_t v) {
+    unsigned char b[4] = {(unsigned char)v, (unsigned char)(v >> 8), (unsigned char)(v >> 16),
+                          (unsigned char)(v >> 24)};
+    o.raw(b, 4);
+}
+
+/* The geometry bytes in bufferView order: per mesh with triangles, its
+ * positions then its indices (both multiples of 4 bytes). */
+void put_geometry(Out &o, const hs_scene *s) {
+    for (uint32_t i = 0; i < s->nmeshes; i++) {
+        const hs_mesh &m = s->meshes[i];
+        if (!m.ntris) continue;
+        o.put(m.pos, 12 * (size_t)m.nverts);
+        o.put(m.idx, 12 * (size_t)m.ntris);
+    }
+}
+
+/* Serializes the model with tinygltf, swaps its placeholder buffer for the
+ * real one and writes .gltf (data URI) or .glb (BIN chunk) to a temporary
+ * file that is renamed into place. */
+void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes, bool glb, const char *path) {
+    std::ostringstream js;
+    tinygltf::TinyGLTF w;
+    w.WriteGltfSceneToStream(&model, js, false, false);
+    std::string text = js.str();
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    const std::string ph = "{\"byteLength\":1,\"uri\":\"data:application/octet-stream;base64,AA==\"}";
+    size_t at = std::string::npos;
+    if (!model.buffers.empty()) {
+        at = text.find(ph);
+        if (at == std::string::npos || text.find(ph, at + 1) != std::string::npos)
+            fail(HS_ERR_INTERNAL, "tinygltf output has no unique buffer placeholder");
+    }
+    TempFile tmp;
+    tmp.path = std::string(path) + ".tmp." + std::to_string((long)getpid());
+    FILE *f = fopen(tmp.path.c_str(), "wb");
+    if (!f) fail(HS_ERR_IO, "cannot create '%s': %s", tmp.path.c_str(), strerror(errno));
+    tmp.path_open = f;
+    Out o(f, tmp.path);
+    if (!glb) {
+        if (at == std::string::npos) {
+            o.raw(text.data(), text.size());
+        } else {
+            std::string head = text.substr(0, at) + "{\"byteLength\":" + std::to_string(bytes) +
+                               ",\"uri\":\"data:application/octet-stream;base64,";
+            o.raw(head.data(), head.size());
+            o.b64 = true;
+            put_geometry(o, s);
+            o.b64_end();
+            o.raw("\"}", 2);
+            o.raw(text.data() + at + ph.size(), text.size() - at - ph.size());
+        }
+        o.raw("\n", 1);
+    } else {
+        if (at != std::string::npos)
+            text = text.substr(0, at) + "{\"byteLength\":" + std::to_string(bytes) + "}" + text.substr(at + ph.size());
+        while (text.size() % 4) text += ' ';
+        uint64_t total = 12 + 8 + text.size() + (at != std::string::npos ? 8 + bytes : 0);
+        if (total > 0xFFFFFFFFull) fail(HS_ERR_LIMIT, "the .glb would be %llu bytes; the format's limit is 4 GiB",
+                                        (unsigned long long)total);
+        o.raw("glTF", 4);
+        put32(o, 2);
+        put32(o, (uint32_t)total);
+        put32(o, (uint32_t)text.size());
+        put32(o, kChunkJson);
+        o.raw(text.data(), text.size());
+        if (at != std::string::npos) {
+            put32(o, (uint32_t)bytes);
+            put32(o, kChunkBin);
+            put_geometry(o, s);
+        }
+        if (o.written != total) fail(HS_ERR_INTERNAL, "wrote %llu bytes, expected %llu",
+                                     (unsigned long long)o.written, (unsigned long long)total);
+    }
+    if (fflush(f) != 0 || fsync(fileno(f)) != 0)
+        fail(HS_ERR_IO, "write error on '%s': %s", tmp.path.c_str(), strerror(errno));
+    tmp.path_open = nullptr;
+    if (fclose(f) != 0) fail(HS_ERR_IO, "cannot close '%s': %s", tmp.path.c_str(), strerror(errno));
+    if (rename(tmp.path.c_str(), path) != 0)
+        fail(HS_ERR_IO, "cannot rename '%s' to '%s': %s", tmp.path.c_str(), path, strerror(errno));
+    tmp.keep = true;
+}
 
 void save_impl(const hs_scene *s, const char *path) {
     if (!s || !path || !*path) fail(HS_ERR_INPUT, "no scene or no path");
@@ -1705,9 +2072,10 @@ void save_impl(const hs_scene *s, const char *path) {
     if (bytes > 0xFFFFFFFFull - (1u << 20) * 64)
         fail(HS_ERR_LIMIT, "the scene's geometry is %llu bytes; glTF buffers are limited to 4 GiB here",
              (unsigned long long)bytes);
+    /* The buffer is a 1-byte placeholder in the model: the geometry is
+     * streamed from the scene into the file (write_file), never copied. */
     model.buffers.resize(1);
-    std::vector<unsigned char> &buf = model.buffers[0].data;
-    buf.resize((size_t)bytes);
+    model.buffers[0].data.assign(1, 0);
     std::vector<int> mesh_map(s->nmeshes, -1);
     std::vector<hs_aabb> mesh_box(s->nmeshes, hs_aabb_empty());
     size_t at = 0;
@@ -1726,13 +2094,11 @@ void save_impl(const hs_scene *s, const char *path) {
         vp.byteOffset = at;
         vp.byteLength = 12ull * m.nverts;
         vp.target = TINYGLTF_TARGET_ARRAY_BUFFER;
-        memcpy(buf.data() + at, m.pos, vp.byteLength);
         at += vp.byteLength;
         vi.buffer = 0;
         vi.byteOffset = at;
         vi.byteLength = 12ull * m.ntris;
         vi.target = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;
-        memcpy(buf.data() + at, m.idx, vi.byteLength);
         at += vi.byteLength;
         model.bufferViews.push_back(vp);
         model.bufferViews.push_back(vi);
@@ -1904,27 +2270,7 @@ void save_impl(const hs_scene *s, const char *path) {
         model.nodes.push_back(std::move(gn));
     }
     if (model.meshes.empty()) model.buffers.clear();
-
-    TempFile tmp;
-    tmp.path = std::string(path) + ".tmp." + std::to_string((long)getpid());
-    {
-        std::ofstream os(tmp.path, std::ios::binary | std::ios::trunc);
-        if (!os.is_open()) fail(HS_ERR_IO, "cannot create '%s': %s", tmp.path.c_str(), strerror(errno));
-        tinygltf::TinyGLTF w;
-        w.WriteGltfSceneToStream(&model, os, false, glb);
-        os.flush();
-        if (!os.good()) fail(HS_ERR_IO, "write error on '%s': %s", tmp.path.c_str(), strerror(errno));
-        os.close();
-        if (os.fail()) fail(HS_ERR_IO, "cannot close '%s': %s", tmp.path.c_str(), strerror(errno));
-    }
-    int fd = open(tmp.path.c_str(), O_RDONLY);
-    if (fd >= 0) {
-        fsync(fd);
-        close(fd);
-    }
-    if (rename(tmp.path.c_str(), path) != 0)
-        fail(HS_ERR_IO, "cannot rename '%s' to '%s': %s", tmp.path.c_str(), path, strerror(errno));
-    tmp.keep = true;
+    write_file(model, s, bytes, glb, path);
 }
 
 template <class F> hs_status guarded(hs_err *err, F f) {

@@ -934,6 +934,70 @@ static void gen_data_uri(void) {
     CHECK(path && expect_fail(path, HS_ERR_INPUT, "data URI decodes to 60 bytes but byteLength is 64"));
 }
 
+/* Data URIs above 4096 characters are decoded by the loader itself (not by
+ * tinygltf): the same checks must hold on that path, and long strings
+ * elsewhere (a name) must reach the scene intact. */
+static uint32_t add_random_mesh(hs_scene *s, const char *name, uint32_t nv, uint32_t nt, uint64_t seed);
+static int same_tris(const hs_hier *a, const hs_hier *b);
+
+static void gen_data_uri_large(void) {
+    hs_scene *s = hs_scene_new();
+    uint32_t m = add_random_mesh(s, "blob", 1000, 2000, 3);
+    char longname[5001];
+    for (int k = 0; k < 5000; k++) longname[k] = (char)('a' + k % 26);
+    longname[5000] = 0;
+    hs_scene_add_root(s, hs_scene_add_node(s, longname, NULL, m));
+    hs_err err;
+    hs_hier *h0 = NULL, *h1 = NULL;
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h0, &err), &err);
+    const char *path = tp("big.gltf");
+    CHECK_OK(hs_gltf_save(s, path, &err), &err);
+    CHECK_OK(hs_gltf_save(s, tp("big.glb"), &err), &err);
+    hs_scene_free(s);
+    const char *paths[2] = {path, tp("big.glb")};
+    for (int k = 0; k < 2; k++) {
+        hs_scene *r = load_ok(paths[k], NULL, &h1);
+        CHECK(r);
+        CHECK(same_tris(h0, h1));
+        CHECK(r->nodes[0].name && strcmp(r->nodes[0].name, longname) == 0);
+        hs_hier_free(h1);
+        hs_scene_free(r);
+    }
+    size_t n;
+    char *text = (char *)rfile(path, &n);
+    CHECK(text);
+    text[n] = 0;
+    char *uri = strstr(text, "base64,");
+    CHECK(uri && strlen(uri) > 20000);
+    /* Escaped slashes ("\/", legal JSON) decode to the same buffer. */
+    size_t cap = 2 * n + 1, o = 0;
+    char *esc = hs_xmalloc(cap);
+    for (size_t i = 0; i < n; i++) {
+        if (text[i] == '/' && text + i > uri) esc[o++] = '\\';
+        esc[o++] = text[i];
+    }
+    CHECK(wfile(tp("big-esc.gltf"), esc, o));
+    hs_free(esc);
+    hs_scene *r = load_ok(tp("big-esc.gltf"), NULL, &h1);
+    CHECK(r && same_tris(h0, h1));
+    hs_hier_free(h1);
+    hs_scene_free(r);
+    /* A character outside the base64 alphabet. */
+    char keep = uri[5000];
+    uri[5000] = '*';
+    CHECK(wfile(tp("big-bad.gltf"), text, n) && expect_fail(tp("big-bad.gltf"), HS_ERR_INPUT, "not valid base64"));
+    uri[5000] = keep;
+    /* byteLength that the data does not decode to. */
+    char *bl = strstr(text, "\"buffers\":[{\"byteLength\":");
+    CHECK(bl);
+    bl += strlen("\"buffers\":[{\"byteLength\":");
+    CHECK(bl[0] >= '1' && bl[0] <= '8');
+    bl[0]++;
+    CHECK(wfile(tp("big-len.gltf"), text, n) && expect_fail(tp("big-len.gltf"), HS_ERR_INPUT, "data URI decodes to"));
+    hs_free(text);
+    hs_hier_free(h0);
+}
+
 static void gen_missing_image(void) {
     unsigned char b[60];
     quad_bin(b);
@@ -1446,7 +1510,7 @@ HS_TEST_MAIN(HS_CASE(corpus_walk), HS_CASE(corpus_index_out_of_range), HS_CASE(c
              HS_CASE(gen_truncated_glb), HS_CASE(gen_not_gltf), HS_CASE(gen_cycle), HS_CASE(gen_nonfinite),
              HS_CASE(gen_accessor_past_buffer), HS_CASE(gen_wrong_types), HS_CASE(gen_empty_scene),
              HS_CASE(gen_non_indexed), HS_CASE(gen_uint8_indices), HS_CASE(gen_trs_nodes),
-             HS_CASE(gen_interleaved), HS_CASE(gen_sparse), HS_CASE(gen_quantized), HS_CASE(gen_data_uri),
+             HS_CASE(gen_interleaved), HS_CASE(gen_sparse), HS_CASE(gen_quantized), HS_CASE(gen_data_uri), HS_CASE(gen_data_uri_large),
              HS_CASE(gen_missing_image), HS_CASE(gen_instancing), HS_CASE(gen_camera),
              HS_CASE(roundtrip_glb), HS_CASE(roundtrip_gltf), HS_CASE(roundtrip_shear), HS_CASE(roundtrip_corpus), HS_CASE(save_errors),
              HS_CASE(large_instanced), HS_CASE(khronos_validator))
