@@ -193,3 +193,71 @@ void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
             }
         }
 }
+
+/* Top grid (sign +1) or bottom grid (sign -1) of a cushion/pad; returns
+ * its first vertex. The bottom bulges down from y = 0 when it is a pad. */
+static uint32_t pad_grid(hs__mb *b, double w, double d, double h, uint32_t nu,
+                         uint32_t nv, int top, int bulge) {
+    uint32_t first = b->nv;
+    for (uint32_t j = 0; j <= nv; j++)
+        for (uint32_t i = 0; i <= nu; i++) {
+            double u = 2.0 * i / nu - 1, v = 2.0 * j / nv - 1;
+            double dome = (1 - u * u) * (1 - v * v);
+            double y = top ? h * (0.6 + 0.4 * dome) : (bulge ? -0.4 * h * dome : 0.0);
+            hs__mb_v(b, 0.5 * w * u, y, 0.5 * d * v);
+        }
+    for (uint32_t j = 0; j < nv; j++)
+        for (uint32_t i = 0; i < nu; i++) {
+            uint32_t a = first + j * (nu + 1) + i;
+            if (top)
+                hs__mb_quad(b, a, a + nu + 1, a + nu + 2, a + 1);
+            else
+                hs__mb_quad(b, a, a + 1, a + nu + 2, a + nu + 1);
+        }
+    return first;
+}
+
+/* Boundary of an (nu+1) x (nv+1) grid starting at first, walked around:
+ * corners at 0, nu, nu+nv, 2nu+nv. */
+static uint32_t grid_ring(uint32_t first, uint32_t nu, uint32_t nv, uint32_t *edge) {
+    uint32_t k = 0;
+    for (uint32_t i = 0; i < nu; i++) edge[k++] = first + i;
+    for (uint32_t j = 0; j < nv; j++) edge[k++] = first + j * (nu + 1) + nu;
+    for (uint32_t i = nu; i > 0; i--) edge[k++] = first + nv * (nu + 1) + i;
+    for (uint32_t j = nv; j > 0; j--) edge[k++] = first + j * (nu + 1);
+    return k;
+}
+
+static void pad_any(hs__mb *b, double w, double d, double h, uint32_t nu,
+                    uint32_t nv, int two_sided) {
+    if (nu < 1) nu = 1;
+    if (nv < 1) nv = 1;
+    if (2 * (nu + nv) > 4 * 256) return;
+    uint32_t top = pad_grid(b, w, d, h, nu, nv, 1, 0);
+    uint32_t et[4 * 256], eb[4 * 256];
+    uint32_t nb = grid_ring(top, nu, nv, et);
+    if (two_sided) {
+        uint32_t bot = pad_grid(b, w, d, h, nu, nv, 0, 1);
+        grid_ring(bot, nu, nv, eb);
+    } else {
+        /* The top's boundary dropped to y = 0, and a flat bottom. */
+        for (uint32_t e = 0; e < nb; e++) {
+            uint32_t t = et[e] - top, i = t % (nu + 1), j = t / (nu + 1);
+            eb[e] = hs__mb_v(b, 0.5 * w * (2.0 * i / nu - 1), 0, 0.5 * d * (2.0 * j / nv - 1));
+        }
+        hs__mb_quad(b, eb[0], eb[2 * nu + nv], eb[nu + nv], eb[nu]);
+    }
+    for (uint32_t e = 0; e < nb; e++) {
+        uint32_t f = (e + 1) % nb;
+        hs__mb_quad(b, et[e], et[f], eb[f], eb[e]);
+    }
+}
+
+void hs__cushion(hs__mb *b, double w, double d, double h, uint32_t nu,
+                 uint32_t nv) {
+    pad_any(b, w, d, h, nu, nv, 0);
+}
+
+void hs__pad(hs__mb *b, double w, double d, double h, uint32_t nu, uint32_t nv) {
+    pad_any(b, w, d, h, nu, nv, 1);
+}

@@ -47,6 +47,19 @@ typedef struct hs__wallspec {
 void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
               const hs__wallspec *w);
 
+/* A cushion on [-w/2, w/2] x [-d/2, d/2], bottom at y = 0: a top surface
+ * split nu x nv and bulging to height h in the middle (edges at 0.6 h), four
+ * sides of one strip each, a flat bottom; closed, 2*nu*nv + 4*(nu+nv) + 2
+ * triangles. Seen from above, most of it faces the viewer. */
+void hs__cushion(hs__mb *b, double w, double d, double h, uint32_t nu,
+                 uint32_t nv);
+/* The same with the bottom tessellated and bulging like the top (a
+ * two-sided pad, e.g. a chair back): 4*nu*nv + 4*(nu+nv) triangles. */
+void hs__pad(hs__mb *b, double w, double d, double h, uint32_t nu, uint32_t nv);
+static inline uint32_t hs__cushion_tris(uint32_t nu, uint32_t nv) {
+    return 2 * nu * nv + 4 * (nu + nv) + 2;
+}
+
 /* A column of radius r from y0 to y1 at (x, z) with a square base and
  * capital: 2*seg + 24 triangles (open shaft, closed boxes). */
 void hs__column(hs__mb *b, double x, double z, double y0, double y1, double r,

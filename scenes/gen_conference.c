@@ -2,20 +2,26 @@
  * Conference room (494,706 triangles; near view 13,031 visible = 2.6%, far
  * view 156,437 = 31.6%).
  *
- * One closed room (floor, ceiling with light troffers, walls with windows,
- * doors, a screen and a whiteboard) holding a grid of furniture clusters,
- * two thirds of them a rectangular table with eight office chairs and one
- * third a round table with six, each with a table setting (laptops,
- * glasses, notepads, microphones, jugs) and a pendant lamp above; and
- * bookshelves along the back wall. An office chair (five casters and legs,
- * gas column, cushioned seat and back, arm rests) has 1544 triangles.
- * The grid is the smallest one (about 3:2) that holds n; the room is sized
- * to the grid. Hierarchy: conference -> room -> {floor, ceiling, walls};
- * clusterK -> {table type -> frame | setting, clusterK/chairs -> chairs,
- * lamp}; shelves -> shelves. Elements are added while they fit (clusters
- * first, keeping room for the shelves), and a filler (a rug) makes the
- * count exact. Views: "near" sits at a table of the first cluster row and
- * looks across it; "far" looks over the whole room from a top corner. */
+ * One closed hall, 7 m high (floor of 0.3 m carpet tiles, ceiling tiles
+ * with light troffers, walls of 0.75 m acoustic panels with windows, doors,
+ * a screen and a whiteboard), holding a grid of furniture clusters on a
+ * 5 m x 4.2 m pitch: two thirds of them a rectangular table with eight
+ * office chairs and one third a round table with six, each with a table
+ * setting (laptops, glasses, notepads, microphones, jugs) and a pendant
+ * lamp above; and bookshelves along the back wall. An office chair (five
+ * casters and legs, gas column, a cushioned seat, a two-sided back pad, arm
+ * pads) has 1522 triangles, most of them on the seat and back surfaces.
+ * The grid is the smallest one (about 3:2) that holds n; the hall is sized
+ * to it (8 x 5 clusters, 44 m x 25 m, at the default n). Hierarchy:
+ * conference -> room -> {floor, ceiling, walls}; clusterK -> {table type ->
+ * frame | setting, clusterK/chairs -> chairs, lamp}; shelves -> shelves.
+ * Elements are added while they fit (clusters first, keeping room for the
+ * shelves), and a rug of the remainder makes the count exact.
+ * Views: "near" sits behind a chair of the first cluster and looks across
+ * its table; "far" looks over the whole hall from high in a corner.
+ * Distinct triangles hit by one primary ray per pixel, default n:
+ *   near  1.8% at 512x384, 2.8% at 1024x768, 3.6% at 2048x1536
+ *   far   7.5% at 512x384, 15% at 1024x768, 25% at 2048x1536 */
 #include "gen_arch.h"
 
 #include <math.h>
@@ -26,10 +32,10 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define PITCH_X 6.0
-#define PITCH_Z 5.0
-#define ROOM_H 4.5
-#define MARGIN 3.0 /* between the cluster grid and the walls */
+#define PITCH_X 5.0
+#define PITCH_Z 4.2
+#define ROOM_H 7.0
+#define MARGIN 2.2 /* between the cluster grid and the walls */
 
 /* Adds mesh b as a child node of parent; returns its triangle count. */
 static uint32_t child_mesh(hs__gen *g, hs__mb *b, uint32_t parent, const char *name) {
@@ -43,24 +49,31 @@ static uint32_t chair_mesh(hs__gen *g, hs__mb *b, uint32_t *tris) {
     for (int k = 0; k < 5; k++) {
         double a = 2 * M_PI * k / 5;
         double cpos[3] = {0.3 * cos(a), 0.03, 0.3 * sin(a)}, cr[3] = {0.03, 0.03, 0.03};
-        hs__mb_sphere(b, cpos, cr, 6, 10); /* caster */
+        hs__mb_sphere(b, cpos, cr, 3, 4); /* caster */
         hs__mat_try(m, 0, 0, 0, a, 1);
         hs__mb_xf(b, m);
         hs__mb_box(b, 0, 0.06, -0.02, 0.3, 0.09, 0.02); /* leg (along local +x) */
         hs__mb_xf(b, NULL);
     }
-    hs__mb_cyl(b, 0, 0, 0.06, 0.25, 0.04, 16, 1); /* sleeve */
-    hs__mb_cyl(b, 0, 0, 0.25, 0.42, 0.025, 16, 1); /* gas column */
+    hs__mb_cyl(b, 0, 0, 0.06, 0.25, 0.04, 8, 1); /* sleeve */
+    hs__mb_cyl(b, 0, 0, 0.25, 0.42, 0.025, 8, 1); /* gas column */
     hs__mb_box(b, -0.22, 0.42, -0.21, 0.22, 0.45, 0.21); /* seat pan */
-    double sc[3] = {0, 0.48, 0}, sr[3] = {0.25, 0.05, 0.24};
-    hs__mb_sphere(b, sc, sr, 10, 20);
+    hs__mat_t(m, 0, 0.45, 0);
+    hs__mb_xf(b, m);
+    hs__cushion(b, 0.5, 0.48, 0.08, 12, 12); /* seat */
+    /* Back: a cushion stood up (local y -> world +z), tilted back 10 deg. */
+    double tilt = 80.0 * M_PI / 180.0, c = cos(tilt), sn = sin(tilt);
+    double bm[16] = {1, 0, 0, 0, 0, -sn, c, 0, 0, c, sn, 0, 0, 0.84, -0.30, 1};
+    hs__mb_xf(b, bm);
+    hs__pad(b, 0.46, 0.52, 0.06, 12, 14);
+    hs__mb_xf(b, NULL);
     hs__mb_box(b, -0.03, 0.45, -0.3, 0.03, 0.62, -0.26); /* back bar */
-    double bc[3] = {0, 0.82, -0.27}, br[3] = {0.23, 0.26, 0.04};
-    hs__mb_sphere(b, bc, br, 10, 20);
     for (int s = -1; s <= 1; s += 2) {
         hs__mb_box(b, s * 0.25 - 0.015, 0.45, -0.02, s * 0.25 + 0.015, 0.65, 0.02);
-        double ac[3] = {s * 0.25, 0.66, 0.02}, ar[3] = {0.035, 0.02, 0.13};
-        hs__mb_sphere(b, ac, ar, 4, 8);
+        hs__mat_t(m, s * 0.25, 0.65, 0.02);
+        hs__mb_xf(b, m);
+        hs__cushion(b, 0.07, 0.26, 0.03, 2, 6);
+        hs__mb_xf(b, NULL);
     }
     *tris = b->nt;
     return hs__mb_commit(g, b, "chair");
@@ -99,7 +112,10 @@ static ttype rect_table(hs__gen *g, hs__mb *b) {
     memset(&t, 0, sizeof t);
     t.node = hs__gen_node(g, HS_NONE, "table-rect", NULL, HS_NONE);
     const double L = 3.6, Wd = 1.4, top = 0.74;
-    hs__mb_box(b, -L / 2, top - 0.04, -Wd / 2, L / 2, top, Wd / 2);
+    /* Veneer top (tessellated) over a board. */
+    double to[3] = {-L / 2, top, Wd / 2}, tu[3] = {L, 0, 0}, tv[3] = {0, 0, -Wd};
+    hs__mb_panel(b, to, tu, tv, 24, 8);
+    hs__mb_box(b, -L / 2, top - 0.04, -Wd / 2, L / 2, top - 0.001, Wd / 2);
     hs__mb_box(b, -L / 2 - 0.02, top - 0.06, -Wd / 2 - 0.02, L / 2 + 0.02, top - 0.04, -Wd / 2 + 0.02);
     hs__mb_box(b, -L / 2 - 0.02, top - 0.06, Wd / 2 - 0.02, L / 2 + 0.02, top - 0.04, Wd / 2 + 0.02);
     hs__mb_box(b, -L / 2 - 0.02, top - 0.06, -Wd / 2, -L / 2 + 0.02, top - 0.04, Wd / 2);
@@ -159,9 +175,9 @@ static ttype round_table(hs__gen *g, hs__mb *b) {
 static uint32_t lamp_mesh(hs__gen *g, hs__mb *b, uint32_t *tris) {
     /* Hangs from y = 0 (the ceiling) down. */
     hs__mb_cyl(b, 0, 0, -0.05, 0, 0.08, 16, 1);
-    hs__mb_cyl(b, 0, 0, -1.5, -0.05, 0.005, 6, 0);
-    hs__mb_cone(b, 0, 0, -1.8, -1.5, 0.35, 0.08, 32, 0);
-    double c[3] = {0, -1.65, 0}, r[3] = {0.07, 0.09, 0.07};
+    hs__mb_cyl(b, 0, 0, -3.6, -0.05, 0.005, 6, 0);
+    hs__mb_cone(b, 0, 0, -3.9, -3.6, 0.35, 0.08, 32, 0);
+    double c[3] = {0, -3.75, 0}, r[3] = {0.07, 0.09, 0.07};
     hs__mb_sphere(b, c, r, 8, 16);
     *tris = b->nt;
     return hs__mb_commit(g, b, "lamp");
@@ -195,10 +211,10 @@ static uint32_t shelf_mesh(hs__gen *g, hs__mb *b, const char *name, uint32_t *tr
 static void room(hs__gen *g, hs__mb *b, double rw, double rd, uint64_t *left) {
     uint32_t rn = hs__gen_node(g, g->root, "room", NULL, HS_NONE);
     double fo[3] = {-rw / 2, 0, -rd / 2}, fu[3] = {rw, 0, 0}, fv[3] = {0, 0, rd};
-    hs__mb_panel(b, fo, fu, fv, 24, 16);
+    hs__mb_panel(b, fo, fu, fv, (uint32_t)(rw / 0.3), (uint32_t)(rd / 0.3)); /* carpet tiles */
     *left -= child_mesh(g, b, rn, "room/floor");
     double co[3] = {-rw / 2, ROOM_H, rd / 2}, cu[3] = {rw, 0, 0}, cv[3] = {0, 0, -rd};
-    hs__mb_panel(b, co, cu, cv, 12, 8);
+    hs__mb_panel(b, co, cu, cv, (uint32_t)(rw / 0.6), (uint32_t)(rd / 0.6)); /* ceiling tiles */
     for (int i = 0; i < 6; i++)
         for (int j = 0; j < 4; j++) {
             double x = -rw / 2 + rw * (i + 0.5) / 6, z = -rd / 2 + rd * (j + 0.5) / 4;
@@ -208,13 +224,15 @@ static void room(hs__gen *g, hs__mb *b, double rw, double rd, uint64_t *left) {
     /* Walls: four panels, baseboards, crown moulding, windows on +z, doors
      * on -x, a screen and a whiteboard on +x. */
     double w0[3] = {-rw / 2, 0, -rd / 2}, ux[3] = {rw, 0, 0}, uy[3] = {0, ROOM_H, 0};
-    hs__mb_panel(b, w0, ux, uy, 8, 2);
+    /* Acoustic wall panels of about 0.75 m. */
+    uint32_t px = (uint32_t)(rw / 0.75), pzn = (uint32_t)(rd / 0.75), py = (uint32_t)(ROOM_H / 0.75);
+    hs__mb_panel(b, w0, ux, uy, px, py);
     double w1[3] = {rw / 2, 0, rd / 2}, mx[3] = {-rw, 0, 0};
-    hs__mb_panel(b, w1, mx, uy, 8, 2);
+    hs__mb_panel(b, w1, mx, uy, px, py);
     double w2[3] = {-rw / 2, 0, rd / 2}, mz[3] = {0, 0, -rd};
-    hs__mb_panel(b, w2, mz, uy, 8, 2);
+    hs__mb_panel(b, w2, mz, uy, pzn, py);
     double w3[3] = {rw / 2, 0, -rd / 2}, pz[3] = {0, 0, rd};
-    hs__mb_panel(b, w3, pz, uy, 8, 2);
+    hs__mb_panel(b, w3, pz, uy, pzn, py);
     for (int k = 0; k < 2; k++) {
         double y0 = k ? ROOM_H - 0.12 : 0, y1 = k ? ROOM_H : 0.1;
         hs__mb_box(b, -rw / 2, y0, -rd / 2, rw / 2, y1, -rd / 2 + 0.02);
@@ -344,8 +362,8 @@ hs_status hs__gen_conference(hs__gen *g) {
     /* Near: seated at the first cluster's table, looking across it. */
     double x0 = -rw / 2 + MARGIN + PITCH_X * 0.5, z0 = -rd / 2 + MARGIN + PITCH_Z * 0.5;
     double ne[3] = {x0 - 0.3, 1.15, z0 - 2.4}, nt[3] = {x0 + 1.0, 0.7, z0 + 3.0};
-    hs__gen_view(g, "near", ne, nt, up, 60);
-    double fe[3] = {-rw / 2 + 0.5, ROOM_H - 0.3, -rd / 2 + 0.5}, ft[3] = {rw * 0.15, 0, rd * 0.15};
-    hs__gen_view(g, "far", fe, ft, up, 70);
+    hs__gen_view(g, "near", ne, nt, up, 50);
+    double fe[3] = {-rw / 2 + 2.7, ROOM_H - 0.4, -rd / 2 + 0.7}, ft[3] = {0, 0, 0};
+    hs__gen_view(g, "far", fe, ft, up, 60);
     return g->st;
 }

@@ -2,25 +2,33 @@
  * "Courtyard 64" (541,023 triangles; "the fanout at some of the leaf nodes
  * is 1568"; a scene graph that is "not a particularly good one").
  *
- * Courts on a grid of 110 m cells (at least 5 per row, more for large n so
- * the site stays roughly square). A court is a paved cell with a fountain
- * in the middle, eight trees around it, twelve buildings in a ring facing
- * inwards (three per side, gates at the corners) and a fence across each
- * corner gate. Four building types, each a shared subtree of two or three
- * meshes (about 1200-2400 triangles a building, body meshes 760-2150):
- *   hall    three floors, gabled roof, a six-column portico
- *   house   five floors, string courses, dormers, a two-column porch
- *   arcade  two floors over a ground-floor arcade of eight columns
+ * Courts on a grid of 130 m cells (at least 5 per row, more for large n so
+ * the site stays roughly square). A court is a cell paved with 3.25 m
+ * flagstones, a fountain in the middle, eight trees around it, twelve
+ * buildings in a ring facing inwards (three per side, gates at the corners)
+ * and a fence across each corner gate. Four building types, each a shared
+ * subtree of four meshes of 120-2700 triangles (front facade, the other
+ * walls, roof, columns or belfry; 2500-5300 triangles a building):
+ *   hall    three floors, pilasters, mullioned windows, a six-column portico
+ *   house   five floors, balconies, string courses, dormers, a porch
+ *   arcade  two floors over a ground-floor arcade of eleven columns
  *   chapel  tall mullioned windows, buttresses, a belfry and spire
- * Hierarchy: courtyard -> courtK -> {ground, fountain, courtK/buildingJ ->
- * type -> body | roof | columns, courtK/trees -> trees, courtK/fences ->
- * fences}; F_I is the largest body mesh (2152 triangles).
+ * Walls are tessellated around their window openings (recessed panes,
+ * reveals, sills), as modelled facades are. About ten courts at the
+ * default n. Hierarchy: courtyard -> courtK -> {ground, fountain,
+ * courtK/buildingJ -> type -> front | body | roof | columns, courtK/trees
+ * -> trees, courtK/fences -> fences}. Mesh leaves have fanouts of 96-3200
+ * (the paper: "the fanout at some of the leaf nodes is 1568"); F_I is the
+ * ground tile's 3200.
  * Elements are added court by court in a fixed order while they fit the
  * budget; a paving filler in the last court makes the count exact.
- * Views (designed after the paper's Figure 3, where the near view sees 1.7%
- * and the far view 16% of the primitives): "near" stands in court 0 and
- * looks across it at the inner facades; "far" looks down on the first rows
- * of courts from above a corner of the site. */
+ * Views (designed after the paper's Figure 3, near 1.7% and far 16% of the
+ * primitives visible): "near" looks across court 0 from 12 m up in its
+ * south-west corner; "far" looks down on the site from above its corner.
+ * Distinct triangles hit by one primary ray per pixel, default n:
+ *   near  1.5% at 512x384, 2.0% at 1024x768, 2.3% at 2048x1536
+ *   far   8.9% at 512x384, 16% at 1024x768, 22% at 2048x1536
+ * (small triangles are missed at low resolution). */
 #include "gen_arch.h"
 
 #include <math.h>
@@ -307,7 +315,7 @@ hs_status hs__gen_courtyard(hs__gen *g) {
 
     /* Views (see the header comment). */
     double up[3] = {0, 1, 0};
-    double ne[3] = {-22, 1.7, -24}, nt[3] = {14, 6.5, 24};
+    double ne[3] = {-35, 12, -35}, nt[3] = {30, 2, 30};
     hs__gen_view(g, "near", ne, nt, up, 60);
     double fe[3] = {-95, 140, -95}, ft[3] = {170, 0, 120};
     hs__gen_view(g, "far", fe, ft, up, 55);
