@@ -232,7 +232,7 @@ hs_status hs__gen_chain(hs__gen *g) {
     uint32_t root = hs__gen_root(g, "chain");
     uint64_t est = n / 600 + 1, side = 1;
     while (side * side < est) side++;
-    const double sp = 4;
+    const double sp = 2.6;
     uint64_t left = n, obj = 0;
     char name[48];
     while (left && HS__GEN_OK(g)) {
@@ -279,7 +279,7 @@ hs_status hs__gen_chain(hs__gen *g) {
     }
     double W = sp * (double)side;
     double up[3] = {0, 1, 0};
-    double fe[3] = {-0.3 * W, 0.6 * W + 10, -0.3 * W}, ft[3] = {0.5 * W, 0, 0.5 * W};
+    double fe[3] = {-0.15 * W - 2, 0.55 * W + 4, -0.15 * W - 2}, ft[3] = {0.45 * W, 0, 0.45 * W};
     hs__gen_view(g, "far", fe, ft, up, 50);
     double ne[3] = {-2, 3, -2}, nt[3] = {6, 1, 6};
     hs__gen_view(g, "near", ne, nt, up, 60);

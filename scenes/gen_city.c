@@ -225,6 +225,7 @@ hs_status hs__gen_city(hs__gen *g) {
     }
 
     uint64_t left = n;
+    int reach = 0; /* the farthest block used, in blocks (Chebyshev) */
     const int half = (int)(side / 2);
     const uint64_t dside = side / 4 + 2;
     uint32_t *districts = hs_trymalloc(sizeof(uint32_t) * dside * dside);
@@ -236,6 +237,8 @@ hs_status hs__gen_city(hs__gen *g) {
     char name[64];
     for (uint64_t k = 0; k < side * side && left >= gt + tmin && HS__GEN_OK(g); k++) {
         bk q = order[k];
+        if (abs(q.i) > reach) reach = abs(q.i);
+        if (abs(q.j) > reach) reach = abs(q.j);
         /* District: 4 x 4 blocks, counted from the south-west corner. */
         int di = (q.i + half) / 4, dj = (q.j + half) / 4;
         uint64_t dkey = (uint64_t)dj * dside + (uint64_t)di;
@@ -300,7 +303,9 @@ hs_status hs__gen_city(hs__gen *g) {
      * the street east of the centre block, looking north; far: aerial from
      * the south-west. */
     double ne[3] = {0.5 * BLOCK, -0.4 * BLOCK, 1.7}, nt[3] = {0.45 * BLOCK, 2.5 * BLOCK, 12};
-    double fe[3] = {-6.5 * BLOCK, -7.5 * BLOCK, 4.5 * BLOCK}, ft[3] = {0, 0, 0};
+    /* The far view frames the blocks actually built. */
+    double fr = (reach + 1.0) / 8.0;
+    double fe[3] = {-6.5 * BLOCK * fr, -7.5 * BLOCK * fr, 4.5 * BLOCK * fr}, ft[3] = {0, 0, 0};
     double up[3] = {0, 0, 1};
     if (g->p->ecef) {
         double *pts[4] = {ne, nt, fe, ft};
