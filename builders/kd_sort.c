@@ -39,11 +39,15 @@
  * O(n log n) overall for trees of logarithmic depth.
  * Counters: candidates, sorted, sort_work, sift, clips, prims_touched,
  * node_candidates_max, node_sift_max. */
+#define _DEFAULT_SOURCE /* madvise */
 #include "kd_build.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "clip.h"
 
@@ -227,6 +231,8 @@ typedef struct sctx {
     ev_t *ebuf, *etmp; /* 2 * scap events each */
     ev_t *chbuf[2];  /* children's lists before they get their blocks */
     size_t chcap;
+    uint32_t *leafbuf; /* a leaf's references, gathered */
+    size_t leafcap;
 } sctx;
 
 static void pool_drain(sctx *x) {
@@ -236,6 +242,26 @@ static void pool_drain(sctx *x) {
             x->pool[c] = *(void **)p;
             hs_free(p);
         }
+}
+
+/* Large blocks (the lists of nodes near the root, tens of MB) ask for
+ * transparent huge pages where the kernel offers them on request: a fresh
+ * 4 KiB page costs a fault (several microseconds on virtual machines), and
+ * these blocks are written once each. Freed with hs_free like the rest. */
+#define HUGE_MIN ((size_t)4 << 20)
+#define HUGE_ALIGN ((size_t)2 << 20)
+
+static void *big_alloc(size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (bytes >= HUGE_MIN) {
+        size_t sz = (bytes + HUGE_ALIGN - 1) & ~(HUGE_ALIGN - 1);
+        void *p = NULL;
+        if (posix_memalign(&p, HUGE_ALIGN, sz) != 0) return NULL;
+        (void)madvise(p, sz, MADV_HUGEPAGE); /* a hint: failure is harmless */
+        return p;
+    }
+#endif
+    return hs_trymalloc(bytes);
 }
 
 /* A state block for the given per-axis counts (not sealed). */
@@ -248,7 +274,7 @@ static sstate *st_new(sctx *x, uint32_t nprims, const size_t cnt[3]) {
         x->pool[c] = *(void **)s;
     } else {
         if (c >= POOL_NCLASS) c = POOL_NCLASS;
-        s = hs_trymalloc(c < POOL_NCLASS ? pool_size(c) : bytes);
+        s = big_alloc(c < POOL_NCLASS ? pool_size(c) : bytes);
         if (!s) return NULL;
     }
     s->nprims = nprims;
@@ -284,6 +310,7 @@ static void ctx_free(sctx *x) {
     hs_free(x->etmp);
     hs_free(x->chbuf[0]);
     hs_free(x->chbuf[1]);
+    hs_free(x->leafbuf);
     hs_free(x);
 }
 
@@ -318,6 +345,17 @@ static int ctx_reserve_children(sctx *x, size_t events) {
     if (b) x->chbuf[1] = b;
     if (!a || !b) return 0;
     x->chcap = cap;
+    return 1;
+}
+
+static int ctx_reserve_leaf(sctx *x, size_t n) {
+    if (n <= x->leafcap) return 1;
+    size_t cap = x->leafcap ? x->leafcap : 1024;
+    while (cap < n) cap *= 2;
+    uint32_t *b = hs_tryrealloc(x->leafbuf, cap * sizeof *b);
+    if (!b) return 0;
+    x->leafbuf = b;
+    x->leafcap = cap;
     return 1;
 }
 
@@ -380,7 +418,7 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp,
     size_t mx = cnt[0] > cnt[1] ? cnt[0] : cnt[1];
     if (cnt[2] > mx) mx = cnt[2];
     sstate *s = st_new(x, n, cnt);
-    ev_t *tmp = hs_trymalloc((mx + 1) * sizeof(ev_t));
+    ev_t *tmp = big_alloc((mx + 1) * sizeof(ev_t));
     if (!s || !tmp) {
         if (s) st_free(x, s);
         hs_free(tmp);
@@ -449,43 +487,56 @@ static int sweep(const sctx *x, const sstate *s, hs_aabb vox, hs_counters *c,
         double uv = du * dv, upv = du + dv;
         uint32_t klo = f2key(lo), khi = f2key(hi);
         uint32_t nl = 0, nr = N;
+        /* Events at or before the voxel's low face (straddlers' starts,
+         * planars on the face) only move the counts: a start or a planar
+         * is below every candidate, an end or a planar no longer above. */
+        for (; ev_key(*e) <= klo; e++) { /* the sentinel's key is above all */
+            unsigned ty = ev_type(*e);
+            nl += ty != EV_END;
+            nr -= ty != EV_START;
+        }
         for (;;) {
             ev_t e0 = *e;
-            if (e0 == EV_SENTINEL) break;
             uint32_t k = ev_key(e0);
-            uint64_t o = ev_order(e0) & ~(uint64_t)3;
+            /* At or past the high face: no candidate is left (this also
+             * stops at the sentinel). */
+            if (k >= khi) break;
+            /* Count the group at this position by type without branching
+             * on the type (random, so unpredictable). */
             uint32_t pe = 0, pp = 0, ps = 0;
-            while (ev_order(*e) == o) { pe++; e++; }
-            while (ev_order(*e) == o + 1) { pp++; e++; }
-            while (ev_order(*e) == o + 2) { ps++; e++; }
+            do {
+                unsigned ty = ev_type(*e);
+                pe += ty == EV_END;
+                pp += ty == EV_PLANAR;
+                ps += ty == EV_START;
+                e++;
+            } while (ev_key(*e) == k); /* the sentinel's key is no position's */
             nr -= pe + pp;
-            if (k > klo && k < khi) {
-                ncand++;
-                double pos = (double)key2f(k);
-                double l = pos - lo, r = (double)hi - pos;
-                double al = 2.0 * (uv + l * upv), ar = 2.0 * (uv + r * upv);
-                double gl, gr;
-                if (area > 0) {
-                    uint32_t nll = nl + pp, nrr = nr + pp;
-                    gl = ci_area + ki * (al * nll + ar * nr);
-                    if (nll == 0 || nr == 0) gl *= lam;
-                    gr = gl;
-                    if (pp) {
-                        gr = ci_area + ki * (al * nl + ar * nrr);
-                        if (nl == 0 || nrr == 0) gr *= lam;
-                    }
-                } else {
-                    gl = hs_sah_split(sah, area, al, ar, nl + pp, nr, flat);
-                    gr = pp ? hs_sah_split(sah, area, al, ar, nl, nr + pp, flat) : gl;
+            ncand++;
+            double pos = (double)key2f(k);
+            double l = pos - lo, r = (double)hi - pos;
+            double al = 2.0 * (uv + l * upv), ar = 2.0 * (uv + r * upv);
+            double gl, gr;
+            if (area > 0) {
+                uint32_t nll = nl + pp, nrr = nr + pp;
+                gl = ci_area + ki * (al * nll + ar * nr);
+                if (nll == 0 || nr == 0) gl *= lam;
+                gr = gl;
+                if (pp) {
+                    gr = ci_area + ki * (al * nl + ar * nrr);
+                    if (nl == 0 || nrr == 0) gr *= lam;
                 }
-                double g = gl <= gr ? gl : gr;
-                if (g < gbest) {
-                    gbest = g;
-                    b->axis = a;
-                    b->pos = (float)pos;
-                    b->planar_left = gl <= gr;
-                    found = 1;
-                }
+            } else {
+                gl = hs_sah_split(sah, area, al, ar, nl + pp, nr, flat);
+                gr = pp ? hs_sah_split(sah, area, al, ar, nl, nr + pp, flat) : gl;
+            }
+            double g = gl <= gr ? gl : gr;
+            if (g < gbest) {
+                gbest = g;
+                b->axis = a;
+                b->pos = (float)pos;
+                b->planar_left = gl <= gr;
+                found = 1;
             }
             nl += pp + ps;
         }
@@ -504,16 +555,20 @@ static hs_status make_leaf(sctx *x, sstate *s, hs_kd_decision *out, hs_err *err)
     if (N) {
         refs = hs__kd_refs(x->t, N);
         if (!refs) return hs_fail(err, HS_ERR_NOMEM, "out of memory (leaf of %u)", N);
-        uint32_t k = 0;
+        /* Branch-free gather into the context's buffer (one slot spare),
+         * then copy: a primitive has exactly one start or planar event. */
+        if (!ctx_reserve_leaf(x, s->cnt[0] + 1))
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory (leaf of %u)", N);
+        uint32_t *buf = x->leafbuf, k = 0;
         const ev_t *e = st_clist(s, 0);
-        for (uint32_t i = 0; i < s->cnt[0]; i++)
-            if (ev_type(e[i]) != EV_END) {
-                if (k == N) break;
-                refs[k++] = ev_prim(e[i]);
-            }
+        for (uint32_t i = 0; i < s->cnt[0]; i++) {
+            buf[k] = ev_prim(e[i]);
+            k += ev_type(e[i]) != EV_END;
+        }
         if (k != N)
             return hs_fail(err, HS_ERR_INTERNAL,
-                           "leaf event list does not hold %u primitives", N);
+                           "leaf event list holds %u primitives, not %u", k, N);
+        memcpy(refs, buf, N * sizeof *refs);
     }
     out->leaf = 1;
     out->refs = refs;
@@ -535,19 +590,17 @@ static void classify(sctx *x, const sstate *s, const best *b) {
     uint8_t *cls = x->cls;
     uint32_t kp = f2key(b->pos);
     uint8_t in_plane = b->planar_left ? C_L : C_R;
+    /* [type][position vs plane: before, at, after]; 0 = keep the class
+     * the primitive's start gave it. A table, not branches: the types come
+     * in random order. */
+    const uint8_t tab[3][3] = {{C_L, C_L, 0}, {C_L, in_plane, C_R}, {C_B, C_R, C_R}};
     for (size_t i = 0; i < m; i++) {
         ev_t ev = e[i];
         uint32_t k = ev_key(ev);
-        unsigned ty = ev_type(ev);
         uint32_t p = ev_prim(ev);
-        uint8_t keep = cls[p] & (uint8_t)~C_MASK;
-        if (ty == EV_END) {
-            if (k <= kp) cls[p] = keep | C_L;
-        } else if (ty == EV_START) {
-            cls[p] = keep | (k >= kp ? C_R : C_B);
-        } else {
-            cls[p] = keep | (k < kp ? C_L : (k > kp ? C_R : in_plane));
-        }
+        uint8_t v = tab[ev_type(ev)][(k >= kp) + (k > kp)];
+        uint8_t old = cls[p];
+        cls[p] = v ? (uint8_t)((old & ~C_MASK) | v) : old;
     }
 }
 
@@ -581,9 +634,9 @@ static hs_status split_plain(sctx *x, sstate *s, const best *b, sstate **lp,
     uint32_t nl = 0, nr = 0;
     for (size_t i = 0; i < m; i++) {
         ev_t ev = ea[i];
-        if (ev_type(ev) == EV_END) continue;
+        unsigned first = ev_type(ev) != EV_END; /* one per primitive */
         unsigned v = cls[ev_prim(ev)], k = v & 3u, f = v >> 3;
-        unsigned ml = k & 1u, mr = k >> 1;
+        unsigned ml = (k & 1u) & first, mr = (k >> 1) & first;
         size_t e0 = 2 - (f & 1u), e1 = 2 - ((f >> 1) & 1u), e2 = 2 - ((f >> 2) & 1u);
         cl[0] += ml * e0;
         cl[1] += ml * e1;

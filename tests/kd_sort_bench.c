@@ -7,10 +7,16 @@
  * depth-first order): equal hashes from a counters-on and a counters-off
  * build show that counting does not change the tree.
  *
+ * seconds is wall clock, user and sys the process' CPU time over the build
+ * (wall clock is unreliable on a shared machine), faults the minor page
+ * faults taken during the build.
+ *
  * usage: kd_sort_bench [--method sort|sort-clip] [--scene soup|spheres]
  *                      [--n N] [--seed S] [--validate] [--counters]
- *                      [--lazy-rays R] */
+ */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <sys/resource.h>
 
 #define PI 3.14159265358979323846
 #include <stdio.h>
@@ -144,12 +150,18 @@ int main(int argc, char **argv) {
     hs_counters c;
     memset(&c, 0, sizeof c);
     hs_kd_tree *t = NULL;
+    struct rusage r0, r1;
+    getrusage(RUSAGE_SELF, &r0);
     double t0 = hs_now();
     if (hs_kd_build(h, &p, counters ? &c : NULL, &t, &err) != HS_OK) {
         fprintf(stderr, "build: %s\n", err.msg);
         return 1;
     }
     double sec = hs_now() - t0;
+    getrusage(RUSAGE_SELF, &r1);
+    double usr = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) + 1e-6 * (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec);
+    double sys = (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) + 1e-6 * (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
+    long faults = r1.ru_minflt - r0.ru_minflt;
     double vsec = 0;
     int vok = 1;
     if (validate) {
@@ -159,8 +171,8 @@ int main(int argc, char **argv) {
         if (!vok) fprintf(stderr, "validate: %s\n", err.msg);
     }
     printf("kd_sort_bench method=%s scene=%s n=%u counters_compiled=%d seconds=%.3f mtris=%.3f "
-           "nodes=%llu leaves=%llu refs_per_prim=%.3f depth=%llu csam=%.4f hash=%016llx",
-           method, scene, h->ntris, HS_ENABLE_COUNTERS, sec, h->ntris / sec / 1e6,
+           "user=%.3f sys=%.3f faults=%ld nodes=%llu leaves=%llu refs_per_prim=%.3f depth=%llu csam=%.4f hash=%016llx",
+           method, scene, h->ntris, HS_ENABLE_COUNTERS, sec, h->ntris / sec / 1e6, usr, sys, faults,
            (unsigned long long)t->nodes, (unsigned long long)t->leaves,
            h->ntris ? (double)t->refs / h->ntris : 0.0, (unsigned long long)t->depth_max,
            csam(t->root, t->bounds, &p.sah),
