@@ -8,6 +8,7 @@
 #include <math.h>
 
 #include "builders/kd_build.h"
+#include "builders/kd_trace.h"
 #include "builders/kd_validate.h"
 #include "check.h"
 #include "scenes/hier.h"
@@ -110,9 +111,12 @@ static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb 
     else { lo->hi.z = pos; hi->lo.z = pos; }
 }
 
-/* Node-for-node equality: kinds, plane bits, leaf reference lists. */
-static int tree_equal(const hs_kd_node *a, const hs_kd_node *b, unsigned depth) {
+/* Node-for-node equality: kinds, plane bits, leaf reference lists. With
+ * prefix set, an unbuilt node of a (a lazy tree) matches any node of b. */
+static int tree_equal_ex(const hs_kd_node *a, const hs_kd_node *b, unsigned depth,
+                         int prefix) {
     for (;;) {
+        if (prefix && a->kind == HS_KD_UNBUILT) return 1;
         if (a->kind != b->kind) {
             fprintf(stderr, "kind %u vs %u at depth %u\n", a->kind, b->kind, depth);
             return 0;
@@ -132,11 +136,15 @@ static int tree_equal(const hs_kd_node *a, const hs_kd_node *b, unsigned depth) 
                     (double)b->u.split, depth);
             return 0;
         }
-        if (!tree_equal(&a->p.child[0], &b->p.child[0], depth + 1)) return 0;
+        if (!tree_equal_ex(&a->p.child[0], &b->p.child[0], depth + 1, prefix)) return 0;
         a = &a->p.child[1];
         b = &b->p.child[1];
         depth++;
     }
+}
+
+static int tree_equal(const hs_kd_node *a, const hs_kd_node *b, unsigned depth) {
+    return tree_equal_ex(a, b, depth, 0);
 }
 
 /* C_SAM (builders/sah.h): C_I + sum (SA_child / SA) cost(child); leaf K_I N. */
@@ -649,8 +657,130 @@ static void bad_input(void) {
     hs_free(b.t);
 }
 
+/* ---- first hits vs brute force ---------------------------------------- */
+
+/* Random rays at the scene: origins in the bounds grown by half their size,
+ * directions random. planes = 0: general rays only; planes = 1: every
+ * other ray axis-parallel, the rest starting on a plane through a triangle
+ * vertex (a likely split plane) and lying in it. Compares eager and lazy
+ * (expanded by the rays) trees with brute force: same primitive, same t. */
+static int rays_agree(const tribuf *b, hs_kd_method m, uint32_t nrays, uint64_t seed,
+                      int planes) {
+    hs_hier *h = hier_of(b);
+    hs_kd_params p = params_of(m);
+    hs_kd_tree *te = NULL, *tl = NULL;
+    hs_err err;
+    int ok = 0;
+    uint64_t hits = 0, bad = 0, badkind[3] = {0, 0, 0};
+    if (hs_kd_build(h, &p, NULL, &te, &err) != HS_OK) goto out;
+    p.lazy = 1;
+    if (hs_kd_build(h, &p, NULL, &tl, &err) != HS_OK) goto out;
+    hs_rng r;
+    hs_rng_seed(&r, seed);
+    hs_aabb bb = h->bounds;
+    double c[3], ext[3];
+    for (int k = 0; k < 3; k++) {
+        c[k] = 0.5 * ((double)hs_vget(bb.lo, k) + hs_vget(bb.hi, k));
+        ext[k] = (double)hs_vget(bb.hi, k) - hs_vget(bb.lo, k) + 1e-3;
+    }
+    for (uint32_t i = 0; i < nrays; i++) {
+        hs_ray ray;
+        float o[3], d[3];
+        for (int k = 0; k < 3; k++) {
+            o[k] = (float)(c[k] + ext[k] * hs_rng_range(&r, -1.0, 1.0));
+            d[k] = (float)hs_rng_range(&r, -1.0, 1.0);
+        }
+        if (planes && i % 2 == 0) { /* axis-parallel, aimed through the box */
+            int a = (int)hs_rng_below(&r, 3);
+            for (int k = 0; k < 3; k++) {
+                d[k] = k == a ? (hs_rng_below(&r, 2) ? 1.0f : -1.0f) : 0.0f;
+                if (k != a) o[k] = (float)(c[k] + 0.5 * ext[k] * hs_rng_range(&r, -1.0, 1.0));
+            }
+        } else if (planes && b->n) { /* in a plane through a vertex */
+            const hs_tri *tr = &h->tris[hs_rng_below(&r, h->ntris)];
+            int a = (int)hs_rng_below(&r, 3);
+            o[a] = hs_vget(tr->v[hs_rng_below(&r, 3)], a);
+            d[a] = 0.0f;
+        }
+        ray.org = (hs_vec3){o[0], o[1], o[2]};
+        ray.dir = (hs_vec3){d[0], d[1], d[2]};
+        ray.tmin = 0.0f;
+        ray.tmax = FLT_MAX;
+        hs_hit he, hl, hb;
+        int ke = hs_kd_intersect(te, &ray, &he, NULL);
+        int kl = hs_kd_intersect(tl, &ray, &hl, NULL);
+        int kb = hs_brute_intersect(h, &ray, &hb);
+        if (ke != kb || kl != kb || (kb && (he.prim != hb.prim || hl.prim != hb.prim ||
+                                            he.t != hb.t || hl.t != hb.t))) {
+            if (bad++ < 3)
+                fprintf(stderr,
+                        "%s ray %u (o %a %a %a, d %a %a %a): eager %d prim %u t %.9g, lazy %d "
+                        "prim %u t %.9g, brute %d prim %u t %.9g\n",
+                        hs_kd_method_name(m), i, (double)o[0], (double)o[1], (double)o[2],
+                        (double)d[0], (double)d[1], (double)d[2], ke, he.prim, (double)he.t, kl,
+                        hl.prim, (double)hl.t, kb, hb.prim, (double)hb.t);
+            badkind[planes ? 1 + i % 2 : 0]++;
+        }
+        hits += (uint64_t)kb;
+    }
+    if (bad) {
+        fprintf(stderr, "%s n=%u: %llu of %u rays disagree (general %llu, axis-parallel %llu, in a "
+                "vertex plane %llu)\n", hs_kd_method_name(m), b->n, (unsigned long long)bad, nrays,
+                (unsigned long long)badkind[0], (unsigned long long)badkind[1],
+                (unsigned long long)badkind[2]);
+        goto out;
+    }
+    /* What the rays built of the lazy tree is valid and is the eager tree's. */
+    if (hs_kd_validate(tl, m == HS_KD_SORT_CLIP, &err) != HS_OK) {
+        fprintf(stderr, "lazy after rays: %s\n", err.msg);
+        goto out;
+    }
+    if (!tree_equal_ex(tl->root, te->root, 0, 1)) goto out;
+    printf("  %-9s n=%u rays=%u hits=%llu lazy built %llu of %llu nodes\n", hs_kd_method_name(m),
+           b->n, nrays, (unsigned long long)hits, (unsigned long long)tl->nodes,
+           (unsigned long long)te->nodes);
+    ok = b->n == 0 || hits > 0;
+out:
+    if (!ok && err.msg[0]) fprintf(stderr, "%s\n", err.msg);
+    hs_kd_free(te);
+    hs_kd_free(tl);
+    hs_hier_free(h);
+    return ok;
+}
+
+static void first_hits(int planes) {
+    tribuf sc[6] = {{0}, {0}, {0}, {0}, {0}, {0}};
+    tb_random(&sc[0], 3000, 0.03, 0, 61);
+    for (int i = 0; i < 12; i++)
+        for (int j = 0; j < 12; j++) {
+            tb_quad(&sc[1], 2, 0.0f, i / 12.0f, (i + 1) / 12.0f, j / 12.0f, (j + 1) / 12.0f);
+            if ((i + j) % 2) tb_box(&sc[1], i / 12.0f, j / 12.0f, 0.0f, (i + 0.7f) / 12.0f, (j + 0.5f) / 12.0f, 0.1f);
+        }
+    tb_quad(&sc[2], 2, 0.0f, 0, 1, 0, 1);
+    tb_quad(&sc[2], 0, 1.0f, 0, 1, 0, 1);
+    for (int i = 0; i < 10; i++) tb_quad(&sc[2], 2, 0.5f, i / 10.0f, (i + 1) / 10.0f, 0.2f, 0.8f);
+    tb_random(&sc[2], 300, 0.05, 0, 62);
+    for (int i = 0; i < 20; i++) tb_add(&sc[3], tri(0.2f, 0.2f, 0.2f, 0.6f, 0.3f, 0.4f, 0.3f, 0.7f, 0.5f));
+    tb_random(&sc[3], 400, 0.05, 0, 63);
+    tb_random(&sc[4], 1500, 0.05, 1e5, 64);
+    tb_add(&sc[5], tri(0, 0, 0, 1, 0, 0, 0, 1, 0.5f));
+    int ok = 1;
+    for (int i = 0; i < 6; i++) {
+        ok &= rays_agree(&sc[i], HS_KD_SORT, 4000, 70 + (uint64_t)i, planes);
+        ok &= rays_agree(&sc[i], HS_KD_SORT_CLIP, 4000, 80 + (uint64_t)i, planes);
+        hs_free(sc[i].t);
+    }
+    CHECK(ok);
+}
+
+static void first_hit(void) { first_hits(0); }
+/* Axis-parallel rays and rays lying in split planes (they reach both
+ * children of a node with their whole interval). */
+static void first_hit_planes(void) { first_hits(1); }
+
 HS_TEST_MAIN(HS_CASE(random_small), HS_CASE(random_large), HS_CASE(grid),
              HS_CASE(flat_planes), HS_CASE(duplicates), HS_CASE(slivers),
              HS_CASE(one_triangle), HS_CASE(empty), HS_CASE(huge_offset),
              HS_CASE(depth_cap), HS_CASE(sah_exact), HS_CASE(clip_better),
-             HS_CASE(lean_identical), HS_CASE(bad_input))
+             HS_CASE(lean_identical), HS_CASE(bad_input), HS_CASE(first_hit),
+             HS_CASE(first_hit_planes))
