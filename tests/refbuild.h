@@ -16,6 +16,7 @@
 #define HS_TEST_REFBUILD_H
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
