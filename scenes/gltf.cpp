@@ -22,10 +22,13 @@
  * decoded once). A node listed as a child of several parents is instancing
  * (a DAG), not an error; a cycle is.
  *
- * Export builds a tinygltf::Model: one buffer, two bufferViews and
- * accessors per non-empty mesh (float32 POSITION with min/max, uint32
- * indices), the DAG written once per path, one camera node per view, and
- * writes it to "<path>.tmp.<pid>", renamed into place. */
+ * Export builds a tinygltf::Model (two bufferViews and accessors per mesh
+ * with triangles: float32 POSITION with min/max, uint32 indices; the DAG
+ * written once per path; a camera node per view) whose one buffer is a
+ * placeholder: tinygltf serializes the JSON, and the geometry is streamed
+ * from the scene into the file (raw into the .glb BIN chunk, or base64 into
+ * the data URI), so it is never copied. The file is written to
+ * "<path>.tmp.<pid>", fsync'ed and renamed into place. */
 #include "scenes/gltf.h"
 
 #include <fcntl.h>
@@ -38,10 +41,10 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
-#include <sstream>
 #include <map>
 #include <memory>
 #include <new>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -92,6 +95,17 @@ std::string clean_msg(const std::string &m) {
     return s;
 }
 
+/* An nlohmann message without its "[json.exception...] " tag, and with
+ * "last read: '...'" cut to a readable length. */
+std::string json_msg(const std::exception &e) {
+    std::string w = e.what();
+    size_t p = w.find("] ");
+    if (w.compare(0, 16, "[json.exception.") == 0 && p != std::string::npos) w = w.substr(p + 2);
+    size_t lr = w.find("; last read: '");
+    if (lr != std::string::npos && w.size() > lr + 14 + 40) w = w.substr(0, lr + 14 + 40) + "...'";
+    return w;
+}
+
 /* hs_free deleter for arrays handed to the scene. */
 struct HsFree {
     void operator()(void *p) const { hs_free(p); }
@@ -101,10 +115,6 @@ template <class T> using hs_ptr = std::unique_ptr<T, HsFree>;
 /* ==== small maths ===================================================== */
 
 const double kPi = 3.14159265358979323846;
-
-void mat_trs(const double t[3], const double q[4], const double s[3], double m[16]) {
-    hs_mat_from_trs(t, q, s, m);
-}
 
 bool is_identity(const double m[16]) {
     for (int i = 0; i < 16; i++)
@@ -559,9 +569,10 @@ Container parse_container(const std::vector<unsigned char> &d) {
 /* Long strings are cut before parsing (precut): the checks need the start
  * of a data URI and its decoded length only. In the DOM a cut string is its
  * first 256 bytes and "\x01<k>", k indexing Parsed::cut. In a .gltf, long
- * base64 data URIs under "uri" are also decoded here (tinygltf 2.7.0's decoder and its string copies take
- * ~15 s for 10^7 triangles) and the JSON given to tinygltf names them
- * "\u0001hsmem<k>" instead, served from memory by the file callbacks. */
+ * base64 data URIs under "uri" are also decoded here (tinygltf 2.7.0's
+ * decoder and its string copies took 30 s for 10^7 triangles) and the JSON
+ * given to tinygltf names them "\u0001hsmem<k>" instead, served from memory
+ * by the file callbacks. Other cut strings reach tinygltf unchanged. */
 struct CutString {
     size_t len;      /* length (unescaped) */
     size_t pad;      /* trailing '=' characters */
@@ -650,7 +661,15 @@ struct DomSax {
         size_t n = c.end - c.start - 2;
         std::string unesc;
         if (memchr(str, '\\', n)) { /* escapes (rare): unescape a copy */
-            unesc = json::parse(std::string(base + c.start, c.end - c.start)).get<std::string>();
+            try {
+                unesc = json::parse(std::string(base + c.start, c.end - c.start)).get<std::string>();
+            } catch (const json::exception &e) {
+                std::string m = json_msg(e);
+                size_t col = m.find("line 1, column ");
+                if (col != std::string::npos) m = m.substr(m.find(':', col) + 2);
+                error = "JSON syntax error in the string at byte " + std::to_string(c.start) + ": " + m;
+                return false;
+            }
             str = unesc.data();
             n = unesc.size();
         }
@@ -660,6 +679,8 @@ struct DomSax {
         if (decode_uris && b64 && !stack.empty() && stack.back()->is_object() && last_key == "uri") {
             out.blobs.emplace_back();
             c.bad = !base64_decode_strict(b64 + 8, n - (size_t)(b64 + 8 - str), out.blobs.back());
+            for (const char *q = str; q < b64; q++) /* the media type: printable ASCII */
+                if ((unsigned char)*q < 0x20 || (unsigned char)*q > 0x7e) c.bad = true;
             c.blob = (int64_t)out.blobs.size() - 1;
         }
         put(std::string(str, std::min<size_t>(n, 256)) + '\x01' + std::to_string(k));
@@ -710,13 +731,16 @@ struct DomSax {
         return false;
     }
     template <class E> bool parse_error(size_t, const std::string &, const E &ex) {
-        std::string w = ex.what();
-        size_t p = w.find("] ");
-        error = std::string(ex.id == 406 ? "JSON number out of range: " : "JSON syntax error: ") +
-                (p == std::string::npos ? w : w.substr(p + 2));
+        error = std::string(ex.id == 406 ? "JSON number out of range: " : "JSON syntax error: ") + json_msg(ex);
         return false;
     }
 };
+
+bool has_control(const char *s, size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if ((unsigned char)s[i] < 0x20) return true;
+    return false;
+}
 
 /* Copies the JSON text with every string token longer than 4096 bytes
  * replaced by "\u0001cut<k>" (its raw span recorded in out.cut): nlohmann's
@@ -734,7 +758,8 @@ std::string precut(const char *s, size_t n, Parsed &out) {
         while (i < n && s[i] != '"') i += s[i] == '\\' ? 2 : 1;
         if (i >= n) break; /* unterminated: left to the parser */
         size_t end = ++i;
-        if (end - start - 2 > 4096) {
+        /* Raw control characters are left for the parser to reject. */
+        if (end - start - 2 > 4096 && !has_control(s + start, end - start)) {
             if (o.empty()) o.reserve(n / 8);
             o.append(s + at, start - at);
             o += "\"\\u0001cut" + std::to_string(out.cut.size()) + "\"";
@@ -1632,7 +1657,7 @@ void node_matrix(const tinygltf::Node &n, size_t i, double m[16], Warnings &warn
     if (ql == 0) fail(HS_ERR_INPUT, "node %zu: rotation is the zero quaternion", i);
     if (std::fabs(ql - 1) > 0.00769) /* the validator's tolerance */
         warn.add("node " + std::to_string(i) + ": rotation quaternion is not unit length; normalized");
-    mat_trs(t, q, s, m);
+    hs_mat_from_trs(t, q, s, m);
 }
 
 /* Cycles among all nodes (reachable or not), reported with their path. */
@@ -2051,10 +2076,10 @@ void save_impl(const hs_scene *s, const char *path) {
         hs_status st = hs_scene_validate(s, &e);
         if (st != HS_OK) fail(st, "cannot save an invalid scene: %s", e.msg);
     }
-    const uint64_t kMaxNodes = 1ull << 26;
+    const uint64_t kMaxNodes = HS_GLTF_MAX_SAVE_NODES;
     hs_scene_stats stats;
     hs_scene_stats_get(s, &stats);
-    if (stats.node_visits > kMaxNodes)
+    if (stats.node_visits + s->nviews > kMaxNodes)
         fail(HS_ERR_LIMIT,
              "the scene expands to %llu glTF nodes (a shared subtree is written once per parent); "
              "the limit is %llu",
@@ -2126,7 +2151,6 @@ void save_impl(const hs_scene *s, const char *path) {
         mesh_map[i] = (int)model.meshes.size();
         model.meshes.push_back(std::move(gm));
     }
-    model.buffers[0].name.clear();
 
     /* Nodes: the DAG expanded once per path, preorder. */
     model.scenes.resize(1);
@@ -2269,6 +2293,9 @@ void save_impl(const hs_scene *s, const char *path) {
         scene.nodes.push_back((int)model.nodes.size());
         model.nodes.push_back(std::move(gn));
     }
+    if (model.nodes.size() > kMaxNodes) /* sheared nodes are written twice */
+        fail(HS_ERR_LIMIT, "the scene needs %zu glTF nodes; the limit is %llu", model.nodes.size(),
+             (unsigned long long)kMaxNodes);
     if (model.meshes.empty()) model.buffers.clear();
     write_file(model, s, bytes, glb, path);
 }

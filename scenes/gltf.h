@@ -3,18 +3,41 @@
  *
  * Import keeps only what acceleration structures need: node transforms
  * (matrix or TRS), meshes' TRIANGLES primitives (uint8/16/32 indices or
- * non-indexed), instancing, and cameras (perspective ones become views).
- * Other primitive modes are skipped and counted. Because tinygltf accepts
- * many malformed files silently, everything is validated after loading:
- * accessor and buffer-view bounds, component types, index ranges, finite
- * positions and matrices, node cycles, scene and root references. The first
- * problem found is reported; nothing partial is returned.
- * Export writes the node hierarchy, meshes (float32 positions, uint32
- * indices) and views as cameras; a node shared by several parents is written
- * once per parent (glTF nodes have one parent), so the same hs_hier results.
- * Output goes to a temporary file renamed into place: no partial file.
- * Ownership: the loaded scene is the caller's. Thread-safety: reentrant.
- * C++ exceptions never cross this interface. */
+ * non-indexed; strided, offset, normalized and sparse accessors; integer
+ * positions with KHR_mesh_quantization), instancing, and cameras
+ * (perspective ones become views). Other primitive modes (points, lines,
+ * strips, fans) are skipped and counted. glTF node i becomes hs_node i and
+ * glTF mesh i becomes hs_mesh i (its TRIANGLES primitives merged). A node
+ * listed as the child of several parents is instancing (a DAG); a cycle is
+ * an error. A root node that holds only a camera becomes a view, not a
+ * scene root. Scene: the default one, else scene 0, else the parentless
+ * nodes (with a warning); a scene without nodes is an error.
+ *
+ * Validation: tinygltf accepts many malformed files silently, so the JSON
+ * is checked first (asset.version 2.x, the type and reference of every core
+ * glTF property anywhere in the file, required extensions, the byte ranges
+ * of buffers, bufferViews and accessors, .glb chunk lengths), then the data
+ * that is used: index ranges and types, finite positions and transforms,
+ * affine matrices, cameras, the node graph. Problems in data hiersah does
+ * not use (normals, texture coordinates, materials) are not errors; missing
+ * images are warnings (images are never decoded). The first problem found
+ * is reported; nothing partial is returned.
+ *
+ * Export writes the node hierarchy, meshes (float32 POSITION with min/max,
+ * uint32 indices, one buffer: the .glb BIN chunk or a data URI) and views as
+ * perspective cameras on extra root nodes (-Z towards the target, +Y up as
+ * close to the view's up as orthogonality allows). A node shared by several
+ * parents is written once per parent path (glTF nodes have one parent), so
+ * the same hs_hier results. Transforms are written as matrices where glTF
+ * and the Khronos validator accept them, else as TRS; a sheared matrix
+ * becomes two nodes (T*R*S, then a rotation), which adds one hierarchy node
+ * per path on reload. Meshes without triangles are not written. Output goes
+ * to "<path>.tmp.<pid>", renamed into place: no partial file, ever.
+ *
+ * Ownership: the loaded scene is the caller's (hs_scene_free). s and path
+ * are borrowed for the call. Thread-safety: reentrant. C++ exceptions never
+ * cross this interface. Complexity: load O(file size + nodes + indices);
+ * save O(geometry + written nodes), the geometry streamed, not copied. */
 #ifndef HS_GLTF_H
 #define HS_GLTF_H
 
@@ -24,21 +47,34 @@
 extern "C" {
 #endif
 
+/* Largest number of glTF nodes hs_gltf_save writes (the DAG expanded once
+ * per path, plus views); beyond it HS_ERR_LIMIT. */
+#define HS_GLTF_MAX_SAVE_NODES (1u << 26)
+
 typedef struct hs_gltf_report {
-    uint32_t skipped_primitives; /* primitives of a mode other than TRIANGLES */
-    uint32_t skipped_cameras;    /* orthographic cameras */
-    uint32_t warnings;           /* tinygltf warnings (e.g. missing images) */
+    uint32_t skipped_primitives; /* not loaded: a mode other than TRIANGLES,
+                                    or TRIANGLES without POSITION */
+    uint32_t skipped_cameras;    /* orthographic camera nodes reached */
+    uint32_t warnings;           /* tinygltf and loader warnings (e.g. a
+                                    missing image, no scene) */
     char first_warning[256];
 } hs_gltf_report;
 
-/* Loads path (.gltf or .glb, decided by content). rep may be NULL.
- * Errors: HS_ERR_IO (cannot read), HS_ERR_INPUT (malformed; err->msg says
- * what, without the file name: callers prefix it). */
+/* Loads path (.gltf or .glb, decided by content). rep may be NULL; it is
+ * filled on success (on failure it holds what was counted before the
+ * error). *out is NULL on failure.
+ * Errors: HS_ERR_IO (cannot read the file or an external buffer),
+ * HS_ERR_INPUT (malformed; err->msg says what and where, e.g. a JSON
+ * pointer, without the file name: callers prefix it), HS_ERR_LIMIT (4 GiB
+ * files, 2^32 vertices in a mesh), HS_ERR_NOMEM. */
 hs_status hs_gltf_load(const char *path, hs_scene **out, hs_gltf_report *rep,
                        hs_err *err);
 
-/* Saves s to path; binary .glb when path ends in ".glb", else .gltf with the
- * buffer embedded as a data URI. */
+/* Saves s (which must pass hs_scene_validate) to path; binary .glb when
+ * path ends in ".glb" (any case), else .gltf with the buffer embedded as a
+ * data URI. Errors: HS_ERR_INPUT (invalid scene, a view whose target is its
+ * eye, a projective node transform), HS_ERR_IO, HS_ERR_LIMIT (more than
+ * HS_GLTF_MAX_SAVE_NODES nodes, 4 GiB of geometry), HS_ERR_NOMEM. */
 hs_status hs_gltf_save(const hs_scene *s, const char *path, hs_err *err);
 
 #ifdef __cplusplus

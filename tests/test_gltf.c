@@ -532,6 +532,16 @@ static void gen_not_gltf(void) {
     for (size_t k = 0; k < depth; k++) deep[at++] = ']';
     deep[at++] = '}';
     CHECK(wfile(tp("deep.gltf"), deep, at) && expect_fail(tp("deep.gltf"), HS_ERR_INPUT, "nested deeper"));
+    /* Long strings (cut before parsing) must still be valid JSON strings: a
+     * raw control character, a bad escape. */
+    strcpy(deep, "{\"asset\":{\"version\":\"2.0\",\"generator\":\"");
+    at = strlen(deep);
+    for (size_t k = 0; k < 6000; k++) deep[at++] = k == 3000 ? '\t' : 'x';
+    strcpy(deep + at, "\"}}");
+    CHECK(wfile(tp("ctl.gltf"), deep, strlen(deep)) && expect_fail(tp("ctl.gltf"), HS_ERR_INPUT, "JSON syntax error"));
+    deep[at - 3000] = '\\';
+    deep[at - 2999] = 'q';
+    CHECK(wfile(tp("esc.gltf"), deep, strlen(deep)) && expect_fail(tp("esc.gltf"), HS_ERR_INPUT, "JSON syntax error"));
     hs_free(deep);
 }
 
