@@ -302,6 +302,23 @@ uint32_t hs__gen_node(hs__gen *g, uint32_t parent, const char *name,
     return HS__GEN_OK(g) ? id : HS_NONE;
 }
 
+void hs__gen_reserve_nodes(hs__gen *g, uint64_t count) {
+    hs_scene *s = g->s;
+    if (!HS__GEN_OK(g) || (uint64_t)s->nnodes + count <= s->cap_nodes) return;
+    uint64_t cap = (uint64_t)s->nnodes + count;
+    if (cap > HS_NONE - 1) {
+        hs__gen_fail(g, HS_ERR_LIMIT, "more than %u scene nodes", HS_NONE - 1);
+        return;
+    }
+    hs_node *p = hs_tryrealloc(s->nodes, (size_t)cap * sizeof(hs_node));
+    if (!p) {
+        hs__gen_fail(g, HS_ERR_NOMEM, "out of memory (%llu scene nodes)", (unsigned long long)cap);
+        return;
+    }
+    s->nodes = p;
+    s->cap_nodes = (uint32_t)cap;
+}
+
 void hs__gen_link(hs__gen *g, uint32_t parent, uint32_t child) {
     if (!HS__GEN_OK(g)) return;
     if (parent == HS_NONE || child == HS_NONE) {

@@ -193,8 +193,8 @@ hs_status hs__gen_random(hs__gen *g) {
 
 /* ==== chain =========================================================== */
 
-/* Objects on a grid in the xz plane; each object's node sits at the end of
- * a chain of 20-100 fanout-1 nodes. The translation is split over two
+/* Objects on a grid in the xz plane, grouped per row; each object's node
+ * sits at the end of a chain of 20-100 fanout-1 nodes. The translation is split over two
  * random links of the chain and the rotation is on the last one, so the
  * double-precision matrix product along the chain matters. */
 #define CHAIN_MIN 20u
@@ -235,6 +235,7 @@ hs_status hs__gen_chain(hs__gen *g) {
     const double sp = 2.6;
     uint64_t left = n, obj = 0;
     char name[48];
+    uint32_t row = HS_NONE; /* chains are grouped per grid row */
     while (left && HS__GEN_OK(g)) {
         uint32_t k = hs_rng_below(&g->rng, 4);
         uint64_t tris = mt[k];
@@ -249,7 +250,9 @@ hs_status hs__gen_chain(hs__gen *g) {
         uint32_t cut1 = hs_rng_below(&g->rng, len), cut2 = hs_rng_below(&g->rng, len);
         double x = sp * (double)(obj % side), z = sp * (double)(obj / side);
         double fx = hs_rng_unit(&g->rng), yaw = hs_rng_range(&g->rng, 0, 2 * M_PI);
-        uint32_t at = root;
+        if (obj % side == 0)
+            row = hs__gen_node(g, root, hs__name(name, sizeof name, "row", obj / side), NULL, HS_NONE);
+        uint32_t at = row;
         for (uint32_t i = 0; i < len && HS__GEN_OK(g); i++) {
             double m[16];
             hs_mat_identity(m);
@@ -301,6 +304,7 @@ hs_status hs__gen_wide(hs__gen *g) {
              d = hs__mb_v(&b, 0, 0.6, 0);
     hs__mb_t(&b, a, c, d);
     uint32_t tri = hs__mb_commit(g, &b, "triangle");
+    hs__gen_reserve_nodes(g, n + 1);
     uint32_t root = hs__gen_root(g, "wide");
     if (!HS__GEN_OK(g)) return g->st;
     hs_node *rn = &g->s->nodes[root];
@@ -334,7 +338,8 @@ hs_status hs__gen_overlap(hs__gen *g) {
     uint64_t rods = n / OVL_ROD_TRIS, rem = n % OVL_ROD_TRIS;
     const uint64_t per_mesh = 100; /* rods per sibling */
     uint64_t nmesh = (rods + per_mesh - 1) / per_mesh;
-    uint64_t ngroup = nmesh / 8 + 1;
+    uint64_t ngroup = 1;
+    while (ngroup * ngroup < nmesh) ngroup++; /* fanouts ~ sqrt(meshes) */
     uint32_t root = hs__gen_root(g, "overlap");
     uint32_t *grp = hs_trymalloc(sizeof(uint32_t) * ngroup);
     if (!grp) return hs__gen_fail(g, HS_ERR_NOMEM, "out of memory");

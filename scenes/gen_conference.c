@@ -3,8 +3,9 @@
  * view 156,437 = 31.6%).
  *
  * One closed hall, 7 m high (floor of 0.3 m carpet tiles, ceiling tiles
- * with light troffers, walls of 0.75 m acoustic panels with windows, doors,
- * a screen and a whiteboard), holding a grid of furniture clusters on a
+ * with light troffers, walls of 0.75 m acoustic panels, all instanced
+ * patches of about 6 m so no mesh grows with the hall; windows, doors, a
+ * screen and a whiteboard), holding a grid of furniture clusters on a
  * 5 m x 4.2 m pitch: two thirds of them a rectangular table with eight
  * office chairs and one third a round table with six, each with a table
  * setting (laptops, glasses, notepads, microphones, jugs) and a pendant
@@ -13,7 +14,8 @@
  * pads) has 1522 triangles, most of them on the seat and back surfaces.
  * The grid is the smallest one (about 3:2) that holds n; the hall is sized
  * to it (8 x 5 clusters, 44 m x 25 m, at the default n). Hierarchy:
- * conference -> room -> {floor, ceiling, walls}; clusterK -> {table type ->
+ * conference -> room -> {floor -> rows -> patches, ceiling -> rows ->
+ * patches, walls -> sides -> patches, fittings}; clusterK -> {table type ->
  * frame | setting, clusterK/chairs -> chairs, lamp}; shelves -> shelves.
  * Elements are added while they fit (clusters first, keeping room for the
  * shelves), and a rug of the remainder makes the count exact.
@@ -207,32 +209,70 @@ static uint32_t shelf_mesh(hs__gen *g, hs__mb *b, const char *name, uint32_t *tr
     return hs__mb_commit(g, b, name);
 }
 
-/* The room shell, sized rw x rd centred on the origin, floor at y = 0. */
+/* A grid of kx x kz instances of mesh m (one patch of px x pz) at height
+ * y under parent, grouped in rows; returns the triangles made. */
+static uint64_t patches(hs__gen *g, uint32_t parent, const char *name, uint32_t m,
+                        uint32_t kx, uint32_t kz, double x0, double z0, double px, double pz,
+                        double y) {
+    char nm[64];
+    double mt[16];
+    uint32_t grp = hs__gen_node(g, parent, name, NULL, HS_NONE);
+    for (uint32_t j = 0; j < kz && HS__GEN_OK(g); j++) {
+        snprintf(nm, sizeof nm, "%s/row%u", name, j);
+        uint32_t row = hs__gen_node(g, grp, nm, NULL, HS_NONE);
+        for (uint32_t i = 0; i < kx; i++) {
+            hs__mat_t(mt, x0 + px * i, y, z0 + pz * j);
+            hs__gen_node(g, row, NULL, mt, m);
+        }
+    }
+    return HS__GEN_OK(g) ? (uint64_t)kx * kz * g->s->meshes[m].ntris : 0;
+}
+
+/* The room shell, sized rw x rd centred on the origin, floor at y = 0:
+ * floor, ceiling and walls are patches of about 6 m instanced over the
+ * room (mesh sizes do not grow with it), plus one mesh of fittings. */
 static void room(hs__gen *g, hs__mb *b, double rw, double rd, uint64_t *left) {
     uint32_t rn = hs__gen_node(g, g->root, "room", NULL, HS_NONE);
-    double fo[3] = {-rw / 2, 0, -rd / 2}, fu[3] = {rw, 0, 0}, fv[3] = {0, 0, rd};
-    hs__mb_panel(b, fo, fu, fv, (uint32_t)(rw / 0.3), (uint32_t)(rd / 0.3)); /* carpet tiles */
-    *left -= child_mesh(g, b, rn, "room/floor");
-    double co[3] = {-rw / 2, ROOM_H, rd / 2}, cu[3] = {rw, 0, 0}, cv[3] = {0, 0, -rd};
-    hs__mb_panel(b, co, cu, cv, (uint32_t)(rw / 0.6), (uint32_t)(rd / 0.6)); /* ceiling tiles */
-    for (int i = 0; i < 6; i++)
-        for (int j = 0; j < 4; j++) {
-            double x = -rw / 2 + rw * (i + 0.5) / 6, z = -rd / 2 + rd * (j + 0.5) / 4;
-            hs__mb_box(b, x - 0.6, ROOM_H - 0.05, z - 0.3, x + 0.6, ROOM_H, z + 0.3);
+    uint32_t kx = (uint32_t)ceil(rw / 6), kz = (uint32_t)ceil(rd / 6);
+    double px = rw / kx, pz = rd / kz, mt[16];
+    /* Floor: 0.3 m carpet tiles. */
+    double fo[3] = {0, 0, 0}, fu[3] = {px, 0, 0}, fv[3] = {0, 0, pz};
+    hs__mb_panel(b, fo, fu, fv, 20, 20);
+    uint32_t floor = hs__mb_commit(g, b, "room/floor");
+    /* Ceiling: 0.6 m tiles and a light troffer per patch. */
+    double co[3] = {0, 0, pz}, cu[3] = {px, 0, 0}, cv[3] = {0, 0, -pz};
+    hs__mb_panel(b, co, cu, cv, 10, 10);
+    hs__mb_box(b, 0.5 * px - 0.6, -0.05, 0.5 * pz - 0.3, 0.5 * px + 0.6, 0, 0.5 * pz + 0.3);
+    uint32_t ceiling = hs__mb_commit(g, b, "room/ceiling");
+    /* Walls: 0.75 m acoustic panels, one patch per floor patch along it. */
+    double wo[3] = {0, 0, 0}, wux[3] = {px, 0, 0}, wuz[3] = {pz, 0, 0}, wv[3] = {0, ROOM_H, 0};
+    hs__mb_panel(b, wo, wux, wv, 8, 9);
+    uint32_t wall_x = hs__mb_commit(g, b, "room/wall-x");
+    hs__mb_panel(b, wo, wuz, wv, 8, 9);
+    uint32_t wall_z = hs__mb_commit(g, b, "room/wall-z");
+    if (!HS__GEN_OK(g)) return;
+    *left -= patches(g, rn, "room/floor", floor, kx, kz, -rw / 2, -rd / 2, px, pz, 0);
+    *left -= patches(g, rn, "room/ceiling", ceiling, kx, kz, -rw / 2, -rd / 2, px, pz, ROOM_H);
+    uint32_t wn = hs__gen_node(g, rn, "room/walls", NULL, HS_NONE);
+    for (int w = 0; w < 4 && HS__GEN_OK(g); w++) {
+        /* 0: z = -rd/2 (panels along +x), 1: z = +rd/2, 2: x = -rw/2 (along
+         * +z), 3: x = +rw/2. The patch runs along its local +x. */
+        uint32_t k = w < 2 ? kx : kz, m = w < 2 ? wall_x : wall_z;
+        double step = w < 2 ? px : pz;
+        uint32_t side = hs__gen_node(g, wn, NULL, NULL, HS_NONE);
+        for (uint32_t i = 0; i < k; i++) {
+            switch (w) {
+            case 0: hs__mat_try(mt, -rw / 2 + step * i, 0, -rd / 2, 0, 1); break;
+            case 1: hs__mat_try(mt, -rw / 2 + step * (i + 1), 0, rd / 2, M_PI, 1); break;
+            case 2: hs__mat_try(mt, -rw / 2, 0, -rd / 2 + step * (i + 1), 0.5 * M_PI, 1); break;
+            default: hs__mat_try(mt, rw / 2, 0, -rd / 2 + step * i, -0.5 * M_PI, 1); break;
+            }
+            hs__gen_node(g, side, NULL, mt, m);
+            *left -= g->s->meshes[m].ntris;
         }
-    *left -= child_mesh(g, b, rn, "room/ceiling");
-    /* Walls: four panels, baseboards, crown moulding, windows on +z, doors
-     * on -x, a screen and a whiteboard on +x. */
-    double w0[3] = {-rw / 2, 0, -rd / 2}, ux[3] = {rw, 0, 0}, uy[3] = {0, ROOM_H, 0};
-    /* Acoustic wall panels of about 0.75 m. */
-    uint32_t px = (uint32_t)(rw / 0.75), pzn = (uint32_t)(rd / 0.75), py = (uint32_t)(ROOM_H / 0.75);
-    hs__mb_panel(b, w0, ux, uy, px, py);
-    double w1[3] = {rw / 2, 0, rd / 2}, mx[3] = {-rw, 0, 0};
-    hs__mb_panel(b, w1, mx, uy, px, py);
-    double w2[3] = {-rw / 2, 0, rd / 2}, mz[3] = {0, 0, -rd};
-    hs__mb_panel(b, w2, mz, uy, pzn, py);
-    double w3[3] = {rw / 2, 0, -rd / 2}, pz[3] = {0, 0, rd};
-    hs__mb_panel(b, w3, pz, uy, pzn, py);
+    }
+    /* Fittings: baseboards and crown moulding, windows on +z, doors on -x,
+     * a screen and a whiteboard on +x. */
     for (int k = 0; k < 2; k++) {
         double y0 = k ? ROOM_H - 0.12 : 0, y1 = k ? ROOM_H : 0.1;
         hs__mb_box(b, -rw / 2, y0, -rd / 2, rw / 2, y1, -rd / 2 + 0.02);
@@ -255,7 +295,7 @@ static void room(hs__gen *g, hs__mb *b, double rw, double rd, uint64_t *left) {
     hs__fbox(b, &sw, rd / 2 - 2.0, rd / 2 + 2.0, 1.2, 3.6, 0, 0.02); /* screen */
     hs__fbox(b, &sw, rd / 2 - 2.1, rd / 2 + 2.1, 3.6, 3.75, 0, 0.12);
     hs__fbox(b, &sw, rd / 2 + 2.6, rd / 2 + 4.4, 1.0, 2.2, 0, 0.03); /* whiteboard */
-    *left -= child_mesh(g, b, rn, "room/walls");
+    *left -= child_mesh(g, b, rn, "room/fittings");
 }
 
 hs_status hs__gen_conference(hs__gen *g) {
@@ -273,8 +313,8 @@ hs_status hs__gen_conference(hs__gen *g) {
     tt[0] = rect_table(g, &b);
     tt[1] = round_table(g, &b);
     if (!HS__GEN_OK(g)) return g->st;
-    const uint64_t shell_t = 768 + 192 + 24 * 12 + 4 * 32 + 8 * 12 + 8 * HS__WINDOW_MULLION_TRIS +
-                             2 * 4 * 12 + 3 * 12;
+    /* Fittings; floor, ceiling and walls are added per room size below. */
+    const uint64_t fit_t = 8 * 12 + 8 * HS__WINDOW_MULLION_TRIS + 2 * 4 * 12 + 3 * 12;
     double cluster_t = (2.0 * (tt[0].tris + 8.0 * chair_t) + (tt[1].tris + 6.0 * chair_t)) / 3.0 +
                        lamp_t;
     double shelf_avg = 0.5 * (shelf_t[0] + shelf_t[1]);
@@ -287,7 +327,9 @@ hs_status hs__gen_conference(hs__gen *g) {
         rw = cols * PITCH_X + 2 * MARGIN;
         rd = rows * PITCH_Z + 2 * MARGIN;
         nshelf_x = (uint32_t)((rw - 2) / 2.4); /* along the -z wall */
-        double cap = (double)shell_t + (double)cols * rows * cluster_t + shelf_avg * nshelf_x;
+        double kx = ceil(rw / 6), kz = ceil(rd / 6);
+        double shell = fit_t + kx * kz * (800.0 + 212.0) + 2.0 * (kx + kz) * 144.0;
+        double cap = shell + (double)cols * rows * cluster_t + shelf_avg * nshelf_x;
         if (cap >= (double)n || cols * rows > 4000000u) break;
         if (cols <= 1.5 * rows) cols++;
         else rows++;

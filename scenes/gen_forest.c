@@ -1,11 +1,14 @@
 /* scenes/gen_forest.c: the forest family: thousands of instances of four
  * tree meshes (two conifers, a broadleaf, a bush; 48-104 triangles) on a
- * rolling heightfield terrain (about a tenth of n), grouped by square
- * tiles: root -> terrain, tileK -> tree instances. The terrain grows with n
- * so that tree density stays about one per 25 m^2. Y is up. */
+ * rolling heightfield terrain (about a tenth of n, in tiles of up to 2048
+ * triangles), grouped by square tiles: root -> terrain -> rows -> tiles;
+ * root -> trees -> rows -> tiles -> tree instances (at most 64 x 64 tiles).
+ * The terrain grows with n so that tree density stays about one per 25 m^2;
+ * no mesh grows with n. Y is up. */
 #include "gen_internal.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #ifndef M_PI
@@ -99,33 +102,49 @@ hs_status hs__gen_forest(hs__gen *g) {
         wl[k] = t.S / (1.5 + 1.7 * k) + 20;
         wa[k] = (0.02 * t.S + 2) / (1 + k);
     }
-    hs__mb_reserve(&b, (uint64_t)W * W, tt);
     for (uint32_t j = 0; j <= t.G; j++)
         for (uint32_t i = 0; i <= t.G; i++) {
             double x = t.S * i / t.G, z = t.S * j / t.G, h = 0;
             for (int k = 0; k < 4; k++)
                 h += wa[k] * sin(2 * M_PI * (wd[k][0] * x + wd[k][1] * z) / wl[k] + wp[k]);
-            t.h[j * W + i] = h;
-            hs__mb_v(&b, x, h, z);
+            /* Stored as the float the mesh will hold. */
+            t.h[j * W + i] = (float)h;
         }
-    for (uint32_t j = 0; j < t.G; j++)
-        for (uint32_t i = 0; i < t.G; i++) {
-            uint32_t a = j * W + i;
-            hs__mb_quad(&b, a, a + 1, a + W + 1, a + W);
+    /* Terrain tiles of up to TILE x TILE cells (2 * TILE^2 triangles), in
+     * rows: no mesh and no fanout grows with n. */
+    const uint32_t TILE = 32;
+    uint32_t ntile = (t.G + TILE - 1) / TILE;
+    uint32_t tn = hs__gen_node(g, g->root, "terrain", NULL, HS_NONE);
+    char name[48];
+    for (uint32_t tj = 0; tj < ntile && HS__GEN_OK(g); tj++) {
+        uint32_t row = hs__gen_node(g, tn, hs__name(name, sizeof name, "terrain/row", tj), NULL,
+                                    HS_NONE);
+        for (uint32_t ti = 0; ti < ntile && HS__GEN_OK(g); ti++) {
+            uint32_t i0 = ti * TILE, j0 = tj * TILE;
+            uint32_t ni = t.G - i0 < TILE ? t.G - i0 : TILE, nj = t.G - j0 < TILE ? t.G - j0 : TILE;
+            for (uint32_t j = 0; j <= nj; j++)
+                for (uint32_t i = 0; i <= ni; i++)
+                    hs__mb_v(&b, t.S * (i0 + i) / t.G, t.h[(j0 + j) * W + i0 + i],
+                             t.S * (j0 + j) / t.G);
+            for (uint32_t j = 0; j < nj; j++)
+                for (uint32_t i = 0; i < ni; i++) {
+                    uint32_t a = j * (ni + 1) + i;
+                    hs__mb_quad(&b, a, a + 1, a + ni + 2, a + ni + 1);
+                }
+            uint32_t tm = hs__mb_commit(g, &b, NULL);
+            hs__gen_node(g, row, NULL, NULL, tm);
         }
-    /* Floats were rounded from these heights; keep the mesh's own values. */
-    for (uint32_t k = 0; k < W * W && !b.oom; k++) t.h[k] = b.pos[3 * (size_t)k + 1];
-    uint32_t tm = hs__mb_commit(g, &b, "terrain");
-    hs__gen_node(g, g->root, "terrain", NULL, tm);
+    }
 
     /* Trees, grouped into T x T tiles made when first used. */
     uint64_t left = n - tt;
     uint32_t T = (uint32_t)sqrt(ntrees / 64.0);
     if (T < 1) T = 1;
     if (T > 64) T = 64;
-    uint32_t tile[64 * 64];
+    uint32_t tile[64 * 64], rows[64];
     for (uint32_t k = 0; k < T * T; k++) tile[k] = HS_NONE;
-    char name[48];
+    for (uint32_t k = 0; k < T; k++) rows[k] = HS_NONE;
+    uint32_t trees = hs__gen_node(g, g->root, "trees", NULL, HS_NONE);
     double hmax = -DBL_MAX;
     while (left >= tmin && HS__GEN_OK(g)) {
         uint32_t k = hs_rng_below(&g->rng, 4);
@@ -138,9 +157,13 @@ hs_status hs__gen_forest(hs__gen *g) {
         if (ti >= T) ti = T - 1;
         if (tj >= T) tj = T - 1;
         uint32_t *tp = &tile[tj * T + ti];
-        if (*tp == HS_NONE)
-            *tp = hs__gen_node(g, g->root, hs__name(name, sizeof name, "tile", tj * T + ti),
-                               NULL, HS_NONE);
+        if (*tp == HS_NONE) {
+            if (rows[tj] == HS_NONE)
+                rows[tj] = hs__gen_node(g, trees, hs__name(name, sizeof name, "trees/row", tj),
+                                        NULL, HS_NONE);
+            snprintf(name, sizeof name, "trees/tile%u_%u", ti, tj);
+            *tp = hs__gen_node(g, rows[tj], name, NULL, HS_NONE);
+        }
         double m[16];
         hs__mat_try(m, x, y, z, yaw, sc);
         hs__gen_node(g, *tp, NULL, m, mesh[k]);

@@ -15,7 +15,8 @@
  *              (float spacing there is 0.06 to 1 m), and one mesh
  *              whose float vertices already sit at 5e6                the rest
  * Everything but the offsets lies in [0, 40] x [0, 10] x [0, 40]. All
- * coordinates are finite. Y is up. */
+ * coordinates are finite. No mesh holds more than 4096 triangles (parts are
+ * split into meshes of at most that), so F_I stays bounded. Y is up. */
 #include "gen_internal.h"
 
 #include <math.h>
@@ -26,6 +27,30 @@
 #endif
 
 #define HARD_W 40.0
+#define CHUNK 4096u /* triangles per mesh at most: no mesh grows with n */
+
+/* A filler of exactly ntris triangles on (o, u, v), split along v into
+ * bands of at most CHUNK triangles, each its own mesh. */
+static void chunked_filler(hs__gen *g, uint32_t parent, const char *name, const double o[3],
+                           const double u[3], const double v[3], uint64_t ntris) {
+    uint64_t k = (ntris + CHUNK - 1) / CHUNK;
+    for (uint64_t j = 0; j < k && HS__GEN_OK(g); j++) {
+        double oj[3], vj[3];
+        for (int q = 0; q < 3; q++) {
+            oj[q] = o[q] + v[q] * (double)j / (double)k;
+            vj[q] = v[q] / (double)k;
+        }
+        hs__gen_filler(g, parent, name, oj, u, vj, ntris / k + (j < ntris % k));
+    }
+}
+
+/* Commits b as a mesh under parent when it holds CHUNK triangles (or at
+ * the end, force). */
+static void flush(hs__gen *g, hs__mb *b, uint32_t parent, const char *name, int force) {
+    if (!b->nt || (!force && b->nt < CHUNK)) return;
+    uint32_t m = hs__mb_commit(g, b, name);
+    hs__gen_node(g, parent, name, NULL, m);
+}
 
 static uint32_t part(hs__gen *g, const char *name) {
     return hs__gen_node(g, g->root, name, NULL, HS_NONE);
@@ -34,22 +59,22 @@ static uint32_t part(hs__gen *g, const char *name) {
 static void floor_part(hs__gen *g, uint64_t budget) {
     uint32_t nd = part(g, "floor");
     double o[3] = {0, 0, 0}, u[3] = {HARD_W, 0, 0}, v[3] = {0, 0, HARD_W};
-    hs__gen_filler(g, nd, "floor/tiles", o, u, v, budget);
+    chunked_filler(g, nd, "floor/tiles", o, u, v, budget);
 }
 
 static void walls_part(hs__gen *g, uint64_t budget) {
     uint32_t nd = part(g, "walls");
     uint64_t a = budget / 2, b = budget / 4, c = budget - a - b;
     double o0[3] = {0, 0, 0}, uz[3] = {0, 0, HARD_W}, vy[3] = {0, 10, 0};
-    hs__gen_filler(g, nd, "walls/x0", o0, uz, vy, a);
+    chunked_filler(g, nd, "walls/x0", o0, uz, vy, a);
     /* Coplanar with x = 0, overlapping it, tiled differently. */
     double o1[3] = {0, 2.5, 5}, uz1[3] = {0, 0, 20}, vy1[3] = {0, 5, 0};
-    hs__gen_filler(g, nd, "walls/x0-overlay", o1, uz1, vy1, b);
+    chunked_filler(g, nd, "walls/x0-overlay", o1, uz1, vy1, b);
     uint64_t c1 = c / 2;
     double o2[3] = {0, 0, 0}, ux[3] = {HARD_W, 0, 0};
-    hs__gen_filler(g, nd, "walls/z0", o2, ux, vy, c1);
+    chunked_filler(g, nd, "walls/z0", o2, ux, vy, c1);
     double o3[3] = {HARD_W, 0, 0};
-    hs__gen_filler(g, nd, "walls/x40", o3, uz, vy, c - c1);
+    chunked_filler(g, nd, "walls/x40", o3, uz, vy, c - c1);
 }
 
 static void unit_dir(hs_rng *r, double d[3]) {
@@ -66,8 +91,8 @@ static void slivers_part(hs__gen *g, uint64_t budget) {
     uint32_t nd = part(g, "slivers");
     hs__mb b;
     hs__mb_init(&b);
-    hs__mb_reserve(&b, 3 * budget, budget);
-    for (uint64_t i = 0; i < budget && !b.oom; i++) {
+    for (uint64_t i = 0; i < budget && HS__GEN_OK(g); i++) {
+        flush(g, &b, nd, "slivers", 0);
         double p[3] = {hs_rng_range(&g->rng, 1, HARD_W - 1), hs_rng_range(&g->rng, 0.5, 9),
                        hs_rng_range(&g->rng, 1, HARD_W - 1)};
         double d[3], e[3], t[3];
@@ -102,16 +127,15 @@ static void slivers_part(hs__gen *g, uint64_t budget) {
                               p[2] + 0.5 * L * d[2] + h * e[2]);
         hs__mb_t(&b, a, c, m);
     }
-    uint32_t me = hs__mb_commit(g, &b, "slivers");
-    hs__gen_node(g, nd, "slivers/mesh", NULL, me);
+    flush(g, &b, nd, "slivers", 1);
 }
 
 static void zero_area_part(hs__gen *g, uint64_t budget) {
     uint32_t nd = part(g, "zero-area");
     hs__mb b;
     hs__mb_init(&b);
-    hs__mb_reserve(&b, 3 * budget, budget);
-    for (uint64_t i = 0; i < budget && !b.oom; i++) {
+    for (uint64_t i = 0; i < budget && HS__GEN_OK(g); i++) {
+        flush(g, &b, nd, "zero-area", 0);
         /* Dyadic coordinates (multiples of 1/8 below 64): exact in float, so
          * collinear stays collinear and the area is exactly zero. */
         double p[3] = {hs_rng_below(&g->rng, 300) / 8.0 + 1, hs_rng_below(&g->rng, 60) / 8.0 + 0.5,
@@ -150,8 +174,7 @@ static void zero_area_part(hs__gen *g, uint64_t budget) {
         }
         hs__mb_t(&b, a, c, d);
     }
-    uint32_t me = hs__mb_commit(g, &b, "zero-area");
-    hs__gen_node(g, nd, "zero-area/mesh", NULL, me);
+    flush(g, &b, nd, "zero-area", 1);
 }
 
 static void random_tri(hs__gen *g, hs__mb *b, uint32_t v[3]) {
@@ -165,42 +188,49 @@ static void random_tri(hs__gen *g, hs__mb *b, uint32_t v[3]) {
 
 static void duplicates_part(hs__gen *g, uint64_t budget) {
     uint32_t nd = part(g, "duplicates");
-    uint64_t d1 = budget / 4, d2 = budget - 2 * d1;
     hs__mb b;
     hs__mb_init(&b);
-    /* d1: pairs that repeat the same three indices. */
-    for (uint64_t i = 0; i < d1 && !b.oom; i += 2) {
-        uint32_t v[3];
-        random_tri(g, &b, v);
-        hs__mb_t(&b, v[0], v[1], v[2]);
-        if (i + 1 < d1) hs__mb_t(&b, v[0], v[1], v[2]);
-    }
-    uint32_t m1 = hs__mb_commit(g, &b, "duplicates/same-index");
-    /* Instanced twice under identical matrices: duplicates across nodes. */
-    double m[16];
-    hs__mat_t(m, 0.25, 0, 0.25);
-    hs__gen_node(g, nd, "duplicates/a", m, m1);
-    hs__gen_node(g, nd, "duplicates/b", m, m1);
-    /* d2: copies with separate vertices, half of them with reversed winding. */
-    for (uint64_t i = 0; i < d2 && !b.oom; i += 2) {
-        uint32_t v[3];
-        random_tri(g, &b, v);
-        if (b.oom) break;
-        hs__mb_t(&b, v[0], v[1], v[2]);
-        if (i + 1 < d2) {
-            const float *p0 = &b.pos[3 * (size_t)v[0]], *p1 = &b.pos[3 * (size_t)v[1]],
-                        *p2 = &b.pos[3 * (size_t)v[2]];
-            float q[9] = {p0[0], p0[1], p0[2], p1[0], p1[1], p1[2], p2[0], p2[1], p2[2]};
-            uint32_t w0 = hs__mb_v(&b, q[0], q[1], q[2]), w1 = hs__mb_v(&b, q[3], q[4], q[5]),
-                     w2 = hs__mb_v(&b, q[6], q[7], q[8]);
-            if ((i / 2) % 2)
-                hs__mb_t(&b, w1, w0, w2);
-            else
-                hs__mb_t(&b, w0, w1, w2);
+    for (uint64_t left = budget; left && HS__GEN_OK(g);) {
+        uint64_t c = left < CHUNK ? left : CHUNK;
+        left -= c;
+        uint64_t d1 = c / 4, d2 = c - 2 * d1;
+        /* d1: pairs that repeat the same three indices. */
+        for (uint64_t i = 0; i < d1 && !b.oom; i += 2) {
+            uint32_t v[3];
+            random_tri(g, &b, v);
+            hs__mb_t(&b, v[0], v[1], v[2]);
+            if (i + 1 < d1) hs__mb_t(&b, v[0], v[1], v[2]);
         }
+        if (d1) {
+            uint32_t m1 = hs__mb_commit(g, &b, "duplicates/same-index");
+            /* Instanced twice under identical matrices: duplicates across
+             * nodes. */
+            double m[16];
+            hs__mat_t(m, 0.25, 0, 0.25);
+            hs__gen_node(g, nd, "duplicates/a", m, m1);
+            hs__gen_node(g, nd, "duplicates/b", m, m1);
+        }
+        /* d2: copies with separate vertices, half with reversed winding. */
+        for (uint64_t i = 0; i < d2 && !b.oom; i += 2) {
+            uint32_t v[3];
+            random_tri(g, &b, v);
+            if (b.oom) break;
+            hs__mb_t(&b, v[0], v[1], v[2]);
+            if (i + 1 < d2) {
+                const float *p0 = &b.pos[3 * (size_t)v[0]], *p1 = &b.pos[3 * (size_t)v[1]],
+                            *p2 = &b.pos[3 * (size_t)v[2]];
+                float q[9] = {p0[0], p0[1], p0[2], p1[0], p1[1], p1[2], p2[0], p2[1], p2[2]};
+                uint32_t w0 = hs__mb_v(&b, q[0], q[1], q[2]), w1 = hs__mb_v(&b, q[3], q[4], q[5]),
+                         w2 = hs__mb_v(&b, q[6], q[7], q[8]);
+                if ((i / 2) % 2)
+                    hs__mb_t(&b, w1, w0, w2);
+                else
+                    hs__mb_t(&b, w0, w1, w2);
+            }
+        }
+        uint32_t m2 = hs__mb_commit(g, &b, "duplicates/copies");
+        hs__gen_node(g, nd, "duplicates/c", NULL, m2);
     }
-    uint32_t m2 = hs__mb_commit(g, &b, "duplicates/copies");
-    hs__gen_node(g, nd, "duplicates/c", NULL, m2);
 }
 
 static void fans_part(hs__gen *g, uint64_t budget) {
@@ -208,7 +238,7 @@ static void fans_part(hs__gen *g, uint64_t budget) {
     hs__mb b;
     hs__mb_init(&b);
     uint64_t left = budget, f = 0;
-    while (left && !b.oom) {
+    while (left && HS__GEN_OK(g)) {
         uint64_t k = 512u << (f % 4); /* 512 .. 4096 */
         if (k > left) k = left;
         double c[3] = {hs_rng_range(&g->rng, 6, HARD_W - 6), hs_rng_range(&g->rng, 1, 9),
@@ -241,9 +271,9 @@ static void fans_part(hs__gen *g, uint64_t budget) {
             hs__mb_t(&b, centre, first + (uint32_t)i, first + (uint32_t)((i + 1) % k));
         left -= k;
         f++;
+        uint32_t me = hs__mb_commit(g, &b, "fan"); /* one mesh per fan */
+        hs__gen_node(g, nd, NULL, NULL, me);
     }
-    uint32_t me = hs__mb_commit(g, &b, "fans");
-    hs__gen_node(g, nd, "fans/mesh", NULL, me);
 }
 
 static void offsets_part(hs__gen *g, uint64_t budget) {
@@ -264,7 +294,9 @@ static void offsets_part(hs__gen *g, uint64_t budget) {
     /* A quarter of the budget: one mesh whose float vertices sit at 5e6. */
     uint64_t baked = budget / 4, left = budget - baked;
     uint64_t i = 0;
+    uint32_t grp = HS_NONE; /* objects in groups of 256: bounded fanout */
     while (left >= HS__BOX_TRIS && HS__GEN_OK(g)) {
+        if (i % 256 == 0) grp = hs__gen_node(g, nd, NULL, NULL, HS_NONE);
         uint32_t k = (uint32_t)(i % 3);
         if (mt[k] > left) k = 0;
         double dir[3];
@@ -279,15 +311,13 @@ static void offsets_part(hs__gen *g, uint64_t budget) {
         double m[16];
         hs__mat_try(m, mag * dir[0], mag * dir[1], mag * dir[2],
                     hs_rng_range(&g->rng, 0, 2 * M_PI), 1);
-        hs__gen_node(g, nd, NULL, m, ms[k]);
+        hs__gen_node(g, grp, NULL, m, ms[k]);
         left -= mt[k];
         i++;
     }
     baked += left;
     double o[3] = {5e6, 1e6, -3e6}, u[3] = {200, 0, 0}, v[3] = {0, 37.5, 100};
-    hs__mb_strip(&b, o, u, v, baked);
-    uint32_t bm = hs__mb_commit(g, &b, "offsets/baked");
-    hs__gen_node(g, nd, "offsets/baked", NULL, bm);
+    chunked_filler(g, nd, "offsets/baked", o, u, v, baked);
 }
 
 hs_status hs__gen_hard(hs__gen *g) {

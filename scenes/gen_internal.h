@@ -111,6 +111,9 @@ uint32_t hs__gen_root(hs__gen *g, const char *name);
  * (NULL: identity) and mesh (HS_NONE: none). Returns it or HS_NONE. */
 uint32_t hs__gen_node(hs__gen *g, uint32_t parent, const char *name,
                       const double m[16], uint32_t mesh);
+/* Makes room for count more nodes (saves the array's regrowth copies in
+ * the families that make millions of nodes). */
+void hs__gen_reserve_nodes(hs__gen *g, uint64_t count);
 /* Links an existing node (instancing a subtree) under parent. */
 void hs__gen_link(hs__gen *g, uint32_t parent, uint32_t child);
 /* A node holding a strip mesh of exactly ntris triangles on the

@@ -218,6 +218,25 @@ static void views_see_geometry(void) {
 
 /* ==== structure of each family ========================================= */
 
+/* F_I does not grow with n (except in soup and wide, where F_I = n by
+ * design): meshes and groups are bounded, so Observation 2's O(n) bound
+ * applies across a family's sizes. */
+static void fanout_bounded(void) {
+    for (const char *const *f = fams(); *f; f++) {
+        if (!strcmp(*f, "soup") || !strcmp(*f, "wide")) continue;
+        uint32_t fi[2];
+        for (int k = 0; k < 2; k++) {
+            hs_scene *s = gen(*f, k ? 1000000 : 100000, 2, 0, 0);
+            hs_hier *h = hier(s);
+            fi[k] = h->fanout_max;
+            hs_hier_free(h);
+            hs_scene_free(s);
+        }
+        CHECK_MSG(fi[1] <= 4096 && fi[1] <= 2 * fi[0], "%s: F_I %u at 1e5, %u at 1e6", *f, fi[0],
+                  fi[1]);
+    }
+}
+
 static void courtyard_structure(void) {
     hs_scene *s = gen("courtyard", 100000, 1, 0, 0);
     hs_hier *h = hier(s);
@@ -263,17 +282,18 @@ static void chain_depth(void) {
     hs_scene_stats ss;
     hs_scene_stats_get(s, &ss);
     /* Chains are 20-100 nodes long above every mesh. */
-    CHECK_MSG(h->depth_max >= 20 + 2 && h->depth_max <= 100 + 3, "depth %u", h->depth_max);
-    CHECK(ss.depth >= 21);
+    /* chain -> row -> 20..100 chain nodes -> mesh node -> mesh. */
+    CHECK_MSG(h->depth_max >= 20 + 3 && h->depth_max <= 100 + 3, "depth %u", h->depth_max);
+    CHECK(ss.depth >= 22);
     uint32_t meshes = 0, longest = 0;
     for (uint32_t i = 0; i < h->nnodes; i++) {
         const hs_hnode *n = &h->nodes[i];
         if (n->kind != HS_HNODE_MESH) continue;
         meshes++;
-        CHECK_MSG(n->depth >= 21, "mesh node %u at depth %u", i, n->depth);
+        CHECK_MSG(n->depth >= 23, "mesh node %u at depth %u", i, n->depth);
         if (n->depth > longest) longest = n->depth;
-        /* Walk up: every ancestor below the root has fanout 1. */
-        for (uint32_t p = n->parent; p != 0 && p != HS_NONE; p = h->nodes[p].parent)
+        /* Walk up: every ancestor below the row has fanout 1. */
+        for (uint32_t p = n->parent; h->nodes[p].depth > 1; p = h->nodes[p].parent)
             CHECK_EQ_U(hs_hier_fanout(h, p), 1);
     }
     CHECK(meshes >= 10);
@@ -691,7 +711,7 @@ static void memory_lean(void) {
 
 HS_TEST_MAIN(HS_CASE(families_listed), HS_CASE(bad_input), HS_CASE(counts_exact),
              HS_CASE(deterministic), HS_CASE(all_valid), HS_CASE(views_see_geometry),
-             HS_CASE(courtyard_structure), HS_CASE(wide_fanout), HS_CASE(chain_depth),
+             HS_CASE(fanout_bounded), HS_CASE(courtyard_structure), HS_CASE(wide_fanout), HS_CASE(chain_depth),
              HS_CASE(soup_and_random), HS_CASE(overlap_siblings), HS_CASE(hard_numerics),
              HS_CASE(occluded), HS_CASE(city_enu_ecef), HS_CASE(geo_adapter),
              HS_CASE(view_fractions), HS_CASE(memory_lean))
