@@ -29,16 +29,27 @@
  * voxel, so no child is ever flat where its parent was not, and no flat
  * sheet is split forever.
  *
- * State: one block per node (counts + the three lists, consecutive),
- * self-contained, freed when the node is decided (lazy trees keep it in the
- * unbuilt node). Scratch (per-primitive class, clip buffers) lives in the
- * context; decide() calls never overlap (the driver serialises them).
- * Memory: 8 bytes per event, at most 6 events per primitive reference.
+ * State: one block per node (counts + the three lists, consecutive, each
+ * ended by a sentinel), self-contained (no pointer into another node's
+ * state), freed when the node is decided; a lazy tree keeps it in the
+ * unbuilt node until then. Blocks come from a pool in the context (size
+ * classes, reused, large ones on transparent huge pages) that is emptied
+ * whenever no state is alive. Scratch (per-primitive class, clip buffers)
+ * also lives in the context: decide() and free_state() calls never
+ * overlap (the driver serialises them), and no decision reads scratch it
+ * did not write itself, so decisions depend only on (state, voxel, depth).
+ * Memory: 8 bytes per event, at most 6 events per primitive reference; an
+ * eager build holds the states of the nodes on the stack (the root's, then
+ * at most about twice the root's), plus n bytes of classes.
  * Complexity: O(n log n) for the initial sort, O(N) per node of N
  * references (O(N + S log S) with S straddlers when clipping), so
  * O(n log n) overall for trees of logarithmic depth.
- * Counters: candidates, sorted, sort_work, sift, clips, prims_touched,
- * node_candidates_max, node_sift_max. */
+ * Counters (builders/counters.h): candidates (distinct planes costed),
+ * sorted / sort_work (the initial sort of each axis; sort-clip: each sort
+ * of straddlers' new events), sift (N per split node), clips (2 per
+ * straddler: one per child voxel), prims_touched (n at init, 1 per
+ * straddler clipped), node_candidates_max, node_sift_max. Counting only
+ * adds to the counters: the tree is the same with them compiled out. */
 #define _DEFAULT_SOURCE /* madvise */
 #include "kd_build.h"
 

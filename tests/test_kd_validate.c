@@ -24,7 +24,7 @@ typedef struct fixture {
 
 static void fx_init(fixture *f, const hs_tri *tris, uint32_t n) {
     memset(f, 0, sizeof *f);
-    memcpy(f->tris, tris, n * sizeof *tris);
+    if (n) memcpy(f->tris, tris, n * sizeof *tris);
     f->h.tris = f->tris;
     f->h.ntris = n;
     f->h.bounds = hs_aabb_empty();
@@ -48,7 +48,7 @@ static hs_kd_node *fx_split(fixture *f, hs_kd_node *n, int axis, float pos) {
 static void fx_leaf(fixture *f, hs_kd_node *n, uint32_t cnt, const uint32_t *r) {
     n->kind = HS_KD_LEAF;
     n->u.count = cnt;
-    memcpy(f->refs[f->nleafs], r, cnt * sizeof *r);
+    if (cnt) memcpy(f->refs[f->nleafs], r, cnt * sizeof *r);
     n->p.refs = cnt ? f->refs[f->nleafs] : NULL;
     f->nleafs++;
 }
