@@ -590,63 +590,82 @@ static hs_status make_leaf(sctx *x, sstate *s, hs_kd_decision *out, hs_err *err)
 
 /* ==== split ============================================================ */
 
-/* Children's sizes, found while classifying: primitives and, from the
- * flat axes kept in cls[] (sort only), events per axis. */
-typedef struct ccount {
-    size_t cl[3], cr[3];
-    uint32_t nl, nr;
-} ccount;
-
 /* Classifies every primitive of s against the plane (W&H 2006, 5.1) from
  * the split axis' events, in one pass (a primitive's start comes before its
  * end): an end at or before the plane -> below only, a start at or after
  * it -> above only, a planar event by its side of the plane (in the plane:
- * the side the sweep chose), everything else both. Each primitive is
- * counted at the event that settles its class. Branch-free (a table and
- * selects): the event types come in random order. */
-static void classify(sctx *x, const sstate *s, const best *b, ccount *cc) {
+ * the side the sweep chose), everything else both. Branch-free (a table
+ * and a select): the event types come in random order. */
+static void classify(sctx *x, const sstate *s, const best *b) {
     const ev_t *e = st_clist(s, b->axis);
     size_t m = s->cnt[b->axis];
     uint8_t *cls = x->cls;
     uint32_t kp = f2key(b->pos);
     uint8_t in_plane = b->planar_left ? C_L : C_R;
-    /* [type][position vs plane: before, at, after] */
-    const uint8_t tab[3][3] = {{C_L, C_L, C_B}, {C_L, in_plane, C_R}, {C_B, C_R, C_R}};
-    size_t l0 = 0, l1 = 0, l2 = 0, r0 = 0, r1 = 0, r2 = 0;
-    uint32_t nl = 0, nr = 0;
+    /* [type][position vs plane: before, at, after]; 0 = keep the class
+     * the primitive's start gave it. */
+    const uint8_t tab[3][3] = {{C_L, C_L, 0}, {C_L, in_plane, C_R}, {C_B, C_R, C_R}};
     for (size_t i = 0; i < m; i++) {
         ev_t ev = e[i];
         uint32_t k = ev_key(ev);
         uint32_t p = ev_prim(ev);
-        unsigned ty = ev_type(ev);
-        unsigned old = cls[p];
-        unsigned is_end = ty == EV_END;
-        /* The end of a primitive its start put above: stays above, and
-         * was counted at the start. */
-        unsigned keep_r = is_end & ((old & 3u) == C_R);
-        unsigned v = keep_r ? (unsigned)C_R : tab[ty][(k >= kp) + (k > kp)];
-        unsigned settled = (ty == EV_PLANAR) | (is_end & !keep_r) | ((ty == EV_START) & (v == C_R));
-        cls[p] = (uint8_t)((old & ~C_MASK) | v);
-        unsigned ml = v & settled & 1u, mr = (v >> 1) & settled;
-        unsigned f = old >> 3;
-        size_t e0 = 2 - (f & 1u), e1 = 2 - ((f >> 1) & 1u), e2 = 2 - ((f >> 2) & 1u);
-        l0 += ml * e0;
-        l1 += ml * e1;
-        l2 += ml * e2;
-        r0 += mr * e0;
-        r1 += mr * e1;
-        r2 += mr * e2;
-        nl += ml;
-        nr += mr;
+        uint8_t v = tab[ev_type(ev)][(k >= kp) + (k > kp)];
+        uint8_t old = cls[p];
+        cls[p] = v ? (uint8_t)((old & ~C_MASK) | v) : old;
     }
-    cc->cl[0] = l0;
-    cc->cl[1] = l1;
-    cc->cl[2] = l2;
-    cc->cr[0] = r0;
-    cc->cr[1] = r1;
-    cc->cr[2] = r2;
-    cc->nl = nl;
-    cc->nr = nr;
+}
+
+/* Children's sizes (sort): primitives and, from the flat axes kept in
+ * cls[], events per axis, counted over the split axis' end and planar
+ * events (one per primitive). Large lists go through a histogram of
+ * (class, flat axes), small ones are summed directly (no fixed cost). */
+typedef struct ccount {
+    size_t cl[3], cr[3];
+    uint32_t nl, nr;
+} ccount;
+
+static void count_children(const sctx *x, const sstate *s, int axis, ccount *cc) {
+    const uint8_t *cls = x->cls;
+    const ev_t *e = st_clist(s, axis);
+    size_t m = s->cnt[axis];
+    memset(cc, 0, sizeof *cc);
+    if (m <= 64) {
+        for (size_t i = 0; i < m; i++) {
+            ev_t ev = e[i];
+            unsigned last = ev_type(ev) != EV_START;
+            unsigned v = cls[ev_prim(ev)], k = v & 3u, f = v >> 3;
+            unsigned ml = (k & 1u) & last, mr = (k >> 1) & last;
+            for (int a = 0; a < 3; a++) {
+                size_t ea = 2 - ((f >> a) & 1u);
+                cc->cl[a] += ml * ea;
+                cc->cr[a] += mr * ea;
+            }
+            cc->nl += ml;
+            cc->nr += mr;
+        }
+        return;
+    }
+    /* Two interleaved histograms (consecutive events often share a bin);
+     * starts go to the upper half, which is not read. */
+    uint32_t h[2][128];
+    memset(h, 0, sizeof h);
+    for (size_t i = 0; i < m; i++) {
+        ev_t ev = e[i];
+        unsigned bin = (cls[ev_prim(ev)] & 63u) | ((unsigned)(ev_type(ev) == EV_START) << 6);
+        h[i & 1][bin]++;
+    }
+    for (unsigned v = 0; v < 64; v++) {
+        size_t c = (size_t)h[0][v] + h[1][v];
+        if (!c) continue;
+        unsigned k = v & 3u, f = v >> 3;
+        for (int a = 0; a < 3; a++) {
+            size_t ea = 2 - ((f >> a) & 1u);
+            if (k & 1u) cc->cl[a] += c * ea;
+            if (k & 2u) cc->cr[a] += c * ea;
+        }
+        if (k & 1u) cc->nl += (uint32_t)c;
+        if (k & 2u) cc->nr += (uint32_t)c;
+    }
 }
 
 /* Copies one list into the two children by class, keeping order: each
@@ -668,11 +687,13 @@ static inline void splice(const ev_t *e, size_t m, const uint8_t *cls, ev_t **wl
 }
 
 /* sort: straddlers' events go to both children unchanged. The children's
- * list sizes come from classify, so each child gets a block of its exact
+ * list sizes are counted first, so each child gets a block of its exact
  * size. */
-static hs_status split_plain(sctx *x, sstate *s, const ccount *cc, sstate **lp,
+static hs_status split_plain(sctx *x, sstate *s, const best *b, sstate **lp,
                              sstate **rp, hs_err *err) {
     const uint8_t *cls = x->cls;
+    ccount cct, *cc = &cct;
+    count_children(x, s, b->axis, cc);
     sstate *L = st_new(x, cc->nl, cc->cl), *R = L ? st_new(x, cc->nr, cc->cr) : NULL;
     if (!L || !R) {
         if (L) st_free(x, L);
@@ -846,13 +867,12 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     if (N > 0 && depth < x->max_depth) found = sweep(x, s, vox, c, &b);
     if (!found || hs_sah_leaf(&x->sah, N) <= b.cost) return make_leaf(x, s, out, err);
 
-    ccount cc;
-    classify(x, s, &b, &cc);
+    classify(x, s, &b);
     HS_COUNT(c, sift, N);
     HS_COUNT_MAX(c, node_sift_max, N);
     sstate *L = NULL, *R = NULL;
     hs_status st = x->clip ? split_clip(x, s, vox, &b, c, &L, &R, err)
-                           : split_plain(x, s, &cc, &L, &R, err);
+                           : split_plain(x, s, &b, &L, &R, err);
     if (st != HS_OK) return st; /* s is left intact (a lazy node stays unbuilt) */
     out->leaf = 0;
     out->axis = b.axis;

@@ -11,7 +11,7 @@
  * (wall clock is unreliable on a shared machine), faults the minor page
  * faults taken during the build.
  *
- * usage: kd_sort_bench [--method sort|sort-clip] [--scene soup|spheres]
+ * usage: kd_sort_bench [--method sort|sort-clip] [--scene soup|spheres|FAMILY]
  *                      [--n N] [--seed S] [--validate] [--counters]
  */
 #define _POSIX_C_SOURCE 200809L
@@ -26,6 +26,7 @@
 #include "builders/kd_validate.h"
 #include "builders/kdtree.h"
 #include "scenes/hier.h"
+#include "scenes/gen.h"
 #include "scenes/scene.h"
 
 static uint64_t fnv(uint64_t h, const void *p, size_t n) {
@@ -62,8 +63,19 @@ static double csam(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
 
 /* soup: n random triangles of edge ~ 2 / cbrt(n) in the unit cube.
  * spheres: n / 800 tessellated spheres (20 x 20 x 2 triangles, shared
- * vertices) of random radius at random places. */
+ * vertices) of random radius at random places. Any other name: the hs_gen
+ * family of that name (scenes/gen.h). */
 static hs_scene *make_scene(const char *kind, uint32_t n, uint64_t seed) {
+    if (strcmp(kind, "soup") && strcmp(kind, "spheres")) {
+        hs_gen_params gp = {kind, n, seed, 0, 0};
+        hs_scene *g = NULL;
+        hs_err e;
+        if (hs_gen(&gp, &g, &e) != HS_OK) {
+            fprintf(stderr, "%s\n", e.msg);
+            exit(2);
+        }
+        return g;
+    }
     hs_rng r;
     hs_rng_seed(&r, seed);
     hs_scene *s = hs_scene_new();
@@ -127,7 +139,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[i], "--validate")) validate = 1;
         else if (!strcmp(argv[i], "--counters")) counters = 1;
         else {
-            fprintf(stderr, "usage: %s [--method sort|sort-clip] [--scene soup|spheres] [--n N] "
+            fprintf(stderr, "usage: %s [--method sort|sort-clip] [--scene soup|spheres|FAMILY] [--n N] "
                             "[--seed S] [--validate] [--counters]\n", argv[0]);
             return 2;
         }
