@@ -159,7 +159,10 @@ static inline hs_kd_tree *rb_build(const hs_hier *h, int lazy) {
 
 /* ==== scenes ========================================================== */
 
-/* A hierarchy over a triangle soup (one mesh, one node; order kept). */
+/* A hierarchy over a triangle soup: one mesh, one node, its triangles
+ * grouped by 16 in index order (hs_hier_opts.mesh_group), so that the
+ * from-hierarchy builders have a hierarchy to refine; primitive i is
+ * tris[i]. */
 static inline hs_hier *rb_hier(const hs_tri *tris, uint32_t n) {
     hs_scene *s = hs_scene_new();
     float *pos = hs_xmalloc((size_t)(n ? n : 1) * 9 * sizeof(float));
@@ -173,11 +176,17 @@ static inline hs_hier *rb_hier(const hs_tri *tris, uint32_t n) {
     hs_scene_add_root(s, nd);
     hs_err err;
     hs_hier *h = NULL;
-    if (hs_scene_validate(s, &err) != HS_OK || hs_hier_from_scene(s, NULL, &h, &err) != HS_OK) {
+    hs_hier_opts ho = {16};
+    if (hs_scene_validate(s, &err) != HS_OK || hs_hier_from_scene(s, &ho, &h, &err) != HS_OK) {
         fprintf(stderr, "rb_hier: %s\n", err.msg);
         exit(1);
     }
     hs_scene_free(s);
+    for (uint32_t i = 0; i < n; i++)
+        if (memcmp(&h->tris[i], &tris[i], sizeof(hs_tri)) != 0) {
+            fprintf(stderr, "rb_hier: triangle %u moved\n", i);
+            exit(1);
+        }
     return h;
 }
 
@@ -186,7 +195,27 @@ static inline hs_vec3 rb_v(float x, float y, float z) {
     return v;
 }
 
-/* n random triangles in [0,1]^3, edges up to 'size' long. */
+/* Morton sort key (10 bits per axis of the centroid in [-0.5, 1.5]^3). */
+typedef struct rb_key {
+    uint32_t code, index;
+} rb_key;
+static inline uint32_t rb_spread(uint32_t x) {
+    x &= 0x3ff;
+    x = (x | x << 16) & 0x30000ff;
+    x = (x | x << 8) & 0x300f00f;
+    x = (x | x << 4) & 0x30c30c3;
+    x = (x | x << 2) & 0x9249249;
+    return x;
+}
+static inline int rb_cmpkey(const void *a, const void *b) {
+    const rb_key *x = a, *y = b;
+    if (x->code != y->code) return x->code < y->code ? -1 : 1;
+    return x->index < y->index ? -1 : x->index > y->index;
+}
+
+/* n random triangles in [0,1]^3, edges up to 'size' long, in Morton order
+ * of their centroids: the index-order groups of rb_hier are then spatially
+ * coherent, a hierarchy worth building from. */
 static inline hs_tri *rb_random_tris(uint32_t n, float size, uint64_t seed) {
     hs_rng r;
     hs_rng_seed(&r, seed);
@@ -199,7 +228,23 @@ static inline hs_tri *rb_random_tris(uint32_t n, float size, uint64_t seed) {
                              c[1] + size * (float)hs_rng_range(&r, -0.5, 0.5),
                              c[2] + size * (float)hs_rng_range(&r, -0.5, 0.5));
     }
-    return t;
+    rb_key *k = hs_xmalloc((n ? n : 1) * sizeof *k);
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t q[3];
+        for (int a = 0; a < 3; a++) {
+            float c = (hs_vget(t[i].v[0], a) + hs_vget(t[i].v[1], a) + hs_vget(t[i].v[2], a)) / 3.0f;
+            float u = (c + 0.5f) / 2.0f * 1024.0f;
+            q[a] = u <= 0 ? 0u : (u >= 1023 ? 1023u : (uint32_t)u);
+        }
+        k[i].code = rb_spread(q[0]) | rb_spread(q[1]) << 1 | rb_spread(q[2]) << 2;
+        k[i].index = i;
+    }
+    qsort(k, n, sizeof *k, rb_cmpkey);
+    hs_tri *o = hs_xmalloc((n ? n : 1) * sizeof(hs_tri));
+    for (uint32_t i = 0; i < n; i++) o[i] = t[k[i].index];
+    hs_free(t);
+    hs_free(k);
+    return o;
 }
 
 /* The closed surface of the box [0,1]^3 (whose corners are exact), each face

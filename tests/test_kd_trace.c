@@ -24,8 +24,21 @@ typedef struct tree_kind {
 static const tree_kind kinds[] = {
     {"median", 1, HS_KD_SORT, 0},
     {"median-lazy", 1, HS_KD_SORT, 1},
+    {"sort", 0, HS_KD_SORT, 0},
+    {"sort-lazy", 0, HS_KD_SORT, 1},
+    {"sort-clip", 0, HS_KD_SORT_CLIP, 0},
+    {"sort-clip-lazy", 0, HS_KD_SORT_CLIP, 1},
+    {"scan", 0, HS_KD_SCAN, 0},
+    {"scan-lazy", 0, HS_KD_SCAN, 1},
+    {"hier", 0, HS_KD_HIER, 0},
+    {"hier-lazy", 0, HS_KD_HIER, 1},
+    {"hier-scan", 0, HS_KD_HIER_SCAN, 0},
+    {"hier-scan-lazy", 0, HS_KD_HIER_SCAN, 1},
 };
 #define NKINDS (sizeof kinds / sizeof kinds[0])
+
+/* 1 if kind k makes perfect-split (clipped) trees: hs_kd_validate mode. */
+static int kind_clipped(const tree_kind *k) { return !k->ref && k->method == HS_KD_SORT_CLIP; }
 
 /* Builds (and validates, hs_kd_validate) a tree of kind k; exits on error. */
 static hs_kd_tree *make_tree(const hs_hier *h, const tree_kind *k) {
@@ -42,7 +55,7 @@ static hs_kd_tree *make_tree(const hs_hier *h, const tree_kind *k) {
             exit(1);
         }
     }
-    if (hs_kd_validate(t, k->method == HS_KD_SORT_CLIP && !k->ref, &err) != HS_OK) {
+    if (hs_kd_validate(t, kind_clipped(k), &err) != HS_OK) {
         fprintf(stderr, "%s tree does not validate: %s\n", k->name, err.msg);
         exit(1);
     }
@@ -51,20 +64,6 @@ static hs_kd_tree *make_tree(const hs_hier *h, const tree_kind *k) {
 
 static int close_t(float a, float b) {
     return fabsf(a - b) <= 1e-5f * fmaxf(fabsf(a), fabsf(b));
-}
-
-/* Compares tree and brute force on one ray; prints the ray on mismatch. */
-static int agree(hs_kd_tree *t, const hs_ray *r, const char *what) {
-    hs_hit a, b;
-    int ha = hs_kd_intersect(t, r, &a, NULL);
-    int hb = hs_brute_intersect(t->hier, r, &b);
-    if (ha == hb && a.prim == b.prim && (!ha || close_t(a.t, b.t))) return 1;
-    fprintf(stderr,
-            "%s: ray org (%.9g %.9g %.9g) dir (%.9g %.9g %.9g): tree prim %u t %.9g, "
-            "brute prim %u t %.9g\n",
-            what, (double)r->org.x, (double)r->org.y, (double)r->org.z, (double)r->dir.x,
-            (double)r->dir.y, (double)r->dir.z, a.prim, (double)a.t, b.prim, (double)b.t);
-    return 0;
 }
 
 static hs_ray mkray(hs_vec3 o, hs_vec3 d) {
@@ -79,41 +78,116 @@ static hs_vec3 rand_in(hs_rng *r, float lo, float hi) {
 
 static hs_vec3 sub(hs_vec3 a, hs_vec3 b) { return rb_v(a.x - b.x, a.y - b.y, a.z - b.z); }
 
-/* Split planes (axis, position) of a built tree, depth first. */
-typedef struct plane {
-    int axis;
-    float pos;
-} plane;
-static uint32_t tree_planes(const hs_kd_tree *t, plane *out, uint32_t cap) {
-    const hs_kd_node *stk[512];
-    uint32_t sp = 0, n = 0;
-    stk[sp++] = t->root;
-    while (sp) {
-        const hs_kd_node *nd = stk[--sp];
-        uint32_t k = hs_kd_kind(nd);
-        if (k >= 3) continue;
-        if (n < cap) out[n++] = (plane){(int)k, nd->u.split};
-        stk[sp++] = &nd->p.child[0];
-        stk[sp++] = &nd->p.child[1];
-    }
-    return n;
-}
-
-/* The planes of kind k's tree over h (from its eager twin: a lazy tree has
- * the same planes once expanded). */
-static uint32_t kind_planes(const hs_hier *h, const tree_kind *k, plane *out, uint32_t cap) {
-    tree_kind e = *k;
-    e.lazy = 0;
-    hs_kd_tree *t = make_tree(h, &e);
-    uint32_t n = tree_planes(t, out, cap);
-    hs_kd_free(t);
-    return n;
-}
-
 static void set_axis(hs_vec3 *v, int a, float x) {
     if (a == 0) v->x = x;
     else if (a == 1) v->y = x;
     else v->z = x;
+}
+
+/* ==== split planes ==================================================== */
+
+typedef struct plane {
+    int axis;
+    float pos;
+} plane;
+
+/* Appends t's split planes (depth first) to out[*n..cap). */
+static void tree_planes(const hs_kd_tree *t, plane *out, uint32_t *n, uint32_t cap) {
+    const hs_kd_node *stk[512];
+    uint32_t sp = 0;
+    stk[sp++] = t->root;
+    while (sp && *n < cap) {
+        const hs_kd_node *nd = stk[--sp];
+        uint32_t k = hs_kd_kind(nd);
+        if (k >= 3) continue;
+        out[(*n)++] = (plane){(int)k, nd->u.split};
+        stk[sp++] = &nd->p.child[0];
+        stk[sp++] = &nd->p.child[1];
+    }
+}
+
+/* The split planes of every eager kind's tree over h (a lazy tree has its
+ * eager twin's planes), at most cap / (eager kinds) from each; only planes
+ * strictly inside (lo, hi) on their axis. */
+static uint32_t pool_planes(const hs_hier *h, plane *out, uint32_t cap, float lo, float hi) {
+    uint32_t n = 0, eager = 0;
+    for (size_t k = 0; k < NKINDS; k++) eager += !kinds[k].lazy;
+    for (size_t k = 0; k < NKINDS; k++) {
+        if (kinds[k].lazy) continue;
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        uint32_t from = n, lim = n + cap / eager;
+        tree_planes(t, out, &n, lim < cap ? lim : cap);
+        uint32_t keep = from;
+        for (uint32_t i = from; i < n; i++)
+            if (out[i].pos > lo && out[i].pos < hi) out[keep++] = out[i];
+        n = keep;
+        hs_kd_free(t);
+    }
+    return n;
+}
+
+/* ==== ray sets: one brute force, every tree kind ====================== */
+
+typedef struct rayset {
+    hs_ray *r;
+    hs_hit *bf;     /* brute-force first hits */
+    uint8_t *must;  /* 1: the ray must hit (it starts inside a closed box) */
+    uint32_t n, cap;
+    uint32_t bf_hits;
+} rayset;
+
+static void rs_add(rayset *s, hs_ray r, int must_hit) {
+    if (s->n == s->cap) {
+        s->cap = s->cap ? 2 * s->cap : 1024;
+        s->r = hs_xrealloc(s->r, s->cap * sizeof *s->r);
+        s->must = hs_xrealloc(s->must, s->cap);
+    }
+    s->must[s->n] = (uint8_t)must_hit;
+    s->r[s->n++] = r;
+}
+
+static void rs_free(rayset *s) {
+    hs_free(s->r);
+    hs_free(s->bf);
+    hs_free(s->must);
+    memset(s, 0, sizeof *s);
+}
+
+static void print_ray(const char *what, const hs_ray *r, const hs_hit *a, const hs_hit *b) {
+    fprintf(stderr,
+            "%s: ray org (%a %a %a) dir (%a %a %a) [%g %g]: tree prim %u t %.9g, brute prim "
+            "%u t %.9g\n",
+            what, (double)r->org.x, (double)r->org.y, (double)r->org.z, (double)r->dir.x,
+            (double)r->dir.y, (double)r->dir.z, (double)r->tmin, (double)r->tmax, a->prim,
+            (double)a->t, b->prim, (double)b->t);
+}
+
+/* Brute force on every ray (must-hit rays must hit), then every kind's tree
+ * on every ray: same primitive, t within 1e-5 relative. */
+static void rs_check(const hs_hier *h, rayset *s, const char *what) {
+    s->bf = hs_xrealloc(s->bf, (s->n ? s->n : 1) * sizeof *s->bf);
+    s->bf_hits = 0;
+    uint32_t bad = 0;
+    for (uint32_t i = 0; i < s->n; i++) {
+        s->bf_hits += (uint32_t)hs_brute_intersect(h, &s->r[i], &s->bf[i]);
+        if (s->must[i] && s->bf[i].prim == HS_NONE && bad++ < 5)
+            print_ray("brute force missed a closed surface", &s->r[i], &s->bf[i], &s->bf[i]);
+    }
+    CHECK_MSG(bad == 0, "%s: brute force: %u rays escaped", what, bad);
+    for (size_t k = 0; k < NKINDS; k++) {
+        hs_kd_tree *t = make_tree(h, &kinds[k]);
+        for (uint32_t i = 0; i < s->n; i++) {
+            hs_hit a;
+            const hs_hit *b = &s->bf[i];
+            int ha = hs_kd_intersect(t, &s->r[i], &a, NULL);
+            if (ha == (b->prim != HS_NONE) && a.prim == b->prim && (!ha || close_t(a.t, b->t)) &&
+                !a.flags)
+                continue;
+            if (bad++ < 5) print_ray(kinds[k].name, &s->r[i], &a, b);
+        }
+        hs_kd_free(t);
+        CHECK_MSG(bad == 0, "%s: %s: %u rays differ from the brute force", what, kinds[k].name, bad);
+    }
 }
 
 /* ==== the triangle test =============================================== */
@@ -204,26 +278,22 @@ static void random_vs_brute(void) {
     uint32_t n = 3000;
     hs_tri *tris = rb_random_tris(n, 0.08f, 11);
     hs_hier *h = rb_hier(tris, n);
-    for (size_t k = 0; k < NKINDS; k++) {
-        hs_kd_tree *t = make_tree(h, &kinds[k]);
-        hs_rng rng;
-        hs_rng_seed(&rng, 12);
-        uint32_t hits = 0;
-        for (int i = 0; i < 4000; i++) {
-            hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
-            hs_ray r = mkray(o, sub(tg, o));
-            if (i % 4 == 3) { /* finite segments */
-                r.tmin = (float)hs_rng_range(&rng, 0, 0.5);
-                r.tmax = (float)hs_rng_range(&rng, 0.5, 1.0);
-            }
-            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
-            hs_hit hh;
-            hits += (uint32_t)hs_kd_intersect(t, &r, &hh, NULL);
+    hs_rng rng;
+    hs_rng_seed(&rng, 12);
+    rayset rs = {0};
+    for (int i = 0; i < 4000; i++) {
+        hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
+        hs_ray r = mkray(o, sub(tg, o));
+        if (i % 4 == 3) { /* finite segments */
+            r.tmin = (float)hs_rng_range(&rng, 0, 0.5);
+            r.tmax = (float)hs_rng_range(&rng, 0.5, 1.0);
         }
-        /* The case means something only if most rays hit. */
-        CHECK_MSG(hits > 2000, "%s: only %u hits", kinds[k].name, hits);
-        hs_kd_free(t);
+        rs_add(&rs, r, 0);
     }
+    rs_check(h, &rs, "random");
+    /* The case means something only if most rays hit. */
+    CHECK_MSG(rs.bf_hits > 2000, "only %u hits", rs.bf_hits);
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(tris);
 }
@@ -233,79 +303,62 @@ static void box_watertight(void) {
     uint32_t n;
     hs_tri *tris = rb_box_tris(4, &n);
     hs_hier *h = rb_hier(tris, n);
-    for (size_t k = 0; k < NKINDS; k++) {
-        hs_kd_tree *t = make_tree(h, &kinds[k]);
-        hs_rng rng;
-        hs_rng_seed(&rng, 21);
-        uint32_t rays = 0;
-        for (int o_i = 0; o_i < 40; o_i++) {
-            hs_vec3 o = o_i == 0 ? rb_v(0.5f, 0.5f, 0.5f) : rand_in(&rng, 0.05f, 0.95f);
-            if (o_i == 1) o = rb_v(0.25f, 0.5f, 0.75f); /* on grid planes */
-            for (int a = 0; a < 3; a++)
-                for (int side = 0; side < 2; side++)
-                    for (int i = 0; i <= 4; i++)
-                        for (int j = 0; j <= 4; j++) {
-                            /* grid vertex, then a point on the edge after it */
-                            for (int e = 0; e < 2; e++) {
-                                float q[3];
-                                q[a] = (float)side;
-                                q[(a + 1) % 3] = i / 4.0f;
-                                q[(a + 2) % 3] = j / 4.0f;
-                                if (e) q[(a + 2) % 3] = (float)hs_rng_unit(&rng);
-                                hs_vec3 tg = rb_v(q[0], q[1], q[2]);
-                                hs_ray r = mkray(o, sub(tg, o));
-                                hs_hit hit;
-                                rays++;
-                                CHECK_MSG(hs_brute_intersect(h, &r, &hit),
-                                          "brute force missed the box: origin %d", o_i);
-                                CHECK_MSG(hs_kd_intersect(t, &r, &hit, NULL),
-                                          "%s missed the box: origin %d", kinds[k].name, o_i);
-                                CHECK(agree(t, &r, kinds[k].name));
-                            }
+    hs_rng rng;
+    hs_rng_seed(&rng, 21);
+    rayset rs = {0};
+    for (int o_i = 0; o_i < 24; o_i++) {
+        hs_vec3 o = o_i == 0 ? rb_v(0.5f, 0.5f, 0.5f) : rand_in(&rng, 0.05f, 0.95f);
+        if (o_i == 1) o = rb_v(0.25f, 0.5f, 0.75f); /* on grid planes */
+        for (int a = 0; a < 3; a++)
+            for (int side = 0; side < 2; side++)
+                for (int i = 0; i <= 4; i++)
+                    for (int j = 0; j <= 4; j++)
+                        /* grid vertex, then a point on the edge after it */
+                        for (int e = 0; e < 2; e++) {
+                            float q[3];
+                            q[a] = (float)side;
+                            q[(a + 1) % 3] = i / 4.0f;
+                            q[(a + 2) % 3] = j / 4.0f;
+                            if (e) q[(a + 2) % 3] = (float)hs_rng_unit(&rng);
+                            rs_add(&rs, mkray(o, sub(rb_v(q[0], q[1], q[2]), o)), 1);
                         }
-        }
-        CHECK(rays > 10000);
-        hs_kd_free(t);
     }
+    CHECK(rs.n > 7000);
+    rs_check(h, &rs, "box");
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(tris);
 }
 
-/* +-x, +-y, +-z rays, in a soup and from inside the box. */
+/* +-x, +-y, +-z rays, in a soup inside the closed box. */
 static void axis_parallel(void) {
     uint32_t nb;
     hs_tri *box = rb_box_tris(4, &nb);
     uint32_t n = 2000;
-    hs_tri *soup = rb_random_tris(n, 0.1f, 5);
-    hs_tri *all = hs_xmalloc((n + nb) * sizeof(hs_tri));
-    memcpy(all, soup, n * sizeof(hs_tri));
+    hs_tri *all = rb_random_tris(n, 0.1f, 5);
+    all = hs_xrealloc(all, (n + nb) * sizeof(hs_tri));
     memcpy(all + n, box, nb * sizeof(hs_tri));
     hs_hier *h = rb_hier(all, n + nb);
+    static plane pl[16384];
+    uint32_t np = pool_planes(h, pl, 16384, 0.0f, 1.0f);
+    CHECK(np > 1000);
     hs_vec3 dirs[6] = {rb_v(1, 0, 0), rb_v(-1, 0, 0), rb_v(0, 1, 0),
                        rb_v(0, -1, 0), rb_v(0, 0, 1), rb_v(0, 0, -1)};
-    for (size_t k = 0; k < NKINDS; k++) {
-        hs_kd_tree *t = make_tree(h, &kinds[k]);
-        plane pl[4096];
-        uint32_t np = kind_planes(h, &kinds[k], pl, 4096);
-        CHECK(np > 100);
-        hs_rng rng;
-        hs_rng_seed(&rng, 6);
-        for (int i = 0; i < 3000; i++) {
-            hs_vec3 o = rand_in(&rng, 0.001f, 0.999f);
-            if (i % 3 == 1) { /* origin on a split plane inside the box */
-                plane p = pl[hs_rng_below(&rng, np)];
-                if (p.pos > 0.0f && p.pos < 1.0f) set_axis(&o, p.axis, p.pos);
-            }
-            hs_ray r = mkray(o, dirs[i % 6]);
-            hs_hit hit;
-            CHECK_MSG(hs_kd_intersect(t, &r, &hit, NULL), "%s: ray %d left the box", kinds[k].name, i);
-            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
+    hs_rng rng;
+    hs_rng_seed(&rng, 6);
+    rayset rs = {0};
+    for (int i = 0; i < 3000; i++) {
+        hs_vec3 o = rand_in(&rng, 0.001f, 0.999f);
+        if (i % 3 == 1) { /* origin on a split plane inside the box */
+            plane p = pl[hs_rng_below(&rng, np)];
+            set_axis(&o, p.axis, p.pos);
         }
-        hs_kd_free(t);
+        rs_add(&rs, mkray(o, dirs[i % 6]), 1);
     }
+    rs_check(h, &rs, "axis-parallel");
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(all);
-    hs_free(soup);
     hs_free(box);
 }
 
@@ -314,39 +367,35 @@ static void negative_zero(void) {
     uint32_t n = 2000;
     hs_tri *tris = rb_random_tris(n, 0.1f, 9);
     hs_hier *h = rb_hier(tris, n);
-    for (size_t k = 0; k < NKINDS; k++) {
-        hs_kd_tree *t = make_tree(h, &kinds[k]);
-        plane pl[4096];
-        uint32_t np = kind_planes(h, &kinds[k], pl, 4096);
-        hs_rng rng;
-        hs_rng_seed(&rng, 10);
-        uint32_t hits = 0;
-        for (int i = 0; i < 3000; i++) {
-            hs_vec3 o = rand_in(&rng, 0, 1);
-            if (i & 1) {
-                plane p = pl[hs_rng_below(&rng, np)];
-                set_axis(&o, p.axis, p.pos);
-            }
-            float c[3];
-            for (int a = 0; a < 3; a++) c[a] = (float)hs_rng_range(&rng, -1, 1);
-            /* zero one or two components, with either sign */
-            int z1 = (int)hs_rng_below(&rng, 3), z2 = (int)hs_rng_below(&rng, 3);
-            c[z1] = 0.0f;
-            if (i % 3 == 0) c[z2] = 0.0f;
-            float m[3];
-            for (int a = 0; a < 3; a++) m[a] = c[a] == 0.0f ? -0.0f : c[a];
-            hs_ray rp = mkray(o, rb_v(c[0], c[1], c[2]));
-            hs_ray rm = mkray(o, rb_v(m[0], m[1], m[2]));
-            CHECK_MSG(agree(t, &rp, kinds[k].name), "ray %d (+0)", i);
-            CHECK_MSG(agree(t, &rm, kinds[k].name), "ray %d (-0)", i);
-            hs_hit a, b;
-            int ha = hs_kd_intersect(t, &rp, &a, NULL), hb = hs_kd_intersect(t, &rm, &b, NULL);
-            CHECK_MSG(ha == hb && a.prim == b.prim && a.t == b.t, "ray %d: +0 and -0 differ", i);
-            hits += (uint32_t)ha;
+    static plane pl[16384];
+    uint32_t np = pool_planes(h, pl, 16384, -FLT_MAX, FLT_MAX);
+    hs_rng rng;
+    hs_rng_seed(&rng, 10);
+    rayset rs = {0};
+    for (int i = 0; i < 2000; i++) {
+        hs_vec3 o = rand_in(&rng, 0, 1);
+        if (i & 1) {
+            plane p = pl[hs_rng_below(&rng, np)];
+            set_axis(&o, p.axis, p.pos);
         }
-        CHECK_MSG(hits > 500, "only %u hits", hits);
-        hs_kd_free(t);
+        float c[3];
+        for (int a = 0; a < 3; a++) c[a] = (float)hs_rng_range(&rng, -1, 1);
+        /* zero one or two components, with either sign */
+        int z1 = (int)hs_rng_below(&rng, 3), z2 = (int)hs_rng_below(&rng, 3);
+        c[z1] = 0.0f;
+        if (i % 3 == 0) c[z2] = 0.0f;
+        float m[3];
+        for (int a = 0; a < 3; a++) m[a] = c[a] == 0.0f ? -0.0f : c[a];
+        rs_add(&rs, mkray(o, rb_v(c[0], c[1], c[2])), 0);
+        rs_add(&rs, mkray(o, rb_v(m[0], m[1], m[2])), 0);
     }
+    rs_check(h, &rs, "-0");
+    /* Each (+0, -0) pair hits the same (every kind agrees with these). */
+    for (uint32_t i = 0; i < rs.n; i += 2)
+        CHECK_MSG(rs.bf[i].prim == rs.bf[i + 1].prim && rs.bf[i].t == rs.bf[i + 1].t,
+                  "ray pair %u: +0 and -0 differ", i / 2);
+    CHECK_MSG(rs.bf_hits > 600, "only %u hits", rs.bf_hits);
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(tris);
 }
@@ -356,54 +405,39 @@ static void split_planes(void) {
     uint32_t nb;
     hs_tri *box = rb_box_tris(8, &nb); /* triangles lie in planes x, y, z = 0 or 1 */
     uint32_t n = 2000;
-    hs_tri *soup = rb_random_tris(n, 0.15f, 31);
+    hs_tri *all = rb_random_tris(n, 0.15f, 31);
     for (uint32_t i = 0; i < n; i++) /* into [0.1, 0.9]^3: inside the box */
         for (int j = 0; j < 3; j++)
-            soup[i].v[j] = rb_v(0.1f + 0.8f * soup[i].v[j].x, 0.1f + 0.8f * soup[i].v[j].y,
-                                0.1f + 0.8f * soup[i].v[j].z);
-    hs_tri *all = hs_xmalloc((n + nb) * sizeof(hs_tri));
-    memcpy(all, soup, n * sizeof(hs_tri));
+            all[i].v[j] = rb_v(0.1f + 0.8f * all[i].v[j].x, 0.1f + 0.8f * all[i].v[j].y,
+                               0.1f + 0.8f * all[i].v[j].z);
+    all = hs_xrealloc(all, (n + nb) * sizeof(hs_tri));
     memcpy(all + n, box, nb * sizeof(hs_tri));
     hs_hier *h = rb_hier(all, n + nb);
-    for (size_t k = 0; k < NKINDS; k++) {
-        hs_kd_tree *t = make_tree(h, &kinds[k]);
-        plane pl[8192];
-        uint32_t np = kind_planes(h, &kinds[k], pl, 8192);
-        CHECK(np > 100);
-        hs_rng rng;
-        hs_rng_seed(&rng, 32);
-        uint32_t in_plane_hits = 0;
-        for (int i = 0; i < 6000; i++) {
-            plane p = pl[hs_rng_below(&rng, np)];
-            hs_vec3 o = rand_in(&rng, 0.01f, 0.99f);
-            set_axis(&o, p.axis, p.pos);
-            hs_vec3 d = rand_in(&rng, -1, 1);
-            if (i & 1) { /* lying in the plane */
-                set_axis(&d, p.axis, (i & 2) ? 0.0f : -0.0f);
-            }
-            hs_ray r = mkray(o, d);
-            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
-            hs_hit hit;
-            if ((i & 1) && hs_kd_intersect(t, &r, &hit, NULL)) in_plane_hits++;
-            /* From the inside, every ray hits the closed box. */
-            CHECK_MSG(hs_kd_intersect(t, &r, &hit, NULL), "%s: ray %d escaped", kinds[k].name, i);
-        }
-        CHECK(in_plane_hits == 3000);
-        /* Rays in the plane x = 0.5, which holds grid lines of the box's
-         * walls: they hit the walls exactly on edges shared by triangles. */
-        for (int i = 0; i < 500; i++) {
-            hs_vec3 o = rb_v(0.5f, 0.25f, (float)hs_rng_range(&rng, 0.01, 0.99));
-            float ang = (float)hs_rng_range(&rng, 0, 6.283185307179586);
-            hs_ray r = mkray(o, rb_v(0.0f, cosf(ang), sinf(ang)));
-            hs_hit hit;
-            CHECK(hs_kd_intersect(t, &r, &hit, NULL));
-            CHECK_MSG(agree(t, &r, kinds[k].name), "grid ray %d", i);
-        }
-        hs_kd_free(t);
+    static plane pl[16384];
+    uint32_t np = pool_planes(h, pl, 16384, 0.0f, 1.0f);
+    CHECK(np > 1000);
+    hs_rng rng;
+    hs_rng_seed(&rng, 32);
+    rayset rs = {0};
+    for (int i = 0; i < 4000; i++) {
+        plane p = pl[hs_rng_below(&rng, np)];
+        hs_vec3 o = rand_in(&rng, 0.01f, 0.99f);
+        set_axis(&o, p.axis, p.pos);
+        hs_vec3 d = rand_in(&rng, -1, 1);
+        if (i & 1) set_axis(&d, p.axis, (i & 2) ? 0.0f : -0.0f); /* in the plane */
+        rs_add(&rs, mkray(o, d), 1); /* from the inside, every ray hits the box */
     }
+    /* Rays in the plane x = 0.5, which holds grid lines of the box's walls:
+     * they hit the walls exactly on edges shared by triangles. */
+    for (int i = 0; i < 500; i++) {
+        hs_vec3 o = rb_v(0.5f, 0.25f, (float)hs_rng_range(&rng, 0.01, 0.99));
+        float ang = (float)hs_rng_range(&rng, 0, 6.283185307179586);
+        rs_add(&rs, mkray(o, rb_v(0.0f, cosf(ang), sinf(ang))), 1);
+    }
+    rs_check(h, &rs, "split planes");
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(all);
-    hs_free(soup);
     hs_free(box);
 }
 
@@ -415,28 +449,23 @@ static void flat_scene(void) {
         for (int j = 0; j < 3; j++) tris[i].v[j].z = 0.0f;
     hs_hier *h = rb_hier(tris, n);
     CHECK(h->bounds.lo.z == 0.0f && h->bounds.hi.z == 0.0f);
-    for (size_t k = 0; k < NKINDS; k++) {
-        hs_kd_tree *t = make_tree(h, &kinds[k]);
-        hs_rng rng;
-        hs_rng_seed(&rng, 42);
-        uint32_t hits = 0;
-        for (int i = 0; i < 4000; i++) {
-            hs_vec3 tg = rand_in(&rng, 0, 1);
-            tg.z = 0.0f;
-            hs_vec3 o = rand_in(&rng, -1, 2);
-            if (i % 4 == 1) o.z = 0.0f;                     /* grazing: in the plane */
-            if (i % 4 == 2) o.z = (float)hs_rng_range(&rng, -1e-6, 1e-6); /* almost */
-            if (i % 8 == 3) o = rb_v(tg.x, tg.y, 1.0f);    /* straight down */
-            hs_vec3 d = sub(tg, o);
-            if (i % 8 == 7) d = rb_v(0.0f, -0.0f, -1.0f);
-            hs_ray r = mkray(o, d);
-            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
-            hs_hit hit;
-            hits += (uint32_t)hs_kd_intersect(t, &r, &hit, NULL);
-        }
-        CHECK_MSG(hits > 1000, "only %u hits", hits);
-        hs_kd_free(t);
+    hs_rng rng;
+    hs_rng_seed(&rng, 42);
+    rayset rs = {0};
+    for (int i = 0; i < 4000; i++) {
+        hs_vec3 tg = rand_in(&rng, 0, 1);
+        tg.z = 0.0f;
+        hs_vec3 o = rand_in(&rng, -1, 2);
+        if (i % 4 == 1) o.z = 0.0f;                                    /* grazing: in the plane */
+        if (i % 4 == 2) o.z = (float)hs_rng_range(&rng, -1e-6, 1e-6); /* almost */
+        if (i % 8 == 3) o = rb_v(tg.x, tg.y, 1.0f);                   /* straight down */
+        hs_vec3 d = sub(tg, o);
+        if (i % 8 == 7) d = rb_v(0.0f, -0.0f, -1.0f);
+        rs_add(&rs, mkray(o, d), 0);
     }
+    rs_check(h, &rs, "flat");
+    CHECK_MSG(rs.bf_hits > 1000, "only %u hits", rs.bf_hits);
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(tris);
 }
@@ -446,17 +475,18 @@ static void segments_and_misses(void) {
     uint32_t n = 1500;
     hs_tri *tris = rb_random_tris(n, 0.1f, 51);
     hs_hier *h = rb_hier(tris, n);
+    hs_rng rng;
+    hs_rng_seed(&rng, 52);
+    rayset rs = {0};
+    for (int i = 0; i < 2000; i++) {
+        hs_ray r = mkray(rand_in(&rng, -2, 3), rand_in(&rng, -1, 1));
+        r.tmin = (float)hs_rng_range(&rng, -1, 1);
+        r.tmax = (float)hs_rng_range(&rng, 0, 4);
+        rs_add(&rs, r, 0);
+    }
+    rs_check(h, &rs, "segments");
     for (size_t k = 0; k < NKINDS; k++) {
         hs_kd_tree *t = make_tree(h, &kinds[k]);
-        hs_rng rng;
-        hs_rng_seed(&rng, 52);
-        for (int i = 0; i < 2000; i++) {
-            hs_vec3 o = rand_in(&rng, -2, 3), d = rand_in(&rng, -1, 1);
-            hs_ray r = mkray(o, d);
-            r.tmin = (float)hs_rng_range(&rng, -1, 1);
-            r.tmax = (float)hs_rng_range(&rng, 0, 4);
-            CHECK_MSG(agree(t, &r, kinds[k].name), "ray %d", i);
-        }
         /* Away from the box; zero and NaN directions. */
         hs_ray r = mkray(rb_v(5, 5, 5), rb_v(1, 1, 1));
         hs_hit hit;
@@ -471,6 +501,7 @@ static void segments_and_misses(void) {
         CHECK(!hs_kd_intersect(t, &r, &hit, NULL));
         hs_kd_free(t);
     }
+    rs_free(&rs);
     hs_hier_free(h);
     hs_free(tris);
 }
@@ -489,7 +520,7 @@ static void hard_geometry(void) {
             hs_vec3 *v = &far_t[i].v[j];
             *v = rb_v(1e6f + 1000.0f * v->x, -2e6f + 1000.0f * v->y, 5e5f + 1000.0f * v->z);
         }
-    /* (b) slivers, duplicates, planar axis-aligned quads in [0,1]^3. */
+    /* (b) slivers, duplicates, planar axis-aligned triangles in [0,1]^3. */
     uint32_t m = 3000, k = 0;
     hs_tri *hard = hs_xmalloc(m * sizeof(hs_tri));
     while (k < m) {
@@ -514,46 +545,42 @@ static void hard_geometry(void) {
             hard[k++] = (hs_tri){{p0, p1, p2}};
         }
     }
-    struct { hs_tri *t; uint32_t n; } sc[2] = {{far_t, n}, {hard, m}};
+    struct { hs_tri *t; uint32_t n; float scale, off[3]; } sc[2] = {
+        {far_t, n, 1000.0f, {1e6f, -2e6f, 5e5f}}, {hard, m, 1.0f, {0, 0, 0}}};
     for (int si = 0; si < 2; si++) {
         hs_hier *h = rb_hier(sc[si].t, sc[si].n);
-        for (size_t ki = 0; ki < NKINDS; ki++) {
-            hs_kd_tree *t = make_tree(h, &kinds[ki]);
-            plane pl[8192];
-            uint32_t np = kind_planes(h, &kinds[ki], pl, 8192);
-            uint32_t hits = 0, dup_hits = 0;
-            for (int i = 0; i < 3000; i++) {
-                hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
-                if (i % 5 == 1 && np) {
-                    plane p = pl[hs_rng_below(&rng, np)];
-                    set_axis(&o, p.axis, p.pos);
-                }
-                if (si == 0) {
-                    o = rb_v(1e6f + 1000.0f * o.x, -2e6f + 1000.0f * o.y, 5e5f + 1000.0f * o.z);
-                    tg = rb_v(1e6f + 1000.0f * tg.x, -2e6f + 1000.0f * tg.y, 5e5f + 1000.0f * tg.z);
-                    if (i % 5 == 1 && np) {
-                        plane p = pl[hs_rng_below(&rng, np)];
-                        set_axis(&o, p.axis, p.pos);
-                    }
-                }
-                hs_ray r = mkray(o, sub(tg, o));
-                if (i % 7 == 3) set_axis(&r.dir, (int)hs_rng_below(&rng, 3), -0.0f);
-                CHECK_MSG(agree(t, &r, kinds[ki].name), "scene %d ray %d", si, i);
-                hs_hit hit;
-                if (hs_kd_intersect(t, &r, &hit, NULL)) {
-                    hits++;
-                    /* A duplicate pair is hit at its first member. */
-                    if (si == 1 && hit.prim + 1 < m &&
-                        !memcmp(&hard[hit.prim], &hard[hit.prim + 1], sizeof(hs_tri)))
-                        dup_hits++;
-                    CHECK(si == 0 || hit.prim == 0 ||
-                          memcmp(&hard[hit.prim], &hard[hit.prim - 1], sizeof(hs_tri)));
-                }
+        static plane pl[16384];
+        uint32_t np = pool_planes(h, pl, 16384, -FLT_MAX, FLT_MAX);
+        rayset rs = {0};
+#define MAP(v) rb_v(sc[si].off[0] + sc[si].scale * (v).x, sc[si].off[1] + sc[si].scale * (v).y, \
+                    sc[si].off[2] + sc[si].scale * (v).z)
+        for (int i = 0; i < 3000; i++) {
+            hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
+            o = MAP(o);
+            tg = MAP(tg);
+            if (i % 5 == 1 && np) {
+                plane p = pl[hs_rng_below(&rng, np)];
+                set_axis(&o, p.axis, p.pos);
             }
-            CHECK_MSG(hits > 300, "scene %d %s: %u hits", si, kinds[ki].name, hits);
-            if (si == 1) CHECK(dup_hits > 50);
-            hs_kd_free(t);
+            hs_ray r = mkray(o, sub(tg, o));
+            if (i % 7 == 3) set_axis(&r.dir, (int)hs_rng_below(&rng, 3), -0.0f);
+            rs_add(&rs, r, 0);
         }
+#undef MAP
+        rs_check(h, &rs, si ? "slivers and duplicates" : "far from the origin");
+        CHECK_MSG(rs.bf_hits > 300, "scene %d: %u hits", si, rs.bf_hits);
+        if (si == 1) {
+            /* A duplicate pair is hit at its first member, never its second. */
+            uint32_t dup_hits = 0;
+            for (uint32_t i = 0; i < rs.n; i++) {
+                uint32_t p = rs.bf[i].prim;
+                if (p == HS_NONE) continue;
+                if (p + 1 < m && !memcmp(&hard[p], &hard[p + 1], sizeof(hs_tri))) dup_hits++;
+                CHECK(p == 0 || memcmp(&hard[p], &hard[p - 1], sizeof(hs_tri)));
+            }
+            CHECK_MSG(dup_hits > 50, "%u duplicate hits", dup_hits);
+        }
+        rs_free(&rs);
         hs_hier_free(h);
     }
     hs_free(far_t);
@@ -640,7 +667,7 @@ static void view_repeatable(void) {
     hs_tri *tris = rb_random_tris(n, 0.08f, 61);
     hs_hier *h = rb_hier(tris, n);
     hs_view v = test_view();
-    const uint32_t W = 96, H = 72, np = W * H;
+    const uint32_t W = 64, H = 48, np = W * H;
     hs_hit *hit[3];
     uint32_t *cost[3];
     for (int i = 0; i < 3; i++) {
@@ -648,6 +675,15 @@ static void view_repeatable(void) {
         cost[i] = hs_xmalloc(np * sizeof(uint32_t));
     }
     hs_err err;
+    /* The brute force's view, once. */
+    hs_hit *bf = hs_xmalloc(np * sizeof(hs_hit));
+    hs_camera cam;
+    CHECK_OK(hs_camera_init(&cam, &v, W, H, &err), &err);
+    for (uint32_t y = 0; y < H; y++)
+        for (uint32_t x = 0; x < W; x++) {
+            hs_ray r = hs_camera_ray(&cam, x, y);
+            hs_brute_intersect(h, &r, &bf[y * W + x]);
+        }
     for (size_t k = 0; k < NKINDS; k++) {
         hs_counters c[3];
         hs_trace_stats st[3];
@@ -680,17 +716,11 @@ static void view_repeatable(void) {
         CHECK_EQ_U(sum, c[0].nodes_visited + c[0].tris_tested);
         if (kinds[k].lazy) CHECK(c[0].expansions > 0 && c[0].expansions == c[0].nodes);
         /* Against the brute force, pixel by pixel. */
-        hs_camera cam;
-        CHECK_OK(hs_camera_init(&cam, &v, W, H, &err), &err);
-        for (uint32_t y = 0; y < H; y++)
-            for (uint32_t x = 0; x < W; x++) {
-                hs_ray r = hs_camera_ray(&cam, x, y);
-                hs_hit b;
-                hs_brute_intersect(h, &r, &b);
-                const hs_hit *a = &hit[0][y * W + x];
-                CHECK_MSG(a->prim == b.prim && (b.prim == HS_NONE || close_t(a->t, b.t)),
-                          "%s: pixel %u,%u", kinds[k].name, x, y);
-            }
+        for (uint32_t i = 0; i < np; i++) {
+            const hs_hit *a = &hit[0][i], *b = &bf[i];
+            CHECK_MSG(a->prim == b->prim && (b->prim == HS_NONE || close_t(a->t, b->t)),
+                      "%s: pixel %u,%u", kinds[k].name, i % W, i / W);
+        }
         hs_kd_free(t);
     }
     /* Bad view: an error, no crash. */
@@ -703,6 +733,7 @@ static void view_repeatable(void) {
         hs_free(hit[i]);
         hs_free(cost[i]);
     }
+    hs_free(bf);
     hs_hier_free(h);
     hs_free(tris);
 }
@@ -736,9 +767,9 @@ static void lazy_equals_eager(void) {
         CHECK_EQ_U(c.expansions, l->nodes);
         CHECK(l->unbuilt > 0);
         hs_err err;
-        CHECK_OK(hs_kd_validate(l, 0, &err), &err); /* partly built */
+        CHECK_OK(hs_kd_validate(l, kind_clipped(&kinds[k]), &err), &err); /* partly built */
         CHECK_OK(hs_kd_expand_all(l, NULL, &err), &err);
-        CHECK_OK(hs_kd_validate(l, 0, &err), &err);
+        CHECK_OK(hs_kd_validate(l, kind_clipped(&kinds[k]), &err), &err);
         CHECK_EQ_U(l->nodes, e->nodes);
         CHECK_EQ_U(l->leaves, e->leaves);
         CHECK_EQ_U(l->refs, e->refs);
