@@ -272,6 +272,105 @@ static void tri_degenerate(void) {
     hs_hier_free(h);
 }
 
+/* The double-precision fallback: near an edge, where a float edge function
+ * rounds to 0, the test must follow the exact sign of the edge function of
+ * the sheared float coordinates (products of floats are exact in double). */
+static void tri_exact_edges(void) {
+    hs_rng rng;
+    hs_rng_seed(&rng, 141);
+    uint32_t zeros = 0, checked = 0;
+    for (int i = 0; i < 200000; i++) {
+        hs_tri tr;
+        for (int j = 0; j < 3; j++) tr.v[j] = rand_in(&rng, -1, 1);
+        tr.v[0].z = tr.v[0].z * 0.1f - 3.0f; /* in front of the origin */
+        tr.v[1].z = tr.v[1].z * 0.1f - 3.0f;
+        tr.v[2].z = tr.v[2].z * 0.1f - 3.0f;
+        if (hs_tri_degenerate(&tr)) continue;
+        /* Aim at a point of edge v0-v1, nudged by a few ulps. */
+        float s = (float)hs_rng_unit(&rng);
+        hs_vec3 q = rb_v(tr.v[0].x + s * (tr.v[1].x - tr.v[0].x),
+                         tr.v[0].y + s * (tr.v[1].y - tr.v[0].y),
+                         tr.v[0].z + s * (tr.v[1].z - tr.v[0].z));
+        for (int k = (int)hs_rng_below(&rng, 4); k > 0; k--)
+            q.x = nextafterf(q.x, (i & 1) ? 2.0f : -2.0f);
+        hs_vec3 o = rand_in(&rng, -0.01f, 0.01f);
+        hs_ray r = mkray(o, sub(q, o));
+        hs_ray_pre p;
+        CHECK(hs_ray_prepare(&r, &p));
+        /* Reference: the same shear in float, edge functions in double. */
+        const float *f = &tr.v[0].x;
+        float X[3], Y[3];
+        for (int j = 0; j < 3; j++) {
+            float az = f[3 * j + p.kz] - p.org[p.kz];
+            X[j] = (f[3 * j + p.kx] - p.org[p.kx]) - p.sx * az;
+            Y[j] = (f[3 * j + p.ky] - p.org[p.ky]) - p.sy * az;
+        }
+        float Wf = X[1] * Y[0] - Y[1] * X[0]; /* edge v0-v1 */
+        double U = (double)X[2] * Y[1] - (double)Y[2] * X[1];
+        double V = (double)X[0] * Y[2] - (double)Y[0] * X[2];
+        double W = (double)X[1] * Y[0] - (double)Y[1] * X[0];
+        int inside = !((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0)) &&
+                     (U + V + W) != 0.0;
+        float t, u, v;
+        int got = hs_ray_tri(&p, &tr, 0.0f, FLT_MAX, &t, &u, &v);
+        if (Wf == 0.0f && W != 0.0) zeros++;
+        if (!inside) CHECK_MSG(!got, "ray %d: hit outside the exact edges", i);
+        checked++;
+    }
+    CHECK(checked > 100000);
+    /* Enough float zeros with a nonzero exact value to mean something. */
+    CHECK_MSG(zeros > 20, "only %u rounded-zero edge values", zeros);
+}
+
+/* A tie across two leaves: duplicates lying in the split plane, the lower
+ * index referenced only by the far child. The traversal must visit the far
+ * child (it starts exactly at the best hit) and report the lower index. */
+static void tie_across_nodes(void) {
+    hs_tri tr = {{rb_v(0, 0, 0.5f), rb_v(1, 0, 0.5f), rb_v(0, 1, 0.5f)}};
+    hs_tri two[3] = {tr, tr, {{rb_v(0, 0, 0), rb_v(1, 0, 0), rb_v(0, 0, 1)}}};
+    hs_hier *h = rb_hier(two, 3);
+    hs_kd_tree *t = hs_xcalloc(1, sizeof *t);
+    hs_kd_node nodes[3];
+    memset(nodes, 0, sizeof nodes);
+    uint32_t below[2] = {1, 2}, above[2] = {0, 2};
+    nodes[0].kind = 2;
+    nodes[0].u.split = 0.5f;
+    nodes[0].p.child = &nodes[1];
+    nodes[1].kind = HS_KD_LEAF;
+    nodes[1].u.count = 2;
+    nodes[1].p.refs = below;
+    nodes[2].kind = HS_KD_LEAF;
+    nodes[2].u.count = 2;
+    nodes[2].p.refs = above;
+    t->root = nodes;
+    t->hier = h;
+    t->bounds = h->bounds;
+    hs_kd_params_default(&t->params, HS_KD_SORT);
+    t->params.max_depth = 4;
+    t->nodes = 3;
+    t->leaves = 2;
+    t->refs = 4;
+    t->depth_max = 1;
+    hs_err err;
+    CHECK_OK(hs_kd_validate(t, 0, &err), &err);
+    hs_rng rng;
+    hs_rng_seed(&rng, 151);
+    for (int i = 0; i < 200; i++) {
+        hs_vec3 o = rand_in(&rng, 0.05f, 0.4f), tg = rand_in(&rng, 0.05f, 0.4f);
+        o.z = 0.1f;
+        tg.z = 0.5f;
+        hs_ray r = mkray(o, sub(tg, o)), rd = r;
+        rd.dir.z = -rd.dir.z; /* and from above, downwards */
+        rd.org.z = 0.9f;
+        hs_hit a, b;
+        CHECK(hs_kd_intersect(t, &r, &a, NULL) && hs_brute_intersect(h, &r, &b));
+        CHECK_MSG(a.prim == 0 && b.prim == 0 && a.t == b.t, "ray %d: prim %u / %u", i, a.prim, b.prim);
+        CHECK(hs_kd_intersect(t, &rd, &a, NULL) && a.prim == 0);
+    }
+    hs_kd_free(t); /* no impl: frees the struct only */
+    hs_hier_free(h);
+}
+
 /* ==== traversal against the brute force =============================== */
 
 static void random_vs_brute(void) {
@@ -323,8 +422,38 @@ static void box_watertight(void) {
                             rs_add(&rs, mkray(o, sub(rb_v(q[0], q[1], q[2]), o)), 1);
                         }
     }
-    CHECK(rs.n > 7000);
+    /* From outside, touching the box only at a point of one of its edges:
+     * o = E + s (p u - q v), d = q v - p u with E on the edge, u and v its
+     * two outward face normals, s a power of two and p, q odd integers, so
+     * that the ray passes exactly through E at t = s while the slab
+     * distances (s p) * (1/p) and (s q) * (1/q) round differently: the root
+     * clip must not lose the edge (Ize's enlarged exit). Such a ray is
+     * tangent to the surface (both faces lie on one side of it), so a hit
+     * is not owed; the tree must only agree with the brute force. */
+    for (int i = 0; i < 3000; i++) {
+        float sc = ldexpf(1.0f, -(int)hs_rng_below(&rng, 6) - 1), z = (float)hs_rng_unit(&rng);
+        /* p (1/p) rounds to 1 for p = 3, 5, ..., below 1 for 41, 47, ...: the
+         * entry then lies past the exit unless the exit is enlarged. */
+        static const float exact[6] = {3, 5, 7, 9, 11, 13}, low[8] = {41, 47, 55, 61, 83, 97, 107, 109};
+        float pp = exact[hs_rng_below(&rng, 6)], qq = low[hs_rng_below(&rng, 8)];
+        if (i & 1) {
+            float sw = pp;
+            pp = qq;
+            qq = sw;
+        }
+        int corner = (int)hs_rng_below(&rng, 4), axis = (int)hs_rng_below(&rng, 3);
+        float cx = (float)(corner & 1), cy = (float)(corner >> 1);
+        float ux = cx ? 1.0f : -1.0f, vy = cy ? 1.0f : -1.0f; /* outward normals */
+        if (i % 4 == 0) z = (float)hs_rng_below(&rng, 2); /* at a corner */
+        hs_vec3 o = rb_v(cx + sc * pp * ux, cy - sc * qq * vy, z), d = rb_v(-pp * ux, qq * vy, 0.0f);
+        hs_vec3 oo = o, dd = d;
+        if (axis == 1) { oo = rb_v(o.z, o.x, o.y); dd = rb_v(d.z, d.x, d.y); }
+        if (axis == 2) { oo = rb_v(o.y, o.z, o.x); dd = rb_v(d.y, d.z, d.x); }
+        rs_add(&rs, mkray(oo, dd), 0);
+    }
+    CHECK(rs.n > 10000);
     rs_check(h, &rs, "box");
+    CHECK_MSG(rs.bf_hits > rs.n - 3000 + 1000, "only %u tangent hits", rs.bf_hits - (rs.n - 3000));
     rs_free(&rs);
     hs_hier_free(h);
     hs_free(tris);
@@ -801,7 +930,8 @@ static void empty_scene(void) {
     hs_hier_free(h);
 }
 
-HS_TEST_MAIN(HS_CASE(tri_basic), HS_CASE(tri_degenerate), HS_CASE(random_vs_brute),
+HS_TEST_MAIN(HS_CASE(tri_basic), HS_CASE(tri_degenerate), HS_CASE(tri_exact_edges),
+             HS_CASE(tie_across_nodes), HS_CASE(random_vs_brute),
              HS_CASE(box_watertight), HS_CASE(axis_parallel), HS_CASE(negative_zero),
              HS_CASE(split_planes), HS_CASE(flat_scene), HS_CASE(segments_and_misses),
              HS_CASE(hard_geometry),
