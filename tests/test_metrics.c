@@ -205,6 +205,27 @@ static void csam_recursive(void) {
     CHECK(km.cost_default.q > 0 && km.cost_default.q < 1);
     CHECK(km.refs_per_leaf > 1 && km.refs_per_leaf <= 4.0 + 1e-9);
     CHECK(km.refs_per_prim >= 1.0);
+    /* Every builder's tree: the walk equals the recursion, and the exact
+     * SAH builders beat the median split on the SAH they minimise. */
+    double median_cost = cd;
+    for (int m = 0; m < HS_KD_NMETHODS; m++) {
+        hs_kd_params p;
+        hs_kd_params_default(&p, (hs_kd_method)m);
+        hs_kd_tree *bt;
+        CHECK_OK(hs_kd_build(h, &p, NULL, &bt, &err), &err);
+        hs_kd_metrics bm;
+        CHECK_OK(hs_kd_metrics_get(bt, &bm, &err), &err);
+        double r = rec_cost(bt->root, bt->bounds, &d);
+        CHECK_MSG(fabs(bm.cost_default.c_sam - r) < 1e-9 * r, "%s: %.17g vs %.17g",
+                  hs_kd_method_name((hs_kd_method)m), bm.cost_default.c_sam, r);
+        CHECK_EQ_U(bm.nodes, bt->nodes);
+        CHECK_EQ_U(bm.distinct, n);
+        CHECK(bm.complete && isfinite(bm.cost_default.q) && isfinite(bm.cost_pbrt.q));
+        if (m == HS_KD_SORT || m == HS_KD_SORT_CLIP)
+            CHECK_MSG(bm.cost_default.c_sam < median_cost, "%s C_SAM %g, median %g",
+                      hs_kd_method_name((hs_kd_method)m), bm.cost_default.c_sam, median_cost);
+        hs_kd_free(bt);
+    }
     hs_kd_free(t);
     hs_hier_free(h);
     hs_free(tris);
