@@ -33,6 +33,8 @@ typedef struct hs_kd_ops {
     hs_status (*init)(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
                       hs_err *err);
     /* Decides one node and consumes st (frees it or hands it to a child).
+     * On failure st is NOT consumed and no child state exists: the eager
+     * driver frees st, a lazy node keeps it and stays unbuilt.
      * depth: root = 0; at depth >= t->params.max_depth it must make a leaf. */
     hs_status (*decide)(void *ctx, void *st, hs_aabb vox, unsigned depth,
                         hs_counters *c, hs_kd_decision *out, hs_err *err);

@@ -251,14 +251,20 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
                     }
                 }
             }
-            /* Next node on the stack, unless it starts beyond the best hit. */
-            if (!sp) break;
-            entry e = stk[--sp];
-            if (e.t0 > best * TERM) break;
+            /* Next node on the stack that does not start beyond the best
+             * hit. Entries are skipped, not the loop ended: a ray lying in a
+             * split plane pushes the far child with its whole interval, so
+             * the stack is not always sorted by entry distance. */
+            entry e;
+            do {
+                if (!sp) goto finished;
+                e = stk[--sp];
+            } while (e.t0 > best * TERM);
             n = e.n;
             t0 = e.t0;
             t1 = e.t1;
         }
+    finished:
         hit->t = best;
         hit->u = bu;
         hit->v = bv;

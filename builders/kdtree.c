@@ -158,8 +158,18 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
         hs_kd_decision d;
         memset(&d, 0, sizeof d);
         st = im->ops->decide(im->ctx, w.state, w.vox, w.depth, c, &d, err);
-        if (st == HS_OK) st = check_decision(&d, w.vox, err);
-        if (st != HS_OK) break;
+        if (st != HS_OK) {
+            im->ops->free_state(im->ctx, w.state); /* not consumed on failure */
+            break;
+        }
+        st = check_decision(&d, w.vox, err);
+        if (st != HS_OK) {
+            if (!d.leaf) {
+                im->ops->free_state(im->ctx, d.below);
+                im->ops->free_state(im->ctx, d.above);
+            }
+            break;
+        }
         hs_kd_node *ch = apply(t, w.node, &d, w.depth, c);
         if (d.leaf) continue;
         if (!ch) {
