@@ -209,7 +209,44 @@ static void sweep_small(void) {
     remove(f);
 }
 
+/* Every family's .glb passes the Khronos validator with no errors. */
+static void families_validate(void) {
+    char mod[700], a[1200];
+    snprintf(mod, sizeof mod, "%s/tools/node_modules/gltf-validator/package.json", HS_REPO_ROOT);
+    struct stat st;
+    if (system("node --version > /dev/null 2>&1") != 0 || stat(mod, &st) != 0) {
+        printf("skipped: node or %s missing (./test.sh installs them: npm install --prefix tools)\n", mod);
+        exit(77);
+    }
+    const char *fam[] = {"courtyard", "conference", "city", "forest", "soup", "random",
+                         "chain", "wide", "overlap", "hard"};
+    for (size_t i = 0; i < sizeof fam / sizeof fam[0]; i++) {
+        const char *f = tmp("val.glb");
+        snprintf(a, sizeof a, "gen %s --n 20000 --occluded 1000 -o %s", fam[i], f);
+        CHECK_MSG(run(a) == 0, "%s: %s", fam[i], err_buf);
+        snprintf(a, sizeof a, "node '%s/tools/gltf_validate.js' %s > /tmp/hs_val_%ld.txt 2>&1", HS_REPO_ROOT, f,
+                 (long)getpid());
+        int rc = system(a);
+        snprintf(a, sizeof a, "/tmp/hs_val_%ld.txt", (long)getpid());
+        FILE *r = fopen(a, "r");
+        char msg[2048] = "";
+        if (r) {
+            size_t n = fread(msg, 1, sizeof msg - 1, r);
+            msg[n] = 0;
+            fclose(r);
+        }
+        remove(a);
+        CHECK_MSG(rc == 0 && strstr(msg, " 0 errors"), "%s: validator: %s", fam[i], msg);
+        remove(f);
+    }
+    const char *f = tmp("ecef.glb");
+    snprintf(a, sizeof a, "%s gen city --n 20000 --ecef -o %s >/dev/null && node '%s/tools/gltf_validate.js' %s >/dev/null",
+             HS_HIERSAH_EXE, f, HS_REPO_ROOT, f);
+    CHECK_MSG(system(a) == 0, "city --ecef fails validation");
+    remove(f);
+}
+
 HS_TEST_MAIN(HS_CASE(help_and_version), HS_CASE(usage_errors), HS_CASE(gen_info_roundtrip),
              HS_CASE(bad_corpus), HS_CASE(no_partial_output), HS_CASE(build_validate_all),
              HS_CASE(trace_render), HS_CASE(lazy_expand_all), HS_CASE(table1_small),
-             HS_CASE(sweep_small))
+             HS_CASE(sweep_small), HS_CASE(families_validate))
