@@ -8,7 +8,7 @@ hs_test(gltf ${CMAKE_CURRENT_LIST_DIR}/test_gltf.c
         gen_truncated_glb gen_not_gltf gen_cycle gen_nonfinite gen_accessor_past_buffer
         gen_wrong_types gen_empty_scene gen_non_indexed gen_uint8_indices gen_trs_nodes
         gen_interleaved gen_sparse gen_quantized gen_data_uri gen_data_uri_large gen_missing_image
-        gen_instancing gen_camera
+        gen_instancing gen_camera gen_mutations
         roundtrip_glb roundtrip_gltf roundtrip_shear roundtrip_corpus save_errors large_instanced
         khronos_validator)
 # The validator test runs tools/gltf_validate.js from the source tree.

@@ -948,6 +948,7 @@ static void gen_data_uri(void) {
  * tinygltf): the same checks must hold on that path, and long strings
  * elsewhere (a name) must reach the scene intact. */
 static uint32_t add_random_mesh(hs_scene *s, const char *name, uint32_t nv, uint32_t nt, uint64_t seed);
+static hs_scene *roundtrip_scene(int shear);
 static int same_tris(const hs_hier *a, const hs_hier *b);
 
 static void gen_data_uri_large(void) {
@@ -1104,6 +1105,111 @@ static void gen_camera(void) {
                       "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":4,\"znear\":0.1}}],\"asset\"",
                       NULL);
     CHECK(path && expect_fail(path, HS_ERR_INPUT, "yfov"));
+}
+
+/* ==== mutations ======================================================= */
+
+/* Loads a mutated file: it must load (and give a valid hierarchy) or fail
+ * with HS_ERR_INPUT/IO/LIMIT and a message; never crash, never INTERNAL. */
+static int mutant_ok(const char *path, int *loaded) {
+    hs_scene *s = NULL;
+    hs_err err;
+    err.msg[0] = 0;
+    hs_status st = hs_gltf_load(path, &s, NULL, &err);
+    if (st == HS_OK) {
+        hs_hier *h = NULL;
+        hs_status hs = hs_scene_validate(s, &err);
+        if (hs == HS_OK) hs = hs_hier_from_scene(s, NULL, &h, &err);
+        if (hs == HS_OK) hs = hs_hier_validate(h, &err);
+        hs_hier_free(h);
+        hs_scene_free(s);
+        (*loaded)++;
+        /* world coordinates may overflow float: an input error, fine */
+        if (hs != HS_OK && hs != HS_ERR_INPUT) {
+            fprintf(stderr, "%s: loaded, then %s: %s\n", path, hs_status_str(hs), err.msg);
+            return 0;
+        }
+        return 1;
+    }
+    if (s || !err.msg[0] || (st != HS_ERR_INPUT && st != HS_ERR_IO && st != HS_ERR_LIMIT)) {
+        fprintf(stderr, "%s: %s \"%s\"\n", path, hs_status_str(st), err.msg);
+        return 0;
+    }
+    return 1;
+}
+
+/* Deterministic mutations of valid files (JSON numbers, bytes, lengths). */
+static void gen_mutations(void) {
+    /* Sources: the quad asset, a saved .glb and .gltf of the round-trip
+     * scene with cameras. */
+    unsigned char b[60];
+    quad_bin(b);
+    const char *quad = make_asset("mq", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+                                  "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"mesh\":0,\"translation\":[1,2,3]}]",
+                                  NULL);
+    CHECK(quad);
+    hs_scene *rs = roundtrip_scene(0);
+    hs_err err;
+    CHECK_OK(hs_gltf_save(rs, tp("m.glb"), &err), &err);
+    CHECK_OK(hs_gltf_save(rs, tp("m.gltf"), &err), &err);
+    hs_scene_free(rs);
+    const char *src[4] = {quad, tp("m.glb"), tp("m.gltf"),
+                          HS_ASSIMP_GLTF2 "/2CylinderEngine-glTF-Binary/2CylinderEngine.glb"};
+    struct stat cst;
+    int nsrc = stat(src[3], &cst) == 0 ? 4 : 3; /* the corpus file when installed */
+    hs_rng r;
+    hs_rng_seed(&r, 2024);
+    int total = 0, loaded = 0, bad = 0;
+    for (int k = 0; k < nsrc; k++) {
+        size_t n;
+        unsigned char *d = rfile(src[k], &n);
+        CHECK(d);
+        unsigned char *m = hs_xmalloc(n + 64);
+        const char *env = getenv("HS_GLTF_MUTATIONS"); /* more for a longer fuzz run */
+        int iters = env && atoi(env) > 0 ? atoi(env) : 600;
+        if (k == 3) iters = iters / 6; /* 1.8 MB and 121k triangles per load */
+        for (int it = 0; it < iters; it++) {
+            memcpy(m, d, n);
+            size_t len = n;
+            int kind = (int)hs_rng_below(&r, 5);
+            for (int rep = 0; rep < 1 + (int)hs_rng_below(&r, 3); rep++) {
+                size_t at = hs_rng_below(&r, (uint32_t)len);
+                if (kind <= 1) { /* a digit of a JSON number */
+                    size_t j = at;
+                    while (j < len && !(m[j] >= '0' && m[j] <= '9')) j++;
+                    if (j < len) m[j] = kind ? (unsigned char)('0' + hs_rng_below(&r, 10)) : '9';
+                } else if (kind == 2) { /* any byte */
+                    m[at] = (unsigned char)hs_rng_below(&r, 256);
+                } else if (kind == 3) { /* truncate */
+                    len = at;
+                } else { /* a sign or an exponent before a number */
+                    size_t j = at;
+                    while (j < len && !(m[j] >= '0' && m[j] <= '9')) j++;
+                    if (j < len && len + 4 < n + 64) {
+                        memmove(m + j + 1, m + j, len - j);
+                        m[j] = hs_rng_below(&r, 2) ? '-' : '1';
+                        len++;
+                    }
+                }
+            }
+            char name[32];
+            const char *ext = k == 1 || k == 3 ? "glb" : "gltf";
+            snprintf(name, sizeof name, "mut%d.%s", k, ext);
+            CHECK(wfile(tp(name), m, len));
+            total++;
+            if (!mutant_ok(tp(name), &loaded)) {
+                bad++;
+                char keep[48];
+                snprintf(keep, sizeof keep, "bad-mut%d-%d.%s", k, it, ext);
+                wfile(tp(keep), m, len);
+            }
+        }
+        hs_free(m);
+        hs_free(d);
+    }
+    printf("mutations: %d files, %d loaded, %d broke the contract\n", total, loaded, bad);
+    CHECK_EQ_U(bad, 0);
+    CHECK(loaded > 0 && loaded < total);
 }
 
 /* ==== export ========================================================== */
@@ -1521,6 +1627,6 @@ HS_TEST_MAIN(HS_CASE(corpus_walk), HS_CASE(corpus_index_out_of_range), HS_CASE(c
              HS_CASE(gen_accessor_past_buffer), HS_CASE(gen_wrong_types), HS_CASE(gen_empty_scene),
              HS_CASE(gen_non_indexed), HS_CASE(gen_uint8_indices), HS_CASE(gen_trs_nodes),
              HS_CASE(gen_interleaved), HS_CASE(gen_sparse), HS_CASE(gen_quantized), HS_CASE(gen_data_uri), HS_CASE(gen_data_uri_large),
-             HS_CASE(gen_missing_image), HS_CASE(gen_instancing), HS_CASE(gen_camera),
+             HS_CASE(gen_missing_image), HS_CASE(gen_instancing), HS_CASE(gen_camera), HS_CASE(gen_mutations),
              HS_CASE(roundtrip_glb), HS_CASE(roundtrip_gltf), HS_CASE(roundtrip_shear), HS_CASE(roundtrip_corpus), HS_CASE(save_errors),
              HS_CASE(large_instanced), HS_CASE(khronos_validator))
