@@ -11,7 +11,8 @@
  * listed as the child of several parents is instancing (a DAG); a cycle is
  * an error. A root node that holds only a camera becomes a view, not a
  * scene root. Scene: the default one, else scene 0, else the parentless
- * nodes (with a warning); a scene without nodes is an error.
+ * nodes (with a warning); a scene without nodes is an error. Skins, morph
+ * targets and animations are ignored: a mesh is placed by its node.
  *
  * Validation: tinygltf accepts many malformed files silently, so the JSON
  * is checked first (asset.version 2.x, the type and reference of every core

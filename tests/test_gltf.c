@@ -151,6 +151,13 @@ static const char *make_asset(const char *name, const char *base, const void *bi
     return ok ? path : NULL;
 }
 
+static int has_bytes(const unsigned char *d, size_t n, const char *s) {
+    size_t m = strlen(s);
+    for (size_t i = 0; i + m <= n; i++)
+        if (memcmp(d + i, s, m) == 0) return 1;
+    return 0;
+}
+
 static int contains_ci(const char *hay, const char *needle) {
     size_t n = strlen(needle);
     for (; *hay; hay++) {
@@ -1402,6 +1409,16 @@ static void roundtrip(const char *name, int shear) {
     CHECK_OK(hs_hier_from_scene(s, NULL, &h0, &err), &err);
     const char *path = tp(name);
     CHECK_OK(hs_gltf_save(s, path, &err), &err);
+    {
+        size_t n;
+        unsigned char *d = rfile(path, &n);
+        CHECK(d);
+        int glb = n >= 4 && memcmp(d, "glTF", 4) == 0;
+        CHECK(glb == (strstr(name, ".glb") != NULL));
+        CHECK(has_bytes(d, n, "\"generator\":\"hiersah ") && has_bytes(d, n, "\"version\":\"2.0\""));
+        CHECK(glb || has_bytes(d, n, "\"uri\":\"data:application/octet-stream;base64,"));
+        hs_free(d);
+    }
     hs_gltf_report rep;
     hs_scene *r = load_ok(path, &rep, &h1);
     CHECK(r);
