@@ -2,10 +2,12 @@
  * the final count check), the shared mesh and node helpers of
  * gen_internal.h, scene bounds, view frusta, and the sealed occluder box
  * that --occluded adds to every family. */
+#define _DEFAULT_SOURCE /* sysconf(_SC_PHYS_PAGES) */
 #include "gen_internal.h"
 #include "hier.h"
 
 #include <math.h>
+#include <unistd.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -655,6 +657,7 @@ typedef struct family {
     const char *help;
     uint64_t def_n, min_n;
     hs_status (*fn)(hs__gen *g);
+    double bytes_per_tri; /* scene storage, about (for the memory check) */
 } family;
 
 static const family families[] = {
@@ -662,40 +665,40 @@ static const family families[] = {
      "buildings (walls, windows, roofs, columns) instanced around courts, "
      "with ground, fences and trees; mesh leaves of 500-3000 triangles "
      "(the paper's Courtyard 64)",
-     500000, 5000, hs__gen_courtyard},
+     500000, 5000, hs__gen_courtyard, 1},
     {"conference",
      "one room (walls, floor, ceiling) with instanced clusters of furniture: "
      "tables with chairs, shelves, lamps (the paper's Conference room)",
-     500000, 5000, hs__gen_conference},
+     500000, 5000, hs__gen_conference, 1},
     {"city",
      "buildings placed by latitude/longitude around Austin, Texas "
      "(GeographicLib): local east-north-up metres, or raw Earth-centred "
      "metres with --ecef",
-     200000, 5000, hs__gen_city},
+     200000, 5000, hs__gen_city, 1},
     {"forest", "thousands of instances of a few tree meshes on a terrain",
-     100000, 2000, hs__gen_forest},
+     100000, 2000, hs__gen_forest, 4},
     {"soup",
      "no hierarchy: one root node with one mesh of small random triangles "
      "in a box",
-     100000, 1, hs__gen_soup},
+     100000, 1, hs__gen_soup, 48},
     {"random",
      "adversarial: meshes of spatially scattered triangles under a random "
      "tree (the hierarchy is a bad sort)",
-     100000, 64, hs__gen_random},
+     100000, 64, hs__gen_random, 56},
     {"chain",
      "adversarial: every mesh under a chain of 20-100 fanout-1 nodes",
-     100000, 500, hs__gen_chain},
+     100000, 500, hs__gen_chain, 40},
     {"wide",
      "adversarial: one node with n children of one triangle each (F_I = n)",
-     100000, 2, hs__gen_wide},
+     100000, 2, hs__gen_wide, 190},
     {"overlap",
      "adversarial: sibling meshes of long thin interleaved rods, each "
      "spanning the scene (boxes overlap heavily)",
-     100000, 256, hs__gen_overlap},
+     100000, 256, hs__gen_overlap, 24},
     {"hard",
      "adversarial numerics: offsets of 1e6-1e7, slivers, zero-area, "
      "coplanar axis-aligned and duplicate triangles, fans",
-     100000, 1000, hs__gen_hard},
+     100000, 1000, hs__gen_hard, 40},
 };
 #define NFAM (sizeof families / sizeof families[0])
 
@@ -706,12 +709,11 @@ static const family *find_family(const char *name) {
     return NULL;
 }
 
-const char *const *hs_gen_families(void) {
-    static const char *names[NFAM + 1];
-    if (!names[0])
-        for (size_t i = 0; i < NFAM; i++) names[i] = families[i].name;
-    return names;
-}
+/* The same order as families[] (tests/test_gen.c checks both). */
+static const char *const family_names[] = {"courtyard", "conference", "city", "forest", "soup",
+                                           "random", "chain", "wide", "overlap", "hard", NULL};
+
+const char *const *hs_gen_families(void) { return family_names; }
 
 const char *hs_gen_family_help(const char *name) {
     const family *f = find_family(name);
@@ -766,6 +768,19 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
                        "%s: n + occluded = %llu triangles exceeds the limit of %llu",
                        f->name, (unsigned long long)(n + p->occluded),
                        (unsigned long long)(uint64_t)HS_HIER_MAX_PRIMS);
+#ifdef _SC_PHYS_PAGES
+    {
+        /* Refuse what cannot fit rather than be killed half-way. */
+        long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+        double need = f->bytes_per_tri * (double)n + 100.0 * (double)p->occluded / 4096;
+        if (pages > 0 && psz > 0 && need > 0.8 * (double)pages * (double)psz)
+            return hs_fail(err, HS_ERR_LIMIT,
+                           "%s: n = %llu needs about %.1f GiB for the scene alone; this "
+                           "machine has %.1f GiB",
+                           f->name, (unsigned long long)n, need / 1073741824.0,
+                           (double)pages * (double)psz / 1073741824.0);
+    }
+#endif
     if (p->ecef && strcmp(f->name, "city") != 0)
         return hs_fail(err, HS_ERR_INPUT,
                        "%s: the ecef option applies to the city family only", f->name);

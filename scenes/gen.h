@@ -3,10 +3,16 @@
  * A scene is a pure function of (family, n, seed, occluded, options): the
  * same inputs give the same bytes on every machine. n is the requested
  * triangle count; a family meets it exactly or as nearly as its structure
- * allows (hs_scene.requested_n keeps the request; `info` prints both).
+ * allows (hs_scene.requested_n keeps the request; `info` prints both);
+ * every family meets it exactly (see hs_gen_min_n).
  * Every family ships views named "near" and "far", and can add `occluded`
- * extra triangles sealed inside a closed box, invisible from every view
- * outside it, so that n grows while the visible set stays the same.
+ * extra triangles sealed inside a closed box placed outside every view's
+ * frustum, so that n grows while the visible set stays the same. The
+ * box's own 12 triangles count in `occluded`: the scene then has exactly
+ * n + occluded world-space triangles (hs_scene.occluded_tris = occluded),
+ * and the rest of the scene (views included) is bit-identical to the one
+ * made without them; in the input hierarchy the sealed subtree is the
+ * root's last child, so its triangles come last.
  *
  * Families (DESIGN.md "Scenes"):
  *   courtyard   instanced buildings around courts; leaf fanout in the
@@ -22,8 +28,16 @@
  *   overlap     adversarial: siblings whose bounds overlap heavily
  *   hard        adversarial numerics: huge offsets, slivers, zero-area and
  *               axis-aligned planar triangles, coincident duplicates
+ * Views were designed at 1024 x 768 pixels (the tracer's default): in
+ * courtyard and conference "near" sees about 2% and "far" 15-30% of the
+ * primitives at the default n, like the paper's Figures 3 and 4 (each
+ * family's source file gives the measured fractions).
  * Ownership: the returned scene is the caller's (hs_scene_free).
- * Complexity: O(n) time and memory (instanced families store less). */
+ * Thread-safety: reentrant (no global state).
+ * Complexity: O(n) time; memory O(n) for the non-instanced families and
+ * far less for the instanced ones (courtyard, conference, city, forest
+ * store no per-instance vertices: about 1-4 bytes per world triangle).
+ * A request the machine's memory cannot hold is refused (HS_ERR_LIMIT). */
 #ifndef HS_GEN_H
 #define HS_GEN_H
 

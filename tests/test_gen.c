@@ -8,13 +8,16 @@
  * box is checked to be sealed and out of every view with the same camera
  * rays the tracer shoots; the view design of courtyard and conference is
  * checked against the visible fractions it was made for. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <unistd.h>
 
 #include "builders/kd_trace.h"
 #include "builders/kdtree.h"
 #include "check.h"
 #include "scenes/gen.h"
 #include "scenes/geo.h"
+#include "scenes/gltf.h"
 #include "scenes/hier.h"
 
 /* ==== helpers ========================================================= */
@@ -634,6 +637,41 @@ static void geo_adapter(void) {
     CHECK(hs_geo_to_enu(o, 1, &bad, enu, NULL, &err) == HS_ERR_INPUT);
 }
 
+/* ==== glTF ============================================================== */
+
+/* Every family survives a .glb round trip: the same world-space triangles
+ * bit for bit (shared subtrees are written once per parent), the views. */
+static void gltf_roundtrip(void) {
+    for (const char *const *f = fams(); *f; f++)
+        for (int ecef = 0; ecef <= (strcmp(*f, "city") == 0); ecef++) {
+            hs_scene *s = gen(*f, small_n(*f, 0), 11, ecef ? 0 : 4096 + 12, ecef);
+            char path[256];
+            snprintf(path, sizeof path, "/tmp/hs_test_gen_%ld_%s%d.glb", (long)getpid(), *f, ecef);
+            hs_err err;
+            CHECK_OK(hs_gltf_save(s, path, &err), &err);
+            hs_scene *r = NULL;
+            hs_status st = hs_gltf_load(path, &r, NULL, &err);
+            unlink(path);
+            CHECK_OK(st, &err);
+            hs_hier *a = hier(s), *b = hier(r);
+            CHECK_EQ_U(a->ntris, b->ntris);
+            CHECK_MSG(tri_hash(a, a->ntris) == tri_hash(b, b->ntris), "%s%s: triangles differ", *f,
+                      ecef ? " (ecef)" : "");
+            CHECK_EQ_U(a->fanout_max, b->fanout_max);
+            for (int k = 0; k < 2; k++) {
+                const char *vn = k ? "far" : "near";
+                const hs_view *va = hs_scene_find_view(s, vn), *vb = hs_scene_find_view(r, vn);
+                CHECK_MSG(vb != NULL, "%s: view %s lost", *f, vn);
+                for (int q = 0; q < 3; q++)
+                    CHECK(fabs(va->eye[q] - vb->eye[q]) <= 1e-6 * (1 + fabs(va->eye[q])));
+            }
+            hs_hier_free(a);
+            hs_hier_free(b);
+            hs_scene_free(r);
+            hs_scene_free(s);
+        }
+}
+
 /* ==== view design: visible fractions and memory ========================= */
 
 /* Distinct primitives hit by the 1024 x 768 primary rays of a view. */
@@ -711,7 +749,8 @@ static void memory_lean(void) {
 
 HS_TEST_MAIN(HS_CASE(families_listed), HS_CASE(bad_input), HS_CASE(counts_exact),
              HS_CASE(deterministic), HS_CASE(all_valid), HS_CASE(views_see_geometry),
-             HS_CASE(fanout_bounded), HS_CASE(courtyard_structure), HS_CASE(wide_fanout), HS_CASE(chain_depth),
-             HS_CASE(soup_and_random), HS_CASE(overlap_siblings), HS_CASE(hard_numerics),
-             HS_CASE(occluded), HS_CASE(city_enu_ecef), HS_CASE(geo_adapter),
-             HS_CASE(view_fractions), HS_CASE(memory_lean))
+             HS_CASE(fanout_bounded), HS_CASE(courtyard_structure), HS_CASE(wide_fanout),
+             HS_CASE(chain_depth), HS_CASE(soup_and_random), HS_CASE(overlap_siblings),
+             HS_CASE(hard_numerics), HS_CASE(occluded), HS_CASE(city_enu_ecef),
+             HS_CASE(geo_adapter), HS_CASE(gltf_roundtrip), HS_CASE(view_fractions),
+             HS_CASE(memory_lean))
