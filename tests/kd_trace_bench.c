@@ -10,11 +10,12 @@
  * before the timed run (warm caches, lazy trees expanded where it looks).
  *
  * Scenes (deterministic): heightfield (a g x g grid, 2 g^2 triangles of a
- * smooth terrain seen from a low oblique camera; about n triangles) and
- * soup (n random triangles of edge 0.01 in the unit cube: volumetric, the
- * hard case for primary rays).
+ * smooth terrain seen from a low oblique camera; about n triangles), soup
+ * (n random triangles of edge 0.01 in the unit cube: volumetric, the hard
+ * case for primary rays), or any generator family of scenes/gen.h
+ * (courtyard, conference, city, ...; seed 1, every view of the scene).
  *
- * usage: kd_trace_bench [--scene heightfield|soup] [--n N]
+ * usage: kd_trace_bench [--scene heightfield|soup|FAMILY] [--n N]
  *                       [--method sort|sort-clip|scan|hier|hier-scan|median]
  *                       [--lazy] [--w W] [--h H] [--threads T[,T...]]
  * median is the test-only reference builder of tests/refbuild.h. */
@@ -23,6 +24,7 @@
 #include <sys/resource.h>
 
 #include "builders/kd_trace.h"
+#include "scenes/gen.h"
 #include "refbuild.h"
 
 static double cpu_now(void) {
@@ -90,15 +92,34 @@ int main(int argc, char **argv) {
     hs_view v;
     memset(&v, 0, sizeof v);
     v.name = "bench";
-    uint32_t n;
-    hs_tri *tris;
-    if (!strcmp(scene, "heightfield")) tris = heightfield(want, &n, &v);
-    else if (!strcmp(scene, "soup")) tris = soup(want, &n, &v);
-    else { fprintf(stderr, "kd_trace_bench: unknown scene %s\n", scene); return 2; }
-    hs_hier *hi = rb_hier(tris, n);
-    hs_free(tris);
-    hs_kd_tree *t = NULL;
+    const hs_view *views = &v;
+    uint32_t n, nviews = 1;
+    hs_hier *hi = NULL;
+    hs_scene *sc = NULL;
     hs_err err;
+    if (!strcmp(scene, "heightfield") || !strcmp(scene, "soup")) {
+        hs_tri *tris = scene[0] == 'h' ? heightfield(want, &n, &v) : soup(want, &n, &v);
+        hi = rb_hier(tris, n);
+        hs_free(tris);
+    } else if (hs_gen_family_help(scene)) {
+        hs_gen_params gp;
+        memset(&gp, 0, sizeof gp);
+        gp.family = scene;
+        gp.n = want;
+        gp.seed = 1;
+        if (hs_gen(&gp, &sc, &err) != HS_OK || hs_hier_from_scene(sc, NULL, &hi, &err) != HS_OK) {
+            fprintf(stderr, "kd_trace_bench: %s: %s\n", scene, err.msg);
+            return 1;
+        }
+        n = hi->ntris;
+        views = sc->views;
+        nviews = sc->nviews;
+        if (!nviews) { fprintf(stderr, "kd_trace_bench: %s has no view\n", scene); return 1; }
+    } else {
+        fprintf(stderr, "kd_trace_bench: unknown scene %s\n", scene);
+        return 2;
+    }
+    hs_kd_tree *t = NULL;
     double t0 = hs_now();
     if (!strcmp(method, "median")) {
         t = rb_build(hi, lazy);
@@ -114,30 +135,35 @@ int main(int argc, char **argv) {
         }
     }
     double build_s = hs_now() - t0;
-    if (hs_trace_view(t, &v, 256, 256, 1, NULL, NULL, NULL, NULL, &err) != HS_OK) {
-        fprintf(stderr, "kd_trace_bench: %s\n", err.msg);
-        return 1;
-    }
-    for (const char *p = threads_s; *p;) {
-        unsigned th = (unsigned)strtoul(p, (char **)&p, 10);
-        if (*p == ',') p++;
-        hs_trace_stats st;
-        double c0 = cpu_now();
-        if (hs_trace_view(t, &v, w, h, th, NULL, NULL, NULL, &st, &err) != HS_OK) {
+    for (uint32_t vi = 0; vi < nviews; vi++) {
+        const hs_view *vw = &views[vi];
+        if (hs_trace_view(t, vw, 256, 256, 1, NULL, NULL, NULL, NULL, &err) != HS_OK) {
             fprintf(stderr, "kd_trace_bench: %s\n", err.msg);
             return 1;
         }
-        double cpu = cpu_now() - c0;
-        printf("kd_trace_bench scene=%s n=%u method=%s%s build_s=%.3f w=%u h=%u threads=%u "
-               "rays=%llu hits=%llu nodes_per_ray=%.2f tris_per_ray=%.2f wall_s=%.3f cpu_s=%.3f "
-               "mrays_wall=%.3f mrays_cpu=%.3f\n",
-               scene, n, method, lazy ? " lazy=1" : "", build_s, w, h, st.threads,
-               (unsigned long long)st.rays, (unsigned long long)st.hits,
-               (double)st.nodes_visited / (double)st.rays, (double)st.tris_tested / (double)st.rays,
-               st.seconds, cpu, st.rays_per_s * 1e-6, cpu > 0 ? (double)st.rays / cpu * 1e-6 : 0.0);
-        fflush(stdout);
+        for (const char *p = threads_s; *p;) {
+            unsigned th = (unsigned)strtoul(p, (char **)&p, 10);
+            if (*p == ',') p++;
+            hs_trace_stats st;
+            double c0 = cpu_now();
+            if (hs_trace_view(t, vw, w, h, th, NULL, NULL, NULL, &st, &err) != HS_OK) {
+                fprintf(stderr, "kd_trace_bench: %s\n", err.msg);
+                return 1;
+            }
+            double cpu = cpu_now() - c0;
+            printf("kd_trace_bench scene=%s view=%s n=%u method=%s%s build_s=%.3f w=%u h=%u "
+                   "threads=%u rays=%llu hits=%llu nodes_per_ray=%.2f tris_per_ray=%.2f "
+                   "wall_s=%.3f cpu_s=%.3f mrays_wall=%.3f mrays_cpu=%.3f\n",
+                   scene, vw->name ? vw->name : "?", n, method, lazy ? " lazy=1" : "", build_s, w,
+                   h, st.threads, (unsigned long long)st.rays, (unsigned long long)st.hits,
+                   (double)st.nodes_visited / (double)st.rays,
+                   (double)st.tris_tested / (double)st.rays, st.seconds, cpu,
+                   st.rays_per_s * 1e-6, cpu > 0 ? (double)st.rays / cpu * 1e-6 : 0.0);
+            fflush(stdout);
+        }
     }
     hs_kd_free(t);
     hs_hier_free(hi);
+    hs_scene_free(sc);
     return 0;
 }
