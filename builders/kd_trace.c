@@ -163,12 +163,19 @@ int hs_brute_intersect(const hs_hier *h, const hs_ray *ray, hs_hit *hit) {
 
 /* ==== k-d traversal =================================================== */
 
-/* Slab test against the root box; NaN slabs (0 * inf: origin on a face of
- * a parallel ray) constrain nothing. The exit is enlarged (Ize 2013). */
+/* Slab test against the root box. A ray parallel to a slab (direction +0
+ * or -0) is inside it or not for all t: its origin decides (with
+ * inv = -inf, an origin on the face would give 0 * -inf = NaN for one
+ * bound and -inf for the other). The exit is enlarged by 1 + 2 gamma(3)
+ * (Ize 2013), so that rounding never loses a ray that touches the box. */
 static int clip_box(const hs_aabb *b, const hs_ray_pre *p, float *t0, float *t1) {
     const float lo[3] = {b->lo.x, b->lo.y, b->lo.z}, hi[3] = {b->hi.x, b->hi.y, b->hi.z};
     float n0 = *t0, n1 = *t1;
     for (int a = 0; a < 3; a++) {
+        if (p->dir[a] == 0.0f) {
+            if (p->org[a] < lo[a] || p->org[a] > hi[a]) return 0;
+            continue;
+        }
         float tn = (lo[a] - p->org[a]) * p->inv[a];
         float tf = (hi[a] - p->org[a]) * p->inv[a];
         if (tn > tf) {
@@ -251,13 +258,17 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
                     }
                 }
             }
-            /* Next node on the stack, unless it starts beyond the best hit. */
+            /* Next node on the stack that starts before the best hit. Entries
+             * are not sorted: a ray in a split plane stacks the above child
+             * with the whole interval, below entries pushed later that start
+             * further on. So a node starting beyond the hit is skipped, not
+             * taken as the end (the stack is at most ~200 deep). */
+            while (sp && stk[sp - 1].t0 > best * TERM) sp--;
             if (!sp) break;
-            entry e = stk[--sp];
-            if (e.t0 > best * TERM) break;
-            n = e.n;
-            t0 = e.t0;
-            t1 = e.t1;
+            sp--;
+            n = stk[sp].n;
+            t0 = stk[sp].t0;
+            t1 = stk[sp].t1;
         }
         hit->t = best;
         hit->u = bu;

@@ -17,8 +17,8 @@
  *
  * k-d traversal: stack based, front to back. The ray is clipped to the root
  * box with the slab test, the exit distance enlarged by 1 + 2 gamma(3)
- * (Ize 2013, "Robust BVH ray traversal"); a NaN slab (origin on a face of a
- * parallel ray) constrains nothing. At an inner node the child the ray
+ * (Ize 2013, "Robust BVH ray traversal"); a ray parallel to a slab is
+ * inside it or not by its origin (faces included). At an inner node the child the ray
  * enters first is chosen by the sign bit of the direction and the plane
  * distance ts decides which children the interval [t0, t1] reaches, with a
  * relative margin of 2^-20 so that no child the exact ray touches is
@@ -29,10 +29,13 @@
  * not build this file with -ffast-math).
  * Overlapping references: a primitive may sit in several leaves. The
  * traversal keeps the best hit found so far, whatever leaf it came from,
- * and stops only when the next node on the stack starts beyond it (entry
- * > t_best (1 + 2^-16)): a hit is never rejected for lying outside the
- * current leaf, so the result is the exact minimum over all primitives the
- * ray's leaves reference, which is the brute force minimum.
+ * and skips every stacked node that starts beyond it (entry > t_best
+ * (1 + 2^-16)); it stops when the stack is empty. A hit is never rejected
+ * for lying outside the current leaf, so the result is the exact minimum
+ * over all primitives the ray's leaves reference, which is the brute force
+ * minimum. (The stack is not sorted by entry: a ray lying in a split plane
+ * stacks the second child with its whole interval, so a node beyond the
+ * hit does not mean that every node below it on the stack is.)
  * Lazy trees: a node of kind HS_KD_UNBUILT is expanded on the spot with
  * hs_kd_expand (thread-safe) and traversal continues into it. If expansion
  * fails (out of memory) the ray falls back to the brute force over all

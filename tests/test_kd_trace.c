@@ -716,6 +716,70 @@ static void hard_geometry(void) {
     hs_free(hard);
 }
 
+/* Axis-aligned quad {axis = w} x [u0, u1] x [v0, v1] as two triangles. */
+static void add_quad(hs_tri *t, uint32_t *k, int axis, float w, float u0, float u1, float v0,
+                     float v1) {
+    float uv[4][2] = {{u0, v0}, {u1, v0}, {u1, v1}, {u0, v1}};
+    hs_vec3 q[4];
+    for (int c = 0; c < 4; c++) {
+        float p[3];
+        p[axis] = w;
+        p[(axis + 1) % 3] = uv[c][0];
+        p[(axis + 2) % 3] = uv[c][1];
+        q[c] = rb_v(p[0], p[1], p[2]);
+    }
+    t[(*k)++] = (hs_tri){{q[0], q[1], q[2]}};
+    t[(*k)++] = (hs_tri){{q[0], q[2], q[3]}};
+}
+
+/* A ground grid with boxes standing on it (their bottoms coplanar with the
+ * ground, edges on the grid lines), and rays lying in the grid planes hitting
+ * the ground on those shared edges: ties between triangles in leaves on
+ * both sides of a split plane the ray lies in. Regression: the in-plane ray
+ * stacks the second child with its whole interval, so nodes on the stack
+ * are not sorted by entry and traversal must not stop at the first one
+ * that starts beyond the hit. */
+static void plane_ties(void) {
+    hs_tri *t = hs_xmalloc(12 * 12 * 14 * sizeof(hs_tri));
+    uint32_t n = 0;
+    for (int i = 0; i < 12; i++)
+        for (int j = 0; j < 12; j++) {
+            float x0 = i / 12.0f, x1 = (i + 1) / 12.0f, y0 = j / 12.0f, y1 = (j + 1) / 12.0f;
+            add_quad(t, &n, 2, 0.0f, x0, x1, y0, y1);
+            if ((i + j) % 2) {
+                float bx = (i + 0.7f) / 12.0f, by = (j + 0.5f) / 12.0f;
+                add_quad(t, &n, 2, 0.0f, x0, bx, y0, by);
+                add_quad(t, &n, 2, 0.1f, x0, bx, y0, by);
+                add_quad(t, &n, 0, x0, y0, by, 0.0f, 0.1f);
+                add_quad(t, &n, 0, bx, y0, by, 0.0f, 0.1f);
+                add_quad(t, &n, 1, y0, 0.0f, 0.1f, x0, bx);
+                add_quad(t, &n, 1, by, 0.0f, 0.1f, x0, bx);
+            }
+        }
+    hs_hier *h = rb_hier(t, n);
+    hs_rng rng;
+    hs_rng_seed(&rng, 161);
+    rayset rs = {0};
+    for (int i = 0; i < 4000; i++) {
+        int a = (int)hs_rng_below(&rng, 2); /* the plane x = g/12 or y = g/12 */
+        float g = (float)hs_rng_below(&rng, 13) / 12.0f;
+        if (i % 3 == 0) g = (float)(hs_rng_below(&rng, 12) + 0.5f + (float)hs_rng_below(&rng, 2) * 0.2f) / 12.0f;
+        hs_vec3 o = rand_in(&rng, -0.2f, 1.2f), tg = rand_in(&rng, 0, 1);
+        o.z = (float)hs_rng_range(&rng, -0.3, 0.5);
+        tg.z = i & 1 ? 0.0f : 0.1f;
+        set_axis(&o, a, g);
+        set_axis(&tg, a, g);
+        hs_vec3 d = sub(tg, o);
+        set_axis(&d, a, (i & 2) ? 0.0f : -0.0f);
+        rs_add(&rs, mkray(o, d), 0);
+    }
+    rs_check(h, &rs, "plane ties");
+    CHECK_MSG(rs.bf_hits > 2000, "only %u hits", rs.bf_hits);
+    rs_free(&rs);
+    hs_hier_free(h);
+    hs_free(t);
+}
+
 /* ==== camera and view tracing ========================================= */
 
 static hs_view test_view(void) {
@@ -934,6 +998,6 @@ HS_TEST_MAIN(HS_CASE(tri_basic), HS_CASE(tri_degenerate), HS_CASE(tri_exact_edge
              HS_CASE(tie_across_nodes), HS_CASE(random_vs_brute),
              HS_CASE(box_watertight), HS_CASE(axis_parallel), HS_CASE(negative_zero),
              HS_CASE(split_planes), HS_CASE(flat_scene), HS_CASE(segments_and_misses),
-             HS_CASE(hard_geometry),
+             HS_CASE(hard_geometry), HS_CASE(plane_ties),
              HS_CASE(camera), HS_CASE(view_repeatable), HS_CASE(lazy_equals_eager),
              HS_CASE(empty_scene))
