@@ -158,8 +158,18 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
         hs_kd_decision d;
         memset(&d, 0, sizeof d);
         st = im->ops->decide(im->ctx, w.state, w.vox, w.depth, c, &d, err);
-        if (st == HS_OK) st = check_decision(&d, w.vox, err);
-        if (st != HS_OK) break;
+        if (st != HS_OK) {
+            im->ops->free_state(im->ctx, w.state); /* not consumed on failure */
+            break;
+        }
+        st = check_decision(&d, w.vox, err);
+        if (st != HS_OK) {
+            if (!d.leaf) {
+                im->ops->free_state(im->ctx, d.below);
+                im->ops->free_state(im->ctx, d.above);
+            }
+            break;
+        }
         hs_kd_node *ch = apply(t, w.node, &d, w.depth, c);
         if (d.leaf) continue;
         if (!ch) {
@@ -260,6 +270,7 @@ uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
     pthread_mutex_lock(&im->lock);
     k = n->kind;
     if (k == HS_KD_UNBUILT) {
+        double t0 = hs_now();
         pending *p = n->p.pending;
         hs_kd_decision d;
         memset(&d, 0, sizeof d);
@@ -282,6 +293,7 @@ uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
             hs_free(p);
             k = n->kind;
         }
+        t->expand_seconds += hs_now() - t0;
     }
     pthread_mutex_unlock(&im->lock);
     return k;
