@@ -286,6 +286,15 @@ int hs__sah_face_candidates(int on) {
     return was;
 }
 
+/* Keys of the face candidates pin = lo + d, pdn = hi - d with d = 2^-20 of
+ * the extent; 0 where the offset vanishes in float. */
+static inline void face_keys(const axis_geom *g, uint32_t *kin, uint32_t *kdn) {
+    float lo = (float)g->lo, hi = (float)g->hi, d = (hi - lo) * 0x1p-20f;
+    float pin = lo + d, pdn = hi - d;
+    *kin = pin > lo && pin < hi ? hs_sah_fkey(pin) : 0;
+    *kdn = pdn > lo && pdn < hi ? hs_sah_fkey(pdn) : 0;
+}
+
 /* Face candidates (below) only where the face slab keeps a real area. */
 static inline int face_ok(const axis_geom *g) {
     return g_faces && !g->zero && g->p12 >= 0x1p-20 * (g->area / 2);
@@ -294,12 +303,14 @@ static inline int face_ok(const axis_geom *g) {
 /* One axis of hs_sah_sweep3: W&H's typed runs (ends, planars, starts at
  * one position) up to the sentinel. UNIT: every weight is 1.
  * Besides the positions strictly inside the voxel, flat elements lying on a
- * voxel face get a candidate one float inside that face (lo+ = the next
- * float above lo, hi- below hi): it cuts the empty space off a ground
- * plane or a wall that lies on the voxel's boundary, which no element
- * bound inside the voxel can do (DESIGN.md pitfalls). Counts there are
- * exact when no event lies between the face and that float (else that
- * event's own candidate is the same plane). The guard `faces`: no such
+ * voxel face get a candidate just inside that face, at 2^-20 of the
+ * voxel's extent from it (pin above lo, pdn below hi): it cuts the empty
+ * space off a ground plane or a wall that lies on the voxel's boundary,
+ * which no element bound inside the voxel can do (DESIGN.md pitfalls). (A
+ * relative offset, not the next float: a plane one float off a face at 0
+ * would be a denormal, where ray origins and t = 0 hits get ambiguous.)
+ * It is taken only when no event lies between the face and the plane, so
+ * the counts are those of the face. The guard `faces`: no such
  * candidate in a voxel that is itself a sliver across the axis (the other
  * two extents' face is under 2^-20 of the voxel's area): its child would
  * have next to no area and hide its elements at no cost (DESIGN.md
@@ -323,7 +334,7 @@ static inline int face_ok(const axis_geom *g) {
             ps += UNIT ? 1 : hs_sah_weight(wt, hs_sah_event_id(*e));          \
             e++;                                                              \
         }                                                                     \
-        if (key == khi && pp && faces && prev < kdn && kdn > klo) {           \
+        if (key == khi && pp && faces && kdn && prev < kdn) {                 \
             cands++;                                                          \
             cost_plane(&g, k, hs_sah_funkey(kdn), nl, nr, 0, best);           \
         }                                                                     \
@@ -333,7 +344,7 @@ static inline int face_ok(const axis_geom *g) {
             cost_plane(&g, k, hs_sah_funkey(key), nl, nr, pp, best);          \
         }                                                                     \
         nl += ps + pp;                                                        \
-        if (key == klo && pp && faces && kin < khi && (*e >> 32) != kin) {    \
+        if (key == klo && pp && faces && kin && (*e >> 32) > kin) {           \
             cands++;                                                          \
             cost_plane(&g, k, hs_sah_funkey(kin), nl, nr, 0, best);           \
         }                                                                     \
@@ -360,8 +371,8 @@ void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
         g.s12 = d[(k + 1) % 3] + d[(k + 2) % 3];
         g.p12 = d[(k + 1) % 3] * d[(k + 2) % 3];
         uint32_t klo = hs_sah_fkey((float)g.lo), khi = hs_sah_fkey((float)g.hi);
-        uint32_t kin = hs_sah_fkey(nextafterf((float)g.lo, INFINITY));
-        uint32_t kdn = hs_sah_fkey(nextafterf((float)g.hi, -INFINITY));
+        uint32_t kin, kdn;
+        face_keys(&g, &kin, &kdn);
         uint32_t prev = 0;
         int faces = face_ok(&g);
         const hs_sah_event *e = ev[k];
@@ -429,8 +440,8 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
          * elements at or beyond each face, and whether an event sits on the
          * float next to it. */
         uint32_t klo = hs_sah_fkey(flo), khi = hs_sah_fkey((float)g.hi);
-        uint32_t kin = hs_sah_fkey(nextafterf(flo, INFINITY));
-        uint32_t kdn = hs_sah_fkey(nextafterf((float)g.hi, -INFINITY));
+        uint32_t kin, kdn;
+        face_keys(&g, &kin, &kdn);
         uint64_t lo_start = 0, lo_end = 0, lo_flat = 0, hi_start = 0, hi_end = 0, hi_flat = 0;
         int lo_block = 0, hi_block = 0;
         for (size_t j = 0; j < nev[k]; j++) {
@@ -447,8 +458,8 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
                 if (t != HS_EV_START) hi_end += w;
                 if (t == HS_EV_PLANAR && key == khi) hi_flat += w;
             }
-            lo_block |= key == kin;
-            hi_block |= key == kdn;
+            lo_block |= key > klo && key <= kin;
+            hi_block |= key >= kdn && key < khi;
             float f = (hs_sah_funkey(key) - flo) * fscale;
             uint32_t b = f > 0 ? (f < (float)ns ? (uint32_t)f : ns) : 0;
             if (t == HS_EV_END) { /* samples < hi */
@@ -478,11 +489,11 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
             if (ax.rank < before) bi = (int)i;
             cands++;
         }
-        if (lo_flat && !lo_block && kin < khi && face_ok(&g)) {
+        if (lo_flat && !lo_block && kin && face_ok(&g)) {
             cands++;
             cost_plane(&g, k, hs_sah_funkey(kin), lo_start, wsum - lo_end, 0, &ax);
         }
-        if (hi_flat && !hi_block && kdn > klo && face_ok(&g)) {
+        if (hi_flat && !hi_block && kdn && face_ok(&g)) {
             cands++;
             cost_plane(&g, k, hs_sah_funkey(kdn), wsum - hi_start, hi_end, 0, &ax);
         }

@@ -10,7 +10,7 @@
  * exactly on s goes to the cheaper side (Wald & Havran 2006's planar rule;
  * hs_split.planar_below says which). Only planes strictly inside the voxel
  * are candidates, so no child of zero width is ever proposed (flat elements
- * on a voxel face get the plane one float inside it). Bounds outside
+ * on a voxel face get a plane just inside it, 2^-20 of the extent away). Bounds outside
  * the voxel are fine (an element straddling the voxel keeps its bounds; the
  * counts at positions inside the voxel are the same as with clipped ones).
  *
@@ -64,8 +64,8 @@ typedef struct hs_split {
     int flat_, dirty_;
 } hs_split;
 
-/* Test hook: 0 turns the face candidates (one float inside a voxel face
- * that flat elements lie on; see hs_sah_sweep3) off for later calls, 1 on
+/* Test hook: 0 turns the face candidates (just inside a voxel face that
+ * flat elements lie on; see hs_sah_sweep3) off for later calls, 1 on
  * (the default). Returns the previous setting. Not thread-safe. */
 int hs__sah_face_candidates(int on);
 
@@ -148,9 +148,10 @@ void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
  * followed by HS_SAH_SENTINEL (wsum = the elements' total weight), and
  * replaces *best when a plane ranks strictly better. Candidates: every
  * event position strictly inside the voxel, and, where flat elements lie
- * on a voxel face, the float next to that face inside the voxel (it cuts
- * the empty space off a ground plane or wall on the boundary; not in a
- * voxel that is a sliver across the axis). Counts candidates (also into
+ * on a voxel face, a plane 2^-20 of the extent inside that face (it cuts
+ * the empty space off a ground plane or wall on the boundary; only when no
+ * event lies in between, and not in a voxel that is a sliver across the
+ * axis). Counts candidates (also into
  * best->candidates). */
 void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
                    hs_aabb vox, const hs_sah *sah, hs_counters *c, hs_split *best);

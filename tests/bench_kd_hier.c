@@ -2,8 +2,8 @@
  *
  *   bench_kd_hier [--scene FAMILY|tl-courtyard|tl-conference|tl-soup] [--n N]
  *                 [--seed S] [--mesh-group K] [--reps R] [--a A] [--samples S]
- *                 [--dig D] [--order fifo|area] [--resort] [--lazy-root]
- *                 [method...]
+ *                 [--dig D] [--order fifo|area] [--resort] [--no-faces]
+ *                 [--lazy-root] [method...]
  *
  * Makes a scene of about N triangles (default 10^6): a generated family
  * (scenes/gen.h: courtyard, conference, ...; default courtyard) or one of
@@ -15,7 +15,8 @@
  * counters are compiled in, work figures and cut statistics. Use a lean
  * Release build (-DHS_COUNTERS=OFF) for the times; a counters build for the
  * work figures. --resort turns off the sorted-order lever of hier (for
- * before/after numbers). --lazy-root builds lazily and expands only the root. */
+ * before/after numbers); --no-faces the evaluators' face candidates (as
+ * the sort method has none, for like-for-like trees). --lazy-root builds lazily and expands only the root. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
 #include <time.h>
@@ -23,6 +24,7 @@
 #include <stdio.h>
 #include "kd_testlib.h"
 #include "builders/kd_hier.h"
+#include "builders/sah_eval.h"
 #include "scenes/gen.h"
 
 /* Thread CPU seconds: less disturbed than wall time by other processes
@@ -55,6 +57,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--order") && i + 1 < argc)
             base.order = !strcmp(argv[++i], "area") ? HS_REFINE_AREA : HS_REFINE_FIFO;
         else if (!strcmp(a, "--resort")) resort = 1;
+        else if (!strcmp(a, "--no-faces")) hs__sah_face_candidates(0);
         else if (!strcmp(a, "--lazy-root")) lazy_root = 1;
         else if (a[0] != '-' && nm < 8) methods[nm++] = a;
         else {

@@ -30,7 +30,8 @@ static hs_wbox *random_boxes(size_t m, hs_aabb vox, int grid, uint64_t seed) {
 }
 
 /* O(m^2) reference: every bound strictly inside, both planar sides, and
- * one float inside a face that a flat box lies on. */
+ * the plane 2^-20 of the extent inside a face that a flat box lies on when
+ * no bound lies between it and the face. */
 static double brute_best(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah *sah) {
     double best = INFINITY;
     double A = hs_aabb_area(vox);
@@ -41,12 +42,18 @@ static double brute_best(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah *
             if (j < 2 * m) {
                 p = j % 2 ? hs_vget(b[j / 2].box.hi, k) : hs_vget(b[j / 2].box.lo, k);
             } else {
-                float face = j == 2 * m ? vl : vh;
-                int any = 0;
-                for (size_t i = 0; i < m; i++)
-                    any |= hs_vget(b[i].box.lo, k) == face && hs_vget(b[i].box.hi, k) == face;
-                if (!any) continue;
-                p = nextafterf(face, j == 2 * m ? INFINITY : -INFINITY);
+                float face = j == 2 * m ? vl : vh, d = (vh - vl) * 0x1p-20f;
+                p = j == 2 * m ? vl + d : vh - d;
+                int any = 0, between = 0;
+                for (size_t i = 0; i < m; i++) {
+                    float lo = hs_vget(b[i].box.lo, k), hi = hs_vget(b[i].box.hi, k);
+                    any |= lo == face && hi == face;
+                    for (int q = 0; q < 2; q++) {
+                        float x = q ? hi : lo;
+                        between |= j == 2 * m ? (x > vl && x <= p) : (x >= p && x < vh);
+                    }
+                }
+                if (!any || between) continue;
             }
             if (!(p > vl && p < vh)) continue;
             for (int pb = 0; pb < 2; pb++) {
@@ -150,8 +157,8 @@ static void scan_vs_sweep(void) {
 }
 
 /* A ground sheet lying on the voxel's floor and nothing else low down: the
- * only plane that cuts the empty space off it lies one float above the
- * floor; the sweep and the scan both find it (without it the exact sweep
+ * only plane that cuts the empty space off it lies just above the floor
+ * (2^-20 of the voxel's height); the sweep and the scan both find it (without it the exact sweep
  * has no candidate at all on that axis and leaves the sheet in a tall leaf:
  * DESIGN.md pitfalls). */
 static void face_candidates(void) {
@@ -170,7 +177,7 @@ static void face_candidates(void) {
     hs_split ex, sc;
     CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
     CHECK_OK(hs_sah_scan(b, 2, vox, &sah, 32, s, NULL, &sc, &err), &err);
-    float up = nextafterf(0.0f, 1.0f);
+    float up = 10.0f * 0x1p-20f;
     CHECK_MSG(ex.axis == 2 && ex.pos == up, "sweep chose axis %d at %g", ex.axis, (double)ex.pos);
     CHECK(ex.nl == (double)m && ex.nr == 0);
     CHECK(ex.cost < hs_sah_leaf(&sah, (double)m));
@@ -180,7 +187,14 @@ static void face_candidates(void) {
     /* The same on the ceiling: one float below it, the sheet above. */
     for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 10;
     CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
-    CHECK(ex.axis == 2 && ex.pos == nextafterf(10.0f, 0.0f) && ex.nr == (double)m && ex.nl == 0);
+    CHECK(ex.axis == 2 && ex.pos == 10.0f - 10.0f * 0x1p-20f && ex.nr == (double)m &&
+          ex.nl == 0);
+    /* A box between the floor and that plane: no face candidate (its own
+     * bound is the candidate there). */
+    for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 0;
+    b[0].box.hi.z = 10.0f * 0x1p-21f;
+    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
+    CHECK(ex.axis == 2 && ex.pos == 10.0f * 0x1p-21f);
     hs_free(b);
     hs_sah_scratch_free(s);
 }
