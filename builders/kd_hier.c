@@ -18,7 +18,8 @@
  *  1. refine: while the cut has fewer than a elements, replace a node by its
  *     children (FIFO: smallest index first, i.e. breadth first as in the
  *     paper; AREA: the node whose box clipped to the voxel has the largest
- *     surface area), dropping children whose box misses the closed voxel.
+ *     surface area), dropping children that do not reach into the voxel
+ *     (belongs(): the rule the split itself applies).
  *     The cut then has x < a + F_I elements, or fewer when fully refined
  *     (section 5). The new elements' events are sorted and merged into the
  *     kept ones: the parent's order is never re-sorted (the constant-factor
@@ -30,8 +31,9 @@
  *     tries again (`allowance`). If that finds a plane, the children inherit
  *     the deeper cut (marked `dug` while it stays >= a + F_I; outside that a
  *     cut of a + F_I or more counts in cut_over: Observation 2 broken).
- *  4. leaf: the cut's nodes are expanded down to the primitives whose bounds
- *     overlap the closed voxel. Split: each element goes below, above, or
+ *  4. leaf: the cut's nodes are expanded down to the primitives that reach
+ *     into the voxel (belongs(); every such primitive is found, so the leaf
+ *     is complete). Split: each element goes below, above, or
  *     (straddling) both, classified in one pass over the split axis' events
  *     (sift), and the three lists are spliced into the children in order.
  * The method never reads below the cut: a hierarchy node record is read only
@@ -45,7 +47,11 @@
  * and 4 per cut node; the context holds n + nnodes bytes of element classes
  * and nnodes weights.
  * Failure: decide() leaves its state a valid state of the same node when it
- * fails (HS_ERR_NOMEM, HS_ERR_LIMIT), so a lazy node stays unbuilt. */
+ * fails (HS_ERR_NOMEM, HS_ERR_LIMIT), so a lazy node stays unbuilt.
+ * Thread-safety: decide() calls never overlap (the driver serialises them)
+ * and share the context's buffers and class array; the audit hook is a
+ * process-wide setting read at init. Ownership: states come from the
+ * context's pool and go back to it (free_state); fini frees the pool. */
 #include "kd_hier.h"
 
 #include <stdlib.h>
@@ -375,7 +381,9 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
         }
         if (nw + need > wcap) {
             wcap = 2 * (nw + need);
-            if (!(W = vgrow(&x->work, wcap * sizeof(uint32_t)))) goto oom;
+            uint32_t *W2 = vgrow(&x->work, wcap * sizeof(uint32_t));
+            if (!W2) goto oom; /* W stays valid for the unmarking below */
+            W = W2;
             if (area && !(hp = vgrow(&x->heap, wcap * sizeof(hitem)))) goto oom;
         }
         mark_refined(x, ni, c);
@@ -406,8 +414,10 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
             }
         }
     }
-    if (nel >= HS_SAH_MAX_IDS)
+    if (nel >= HS_SAH_MAX_IDS) {
+        for (size_t i = 0; i < nw; i++) x->cls[x->n + W[i]] &= (uint8_t)~C_DEAD;
         return hs_fail(err, HS_ERR_LIMIT, "cut of %llu elements", (unsigned long long)nel);
+    }
 
     /* The surviving nodes, in index order: FIFO appends in order already
      * (a refined node's children come after every queued node, breadth-first

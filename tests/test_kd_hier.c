@@ -333,6 +333,7 @@ static void quality_case(hs_hier *h, const char *name, double tol) {
     CHECK_MSG(ca <= cex * tol, "hier %g vs exact soup %g", ca, cex);
     CHECK_MSG(cd <= cex * tol, "hier/area %g vs exact soup %g", cd, cex);
     CHECK_MSG(cb <= cs * tol, "hier-scan %g vs scan %g", cb, cs);
+    CHECK_MSG(ca <= cs * tol, "hier %g vs scan %g", ca, cs);
     /* Across evaluators the greedy trees differ more (9% on the hand-made
      * conference room): a sanity bound only. */
     CHECK_MSG(cs <= cex * 1.15 && cex <= cs * 1.15, "scan %g vs exact %g", cs, cex);
