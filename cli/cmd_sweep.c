@@ -92,7 +92,6 @@ int cmd_sweep(int argc, char **argv) {
         if (cli_kd_opt(&a, &p)) continue;
         cli_die(&a, CLI_USAGE, "unknown argument '%s' (see --help)", argv[a.i]);
     }
-    if (over_v && !p.lazy) cli_die(&a, CLI_USAGE, "sweep v is a lazy sweep (drop --no-lazy)");
     if (!over_v && maxn <= base) cli_die(&a, CLI_USAGE, "--max (%llu) must exceed --base (%llu)", maxn, base);
     if (!hs_gen_family_help(family)) cli_die(&a, CLI_USAGE, "unknown family '%s'", family);
     uint32_t w, hh;
@@ -138,7 +137,10 @@ int cmd_sweep(int argc, char **argv) {
     hs_progress_done();
     hs_hier_free(h);
     hs_scene_free(s);
-    if (timing_lines) return 0;
+    if (timing_lines) {
+        hs_free(pt);
+        return 0;
+    }
     const char *timing = "this build";
     if (HS_ENABLE_COUNTERS && cli_lean_path()) {
         /* Same sweep, lean: times only. */

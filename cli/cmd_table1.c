@@ -119,7 +119,11 @@ int cmd_table1(int argc, char **argv) {
             hs_progress("table1", (double)++done / total);
         }
     hs_progress_done();
-    if (timing_lines) return 0;
+    if (timing_lines) {
+        hs_hier_free(h);
+        hs_scene_free(s);
+        return 0;
+    }
     /* Times from the lean build, when there is one. */
     const char *timing = "counting build (no hiersah-lean found)";
     snprintf(tbuf, sizeof tbuf, "%u", threads);
