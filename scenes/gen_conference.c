@@ -13,7 +13,7 @@
  * casters and legs, gas column, a cushioned seat, a two-sided back pad, arm
  * pads) has 1522 triangles, most of them on the seat and back surfaces.
  * The grid is the smallest one (about 3:2) that holds n; the hall is sized
- * to it (8 x 5 clusters, 44 m x 25 m, at the default n). Hierarchy:
+ * to it (7 x 5 clusters, 39 m x 25 m, at the default n). Hierarchy:
  * conference -> room -> {floor -> rows -> patches, ceiling -> rows ->
  * patches, walls -> sides -> patches, fittings}; clusterK -> {table type ->
  * frame | setting, clusterK/chairs -> chairs, lamp}; shelves -> shelves.
@@ -22,8 +22,8 @@
  * Views: "near" sits behind a chair of the first cluster and looks across
  * its table; "far" looks over the whole hall from high in a corner.
  * Distinct triangles hit by one primary ray per pixel, default n:
- *   near  1.8% at 512x384, 2.8% at 1024x768, 3.6% at 2048x1536
- *   far   7.5% at 512x384, 15% at 1024x768, 25% at 2048x1536 */
+ *   near  1.9% at 512x384, 2.9% at 1024x768, 4.0% at 2048x1536
+ *   far   7.9% at 512x384, 16% at 1024x768, 25% at 2048x1536 */
 #include "gen_arch.h"
 
 #include <math.h>
