@@ -669,7 +669,7 @@ static const family families[] = {
     {"conference",
      "one room (walls, floor, ceiling) with instanced clusters of furniture: "
      "tables with chairs, shelves, lamps (the paper's Conference room)",
-     500000, 5000, hs__gen_conference, 1},
+     500000, 10000, hs__gen_conference, 1},
     {"city",
      "buildings placed by latitude/longitude around Austin, Texas "
      "(GeographicLib): local east-north-up metres, or raw Earth-centred "

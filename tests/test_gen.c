@@ -136,6 +136,21 @@ static void counts_exact(void) {
             hs_hier_free(h);
             hs_scene_free(s);
         }
+    /* The smallest sizes each family accepts, and odd ones, with and
+     * without the smallest occluded box. */
+    for (const char *const *f = fams(); *f; f++) {
+        uint64_t m = hs_gen_min_n(*f), ns[3] = {m, m + 1, 2 * m + 3};
+        for (int k = 0; k < 3; k++)
+            for (uint64_t occ = 0; occ <= HS_GEN_OCCLUDED_MIN; occ += HS_GEN_OCCLUDED_MIN) {
+                hs_scene *s = gen(*f, ns[k], (uint64_t)k, occ, 0);
+                hs_scene_stats ss;
+                hs_scene_stats_get(s, &ss);
+                CHECK_MSG(ss.triangles == ns[k] + occ, "%s: %llu triangles for n = %llu + %llu",
+                          *f, (unsigned long long)ss.triangles, (unsigned long long)ns[k],
+                          (unsigned long long)occ);
+                hs_scene_free(s);
+            }
+    }
     /* n = 0 means the family's default. */
     hs_scene *s = gen("overlap", 0, 1, 0, 0);
     CHECK_EQ_U(s->requested_n, hs_gen_default_n("overlap"));
