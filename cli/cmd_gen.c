@@ -69,8 +69,10 @@ int cmd_gen(int argc, char **argv) {
         printf("}\n");
     } else {
         printf("family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);
-        printf("triangles   %llu (requested %llu%s)\n", (unsigned long long)ss.triangles, req,
-               ss.triangles == req ? ", exact" : ", nearest the family makes");
+        unsigned long long want = req + (unsigned long long)s->occluded_tris;
+        printf("triangles   %llu (requested %llu%s%s)\n", (unsigned long long)ss.triangles, req,
+               s->occluded_tris ? " + occluded" : "",
+               ss.triangles == want ? ", exact" : ", nearest the family makes");
         if (s->occluded_tris)
             printf("occluded    %llu triangles sealed out of view\n", (unsigned long long)s->occluded_tris);
         printf("meshes      %u, nodes %u, instances %llu, views %u\n", ss.meshes, ss.nodes,

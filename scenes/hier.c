@@ -82,31 +82,58 @@ static int group(builder *b, uint32_t node, uint32_t lo, uint32_t cnt,
 
 typedef struct frame {
     uint32_t snode, tparent;
-    double m[16];
+    size_t mat; /* parent's world matrix in mats[] (0: identity) */
 } frame;
+
+/* World matrices of expanded nodes that have children, shared by all their
+ * children's frames (a frame holds an index, not a copy: a node of fanout
+ * 10^7 must not cost 10^7 matrices). */
+typedef struct mats {
+    double (*m)[16];
+    size_t n, cap;
+} mats;
+
+static size_t mat_push(mats *ms, const double m[16]) {
+    if (ms->n == ms->cap) {
+        size_t nc = ms->cap ? ms->cap * 2 : 64;
+        double (*p)[16] = hs_tryrealloc(ms->m, nc * sizeof *p);
+        if (!p) return SIZE_MAX;
+        ms->m = p;
+        ms->cap = nc;
+    }
+    memcpy(ms->m[ms->n], m, sizeof ms->m[0]);
+    return ms->n++;
+}
 
 static hs_status expand(builder *b, const hs_scene *s, uint32_t K,
                         uint32_t troot, hs_err *err) {
     size_t cap = 64, sp = 0;
     frame *stk = hs_trymalloc(cap * sizeof(frame));
-    if (!stk) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
-    for (uint32_t r = s->nroots; r-- > 0;) {
-        if (sp == cap) {
-            frame *p = hs_tryrealloc(stk, (cap *= 2) * sizeof(frame));
-            if (!p) { hs_free(stk); return hs_fail(err, HS_ERR_NOMEM, "out of memory"); }
-            stk = p;
-        }
-        stk[sp].snode = s->roots[r];
-        stk[sp].tparent = troot;
-        hs_mat_identity(stk[sp].m);
-        sp++;
+    mats ms = {NULL, 0, 0};
+    double id[16];
+    hs_mat_identity(id);
+    if (!stk || mat_push(&ms, id) == SIZE_MAX) {
+        hs_free(stk);
+        hs_free(ms.m);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory");
     }
     hs_status st = HS_OK;
+    if (s->nroots > cap) {
+        frame *p = hs_tryrealloc(stk, (cap = s->nroots) * sizeof(frame));
+        if (!p) st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+        else stk = p;
+    }
+    for (uint32_t r = s->nroots; r-- > 0 && st == HS_OK;) {
+        stk[sp].snode = s->roots[r];
+        stk[sp].tparent = troot;
+        stk[sp].mat = 0;
+        sp++;
+    }
     while (sp && st == HS_OK) {
         frame f = stk[--sp];
         const hs_node *sn = &s->nodes[f.snode];
         double world[16];
-        hs_mat_mul(f.m, sn->m, world);
+        hs_mat_mul(ms.m[f.mat], sn->m, world);
         uint32_t me = tnew(b, f.tparent, HS_HNODE_SCENE, f.snode);
         if (me == HS_NONE) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
         if (sn->mesh != HS_NONE && s->meshes[sn->mesh].ntris) {
@@ -127,6 +154,9 @@ static hs_status expand(builder *b, const hs_scene *s, uint32_t K,
                 break;
             }
         }
+        if (!sn->nchildren) continue;
+        size_t wm = mat_push(&ms, world);
+        if (wm == SIZE_MAX) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
         /* Children pushed in reverse so that they come out in order. */
         if (sp + sn->nchildren > cap) {
             while (sp + sn->nchildren > cap) cap *= 2;
@@ -137,11 +167,12 @@ static hs_status expand(builder *b, const hs_scene *s, uint32_t K,
         for (uint32_t c = sn->nchildren; c-- > 0;) {
             stk[sp].snode = sn->children[c];
             stk[sp].tparent = me;
-            memcpy(stk[sp].m, world, sizeof world);
+            stk[sp].mat = wm;
             sp++;
         }
     }
     hs_free(stk);
+    hs_free(ms.m);
     return st;
 }
 
