@@ -5,7 +5,7 @@
 
 #include "metrics.h"
 
-static uint64_t distinct_hits(const hs_hit *hits, size_t m, uint32_t n) {
+uint64_t hs_distinct_hits(const hs_hit *hits, size_t m, uint32_t n) {
     uint8_t *seen = hs_trycalloc(n ? n : 1, 1);
     if (!seen) return 0;
     uint64_t d = 0;
@@ -56,7 +56,7 @@ hs_status hs_run_config(const hs_hier *h, const hs_kd_params *p, const hs_view *
         r->nodes_built = t->nodes;
         r->complete = t->unbuilt == 0;
         r->v = hs_kd_distinct_refs(t);
-        r->distinct_hit = distinct_hits(hits, (size_t)w * hh, h->ntris);
+        r->distinct_hit = hs_distinct_hits(hits, (size_t)w * hh, h->ntris);
         hs_kd_cost cost;
         st = hs_kd_cost_get(t, &t->params.sah, &cost, err);
         r->c_sam = cost.c_sam;

@@ -40,6 +40,10 @@ hs_status hs_run_config(const hs_hier *h, const hs_kd_params *p, const hs_view *
                         uint32_t w, uint32_t hh, unsigned threads, hs_run *out,
                         hs_err *err);
 
+/* Distinct primitives among m hits (prim HS_NONE = miss) of a hierarchy of
+ * n primitives. O(m + n); 0 on OOM. */
+uint64_t hs_distinct_hits(const hs_hit *hits, size_t m, uint32_t n);
+
 /* One JSON object (no newline) with every field of r. */
 void hs_run_json(const hs_run *r, FILE *f);
 

@@ -2,6 +2,7 @@
  * `hiersah render ... -o image.png [--heatmap]` */
 #include <string.h>
 
+#include "analysis/experiment.h"
 #include "analysis/image.h"
 #include "analysis/metrics.h"
 #include "kdopts.h"
@@ -19,18 +20,6 @@ static void help_trace(FILE *f) {
             "  --threads T        tracing threads (default: one per processor)\n"
             "  --json             one JSON object per view, one per line\n",
             cli_scene_help, cli_kd_help);
-}
-
-static uint64_t distinct_hits(const hs_hit *hits, size_t m, uint32_t n) {
-    uint8_t *seen = hs_xcalloc(n ? n : 1, 1);
-    uint64_t d = 0;
-    for (size_t i = 0; i < m; i++)
-        if (hits[i].prim != HS_NONE && hits[i].prim < n && !seen[hits[i].prim]) {
-            seen[hits[i].prim] = 1;
-            d++;
-        }
-    hs_free(seen);
-    return d;
 }
 
 int cmd_trace(int argc, char **argv) {
@@ -87,7 +76,7 @@ int cmd_trace(int argc, char **argv) {
         hs_err err = {{0}};
         hs_status st = hs_trace_view(t, view, w, hh, threads, hits, NULL, &ct, &ts, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
-        uint64_t dh = distinct_hits(hits, (size_t)w * hh, h->ntris);
+        uint64_t dh = hs_distinct_hits(hits, (size_t)w * hh, h->ntris);
         uint64_t vv = hs_kd_distinct_refs(t);
         double nodes_ray = ts.rays ? (double)ts.nodes_visited / ts.rays : 0;
         double tris_ray = ts.rays ? (double)ts.tris_tested / ts.rays : 0;
