@@ -7,7 +7,7 @@
 #define SUMS(X)                                                            \
     X(nodes) X(leaves) X(candidates) X(sorted) X(sort_work) X(sift)        \
     X(refinements) X(clips) X(prims_touched) X(leaf_refs) X(expansions)    \
-    X(cut_sum) X(cut_nodes) X(cut_over) X(allowance) X(rays)               \
+    X(cut_sum) X(cut_nodes) X(cut_over) X(allowance) X(fallbacks) X(rays)               \
     X(nodes_visited) X(tris_tested) X(hits)
 #define MAXES(X) X(cut_max) X(depth_max) X(node_candidates_max) X(node_sift_max)
 

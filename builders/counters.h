@@ -13,8 +13,11 @@
  *  leaf_refs    primitive references stored in leaves
  *  expansions   lazy nodes expanded by traversal
  * Per-node maxima: cut_max (largest cut x at one node), cut_over (nodes whose
- * cut reached a + F_I or more outside the section-9 allowance), allowance
- * (nodes that used that allowance), depth_max, node_candidates_max,
+ * cut reached a + F_I or more outside the section-9 allowance and the
+ * safety net), allowance (nodes that used that allowance), fallbacks
+ * (nodes where the from-hierarchy safety net refined a cut down to its
+ * primitives because a large leaf loomed: assumption 2 failing, see
+ * builders/kd_hier.c), depth_max, node_candidates_max,
  * node_sift_max.
  * Traversal (per trace call, summed over rays): rays, nodes_visited,
  * tris_tested, hits.
@@ -36,7 +39,7 @@ extern "C" {
 typedef struct hs_counters {
     uint64_t nodes, leaves, candidates, sorted, sort_work, sift, refinements,
         clips, prims_touched, leaf_refs, expansions;
-    uint64_t cut_max, cut_sum, cut_nodes, cut_over, allowance, depth_max,
+    uint64_t cut_max, cut_sum, cut_nodes, cut_over, allowance, fallbacks, depth_max,
         node_candidates_max, node_sift_max;
     uint64_t rays, nodes_visited, tris_tested, hits;
 } hs_counters;

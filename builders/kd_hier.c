@@ -31,7 +31,27 @@
  *     tries again (`allowance`). If that finds a plane, the children inherit
  *     the deeper cut (marked `dug` while it stays >= a + F_I; outside that a
  *     cut of a + F_I or more counts in cut_over: Observation 2 broken).
- *  4. leaf: the cut's nodes are expanded down to the primitives that reach
+ *  4. safety net (section 9's "avoid pitfalls in case assumptions about the
+ *     scene fail"): a leaf is due, but its cut still holds hierarchy nodes
+ *     and weighs more than max(2 a, 64) primitives. Assumption 2 has failed
+ *     here (the refined collection admits no good split at this cut: e.g.
+ *     every cut node spans the voxel, the `random` and `overlap` families),
+ *     and a leaf would be made on what the builder could not see. The cut
+ *     is refined down to its primitives (the ones that belong in the voxel)
+ *     and decided again by the same evaluator; a split found there makes a
+ *     soup build of this node's subtree (children marked `net`; their cuts
+ *     hold primitives only, so the net fires at most once per root-to-leaf
+ *     path and its subtrees are disjoint). Otherwise the leaf stands, now a
+ *     leaf the full SAH also accepts. Each use counts in `fallbacks`, so an
+ *     audit sees assumption 2 failing. The tree is then never worse than
+ *     the soup build where the hierarchy is useless; the bound ignores F_I
+ *     (a leaf of thousands is no better for a hierarchy of fanout
+ *     thousands). Cost: a refinement and sort of the w primitives, where
+ *     the leaf would read them anyway, then a soup build of O(w log w).
+ *     On courtyard and conference (1M) it never fires (fallbacks = 0).
+ *     Cuts below a net split count in cut_max but not in cut_over.
+ *     hs__kd_hier_safety_net(0) turns it off (kd_hier.h).
+ *  5. leaf: the cut's nodes are expanded down to the primitives that reach
  *     into the voxel (belongs(); every such primitive is found, so the leaf
  *     is complete). Split: each element goes below, above, or
  *     (straddling) both, classified in one pass over the split axis' events
@@ -43,7 +63,9 @@
  *
  * Complexity (Observation 2): a node costs O(x) plus the sort of what it
  * refined, so O(n) for a tree of O(n) nodes; a lazy build O(v + log n)
- * (Observation 3). Memory per state: 8 bytes per event (<= 6 per element)
+ * (Observation 3). Where the safety net fires, its subtree costs what a
+ * soup build of its w primitives does, O(w log w): Observation 2 does not
+ * hold there, and `fallbacks` says so. Memory per state: 8 bytes per event (<= 6 per element)
  * and 4 per cut node; the context holds n + nnodes bytes of element classes
  * and nnodes weights.
  * Failure: decide() leaves its state a valid state of the same node when it
@@ -60,14 +82,24 @@
 #include "sah_eval.h"
 
 static hs_kd_hier_audit *g_audit;
+static int g_net = 1;
 
 void hs__kd_hier_set_audit(hs_kd_hier_audit *a) { g_audit = a; }
+
+int hs__kd_hier_safety_net(int on) {
+    int was = g_net;
+    g_net = on != 0;
+    return was;
+}
 
 /* ==== state pool ========================================================
  * A build allocates two states and frees one per node, mostly small ones:
  * size classes (4 per power of two) with free lists instead of malloc. */
 
 enum { POOL_CLASSES = 80, POOL_BIG = 0xffff };
+
+/* Safety net: the smallest weight bound (see the header comment). */
+#define NET_FLOOR 64
 
 typedef struct pool {
     void *head[POOL_CLASSES];
@@ -128,7 +160,8 @@ typedef struct hstate {
     uint32_t nnode;  /* of which hierarchy nodes */
     uint32_t cnt[3]; /* events per axis */
     uint16_t sorted; /* events sorted by position */
-    uint16_t dug;    /* deep cut inherited from a section-9 allowance */
+    uint8_t dug;     /* deep cut inherited from a section-9 allowance */
+    uint8_t net;     /* below a safety-net split: a cut of primitives only */
     uint16_t cls;    /* pool size class */
     uint16_t pad;
     /* then: uint32_t nodes[node_slots(nnode)];
@@ -208,7 +241,8 @@ static void *vgrow(vbuf *b, size_t bytes) {
  * per element: they give the children's list sizes). */
 enum { C_L = 1, C_R = 2, C_B = 3, C_SIDE = 3, C_DEAD = 4, C_FLAT_SHIFT = 3 };
 
-/* Output buffers of one refinement slot (0: the node's cut, 1: allowance). */
+/* Output buffers of one refinement slot (0: the node's cut, 1: allowance,
+ * 2: safety net). */
 typedef struct slot {
     vbuf nodes, ev[3];
 } slot;
@@ -219,11 +253,12 @@ typedef struct hctx {
     uint32_t n;        /* primitives: ids below n */
     int scan;
     size_t a, samples2, fi, allow;
+    uint64_t net_min;  /* safety net: leaves above this weight (0: off) */
     hs_sah sah;
     hs_sah_scratch *scr;
     uint8_t *cls;      /* n + nnodes element classes */
     uint32_t *wnode;   /* nnodes: nprims of the nodes that entered a cut */
-    slot sl[2];
+    slot sl[3];
     vbuf work, heap, evnew[3], evtmp, refs, stk;
     hs_kd_hier_audit *audit;
     int resort;
@@ -638,7 +673,7 @@ static inline void splice(const hs_sah_event *e, size_t m, const uint8_t *cls,
 }
 
 static hs_status make_children(hctx *x, hstate *s, const cutv *cv,
-                               const hs_split *sp, int dug, hs_counters *c,
+                               const hs_split *sp, int dug, int net, hs_counters *c,
                                hs_kd_decision *out, hs_err *err) {
     int axis = sp->axis;
     uint8_t *cls = x->cls;
@@ -714,8 +749,9 @@ static hs_status make_children(hctx *x, hstate *s, const cutv *cv,
     L->wsum = wl;
     R->wsum = wr;
     L->sorted = R->sorted = (uint16_t)sorted;
-    L->dug = dug && el >= x->a + x->fi;
-    R->dug = dug && er >= x->a + x->fi;
+    L->dug = (uint8_t)(dug && el >= x->a + x->fi);
+    R->dug = (uint8_t)(dug && er >= x->a + x->fi);
+    L->net = R->net = (uint8_t)(net != 0);
     uint32_t *ln = st_nodes(L), *rn = st_nodes(R), a = 0, b = 0;
     for (uint32_t i = 0; i < cv->nnode; i++) {
         uint32_t ni = cv->nodes[i];
@@ -750,7 +786,7 @@ static void fini(void *vctx) {
     pool_free(&x->pool);
     hs_free(x->cls);
     hs_free(x->wnode);
-    for (int s = 0; s < 2; s++) {
+    for (int s = 0; s < 3; s++) {
         hs_free(x->sl[s].nodes.p);
         for (int k = 0; k < 3; k++) hs_free(x->sl[s].ev[k].p);
     }
@@ -758,6 +794,14 @@ static void fini(void *vctx) {
                   &x->evtmp, &x->refs, &x->stk};
     for (size_t i = 0; i < sizeof bs / sizeof bs[0]; i++) hs_free(bs[i]->p);
     hs_free(x);
+}
+
+/* The safety net's weight bound max(2 a, NET_FLOOR) (see the header
+ * comment). F_I plays no part: a leaf of thousands of primitives is no
+ * better for a hierarchy of fanout thousands. */
+static uint64_t net_bound(size_t a) {
+    uint64_t b = 2 * (uint64_t)a;
+    return b > NET_FLOOR ? b : NET_FLOOR;
 }
 
 static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan,
@@ -790,6 +834,7 @@ static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan,
     x->samples2 = 2 * (size_t)p->scan_samples;
     x->fi = h->fanout_max ? h->fanout_max : 1;
     x->allow = (size_t)p->dig * (x->a + x->fi);
+    x->net_min = g_net ? net_bound(x->a) : 0;
     x->sah = p->sah;
     x->audit = g_audit;
     x->resort = g_audit ? g_audit->resort : 0;
@@ -837,13 +882,39 @@ static hs_status init_hier_scan(hs_kd_tree *t, hs_counters *c, void **ctx,
     return init_common(t, ctx, root, 1, err);
 }
 
-/* Cut figures of one node; cut_over flags a cut at or above a + F_I that no
- * allowance explains (Observation 2's bound broken: a bug). */
-static void record_cut(hctx *x, size_t n, int dug, hs_counters *c) {
+/* Cut figures of one node; cut_over flags a cut at or above a + F_I that
+ * neither an allowance nor the safety net explains (Observation 2's bound
+ * broken: a bug). */
+static void record_cut(hctx *x, size_t n, const hstate *s, hs_counters *c) {
     HS_COUNT_MAX(c, cut_max, n);
     HS_COUNT(c, cut_sum, n);
     HS_COUNT(c, cut_nodes, 1);
-    if (n >= x->a + x->fi && !dug) HS_COUNT(c, cut_over, 1);
+    if (n >= x->a + x->fi && !s->dug && !s->net) HS_COUNT(c, cut_over, 1);
+}
+
+/* A leaf is due over cut *cv. The safety net: when the cut still holds
+ * hierarchy nodes and its weight exceeds net_min, refine it down to its
+ * primitives (slot 2) and decide again with the same evaluator; a split
+ * found there is a soup build of this node (the children hold primitives
+ * only and are marked `net`). */
+static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
+                             hs_counters *c, hs_kd_decision *out, hs_err *err) {
+    if (!x->net_min || !cv->nnode || cv->wsum <= x->net_min)
+        return make_leaf(x, s, cv, vox, c, out, err);
+    cutv w = *cv;
+    uint64_t nref;
+    hs_status st = refine(x, &w, SIZE_MAX, vox, 2, c, &nref, err);
+    if (st != HS_OK) return st;
+    HS_COUNT(c, fallbacks, 1);
+    HS_COUNT_MAX(c, cut_max, w.nel);
+    if (w.nel == 0) return make_leaf(x, s, &w, vox, c, out, err);
+    hs_split sp;
+    st = evaluate(x, &w, vox, c, &sp, err);
+    if (st != HS_OK) return st;
+    HS_COUNT_MAX(c, node_candidates_max, sp.candidates);
+    if (sp.found && sp.cost < hs_sah_leaf(&x->sah, (double)w.wsum))
+        return make_children(x, s, &w, &sp, 0, 1, c, out, err);
+    return make_leaf(x, s, &w, vox, c, out, err);
 }
 
 static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
@@ -852,13 +923,13 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     hstate *s = vst;
     cutv w = view_of(s);
     if (w.nel == 0 || depth >= x->t->params.max_depth) {
-        record_cut(x, w.nel, s->dug, c);
+        record_cut(x, w.nel, s, c);
         return make_leaf(x, s, &w, vox, c, out, err);
     }
     uint64_t nref;
     hs_status st = refine(x, &w, x->a, vox, 0, c, &nref, err);
     if (st != HS_OK) return st;
-    record_cut(x, w.nel, s->dug, c);
+    record_cut(x, w.nel, s, c);
     if (w.nel == 0) return make_leaf(x, s, &w, vox, c, out, err);
 
     hs_split sp;
@@ -866,7 +937,7 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     if (st != HS_OK) return st;
     HS_COUNT_MAX(c, node_candidates_max, sp.candidates);
     if (sp.found && sp.cost < hs_sah_leaf(&x->sah, (double)w.wsum))
-        return make_children(x, s, &w, &sp, s->dug, c, out, err);
+        return make_children(x, s, &w, &sp, s->dug, s->net, c, out, err);
 
     /* Section 9: dig deeper before giving up. */
     if (x->allow > w.nel) {
@@ -882,11 +953,11 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
             if (st != HS_OK) return st;
             HS_COUNT_MAX(c, node_candidates_max, sp2.candidates);
             if (sp2.found && sp2.cost < hs_sah_leaf(&x->sah, (double)w2.wsum))
-                return make_children(x, s, &w2, &sp2, 1, c, out, err);
-            return make_leaf(x, s, &w2, vox, c, out, err);
+                return make_children(x, s, &w2, &sp2, 1, s->net, c, out, err);
+            return leaf_or_net(x, s, &w2, vox, c, out, err);
         }
     }
-    return make_leaf(x, s, &w, vox, c, out, err);
+    return leaf_or_net(x, s, &w, vox, c, out, err);
 }
 
 static void free_state(void *ctx, void *st) {

@@ -17,6 +17,8 @@
  *  verify  1: at every node, compare the inherited events with a fresh sort
  *          of the cut's boxes and count differences in event_mismatch.
  *
+ * A second hook turns the safety net off, for before/after figures.
+ *
  * Ownership: the caller owns the struct and its arrays (node_* sized
  * h->nnodes, prim_read sized h->ntris, zeroed); a build copies the pointer
  * at hs_kd_build time and writes through it until the tree is freed.
@@ -40,5 +42,11 @@ typedef struct hs_kd_hier_audit {
 /* Builds started after this call (hier and hier-scan) use audit a; NULL
  * turns it off for later builds. */
 void hs__kd_hier_set_audit(hs_kd_hier_audit *a);
+
+/* Measurement hook: 0 turns the safety net (kd_hier.c: large leaves over an
+ * unrefined cut are refined down to primitives first) off for builds
+ * started later, 1 on (the default). Returns the previous setting. Not
+ * thread-safe. */
+int hs__kd_hier_safety_net(int on);
 
 #endif

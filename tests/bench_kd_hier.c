@@ -3,7 +3,7 @@
  *   bench_kd_hier [--scene FAMILY|tl-courtyard|tl-conference|tl-soup] [--n N]
  *                 [--seed S] [--mesh-group K] [--reps R] [--a A] [--samples S]
  *                 [--dig D] [--order fifo|area] [--resort] [--no-faces]
- *                 [--lazy-root] [method...]
+ *                 [--lazy-root] [--no-net] [method...]
  *
  * Makes a scene of about N triangles (default 10^6): a generated family
  * (scenes/gen.h: courtyard, conference, ...; default courtyard) or one of
@@ -16,7 +16,9 @@
  * Release build (-DHS_COUNTERS=OFF) for the times; a counters build for the
  * work figures. --resort turns off the sorted-order lever of hier (for
  * before/after numbers); --no-faces the evaluators' face candidates (as
- * the sort method has none, for like-for-like trees). --lazy-root builds lazily and expands only the root. */
+ * the sort method has none, for like-for-like trees). --no-net turns off
+ * the hier methods' safety net (builders/kd_hier.c; the "before" of it).
+ * --lazy-root builds lazily and expands only the root. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
 #include <time.h>
@@ -59,6 +61,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--resort")) resort = 1;
         else if (!strcmp(a, "--no-faces")) hs__sah_face_candidates(0);
         else if (!strcmp(a, "--lazy-root")) lazy_root = 1;
+        else if (!strcmp(a, "--no-net")) hs__kd_hier_safety_net(0);
         else if (a[0] != '-' && nm < 8) methods[nm++] = a;
         else {
             fprintf(stderr, "usage: see tests/bench_kd_hier.c\n");
@@ -148,13 +151,14 @@ int main(int argc, char **argv) {
                        (unsigned long long)t->depth_max);
                 if (HS_ENABLE_COUNTERS)
                     printf("  work %llu cand %llu sort_work %llu sift %llu refine %llu touched "
-                           "%llu cut_max %llu cut_mean %.1f allowance %llu",
+                           "%llu cut_max %llu cut_mean %.1f allowance %llu fallbacks %llu cut_over %llu",
                            (unsigned long long)hs_counters_work(&c),
                            (unsigned long long)c.candidates, (unsigned long long)c.sort_work,
                            (unsigned long long)c.sift, (unsigned long long)c.refinements,
                            (unsigned long long)c.prims_touched, (unsigned long long)c.cut_max,
                            c.cut_nodes ? (double)c.cut_sum / c.cut_nodes : 0.0,
-                           (unsigned long long)c.allowance);
+                           (unsigned long long)c.allowance, (unsigned long long)c.fallbacks,
+                           (unsigned long long)c.cut_over);
                 printf("\n");
                 fflush(stdout);
             }

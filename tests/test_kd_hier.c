@@ -35,12 +35,19 @@ static hs_hier *scene_hier(hs_scene *s, uint32_t group) {
     return h;
 }
 
-/* Valid tree, repeatable counters, the cut bound, and (dig = 0) no node
- * over it; with the allowance on, still valid. */
-static void check_method(hs_hier *h, hs_kd_method m, hs_refine_order o) {
+/* Valid tree, repeatable counters, the cut bound x < a + F_I at every node
+ * of the paper's algorithm (dig = 0, safety net off); with the net on
+ * (dig = 0), valid and no node over the bound outside the net's subtrees
+ * (it takes the allowance's place there); with the default allowance and
+ * the net, valid, no node over the bound outside both. *net: that last
+ * build's fallbacks (safety-net uses). */
+static void check_method_n(hs_hier *h, hs_kd_method m, hs_refine_order o, uint64_t *net) {
+    *net = 0;
     CHECK(h);
     hs_counters c1, c2;
+    int was = hs__kd_hier_safety_net(0);
     hs_kd_tree *t = build(h, m, o, 0, 0, &c1), *t2 = build(h, m, o, 0, 0, &c2);
+    hs__kd_hier_safety_net(was);
     CHECK(t && t2);
     char msg[512];
     CHECK_MSG(tl_validate(t, msg), "%s", msg);
@@ -52,15 +59,38 @@ static void check_method(hs_hier *h, hs_kd_method m, hs_refine_order o) {
               (unsigned long long)c1.cut_max, (unsigned long long)bound);
     CHECK_EQ_U(c1.cut_nodes, t->nodes);
     CHECK_EQ_U(c1.allowance, 0);
+    CHECK_EQ_U(c1.fallbacks, 0);
     CHECK(c1.refinements > 0);
     hs_kd_free(t);
     hs_kd_free(t2);
+    /* The safety net alone. */
+    t = build(h, m, o, 0, 0, &c1);
+    CHECK(t);
+    CHECK_MSG(tl_validate(t, msg), "dig 0 + net: %s", msg);
+    CHECK_EQ_U(c1.cut_over, 0);
+    CHECK_EQ_U(c1.allowance, 0);
+    printf("%s %s dig 0: %llu fallbacks\n", hs_kd_method_name(m),
+           o == HS_REFINE_AREA ? "area" : "fifo", (unsigned long long)c1.fallbacks);
+    hs_kd_free(t);
     /* Default allowance. */
     t = build(h, m, o, 4, 0, &c1);
     CHECK(t);
     CHECK_MSG(tl_validate(t, msg), "dig 4: %s", msg);
     CHECK_EQ_U(c1.cut_over, 0);
+    *net = c1.fallbacks;
     hs_kd_free(t);
+}
+/* The same on a well-structured scene: the safety net stays unused. */
+static void check_method(hs_hier *h, hs_kd_method m, hs_refine_order o) {
+    uint64_t net;
+    check_method_n(h, m, o, &net);
+    CHECK_EQ_U(net, 0);
+}
+/* The same on a bad hierarchy: the safety net fires. */
+static void check_method_net(hs_hier *h, hs_kd_method m, hs_refine_order o) {
+    uint64_t net;
+    check_method_n(h, m, o, &net);
+    CHECK(net > 0);
 }
 
 static void valid_fifo(void) {
@@ -104,18 +134,20 @@ static void valid_hard(void) {
 }
 
 /* A random (bad) hierarchy: every group spans the whole scene. The tree
- * must still be valid (quality and speed are not promised). */
+ * must still be valid; the safety net fires (quality: safety_net_*). */
 static void random_hierarchy(void) {
     hs_hier *h = scene_hier(tl_soup(6000, 40, 1, 1.0, 7), 0);
-    check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
-    check_method(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+    check_method_net(h, HS_KD_HIER, HS_REFINE_FIFO);
+    check_method_net(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
     hs_hier_free(h);
 }
 
 /* The section-9 allowance: 12 groups of ~250 triangles, each spanning the
  * whole scene, a = 4. No plane beats the leaf over the regular cut (the
  * groups straddle every plane); digging on 16 (a + F_I) elements refines
- * them all and the build goes on below, inheriting the deep cut. */
+ * them all and the build goes on below, inheriting the deep cut. With the
+ * safety net off and dig = 0 the tree is one leaf; with the net on and
+ * dig = 0 the net does what the allowance did (one use, at the root). */
 static void allowance(void) {
     hs_hier *h = scene_hier(tl_soup(3000, 12, 1, 1.0, 8), 0);
     CHECK(h);
@@ -123,18 +155,30 @@ static void allowance(void) {
     hs_kd_params_default(&p, HS_KD_HIER);
     p.a = 4;
     p.dig = 0;
-    hs_counters c0, c4;
+    hs_counters c0, c4, cn;
+    int was = hs__kd_hier_safety_net(0);
     hs_kd_tree *t0 = build_p(h, &p, &c0);
+    hs__kd_hier_safety_net(was);
+    hs_kd_tree *tn = build_p(h, &p, &cn);
     p.dig = 16;
     hs_kd_tree *t4 = build_p(h, &p, &c4);
-    CHECK(t0 && t4);
+    CHECK(t0 && t4 && tn);
     char msg[512];
     CHECK_MSG(tl_validate(t0, msg), "%s", msg);
     CHECK_MSG(tl_validate(t4, msg), "%s", msg);
+    CHECK_MSG(tl_validate(tn, msg), "%s", msg);
     CHECK_EQ_U(c0.allowance, 0);
     CHECK_EQ_U(c0.cut_over, 0);
+    CHECK_EQ_U(c0.fallbacks, 0);
     CHECK(c4.allowance > 0);
+    CHECK_EQ_U(c4.fallbacks, 0); /* the allowance found splits first */
     CHECK_EQ_U(c4.cut_over, 0); /* big cuts only below an allowance */
+    CHECK_EQ_U(cn.allowance, 0);
+    CHECK_EQ_U(cn.fallbacks, 1);
+    CHECK_EQ_U(cn.cut_over, 0); /* big cuts only below the net */
+    double kn = tl_csam(tn);
+    CHECK(kn < tl_csam(t0) / 10);
+    hs_kd_free(tn);
     double k0 = tl_csam(t0), k4 = tl_csam(t4);
     printf("C_SAM dig 0: %.2f (%llu nodes), dig 16: %.2f (%llu nodes, %llu allowances)\n", k0,
            (unsigned long long)t0->nodes, k4, (unsigned long long)t4->nodes,
@@ -380,6 +424,136 @@ static void generated(void) {
     }
 }
 
+/* ==== safety net (kd_hier.c step 4) ==================================== */
+
+static uint32_t max_leaf(const hs_kd_node *n) {
+    uint32_t k = hs_kd_kind(n);
+    if (k == HS_KD_LEAF) return n->u.count;
+    if (k > 2) return 0;
+    uint32_t a = max_leaf(&n->p.child[0]), b = max_leaf(&n->p.child[1]);
+    return a > b ? a : b;
+}
+
+/* On a hierarchy whose nodes all span the scene, hier and hier-scan (FIFO
+ * and AREA, default dig) come within 20% of the soup scan builder's C_SAM
+ * with small leaves, using the net; without it, one leaf of everything. */
+static void net_case(hs_hier *h, const char *name) {
+    CHECK(h);
+    if (!h) return;
+    hs_counters cs;
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_SCAN);
+    hs_kd_tree *ref = build_p(h, &p, &cs);
+    CHECK(ref);
+    if (!ref) return;
+    double kref = tl_csam(ref);
+    uint32_t lref = max_leaf(ref->root);
+    hs_kd_free(ref);
+    hs_kd_method ms[2] = {HS_KD_HIER, HS_KD_HIER_SCAN};
+    for (int mi = 0; mi < 2; mi++)
+        for (int o = 0; o < 2; o++) {
+            hs_counters c;
+            hs_kd_tree *t = build(h, ms[mi], o ? HS_REFINE_AREA : HS_REFINE_FIFO, 4, 0, &c);
+            CHECK(t);
+            if (!t) continue;
+            char msg[512];
+            CHECK_MSG(tl_validate(t, msg), "%s", msg);
+            double k = tl_csam(t);
+            uint32_t l = max_leaf(t->root);
+            printf("%s %s %s: C_SAM %.2f (scan %.2f), largest leaf %u (scan %u), "
+                   "fallbacks %llu, cut_over %llu\n",
+                   name, hs_kd_method_name(ms[mi]), o ? "area" : "fifo", k, kref, l, lref,
+                   (unsigned long long)c.fallbacks, (unsigned long long)c.cut_over);
+            CHECK(c.fallbacks > 0);
+            CHECK_EQ_U(c.cut_over, 0);
+            CHECK_MSG(k <= 1.2 * kref, "C_SAM %.2f vs scan %.2f", k, kref);
+            CHECK_MSG(l <= 2 * lref + 8, "largest leaf %u vs scan %u", l, lref);
+            hs_kd_free(t);
+        }
+    int was = hs__kd_hier_safety_net(0);
+    hs_counters c;
+    hs_kd_tree *t = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
+    hs__kd_hier_safety_net(was);
+    CHECK(t);
+    if (t) {
+        CHECK_EQ_U(c.fallbacks, 0);
+        CHECK_EQ_U(t->nodes, 1); /* the failure the net exists for */
+        hs_kd_free(t);
+    }
+}
+
+/* The generated adversarial family `random` (scenes/gen.h). */
+static void net_random_family(void) {
+    hs_gen_params gp;
+    memset(&gp, 0, sizeof gp);
+    gp.family = "random";
+    gp.n = 20000;
+    gp.seed = 2;
+    hs_scene *s = NULL;
+    hs_err err;
+    CHECK_OK(hs_gen(&gp, &s, &err), &err);
+    hs_hier *h = scene_hier(s, 0);
+    net_case(h, "random");
+    hs_hier_free(h);
+}
+
+/* Hand-made: 40 meshes of random triangles (each spans the scene), split
+ * further into index-order groups of 16 (mesh-group 16): every node at
+ * every level spans the scene. */
+static void net_spanning(void) {
+    hs_hier *h = scene_hier(tl_soup(8000, 40, 1, 1.0, 11), 16);
+    CHECK(h && h->nnodes > 400);
+    net_case(h, "spanning");
+    hs_hier_free(h);
+}
+
+/* Lazy + expand_all equals eager where the net fires. */
+static void net_lazy_equals_eager(void) {
+    hs_hier *h = scene_hier(tl_soup(5000, 30, 1, 1.0, 12), 16);
+    CHECK(h);
+    lazy_case(h, HS_KD_HIER, HS_REFINE_FIFO);
+    lazy_case(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+    hs_counters c;
+    hs_kd_tree *t = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 1, &c);
+    CHECK(t);
+    hs_err err;
+    CHECK_OK(hs_kd_expand_all(t, &c, &err), &err);
+    CHECK(c.fallbacks > 0);
+    hs_kd_free(t);
+    hs_hier_free(h);
+}
+
+/* Well-structured scenes never need the net: generated courtyard and
+ * conference (40k), both evaluators, both orders, default dig. */
+static void net_unused_on_good_scenes(void) {
+    const char *fam[] = {"courtyard", "conference"};
+    for (int f = 0; f < 2; f++) {
+        hs_gen_params gp;
+        memset(&gp, 0, sizeof gp);
+        gp.family = fam[f];
+        gp.n = 40000;
+        gp.seed = 1;
+        hs_scene *s = NULL;
+        hs_err err;
+        CHECK_OK(hs_gen(&gp, &s, &err), &err);
+        hs_hier *h = scene_hier(s, 0);
+        CHECK(h);
+        if (!h) continue;
+        for (int m = 0; m < 2; m++)
+            for (int o = 0; o < 2; o++) {
+                hs_counters c;
+                hs_kd_tree *t = build(h, m ? HS_KD_HIER_SCAN : HS_KD_HIER,
+                                      o ? HS_REFINE_AREA : HS_REFINE_FIFO, 4, 0, &c);
+                CHECK(t);
+                CHECK_MSG(c.fallbacks == 0, "%s: %llu fallbacks", fam[f],
+                          (unsigned long long)c.fallbacks);
+                CHECK_EQ_U(c.cut_over, 0);
+                hs_kd_free(t);
+            }
+        hs_hier_free(h);
+    }
+}
+
 /* With a cut that holds everything from the root on (a = 2^30), hier is the
  * exact soup sweep: the very tree of the independent `sort` method (which
  * has no face candidates: they are turned off here). */
@@ -473,4 +647,5 @@ HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order),
              HS_CASE(quality), HS_CASE(generated), HS_CASE(unbounded_cut_is_sort),
              HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
-             HS_CASE(bad_params))
+             HS_CASE(bad_params), HS_CASE(net_random_family), HS_CASE(net_spanning),
+             HS_CASE(net_lazy_equals_eager), HS_CASE(net_unused_on_good_scenes))
