@@ -1,0 +1,167 @@
+/* cli/cmd_check.c: `hiersah check kd FILE|--family F [--kd M] [--lazy]
+ * [--rays M] [--seed S] [--json]`: exact (CGAL) checks of a k-d tree
+ * (proofs_check/kd_exact.h): leaf contents against exact triangle/voxel
+ * intersection, and first hits against the exact ray oracle. */
+#include <string.h>
+
+#include "kdopts.h"
+#include "proofs_check/kd_exact.h"
+
+int cmd_check(int argc, char **argv);
+
+static void help(FILE *f) {
+    fprintf(f,
+            "usage: hiersah check kd FILE|--family F [--kd M] [options] [--lazy]\n"
+            "                        [--rays M] [--seed S] [--view V] [--json]\n"
+            "\nBuilds a k-d tree and checks two claims exactly (CGAL, exact rational\n"
+            "arithmetic on the float input):\n"
+            "  1. every leaf references exactly the primitives meeting its voxel:\n"
+            "     each reference meets the leaf's closed voxel (the triangle for a\n"
+            "     clipped sort-clip tree, its bounds for the others, which reference\n"
+            "     by bounds; triangles that then miss are counted as loose), and\n"
+            "     each triangle meeting a leaf voxel's interior is referenced there\n"
+            "     (one dimension down for triangles lying in a split plane);\n"
+            "  2. first hits equal the exact oracle: on M sampled rays the\n"
+            "     traversal's hit is the exact nearest triangle (or one tied with\n"
+            "     it) and its t is within the stated tolerance. Near ties and hits\n"
+            "     within the tolerance of a triangle's edge are reported as\n"
+            "     excused, not as failures.\n"
+            "A --lazy tree first traces the near view (--res) so that there is a\n"
+            "built part; the ray check expands it further, and claim 1 is checked\n"
+            "on everything built.\n"
+            "Exit status: 0 both claims hold, 1 a claim fails, 2 bad input, 3 error.\n\n%s\n%s"
+            "check:\n"
+            "  --rays M           rays for claim 2 (default 1000; 0 skips claim 2)\n"
+            "  --seed S           generator seed, and the ray sample's seed (default 1)\n"
+            "  --ray-seed S       the ray sample's seed only\n"
+            "  --view V           rays through random pixels of view V instead of the\n"
+            "                     random mix (scene-to-triangle, axis-parallel, in-plane)\n"
+            "  --res WxH          lazy: image traced before the checks (default 320x240);\n"
+            "                     --view: the image whose pixels are sampled (640x480)\n"
+            "  --eps E            position tolerance relative to the ray's local scale\n"
+            "                     (default 2^-18 = 3.8e-6; float rounding is ~2^-22)\n"
+            "  --clipped          hold every tree to the clipped soundness rule\n"
+            "  --strict           clipped trees: a triangle missing its voxel by the\n"
+            "                     builder's outward rounding (<= 2 ulps) is a violation\n"
+            "  --threads T        threads for claim 1 (default: one per processor)\n"
+            "  --json             one JSON object on one line\n",
+            cli_scene_help, cli_kd_help);
+}
+
+int cmd_check(int argc, char **argv) {
+    cli_args a = {argc, 1, argv, "check"};
+    if (argc >= 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+        help(stdout);
+        return CLI_OK;
+    }
+    if (argc < 2 || argv[1][0] == '-')
+        cli_die(&a, CLI_USAGE, "which check? (hiersah check kd ...; see --help)");
+    if (strcmp(argv[1], "kd") != 0)
+        cli_die(&a, CLI_USAGE, "unknown check '%s' (kd; see --help)", argv[1]);
+    a.i = 2;
+    cli_scene_src src;
+    memset(&src, 0, sizeof src);
+    hs_kd_params p;
+    cli_kd_defaults(&p);
+    const char *view_name = NULL, *v;
+    unsigned long long rays = 1000, ray_seed = 0;
+    int have_ray_seed = 0, json = 0, force_clipped = 0, have_res = 0, strict = 0;
+    unsigned threads = 0;
+    double eps = 0x1p-18;
+    uint32_t w = 0, hh = 0;
+    while (a.i < argc) {
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return CLI_OK; }
+        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_flag(&a, "--clipped")) { force_clipped = 1; continue; }
+        if (cli_flag(&a, "--strict")) { strict = 1; continue; }
+        if (cli_opt(&a, "--rays", &v)) { rays = cli_uint("--rays", v, 0, 1ull << 32); continue; }
+        if (cli_opt(&a, "--ray-seed", &v)) {
+            ray_seed = cli_uint("--ray-seed", v, 0, UINT64_MAX);
+            have_ray_seed = 1;
+            continue;
+        }
+        if (cli_opt(&a, "--view", &view_name)) continue;
+        if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); have_res = 1; continue; }
+        if (cli_opt(&a, "--eps", &v)) { eps = cli_double("--eps", v, 1e-15, 0.5); continue; }
+        if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 0, 64); continue; }
+        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
+        src.file = argv[a.i++];
+    }
+    if (!have_ray_seed) ray_seed = src.seed ? src.seed : 1;
+    hs_hier *h = NULL;
+    hs_scene *s = cli_scene_load(&a, &src, &h);
+    const char *what = src.file ? src.file : src.family;
+    const hs_view *view = view_name ? cli_view(&a, s, h, view_name) : NULL;
+    hs_view view_copy;
+    if (view) view_copy = *view; /* cli_view's made views live until its next call */
+    hs_err err = {{0}};
+    double t0 = hs_now();
+    hs_kd_tree *t = cli_kd_build(&a, h, &p, NULL);
+    double t_build = hs_now() - t0;
+    uint64_t pre_nodes = 0;
+    uint32_t lw = have_res ? w : 320, lh = have_res ? hh : 240;
+    if (p.lazy) {
+        const hs_view *nv = cli_view(&a, s, h, "near");
+        hs_trace_stats ts;
+        hs_status st = hs_trace_view(t, nv, lw, lh, 0, NULL, NULL, NULL, &ts, &err);
+        if (st != HS_OK) cli_die(&a, cli_code(st), "tracing the near view: %s", err.msg);
+        pre_nodes = t->nodes;
+    }
+    /* Claim 2 first: on a lazy tree it builds more, and claim 1 then checks
+     * all of it. */
+    hs_kd_rays_report rr;
+    memset(&rr, 0, sizeof rr);
+    if (rays) {
+        hs_kd_rays_opts ro;
+        memset(&ro, 0, sizeof ro);
+        ro.view = view ? &view_copy : NULL;
+        ro.width = have_res ? w : 0;
+        ro.height = have_res ? hh : 0;
+        ro.rays = rays;
+        ro.seed = ray_seed;
+        ro.eps = eps;
+        hs_status st = hs_proof_kd_rays(t, &ro, &rr, &err);
+        if (st != HS_OK) cli_die(&a, cli_code(st), "ray check: %s", err.msg);
+    }
+    hs_kd_exact_opts xo = {force_clipped ? 1 : -1, threads, 0, strict};
+    hs_kd_exact_report xr;
+    hs_status st = hs_proof_kd_exact(t, &xo, &xr, &err);
+    if (st != HS_OK) cli_die(&a, cli_code(st), "exact leaf check: %s", err.msg);
+    int holds = xr.holds && (!rays || rr.holds);
+    if (json) {
+        printf("{\"check\":\"kd\",\"scene\":");
+        cli_json_str(stdout, what);
+        printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"samples\":%u,\"max_depth\":%u,"
+               "\"sah\":\"%s\",\"build_s\":%.6f,\"nodes_before_rays\":%llu,\"nodes\":%llu,"
+               "\"holds\":%s,\"leaves\":",
+               h->ntris, hs_kd_method_name(p.method), p.lazy, p.a, p.scan_samples,
+               t->params.max_depth, p.sah.name, t_build, (unsigned long long)pre_nodes,
+               (unsigned long long)t->nodes, holds ? "true" : "false");
+        hs_proof_kd_exact_json(&xr, stdout);
+        printf(",\"rays\":");
+        if (rays) hs_proof_kd_rays_json(&rr, stdout);
+        else printf("null");
+        printf("}\n");
+    } else {
+        printf("scene           %s (%u triangles, F_I %u)\n", what, h->ntris, h->fanout_max);
+        printf("builder         %s%s, depth cap %u, SAH %s; built in %.3f s\n",
+               hs_kd_method_name(p.method), p.lazy ? " (lazy)" : "", t->params.max_depth,
+               p.sah.name, t_build);
+        if (p.lazy)
+            printf("lazy            near view traced at %ux%u: %llu nodes built; %llu after the "
+                   "ray check\n",
+                   lw, lh, (unsigned long long)pre_nodes, (unsigned long long)t->nodes);
+        printf("\n");
+        hs_proof_kd_exact_print(&xr, stdout);
+        printf("\n");
+        if (rays) hs_proof_kd_rays_print(&rr, stdout);
+        else printf("claim           first hits equal the exact oracle: skipped (--rays 0)\n");
+        printf("\nresult          %s\n", holds ? "both claims hold" : "a claim FAILS");
+    }
+    hs_kd_free(t);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    return holds ? CLI_OK : CLI_FAILED;
+}
