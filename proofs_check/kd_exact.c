@@ -771,6 +771,7 @@ hs_status hs_proof_ray_judge(const hs_exact_oracle *o, const hs_hier *h, const h
     j->nties = x.nties;
     j->candidates = x.candidates;
     j->exact_tests = x.exact_tests;
+    j->exact_edge_dist = x.edge_dist;
     double d[3] = {ray->dir.x, ray->dir.y, ray->dir.z}, dn = dlen(d);
     double dx = 0, tol = 0;
     if (x.hit) {

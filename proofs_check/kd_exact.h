@@ -189,6 +189,7 @@ typedef struct hs_kdr_judgement {
     double t_tol;        /* the t tolerance of this ray (0 when no exact hit) */
     double t_err;        /* |t_float - t_exact| when both hit */
     double delta;        /* the position tolerance eps * L */
+    double exact_edge_dist; /* exact hit: its distance to its triangle's boundary */
     uint64_t candidates, exact_tests;
 } hs_kdr_judgement;
 
