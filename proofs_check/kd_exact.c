@@ -113,7 +113,12 @@ static hs_status flatten(const hs_kd_tree *t, flat *f, hs_err *err) {
     size_t sn = 0, scap = 0;
     hs_status st = HS_OK;
     char path[HS_KDX_PATH];
-    if (!grow((void **)&f->nodes, &f->capn, 1, sizeof *f->nodes)) goto oom;
+    size_t cr0 = 0;
+    /* refs is never NULL (the pointer arithmetic on it must be defined). */
+    if (!grow((void **)&f->nodes, &f->capn, 1, sizeof *f->nodes) ||
+        !grow((void **)&f->refs, &cr0, 1, sizeof *f->refs))
+        goto oom;
+    f->caprefs = cr0;
     f->nodes[0] = (fnode){HS_KD_UNBUILT, 0, 0, HS_NONE};
     f->nn = 1;
     if (!grow((void **)&stack, &scap, 1, sizeof *stack)) goto oom;
@@ -144,8 +149,10 @@ static hs_status flatten(const hs_kd_tree *t, flat *f, hs_err *err) {
             L->count = cnt;
             L->node = e.idx;
             L->vox = e.vox;
-            if (cnt) memcpy(f->refs + f->nrefs, e.n->p.refs, cnt * sizeof(uint32_t));
-            qsort(f->refs + f->nrefs, cnt, sizeof(uint32_t), cmp_u32);
+            if (cnt) {
+                memcpy(f->refs + f->nrefs, e.n->p.refs, cnt * sizeof(uint32_t));
+                qsort(f->refs + f->nrefs, cnt, sizeof(uint32_t), cmp_u32);
+            }
             f->nrefs += cnt;
             fn->a = (uint32_t)f->nl++;
             continue;
@@ -633,8 +640,10 @@ void hs_proof_kd_exact_json(const hs_kd_exact_report *r, FILE *f) {
             (unsigned long long)r->violations);
     for (unsigned i = 0; i < r->nviol; i++) {
         const hs_kdx_viol *v = &r->viol[i];
-        fprintf(f, "%s{\"kind\":\"%s\",\"node\":\"%s\",\"depth\":%u,\"prim\":%u,\"open\":%u,\"voxel\":",
-                i ? "," : "", hs_kdx_kind_name(v->kind), v->path, v->depth, v->prim, v->open_mask);
+        fprintf(f, "%s{\"kind\":\"%s\",\"node\":\"%s\",\"depth\":%u,\"prim\":%u,\"open\":%u,"
+                   "\"pinned\":[%.9g,%.9g,%.9g],\"voxel\":",
+                i ? "," : "", hs_kdx_kind_name(v->kind), v->path, v->depth, v->prim, v->open_mask,
+                v->pinned[0], v->pinned[1], v->pinned[2]);
         json_box(f, v->voxel);
         fputc('}', f);
     }

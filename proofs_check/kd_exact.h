@@ -77,12 +77,16 @@
  * HS_ERR_INTERNAL when the exact arithmetic failed.
  * Ownership: the trees are borrowed for the call; reports are plain values.
  * Thread-safety: the tree must not be expanded by another thread during a
- * check. hs_proof_kd_exact runs on opts->threads threads; hs_proof_kd_rays
- * on the calling thread (it expands a lazy tree as rays reach it).
- * Complexity: kd_exact O(nodes + refs log + n depth) plus its exact tests:
- * 10^6-triangle trees in tens of seconds; kd_rays O(m n) for the
- * prefilter (about a millisecond per ray per 10^6 triangles) plus a few
- * exact tests per ray. */
+ * check. hs_proof_kd_exact runs on opts->threads threads (results do not
+ * depend on the number) and resets the calling thread's hs_exact_stats;
+ * hs_proof_kd_rays runs on the calling thread (it expands a lazy tree as
+ * rays reach it).
+ * Complexity: kd_exact O(nodes + refs log + n depth) plus its exact tests
+ * (about 1 us each): a 10^6-triangle courtyard tree (3.4 M references)
+ * takes about 3 s on 2 threads. kd_rays O(m n) for the prefilter (about
+ * 3 ms per ray per 10^6 triangles) plus a few exact tests per ray. Memory:
+ * 16 bytes per node, 40 per leaf, 4 per reference; the ray oracle 24 bytes
+ * per triangle. */
 #ifndef HS_KD_EXACT_H
 #define HS_KD_EXACT_H
 
