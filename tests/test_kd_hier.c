@@ -5,6 +5,8 @@
 #include "check.h"
 #include "kd_testlib.h"
 #include "builders/kd_hier.h"
+#include "builders/sah_eval.h"
+#include "scenes/gen.h"
 
 static hs_kd_tree *build_p(const hs_hier *h, const hs_kd_params *p, hs_counters *c) {
     hs_kd_tree *t = NULL;
@@ -308,20 +310,34 @@ static void sorted_order(void) {
 }
 
 /* On well-structured scenes the hierarchy trees cost about what a soup
- * build over all primitives costs (the paper: indistinguishable). */
-static void quality_case(hs_hier *h, const char *name) {
+ * build over all primitives with the same evaluator costs (the paper:
+ * "virtually indistinguishable"): hier against the exact soup sweep (hier
+ * with a = 2^30: one cut of every primitive from the root on), hier-scan
+ * against scan; and the two evaluators against each other. (Greedy SAH
+ * trees move by a few percent with small changes of the candidates, in
+ * both directions.) */
+static void quality_case(hs_hier *h, const char *name, double tol) {
     hs_counters c;
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 1u << 30;
+    hs_kd_tree *ex = build_p(h, &p, &c);
     hs_kd_tree *s = build(h, HS_KD_SCAN, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *a = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *b = build(h, HS_KD_HIER_SCAN, HS_REFINE_FIFO, 4, 0, &c);
     hs_kd_tree *d = build(h, HS_KD_HIER, HS_REFINE_AREA, 4, 0, &c);
-    CHECK(s && a && b && d);
-    double cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
-    printf("%s: C_SAM scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name, cs, ca, cb,
-           cd);
-    CHECK_MSG(ca <= cs * 1.05, "hier %g vs scan %g", ca, cs);
-    CHECK_MSG(cb <= cs * 1.05, "hier-scan %g vs scan %g", cb, cs);
-    CHECK_MSG(cd <= cs * 1.05, "hier/area %g vs scan %g", cd, cs);
+    CHECK(ex && s && a && b && d);
+    double cex = tl_csam(ex), cs = tl_csam(s), ca = tl_csam(a), cb = tl_csam(b), cd = tl_csam(d);
+    printf("%s: C_SAM exact soup %.2f scan %.2f hier %.2f hier-scan %.2f hier/area %.2f\n", name,
+           cex, cs, ca, cb, cd);
+    CHECK_MSG(ca <= cex * tol, "hier %g vs exact soup %g", ca, cex);
+    CHECK_MSG(cd <= cex * tol, "hier/area %g vs exact soup %g", cd, cex);
+    CHECK_MSG(cb <= cs * tol, "hier-scan %g vs scan %g", cb, cs);
+    CHECK_MSG(ca <= cs * tol, "hier %g vs scan %g", ca, cs);
+    /* Across evaluators the greedy trees differ more (9% on the hand-made
+     * conference room): a sanity bound only. */
+    CHECK_MSG(cs <= cex * 1.15 && cex <= cs * 1.15, "scan %g vs exact %g", cs, cex);
+    hs_kd_free(ex);
     hs_kd_free(s);
     hs_kd_free(a);
     hs_kd_free(b);
@@ -331,13 +347,66 @@ static void quality_case(hs_hier *h, const char *name) {
 static void quality(void) {
     hs_hier *h = scene_hier(tl_courtyard(8, 8, 8, 12), 0);
     CHECK(h);
-    quality_case(h, "courtyard");
+    quality_case(h, "courtyard", 1.05);
     hs_hier_free(h);
     h = scene_hier(tl_conference(16, 6, 6, 13), 0);
     CHECK(h);
-    quality_case(h, "conference");
+    quality_case(h, "conference", 1.05);
     hs_hier_free(h);
 }
+
+/* The generated families (scenes/gen.h): valid trees from both orders and
+ * both evaluators, lazy == eager, and costs close to the exact soup's
+ * (measured at 40k triangles, seeds 1-5: courtyard 1-3% cheaper, conference
+ * 3-6% dearer with a = 50, 1-2% with hier-scan; bound 10%). */
+static void generated(void) {
+    const char *fam[] = {"courtyard", "conference"};
+    for (int f = 0; f < 2; f++) {
+        hs_gen_params gp;
+        memset(&gp, 0, sizeof gp);
+        gp.family = fam[f];
+        gp.n = 40000;
+        gp.seed = 3;
+        hs_scene *s = NULL;
+        hs_err err;
+        CHECK_OK(hs_gen(&gp, &s, &err), &err);
+        hs_hier *h = scene_hier(s, 0);
+        CHECK(h);
+        check_method(h, HS_KD_HIER, HS_REFINE_FIFO);
+        check_method(h, HS_KD_HIER_SCAN, HS_REFINE_AREA);
+        lazy_case(h, HS_KD_HIER, HS_REFINE_AREA);
+        quality_case(h, fam[f], 1.10);
+        hs_hier_free(h);
+    }
+}
+
+/* With a cut that holds everything from the root on (a = 2^30), hier is the
+ * exact soup sweep: the very tree of the independent `sort` method (which
+ * has no face candidates: they are turned off here). */
+static void unbounded_cut_is_sort(void) {
+    hs_hier *h = scene_hier(tl_conference(9, 6, 6, 13), 0);
+    CHECK(h);
+    hs__sah_face_candidates(0);
+    hs_kd_params p;
+    hs_kd_params_default(&p, HS_KD_HIER);
+    p.a = 1u << 30;
+    hs_counters c;
+    hs_kd_tree *a = build_p(h, &p, &c);
+    hs_kd_params_default(&p, HS_KD_SORT);
+    hs_kd_tree *b = build_p(h, &p, NULL);
+    hs__sah_face_candidates(1);
+    CHECK(a && b);
+    char msg[512];
+    CHECK_EQ_U(c.cut_max, h->ntris);
+    CHECK_EQ_U(a->nodes, b->nodes);
+    CHECK_EQ_U(a->refs, b->refs);
+    CHECK(tl_csam(a) == tl_csam(b));
+    CHECK_MSG(tl_same_sets(a->root, b->root, msg), "%s", msg);
+    hs_kd_free(a);
+    hs_kd_free(b);
+    hs_hier_free(h);
+}
+
 
 static void empty_scene(void) {
     hs_scene *s = hs_scene_new();
@@ -402,5 +471,6 @@ HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
              HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
              HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order),
-             HS_CASE(quality), HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
+             HS_CASE(quality), HS_CASE(generated), HS_CASE(unbounded_cut_is_sort),
+             HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
              HS_CASE(bad_params))
