@@ -68,6 +68,7 @@ int cmd_trace(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_table1(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
+int cmd_check(int argc, char **argv);
 
 /* JSON string output with escaping. */
 void cli_json_str(FILE *f, const char *s);
