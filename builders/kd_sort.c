@@ -61,6 +61,7 @@
 #endif
 
 #include "clip.h"
+#include "sah_eval.h"
 
 /* ==== events ========================================================== */
 
@@ -229,6 +230,7 @@ typedef struct sctx {
     int clip;
     hs_sah sah;
     unsigned max_depth;
+    int faces;      /* face candidates (hs__sah_face_candidates_on at init) */
     uint8_t *cls;   /* n: class of each primitive in the node being split */
     uint32_t *hist; /* 3 * 4096 radix counters */
     void *pool[POOL_NCLASS];
@@ -390,6 +392,7 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp,
     x->clip = clip;
     x->sah = t->params.sah;
     x->max_depth = t->params.max_depth;
+    x->faces = hs__sah_face_candidates_on();
     x->cls = hs_trymalloc(n ? n : 1);
     x->hist = hs_trymalloc(3 * 4096 * sizeof *x->hist);
     if (clip) x->sidx = hs_trymalloc((n ? n : 1) * sizeof *x->sidx);
@@ -473,10 +476,44 @@ typedef struct best {
     int planar_left; /* primitives in the plane go below */
 } best;
 
+/* SAH cost of the plane at pos (times the voxel area when area > 0) with
+ * nl below, nr above and pp primitives in the plane; *left says on which
+ * side the planar ones are cheaper. */
+static inline double plane_cost(const hs_sah *sah, double area, int flat, double ci_area,
+                                double ki, double lam, double uv, double upv, double lo,
+                                double hi, double pos, uint32_t nl, uint32_t nr,
+                                uint32_t pp, int *left) {
+    double l = pos - lo, r = hi - pos;
+    double al = 2.0 * (uv + l * upv), ar = 2.0 * (uv + r * upv);
+    double gl, gr;
+    if (area > 0) {
+        uint32_t nll = nl + pp, nrr = nr + pp;
+        gl = ci_area + ki * (al * nll + ar * nr);
+        if (nll == 0 || nr == 0) gl *= lam;
+        gr = gl;
+        if (pp) {
+            gr = ci_area + ki * (al * nl + ar * nrr);
+            if (nl == 0 || nrr == 0) gr *= lam;
+        }
+    } else {
+        gl = hs_sah_split(sah, area, al, ar, nl + pp, nr, flat);
+        gr = pp ? hs_sah_split(sah, area, al, ar, nl, nr + pp, flat) : gl;
+    }
+    *left = gl <= gr;
+    return gl <= gr ? gl : gr;
+}
+
 /* Evaluates every candidate plane; returns 0 if there is none. The cost is
  * hs_sah_split's, multiplied through by the voxel area (no division per
  * candidate); a voxel of zero area (a segment or a point) uses
- * hs_sah_split itself. */
+ * hs_sah_split itself.
+ * Candidates: every distinct event position strictly inside the voxel, and
+ * the face candidates of builders/sah_eval.h (hs_sah_face_keys,
+ * hs_sah_face_guard: the one definition the hier and scan evaluators use):
+ * where primitives flat on the axis lie on a voxel face and no event lies
+ * between that face and the plane 2^-20 of the extent inside it, that plane
+ * (it has no primitive in it; classify() puts the flat ones on the face's
+ * side, as their events lie beyond the plane). */
 static int sweep(const sctx *x, const sstate *s, hs_aabb vox, hs_counters *c,
                  best *b) {
     double d[3] = {(double)vox.hi.x - vox.lo.x, (double)vox.hi.y - vox.lo.y,
@@ -497,21 +534,69 @@ static int sweep(const sctx *x, const sstate *s, hs_aabb vox, hs_counters *c,
         double du = d[(a + 1) % 3], dv = d[(a + 2) % 3];
         double uv = du * dv, upv = du + dv;
         uint32_t klo = f2key(lo), khi = f2key(hi);
+        /* Face candidates' keys (0: none on that face). */
+        uint32_t kin = 0, kdn = 0;
+        if (x->faces && hs_sah_face_guard(uv, area)) hs_sah_face_keys(lo, hi, &kin, &kdn);
         uint32_t nl = 0, nr = N;
-        /* Events at or before the voxel's low face (straddlers' starts,
-         * planars on the face) only move the counts: a start or a planar
-         * is below every candidate, an end or a planar no longer above. */
-        for (; ev_key(*e) <= klo; e++) { /* the sentinel's key is above all */
+        int left;
+        /* Events before the voxel's low face (straddlers' starts) only
+         * move the counts: a start or a planar is below every candidate,
+         * an end or a planar no longer above. */
+        for (; ev_key(*e) < klo; e++) { /* the sentinel's key is above all */
             unsigned ty = ev_type(*e);
             nl += ty != EV_END;
             nr -= ty != EV_START;
         }
+        /* Last position seen (for the high face's candidate: 0 stands for
+         * below everything, and any key < klo is below kdn anyway). */
+        uint32_t prev = 0;
+        if (ev_key(*e) == klo) {
+            uint32_t pp = 0;
+            for (; ev_key(*e) == klo; e++) {
+                unsigned ty = ev_type(*e);
+                nl += ty != EV_END;
+                nr -= ty != EV_START;
+                pp += ty == EV_PLANAR;
+            }
+            prev = klo;
+            /* Flat primitives on the low face, and no event up to kin. */
+            if (pp && kin && ev_key(*e) > kin) {
+                ncand++;
+                double g = plane_cost(sah, area, flat, ci_area, ki, lam, uv, upv, lo, hi,
+                                      (double)key2f(kin), nl, nr, 0, &left);
+                if (g < gbest) {
+                    gbest = g;
+                    b->axis = a;
+                    b->pos = key2f(kin);
+                    b->planar_left = 1;
+                    found = 1;
+                }
+            }
+        }
         for (;;) {
             ev_t e0 = *e;
             uint32_t k = ev_key(e0);
-            /* At or past the high face: no candidate is left (this also
-             * stops at the sentinel). */
-            if (k >= khi) break;
+            /* At or past the high face: no candidate is left but the face
+             * one (this also stops at the sentinel). */
+            if (k >= khi) {
+                if (k == khi && kdn && prev < kdn) {
+                    uint32_t pp = 0;
+                    for (; ev_key(*e) == khi; e++) pp += ev_type(*e) == EV_PLANAR;
+                    if (pp) {
+                        ncand++;
+                        double g = plane_cost(sah, area, flat, ci_area, ki, lam, uv, upv, lo,
+                                              hi, (double)key2f(kdn), nl, nr, 0, &left);
+                        if (g < gbest) {
+                            gbest = g;
+                            b->axis = a;
+                            b->pos = key2f(kdn);
+                            b->planar_left = 1;
+                            found = 1;
+                        }
+                    }
+                }
+                break;
+            }
             /* Count the group at this position by type without branching
              * on the type (random, so unpredictable). */
             uint32_t pe = 0, pp = 0, ps = 0;
@@ -525,31 +610,17 @@ static int sweep(const sctx *x, const sstate *s, hs_aabb vox, hs_counters *c,
             nr -= pe + pp;
             ncand++;
             double pos = (double)key2f(k);
-            double l = pos - lo, r = (double)hi - pos;
-            double al = 2.0 * (uv + l * upv), ar = 2.0 * (uv + r * upv);
-            double gl, gr;
-            if (area > 0) {
-                uint32_t nll = nl + pp, nrr = nr + pp;
-                gl = ci_area + ki * (al * nll + ar * nr);
-                if (nll == 0 || nr == 0) gl *= lam;
-                gr = gl;
-                if (pp) {
-                    gr = ci_area + ki * (al * nl + ar * nrr);
-                    if (nl == 0 || nrr == 0) gr *= lam;
-                }
-            } else {
-                gl = hs_sah_split(sah, area, al, ar, nl + pp, nr, flat);
-                gr = pp ? hs_sah_split(sah, area, al, ar, nl, nr + pp, flat) : gl;
-            }
-            double g = gl <= gr ? gl : gr;
+            double g = plane_cost(sah, area, flat, ci_area, ki, lam, uv, upv, lo, hi, pos, nl,
+                                  nr, pp, &left);
             if (g < gbest) {
                 gbest = g;
                 b->axis = a;
                 b->pos = (float)pos;
-                b->planar_left = gl <= gr;
+                b->planar_left = left;
                 found = 1;
             }
             nl += pp + ps;
+            prev = k;
         }
     }
     b->cost = area > 0 ? gbest / area : gbest;

@@ -286,18 +286,17 @@ int hs__sah_face_candidates(int on) {
     return was;
 }
 
+int hs__sah_face_candidates_on(void) { return g_faces; }
+
 /* Keys of the face candidates pin = lo + d, pdn = hi - d with d = 2^-20 of
- * the extent; 0 where the offset vanishes in float. */
+ * the extent; 0 where the offset vanishes in float (sah_eval.h). */
 static inline void face_keys(const axis_geom *g, uint32_t *kin, uint32_t *kdn) {
-    float lo = (float)g->lo, hi = (float)g->hi, d = (hi - lo) * 0x1p-20f;
-    float pin = lo + d, pdn = hi - d;
-    *kin = pin > lo && pin < hi ? hs_sah_fkey(pin) : 0;
-    *kdn = pdn > lo && pdn < hi ? hs_sah_fkey(pdn) : 0;
+    hs_sah_face_keys((float)g->lo, (float)g->hi, kin, kdn);
 }
 
 /* Face candidates (below) only where the face slab keeps a real area. */
 static inline int face_ok(const axis_geom *g) {
-    return g_faces && !g->zero && g->p12 >= 0x1p-20 * (g->area / 2);
+    return g_faces && hs_sah_face_guard(g->p12, g->area);
 }
 
 /* One axis of hs_sah_sweep3: W&H's typed runs (ends, planars, starts at

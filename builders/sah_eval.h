@@ -69,6 +69,10 @@ typedef struct hs_split {
  * (the default). Returns the previous setting. Not thread-safe. */
 int hs__sah_face_candidates(int on);
 
+/* The current setting of that hook (builders that decide lazily read it
+ * once, when a build starts). */
+int hs__sah_face_candidates_on(void);
+
 /* Sets *s to "no candidate" (cost +inf). */
 void hs_split_none(hs_split *s);
 
@@ -104,6 +108,31 @@ static inline unsigned hs_sah_event_type(hs_sah_event e) { return (unsigned)(e >
 static inline uint32_t hs_sah_event_id(hs_sah_event e) { return (uint32_t)e & HS_SAH_ID_MASK; }
 /* The sort order: (position, type). */
 static inline uint64_t hs_sah_event_order(hs_sah_event e) { return e >> 30; }
+
+/* ==== face candidates ====================================================
+ * The one definition shared by every exact evaluator (this file's sweep and
+ * scan refinement, and the sort / sort-clip k-d methods): on an axis with
+ * voxel extent [lo, hi], the planes lo + d and hi - d with d = (hi - lo) *
+ * 2^-20 computed in float (a relative offset, not the next float: a plane
+ * one float off a face at 0 would be a denormal). A plane is a candidate
+ * where flat elements lie on its face and no event lies between the face
+ * and the plane (inclusive of the plane). Keys are hs_sah_fkey's; 0 where
+ * the offset vanishes in float (the plane would not be strictly inside). */
+static inline void hs_sah_face_keys(float lo, float hi, uint32_t *kin, uint32_t *kdn) {
+    float d = (hi - lo) * 0x1p-20f;
+    float pin = lo + d, pdn = hi - d;
+    *kin = pin > lo && pin < hi ? hs_sah_fkey(pin) : 0;
+    *kdn = pdn > lo && pdn < hi ? hs_sah_fkey(pdn) : 0;
+}
+
+/* The sliver guard: face candidates on an axis only when the voxel's face
+ * across that axis (p12 = the product of the other two extents, in double)
+ * is at least 2^-20 of half the voxel's area (hs_aabb_area): a child of a
+ * sliver would have next to no area and hide its elements at no cost
+ * (DESIGN.md pitfalls). area <= 0: never. */
+static inline int hs_sah_face_guard(double p12, double area) {
+    return area > 0 && p12 >= 0x1p-20 * (area / 2);
+}
 
 /* Appends the events of bounds b on axis to o (start before end); returns
  * the new end. */

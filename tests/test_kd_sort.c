@@ -10,6 +10,7 @@
 #include "builders/kd_build.h"
 #include "builders/kd_trace.h"
 #include "builders/kd_validate.h"
+#include "builders/sah_eval.h"
 #include "check.h"
 #include "scenes/hier.h"
 #include "scenes/scene.h"
@@ -458,19 +459,57 @@ static double bf_cost(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox,
     return cl < cr ? cl : cr;
 }
 
+/* Whether face candidates are on: the hook of builders/sah_eval.h, which
+ * the builders read when a build starts. */
+static int faces_on(void) {
+    int was = hs__sah_face_candidates(1);
+    hs__sah_face_candidates(was);
+    return was;
+}
+
+/* The cheapest plane over set by brute force: every bound strictly inside
+ * the voxel, and the face candidates written out from their definition (the
+ * plane (hi - lo) * 2^-20 inside a face that a flat primitive lies on, when
+ * no bound lies between the face and the plane, the plane included, and
+ * the voxel's face across the axis is at least 2^-20 of half its area). */
 static double bf_best(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox) {
     double best = INFINITY;
-    for (int a = 0; a < 3; a++)
+    double A = hs_aabb_area(vox);
+    int faces = faces_on();
+    for (int a = 0; a < 3; a++) {
+        float vl = hs_vget(vox.lo, a), vh = hs_vget(vox.hi, a);
         for (uint32_t i = 0; i < N; i++) {
             hs_aabb b = hs_aabb_intersect(hs_tri_bounds(&x->h->tris[set[i]]), x->h->bounds);
             float cand[2] = {hs_vget(b.lo, a), hs_vget(b.hi, a)};
             for (int j = 0; j < 2; j++) {
                 float s = cand[j];
-                if (!(s > hs_vget(vox.lo, a) && s < hs_vget(vox.hi, a))) continue;
+                if (!(s > vl && s < vh)) continue;
                 double c = bf_cost(x, set, N, vox, a, s);
                 if (c < best) best = c;
             }
         }
+        double e1 = (double)hs_vget(vox.hi, (a + 1) % 3) - hs_vget(vox.lo, (a + 1) % 3);
+        double e2 = (double)hs_vget(vox.hi, (a + 2) % 3) - hs_vget(vox.lo, (a + 2) % 3);
+        if (!faces || !(A > 0) || !(e1 * e2 >= 0x1p-20 * (A / 2))) continue;
+        float d = (vh - vl) * 0x1p-20f;
+        for (int up = 0; up < 2; up++) {
+            float face = up ? vh : vl, s = up ? vh - d : vl + d;
+            if (!(s > vl && s < vh)) continue;
+            int on = 0, between = 0;
+            for (uint32_t i = 0; i < N; i++) {
+                hs_aabb b = hs_aabb_intersect(hs_tri_bounds(&x->h->tris[set[i]]), x->h->bounds);
+                float lo = hs_vget(b.lo, a), hi = hs_vget(b.hi, a);
+                on |= lo == face && hi == face;
+                for (int q = 0; q < 2; q++) {
+                    float v = q ? hi : lo;
+                    between |= up ? (v >= s && v < vh) : (v > vl && v <= s);
+                }
+            }
+            if (!on || between) continue;
+            double c = bf_cost(x, set, N, vox, a, s);
+            if (c < best) best = c;
+        }
+    }
     return best;
 }
 
@@ -525,6 +564,143 @@ static void sah_exact(void) {
                (unsigned long long)x.checked, (unsigned long long)t->nodes);
         CHECK_MSG(!x.fail, "%s", x.fail);
         CHECK(x.checked == t->nodes && t->nodes > 20);
+        hs_free(x.set);
+        hs_free(x.in);
+        hs_kd_free(t);
+        hs_hier_free(h);
+        hs_free(b.t);
+    }
+}
+
+/* A courtyard in miniature: a ground grid at y = 0 (the root voxel's
+ * floor), boxes standing on it (their walls start on the floor, so no
+ * primitive bound inside the voxel separates the ground from them), a few
+ * random triangles floating above, and optionally a ceiling sheet at the
+ * top face (y = 1). */
+static void courtyard_mini(tribuf *b, int ceiling, uint64_t seed) {
+    int k = 16;
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < k; j++) {
+            float x0 = (float)i / k, x1 = (float)(i + 1) / k;
+            float z0 = (float)j / k, z1 = (float)(j + 1) / k;
+            tb_quad(b, 1, 0.0f, z0, z1, x0, x1);
+            if ((i * 7 + j * 3) % 5 == 0)
+                tb_box(b, x0, 0.0f, z0, x1, 0.1f + 0.05f * (float)((i + j) % 7), z1);
+            if (ceiling && (i + j) % 2 == 0) tb_quad(b, 1, 1.0f, z0, z1, x0, x1);
+        }
+    hs_rng r;
+    hs_rng_seed(&r, seed);
+    for (int i = 0; i < 300; i++) {
+        float c[3] = {(float)hs_rng_range(&r, 0.05, 0.95), (float)hs_rng_range(&r, 0.6, 0.9),
+                      (float)hs_rng_range(&r, 0.05, 0.95)};
+        float v[9];
+        for (int q = 0; q < 9; q++) v[q] = c[q % 3] + (float)hs_rng_range(&r, -0.03, 0.03);
+        tb_add(b, tri(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]));
+    }
+}
+
+/* Whether some inner node splits axis 1 strictly inside the floor or the
+ * ceiling face's 2^-19 band of the root extent (lo, hi). */
+static void face_splits(const hs_kd_node *n, float lo, float hi, int *floor_cut,
+                        int *ceil_cut) {
+    while (n->kind < 3) {
+        float s = n->u.split, band = (hi - lo) * 0x1p-19f;
+        if (n->kind == 1) {
+            if (s > lo && s - lo < band) *floor_cut = 1;
+            if (s < hi && hi - s < band) *ceil_cut = 1;
+        }
+        face_splits(&n->p.child[0], lo, hi, floor_cut, ceil_cut);
+        n = &n->p.child[1];
+    }
+}
+
+/* A ground plane on the root voxel's face gets cut off: with the face
+ * candidates, both builders put a plane strictly within 2^-19 of the floor
+ * (and of the ceiling), and the tree's C_SAM is lower than without them
+ * (every tree passing the whole battery either way). */
+static void ground_cut(void) {
+    for (int ceiling = 0; ceiling < 2; ceiling++)
+        for (int m = 0; m < 2; m++) {
+            hs_kd_method meth = m ? HS_KD_SORT_CLIP : HS_KD_SORT;
+            tribuf b = {0};
+            courtyard_mini(&b, ceiling, 41);
+            result on, off;
+            CHECK(battery(&b, meth, 0, &on));
+            int was = hs__sah_face_candidates(0);
+            CHECK(battery(&b, meth, 0, &off));
+            hs__sah_face_candidates(was);
+            printf("  %s ceiling=%d: C_SAM %.4f with face candidates, %.4f without\n",
+                   hs_kd_method_name(meth), ceiling, on.csam, off.csam);
+            CHECK_MSG(on.csam < 0.97 * off.csam, "C_SAM %.4f with faces, %.4f without",
+                      on.csam, off.csam);
+            hs_hier *h = hier_of(&b);
+            hs_kd_params p = params_of(meth);
+            hs_kd_tree *t = NULL;
+            hs_err err;
+            CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+            CHECK(t->bounds.lo.y == 0.0f && (!ceiling || t->bounds.hi.y == 1.0f));
+            int fc = 0, cc = 0;
+            face_splits(t->root, t->bounds.lo.y, t->bounds.hi.y, &fc, &cc);
+            CHECK_MSG(fc, "no plane within 2^-19 of the floor");
+            CHECK_MSG(!ceiling || cc, "no plane within 2^-19 of the ceiling");
+            hs_kd_free(t);
+            /* Without them no plane comes near the faces at all. */
+            was = hs__sah_face_candidates(0);
+            CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+            hs__sah_face_candidates(was);
+            fc = cc = 0;
+            face_splits(t->root, t->bounds.lo.y, t->bounds.hi.y, &fc, &cc);
+            CHECK(!fc && !cc);
+            hs_kd_free(t);
+            hs_hier_free(h);
+            hs_free(b.t);
+        }
+}
+
+/* Brute-force SAH check of every decision where face candidates matter:
+ * the floor, the ceiling, walls on the x faces (flat primitives on voxel
+ * faces at every level), and a count of the decisions that took a face
+ * candidate (a plane that is no primitive's bound). */
+static int is_bound(const hs_hier *h, int a, float s) {
+    for (uint32_t i = 0; i < h->ntris; i++) {
+        hs_aabb b = hs_aabb_intersect(hs_tri_bounds(&h->tris[i]), h->bounds);
+        if (hs_vget(b.lo, a) == s || hs_vget(b.hi, a) == s) return 1;
+    }
+    return 0;
+}
+static uint64_t count_face_planes(const hs_hier *h, const hs_kd_node *n) {
+    uint64_t k = 0;
+    while (n->kind < 3) {
+        k += !is_bound(h, (int)n->kind, n->u.split);
+        k += count_face_planes(h, &n->p.child[0]);
+        n = &n->p.child[1];
+    }
+    return k;
+}
+
+static void sah_exact_faces(void) {
+    for (uint64_t seed = 51; seed <= 53; seed++) {
+        tribuf b = {0};
+        courtyard_mini(&b, seed != 51, seed);
+        if (seed == 53) { /* walls on the x faces */
+            tb_quad(&b, 0, 0.0f, 0, 1, 0, 1);
+            tb_quad(&b, 0, 1.0f, 0, 0.5f, 0, 1);
+        }
+        hs_hier *h = hier_of(&b);
+        hs_kd_params p = params_of(HS_KD_SORT);
+        hs_kd_tree *t = NULL;
+        hs_err err;
+        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+        bf x = {h, &t->params.sah, t->params.max_depth, hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
+                NULL, hs_xmalloc(h->ntris + 1), NULL, 0};
+        bf_walk(&x, t->root, t->bounds, 0);
+        uint64_t fp = count_face_planes(h, t->root);
+        printf("  seed %llu: %llu decisions checked, %llu nodes, %llu face planes\n",
+               (unsigned long long)seed, (unsigned long long)x.checked,
+               (unsigned long long)t->nodes, (unsigned long long)fp);
+        CHECK_MSG(!x.fail, "%s", x.fail);
+        CHECK(x.checked == t->nodes && t->nodes > 50);
+        CHECK(fp >= 2);
         hs_free(x.set);
         hs_free(x.in);
         hs_kd_free(t);
@@ -781,6 +957,6 @@ static void first_hit_planes(void) { first_hits(1); }
 HS_TEST_MAIN(HS_CASE(random_small), HS_CASE(random_large), HS_CASE(grid),
              HS_CASE(flat_planes), HS_CASE(duplicates), HS_CASE(slivers),
              HS_CASE(one_triangle), HS_CASE(empty), HS_CASE(huge_offset),
-             HS_CASE(depth_cap), HS_CASE(sah_exact), HS_CASE(clip_better),
+             HS_CASE(depth_cap), HS_CASE(sah_exact), HS_CASE(sah_exact_faces), HS_CASE(ground_cut), HS_CASE(clip_better),
              HS_CASE(lean_identical), HS_CASE(bad_input), HS_CASE(first_hit),
              HS_CASE(first_hit_planes))
