@@ -25,9 +25,15 @@
  *    clip.h) and dropped from a side it misses; only the straddlers' new
  *    events are sorted, then merged into the child's spliced lists.
  * Voxel-boundary positions (flat geometry on a voxel face) take part in the
- * sweep's counts but are never planes: a plane is strictly inside the
- * voxel, so no child is ever flat where its parent was not, and no flat
- * sheet is split forever.
+ * sweep's counts but are never planes themselves: a plane is strictly
+ * inside the voxel, so no child is ever flat where its parent was not.
+ * Where flat primitives lie on a voxel face, the face candidate of
+ * builders/sah_eval.h (2^-20 of the extent inside the face, when no event
+ * lies in between, with its sliver guard; the one definition the hier and
+ * scan evaluators use) cuts the empty space off a ground plane or a wall on
+ * the boundary (DESIGN.md pitfalls); the flat primitives go to the face's
+ * side. The hook hs__sah_face_candidates is read once per build (init), so
+ * a lazy tree decides every node with the same rule.
  *
  * State: one block per node (counts + the three lists, consecutive, each
  * ended by a sentinel), self-contained (no pointer into another node's
@@ -44,7 +50,8 @@
  * Complexity: O(n log n) for the initial sort, O(N) per node of N
  * references (O(N + S log S) with S straddlers when clipping), so
  * O(n log n) overall for trees of logarithmic depth.
- * Counters (builders/counters.h): candidates (distinct planes costed),
+ * Counters (builders/counters.h): candidates (distinct planes costed,
+ * face candidates included),
  * sorted / sort_work (the initial sort of each axis; sort-clip: each sort
  * of straddlers' new events), sift (N per split node), clips (2 per
  * straddler: one per child voxel), prims_touched (n at init, 1 per

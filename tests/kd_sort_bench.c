@@ -13,6 +13,12 @@
  *
  * usage: kd_sort_bench [--method sort|sort-clip] [--scene soup|spheres|FAMILY]
  *                      [--n N] [--seed S] [--validate] [--counters]
+ *                      [--no-faces]
+ * --no-faces turns the face candidates off (builders/sah_eval.h; before /
+ * after figures in one binary). face_planes counts the inner nodes whose
+ * plane lies strictly within 2^-19 of the voxel's extent from one of its
+ * faces on the split axis, nested_face_planes those among them that lie in
+ * the thin side of such a plane on the same axis (a slab of a slab).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -24,6 +30,7 @@
 #include <string.h>
 
 #include "builders/kd_validate.h"
+#include "builders/sah_eval.h"
 #include "builders/kdtree.h"
 #include "scenes/hier.h"
 #include "scenes/gen.h"
@@ -59,6 +66,30 @@ static double csam(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
     double A = hs_aabb_area(vox);
     double pl = A > 0 ? hs_aabb_area(l) / A : 0.5, pr = A > 0 ? hs_aabb_area(r) / A : 0.5;
     return s->c_i + pl * csam(&n->p.child[0], l, s) + pr * csam(&n->p.child[1], r, s);
+}
+
+/* Face planes (see the top); thin: the node is the thin side of a face
+ * plane on axis thin_axis. */
+static void face_planes(const hs_kd_node *n, hs_aabb vox, int thin_axis,
+                        unsigned long long *fp, unsigned long long *nested) {
+    while (n->kind < 3) {
+        int a = (int)n->kind;
+        float lo = hs_vget(vox.lo, a), hi = hs_vget(vox.hi, a), sp = n->u.split;
+        float band = (hi - lo) * 0x1p-19f;
+        int below = sp > lo && sp - lo < band, above = sp < hi && hi - sp < band;
+        if (below || above) {
+            ++*fp;
+            if (thin_axis == a) ++*nested;
+        }
+        hs_aabb l = vox, r = vox;
+        if (a == 0) { l.hi.x = sp; r.lo.x = sp; }
+        else if (a == 1) { l.hi.y = sp; r.lo.y = sp; }
+        else { l.hi.z = sp; r.lo.z = sp; }
+        face_planes(&n->p.child[0], l, below ? a : -1, fp, nested);
+        n = &n->p.child[1];
+        vox = r;
+        thin_axis = above ? a : -1;
+    }
 }
 
 /* soup: n random triangles of edge ~ 2 / cbrt(n) in the unit cube.
@@ -138,9 +169,10 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 10);
         else if (!strcmp(argv[i], "--validate")) validate = 1;
         else if (!strcmp(argv[i], "--counters")) counters = 1;
+        else if (!strcmp(argv[i], "--no-faces")) hs__sah_face_candidates(0);
         else {
             fprintf(stderr, "usage: %s [--method sort|sort-clip] [--scene soup|spheres|FAMILY] [--n N] "
-                            "[--seed S] [--validate] [--counters]\n", argv[0]);
+                            "[--seed S] [--validate] [--counters] [--no-faces]\n", argv[0]);
             return 2;
         }
     }
@@ -189,6 +221,10 @@ int main(int argc, char **argv) {
            h->ntris ? (double)t->refs / h->ntris : 0.0, (unsigned long long)t->depth_max,
            csam(t->root, t->bounds, &p.sah),
            (unsigned long long)tree_hash(t->root, 1469598103934665603ull));
+    unsigned long long fp = 0, nested = 0;
+    face_planes(t->root, t->bounds, -1, &fp, &nested);
+    printf(" faces=%d face_planes=%llu nested_face_planes=%llu", hs__sah_face_candidates_on(), fp,
+           nested);
     if (validate) printf(" validate=%s validate_seconds=%.3f", vok ? "ok" : "FAIL", vsec);
     if (counters) {
         printf(" counters=");
