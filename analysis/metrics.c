@@ -121,9 +121,12 @@ out:
     return st;
 }
 
-double hs_quality(double c_sam, double c_leaf, double n) {
-    if (!(n >= 2) || !(c_leaf > 0) || !(c_sam > 0) || !isfinite(c_sam)) return NAN;
-    return pow(c_sam / (c_leaf * n), 1.0 / log2(n));
+double hs_quality(double c_sam, double k_i, double n, double fanout) {
+    if (!(n >= 2) || !(fanout >= 2) || !(k_i > 0) || !(c_sam > 0) || !isfinite(c_sam) ||
+        !isfinite(fanout))
+        return NAN;
+    /* q = (C_SAM / K_I / (F n))^(1 / log_F n), log_F n = ln n / ln F. */
+    return exp(log(c_sam / k_i / (fanout * n)) * log(fanout) / log(n));
 }
 
 static void cost_from(const walk_out *o, const hs_sah *s, uint64_t n, hs_kd_cost *c) {
@@ -134,7 +137,7 @@ static void cost_from(const walk_out *o, const hs_sah *s, uint64_t n, hs_kd_cost
     c->c_sam = c->inner_part + c->leaf_part;
     uint64_t full = o->leaves - o->empty;
     c->c_leaf = full ? s->k_i * (double)o->refs / (double)full : 0.0;
-    c->q = o->unbuilt ? NAN : hs_quality(c->c_sam, c->c_leaf, (double)n);
+    c->q = o->unbuilt ? NAN : hs_quality(c->c_sam, s->k_i, (double)n, 2.0);
 }
 
 hs_status hs_kd_cost_get(const hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err) {
@@ -321,7 +324,7 @@ void hs_kd_metrics_print(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *
     const hs_kd_cost *cs[3] = {&m->cost_tree, &m->cost_default, &m->cost_pbrt};
     const char *lab[3] = {"cost (tree)", "cost (default)", "cost (pbrt)"};
     for (int i = 0; i < 3; i++)
-        LINE(lab[i], "C_SAM %.6g (inner %.6g, leaves %.6g), c %.4g, q %.4f  [%s C_I %g K_I %g]",
+        LINE(lab[i], "C_SAM %.6g (inner %.6g, leaves %.6g), mean leaf %.4g, q %.4f  [%s C_I %g K_I %g]",
              cs[i]->c_sam, cs[i]->inner_part, cs[i]->leaf_part, cs[i]->c_leaf, cs[i]->q,
              cs[i]->sah.name ? cs[i]->sah.name : "?", cs[i]->sah.c_i, cs[i]->sah.k_i);
     if (r)

@@ -1,7 +1,7 @@
 /* analysis/metrics.h: quality and shape figures of a k-d tree, and its
  * measured ray cost on a view, with a JSON writer.
  *
- * C_SAM (DESIGN.md, builders/sah.h): the root's recursive cost, an inner
+ * C_SAM (docs/definitions.md, builders/sah.h): the root's recursive cost, an inner
  * node C_I + sum_children (SA_child / SA) cost(child), a leaf K_I * N
  * (N = references held; an empty leaf costs 0). No empty bonus: that is a
  * build heuristic, not part of a tree's cost. When a node's voxel has zero
@@ -12,11 +12,17 @@
  * conditional probability mass of the unbuilt nodes is reported
  * (unbuilt_prob: sum of SA_node / SA_root along the built path) and q is
  * not given (NaN; JSON null) unless the tree is complete.
- * Quality q (paper section 4): q = (C_SAM / (c n))^(1 / log2 n), with n the
- * hierarchy's primitives and c the mean leaf cost K_I * (references per
- * non-empty leaf). Derived values: a tree that is one leaf has C_SAM = K_I n
- * and c = K_I n, so q = n^(-1 / log2 n) = 1/2 for every n >= 2; q is
- * undefined (NaN) for n < 2 or a tree without references.
+ * Quality q (paper section 4, docs/definitions.md): for a binary tree
+ * q = (C_SAM / K_I / (2 n))^(1 / log2 n), with n the hierarchy's
+ * primitives, C_SAM in units of one primitive test (divided by K_I) and
+ * the paper's fixed leaf bound c = F = 2 (Observation 1 states the cost of
+ * a binary tree of quality q as 2 n^(1 + log2 q)). Derived values: a tree
+ * that is one leaf has C_SAM / K_I = n, so q = 2^(-1 / log2 n) (0.5 at
+ * n = 2, 0.933 at n = 1024, tending to 1); q <= 1 whenever C_SAM / K_I <=
+ * 2 n, in particular for any tree the SAH prefers to one leaf
+ * (C_SAM / K_I <= n, q <= 2^(-1 / log2 n)); q is undefined (NaN) for
+ * n < 2 or C_SAM = 0. The mean leaf cost (c_leaf) is reported beside it
+ * as a shape figure only: q does not use it.
  * q is reported for the tree's own SAH set and for the "default" and
  * "pbrt" sets (sah.h); lower is better.
  *
@@ -46,7 +52,8 @@ extern "C" {
 typedef struct hs_kd_cost {
     hs_sah sah;      /* the set used (name is a static string) */
     double c_sam;    /* root's recursive cost (built part of a lazy tree) */
-    double c_leaf;   /* c: K_I * mean references per non-empty leaf */
+    double c_leaf;   /* K_I * mean references per non-empty leaf (a shape
+                        figure; q does not use it) */
     double q;        /* quality, NaN when undefined or the tree is incomplete */
     double inner_part, leaf_part; /* c_sam = inner_part + leaf_part */
 } hs_kd_cost;
@@ -96,8 +103,13 @@ hs_status hs_kd_metrics_rays(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32
                              unsigned threads, hs_ray_metrics *r, hs_counters *ctr,
                              hs_err *err);
 
-/* q from C_SAM, c and n (NaN when undefined). */
-double hs_quality(double c_sam, double c_leaf, double n);
+/* The paper's quality of an F-ary tree over n primitives whose cost is
+ * c_sam under an SAH set with primitive-test cost k_i:
+ * q = (c_sam / k_i / (F n))^(1 / log_F n) (paper section 4, with c = F).
+ * fanout = 2 for k-d trees and binary BVHs, F_I for the input hierarchy
+ * (analysis/hier_quality.h). NaN when n < 2, fanout < 2, k_i <= 0 or
+ * c_sam <= 0 or not finite. */
+double hs_quality(double c_sam, double k_i, double n, double fanout);
 
 /* Writes m (and r, under "rays"; null when r is NULL) as one JSON object,
  * no trailing newline; non-finite numbers are written as null. */

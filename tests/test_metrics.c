@@ -6,10 +6,12 @@
 #include <png.h>
 #include <unistd.h>
 
+#include "analysis/hier_quality.h"
 #include "analysis/image.h"
 #include "analysis/metrics.h"
 #include "check.h"
 #include "refbuild.h"
+#include "scenes/gen.h"
 
 /* ==== hand-made trees ================================================= */
 
@@ -86,7 +88,8 @@ static void csam_one_split(void) {
         CHECK(fabs(got[i]->inner_part - sets[i].c_i) < 1e-15);
         double c = sets[i].k_i * 3.5;
         CHECK(fabs(got[i]->c_leaf - c) < 1e-12);
-        double q = pow(want / (c * 6.0), 1.0 / log2(6.0));
+        /* q uses the fixed leaf bound c = F = 2, not the mean leaf cost. */
+        double q = pow(want / sets[i].k_i / (2.0 * 6.0), 1.0 / log2(6.0));
         CHECK_MSG(fabs(got[i]->q - q) < 1e-12, "q %.17g want %.17g", got[i]->q, q);
         CHECK(strcmp(got[i]->sah.name, sets[i].name) == 0);
     }
@@ -126,8 +129,9 @@ static void csam_one_split(void) {
     hs_hier_free(h);
 }
 
-/* One leaf holding all n primitives: C_SAM = K_I n = c, so
- * q = (1/n)^(1/log2 n) = 1/2 whatever n; undefined for n = 1. */
+/* One leaf holding all n primitives: C_SAM = K_I n, so under either SAH
+ * set q = (n / (2 n))^(1 / log2 n) = 2^(-1 / log2 n): 1/2 at n = 2,
+ * 0.933 at n = 1024, approaching 1 as n grows; undefined for n = 1. */
 static void q_leaf_only(void) {
     uint32_t ns[4] = {2, 10, 1000, 65536};
     for (int i = 0; i < 4; i++) {
@@ -145,17 +149,39 @@ static void q_leaf_only(void) {
         CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
         CHECK(fabs(km.cost_default.c_sam - 1.5 * n) < 1e-9 * n);
         CHECK(fabs(km.cost_pbrt.c_sam - 80.0 * n) < 1e-9 * n);
-        CHECK_MSG(fabs(km.cost_default.q - 0.5) < 1e-12, "n %u: q %.17g", n, km.cost_default.q);
-        CHECK(fabs(km.cost_pbrt.q - 0.5) < 1e-12);
+        double want = pow(2.0, -1.0 / log2((double)n));
+        CHECK_MSG(fabs(km.cost_default.q - want) < 1e-12, "n %u: q %.17g want %.17g", n,
+                  km.cost_default.q, want);
+        CHECK(fabs(km.cost_pbrt.q - want) < 1e-12);
+        CHECK(km.cost_default.q >= 0.5 && km.cost_default.q < 1.0);
         CHECK_EQ_U(km.depth_max, 0);
         CHECK_EQ_U(km.leaf_hist[32 - __builtin_clz(n)], 1);
         handmade_free(&m);
         hs_hier_free(h);
     }
-    CHECK(isnan(hs_quality(1.5, 1.5, 1.0)));
-    CHECK(isnan(hs_quality(0.0, 1.5, 10.0)));
-    CHECK(isnan(hs_quality(3.0, 0.0, 10.0)));
-    CHECK(fabs(hs_quality(8.0, 1.0, 64.0) - pow(8.0 / 64.0, 1.0 / 6.0)) < 1e-15);
+    CHECK(fabs(hs_quality(1.5 * 1024, 1.5, 1024, 2) - pow(2.0, -0.1)) < 1e-15);
+    CHECK(fabs(hs_quality(1.5 * 2, 1.5, 2, 2) - 0.5) < 1e-15);
+    /* The definition read back: a binary tree of cost 2 n^(1 + log2 q) has
+     * quality q; an F-ary one of cost F n^(1 + log_F q) too. */
+    double qs[3] = {0.3, 0.55, 0.9}, ns2[3] = {100, 1e4, 1e7}, fs[3] = {2, 4, 64};
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++)
+            for (int c = 0; c < 3; c++) {
+                double F = fs[c], n = ns2[b], q = qs[a];
+                double cost = 1.5 * F * pow(n, 1.0 + log(q) / log(F));
+                double got = hs_quality(cost, 1.5, n, F);
+                CHECK_MSG(fabs(got - q) < 1e-12, "F %g n %g q %g: got %.17g", F, n, q, got);
+            }
+    /* One F-ary leaf node of n primitives: q = F^(-1 / log_F n). */
+    CHECK(fabs(hs_quality(80.0 * 4096, 80.0, 4096, 8) - pow(8.0, -1.0 / 4.0)) < 1e-15);
+    /* C_SAM = F n primitive tests is the bound q = 1. */
+    CHECK(fabs(hs_quality(2.0 * 500, 1.0, 500, 2) - 1.0) < 1e-15);
+    CHECK(isnan(hs_quality(1.5, 1.5, 1.0, 2)));
+    CHECK(isnan(hs_quality(0.0, 1.5, 10.0, 2)));
+    CHECK(isnan(hs_quality(3.0, 0.0, 10.0, 2)));
+    CHECK(isnan(hs_quality(3.0, 1.5, 10.0, 1)));
+    CHECK(isnan(hs_quality(INFINITY, 1.5, 10.0, 2)));
+    CHECK(fabs(hs_quality(8.0, 1.0, 64.0, 2) - pow(8.0 / 128.0, 1.0 / 6.0)) < 1e-15);
 }
 
 /* Independent recursive C_SAM (the definition, read literally). */
@@ -195,14 +221,13 @@ static void csam_recursive(void) {
     uint64_t hsum = 0;
     for (int i = 0; i < HS_METRICS_HIST; i++) hsum += km.leaf_hist[i];
     CHECK_EQ_U(hsum, km.leaves);
-    /* q from the recursive cost and the definition. */
-    double c = 1.5 * (double)t->refs / (double)(km.leaves - km.empty_leaves);
-    double q = pow(cd / (c * n), 1.0 / log2((double)n));
+    /* q from the recursive cost and the definition (c = F = 2). */
+    double q = pow(cd / 1.5 / (2.0 * n), 1.0 / log2((double)n));
     CHECK_MSG(fabs(km.cost_default.q - q) < 1e-9, "q %.17g want %.17g", km.cost_default.q, q);
-    /* Far cheaper than one leaf (K_I n), although q, normalised by the mean
-     * leaf cost, rates that leaf at 1/2 and this tree above it. */
+    /* Far cheaper than one leaf (K_I n), and q says so: the leaf's q is
+     * 2^(-1 / log2 n). */
     CHECK(cd < 0.05 * 1.5 * n);
-    CHECK(km.cost_default.q > 0 && km.cost_default.q < 1);
+    CHECK(km.cost_default.q > 0 && km.cost_default.q < pow(2.0, -1.0 / log2((double)n)));
     CHECK(km.refs_per_leaf > 1 && km.refs_per_leaf <= 4.0 + 1e-9);
     CHECK(km.refs_per_prim >= 1.0);
     /* Every builder's tree: the walk equals the recursion, and the exact
@@ -229,6 +254,173 @@ static void csam_recursive(void) {
     hs_kd_free(t);
     hs_hier_free(h);
     hs_free(tris);
+}
+
+/* q of one tree of t's family under the default set. */
+static double tree_q(const hs_kd_tree *t, double *c_sam) {
+    hs_kd_metrics km;
+    hs_err err;
+    *c_sam = NAN;
+    if (hs_kd_metrics_get(t, &km, &err) != HS_OK) {
+        fprintf(stderr, "metrics: %s\n", err.msg);
+        return NAN;
+    }
+    *c_sam = km.cost_default.c_sam;
+    return km.cost_default.q;
+}
+
+/* On every generated family q ranks the trees as their cost does: one leaf
+ * (q = 2^(-1 / log2 n)) > an SAH tree cut off at depth 1 > a median-split
+ * tree (tests/refbuild.h) > the full SAH tree (sort). */
+static void q_order_families(void) {
+    const char *const *fam = hs_gen_families();
+    int nf = 0;
+    for (; fam[nf]; nf++) {
+        uint64_t want = hs_gen_min_n(fam[nf]) > 3000 ? hs_gen_min_n(fam[nf]) : 3000;
+        hs_gen_params gp = {fam[nf], want, 7, 0, 0};
+        hs_scene *sc;
+        hs_hier *h;
+        hs_err err;
+        CHECK_OK(hs_gen(&gp, &sc, &err), &err);
+        CHECK_OK(hs_hier_from_scene(sc, NULL, &h, &err), &err);
+        hs_scene_free(sc);
+        double n = h->ntris;
+        /* One leaf, through the driver: the reference method with no
+         * leaf-size limit. */
+        unsigned keep = rb_leaf_max;
+        rb_leaf_max = UINT32_MAX;
+        hs_kd_tree *leaf = rb_build(h, 0);
+        rb_leaf_max = keep;
+        hs_kd_tree *med = rb_build(h, 0), *sah, *d1;
+        hs_kd_params p;
+        hs_kd_params_default(&p, HS_KD_SORT);
+        CHECK_OK(hs_kd_build(h, &p, NULL, &sah, &err), &err);
+        p.max_depth = 1;
+        CHECK_OK(hs_kd_build(h, &p, NULL, &d1, &err), &err);
+        double c0 = NAN, c1 = NAN, cm = NAN, cs = NAN;
+        double q0 = tree_q(leaf, &c0), q1 = tree_q(d1, &c1), qm = tree_q(med, &cm),
+               qs = tree_q(sah, &cs);
+        hs_hier_cost hc;
+        hs_sah d = hs_sah_default();
+        CHECK_OK(hs_hier_cost_get(h, &d, &hc, &err), &err);
+        printf("%-10s n %6.0f  one leaf q %.4f (C_SAM %.6g)  depth 1 q %.4f (%.6g)  "
+               "median q %.4f (%.6g)  sah q %.4f (%.6g)  hierarchy F_I %.0f q_I %.4f\n",
+               fam[nf], n, q0, c0, q1, c1, qm, cm, qs, cs, hc.fanout, hc.q);
+        CHECK_EQ_U(leaf->leaves, 1);
+        CHECK_MSG(fabs(q0 - pow(2.0, -1.0 / log2(n))) < 1e-12, "%s: one leaf q %.17g", fam[nf], q0);
+        CHECK_MSG(q0 >= q1 && q1 > qm && qm > qs, "%s: q leaf %g, depth 1 %g, median %g, sah %g",
+                  fam[nf], q0, q1, qm, qs);
+        /* ... and the order of q is the order of C_SAM (same n). */
+        CHECK(c0 >= c1 && c1 > cm && cm > cs);
+        CHECK(qs > 0 && q0 < 1);
+        hs_kd_free(leaf);
+        hs_kd_free(med);
+        hs_kd_free(sah);
+        hs_kd_free(d1);
+        hs_hier_free(h);
+    }
+    CHECK(nf == 10);
+}
+
+/* ==== the input hierarchy's own quality (assumption 1) =============== */
+
+/* A scene-graph node over tris[lo, hi): a mesh of the triangles when there
+ * are at most 16, else 4 child nodes over equal quarters. */
+static uint32_t quad_node(hs_scene *s, const hs_tri *tris, uint32_t lo, uint32_t hi) {
+    uint32_t m = hi - lo;
+    if (m <= 16) {
+        float *pos = hs_xmalloc(9 * m * sizeof(float));
+        uint32_t *idx = hs_xmalloc(3 * m * sizeof(uint32_t));
+        memcpy(pos, tris + lo, 9 * m * sizeof(float));
+        for (uint32_t k = 0; k < 3 * m; k++) idx[k] = k;
+        return hs_scene_add_node(s, "leaf", NULL, hs_scene_add_mesh(s, "g", 3 * m, pos, m, idx));
+    }
+    uint32_t nd = hs_scene_add_node(s, "inner", NULL, HS_NONE);
+    for (uint32_t q = 0; q < 4; q++)
+        hs_scene_add_child(s, nd, quad_node(s, tris, lo + q * (m / 4), lo + (q + 1) * (m / 4)));
+    return nd;
+}
+
+static hs_hier *quad_hier(const hs_tri *tris, uint32_t n) {
+    hs_scene *s = hs_scene_new();
+    hs_scene_add_root(s, quad_node(s, tris, 0, n));
+    hs_hier *h;
+    hs_err err;
+    if (hs_scene_validate(s, &err) != HS_OK || hs_hier_from_scene(s, NULL, &h, &err) != HS_OK) {
+        fprintf(stderr, "quad_hier: %s\n", err.msg);
+        exit(1);
+    }
+    hs_scene_free(s);
+    return h;
+}
+
+/* A 4-ary hierarchy over Morton-ordered triangles (a good "rough sort")
+ * and the same hierarchy over the same triangles in random order: the
+ * random one costs more and has the worse q_I. The cost is checked
+ * against a recursion over the nodes; one node over everything has
+ * q_I = 1/n. */
+static double hier_rec(const hs_hier *h, uint32_t i, const hs_sah *s) {
+    const hs_hnode *nd = &h->nodes[i];
+    double c = s->k_i * nd->ndirect + (nd->nchildren ? s->c_i : 0.0);
+    for (uint32_t k = 0; k < nd->nchildren; k++)
+        c += hs_aabb_area(h->nodes[nd->child_first + k].box) / hs_aabb_area(nd->box) *
+             hier_rec(h, nd->child_first + k, s);
+    return c;
+}
+
+static void hier_q_balanced_random(void) {
+    uint32_t n = 16 * 256;
+    hs_tri *good = rb_random_tris(n, 0.02f, 5), *bad = hs_xmalloc(n * sizeof(hs_tri));
+    memcpy(bad, good, n * sizeof(hs_tri));
+    hs_rng r;
+    hs_rng_seed(&r, 9);
+    for (uint32_t i = n - 1; i > 0; i--) {
+        uint32_t j = hs_rng_below(&r, i + 1);
+        hs_tri t = bad[i];
+        bad[i] = bad[j];
+        bad[j] = t;
+    }
+    hs_hier *hg = quad_hier(good, n), *hb = quad_hier(bad, n);
+    CHECK_EQ_U(hg->fanout_max, hb->fanout_max);
+    CHECK(hg->fanout_max == 16);
+    hs_sah d = hs_sah_default();
+    hs_hier_cost cg, cb;
+    hs_err err;
+    CHECK_OK(hs_hier_cost_get(hg, &d, &cg, &err), &err);
+    CHECK_OK(hs_hier_cost_get(hb, &d, &cb, &err), &err);
+    double rg = hier_rec(hg, 0, &d), rb = hier_rec(hb, 0, &d);
+    CHECK_MSG(fabs(cg.c_sam - rg) < 1e-9 * rg && fabs(cb.c_sam - rb) < 1e-9 * rb,
+              "%.17g vs %.17g, %.17g vs %.17g", cg.c_sam, rg, cb.c_sam, rb);
+    CHECK(fabs(cg.inner_part + cg.leaf_part - cg.c_sam) < 1e-9 * cg.c_sam);
+    double qg = pow(cg.c_sam / 1.5 / (16.0 * n), log(16.0) / log((double)n));
+    CHECK(fabs(cg.q - qg) < 1e-12 && cg.fanout == 16 && cg.n == n);
+    CHECK(fabs(cg.q_binary - hs_quality(cg.c_sam, 1.5, n, 2)) < 1e-15);
+    printf("balanced: C_SAM %.6g q_I %.4f (binary %.4f); random: C_SAM %.6g q_I %.4f (binary %.4f)\n",
+           cg.c_sam, cg.q, cg.q_binary, cb.c_sam, cb.q, cb.q_binary);
+    CHECK(cb.c_sam > 2 * cg.c_sam);
+    CHECK(cg.q < cb.q && cg.q > 0 && cb.q < 1);
+    /* One node over all n primitives (rb_hier with no grouping). */
+    hs_scene *s = hs_scene_new();
+    float *pos = hs_xmalloc(9 * n * sizeof(float));
+    uint32_t *idx = hs_xmalloc(3 * n * sizeof(uint32_t));
+    memcpy(pos, good, 9 * n * sizeof(float));
+    for (uint32_t k = 0; k < 3 * n; k++) idx[k] = k;
+    hs_scene_add_root(s, hs_scene_add_node(s, "all", NULL, hs_scene_add_mesh(s, "m", 3 * n, pos, n, idx)));
+    hs_hier *h1;
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h1, &err), &err);
+    hs_hier_cost c1;
+    CHECK_OK(hs_hier_cost_get(h1, &d, &c1, &err), &err);
+    /* scene node -> mesh node (n direct primitives): C_I + K_I n, F_I = n. */
+    CHECK(c1.fanout == n && fabs(c1.c_sam - (1.0 + 1.5 * n)) < 1e-9 * n);
+    CHECK(fabs(c1.q - (1.0 + 1.5 * n) / 1.5 / ((double)n * n)) < 1e-12);
+    hs_hier empty = {0};
+    CHECK(hs_hier_cost_get(&empty, &d, &c1, &err) == HS_ERR_INPUT);
+    hs_scene_free(s);
+    hs_hier_free(h1);
+    hs_hier_free(hg);
+    hs_hier_free(hb);
+    hs_free(good);
+    hs_free(bad);
 }
 
 static hs_view test_view(void) {
@@ -603,6 +795,7 @@ static void heatmap_constant(void) {
     rmdir(dir);
 }
 
-HS_TEST_MAIN(HS_CASE(csam_one_split), HS_CASE(q_leaf_only), HS_CASE(csam_recursive),
+HS_TEST_MAIN(HS_CASE(csam_one_split), HS_CASE(q_leaf_only), HS_CASE(csam_recursive), HS_CASE(q_order_families),
+             HS_CASE(hier_q_balanced_random),
              HS_CASE(lazy_partial), HS_CASE(ray_metrics), HS_CASE(json_output),
              HS_CASE(png_images), HS_CASE(colormap), HS_CASE(heatmap_constant))
