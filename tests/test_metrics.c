@@ -304,8 +304,8 @@ static void q_order_families(void) {
         hs_sah d = hs_sah_default();
         CHECK_OK(hs_hier_cost_get(h, &d, &hc, &err), &err);
         printf("%-10s n %6.0f  one leaf q %.4f (C_SAM %.6g)  depth 1 q %.4f (%.6g)  "
-               "median q %.4f (%.6g)  sah q %.4f (%.6g)  hierarchy F_I %.0f q_I %.4f\n",
-               fam[nf], n, q0, c0, q1, c1, qm, cm, qs, cs, hc.fanout, hc.q);
+               "median q %.4f (%.6g)  sah q %.4f (%.6g)  hierarchy F_I %.0f q_I %.4f (F = 2: %.4f)\n",
+               fam[nf], n, q0, c0, q1, c1, qm, cm, qs, cs, hc.fanout, hc.q, hc.q_binary);
         CHECK_EQ_U(leaf->leaves, 1);
         CHECK_MSG(fabs(q0 - pow(2.0, -1.0 / log2(n))) < 1e-12, "%s: one leaf q %.17g", fam[nf], q0);
         CHECK_MSG(q0 >= q1 && q1 > qm && qm > qs, "%s: q leaf %g, depth 1 %g, median %g, sah %g",
