@@ -130,7 +130,10 @@ typedef struct hs_fit_choice {
                               class; HS_FIT_NCLASSES when none could be
                               fitted */
     hs_fit_class runner_up;/* HS_FIT_NCLASSES when there is none */
-    double margin;         /* AICc(runner_up) - AICc(best); NaN if none */
+    double margin;         /* AICc(runner_up) - AICc(best); NaN if none.
+                              When "1" is chosen by rule 3 the runner-up is
+                              the best growth class and the margin may be
+                              negative (below the decision margin). */
     double flat_bound;     /* largest |growth interval end| over the classes */
     const char *why;       /* static one-line reason */
     hs_fit_opts opts;      /* as used */
