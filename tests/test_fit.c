@@ -456,6 +456,37 @@ static void determinism_json(void) {
     free(buf);
 }
 
+/* Counted build work of real builds (courtyard, occluded growth), from
+ *   hiersah sweep n --family courtyard --base 10k --max 1M --points 7 --kd K
+ * (the "work" column; n = 10000 .. 1000000): the power law gives sort
+ * n^1.13 and hier n^1.07, which says nothing; the choice calls sort
+ * n log n and both hierarchy builders n. Work per element grows for all
+ * three (the depth cap grows with log n), so it cannot tell them apart
+ * here either. */
+static void real_sweeps(void) {
+    double n[7] = {10000, 21544, 46416, 100000, 215443, 464159, 1000000};
+    double w[3][7] = {
+        {2143016, 5930846, 14918091, 35516257, 80986911, 182977897, 407367897},  /* sort */
+        {2103731, 5439781, 12859457, 28482308, 63002463, 137522019, 304819222},  /* hier */
+        {2542024, 6734126, 16049869, 36494387, 79581429, 172637393, 378733548}}; /* hier-scan */
+    const char *lab[3] = {"courtyard sort", "courtyard hier", "courtyard hier-scan"};
+    hs_fit_class want[3] = {HS_FIT_NLOGN, HS_FIT_N, HS_FIT_N};
+    hs_err err;
+    for (int k = 0; k < 3; k++) {
+        hs_fit_choice c;
+        hs_fit_exponent e;
+        hs_fit_per_n pn;
+        CHECK_OK(hs_fit_choose(n, w[k], 7, NULL, &c, &err), &err);
+        CHECK_OK(hs_fit_exponent_get(n, w[k], 7, NULL, &e, &err), &err);
+        CHECK_OK(hs_fit_per_n_log(n, w[k], 7, NULL, &pn, &err), &err);
+        show(lab[k], &c);
+        printf("  exponent %.3f [%.3f, %.3f], work/n trend %+d\n", e.k, e.lo, e.hi, pn.trend);
+        CHECK_MSG(c.decided && c.best == want[k], "%s: %s", lab[k], hs_fit_class_name(c.best));
+        CHECK(c.margin > 10);
+        CHECK(e.k > 1.03 && e.k < 1.2 && pn.trend == 1);
+    }
+}
+
 /* Student t quantiles against the table (two-sided 95% and 99%). */
 static void t_quantiles(void) {
     struct { double p, df, t; } tab[] = {{0.975, 1, 12.7062}, {0.975, 2, 4.3027}, {0.975, 3, 3.1824},
@@ -498,4 +529,4 @@ HS_TEST_MAIN(HS_CASE(linear_exact), HS_CASE(power_slope), HS_CASE(degenerate),
              HS_CASE(intercept_29n), HS_CASE(const_noise5), HS_CASE(n_vs_nlogn_two_decades),
              HS_CASE(few_points), HS_CASE(bad_input), HS_CASE(exponent_bootstrap),
              HS_CASE(doubling), HS_CASE(per_n), HS_CASE(lazy_two_variables),
-             HS_CASE(determinism_json), HS_CASE(t_quantiles), HS_CASE(plot_png))
+             HS_CASE(determinism_json), HS_CASE(real_sweeps), HS_CASE(t_quantiles), HS_CASE(plot_png))
