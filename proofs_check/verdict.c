@@ -125,7 +125,9 @@ hs_status hs_check_set_bound(hs_check_result *r, double value, hs_err *err, cons
 }
 
 hs_status hs_check_set_verdict(hs_check_result *r, hs_verdict v, hs_err *err, const char *fmt, ...) {
-    if ((unsigned)v > 3) return hs_fail(err, HS_ERR_INPUT, "check %s: unknown verdict %d", r->claim, (int)v);
+    if ((unsigned)v > 3)
+        return hs_fail(err, HS_ERR_INPUT, "check %s: unknown verdict %d", r->claim ? r->claim : "?",
+                       (int)v);
     va_list ap;
     va_start(ap, fmt);
     char *s = vfmt(fmt, ap);
