@@ -47,6 +47,22 @@ void *hs_arena_alloc(hs_arena *a, size_t n) {
     return p;
 }
 
+int hs_arena_reserve(hs_arena *a, size_t n) {
+    n = (n + 15) & ~(size_t)15;
+    if (!n) n = 16;
+    chunk *c = a->head;
+    if (c && c->size - c->used >= n) return 1;
+    if (n > a->chunk_size) return 0;
+    chunk *nc = malloc(sizeof(chunk) + a->chunk_size);
+    if (!nc) return 0;
+    nc->size = a->chunk_size;
+    nc->used = 0;
+    a->reserved += nc->size;
+    nc->next = c;
+    a->head = nc;
+    return 1;
+}
+
 size_t hs_arena_bytes(const hs_arena *a) { return a->reserved; }
 
 void hs_arena_free(hs_arena *a) {

@@ -21,6 +21,10 @@ hs_arena *hs_arena_new(size_t chunk);
 /* 16-byte aligned; NULL on OOM. A request larger than the chunk size gets a
  * chunk of its own. */
 void *hs_arena_alloc(hs_arena *a, size_t n);
+/* Makes sure that the next hs_arena_alloc of at most n bytes (n no larger
+ * than the chunk size) succeeds without asking malloc: 1, or 0 on OOM.
+ * (A caller that must not fail half-way reserves first.) */
+int hs_arena_reserve(hs_arena *a, size_t n);
 size_t hs_arena_bytes(const hs_arena *a); /* bytes reserved from malloc */
 void hs_arena_free(hs_arena *a);
 

@@ -1,5 +1,6 @@
 /* builders/kd_build.h: the contract between the k-d driver (kdtree.c) and
- * the split methods (kd_sort.c; kd_hier.c, which also hosts `scan`). Private to builders/.
+ * the split methods (kd_sort.c: sort, sort-clip; kd_hier.c: hier,
+ * hier-scan; kd_scan.c: scan). Private to builders/ and tests.
  *
  * A method works one node at a time. The driver owns the output nodes and
  * the order of work; the method owns the per-node build state (an event
@@ -47,13 +48,40 @@ typedef struct hs_kd_ops {
  * from decide(). */
 uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
 
-/* hs_kd_build with an explicit split method (NULL: the one params->method
- * names). Test hook: tests drive the real driver, eager and lazy, with a
- * reference method of their own (tests/refbuild.h). */
-hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
-                           const hs_kd_ops *method, hs_counters *c,
-                           hs_kd_tree **out, hs_err *err);
+/* A build's private options: switches for tests and before/after
+ * measurements, fixed for the build (a method reads them at init, so a
+ * lazy tree decides every node with the same ones). One struct per build:
+ * builds with different options may run at the same time.
+ *  thin          1: the thin-slab and slab rules of sah_eval.h (default)
+ *  faces         1: the face candidates of sah_eval.h (default)
+ *  net           hier*: 1: the safety net of kd_hier.c (default)
+ *  audit         hier*: NULL, or the locality audit of kd_hier.h (the
+ *                caller owns it; it must outlive the tree)
+ *  state_budget  test: the number of per-node build states the method may
+ *                allocate (hs_pool budget); later ones fail as out of
+ *                memory would. 0: no limit (default). */
+struct hs_kd_hier_audit;
+typedef struct hs_kd_opts {
+    int thin, faces, net;
+    struct hs_kd_hier_audit *audit;
+    uint64_t state_budget;
+} hs_kd_opts;
 
+void hs__kd_opts_default(hs_kd_opts *o);
+
+/* The options of t's build (valid while t lives). */
+const hs_kd_opts *hs__kd_opts(const hs_kd_tree *t);
+
+/* hs_kd_build with options (NULL: the defaults) and an explicit split
+ * method (NULL: the one params->method names). Tests drive the real
+ * driver, eager and lazy, with options or with a reference method of their
+ * own (tests/refbuild.h). */
+hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params,
+                            const hs_kd_opts *opts, const hs_kd_ops *method,
+                            hs_counters *c, hs_kd_tree **out, hs_err *err);
+
+/* The methods, by hs_kd_method (kdtree.c holds the one table of names and
+ * ops). */
 extern const hs_kd_ops hs__kd_sort_ops, hs__kd_sort_clip_ops, hs__kd_scan_ops,
     hs__kd_hier_ops, hs__kd_hier_scan_ops;
 

@@ -1,6 +1,7 @@
-/* builders/kd_hier.h: test and measurement hook of the from-hierarchy k-d
- * methods (`hier`, `hier-scan`, builders/kd_hier.c). Private to builders/
- * and tests; nothing else needs it.
+/* builders/kd_hier.h: the audit of the from-hierarchy k-d methods (`hier`,
+ * `hier-scan`, builders/kd_hier.c), a test and measurement option of the
+ * build (hs_kd_opts.audit, kd_build.h). Private to builders/ and tests;
+ * nothing else needs it.
  *
  * The audit proves the method's locality claim (it never reads a node or a
  * primitive below its current cut): every hierarchy node record and every
@@ -17,12 +18,10 @@
  *  verify  1: at every node, compare the inherited events with a fresh sort
  *          of the cut's boxes and count differences in event_mismatch.
  *
- * A second hook turns the safety net off, for before/after figures.
- *
  * Ownership: the caller owns the struct and its arrays (node_* sized
- * h->nnodes, prim_read sized h->ntris, zeroed); a build copies the pointer
- * at hs_kd_build time and writes through it until the tree is freed.
- * Thread-safety: none; set it, build, inspect, set it back to NULL. */
+ * h->nnodes, prim_read sized h->ntris, zeroed); a build given it in its
+ * options writes through it until the tree is freed.
+ * Thread-safety: one audit per build. */
 #ifndef HS_KD_HIER_H
 #define HS_KD_HIER_H
 
@@ -38,15 +37,5 @@ typedef struct hs_kd_hier_audit {
     int resort;
     int verify;
 } hs_kd_hier_audit;
-
-/* Builds started after this call (hier and hier-scan) use audit a; NULL
- * turns it off for later builds. */
-void hs__kd_hier_set_audit(hs_kd_hier_audit *a);
-
-/* Measurement hook: 0 turns the safety net (kd_hier.c: large leaves over an
- * unrefined cut are refined down to primitives first) off for builds
- * started later, 1 on (the default). Returns the previous setting. Not
- * thread-safe. */
-int hs__kd_hier_safety_net(int on);
 
 #endif

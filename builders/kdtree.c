@@ -1,5 +1,7 @@
-/* builders/kdtree.c: the k-d driver: eager and lazy application of a split
- * method, node storage, expansion, freeing. */
+/* builders/kdtree.c: the k-d driver: the table of split methods, eager and
+ * lazy application of a method, node storage, expansion, freeing.
+ * No failure aborts: an eager build returns its status, and a lazy node
+ * that cannot be built stays unbuilt (hs_kd_expand_node says why). */
 #include "kd_build.h"
 
 #include <pthread.h>
@@ -17,41 +19,73 @@ struct hs_kd_impl {
     hs_arena *arena;
     const hs_kd_ops *ops;
     void *ctx;
+    hs_kd_opts opts;
     pthread_mutex_t lock;
     pending *spare; /* expanded nodes' records, linked through .state */
+    size_t nspare;
 };
 
 /* Pending records are reused (a lazy build makes and drops one per node):
  * callers hold the lock, or are the only thread (build, free). */
-static pending *pending_new(struct hs_kd_impl *im) {
-    pending *p = im->spare;
-    if (p) {
-        im->spare = p->state;
-        return p;
-    }
-    return hs_trymalloc(sizeof *p);
-}
-
 static void pending_drop(struct hs_kd_impl *im, pending *p) {
     p->state = im->spare;
     im->spare = p;
+    im->nspare++;
 }
 
-static const char *const method_names[HS_KD_NMETHODS] = {
-    "sort", "sort-clip", "scan", "hier", "hier-scan"};
+/* Makes sure the spare list holds at least k records; 0 on OOM. */
+static int pending_reserve(struct hs_kd_impl *im, size_t k) {
+    while (im->nspare < k) {
+        pending *p = hs_trymalloc(sizeof *p);
+        if (!p) return 0;
+        pending_drop(im, p);
+    }
+    return 1;
+}
+
+static pending *pending_new(struct hs_kd_impl *im) {
+    if (!pending_reserve(im, 1)) return NULL;
+    pending *p = im->spare;
+    im->spare = p->state;
+    im->nspare--;
+    return p;
+}
+
+/* The split methods: the one table of names and ops, indexed by
+ * hs_kd_method (adding a method: its enum value in kdtree.h and its line
+ * here). */
+static const struct {
+    const char *name;
+    const hs_kd_ops *ops;
+} methods[HS_KD_NMETHODS] = {
+    [HS_KD_SORT] = {"sort", &hs__kd_sort_ops},
+    [HS_KD_SORT_CLIP] = {"sort-clip", &hs__kd_sort_clip_ops},
+    [HS_KD_SCAN] = {"scan", &hs__kd_scan_ops},
+    [HS_KD_HIER] = {"hier", &hs__kd_hier_ops},
+    [HS_KD_HIER_SCAN] = {"hier-scan", &hs__kd_hier_scan_ops},
+};
 
 const char *hs_kd_method_name(hs_kd_method m) {
-    return (unsigned)m < HS_KD_NMETHODS ? method_names[m] : "?";
+    return (unsigned)m < HS_KD_NMETHODS && methods[m].name ? methods[m].name : "?";
 }
 
 int hs_kd_method_parse(const char *s, hs_kd_method *out) {
     for (int i = 0; i < HS_KD_NMETHODS; i++)
-        if (strcmp(s, method_names[i]) == 0) {
+        if (methods[i].name && strcmp(s, methods[i].name) == 0) {
             *out = (hs_kd_method)i;
             return 1;
         }
     return 0;
 }
+
+void hs__kd_opts_default(hs_kd_opts *o) {
+    memset(o, 0, sizeof *o);
+    o->thin = 1;
+    o->faces = 1;
+    o->net = 1;
+}
+
+const hs_kd_opts *hs__kd_opts(const hs_kd_tree *t) { return &t->impl->opts; }
 
 void hs_kd_params_default(hs_kd_params *p, hs_kd_method m) {
     memset(p, 0, sizeof *p);
@@ -64,14 +98,7 @@ void hs_kd_params_default(hs_kd_params *p, hs_kd_method m) {
 }
 
 static const hs_kd_ops *ops_of(hs_kd_method m) {
-    switch (m) {
-    case HS_KD_SORT: return &hs__kd_sort_ops;
-    case HS_KD_SORT_CLIP: return &hs__kd_sort_clip_ops;
-    case HS_KD_SCAN: return &hs__kd_scan_ops;
-    case HS_KD_HIER: return &hs__kd_hier_ops;
-    case HS_KD_HIER_SCAN: return &hs__kd_hier_scan_ops;
-    default: return NULL;
-    }
+    return (unsigned)m < HS_KD_NMETHODS ? methods[m].ops : NULL;
 }
 
 uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n) {
@@ -157,12 +184,17 @@ typedef struct work {
     unsigned depth;
 } work;
 
-/* Eager: decides depth first, below child first. Stack depth <= max_depth+2
- * entries per level, bounded by 2 * (max_depth + 2). */
+/* Depth-first walks (below child first) hold at most one pending above
+ * sibling per level plus the two children just pushed: max_depth + 2
+ * entries for nodes no deeper than max_depth. WALK_CAP leaves room; a
+ * method that splits below the cap (a bug) is an error, not an overflow. */
+#define WALK_CAP(max_depth) (2 * ((size_t)(max_depth) + 4))
+
+/* Eager: decides depth first, below child first. */
 static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
                              hs_err *err) {
     struct hs_kd_impl *im = t->impl;
-    size_t cap = 2 * ((size_t)t->params.max_depth + 4), sp = 0;
+    size_t cap = WALK_CAP(t->params.max_depth), sp = 0;
     work *stk = hs_trymalloc(cap * sizeof(work));
     if (!stk) {
         im->ops->free_state(im->ctx, root);
@@ -198,7 +230,12 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
         publish_inner(w.node, d.axis);
         hs_aabb lo, hi;
         child_voxels(w.vox, d.axis, d.pos, &lo, &hi);
-        HS_CHECK(sp + 2 <= cap);
+        if (sp + 2 > cap) { /* a split at the depth cap */
+            im->ops->free_state(im->ctx, d.below);
+            im->ops->free_state(im->ctx, d.above);
+            st = hs_fail(err, HS_ERR_INTERNAL, "split method split at the depth cap");
+            break;
+        }
         stk[sp++] = (work){&ch[1], d.above, hi, w.depth + 1};
         stk[sp++] = (work){&ch[0], d.below, lo, w.depth + 1};
     }
@@ -212,12 +249,12 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
 
 hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params,
                       hs_counters *c, hs_kd_tree **out, hs_err *err) {
-    return hs__kd_build_ops(h, params, NULL, c, out, err);
+    return hs__kd_build_opts(h, params, NULL, NULL, c, out, err);
 }
 
-hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
-                           const hs_kd_ops *method, hs_counters *c,
-                           hs_kd_tree **out, hs_err *err) {
+hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params,
+                            const hs_kd_opts *opts, const hs_kd_ops *method,
+                            hs_counters *c, hs_kd_tree **out, hs_err *err) {
     *out = NULL;
     hs_kd_params p;
     if (params)
@@ -234,7 +271,9 @@ hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
         !(p.sah.empty_bonus < 1))
         return hs_fail(err, HS_ERR_INPUT, "bad SAH constants");
     if (p.max_depth == 0) p.max_depth = hs_depth_cap(h->ntris);
-    if (p.max_depth > 200) return hs_fail(err, HS_ERR_INPUT, "depth cap %u is above 200", p.max_depth);
+    if (p.max_depth > HS_KD_MAX_DEPTH)
+        return hs_fail(err, HS_ERR_INPUT, "depth cap %u is above %u", p.max_depth,
+                       HS_KD_MAX_DEPTH);
 
     double t0 = hs_now();
     hs_kd_tree *t = hs_trycalloc(1, sizeof *t);
@@ -249,6 +288,10 @@ hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
     t->params = p;
     t->bounds = h->bounds;
     im->ops = ops;
+    if (opts)
+        im->opts = *opts;
+    else
+        hs__kd_opts_default(&im->opts);
     pthread_mutex_init(&im->lock, NULL);
     im->arena = hs_arena_new(0);
     if (!im->arena || !(t->root = hs_arena_alloc(im->arena, sizeof(hs_kd_node)))) {
@@ -280,62 +323,96 @@ hs_status hs__kd_build_ops(const hs_hier *h, const hs_kd_params *params,
     return HS_OK;
 }
 
-uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
-    uint32_t k = hs_kd_kind(n);
-    if (k != HS_KD_UNBUILT) return k;
+/* Decides unbuilt node n (lock held). Everything applying a split needs
+ * is reserved first (two pending records, the children's storage), so
+ * that nothing can fail once decide() has consumed the node's state: a
+ * failure before or in decide() leaves the node unbuilt with its state.
+ * Only a method's bad decision (a bug) loses the state: the node is then
+ * poisoned (state NULL) and keeps failing with HS_ERR_INTERNAL. */
+static hs_status expand_locked(hs_kd_tree *t, hs_kd_node *n, hs_counters *c, hs_err *err) {
     struct hs_kd_impl *im = t->impl;
-    pthread_mutex_lock(&im->lock);
-    k = n->kind;
-    if (k == HS_KD_UNBUILT) {
-        double t0 = hs_now();
-        pending *p = n->p.pending;
-        hs_kd_decision d;
-        memset(&d, 0, sizeof d);
-        hs_err err;
-        hs_status st = im->ops->decide(im->ctx, p->state, p->vox, p->depth, c, &d, &err);
-        if (st == HS_OK) st = check_decision(&d, p->vox, &err);
-        HS_CHECK(st == HS_OK || st == HS_ERR_NOMEM);
-        if (st == HS_OK) {
-            hs_kd_node *ch = apply(t, n, &d, p->depth, c);
-            HS_COUNT(c, expansions, 1);
-            t->unbuilt--;
-            if (!d.leaf) {
-                HS_CHECK(ch != NULL);
-                hs_aabb lo, hi;
-                child_voxels(p->vox, d.axis, d.pos, &lo, &hi);
-                HS_CHECK(make_unbuilt(t, &ch[0], d.below, lo, p->depth + 1) == HS_OK);
-                HS_CHECK(make_unbuilt(t, &ch[1], d.above, hi, p->depth + 1) == HS_OK);
-                publish_inner(n, d.axis);
-            }
-            pending_drop(im, p);
-            k = n->kind;
+    pending *p = n->p.pending;
+    if (!p->state)
+        return hs_fail(err, HS_ERR_INTERNAL, "node failed to build before (a method's bug)");
+    if (!pending_reserve(im, 2) || !hs_arena_reserve(im->arena, 2 * sizeof(hs_kd_node)))
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (expanding a node)");
+    hs_kd_decision d;
+    memset(&d, 0, sizeof d);
+    hs_status st = im->ops->decide(im->ctx, p->state, p->vox, p->depth, c, &d, err);
+    if (st != HS_OK) return st; /* the state was not consumed */
+    st = check_decision(&d, p->vox, err);
+    hs_kd_node *ch = NULL;
+    if (st == HS_OK) {
+        ch = apply(t, n, &d, p->depth, c);
+        if (!d.leaf && !ch) /* the reservation makes this impossible */
+            st = hs_fail(err, HS_ERR_INTERNAL, "reserved node storage was not there");
+    }
+    if (st != HS_OK) {
+        if (!d.leaf) {
+            im->ops->free_state(im->ctx, d.below);
+            im->ops->free_state(im->ctx, d.above);
         }
+        p->state = NULL;
+        return st;
+    }
+    HS_COUNT(c, expansions, 1);
+    t->unbuilt--;
+    if (!d.leaf) {
+        hs_aabb lo, hi;
+        child_voxels(p->vox, d.axis, d.pos, &lo, &hi);
+        (void)make_unbuilt(t, &ch[0], d.below, lo, p->depth + 1); /* records reserved */
+        (void)make_unbuilt(t, &ch[1], d.above, hi, p->depth + 1);
+        publish_inner(n, d.axis);
+    }
+    pending_drop(im, p);
+    return HS_OK;
+}
+
+hs_status hs_kd_expand_node(hs_kd_tree *t, hs_kd_node *n, hs_counters *c, uint32_t *kind,
+                            hs_err *err) {
+    uint32_t k = hs_kd_kind(n);
+    if (k != HS_KD_UNBUILT) {
+        *kind = k;
+        return HS_OK;
+    }
+    struct hs_kd_impl *im = t->impl;
+    hs_status st = HS_OK;
+    pthread_mutex_lock(&im->lock);
+    if (n->kind == HS_KD_UNBUILT) {
+        double t0 = hs_now();
+        st = expand_locked(t, n, c, err);
         t->expand_seconds += hs_now() - t0;
     }
+    k = n->kind;
     pthread_mutex_unlock(&im->lock);
+    *kind = k;
+    return st;
+}
+
+uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *c) {
+    uint32_t k;
+    hs_err err;
+    (void)hs_kd_expand_node(t, n, c, &k, &err);
     return k;
 }
 
 hs_status hs_kd_expand_all(hs_kd_tree *t, hs_counters *c, hs_err *err) {
     /* Same order as the eager driver: depth first, below child first. */
-    size_t cap = 2 * ((size_t)t->params.max_depth + 4), sp = 0;
-    hs_kd_node **stk = hs_trymalloc(cap * sizeof *stk);
-    if (!stk) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
+    hs_kd_node *stk[WALK_CAP(HS_KD_MAX_DEPTH)];
+    size_t sp = 0;
     stk[sp++] = t->root;
     while (sp) {
         hs_kd_node *n = stk[--sp];
-        uint32_t k = hs_kd_expand(t, n, c);
-        if (k == HS_KD_UNBUILT) {
-            hs_free(stk);
-            return hs_fail(err, HS_ERR_NOMEM, "out of memory expanding the tree");
-        }
-        if (k < 3) {
-            HS_CHECK(sp + 2 <= cap);
+        uint32_t k;
+        hs_status st = hs_kd_expand_node(t, n, c, &k, err);
+        if (st != HS_OK) return st;
+        if (hs_kd_is_inner(k)) {
+            if (sp + 2 > WALK_CAP(t->params.max_depth))
+                return hs_fail(err, HS_ERR_INTERNAL, "tree deeper than its depth cap");
             stk[sp++] = &n->p.child[1];
             stk[sp++] = &n->p.child[0];
         }
     }
-    hs_free(stk);
     return HS_OK;
 }
 
@@ -373,27 +450,35 @@ void hs_kd_free(hs_kd_tree *t) {
     hs_free(t);
 }
 
-uint64_t hs_kd_distinct_refs(const hs_kd_tree *t) {
-    uint8_t *seen = hs_xcalloc(t->hier->ntris ? t->hier->ntris : 1, 1);
+hs_status hs_kd_count_distinct(const hs_kd_tree *t, uint64_t *out, hs_err *err) {
+    uint32_t n = t->hier->ntris;
+    uint8_t *seen = hs_trycalloc(n ? n : 1, 1);
+    if (!seen) return hs_fail(err, HS_ERR_NOMEM, "out of memory (%u primitives)", n);
     uint64_t distinct = 0;
-    size_t cap = 2 * ((size_t)t->params.max_depth + 4), sp = 0;
-    const hs_kd_node **stk = hs_xmalloc(cap * sizeof *stk);
+    const hs_kd_node *stk[WALK_CAP(HS_KD_MAX_DEPTH)];
+    size_t sp = 0;
     stk[sp++] = t->root;
     while (sp) {
-        const hs_kd_node *n = stk[--sp];
-        uint32_t k = hs_kd_kind(n);
+        const hs_kd_node *nd = stk[--sp];
+        uint32_t k = hs_kd_kind(nd);
         if (k == HS_KD_LEAF) {
-            for (uint32_t i = 0; i < n->u.count; i++)
-                if (!seen[n->p.refs[i]]) {
-                    seen[n->p.refs[i]] = 1;
+            for (uint32_t i = 0; i < nd->u.count; i++)
+                if (!seen[nd->p.refs[i]]) {
+                    seen[nd->p.refs[i]] = 1;
                     distinct++;
                 }
-        } else if (k < 3) {
-            stk[sp++] = &n->p.child[1];
-            stk[sp++] = &n->p.child[0];
+        } else if (hs_kd_is_inner(k) && sp + 2 <= WALK_CAP(HS_KD_MAX_DEPTH)) {
+            stk[sp++] = &nd->p.child[1];
+            stk[sp++] = &nd->p.child[0];
         }
     }
-    hs_free(stk);
     hs_free(seen);
-    return distinct;
+    *out = distinct;
+    return HS_OK;
+}
+
+uint64_t hs_kd_distinct_refs(const hs_kd_tree *t) {
+    uint64_t v;
+    hs_err err;
+    return hs_kd_count_distinct(t, &v, &err) == HS_OK ? v : UINT64_MAX;
 }

@@ -56,7 +56,8 @@ typedef enum hs_refine_order {
 typedef struct hs_kd_params {
     hs_kd_method method;
     hs_sah sah;            /* cost constants (default set) */
-    unsigned max_depth;    /* 0: hs_depth_cap(n) = 8 + 1.3 log2 n */
+    unsigned max_depth;    /* 0: hs_depth_cap(n) = 8 + 1.3 log2 n; at most
+                              HS_KD_MAX_DEPTH */
     unsigned a;            /* hier*: refine the cut to >= a nodes (50; >= 2) */
     hs_refine_order order; /* hier*: FIFO (default) or AREA */
     unsigned scan_samples; /* scan, hier-scan: samples per axis (32; 2..4096) */
@@ -69,7 +70,14 @@ typedef struct hs_kd_params {
 /* Fills p with the defaults above for method m. */
 void hs_kd_params_default(hs_kd_params *p, hs_kd_method m);
 
+/* The largest depth cap a build accepts (traversal stacks and the
+ * builders' stacks are sized from it). */
+#define HS_KD_MAX_DEPTH 200u
+
 enum { HS_KD_LEAF = 3, HS_KD_UNBUILT = 4 };
+
+/* 1 if a node kind is an inner node's (its split axis 0, 1 or 2). */
+static inline int hs_kd_is_inner(uint32_t kind) { return kind < 3; }
 
 typedef struct hs_kd_node {
     uint32_t kind; /* 0, 1, 2: inner node's axis; HS_KD_LEAF; HS_KD_UNBUILT */
@@ -106,10 +114,19 @@ void hs_kd_free(hs_kd_tree *t);
 
 /* Lazy trees: builds node n (which must belong to t) if it is unbuilt; its
  * children come back unbuilt. Returns the node's kind after expansion.
- * Thread-safe. ctr may be NULL; it receives the expansion's work. On OOM the
- * node stays unbuilt and HS_KD_UNBUILT is returned. */
+ * Thread-safe. ctr may be NULL; it receives the expansion's work. When the
+ * node cannot be built (out of memory, a limit of the method) it stays
+ * unbuilt and HS_KD_UNBUILT is returned; hs_kd_expand_node says why. */
 uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *ctr);
-/* Expands every unbuilt node (turns a lazy tree into the eager one). */
+/* The same with a status: HS_OK and *kind the node's kind after
+ * expansion, or HS_ERR_NOMEM / HS_ERR_LIMIT / HS_ERR_INTERNAL (err filled,
+ * *kind = HS_KD_UNBUILT, the node unbuilt: a later call may succeed when
+ * memory is back, except after HS_ERR_INTERNAL, a bug, which stays). */
+hs_status hs_kd_expand_node(hs_kd_tree *t, hs_kd_node *n, hs_counters *ctr,
+                            uint32_t *kind, hs_err *err);
+/* Expands every unbuilt node (turns a lazy tree into the eager one). On
+ * failure returns the first failing node's status; the nodes built so far
+ * stay built, the rest unbuilt. */
 hs_status hs_kd_expand_all(hs_kd_tree *t, hs_counters *ctr, hs_err *err);
 
 /* Reads a node's kind with acquire semantics (for lazy trees read while
@@ -119,8 +136,11 @@ static inline uint32_t hs_kd_kind(const hs_kd_node *n) {
 }
 
 /* Distinct primitives referenced by built leaves (v of DESIGN.md). O(nodes +
- * refs + n). */
+ * refs + n). Returns UINT64_MAX when the n-bit scratch cannot be had
+ * (hs_kd_count_distinct says so with a status). */
 uint64_t hs_kd_distinct_refs(const hs_kd_tree *t);
+/* The same with a status (HS_ERR_NOMEM, *out untouched). */
+hs_status hs_kd_count_distinct(const hs_kd_tree *t, uint64_t *out, hs_err *err);
 
 #ifdef __cplusplus
 }

@@ -1,7 +1,9 @@
-/* builders/sah_eval.h: split events and the cheapest split plane over
- * weighted elements (the SAH of sah.h), exact (sweep) or approximate
- * (scan). Private to builders/; used by the scan, hier and hier-scan k-d
- * methods.
+/* builders/sah_eval.h: the SAH engine: split events, their sort, and the
+ * cheapest split plane over weighted elements (the SAH of sah.h), exact
+ * (sweep) or approximate (scan). Private to builders/; used by every k-d
+ * method (sort, sort-clip: kd_sort.c; hier, hier-scan: kd_hier.c; scan:
+ * kd_scan.c). Sources: sah_sort.c (sort, merge, scratch), sah_sweep.c (the
+ * exact sweep, the box API's events), sah_scan.c (binning, refinement).
  *
  * Elements are boxes with weights (primitives represented: 1 for a
  * primitive, a hierarchy node's nprims for a cut node). A candidate plane on
@@ -73,14 +75,38 @@ typedef struct hs_split {
     int flat_, dirty_;
 } hs_split;
 
-/* Test hook: 0 turns the face candidates (just inside a voxel face that
- * flat elements lie on; see hs_sah_sweep3) off for later calls, 1 on
- * (the default). Returns the previous setting. Not thread-safe. */
-int hs__sah_face_candidates(int on);
+/* What a caller asks of an evaluation (a build's options, fixed for the
+ * build, so lazy and eager trees agree):
+ *  sah           the cost constants
+ *  thin          1: the thin-slab and slab rules (below) apply; 0: every
+ *                plane strictly inside the voxel is a candidate
+ *  faces         1: face candidates (below); 0: none
+ *  stop_at_face  sweep: 1 reads each list only up to the voxel's high face
+ *                (the sort methods' lists keep straddlers' far events,
+ *                where no candidate lies); 0 reads to the sentinel. The
+ *                plane is the same; only the `events` count differs.
+ *  part          the partition semantics (how an element is counted on
+ *                the two sides and what the children's areas are):
+ *                HS_SAH_PART_VOXEL, the k-d split: an element counts on
+ *                every side its bounds reach into (straddlers on both) and
+ *                the children are the voxel's halves. A partition without
+ *                straddlers (a BVH's centroid split) gives each element
+ *                one planar event at its centroid, so the same sort,
+ *                binning and sweep count every element on one side; its
+ *                children's areas are the bounds of their elements, a
+ *                second value of `part` with its own area rule in
+ *                cost_face (sah_impl.h), the one place areas are computed.
+ *                Only HS_SAH_PART_VOXEL exists today. */
+typedef enum hs_sah_part { HS_SAH_PART_VOXEL = 0 } hs_sah_part;
 
-/* The current setting of that hook (builders that decide lazily read it
- * once, when a build starts). */
-int hs__sah_face_candidates_on(void);
+typedef struct hs_sah_rules {
+    const hs_sah *sah;
+    int thin, faces, stop_at_face;
+    hs_sah_part part;
+} hs_sah_rules;
+
+/* sah, thin = faces = 1, stop_at_face = 0, HS_SAH_PART_VOXEL. */
+void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah);
 
 /* Sets *s to "no candidate" (cost +inf). */
 void hs_split_none(hs_split *s);
@@ -218,15 +244,6 @@ static inline void hs_sah_wide_window(uint32_t klo, uint32_t khi, uint32_t *wlo,
     *whi = khi >= HS_SAH_MIN_WIDTH ? khi - HS_SAH_MIN_WIDTH : 0;
 }
 
-/* Test hook: 0 turns the thin-slab and slab rules off for later calls
- * (every plane strictly inside the voxel is a candidate again, as before
- * them), 1 on (the default). Returns the previous setting. Not
- * thread-safe. */
-int hs__sah_thin_guard(int on);
-/* The current setting of that hook (read once per build, as the face
- * candidates' hook). */
-int hs__sah_thin_guard_on(void);
-
 /* Appends the events of bounds b on axis to o (start before end); returns
  * the new end. */
 static inline hs_sah_event *hs_sah_emit(hs_sah_event *o, const hs_aabb *b, int axis,
@@ -255,14 +272,19 @@ static inline uint64_t hs_sah_weight(hs_sah_weights wt, uint32_t id) {
 typedef struct hs_sah_scratch hs_sah_scratch;
 hs_sah_scratch *hs_sah_scratch_new(void); /* NULL on OOM */
 void hs_sah_scratch_free(hs_sah_scratch *s);
+/* Frees the sort buffer (after a large one-off sort). */
+void hs_sah_scratch_trim(hs_sah_scratch *s);
 
-/* Sorts n events by (position, type) (radix sort; insertion sort when
- * small). Counts sorted += n, sort_work += hs_sort_cost(n). HS_ERR_NOMEM on
- * OOM. */
-hs_status hs_sah_sort(hs_sah_event *ev, size_t n, hs_sah_scratch *s,
+/* Sorts n events by (position, type) (radix sort; quicksort or insertion
+ * sort when small). stable: 1 keeps events of equal (position, type) in
+ * their input order (the sort methods' leaves list their references in
+ * event order); 0 lets them come out in any order (faster for mid sizes).
+ * Counts sorted += n, sort_work += hs_sort_cost(n). HS_ERR_NOMEM on OOM. */
+hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
                       hs_counters *c, hs_err *err);
 
-/* Merges two sorted event arrays into out (na + nb slots). */
+/* Merges two sorted event arrays into out (na + nb slots); of equal
+ * (position, type), a's come first. */
 void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
                   size_t nb, hs_sah_event *out);
 
@@ -277,13 +299,13 @@ void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
  * hs_sah_slab_ok).
  * Counts candidates (also into best->candidates). */
 void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
-                   hs_aabb vox, const hs_sah *sah, hs_counters *c, hs_split *best);
+                   hs_aabb vox, const hs_sah_rules *ru, hs_counters *c, hs_split *best);
 
 /* Scan over the three axes' events, in any order (an element's events may
  * be anywhere in its axis' list). samples in 2..4096. */
 hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
                              hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
-                             const hs_sah *sah, unsigned samples, hs_sah_scratch *s,
+                             const hs_sah_rules *ru, unsigned samples, hs_sah_scratch *s,
                              hs_counters *c, hs_split *out, hs_err *err);
 
 /* ==== box API ============================================================
@@ -296,13 +318,13 @@ typedef struct hs_wbox {
 
 /* Exact cheapest plane over b[0..m). */
 hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox,
-                       const hs_sah *sah, hs_sah_scratch *s, hs_counters *c,
+                       const hs_sah_rules *ru, hs_sah_scratch *s, hs_counters *c,
                        hs_split *out, hs_err *err);
 
 /* Approximate cheapest plane: 'samples' per axis (2..4096), refined near the
  * best sample of each axis; the exact sweep when m <= 2 * samples. */
 hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
-                      const hs_sah *sah, unsigned samples, hs_sah_scratch *s,
+                      const hs_sah_rules *ru, unsigned samples, hs_sah_scratch *s,
                       hs_counters *c, hs_split *out, hs_err *err);
 
 /* Where an element with bounds b goes after the split (the rule the
@@ -313,6 +335,26 @@ static inline int hs_sah_side(const hs_aabb *b, int axis, float pos,
     float lo = hs_vget(b->lo, axis), hi = hs_vget(b->hi, axis);
     if (lo == pos && hi == pos) return planar_below ? HS_SIDE_BELOW : HS_SIDE_ABOVE;
     return (lo < pos ? HS_SIDE_BELOW : 0) | (hi > pos ? HS_SIDE_ABOVE : 0);
+}
+
+/* Copies one sorted list into the two children's lists by element class
+ * (cls[id] & 3: 1 below, 2 above, 3 both), keeping order; returns the new
+ * ends. Each event is written to both outputs and the cursors advance by
+ * the class bits (no branch: sides are data dependent), so each output
+ * needs one slot of slack past its end (the sentinel's). */
+static inline void hs_sah_splice(const hs_sah_event *e, size_t m, const uint8_t *cls,
+                                 hs_sah_event **wl, hs_sah_event **wr) {
+    hs_sah_event *l = *wl, *r = *wr;
+    for (size_t i = 0; i < m; i++) {
+        hs_sah_event ev = e[i];
+        unsigned k = cls[hs_sah_event_id(ev)] & 3u;
+        *l = ev;
+        l += k & 1u;
+        *r = ev;
+        r += k >> 1;
+    }
+    *wl = l;
+    *wr = r;
 }
 
 /* Box b clipped to the child voxel on the split axis. */

@@ -1,0 +1,172 @@
+/* builders/sah_sort.c: the SAH engine's scratch, the one event sort and
+ * merge (sah_eval.h).
+ *
+ * Workload: the whole scene's events once per axis at the root of a sort
+ * build (10^6+), then many small batches (a cut's refined-in elements,
+ * sort-clip's straddlers: a few to a few thousand). Insertion sort below
+ * 64, then (unless stability is asked for) quicksort up to 1024, where the
+ * radix sort's histograms cost more than the sort, and the radix sort
+ * above. */
+#include "sah_impl.h"
+
+#include <stdlib.h>
+
+hs_sah_scratch *hs_sah_scratch_new(void) {
+    return hs_trycalloc(1, sizeof(hs_sah_scratch));
+}
+
+void hs_sah_scratch_free(hs_sah_scratch *s) {
+    if (!s) return;
+    for (int k = 0; k < 3; k++) hs_free(s->ev[k]);
+    hs_free(s->tmp);
+    hs_free(s->rev);
+    hs_free(s->w);
+    hs_free(s->samp);
+    hs_free(s->bins);
+    hs_free(s);
+}
+
+void hs_sah_scratch_trim(hs_sah_scratch *s) {
+    hs_free(s->tmp);
+    s->tmp = NULL;
+    s->tmpcap = 0;
+}
+
+int hs__sah_grow(hs_sah_event **buf, size_t *cap, size_t n) {
+    if (n <= *cap) return 1;
+    size_t nc = *cap ? *cap : 256;
+    while (nc < n) nc *= 2;
+    hs_sah_event *p = hs_tryrealloc(*buf, nc * sizeof(hs_sah_event));
+    if (!p) return 0;
+    *buf = p;
+    *cap = nc;
+    return 1;
+}
+
+void hs_split_none(hs_split *s) {
+    memset(s, 0, sizeof *s);
+    s->cost = INFINITY;
+    s->rank = INFINITY;
+    s->planar_below = 1;
+}
+
+void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah) {
+    memset(r, 0, sizeof *r);
+    r->sah = sah;
+    r->thin = 1;
+    r->faces = 1;
+    r->part = HS_SAH_PART_VOXEL;
+}
+
+/* Stable sorts: insertion sort below this many events, else the radix sort. */
+#define STABLE_SMALL 64
+
+static void insertion_sort(hs_sah_event *a, size_t n) {
+    for (size_t i = 1; i < n; i++) {
+        hs_sah_event v = a[i];
+        uint64_t k = hs_sah_event_order(v);
+        size_t j = i;
+        while (j > 0 && hs_sah_event_order(a[j - 1]) > k) {
+            a[j] = a[j - 1];
+            j--;
+        }
+        a[j] = v;
+    }
+}
+
+/* Quicksort (median of three, smaller side first, insertion sort below 24)
+ * for the mid sizes where the radix sort's histograms cost more than the
+ * sort. Not stable; the sweep does not care. */
+static void quick_sort(hs_sah_event *a, size_t n) {
+    while (n > 24) {
+        size_t m = n / 2;
+        uint64_t x = hs_sah_event_order(a[0]), y = hs_sah_event_order(a[m]),
+                 z = hs_sah_event_order(a[n - 1]);
+        uint64_t piv = x < y ? (y < z ? y : (x < z ? z : x)) : (x < z ? x : (y < z ? z : y));
+        size_t i = 0, j = n - 1;
+        for (;;) {
+            while (hs_sah_event_order(a[i]) < piv) i++;
+            while (hs_sah_event_order(a[j]) > piv) j--;
+            if (i >= j) break;
+            hs_sah_event t = a[i];
+            a[i] = a[j];
+            a[j] = t;
+            i++;
+            j--;
+        }
+        /* [0, j] <= piv <= [j + 1, n) */
+        size_t nl = j + 1, nr = n - nl;
+        if (nl < nr) {
+            quick_sort(a, nl);
+            a += nl;
+            n = nr;
+        } else {
+            quick_sort(a + nl, nr);
+            n = nl;
+        }
+    }
+    insertion_sort(a, n);
+}
+
+/* Stable LSD radix sort on bits 30..63 (position and type) in passes of 12,
+ * 11 and 11 bits; a pass whose digit all keys share is skipped. */
+static void radix_sort(hs_sah_event *a, size_t n, hs_sah_event *tmp) {
+    static const int shift[3] = {30, 42, 53};
+    static const uint32_t size[3] = {4096, 2048, 2048};
+    uint32_t hist[4096 + 2048 + 2048];
+    uint32_t *h[3] = {hist, hist + 4096, hist + 6144};
+    memset(hist, 0, sizeof hist);
+    for (size_t i = 0; i < n; i++) {
+        hs_sah_event e = a[i];
+        h[0][(e >> 30) & 0xfff]++;
+        h[1][(e >> 42) & 0x7ff]++;
+        h[2][(e >> 53) & 0x7ff]++;
+    }
+    hs_sah_event *src = a, *dst = tmp;
+    for (int p = 0; p < 3; p++) {
+        uint32_t mask = size[p] - 1;
+        if (h[p][(src[0] >> shift[p]) & mask] == n) continue;
+        uint32_t sum = 0;
+        for (uint32_t d = 0; d < size[p]; d++) {
+            uint32_t c = h[p][d];
+            h[p][d] = sum;
+            sum += c;
+        }
+        for (size_t i = 0; i < n; i++) {
+            hs_sah_event e = src[i];
+            dst[h[p][(e >> shift[p]) & mask]++] = e;
+        }
+        hs_sah_event *t = src;
+        src = dst;
+        dst = t;
+    }
+    if (src != a) memcpy(a, src, n * sizeof *a);
+}
+
+hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
+                      hs_counters *c, hs_err *err) {
+    HS_COUNT(c, sorted, n);
+    HS_COUNT(c, sort_work, hs_sort_cost(n));
+    if (n < (stable ? STABLE_SMALL : 1024)) {
+        if (stable)
+            insertion_sort(ev, n);
+        else
+            quick_sort(ev, n);
+        return HS_OK;
+    }
+    if (n > UINT32_MAX) return hs_fail(err, HS_ERR_LIMIT, "event sort of %zu events", n);
+    if (!hs__sah_grow(&s->tmp, &s->tmpcap, n))
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (sort of %zu events)", n);
+    radix_sort(ev, n, s->tmp);
+    return HS_OK;
+}
+
+void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
+                  size_t nb, hs_sah_event *out) {
+    size_t i = 0, j = 0, k = 0;
+    while (i < na && j < nb)
+        out[k++] = hs_sah_event_order(b[j]) < hs_sah_event_order(a[i]) ? b[j++] : a[i++];
+    while (i < na) out[k++] = a[i++];
+    while (j < nb) out[k++] = b[j++];
+}
+

@@ -1,0 +1,145 @@
+/* builders/sah_sweep.c: the one exact SAH sweep (sah_eval.h), used by
+ * every k-d method: over the sort methods' per-node lists, over a cut's
+ * events (hier), and at the end of the scan's refinement; and the box API's
+ * events.
+ *
+ * Workload: once per node, over every event of the node's three lists (a
+ * few to 10^6+). The inner loop groups the events at one position and
+ * counts them by type without branching on the type (types come in random
+ * order, so a branch would be mispredicted about every other event); a
+ * plane costs a few multiplications (no division: planes are ranked, see
+ * sah_impl.h). */
+#include "sah_impl.h"
+
+/* Weight of event e: 1 (unit) or the element's weight. */
+#define EV_W(unit, wt, e) ((unit) ? 1u : hs_sah_weight((wt), hs_sah_event_id(e)))
+
+/* The candidates of one axis, W&H's typed runs (ends, planars, starts at
+ * one position). Besides the positions strictly inside the voxel, flat
+ * elements lying on a voxel face get a candidate just inside that face, at
+ * 2^-20 of the voxel's extent from it (g->kin above lo, g->kdn below hi;
+ * hs_sah_face_keys): it cuts the empty space off a ground plane or a wall
+ * that lies on the voxel's boundary, which no element bound inside the
+ * voxel can do (DESIGN.md pitfalls). It is taken only when no event lies
+ * between the face and the plane, so the counts are those of the face.
+ * unit is a constant at each call below, so each gets its own loop. */
+static inline uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit,
+                                  uint64_t nl, uint64_t nr, const axis_geom *g, int k,
+                                  int stop, hs_split *best, uint64_t *evs) {
+    const hs_sah_event *e_start = e;
+    const uint32_t klo = g->klo, khi = g->khi, kin = g->kin, kdn = g->kdn;
+    uint64_t cands = 0;
+    uint32_t prev = 0; /* last position seen (0: below everything) */
+    for (;;) {
+        hs_sah_event e0 = *e;
+        uint32_t key = hs_sah_event_key(e0);
+        if (stop ? key >= khi : e0 == HS_SAH_SENTINEL) {
+            /* stop: at or past the high face (the sentinel too), only the
+             * face candidate is left. */
+            if (stop && key == khi && kdn && prev < kdn) {
+                uint64_t pp = 0;
+                for (; hs_sah_event_key(*e) == khi; e++)
+                    pp += hs_sah_event_type(*e) == HS_EV_PLANAR;
+                if (pp) cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kdn), nl, nr, best);
+            }
+            break;
+        }
+        uint64_t pe = 0, pp = 0, ps = 0;
+        do { /* the sentinel's key is no position's */
+            unsigned ty = hs_sah_event_type(*e);
+            uint64_t w = EV_W(unit, wt, *e);
+            pe += (ty == HS_EV_END) * w;
+            pp += (ty == HS_EV_PLANAR) * w;
+            ps += (ty == HS_EV_START) * w;
+            e++;
+        } while (hs_sah_event_key(*e) == key);
+        if (key == khi && pp && kdn && prev < kdn)
+            cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kdn), nl, nr, best);
+        nr -= pe + pp;
+        if (key > klo && key < khi)
+            cands += (uint64_t)cost_plane(g, k, hs_sah_funkey(key), nl, nr, pp, best);
+        nl += ps + pp;
+        if (key == klo && pp && kin && hs_sah_event_key(*e) > kin)
+            cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kin), nl, nr, best);
+        prev = key;
+    }
+    *evs += (uint64_t)(e - e_start);
+    return cands;
+}
+
+uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t nl,
+                            uint64_t nr, const axis_geom *g, int k, int stop,
+                            hs_split *best, uint64_t *evs) {
+    if (!wt.w) return sweep_axis(e, wt, 1, nl, nr, g, k, stop, best, evs);
+    return sweep_axis(e, wt, 0, nl, nr, g, k, stop, best, evs);
+}
+
+void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
+                   hs_aabb vox, const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
+    uint64_t cands = 0, evs = 0;
+    for (int k = 0; k < 3; k++) {
+        if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
+        axis_geom g = hs__sah_geom(vox, k, ru);
+        cands += hs__sah_sweep_axis(ev[k], wt, 0, wsum, &g, k, ru->stop_at_face, best, &evs);
+    }
+    hs__sah_finish(best);
+    best->candidates += cands;
+    HS_COUNT(c, candidates, cands);
+    HS_COUNT(c, events, evs);
+}
+
+/* ==== box API ========================================================== */
+
+/* Events of b[0..m) per axis (id = index) and their weights, in scratch. */
+hs_status hs__sah_box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s,
+                            size_t nev[3], hs_sah_weights *wt, uint64_t *wsum,
+                            hs_err *err) {
+    if (m >= HS_SAH_MAX_IDS)
+        return hs_fail(err, HS_ERR_LIMIT, "%zu boxes in one node (limit %u)", m,
+                       HS_SAH_MAX_IDS - 1);
+    uint64_t sum = 0;
+    for (size_t i = 0; i < m; i++) sum += b[i].weight;
+    *wsum = sum;
+    wt->unit = 0;
+    wt->w = NULL;
+    if (sum != m) { /* not all 1 */
+        if (m > s->wcap) {
+            uint32_t *w = hs_tryrealloc(s->w, m * sizeof *w);
+            if (!w) return hs_fail(err, HS_ERR_NOMEM, "out of memory (%zu boxes)", m);
+            s->w = w;
+            s->wcap = m;
+        }
+        for (size_t i = 0; i < m; i++) s->w[i] = b[i].weight;
+        wt->unit = 0;
+        wt->w = s->w;
+    }
+    for (int k = 0; k < 3; k++) {
+        if (!hs__sah_grow(&s->ev[k], &s->evcap[k], 2 * m + 1))
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory (events of %zu boxes)", m);
+        hs_sah_event *o = s->ev[k];
+        for (size_t i = 0; i < m; i++) o = hs_sah_emit(o, &b[i].box, k, (uint32_t)i);
+        nev[k] = (size_t)(o - s->ev[k]);
+        *o = HS_SAH_SENTINEL;
+    }
+    return HS_OK;
+}
+
+hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox,
+                       const hs_sah_rules *ru, hs_sah_scratch *s, hs_counters *c,
+                       hs_split *out, hs_err *err) {
+    hs_split_none(out);
+    if (m == 0) return HS_OK;
+    size_t nev[3];
+    hs_sah_weights wt;
+    uint64_t wsum;
+    hs_status st = hs__sah_box_events(b, m, s, nev, &wt, &wsum, err);
+    if (st != HS_OK) return st;
+    for (int k = 0; k < 3; k++) {
+        if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
+        st = hs_sah_sort(s->ev[k], nev[k], 0, s, c, err);
+        if (st != HS_OK) return st;
+    }
+    hs_sah_event *evs[3] = {s->ev[0], s->ev[1], s->ev[2]};
+    hs_sah_sweep3(evs, wt, wsum, vox, ru, c, out);
+    return HS_OK;
+}
