@@ -25,6 +25,7 @@
 
 #include <stdio.h>
 #include "kd_testlib.h"
+#include "builders/kd_build.h"
 #include "builders/kd_hier.h"
 #include "builders/sah_eval.h"
 #include "scenes/gen.h"
@@ -44,6 +45,8 @@ int main(int argc, char **argv) {
     int reps = 3, resort = 0, lazy_root = 0;
     hs_kd_params base;
     hs_kd_params_default(&base, HS_KD_HIER);
+    hs_kd_opts opts;
+    hs__kd_opts_default(&opts);
     const char *methods[8];
     int nm = 0;
     for (int i = 1; i < argc; i++) {
@@ -59,9 +62,9 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--order") && i + 1 < argc)
             base.order = !strcmp(argv[++i], "area") ? HS_REFINE_AREA : HS_REFINE_FIFO;
         else if (!strcmp(a, "--resort")) resort = 1;
-        else if (!strcmp(a, "--no-faces")) hs__sah_face_candidates(0);
+        else if (!strcmp(a, "--no-faces")) opts.faces = 0;
         else if (!strcmp(a, "--lazy-root")) lazy_root = 1;
-        else if (!strcmp(a, "--no-net")) hs__kd_hier_safety_net(0);
+        else if (!strcmp(a, "--no-net")) opts.net = 0;
         else if (a[0] != '-' && nm < 8) methods[nm++] = a;
         else {
             fprintf(stderr, "usage: see tests/bench_kd_hier.c\n");
@@ -105,7 +108,7 @@ int main(int argc, char **argv) {
     hs_kd_hier_audit audit;
     memset(&audit, 0, sizeof audit);
     audit.resort = resort;
-    if (resort) hs__kd_hier_set_audit(&audit);
+    if (resort) opts.audit = &audit;
     /* Rounds over the methods, so that a load change on a shared machine
      * hits every method alike; each keeps its best time. */
     hs_kd_params p[8];
@@ -130,7 +133,7 @@ int main(int argc, char **argv) {
             hs_kd_tree *t = NULL;
             hs_err err;
             double t0 = hs_now(), c0 = cpu_now();
-            hs_status st = hs_kd_build(h, &p[mi], &c, &t, &err);
+            hs_status st = hs__kd_build_opts(h, &p[mi], &opts, NULL, &c, &t, &err);
             if (st == HS_OK && lazy_root) hs_kd_expand(t, t->root, &c);
             double dt = hs_now() - t0, dc = cpu_now() - c0;
             if (st != HS_OK) {
@@ -171,7 +174,6 @@ int main(int argc, char **argv) {
                 printf("# %s / %s: %.2fx (cpu)\n", methods[0], methods[mi],
                        best_cpu[0] / best_cpu[mi]);
     (void)cnt;
-    hs__kd_hier_set_audit(NULL);
     hs_hier_free(h);
     return 0;
 }

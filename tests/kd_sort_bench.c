@@ -20,8 +20,8 @@
  * faces on the split axis, nested_face_planes those among them that lie in
  * the thin side of such a plane on the same axis (a slab of a slab).
  * cap_leaves counts the leaves at the depth cap (cap_share: their share of
- * the leaves). --no-thin turns the thin-slab rule off (sah_eval.h,
- * hs__sah_thin_guard).
+ * the leaves). --no-thin turns the thin-slab rule off (sah_eval.h; both are
+ * build options of builders/kd_build.h).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -32,8 +32,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "builders/kd_build.h"
 #include "builders/kd_validate.h"
-#include "builders/sah_eval.h"
 #include "builders/kdtree.h"
 #include "scenes/hier.h"
 #include "scenes/gen.h"
@@ -176,6 +176,8 @@ int main(int argc, char **argv) {
     uint32_t n = 1000000;
     uint64_t seed = 1;
     int validate = 0, counters = 0;
+    hs_kd_opts opts;
+    hs__kd_opts_default(&opts);
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
         else if (!strcmp(argv[i], "--scene") && i + 1 < argc) scene = argv[++i];
@@ -183,8 +185,8 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 10);
         else if (!strcmp(argv[i], "--validate")) validate = 1;
         else if (!strcmp(argv[i], "--counters")) counters = 1;
-        else if (!strcmp(argv[i], "--no-faces")) hs__sah_face_candidates(0);
-        else if (!strcmp(argv[i], "--no-thin")) hs__sah_thin_guard(0);
+        else if (!strcmp(argv[i], "--no-faces")) opts.faces = 0;
+        else if (!strcmp(argv[i], "--no-thin")) opts.thin = 0;
         else {
             fprintf(stderr, "usage: %s [--method sort|sort-clip] [--scene soup|spheres|FAMILY] [--n N] "
                             "[--seed S] [--validate] [--counters] [--no-faces] [--no-thin]\n",
@@ -213,7 +215,7 @@ int main(int argc, char **argv) {
     struct rusage r0, r1;
     getrusage(RUSAGE_SELF, &r0);
     double t0 = hs_now();
-    if (hs_kd_build(h, &p, counters ? &c : NULL, &t, &err) != HS_OK) {
+    if (hs__kd_build_opts(h, &p, &opts, NULL, counters ? &c : NULL, &t, &err) != HS_OK) {
         fprintf(stderr, "build: %s\n", err.msg);
         return 1;
     }
@@ -239,10 +241,10 @@ int main(int argc, char **argv) {
            (unsigned long long)tree_hash(t->root, 1469598103934665603ull));
     unsigned long long fp = 0, nested = 0;
     face_planes(t->root, t->bounds, -1, &fp, &nested);
-    printf(" faces=%d face_planes=%llu nested_face_planes=%llu", hs__sah_face_candidates_on(), fp,
+    printf(" faces=%d face_planes=%llu nested_face_planes=%llu", opts.faces, fp,
            nested);
     unsigned long long cl = cap_leaves(t->root, 0, t->params.max_depth);
-    printf(" thin=%d cap_leaves=%llu cap_share=%.4f", hs__sah_thin_guard_on(), cl,
+    printf(" thin=%d cap_leaves=%llu cap_share=%.4f", opts.thin, cl,
            t->leaves ? (double)cl / (double)t->leaves : 0.0);
     if (validate) printf(" validate=%s validate_seconds=%.3f", vok ? "ok" : "FAIL", vsec);
     if (counters) {

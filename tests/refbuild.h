@@ -2,7 +2,7 @@
  *
  * rb_build: a median-split k-d tree (split the voxel's longest axis at the
  * median primitive centroid, until a node holds <= 4 primitives or is 20
- * deep), run through the real k-d driver (hs__kd_build_ops) so that it can
+ * deep), run through the real k-d driver (hs__kd_build_opts) so that it can
  * be built eagerly or lazily and is freed with hs_kd_free. It is no SAH
  * builder: it is simple enough to be obviously right, and its trees have
  * many straddling references and planes through vertices, which is what
@@ -150,7 +150,7 @@ static inline hs_kd_tree *rb_build(const hs_hier *h, int lazy) {
     p.max_depth = rb_depth_cap;
     hs_kd_tree *t = NULL;
     hs_err err;
-    if (hs__kd_build_ops(h, &p, &rb_ops, NULL, &t, &err) != HS_OK) {
+    if (hs__kd_build_opts(h, &p, NULL, &rb_ops, NULL, &t, &err) != HS_OK) {
         fprintf(stderr, "rb_build: %s\n", err.msg);
         exit(1);
     }

@@ -7,12 +7,27 @@
 #include "builders/kd_hier.h"
 #include "builders/sah_eval.h"
 #include "scenes/gen.h"
+#include "builders/kd_build.h"
+
+/* The options of this file's builds (builders/kd_build.h): the defaults,
+ * with the switches a before/after case last set (cases run one at a
+ * time, and set them back). */
+static hs_kd_opts t_opts = {.thin = 1, .faces = 1, .net = 1};
+static int set_opt(int *f, int on) {
+    int was = *f;
+    *f = on != 0;
+    return was;
+}
+static hs_status tbuild(const hs_hier *h, const hs_kd_params *p, hs_counters *c,
+                        hs_kd_tree **t, hs_err *err) {
+    return hs__kd_build_opts(h, p, &t_opts, NULL, c, t, err);
+}
 
 static hs_kd_tree *build_p(const hs_hier *h, const hs_kd_params *p, hs_counters *c) {
     hs_kd_tree *t = NULL;
     hs_err err;
     if (c) memset(c, 0, sizeof *c);
-    if (hs_kd_build(h, p, c, &t, &err) != HS_OK) {
+    if (tbuild(h, p, c, &t, &err) != HS_OK) {
         fprintf(stderr, "build: %s\n", err.msg);
         return NULL;
     }
@@ -45,9 +60,9 @@ static void check_method_n(hs_hier *h, hs_kd_method m, hs_refine_order o, uint64
     *net = 0;
     CHECK(h);
     hs_counters c1, c2;
-    int was = hs__kd_hier_safety_net(0);
+    int was = set_opt(&t_opts.net, 0);
     hs_kd_tree *t = build(h, m, o, 0, 0, &c1), *t2 = build(h, m, o, 0, 0, &c2);
-    hs__kd_hier_safety_net(was);
+    set_opt(&t_opts.net, was);
     CHECK(t && t2);
     char msg[512];
     CHECK_MSG(tl_validate(t, msg), "%s", msg);
@@ -156,9 +171,9 @@ static void allowance(void) {
     p.a = 4;
     p.dig = 0;
     hs_counters c0, c4, cn;
-    int was = hs__kd_hier_safety_net(0);
+    int was = set_opt(&t_opts.net, 0);
     hs_kd_tree *t0 = build_p(h, &p, &c0);
-    hs__kd_hier_safety_net(was);
+    set_opt(&t_opts.net, was);
     hs_kd_tree *tn = build_p(h, &p, &cn);
     p.dig = 16;
     hs_kd_tree *t4 = build_p(h, &p, &c4);
@@ -282,7 +297,7 @@ static void locality(void) {
         hs_kd_method meth = m ? HS_KD_HIER_SCAN : HS_KD_HIER;
         hs_kd_hier_audit a;
         audit_new(&a, h);
-        hs__kd_hier_set_audit(&a);
+        t_opts.audit = &a;
         hs_counters c;
         hs_kd_tree *l = build(h, meth, HS_REFINE_FIFO, 4, 1, &c);
         CHECK(l);
@@ -305,9 +320,9 @@ static void locality(void) {
         audit_free(&a);
 
         audit_new(&a, h);
-        hs__kd_hier_set_audit(&a);
+        t_opts.audit = &a;
         hs_kd_tree *e = build(h, meth, HS_REFINE_AREA, 4, 0, &c);
-        hs__kd_hier_set_audit(NULL);
+        t_opts.audit = NULL;
         CHECK(e);
         CHECK_EQ_U(c.prims_touched, a.prims_read);
         CHECK_MSG(audit_ok(h, &a, msg), "eager: %s", msg);
@@ -330,7 +345,7 @@ static void sorted_order(void) {
         hs_kd_hier_audit a;
         memset(&a, 0, sizeof a);
         a.verify = 1;
-        hs__kd_hier_set_audit(&a);
+        t_opts.audit = &a;
         hs_counters ci, cr;
         hs_kd_tree *ti = build(h, meth, HS_REFINE_FIFO, 4, 0, &ci);
         CHECK(ti);
@@ -339,7 +354,7 @@ static void sorted_order(void) {
         a.verify = 0;
         a.resort = 1;
         hs_kd_tree *tr = build(h, meth, HS_REFINE_FIFO, 4, 0, &cr);
-        hs__kd_hier_set_audit(NULL);
+        t_opts.audit = NULL;
         CHECK(tr);
         char msg[512];
         CHECK_MSG(tl_same_node(ti->root, tr->root, msg), "%s", msg);
@@ -470,10 +485,10 @@ static void net_case(hs_hier *h, const char *name) {
             CHECK_MSG(l <= 2 * lref + 8, "largest leaf %u vs scan %u", l, lref);
             hs_kd_free(t);
         }
-    int was = hs__kd_hier_safety_net(0);
+    int was = set_opt(&t_opts.net, 0);
     hs_counters c;
     hs_kd_tree *t = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
-    hs__kd_hier_safety_net(was);
+    set_opt(&t_opts.net, was);
     CHECK(t);
     if (t) {
         CHECK_EQ_U(c.fallbacks, 0);
@@ -560,7 +575,7 @@ static void net_unused_on_good_scenes(void) {
 static void unbounded_cut_is_sort(void) {
     hs_hier *h = scene_hier(tl_conference(9, 6, 6, 13), 0);
     CHECK(h);
-    hs__sah_face_candidates(0);
+    set_opt(&t_opts.faces, 0);
     hs_kd_params p;
     hs_kd_params_default(&p, HS_KD_HIER);
     p.a = 1u << 30;
@@ -568,7 +583,7 @@ static void unbounded_cut_is_sort(void) {
     hs_kd_tree *a = build_p(h, &p, &c);
     hs_kd_params_default(&p, HS_KD_SORT);
     hs_kd_tree *b = build_p(h, &p, NULL);
-    hs__sah_face_candidates(1);
+    set_opt(&t_opts.faces, 1);
     CHECK(a && b);
     char msg[512];
     CHECK_EQ_U(c.cut_max, h->ntris);

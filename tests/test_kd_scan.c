@@ -5,6 +5,22 @@
 #include "kd_testlib.h"
 #include "builders/sah_eval.h"
 
+/* The rules the evaluators are called with: the defaults, with the
+ * thin-slab rules as set_thin last set them (a test's before/after
+ * switch; the tests run one at a time). */
+static int t_thin = 1;
+static int set_thin(int on) {
+    int was = t_thin;
+    t_thin = on != 0;
+    return was;
+}
+static const hs_sah_rules *RU(const hs_sah *sah) {
+    static hs_sah_rules r;
+    hs_sah_rules_default(&r, sah);
+    r.thin = t_thin;
+    return &r;
+}
+
 /* ==== evaluators ======================================================== */
 
 /* Random boxes on a coarse grid (shared bounds, flat boxes, boxes on the
@@ -38,13 +54,13 @@ static hs_wbox *random_boxes(size_t m, hs_aabb vox, int grid, uint64_t seed) {
  * across the axis is at least 2^-20 of half its area; all under the slab
  * rule (in a voxel whose extent on the axis is under 2^-16 of its largest,
  * boxes must reach into both children) (sah_eval.h). thin: the
- * hs__sah_thin_guard setting. */
+ * set_thin setting. */
 static double brute_best(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah *sah) {
     double best = INFINITY;
     double A = hs_aabb_area(vox);
     int flat = hs_aabb_flat(vox);
-    int thin = hs__sah_thin_guard(1);
-    hs__sah_thin_guard(thin);
+    int thin = set_thin(1);
+    set_thin(thin);
     double ext[3], dmax = 0;
     for (int k = 0; k < 3; k++) {
         ext[k] = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
@@ -123,7 +139,7 @@ static void sweep_bruteforce(void) {
         size_t m = 1 + (size_t)(seed * 7 % 90);
         hs_wbox *b = random_boxes(m, vox, 8 + (int)(seed % 5), seed);
         hs_split sp;
-        CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &sp, &err), &err);
+        CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &sp, &err), &err);
         double ref = brute_best(b, m, vox, &sah);
         CHECK_MSG(fabs(sp.cost - ref) <= 1e-9 * ref, "seed %llu: sweep %.12g brute %.12g",
                   (unsigned long long)seed, sp.cost, ref);
@@ -194,11 +210,11 @@ static void thin_bruteforce(void) {
         }
         double cost[2];
         for (int on = 0; on < 2; on++) {
-            int was = hs__sah_thin_guard(on);
+            int was = set_thin(on);
             hs_split sp;
-            CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &sp, &err), &err);
+            CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &sp, &err), &err);
             double ref = brute_best(b, m, vox, &sah);
-            hs__sah_thin_guard(was);
+            set_thin(was);
             CHECK_MSG(fabs(sp.cost - ref) <= 1e-9 * ref, "seed %llu rule %d: sweep %.12g brute %.12g",
                       (unsigned long long)seed, on, sp.cost, ref);
             CHECK(!on || !sp.found || width_rule_holds(b, m, vox, sp.axis, sp.pos));
@@ -219,7 +235,7 @@ static void thin_bruteforce(void) {
         if (hs_vget(b[i].box.lo, 0) < hs_vget(b[i].box.hi, 0))
             b[i].box.hi.x = hs_minf(up_floats(b[i].box.lo.x, 1 + (int)hs_rng_below(&r, 20)), 2.0f);
     hs_split sc;
-    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 16, s, NULL, &sc, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 16, s, NULL, &sc, &err), &err);
     CHECK(sc.found && width_rule_holds(b, m, vox, sc.axis, sc.pos));
     hs_free(b);
     hs_sah_scratch_free(s);
@@ -252,25 +268,25 @@ static void thin_slab(void) {
     hs_sah_scratch *s = hs_sah_scratch_new();
     hs_err err;
     hs_split old, now, sc;
-    int was = hs__sah_thin_guard(0);
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &old, &err), &err);
-    hs__sah_thin_guard(was);
+    int was = set_thin(0);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &old, &err), &err);
+    set_thin(was);
     printf("  without the rule: axis %d at %.9g (cost %.6g), below %g above %g\n", old.axis,
            (double)old.pos, old.cost, old.nl, old.nr);
     CHECK_MSG(old.axis == 0 && old.pos == wall && old.nl == (double)m && old.nr == 20.0,
               "the sweep without the rule chose axis %d at %.9g", old.axis, (double)old.pos);
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &now, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &now, &err), &err);
     printf("  with the rule: axis %d at %.9g (cost %.6g)\n", now.axis, (double)now.pos, now.cost);
     CHECK(now.found && !(now.axis == 0 && tu_floats_between(1.0f, now.pos) < 16));
     CHECK(now.cost > old.cost);
     CHECK(width_rule_holds(b, m, vox, now.axis, now.pos));
-    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 8, s, NULL, &sc, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 8, s, NULL, &sc, &err), &err);
     CHECK(sc.found && !(sc.axis == 0 && tu_floats_between(1.0f, sc.pos) < 16));
     /* The wall alone: its bound cuts only empty space off, and stays. */
-    CHECK_OK(hs_sah_sweep(b, 100, vox, &sah, s, NULL, &now, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, 100, vox, RU(&sah), s, NULL, &now, &err), &err);
     CHECK_MSG(now.axis == 0 && now.pos == wall && now.nl == 100.0 && now.nr == 0,
               "the wall alone: axis %d at %.9g", now.axis, (double)now.pos);
-    CHECK_OK(hs_sah_scan(b, 100, vox, &sah, 8, s, NULL, &sc, &err), &err);
+    CHECK_OK(hs_sah_scan(b, 100, vox, RU(&sah), 8, s, NULL, &sc, &err), &err);
     CHECK(sc.axis == 0 && sc.pos == wall);
     hs_free(b);
     hs_sah_scratch_free(s);
@@ -298,7 +314,7 @@ static void face_nesting(void) {
     hs_err err;
     hs_split sp;
     hs_aabb cube = {{0, 0, 0}, {10, 10, 10}};
-    CHECK_OK(hs_sah_sweep(b, m, cube, &sah, s, NULL, &sp, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, cube, RU(&sah), s, NULL, &sp, &err), &err);
     float up = 10.0f * 0x1p-20f;
     CHECK_MSG(sp.axis == 2 && sp.pos == up && sp.cost < hs_sah_leaf(&sah, 4.0),
               "cube: axis %d at %g", sp.axis, (double)sp.pos);
@@ -308,20 +324,20 @@ static void face_nesting(void) {
     double al, ar;
     hs_sah_halves(slab, 2, up * 0x1p-20f, &al, &ar);
     CHECK(hs_sah_split(&sah, hs_aabb_area(slab), al, ar, 4, 0, 0) < hs_sah_leaf(&sah, 4.0));
-    int was = hs__sah_thin_guard(0); /* as before the guard: the nested plane */
-    CHECK_OK(hs_sah_sweep(b, m, slab, &sah, s, NULL, &sp, &err), &err);
-    hs__sah_thin_guard(was);
+    int was = set_thin(0); /* as before the guard: the nested plane */
+    CHECK_OK(hs_sah_sweep(b, m, slab, RU(&sah), s, NULL, &sp, &err), &err);
+    set_thin(was);
     CHECK_MSG(sp.found && sp.axis == 2 && sp.pos == up * 0x1p-20f,
               "slab without the guard: axis %d at %g", sp.axis, (double)sp.pos);
-    CHECK_OK(hs_sah_sweep(b, m, slab, &sah, s, NULL, &sp, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, slab, RU(&sah), s, NULL, &sp, &err), &err);
     CHECK_MSG(!sp.found, "slab: a candidate on axis %d at %g", sp.axis, (double)sp.pos);
     CHECK(isinf(brute_best(b, m, slab, &sah)));
-    CHECK_OK(hs_sah_scan(b, m, slab, &sah, 2, s, NULL, &sp, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, slab, RU(&sah), 2, s, NULL, &sp, &err), &err);
     CHECK(!sp.found);
     hs_wbox b5[5];
     memcpy(b5, b, sizeof b);
     b5[4] = (hs_wbox){{{0, 0, up * 0.5f}, {10, 10, up}}, 1, 4};
-    CHECK_OK(hs_sah_sweep(b5, 5, slab, &sah, s, NULL, &sp, &err), &err);
+    CHECK_OK(hs_sah_sweep(b5, 5, slab, RU(&sah), s, NULL, &sp, &err), &err);
     CHECK(sp.cost == brute_best(b5, 5, slab, &sah));
     CHECK_MSG(sp.found && sp.axis == 2 && sp.pos == up * 0x1p-20f && sp.nl == 4 && sp.nr == 1,
               "slab with a box: axis %d at %g", sp.axis, (double)sp.pos);
@@ -338,8 +354,8 @@ static void order_independent(void) {
     size_t m = 3000;
     hs_wbox *b = random_boxes(m, vox, 40, 99);
     hs_split a1, a2, b1, b2;
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &a1, &err), &err);
-    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, NULL, &b1, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &a1, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 32, s, NULL, &b1, &err), &err);
     hs_rng r;
     hs_rng_seed(&r, 5);
     for (size_t i = m; i-- > 1;) {
@@ -348,8 +364,8 @@ static void order_independent(void) {
         b[i] = b[j];
         b[j] = t;
     }
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &a2, &err), &err);
-    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, NULL, &b2, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &a2, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 32, s, NULL, &b2, &err), &err);
     CHECK(a1.axis == a2.axis && a1.pos == a2.pos && a1.cost == a2.cost &&
           a1.planar_below == a2.planar_below);
     CHECK(b1.axis == b2.axis && b1.pos == b2.pos && b1.cost == b2.cost &&
@@ -372,8 +388,8 @@ static void scan_vs_sweep(void) {
         hs_counters c1, c2;
         memset(&c1, 0, sizeof c1);
         memset(&c2, 0, sizeof c2);
-        CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, &c1, &ex, &err), &err);
-        CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, &c2, &sc, &err), &err);
+        CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, &c1, &ex, &err), &err);
+        CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 32, s, &c2, &sc, &err), &err);
         CHECK(sc.cost >= ex.cost * (1 - 1e-12));
         CHECK_MSG(sc.cost <= ex.cost * 1.03, "seed %llu: scan %g exact %g",
                   (unsigned long long)seed, sc.cost, ex.cost);
@@ -401,7 +417,7 @@ static void scan_linear(void) {
         hs_counters c;
         memset(&c, 0, sizeof c);
         hs_split sc;
-        CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, &c, &sc, &err), &err);
+        CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 32, s, &c, &sc, &err), &err);
         uint64_t given = 0; /* events the box API makes: 2 per box and axis, 1 if flat */
         for (size_t i = 0; i < m; i++)
             for (int k = 0; k < 3; k++)
@@ -438,25 +454,25 @@ static void face_candidates(void) {
     hs_sah_scratch *s = hs_sah_scratch_new();
     hs_err err;
     hs_split ex, sc;
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
-    CHECK_OK(hs_sah_scan(b, 2, vox, &sah, 32, s, NULL, &sc, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &ex, &err), &err);
+    CHECK_OK(hs_sah_scan(b, 2, vox, RU(&sah), 32, s, NULL, &sc, &err), &err);
     float up = 10.0f * 0x1p-20f;
     CHECK_MSG(ex.axis == 2 && ex.pos == up, "sweep chose axis %d at %g", ex.axis, (double)ex.pos);
     CHECK(ex.nl == (double)m && ex.nr == 0);
     CHECK(ex.cost < hs_sah_leaf(&sah, (double)m));
-    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 16, s, NULL, &sc, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 16, s, NULL, &sc, &err), &err);
     CHECK_MSG(sc.axis == 2 && sc.pos == up, "scan chose axis %d at %g", sc.axis, (double)sc.pos);
     CHECK(sc.cost == ex.cost);
     /* The same on the ceiling: one float below it, the sheet above. */
     for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 10;
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &ex, &err), &err);
     CHECK(ex.axis == 2 && ex.pos == 10.0f - 10.0f * 0x1p-20f && ex.nr == (double)m &&
           ex.nl == 0);
     /* A box between the floor and that plane: no face candidate (its own
      * bound is the candidate there). */
     for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 0;
     b[0].box.hi.z = 10.0f * 0x1p-21f;
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &ex, &err), &err);
     CHECK(ex.axis == 2 && ex.pos == 10.0f * 0x1p-21f);
     hs_free(b);
     hs_sah_scratch_free(s);
@@ -487,8 +503,8 @@ static void scan_finds_flat_sheet(void) {
     hs_sah_scratch *s = hs_sah_scratch_new();
     hs_err err;
     hs_split ex, sc;
-    CHECK_OK(hs_sah_sweep(b, m, vox, &sah, s, NULL, &ex, &err), &err);
-    CHECK_OK(hs_sah_scan(b, m, vox, &sah, 32, s, NULL, &sc, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &ex, &err), &err);
+    CHECK_OK(hs_sah_scan(b, m, vox, RU(&sah), 32, s, NULL, &sc, &err), &err);
     CHECK(ex.axis == 0 && ex.pos == X);
     CHECK_MSG(sc.axis == 0 && sc.pos == X, "scan chose axis %d at %.9g", sc.axis, (double)sc.pos);
     CHECK(sc.cost == ex.cost);
@@ -504,17 +520,17 @@ static void scan_small_is_sweep(void) {
     hs_err err;
     hs_wbox *b = random_boxes(64, vox, 16, 8);
     hs_split a, c;
-    CHECK_OK(hs_sah_sweep(b, 64, vox, &sah, s, NULL, &a, &err), &err);
-    CHECK_OK(hs_sah_scan(b, 64, vox, &sah, 32, s, NULL, &c, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, 64, vox, RU(&sah), s, NULL, &a, &err), &err);
+    CHECK_OK(hs_sah_scan(b, 64, vox, RU(&sah), 32, s, NULL, &c, &err), &err);
     CHECK(a.cost == c.cost && a.pos == c.pos && a.axis == c.axis);
-    CHECK(hs_sah_scan(b, 64, vox, &sah, 1, s, NULL, &c, &err) == HS_ERR_INPUT);
+    CHECK(hs_sah_scan(b, 64, vox, RU(&sah), 1, s, NULL, &c, &err) == HS_ERR_INPUT);
     CHECK(strstr(err.msg, "samples") != NULL);
     /* Nothing to split: no boxes, or a voxel flat on every axis. */
-    CHECK_OK(hs_sah_sweep(b, 0, vox, &sah, s, NULL, &a, &err), &err);
+    CHECK_OK(hs_sah_sweep(b, 0, vox, RU(&sah), s, NULL, &a, &err), &err);
     CHECK(!a.found);
     hs_aabb pt = {{1, 1, 1}, {1, 1, 1}};
     for (int i = 0; i < 64; i++) b[i].box = pt;
-    CHECK_OK(hs_sah_scan(b, 64, pt, &sah, 32, s, NULL, &a, &err), &err);
+    CHECK_OK(hs_sah_scan(b, 64, pt, RU(&sah), 32, s, NULL, &a, &err), &err);
     CHECK(!a.found);
     hs_free(b);
     hs_sah_scratch_free(s);
@@ -533,18 +549,33 @@ static void event_keys(void) {
             CHECK(((e >> 32) == (p >> 32)) == (v[i] == v[i - 1]));
         }
     }
-    /* Radix and insertion sorts agree with a reference ordering. */
+    /* Every size class of the sort (insertion, quicksort, radix) orders by
+     * (position, type); a stable sort keeps ties in input order (ids
+     * ascending here), which the sort methods' leaves depend on. */
     hs_sah_scratch *s = hs_sah_scratch_new();
     hs_err err;
     hs_rng r;
     hs_rng_seed(&r, 11);
-    size_t n = 5000;
-    hs_sah_event *a = hs_xmalloc(n * sizeof *a);
-    for (size_t i = 0; i < n; i++)
-        a[i] = hs_sah_event_make((float)hs_rng_range(&r, -1000, 1000), HS_EV_END, (uint32_t)i);
-    CHECK_OK(hs_sah_sort(a, n, s, NULL, &err), &err);
-    for (size_t i = 1; i < n; i++) CHECK((a[i] >> 32) >= (a[i - 1] >> 32));
-    hs_free(a);
+    const size_t sizes[] = {10, 60, 200, 900, 5000};
+    for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++)
+        for (int stable = 0; stable < 2; stable++) {
+            size_t n = sizes[si];
+            hs_sah_event *a = hs_xmalloc(n * sizeof *a);
+            for (size_t i = 0; i < n; i++)
+                a[i] = hs_sah_event_make((float)(int)hs_rng_range(&r, -20, 20),
+                                         (unsigned)hs_rng_below(&r, 3), (uint32_t)i);
+            hs_counters c;
+            memset(&c, 0, sizeof c);
+            CHECK_OK(hs_sah_sort(a, n, stable, s, &c, &err), &err);
+            CHECK_EQ_U(c.sorted, n);
+            for (size_t i = 1; i < n; i++) {
+                CHECK(hs_sah_event_order(a[i]) >= hs_sah_event_order(a[i - 1]));
+                if (stable && hs_sah_event_order(a[i]) == hs_sah_event_order(a[i - 1]))
+                    CHECK_MSG(hs_sah_event_id(a[i]) > hs_sah_event_id(a[i - 1]),
+                              "n %zu: stable sort reordered a tie", n);
+            }
+            hs_free(a);
+        }
     hs_sah_scratch_free(s);
 }
 

@@ -18,6 +18,20 @@
 #include "scenes/hier.h"
 #include "scenes/scene.h"
 
+/* The options of this file's builds (builders/kd_build.h): the defaults,
+ * with the switches a before/after case last set (cases run one at a
+ * time, and set them back). */
+static hs_kd_opts t_opts = {.thin = 1, .faces = 1, .net = 1};
+static int set_opt(int *f, int on) {
+    int was = *f;
+    *f = on != 0;
+    return was;
+}
+static hs_status tbuild(const hs_hier *h, const hs_kd_params *p, hs_counters *c,
+                        hs_kd_tree **t, hs_err *err) {
+    return hs__kd_build_opts(h, p, &t_opts, NULL, c, t, err);
+}
+
 /* ==== scenes =========================================================== */
 
 typedef struct tribuf {
@@ -214,16 +228,16 @@ static int battery_h(const hs_hier *h, hs_kd_method m, unsigned max_depth, resul
             goto out;                                                        \
         }                                                                    \
     } while (0)
-    FAIL_IF(hs_kd_build(h, &p, &c1, &t1, &err) != HS_OK, "build: %s", err.msg);
+    FAIL_IF(tbuild(h, &p, &c1, &t1, &err) != HS_OK, "build: %s", err.msg);
     FAIL_IF(hs_kd_validate(t1, clipped, &err) != HS_OK, "validate: %s", err.msg);
-    FAIL_IF(hs_kd_build(h, &p, &c2, &t2, &err) != HS_OK, "rebuild: %s", err.msg);
+    FAIL_IF(tbuild(h, &p, &c2, &t2, &err) != HS_OK, "rebuild: %s", err.msg);
     FAIL_IF(memcmp(&c1, &c2, sizeof c1) != 0, "counters differ between two runs");
     FAIL_IF(!tree_equal(t1->root, t2->root, 0), "trees differ between two runs");
     FAIL_IF(t1->nodes != t2->nodes || t1->refs != t2->refs, "tree figures differ");
 
     /* Lazy, fully expanded == eager, and the same work in total. */
     p.lazy = 1;
-    FAIL_IF(hs_kd_build(h, &p, &cl, &tl, &err) != HS_OK, "lazy build: %s", err.msg);
+    FAIL_IF(tbuild(h, &p, &cl, &tl, &err) != HS_OK, "lazy build: %s", err.msg);
     FAIL_IF(tl->unbuilt != 1 || tl->nodes != 0, "lazy tree is not a single unbuilt root");
     FAIL_IF(hs_kd_validate(tl, clipped, &err) != HS_OK, "validate unbuilt: %s", err.msg);
     FAIL_IF(hs_kd_expand_all(tl, &ce, &err) != HS_OK, "expand_all: %s", err.msg);
@@ -239,7 +253,7 @@ static int battery_h(const hs_hier *h, hs_kd_method m, unsigned max_depth, resul
             (unsigned long long)cl.candidates, (unsigned long long)c1.candidates);
 
     /* A partly expanded lazy tree validates, and frees its pending states. */
-    FAIL_IF(hs_kd_build(h, &p, NULL, &tp, &err) != HS_OK, "lazy build: %s", err.msg);
+    FAIL_IF(tbuild(h, &p, NULL, &tp, &err) != HS_OK, "lazy build: %s", err.msg);
     expand_levels(tp, tp->root, 3, NULL);
     FAIL_IF(hs_kd_validate(tp, clipped, &err) != HS_OK, "validate partial: %s", err.msg);
 
@@ -477,18 +491,18 @@ static double bf_cost(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox,
     return cl < cr ? cl : cr;
 }
 
-/* Whether face candidates are on: the hook of builders/sah_eval.h, which
- * the builders read when a build starts. */
+/* Whether face candidates are on in this file's builds (an option of
+ * builders/kd_build.h, read when a build starts). */
 static int faces_on(void) {
-    int was = hs__sah_face_candidates(1);
-    hs__sah_face_candidates(was);
+    int was = set_opt(&t_opts.faces, 1);
+    set_opt(&t_opts.faces, was);
     return was;
 }
 
-/* Whether the thin-slab rule is on (the other hook of sah_eval.h). */
+/* Whether the thin-slab rule is on (the other option). */
 static int thin_on(void) {
-    int was = hs__sah_thin_guard(1);
-    hs__sah_thin_guard(was);
+    int was = set_opt(&t_opts.thin, 1);
+    set_opt(&t_opts.thin, was);
     return was;
 }
 
@@ -618,7 +632,7 @@ static void sah_exact(void) {
         hs_kd_params p = params_of(HS_KD_SORT);
         hs_kd_tree *t = NULL;
         hs_err err;
-        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+        CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
         bf x = {h, &t->params.sah, t->params.max_depth, hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
                 NULL, hs_xmalloc(h->ntris + 1), NULL, 0};
         bf_walk(&x, t->root, t->bounds, 0);
@@ -688,9 +702,9 @@ static void ground_cut(void) {
             courtyard_mini(&b, ceiling, 41);
             result on, off;
             CHECK(battery(&b, meth, 0, &on));
-            int was = hs__sah_face_candidates(0);
+            int was = set_opt(&t_opts.faces, 0);
             CHECK(battery(&b, meth, 0, &off));
-            hs__sah_face_candidates(was);
+            set_opt(&t_opts.faces, was);
             printf("  %s ceiling=%d: C_SAM %.4f with face candidates, %.4f without\n",
                    hs_kd_method_name(meth), ceiling, on.csam, off.csam);
             CHECK_MSG(on.csam < 0.97 * off.csam, "C_SAM %.4f with faces, %.4f without",
@@ -699,7 +713,7 @@ static void ground_cut(void) {
             hs_kd_params p = params_of(meth);
             hs_kd_tree *t = NULL;
             hs_err err;
-            CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+            CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
             CHECK(t->bounds.lo.y == 0.0f && (!ceiling || t->bounds.hi.y == 1.0f));
             int fc = 0, cc = 0;
             face_splits(t->root, t->bounds.lo.y, t->bounds.hi.y, &fc, &cc);
@@ -707,9 +721,9 @@ static void ground_cut(void) {
             CHECK_MSG(!ceiling || cc, "no plane within 2^-19 of the ceiling");
             hs_kd_free(t);
             /* Without them no plane comes near the faces at all. */
-            was = hs__sah_face_candidates(0);
-            CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
-            hs__sah_face_candidates(was);
+            was = set_opt(&t_opts.faces, 0);
+            CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
+            set_opt(&t_opts.faces, was);
             fc = cc = 0;
             face_splits(t->root, t->bounds.lo.y, t->bounds.hi.y, &fc, &cc);
             CHECK(!fc && !cc);
@@ -752,7 +766,7 @@ static void sah_exact_faces(void) {
         hs_kd_params p = params_of(HS_KD_SORT);
         hs_kd_tree *t = NULL;
         hs_err err;
-        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+        CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
         bf x = {h, &t->params.sah, t->params.max_depth, hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
                 NULL, hs_xmalloc(h->ntris + 1), NULL, 0};
         bf_walk(&x, t->root, t->bounds, 0);
@@ -881,14 +895,14 @@ static void thin_wall(void) {
         hs_kd_params p = params_of(meth);
         hs_kd_tree *t = NULL;
         hs_err err;
-        int was = hs__sah_thin_guard(0);
-        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
-        hs__sah_thin_guard(was);
+        int was = set_opt(&t_opts.thin, 0);
+        CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
+        set_opt(&t_opts.thin, was);
         uint64_t before = thin_violations(t->root, t->bounds);
         double cs0 = csam(t->root, t->bounds, &p.sah);
         uint64_t nodes0 = t->nodes, refs0 = t->refs;
         hs_kd_free(t);
-        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+        CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
         uint64_t after = thin_violations(t->root, t->bounds);
         printf("  %s: thin splits %llu -> %llu, nodes %llu -> %llu, refs %llu -> %llu, "
                "C_SAM %.4f -> %.4f\n",
@@ -924,7 +938,7 @@ static void city_bounded(void) {
     for (int i = 0; i < 3; i++) {
         hs_kd_params p = params_of(ms[i]);
         hs_kd_tree *t = NULL;
-        CHECK_OK(hs_kd_build(h, &p, NULL, &t, &err), &err);
+        CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
         double rpp = (double)t->refs / h->ntris;
         uint64_t v = thin_violations(t->root, t->bounds);
         printf("  %s: %llu nodes, %.3f refs per primitive, C_SAM %.4f, %llu thin splits\n",
@@ -1060,6 +1074,14 @@ static void *lean_alloc(size_t bytes) {
     return lean_blocks[lean_nblocks++] = hs_xmalloc(bytes ? bytes : 1);
 }
 
+/* The lean copy's options (hs__kd_opts renamed): the defaults. */
+const hs_kd_opts *hs_test_lean_opts(const hs_kd_tree *t);
+const hs_kd_opts *hs_test_lean_opts(const hs_kd_tree *t) {
+    (void)t;
+    static hs_kd_opts o = {.thin = 1, .faces = 1, .net = 1};
+    return &o;
+}
+
 /* The lean copy's leaf storage (hs__kd_refs renamed). */
 uint32_t *hs_test_lean_refs(hs_kd_tree *t, uint32_t n);
 uint32_t *hs_test_lean_refs(hs_kd_tree *t, uint32_t n) {
@@ -1107,7 +1129,7 @@ static void lean_identical(void) {
         memset(&c, 0, sizeof c);
         hs_kd_tree *t = NULL;
         hs_err err;
-        CHECK_OK(hs_kd_build(h, &p, &c, &t, &err), &err);
+        CHECK_OK(tbuild(h, &p, &c, &t, &err), &err);
         hs_kd_tree lt;
         memset(&lt, 0, sizeof lt);
         lt.hier = h;
@@ -1143,13 +1165,13 @@ static void bad_input(void) {
     hs_kd_tree *t = NULL;
     hs_kd_params p = params_of(HS_KD_SORT);
     h->tris[7].v[1].y = NAN;
-    CHECK(hs_kd_build(h, &p, NULL, &t, &err) == HS_ERR_INPUT && t == NULL);
+    CHECK(tbuild(h, &p, NULL, &t, &err) == HS_ERR_INPUT && t == NULL);
     CHECK_MSG(strstr(err.msg, "triangle 7") && strstr(err.msg, "non-finite"), "%s", err.msg);
     h->tris[7].v[1].y = 0.5f;
     /* A hierarchy whose bounds miss a triangle. */
     h->tris[9].v[0].x = h->tris[9].v[1].x = h->tris[9].v[2].x = 5.0f;
     p.method = HS_KD_SORT_CLIP;
-    CHECK(hs_kd_build(h, &p, NULL, &t, &err) == HS_ERR_INPUT && t == NULL);
+    CHECK(tbuild(h, &p, NULL, &t, &err) == HS_ERR_INPUT && t == NULL);
     CHECK_MSG(strstr(err.msg, "triangle 9") && strstr(err.msg, "outside"), "%s", err.msg);
     hs_hier_free(h);
     hs_free(b.t);
@@ -1170,9 +1192,9 @@ static int rays_agree(const tribuf *b, hs_kd_method m, uint32_t nrays, uint64_t 
     hs_err err;
     int ok = 0;
     uint64_t hits = 0, bad = 0, badkind[3] = {0, 0, 0};
-    if (hs_kd_build(h, &p, NULL, &te, &err) != HS_OK) goto out;
+    if (tbuild(h, &p, NULL, &te, &err) != HS_OK) goto out;
     p.lazy = 1;
-    if (hs_kd_build(h, &p, NULL, &tl, &err) != HS_OK) goto out;
+    if (tbuild(h, &p, NULL, &tl, &err) != HS_OK) goto out;
     hs_rng r;
     hs_rng_seed(&r, seed);
     hs_aabb bb = h->bounds;
