@@ -2,7 +2,7 @@
  * k-d tree (see kd_validate.h).
  *
  * Two passes. The structural walk (depth first, recursive: depth is bounded
- * by the depth cap <= 200) checks nodes and leaves and records, for every
+ * by the depth cap <= HS_KD_MAX_DEPTH) checks nodes and leaves and records, for every
  * primitive, the leaves that reference it (a CSR of leaf pointers, each
  * primitive's list sorted when long). The completeness pass then descends
  * once per primitive, following only the children its extent reaches, and
@@ -18,7 +18,7 @@
 
 #include "clip.h"
 
-#define PATH_MAX_LEN 208 /* "root." + one digit per level (<= 200) */
+#define PATH_MAX_LEN (HS_KD_MAX_DEPTH + 8) /* "root." + one digit per level */
 
 typedef struct vstate {
     const hs_kd_tree *t;
@@ -145,7 +145,7 @@ static int walk(vstate *v, const hs_kd_node *nd, hs_aabb vox, unsigned depth) {
         }
         if (depth > v->depth_max) v->depth_max = depth;
         if (k == HS_KD_LEAF) return check_leaf(v, nd, vox, depth);
-        if (k > 2) {
+        if (!hs_kd_is_inner(k)) {
             v->st = hs_fail(v->err, HS_ERR_INTERNAL,
                             "node %s (depth %u) has kind %u (0..2 = inner, %d = "
                             "leaf, %d = unbuilt)",
@@ -383,9 +383,9 @@ hs_status hs_kd_validate(const hs_kd_tree *t, int clipped, hs_err *err) {
     v.err = err;
     v.st = HS_OK;
     v.maxd = t->params.max_depth;
-    if (v.maxd == 0 || v.maxd > 200)
-        return hs_fail(err, HS_ERR_INTERNAL,
-                       "tree's depth cap %u is not in 1..200", v.maxd);
+    if (v.maxd == 0 || v.maxd > HS_KD_MAX_DEPTH)
+        return hs_fail(err, HS_ERR_INTERNAL, "tree's depth cap %u is not in 1..%u", v.maxd,
+                       HS_KD_MAX_DEPTH);
     if (v.n && !v.tris)
         return hs_fail(err, HS_ERR_INTERNAL, "hierarchy has %u triangles but no array", v.n);
 

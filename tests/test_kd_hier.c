@@ -5,6 +5,7 @@
 #include "check.h"
 #include "kd_testlib.h"
 #include "builders/kd_hier.h"
+#include "builders/kd_trace.h"
 #include "builders/sah_eval.h"
 #include "scenes/gen.h"
 #include "builders/kd_build.h"
@@ -656,6 +657,83 @@ static void bad_params(void) {
     hs_hier_free(h);
 }
 
+/* The first unbuilt node below n (depth first), or NULL. */
+static hs_kd_node *first_unbuilt(hs_kd_node *n) {
+    uint32_t k = hs_kd_kind(n);
+    if (k == HS_KD_UNBUILT) return n;
+    if (!hs_kd_is_inner(k)) return NULL;
+    hs_kd_node *u = first_unbuilt(&n->p.child[0]);
+    return u ? u : first_unbuilt(&n->p.child[1]);
+}
+
+/* A node that cannot be built stays unbuilt, for every method: with a
+ * state budget (the method's pool refuses per-node states after the first
+ * few, as out of memory would), a lazy tree expands until the budget is
+ * spent; then expansion reports HS_ERR_NOMEM and leaves the node unbuilt
+ * (asking again changes nothing), the tree stays valid, rays that reach it
+ * fall back to brute force (HS_HIT_FALLBACK) with the eager tree's hits,
+ * and nothing aborts. An eager build under the same budget returns
+ * HS_ERR_NOMEM and no tree. */
+static void expand_failure(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 11), 0);
+    CHECK(h);
+    char msg[512];
+    for (int m = 0; m < HS_KD_NMETHODS; m++) {
+        const char *name = hs_kd_method_name((hs_kd_method)m);
+        hs_kd_params p;
+        hs_kd_params_default(&p, (hs_kd_method)m);
+        hs_kd_opts o;
+        hs__kd_opts_default(&o);
+        o.state_budget = 7; /* the root's state and three splits */
+        hs_kd_tree *t = NULL, *ref = NULL, *e = NULL;
+        hs_err err;
+        CHECK_OK(hs_kd_build(h, &p, NULL, &ref, &err), &err);
+        CHECK_MSG(hs__kd_build_opts(h, &p, &o, NULL, NULL, &e, &err) == HS_ERR_NOMEM && !e,
+                  "%s: eager build under the budget", name);
+        p.lazy = 1;
+        CHECK_OK(hs__kd_build_opts(h, &p, &o, NULL, NULL, &t, &err), &err);
+        hs_status st = hs_kd_expand_all(t, NULL, &err);
+        CHECK_MSG(st == HS_ERR_NOMEM, "%s: expand_all gave status %d", name, (int)st);
+        printf("  %s: %llu nodes built, %llu unbuilt: %s\n", name, (unsigned long long)t->nodes,
+               (unsigned long long)t->unbuilt, err.msg);
+        CHECK(t->unbuilt > 0 && t->nodes >= 3);
+        hs_kd_node *u = first_unbuilt(t->root);
+        CHECK(u);
+        uint32_t k = 0;
+        CHECK(hs_kd_expand_node(t, u, NULL, &k, &err) == HS_ERR_NOMEM && k == HS_KD_UNBUILT);
+        CHECK(hs_kd_expand(t, u, NULL) == HS_KD_UNBUILT && hs_kd_kind(u) == HS_KD_UNBUILT);
+        CHECK_MSG(tl_validate(t, msg), "%s: %s", name, msg);
+        /* Rays from around the scene towards points inside it. */
+        hs_rng r;
+        hs_rng_seed(&r, 5 + (uint64_t)m);
+        hs_aabb b = h->bounds;
+        hs_vec3 c = {(b.lo.x + b.hi.x) / 2, (b.lo.y + b.hi.y) / 2, (b.lo.z + b.hi.z) / 2};
+        float rad = (b.hi.x - b.lo.x) + (b.hi.y - b.lo.y) + (b.hi.z - b.lo.z);
+        unsigned fallbacks = 0, hits = 0;
+        for (int i = 0; i < 400; i++) {
+            hs_vec3 q = {(float)hs_rng_range(&r, b.lo.x, b.hi.x),
+                         (float)hs_rng_range(&r, b.lo.y, b.hi.y),
+                         (float)hs_rng_range(&r, b.lo.z, b.hi.z)};
+            double th = hs_rng_range(&r, 0, 6.283185307179586), z = hs_rng_range(&r, -1, 1);
+            double rr = sqrt(1 - z * z);
+            hs_vec3 org = {c.x + rad * (float)(rr * cos(th)), c.y + rad * (float)z,
+                           c.z + rad * (float)(rr * sin(th))};
+            hs_ray ray = {org, {q.x - org.x, q.y - org.y, q.z - org.z}, 0.0f, INFINITY};
+            hs_hit a, want;
+            int ha = hs_kd_intersect(t, &ray, &a, NULL), hw = hs_kd_intersect(ref, &ray, &want, NULL);
+            CHECK_MSG(ha == hw && (!ha || a.t == want.t), "%s ray %d: hit %d t %g, eager %d t %g",
+                      name, i, ha, (double)a.t, hw, (double)want.t);
+            fallbacks += (a.flags & HS_HIT_FALLBACK) != 0;
+            hits += (unsigned)ha;
+        }
+        printf("  %s: %u of 400 rays fell back, %u hits\n", name, fallbacks, hits);
+        CHECK(fallbacks > 0 && hits > 0);
+        hs_kd_free(t);
+        hs_kd_free(ref);
+    }
+    hs_hier_free(h);
+}
+
 HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
              HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
@@ -663,4 +741,5 @@ HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(quality), HS_CASE(generated), HS_CASE(unbounded_cut_is_sort),
              HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
              HS_CASE(bad_params), HS_CASE(net_random_family), HS_CASE(net_spanning),
-             HS_CASE(net_lazy_equals_eager), HS_CASE(net_unused_on_good_scenes))
+             HS_CASE(net_lazy_equals_eager), HS_CASE(net_unused_on_good_scenes),
+             HS_CASE(expand_failure))
