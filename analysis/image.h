@@ -2,8 +2,8 @@
  *
  * hs_render_png: a grey image shaded by |n . d| (geometric normal n, unit
  * ray direction d; backfaces as bright as front faces), background dark
- * blue-grey. hs_heatmap_png: the traversal cost of each primary ray (k-d
- * nodes visited + triangles tested) through the viridis colour map (van der
+ * blue-grey. hs_heatmap_png: the traversal cost of each primary ray (nodes
+ * visited + triangles tested) through the viridis colour map (van der
  * Walt & Smith 2015: perceptually uniform, readable in grey and by colour
  * blind readers; polynomial fit), linear from the image's minimum to its
  * maximum, with a legend strip below the image: a colour scale bar with
@@ -21,15 +21,15 @@
 
 #include <stdint.h>
 
-#include "builders/kd_trace.h"
+#include "builders/view_trace.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-hs_status hs_render_png(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
+hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
                         const char *path, hs_err *err);
-hs_status hs_heatmap_png(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
+hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
                          const char *path, hs_err *err);
 
 /* Height of the heatmap's legend strip for an image w pixels wide. */

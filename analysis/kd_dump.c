@@ -1,21 +1,25 @@
-/* analysis/kd_dump.c: JSON dump of a k-d tree. */
+/* analysis/kd_dump.c: JSON dump of a k-d tree, walked through hs_accel. */
 #define _POSIX_C_SOURCE 200809L
 #include "kd_dump.h"
 
 #include <stdio.h>
+#include <string.h>
 #include <unistd.h>
 
 static void vec(FILE *f, hs_vec3 v) { fprintf(f, "[%.9g,%.9g,%.9g]", v.x, v.y, v.z); }
 
-hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
+hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
                           hs_err *err) {
+    if (strcmp(hs_accel_structure(t), "kd") != 0)
+        return hs_fail(err, HS_ERR_INPUT, "%s: the dump format holds k-d trees only (this is a %s)",
+                       path, hs_accel_structure(t));
     char tmp[4200];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
     FILE *f = fopen(tmp, "w");
     if (!f) return hs_fail(err, HS_ERR_IO, "%s: cannot create file", path);
-    const hs_kd_params *p = &t->params;
+    const hs_accel_params *p = &t->params;
     fprintf(f, "{\"format\":\"hiersah-kdtree\",\"version\":1,\"method\":\"%s\",\"lazy\":%d,",
-            hs_kd_method_name(p->method), p->lazy);
+            hs_accel_name(t), p->lazy);
     fprintf(f, "\"sah\":{\"name\":\"%s\",\"c_i\":%.17g,\"k_i\":%.17g,\"empty_bonus\":%.17g},",
             p->sah.name ? p->sah.name : "", p->sah.c_i, p->sah.k_i, p->sah.empty_bonus);
     fprintf(f, "\"n\":%u,\"bounds\":[", t->hier->ntris);
@@ -27,26 +31,31 @@ hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
      * in the order they are written, so record each inner node's children
      * indices by counting subtree sizes first. Simpler: two passes. */
     size_t cap = 2 * ((size_t)p->max_depth + 4), sp = 0;
-    const hs_kd_node **stk = hs_xmalloc(cap * sizeof *stk);
+    hs_accel_node *stk = hs_xmalloc(cap * sizeof *stk);
+    hs_accel_node_info in;
+    hs_accel_stats ts;
+    hs_accel_stats_get(t, &ts);
     /* Pass 1: subtree sizes in preorder, stored in preorder. */
-    uint64_t total = t->nodes + t->unbuilt;
+    uint64_t total = ts.nodes + ts.unbuilt;
     uint64_t *size = hs_xcalloc(total ? total : 1, sizeof(uint64_t));
     uint64_t *parent = hs_xmalloc((total ? total : 1) * sizeof(uint64_t));
     uint64_t next = 0;
-    stk[sp++] = t->root;
+    stk[sp++] = hs_accel_root(t);
     uint64_t *pstk = hs_xmalloc(cap * sizeof(uint64_t));
     pstk[0] = UINT64_MAX;
-    while (sp) {
-        const hs_kd_node *n = stk[--sp];
+    hs_status st = HS_OK;
+    while (sp && st == HS_OK) {
+        hs_accel_node n = stk[--sp];
         uint64_t par = pstk[sp], me = next++;
         HS_CHECK(me < total);
         parent[me] = par;
-        uint32_t k = hs_kd_kind(n);
-        if (k < 3) {
+        st = hs_accel_node_get(t, &n, &in, err);
+        if (st == HS_OK && in.kind == HS_ACCEL_INNER) {
+            HS_CHECK(in.nchildren == 2 && sp + 2 <= cap);
             pstk[sp] = me;
-            stk[sp++] = &n->p.child[1];
+            stk[sp++] = in.child[1];
             pstk[sp] = me;
-            stk[sp++] = &n->p.child[0];
+            stk[sp++] = in.child[0];
         }
     }
     for (uint64_t i = next; i-- > 0;) {
@@ -56,22 +65,25 @@ hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
     /* Pass 2: write. */
     sp = 0;
     next = 0;
-    stk[sp++] = t->root;
-    while (sp) {
-        const hs_kd_node *n = stk[--sp];
+    if (st == HS_OK) stk[sp++] = hs_accel_root(t);
+    while (sp && st == HS_OK) {
+        hs_accel_node n = stk[--sp];
         uint64_t me = next++;
-        uint32_t k = hs_kd_kind(n);
+        st = hs_accel_node_get(t, &n, &in, err);
+        if (st != HS_OK) break;
         if (me) fputs(",\n", f);
-        if (k < 3) {
+        int axis;
+        float split;
+        if (in.kind == HS_ACCEL_INNER && hs_accel_kd_split(t, &n, &axis, &split)) {
             uint64_t below = me + 1, above = me + 1 + size[me + 1];
-            fprintf(f, "{\"axis\":%u,\"split\":%.9g,\"below\":%llu,\"above\":%llu}", k,
-                    n->u.split, (unsigned long long)below, (unsigned long long)above);
-            stk[sp++] = &n->p.child[1];
-            stk[sp++] = &n->p.child[0];
-        } else if (k == HS_KD_LEAF) {
+            fprintf(f, "{\"axis\":%d,\"split\":%.9g,\"below\":%llu,\"above\":%llu}", axis,
+                    split, (unsigned long long)below, (unsigned long long)above);
+            stk[sp++] = in.child[1];
+            stk[sp++] = in.child[0];
+        } else if (in.kind == HS_ACCEL_LEAF) {
             fprintf(f, "{\"leaf\":[");
-            for (uint32_t i = 0; i < n->u.count; i++)
-                fprintf(f, "%s%u", i ? "," : "", n->p.refs[i]);
+            for (uint32_t i = 0; i < in.nprims; i++)
+                fprintf(f, "%s%u", i ? "," : "", in.prims[i]);
             fprintf(f, "]}");
         } else {
             fprintf(f, "{\"unbuilt\":true}");
@@ -82,6 +94,11 @@ hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
     hs_free(pstk);
     hs_free(size);
     hs_free(parent);
+    if (st != HS_OK) {
+        fclose(f);
+        remove(tmp);
+        return st;
+    }
     if (triangles) {
         fprintf(f, ",\"triangles\":[\n");
         for (uint32_t i = 0; i < t->hier->ntris; i++) {

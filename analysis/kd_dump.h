@@ -6,18 +6,20 @@
  * float32 exactly. With triangles = 1 the world-space triangles are included
  * (primitive i is triangles[i]), so the dump alone suffices to re-check
  * soundness, completeness and C_SAM.
+ * The tree is read through hs_accel's walk; a structure that is not a k-d
+ * tree is refused (HS_ERR_INPUT) before any file is made.
  * Ownership: borrows the tree for the call. Writes to a temporary file and
  * renames it: no partial file on error. Complexity: O(nodes + refs (+ n)). */
 #ifndef HS_KD_DUMP_H
 #define HS_KD_DUMP_H
 
-#include "builders/kdtree.h"
+#include "builders/accel.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
+hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
                           hs_err *err);
 
 #ifdef __cplusplus

@@ -1,5 +1,6 @@
-/* analysis/metrics.c: C_SAM, q, tree shape and measured ray cost of k-d
- * trees; JSON and text output (see metrics.h). */
+/* analysis/metrics.c: C_SAM, q, tree shape and measured ray cost of any
+ * acceleration structure (walked through hs_accel); JSON and text output
+ * (see metrics.h). */
 #include "metrics.h"
 
 #include <inttypes.h>
@@ -21,10 +22,8 @@ typedef struct walk_out {
 } walk_out;
 
 typedef struct item {
-    const hs_kd_node *n;
-    hs_aabb vox;
+    hs_accel_node n; /* handle, region (vox) and depth */
     double prob;
-    uint32_t depth;
 } item;
 
 static int hist_bucket(uint64_t n) {
@@ -36,34 +35,39 @@ static int hist_bucket(uint64_t n) {
     return b < HS_METRICS_HIST ? b : HS_METRICS_HIST - 1;
 }
 
-static hs_status walk(const hs_kd_tree *t, int want_distinct, walk_out *o, hs_err *err) {
+static hs_status walk(const hs_accel *t, int want_distinct, walk_out *o, hs_err *err) {
     memset(o, 0, sizeof *o);
-    if (!t || !t->root) return hs_fail(err, HS_ERR_INPUT, "no tree");
-    const uint64_t np = t->hier ? t->hier->ntris : 0;
+    if (!t || !t->hier) return hs_fail(err, HS_ERR_INPUT, "no tree");
+    const uint64_t np = t->hier->ntris;
     uint8_t *seen = NULL;
     if (want_distinct) {
         seen = hs_trycalloc((size_t)(np / 8 + 1), 1);
         if (!seen) return hs_fail(err, HS_ERR_NOMEM, "out of memory (metrics)");
     }
-    size_t cap = (size_t)t->params.max_depth + (size_t)t->depth_max + 16, sp = 0;
+    hs_accel_stats ts;
+    hs_accel_stats_get(t, &ts);
+    size_t cap = (size_t)t->params.max_depth + (size_t)ts.depth_max + 16, sp = 0;
     item *stk = hs_trymalloc(cap * sizeof *stk);
     if (!stk) {
         hs_free(seen);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (metrics)");
     }
     hs_status st = HS_OK;
-    stk[sp++] = (item){t->root, t->bounds, 1.0, 0};
+    hs_accel_node_info in;
+    stk[sp++] = (item){hs_accel_root(t), 1.0};
     while (sp) {
         item it = stk[--sp];
-        uint32_t k = hs_kd_kind(it.n);
-        if (k == HS_KD_UNBUILT) {
+        st = hs_accel_node_get(t, &it.n, &in, err);
+        if (st != HS_OK) goto out;
+        const uint32_t depth = it.n.depth;
+        if (in.kind == HS_ACCEL_UNBUILT) {
             o->unbuilt++;
             o->unbuilt_prob += it.prob;
             continue;
         }
         o->nodes++;
-        if (k == HS_KD_LEAF) {
-            uint64_t cnt = it.n->u.count;
+        if (in.kind == HS_ACCEL_LEAF) {
+            uint64_t cnt = in.nprims;
             o->leaves++;
             o->refs += cnt;
             o->empty += cnt == 0;
@@ -71,15 +75,15 @@ static hs_status walk(const hs_kd_tree *t, int want_distinct, walk_out *o, hs_er
             o->hist[hist_bucket(cnt)]++;
             o->leaf_ref_prob += it.prob * (double)cnt;
             o->leaf_prob += it.prob;
-            o->leaf_depth_prob += it.prob * it.depth;
-            o->depth_sum += it.depth;
-            if (it.depth > o->depth_max) o->depth_max = it.depth;
+            o->leaf_depth_prob += it.prob * depth;
+            o->depth_sum += depth;
+            if (depth > o->depth_max) o->depth_max = depth;
             for (uint64_t i = 0; i < cnt; i++) {
-                uint32_t r = it.n->p.refs[i];
+                uint32_t r = in.prims[i];
                 if (r >= np) {
                     st = hs_fail(err, HS_ERR_INTERNAL,
                                  "leaf at depth %u references primitive %u of %" PRIu64,
-                                 it.depth, r, np);
+                                 depth, r, np);
                     goto out;
                 }
                 if (seen && !(seen[r >> 3] & (1u << (r & 7)))) {
@@ -89,21 +93,13 @@ static hs_status walk(const hs_kd_tree *t, int want_distinct, walk_out *o, hs_er
             }
             continue;
         }
-        if (k > 2) {
-            st = hs_fail(err, HS_ERR_INTERNAL, "node of unknown kind %u at depth %u", k, it.depth);
-            goto out;
-        }
         o->inner++;
         o->inner_prob += it.prob;
-        const float s = it.n->u.split;
-        hs_aabb lo = it.vox, hi = it.vox;
-        if (k == 0) { lo.hi.x = s; hi.lo.x = s; }
-        else if (k == 1) { lo.hi.y = s; hi.lo.y = s; }
-        else { lo.hi.z = s; hi.lo.z = s; }
-        double a = hs_aabb_area(it.vox);
-        double pl = a > 0 ? hs_aabb_area(lo) / a : 0.5, ph = a > 0 ? hs_aabb_area(hi) / a : 0.5;
-        if (sp + 2 > cap) {
-            size_t nc = 2 * cap;
+        /* A child's probability is its region's area over the parent's;
+         * a zero-area region shares it equally (hs_sah_split). */
+        double a = hs_aabb_area(it.n.bounds);
+        if (sp + in.nchildren > cap) {
+            size_t nc = 2 * cap + in.nchildren;
             item *ns = hs_tryrealloc(stk, nc * sizeof *stk);
             if (!ns) {
                 st = hs_fail(err, HS_ERR_NOMEM, "out of memory (metrics)");
@@ -112,8 +108,10 @@ static hs_status walk(const hs_kd_tree *t, int want_distinct, walk_out *o, hs_er
             stk = ns;
             cap = nc;
         }
-        stk[sp++] = (item){&it.n->p.child[1], hi, it.prob * ph, it.depth + 1};
-        stk[sp++] = (item){&it.n->p.child[0], lo, it.prob * pl, it.depth + 1};
+        for (uint32_t k = in.nchildren; k-- > 0;) {
+            double pk = a > 0 ? hs_aabb_area(in.child[k].bounds) / a : 1.0 / in.nchildren;
+            stk[sp++] = (item){in.child[k], it.prob * pk};
+        }
     }
 out:
     hs_free(stk);
@@ -137,20 +135,27 @@ static void cost_from(const walk_out *o, const hs_sah *s, uint64_t n, hs_kd_cost
     c->q = o->unbuilt ? NAN : hs_quality(c->c_sam, c->c_leaf, (double)n);
 }
 
-hs_status hs_kd_cost_get(const hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err) {
+hs_status hs_metrics_cost(const hs_accel *t, const hs_sah *s, hs_kd_cost *out, hs_err *err) {
     walk_out o;
     hs_status st = walk(t, 0, &o, err);
     if (st != HS_OK) return st;
-    cost_from(&o, s, t->hier ? t->hier->ntris : 0, out);
+    cost_from(&o, s, t->hier->ntris, out);
     return HS_OK;
 }
 
-hs_status hs_kd_metrics_get(const hs_kd_tree *t, hs_kd_metrics *m, hs_err *err) {
+hs_status hs_kd_cost_get(struct hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err) {
+    if (!t) return hs_fail(err, HS_ERR_INPUT, "no tree");
+    hs_accel a;
+    hs_accel_borrow_kd(t, &a);
+    return hs_metrics_cost(&a, s, out, err);
+}
+
+hs_status hs_metrics_get(const hs_accel *t, hs_kd_metrics *m, hs_err *err) {
     walk_out o;
     hs_status st = walk(t, 1, &o, err);
     if (st != HS_OK) return st;
     memset(m, 0, sizeof *m);
-    uint64_t n = t->hier ? t->hier->ntris : 0;
+    uint64_t n = t->hier->ntris;
     m->prims = n;
     m->nodes = o.nodes;
     m->inner = o.inner;
@@ -175,13 +180,14 @@ hs_status hs_kd_metrics_get(const hs_kd_tree *t, hs_kd_metrics *m, hs_err *err) 
     return HS_OK;
 }
 
-hs_status hs_kd_metrics_rays(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
-                             unsigned threads, hs_ray_metrics *r, hs_counters *ctr,
-                             hs_err *err) {
+hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
+                          unsigned threads, hs_ray_metrics *r, hs_counters *ctr, hs_err *err) {
     hs_trace_stats s;
-    uint64_t before = t->nodes;
-    hs_status st = hs_trace_view(t, v, w, h, threads, NULL, NULL, ctr, &s, err);
+    hs_accel_stats before, after;
+    hs_accel_stats_get(t, &before);
+    hs_status st = hs_view_trace(t, v, w, h, threads, NULL, NULL, ctr, &s, err);
     if (st != HS_OK) return st;
+    hs_accel_stats_get(t, &after);
     memset(r, 0, sizeof *r);
     r->view = v->name;
     r->width = w;
@@ -194,7 +200,7 @@ hs_status hs_kd_metrics_rays(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32
     r->cost_max = s.cost_max;
     r->rays_per_s = s.rays_per_s;
     r->threads = s.threads;
-    r->expansions = t->nodes - before;
+    r->expansions = after.nodes - before.nodes;
     return HS_OK;
 }
 

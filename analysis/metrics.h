@@ -1,5 +1,7 @@
-/* analysis/metrics.h: quality and shape figures of a k-d tree, and its
- * measured ray cost on a view, with a JSON writer.
+/* analysis/metrics.h: quality and shape figures of an acceleration
+ * structure (any hs_accel: a k-d tree, a BVH), and its measured ray cost on
+ * a view, with a JSON writer. A node's probability is its region's area
+ * over its parent's (k-d voxels, BVH boxes).
  *
  * C_SAM (DESIGN.md, builders/sah.h): the root's recursive cost, an inner
  * node C_I + sum_children (SA_child / SA) cost(child), a leaf K_I * N
@@ -21,9 +23,9 @@
  * "pbrt" sets (sah.h); lower is better.
  *
  * Ownership: results are plain values; inputs are borrowed for the call.
- * Thread-safety: hs_kd_metrics_get reads the tree only (safe while other
- * threads expand a lazy tree: it reads kinds with acquire semantics and
- * treats what is unbuilt at that moment as unbuilt). hs_kd_metrics_rays
+ * Thread-safety: hs_metrics_get reads the tree only (safe on a k-d tree
+ * while other threads expand it: it reads kinds with acquire semantics and
+ * treats what is unbuilt at that moment as unbuilt). hs_metrics_rays
  * traces (and so expands lazy trees). Complexity: O(nodes built) plus the
  * rays traced. */
 #ifndef HS_METRICS_H
@@ -31,9 +33,9 @@
 
 #include <stdio.h>
 
-#include "builders/kd_trace.h"
-#include "builders/kdtree.h"
+#include "builders/accel.h"
 #include "builders/sah.h"
+#include "builders/view_trace.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -82,19 +84,23 @@ typedef struct hs_ray_metrics {
 } hs_ray_metrics;
 
 /* C_SAM and q of t under the SAH set s. */
-hs_status hs_kd_cost_get(const hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err);
+hs_status hs_metrics_cost(const hs_accel *t, const hs_sah *s, hs_kd_cost *out, hs_err *err);
 
 /* Everything except the ray figures. HS_ERR_NOMEM on OOM, HS_ERR_INTERNAL
  * for a node whose kind is unknown. */
-hs_status hs_kd_metrics_get(const hs_kd_tree *t, hs_kd_metrics *m, hs_err *err);
+hs_status hs_metrics_get(const hs_accel *t, hs_kd_metrics *m, hs_err *err);
 
 /* Traces view v at w x h on `threads` threads (0: one per processor) and
  * fills r (all fields). On a lazy tree this builds what the rays reach:
- * call hs_kd_metrics_get afterwards to see the built part. ctr may be
- * NULL. Errors: those of hs_trace_view. */
-hs_status hs_kd_metrics_rays(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
-                             unsigned threads, hs_ray_metrics *r, hs_counters *ctr,
-                             hs_err *err);
+ * call hs_metrics_get afterwards to see the built part. ctr may be
+ * NULL. Errors: those of hs_view_trace. */
+hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
+                          unsigned threads, hs_ray_metrics *r, hs_counters *ctr, hs_err *err);
+
+/* Transitional: hs_metrics_cost of a tree from hs_kd_build (kdtree.h), for
+ * callers not yet on hs_accel. */
+struct hs_kd_tree;
+hs_status hs_kd_cost_get(struct hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err);
 
 /* q from C_SAM, c and n (NaN when undefined). */
 double hs_quality(double c_sam, double c_leaf, double n);

@@ -3,7 +3,6 @@
 
 #include "analysis/kd_dump.h"
 #include "analysis/metrics.h"
-#include "builders/kd_validate.h"
 #include "kdopts.h"
 
 static void help(FILE *f) {
@@ -29,8 +28,9 @@ int cmd_build(int argc, char **argv) {
     cli_args a = {argc, 1, argv, "build"};
     cli_scene_src src;
     memset(&src, 0, sizeof src);
-    hs_kd_params p;
-    cli_kd_defaults(&p);
+    cli_builder cb;
+    cli_builder_defaults(&cb);
+    const hs_accel_params *p = &cb.p;
     const char *dump = NULL;
     int json = 0, validate = 0, dump_tris = 0, expand_all = 0;
     while (a.i < argc) {
@@ -40,33 +40,33 @@ int cmd_build(int argc, char **argv) {
         if (cli_flag(&a, "--dump-triangles")) { dump_tris = 1; continue; }
         if (cli_flag(&a, "--expand-all")) { expand_all = 1; continue; }
         if (cli_opt(&a, "--dump", &dump)) continue;
-        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
         if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }
-    if (expand_all && !p.lazy) cli_die(&a, CLI_USAGE, "--expand-all needs --lazy");
+    if (expand_all && !p->lazy) cli_die(&a, CLI_USAGE, "--expand-all needs --lazy");
     hs_hier *h = NULL;
     hs_scene *s = cli_scene_load(&a, &src, &h);
     const char *what = src.file ? src.file : src.family;
     hs_counters c;
     memset(&c, 0, sizeof c);
     double t0 = hs_now();
-    hs_kd_tree *t = cli_kd_build(&a, h, &p, &c);
+    hs_accel *t = cli_builder_build(&a, h, &cb, &c);
     double t1 = hs_now();
     hs_err err = {{0}};
     if (expand_all) {
-        hs_status st = hs_kd_expand_all(t, &c, &err);
+        hs_status st = hs_accel_expand_all(t, &c, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
     }
     double t2 = hs_now();
     hs_kd_metrics m;
-    hs_status st = hs_kd_metrics_get(t, &m, &err);
+    hs_status st = hs_metrics_get(t, &m, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
     int valid = -1;
     char vmsg[sizeof err.msg] = "";
     if (validate) {
-        valid = hs_kd_validate(t, p.method == HS_KD_SORT_CLIP, &err) == HS_OK;
+        valid = hs_accel_validate(t, &err) == HS_OK;
         if (!valid) memcpy(vmsg, err.msg, sizeof vmsg);
     }
     if (dump) {
@@ -79,9 +79,9 @@ int cmd_build(int argc, char **argv) {
         printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"order\":\"%s\",\"samples\":%u,"
                "\"dig\":%u,\"max_depth\":%u,\"sah\":\"%s\",\"counters_compiled\":%d,"
                "\"build_s\":%.6f,\"expand_s\":%.6f,\"counters\":",
-               h->ntris, hs_kd_method_name(p.method), p.lazy, p.a,
-               p.order == HS_REFINE_AREA ? "area" : "fifo", p.scan_samples, p.dig,
-               t->params.max_depth, p.sah.name, HS_ENABLE_COUNTERS, t1 - t0, t2 - t1);
+               h->ntris, cb.b->name, p->lazy, p->a,
+               p->order == HS_ACCEL_ORDER_AREA ? "area" : "fifo", p->samples, p->dig,
+               t->params.max_depth, p->sah.name, HS_ENABLE_COUNTERS, t1 - t0, t2 - t1);
         hs_counters_json(&c, stdout);
         printf(",\"metrics\":");
         hs_kd_metrics_json(&m, NULL, stdout);
@@ -89,11 +89,12 @@ int cmd_build(int argc, char **argv) {
         printf("}\n");
     } else {
         printf("scene           %s (%u triangles, F_I %u)\n", what, h->ntris, h->fanout_max);
-        printf("builder         %s%s", hs_kd_method_name(p.method), p.lazy ? " (lazy)" : "");
-        if (p.method == HS_KD_HIER || p.method == HS_KD_HIER_SCAN)
-            printf(", a %u, order %s, dig %u", p.a, p.order == HS_REFINE_AREA ? "area" : "fifo", p.dig);
-        if (p.method == HS_KD_SCAN || p.method == HS_KD_HIER_SCAN) printf(", %u samples", p.scan_samples);
-        printf(", depth cap %u, SAH %s\n", t->params.max_depth, p.sah.name);
+        printf("builder         %s%s", cb.b->name, p->lazy ? " (lazy)" : "");
+        if (cb.b->options & HS_AOPT_A)
+            printf(", a %u, order %s, dig %u", p->a,
+                   p->order == HS_ACCEL_ORDER_AREA ? "area" : "fifo", p->dig);
+        if (cb.b->options & HS_AOPT_SAMPLES) printf(", %u samples", p->samples);
+        printf(", depth cap %u, SAH %s\n", t->params.max_depth, p->sah.name);
         printf("build time      %.3f s (%.2f M triangles/s)%s\n", t1 - t0,
                t1 > t0 ? h->ntris / (t1 - t0) / 1e6 : 0.0,
                HS_ENABLE_COUNTERS ? " with counters; use hiersah-lean for timings" : " (lean)");
@@ -107,7 +108,7 @@ int cmd_build(int argc, char **argv) {
         if (validate) printf("validate        %s%s\n", valid ? "ok" : "FAILED: ", vmsg);
         if (dump) printf("dump            %s\n", dump);
     }
-    hs_kd_free(t);
+    hs_accel_free(t);
     hs_hier_free(h);
     hs_scene_free(s);
     return valid == 0 ? CLI_FAILED : CLI_OK;

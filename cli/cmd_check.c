@@ -61,8 +61,9 @@ int cmd_check(int argc, char **argv) {
     a.i = 2;
     cli_scene_src src;
     memset(&src, 0, sizeof src);
-    hs_kd_params p;
-    cli_kd_defaults(&p);
+    cli_builder cb;
+    cli_builder_defaults(&cb);
+    const hs_accel_params *p = &cb.p;
     const char *view_name = NULL, *v;
     unsigned long long rays = 1000, ray_seed = 0;
     int have_ray_seed = 0, json = 0, force_clipped = 0, have_res = 0, strict = 0;
@@ -84,7 +85,7 @@ int cmd_check(int argc, char **argv) {
         if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); have_res = 1; continue; }
         if (cli_opt(&a, "--eps", &v)) { eps = cli_double("--eps", v, 1e-15, 0.5); continue; }
         if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 0, 64); continue; }
-        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
         if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
@@ -98,16 +99,18 @@ int cmd_check(int argc, char **argv) {
     if (view) view_copy = *view; /* cli_view's made views live until its next call */
     hs_err err = {{0}};
     double t0 = hs_now();
-    hs_kd_tree *t = cli_kd_build(&a, h, &p, NULL);
+    hs_accel *t = cli_builder_build(&a, h, &cb, NULL);
     double t_build = hs_now() - t0;
     uint64_t pre_nodes = 0;
     uint32_t lw = have_res ? w : 320, lh = have_res ? hh : 240;
-    if (p.lazy) {
+    if (p->lazy) {
         const hs_view *nv = cli_view(&a, s, h, "near");
         hs_trace_stats ts;
-        hs_status st = hs_trace_view(t, nv, lw, lh, 0, NULL, NULL, NULL, &ts, &err);
+        hs_status st = hs_view_trace(t, nv, lw, lh, 0, NULL, NULL, NULL, &ts, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "tracing the near view: %s", err.msg);
-        pre_nodes = t->nodes;
+        hs_accel_stats as;
+        hs_accel_stats_get(t, &as);
+        pre_nodes = as.nodes;
     }
     /* Claim 2 first: on a lazy tree it builds more, and claim 1 then checks
      * all of it. */
@@ -130,15 +133,17 @@ int cmd_check(int argc, char **argv) {
     hs_status st = hs_proof_kd_exact(t, &xo, &xr, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "exact leaf check: %s", err.msg);
     int holds = xr.holds && (!rays || rr.holds);
+    hs_accel_stats fin;
+    hs_accel_stats_get(t, &fin);
     if (json) {
         printf("{\"check\":\"kd\",\"scene\":");
         cli_json_str(stdout, what);
         printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"samples\":%u,\"max_depth\":%u,"
                "\"sah\":\"%s\",\"build_s\":%.6f,\"nodes_before_rays\":%llu,\"nodes\":%llu,"
                "\"holds\":%s,\"leaves\":",
-               h->ntris, hs_kd_method_name(p.method), p.lazy, p.a, p.scan_samples,
-               t->params.max_depth, p.sah.name, t_build, (unsigned long long)pre_nodes,
-               (unsigned long long)t->nodes, holds ? "true" : "false");
+               h->ntris, cb.b->name, p->lazy, p->a, p->samples, t->params.max_depth,
+               p->sah.name, t_build, (unsigned long long)pre_nodes,
+               (unsigned long long)fin.nodes, holds ? "true" : "false");
         hs_proof_kd_exact_json(&xr, stdout);
         printf(",\"rays\":");
         if (rays) hs_proof_kd_rays_json(&rr, stdout);
@@ -147,12 +152,12 @@ int cmd_check(int argc, char **argv) {
     } else {
         printf("scene           %s (%u triangles, F_I %u)\n", what, h->ntris, h->fanout_max);
         printf("builder         %s%s, depth cap %u, SAH %s; built in %.3f s\n",
-               hs_kd_method_name(p.method), p.lazy ? " (lazy)" : "", t->params.max_depth,
-               p.sah.name, t_build);
-        if (p.lazy)
+               cb.b->name, p->lazy ? " (lazy)" : "", t->params.max_depth, p->sah.name,
+               t_build);
+        if (p->lazy)
             printf("lazy            near view traced at %ux%u: %llu nodes built; %llu after the "
                    "ray check\n",
-                   lw, lh, (unsigned long long)pre_nodes, (unsigned long long)t->nodes);
+                   lw, lh, (unsigned long long)pre_nodes, (unsigned long long)fin.nodes);
         printf("\n");
         hs_proof_kd_exact_print(&xr, stdout);
         printf("\n");
@@ -160,7 +165,7 @@ int cmd_check(int argc, char **argv) {
         else printf("claim           first hits equal the exact oracle: skipped (--rays 0)\n");
         printf("\nresult          %s\n", holds ? "both claims hold" : "a claim FAILS");
     }
-    hs_kd_free(t);
+    hs_accel_free(t);
     hs_hier_free(h);
     hs_scene_free(s);
     return holds ? CLI_OK : CLI_FAILED;

@@ -2,9 +2,10 @@
  * `hiersah render ... -o image.png [--heatmap]` */
 #include <string.h>
 
-#include "analysis/experiment.h"
+#include "analysis/experiment.h" /* hs_distinct_hits */
 #include "analysis/image.h"
 #include "analysis/metrics.h"
+#include "builders/view_trace.h"
 #include "kdopts.h"
 
 static void help_trace(FILE *f) {
@@ -26,8 +27,9 @@ int cmd_trace(int argc, char **argv) {
     cli_args a = {argc, 1, argv, "trace"};
     cli_scene_src src;
     memset(&src, 0, sizeof src);
-    hs_kd_params p;
-    cli_kd_defaults(&p);
+    cli_builder cb;
+    cli_builder_defaults(&cb);
+    const hs_accel_params *p = &cb.p;
     const char *views[16], *v;
     int nviews = 0, json = 0;
     uint32_t w = 1024, hh = 768;
@@ -42,7 +44,7 @@ int cmd_trace(int argc, char **argv) {
         }
         if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); continue; }
         if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 0, 256); continue; }
-        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
         if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
@@ -66,18 +68,20 @@ int cmd_trace(int argc, char **argv) {
     for (int i = 0; i < nl; i++) {
         const hs_view *view = cli_view(&a, s, h, list[i]);
         /* Each view gets a fresh tree so that lazy figures are per view. */
-        hs_counters cb, ct;
-        memset(&cb, 0, sizeof cb);
+        hs_counters cbc, ct;
+        memset(&cbc, 0, sizeof cbc);
         memset(&ct, 0, sizeof ct);
         double t0 = hs_now();
-        hs_kd_tree *t = cli_kd_build(&a, h, &p, &cb);
+        hs_accel *t = cli_builder_build(&a, h, &cb, &cbc);
         double t1 = hs_now();
         hs_trace_stats ts;
         hs_err err = {{0}};
-        hs_status st = hs_trace_view(t, view, w, hh, threads, hits, NULL, &ct, &ts, &err);
+        hs_status st = hs_view_trace(t, view, w, hh, threads, hits, NULL, &ct, &ts, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
         uint64_t dh = hs_distinct_hits(hits, (size_t)w * hh, h->ntris);
-        uint64_t vv = hs_kd_distinct_refs(t);
+        uint64_t vv = hs_accel_distinct_refs(t);
+        hs_accel_stats as;
+        hs_accel_stats_get(t, &as);
         double nodes_ray = ts.rays ? (double)ts.nodes_visited / ts.rays : 0;
         double tris_ray = ts.rays ? (double)ts.tris_tested / ts.rays : 0;
         if (json) {
@@ -90,19 +94,19 @@ int cmd_trace(int argc, char **argv) {
                    "\"rays_per_s\":%.1f,\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,"
                    "\"cost_max\":%u,\"built_nodes\":%llu,\"v\":%llu,\"distinct_hit\":%llu,"
                    "\"build_counters\":",
-                   h->ntris, hs_kd_method_name(p.method), p.lazy, w, hh, ts.threads, t1 - t0,
+                   h->ntris, cb.b->name, p->lazy, w, hh, ts.threads, t1 - t0,
                    ts.seconds, (unsigned long long)ts.rays, (unsigned long long)ts.hits,
                    ts.rays_per_s, nodes_ray, tris_ray, ts.cost_max,
-                   (unsigned long long)t->nodes, (unsigned long long)vv, (unsigned long long)dh);
-            hs_counters_json(&cb, stdout);
+                   (unsigned long long)as.nodes, (unsigned long long)vv, (unsigned long long)dh);
+            hs_counters_json(&cbc, stdout);
             printf(",\"trace_counters\":");
             hs_counters_json(&ct, stdout);
             printf("}\n");
         } else {
             printf("scene           %s (n = %u triangles), view %s, %ux%u, %u threads\n", what,
                    h->ntris, view->name, w, hh, ts.threads);
-            printf("builder         %s%s: %.3f s\n", hs_kd_method_name(p.method),
-                   p.lazy ? " (lazy: root only; the rest is built while tracing)" : "", t1 - t0);
+            printf("builder         %s%s: %.3f s\n", cb.b->name,
+                   p->lazy ? " (lazy: root only; the rest is built while tracing)" : "", t1 - t0);
             printf("trace           %.3f s, %.2f M rays/s (%.2f M rays/s per thread)\n", ts.seconds,
                    ts.rays_per_s / 1e6, ts.threads ? ts.rays_per_s / 1e6 / ts.threads : 0.0);
             printf("rays            %llu, hits %llu (%.1f%%)\n", (unsigned long long)ts.rays,
@@ -111,15 +115,15 @@ int cmd_trace(int argc, char **argv) {
                    ts.cost_max);
             printf("tree            %llu nodes built, v = %llu primitives referenced, %llu "
                    "distinct primitives hit\n",
-                   (unsigned long long)t->nodes, (unsigned long long)vv, (unsigned long long)dh);
-            if (p.lazy && HS_ENABLE_COUNTERS)
+                   (unsigned long long)as.nodes, (unsigned long long)vv, (unsigned long long)dh);
+            if (p->lazy && HS_ENABLE_COUNTERS)
                 printf("lazy work       %llu (build at set-up %llu, while tracing %llu; %llu expansions)\n",
-                       (unsigned long long)(hs_counters_work(&cb) + hs_counters_work(&ct)),
-                       (unsigned long long)hs_counters_work(&cb),
+                       (unsigned long long)(hs_counters_work(&cbc) + hs_counters_work(&ct)),
+                       (unsigned long long)hs_counters_work(&cbc),
                        (unsigned long long)hs_counters_work(&ct), (unsigned long long)ct.expansions);
             if (i + 1 < nl) printf("\n");
         }
-        hs_kd_free(t);
+        hs_accel_free(t);
     }
     hs_free(hits);
     hs_hier_free(h);
@@ -145,8 +149,8 @@ int cmd_render(int argc, char **argv) {
     cli_args a = {argc, 1, argv, "render"};
     cli_scene_src src;
     memset(&src, 0, sizeof src);
-    hs_kd_params p;
-    cli_kd_defaults(&p);
+    cli_builder cb;
+    cli_builder_defaults(&cb);
     const char *view = "near", *out = NULL, *v;
     int heat = 0;
     uint32_t w = 800, hh = 600;
@@ -156,7 +160,7 @@ int cmd_render(int argc, char **argv) {
         if (cli_opt(&a, "--view", &view)) continue;
         if (cli_opt(&a, "-o", &out) || cli_opt(&a, "--output", &out)) continue;
         if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); continue; }
-        if (cli_scene_opt(&a, &src) || cli_kd_opt(&a, &p)) continue;
+        if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
         if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
@@ -165,14 +169,14 @@ int cmd_render(int argc, char **argv) {
     hs_hier *h = NULL;
     hs_scene *s = cli_scene_load(&a, &src, &h);
     const hs_view *vw = cli_view(&a, s, h, view);
-    hs_kd_tree *t = cli_kd_build(&a, h, &p, NULL);
+    hs_accel *t = cli_builder_build(&a, h, &cb, NULL);
     hs_err err = {{0}};
     hs_status st = heat ? hs_heatmap_png(t, vw, w, hh, out, &err)
                         : hs_render_png(t, vw, w, hh, out, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "%s: %s", out, err.msg);
     printf("wrote %s (%s of view %s, %ux%u, %s)\n", out, heat ? "traversal-cost heatmap" : "shaded image",
-           vw->name, w, hh, hs_kd_method_name(p.method));
-    hs_kd_free(t);
+           vw->name, w, hh, cb.b->name);
+    hs_accel_free(t);
     hs_hier_free(h);
     hs_scene_free(s);
     return 0;

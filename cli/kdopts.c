@@ -1,41 +1,58 @@
-/* cli/kdopts.c: k-d builder options. */
+/* cli/kdopts.c: builder options over the registry (see kdopts.h). */
 #include "kdopts.h"
 
-#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-void cli_kd_defaults(hs_kd_params *p) { hs_kd_params_default(p, HS_KD_HIER_SCAN); }
+#include "builders/kdtree.h" /* the transitional cli_kd_* only */
+#include "scenes/views.h"
 
-const char cli_kd_help[] =
-    "k-d builder:\n"
-    "  --kd M             sort | sort-clip | scan | hier | hier-scan (default hier-scan)\n"
-    "  --a N              hier*: refine the cut to at least N nodes (default 50)\n"
-    "  --order O          hier*: fifo (default, as in the paper) | area (best first)\n"
-    "  --samples S        scan, hier-scan: samples per axis (default 32)\n"
-    "  --dig D            hier*: when no split is found, dig on to D*(a+F_I) cut\n"
-    "                     nodes before making a leaf (default 4; 0 = off)\n"
-    "  --max-depth D      depth cap (default 8 + 1.3 log2 n)\n"
-    "  --sah SET          SAH constants: default (C_I 1, K_I 1.5, bonus 0.2) | pbrt\n"
-    "  --lazy             lazy build: nodes are built when a ray enters them\n";
+#define DEFAULT_BUILDER "hier-scan"
 
-int cli_kd_opt(cli_args *a, hs_kd_params *p) {
-    const char *v;
-    if (cli_opt(a, "--kd", &v)) {
-        hs_kd_method m;
-        if (!hs_kd_method_parse(v, &m))
-            cli_die(a, CLI_USAGE, "--kd: unknown builder '%s' (sort, sort-clip, scan, hier, hier-scan)", v);
-        p->method = m;
-        return 1;
+void cli_builder_defaults(cli_builder *c) {
+    c->b = hs_accel_builder_find("kd", DEFAULT_BUILDER);
+    hs_accel_params_default(c->b, &c->p);
+}
+
+const char *cli_builder_help(void) {
+    static char text[4096];
+    if (text[0]) return text;
+    char names[512];
+    hs_accel_builder_names("kd", " | ", names, sizeof names);
+    size_t n = (size_t)snprintf(text, sizeof text,
+                                "k-d builder:\n"
+                                "  --kd M             %s\n"
+                                "                     (default " DEFAULT_BUILDER "):\n",
+                                names);
+    for (size_t i = 0; i < hs_accel_builder_count() && n < sizeof text; i++) {
+        const hs_accel_builder *b = hs_accel_builder_at(i);
+        if (strcmp(b->structure, "kd")) continue;
+        n += (size_t)snprintf(text + n, sizeof text - n, "    %-16s %s\n", b->name, b->help);
     }
+    if (n < sizeof text)
+        snprintf(text + n, sizeof text - n, "%s",
+                 "  --a N              hier*: refine the cut to at least N nodes (default 50)\n"
+                 "  --order O          hier*: fifo (default, as in the paper) | area (best first)\n"
+                 "  --samples S        scan, hier-scan: samples per axis (default 32)\n"
+                 "  --dig D            hier*: when no split is found, dig on to D*(a+F_I) cut\n"
+                 "                     nodes before making a leaf (default 4; 0 = off)\n"
+                 "  --max-depth D      depth cap (default 8 + 1.3 log2 n)\n"
+                 "  --sah SET          SAH constants: default (C_I 1, K_I 1.5, bonus 0.2) | pbrt\n"
+                 "  --lazy             lazy build: nodes are built when a ray enters them\n");
+    return text;
+}
+
+/* Every option but --kd. */
+static int param_opt(cli_args *a, hs_accel_params *p) {
+    const char *v;
     if (cli_opt(a, "--a", &v)) { p->a = (unsigned)cli_uint("--a", v, 2, 1u << 24); return 1; }
     if (cli_opt(a, "--order", &v)) {
-        if (!strcmp(v, "fifo")) p->order = HS_REFINE_FIFO;
-        else if (!strcmp(v, "area")) p->order = HS_REFINE_AREA;
+        if (!strcmp(v, "fifo")) p->order = HS_ACCEL_ORDER_FIFO;
+        else if (!strcmp(v, "area")) p->order = HS_ACCEL_ORDER_AREA;
         else cli_die(a, CLI_USAGE, "--order: '%s' is not fifo or area", v);
         return 1;
     }
-    if (cli_opt(a, "--samples", &v)) { p->scan_samples = (unsigned)cli_uint("--samples", v, 2, 4096); return 1; }
+    if (cli_opt(a, "--samples", &v)) { p->samples = (unsigned)cli_uint("--samples", v, 2, 4096); return 1; }
     if (cli_opt(a, "--dig", &v)) { p->dig = (unsigned)cli_uint("--dig", v, 0, 1000); return 1; }
     if (cli_opt(a, "--max-depth", &v)) { p->max_depth = (unsigned)cli_uint("--max-depth", v, 1, 200); return 1; }
     if (cli_opt(a, "--sah", &v)) {
@@ -46,14 +63,62 @@ int cli_kd_opt(cli_args *a, hs_kd_params *p) {
     return 0;
 }
 
-hs_kd_tree *cli_kd_build(const cli_args *a, const hs_hier *h, const hs_kd_params *p,
-                         hs_counters *ctr) {
-    hs_kd_tree *t = NULL;
+static const hs_accel_builder *builder_arg(cli_args *a, const char *v) {
+    const hs_accel_builder *b = hs_accel_builder_find("kd", v);
+    if (!b) {
+        char names[512];
+        cli_die(a, CLI_USAGE, "--kd: unknown builder '%s' (%s)", v,
+                hs_accel_builder_names("kd", ", ", names, sizeof names));
+    }
+    return b;
+}
+
+int cli_builder_opt(cli_args *a, cli_builder *c) {
+    const char *v;
+    if (cli_opt(a, "--kd", &v)) {
+        c->b = builder_arg(a, v);
+        return 1;
+    }
+    return param_opt(a, &c->p);
+}
+
+hs_accel *cli_builder_build(const cli_args *a, const hs_hier *h, const cli_builder *c,
+                            hs_counters *ctr) {
+    hs_accel *t = NULL;
     hs_err err = {{0}};
-    hs_status st = hs_kd_build(h, p, ctr, &t, &err);
-    if (st != HS_OK) cli_die(a, cli_code(st), "k-d build (%s): %s", hs_kd_method_name(p->method), err.msg);
+    hs_status st = hs_accel_build(c->b, h, &c->p, ctr, &t, &err);
+    if (st != HS_OK) cli_die(a, cli_code(st), "k-d build (%s): %s", c->b->name, err.msg);
     return t;
 }
+
+/* ==== transitional: hs_kd_params ======================================= */
+
+void cli_kd_defaults(struct hs_kd_params *p) { hs_kd_params_default(p, HS_KD_HIER_SCAN); }
+
+int cli_kd_opt(cli_args *a, struct hs_kd_params *p) {
+    const char *v;
+    if (cli_opt(a, "--kd", &v)) {
+        const hs_accel_builder *b = builder_arg(a, v);
+        hs_kd_method m;
+        if (!hs_kd_method_parse(b->name, &m))
+            cli_die(a, CLI_USAGE, "--kd: builder '%s' is not available in this verb", v);
+        p->method = m;
+        return 1;
+    }
+    hs_accel_params q = {p->sah, p->max_depth, p->a, p->order == HS_REFINE_AREA, p->scan_samples,
+                         p->dig, p->lazy};
+    if (!param_opt(a, &q)) return 0;
+    p->sah = q.sah;
+    p->max_depth = q.max_depth;
+    p->a = q.a;
+    p->order = q.order == HS_ACCEL_ORDER_AREA ? HS_REFINE_AREA : HS_REFINE_FIFO;
+    p->scan_samples = q.samples;
+    p->dig = q.dig;
+    p->lazy = q.lazy;
+    return 1;
+}
+
+/* ==== views ============================================================= */
 
 void cli_res(const cli_args *a, const char *s, uint32_t *w, uint32_t *h) {
     unsigned long ww, hh;
@@ -69,24 +134,8 @@ const hs_view *cli_view(const cli_args *a, const hs_scene *s, const hs_hier *h, 
     const hs_view *v = hs_scene_find_view(s, name);
     if (v) return v;
     int far = !strcmp(name, "far");
-    if ((far || !strcmp(name, "near")) && !hs_aabb_is_empty(h->bounds)) {
-        static hs_view made;
-        hs_aabb b = h->bounds;
-        double c[3] = {0.5 * ((double)b.lo.x + b.hi.x), 0.5 * ((double)b.lo.y + b.hi.y),
-                       0.5 * ((double)b.lo.z + b.hi.z)};
-        double d[3] = {(double)b.hi.x - b.lo.x, (double)b.hi.y - b.lo.y, (double)b.hi.z - b.lo.z};
-        double diag = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        if (diag == 0) diag = 1;
-        /* From the +x +y +z octant, slightly raised; far sees it all. */
-        double dir[3] = {0.6, 0.5, 0.62}, dist = far ? 1.6 * diag : 0.4 * diag;
-        memset(&made, 0, sizeof made);
-        made.name = (char *)(far ? "far" : "near");
-        for (int k = 0; k < 3; k++) {
-            made.eye[k] = c[k] + dir[k] * dist;
-            made.target[k] = c[k];
-        }
-        made.up[1] = 1;
-        made.fov_y = 45;
+    static hs_view made;
+    if ((far || !strcmp(name, "near")) && hs_view_from_bounds(h->bounds, far, &made)) {
         fprintf(stderr, "hiersah %s: no view '%s' in the scene; using one made from its bounds\n",
                 a->verb, name);
         return &made;

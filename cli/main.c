@@ -2,6 +2,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "builders/accel.h"
 #include "cli.h"
 
 typedef struct verb {
@@ -25,12 +26,17 @@ static void usage(FILE *f) {
     fprintf(f,
             "usage: hiersah VERB [options]   (hiersah VERB --help for a verb)\n"
             "\n"
-            "hiersah builds SAH k-d trees and BVHs from scene hierarchies,\n"
-            "eagerly and lazily, counts the work of every build, and checks\n"
-            "the claims of Hunt, Mark & Fussell 2007 on real and generated\n"
+            "hiersah builds SAH k-d trees from scene hierarchies, eagerly\n"
+            "and lazily, counts the work of every build, and checks the\n"
+            "claims of Hunt, Mark & Fussell 2007 on real and generated\n"
             "scenes.\n\nverbs:\n");
     for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
         fprintf(f, "  %-10s %s\n", verbs[i].name, verbs[i].summary);
+    fprintf(f, "\nbuilders (--kd M):\n");
+    for (size_t i = 0; i < hs_accel_builder_count(); i++) {
+        const hs_accel_builder *b = hs_accel_builder_at(i);
+        fprintf(f, "  %-10s %s\n", b->name, b->help);
+    }
     fprintf(f, "\n  --help     this text\n  --version  print the version\n"
                "\nexit status: 0 ok, 1 a checked claim failed, 2 bad input or "
                "usage, 3 internal error\n");

@@ -28,7 +28,7 @@
  *    of the test), visited by increasing entry distance until an entry lies
  *    beyond the best exact hit.
  *
- * Conventions shared with the float tracer (builders/kd_trace.h): the ray
+ * Conventions shared with the float tracer (builders/ray.h): the ray
  * is o + t d for tmin' <= t <= tmax with tmin' = max(tmin, 0) (tmax may be
  * +inf); backfaces count; a triangle whose vertices are exactly collinear
  * (zero area) is never hit, and neither is a triangle whose plane contains
@@ -51,7 +51,7 @@
 #ifndef HS_EXACT_H
 #define HS_EXACT_H
 
-#include "builders/kd_trace.h"
+#include "builders/ray.h"
 #include "scenes/base.h"
 #include "scenes/hier.h"
 

@@ -36,7 +36,7 @@ static void vset(hs_vec3 *v, int a, float x) {
  * per reference. */
 
 typedef struct fnode {
-    uint32_t kind;   /* 0..2, HS_KD_LEAF, HS_KD_UNBUILT */
+    uint32_t kind;   /* 0..2 (inner: axis), FN_LEAF, FN_UNBUILT */
     float split;
     uint32_t a;      /* inner: first child; leaf: leaf index */
     uint32_t parent; /* HS_NONE for the root */
@@ -99,15 +99,15 @@ static int cmp_u32(const void *a, const void *b) {
 }
 
 typedef struct wentry {
-    const hs_kd_node *n;
+    hs_accel_node n; /* handle, voxel, depth */
     uint32_t idx;
-    uint32_t depth;
-    hs_aabb vox;
 } wentry;
 
 #define WALK_MAX_DEPTH 256
+/* fnode kinds besides the axes 0..2. */
+enum { FN_LEAF = 3, FN_UNBUILT = 4 };
 
-static hs_status flatten(const hs_kd_tree *t, flat *f, hs_err *err) {
+static hs_status flatten(const hs_accel *t, flat *f, hs_err *err) {
     memset(f, 0, sizeof *f);
     wentry *stack = NULL;
     size_t sn = 0, scap = 0;
@@ -119,22 +119,42 @@ static hs_status flatten(const hs_kd_tree *t, flat *f, hs_err *err) {
         !grow((void **)&f->refs, &cr0, 1, sizeof *f->refs))
         goto oom;
     f->caprefs = cr0;
-    f->nodes[0] = (fnode){HS_KD_UNBUILT, 0, 0, HS_NONE};
+    f->nodes[0] = (fnode){FN_UNBUILT, 0, 0, HS_NONE};
     f->nn = 1;
     if (!grow((void **)&stack, &scap, 1, sizeof *stack)) goto oom;
-    stack[sn++] = (wentry){t->root, 0, 0, t->bounds};
+    stack[sn++] = (wentry){hs_accel_root(t), 0};
     while (sn) {
         wentry e = stack[--sn];
-        uint32_t kind = hs_kd_kind(e.n);
+        hs_accel_node_info in;
+        int axis = 0;
+        float split = 0.0f;
+        uint32_t kind;
+        hs_err why = {{0}};
+        if (hs_accel_node_get(t, &e.n, &in, &why) != HS_OK) {
+            node_path(f, e.idx, path, sizeof path);
+            st = hs_fail(err, HS_ERR_INPUT, "node %s: %s (run hs_kd_validate)", path, why.msg);
+            goto done;
+        }
+        if (in.kind == HS_ACCEL_UNBUILT)
+            kind = FN_UNBUILT;
+        else if (in.kind == HS_ACCEL_LEAF)
+            kind = FN_LEAF;
+        else if (hs_accel_kd_split(t, &e.n, &axis, &split))
+            kind = (uint32_t)axis;
+        else {
+            node_path(f, e.idx, path, sizeof path);
+            st = hs_fail(err, HS_ERR_INPUT, "node %s: not a k-d inner node", path);
+            goto done;
+        }
         fnode *fn = &f->nodes[e.idx];
         fn->kind = kind;
-        if (kind == HS_KD_UNBUILT) {
+        if (kind == FN_UNBUILT) {
             f->unbuilt++;
             continue;
         }
-        if (kind == HS_KD_LEAF) {
-            uint32_t cnt = e.n->u.count;
-            if (cnt && !e.n->p.refs) {
+        if (kind == FN_LEAF) {
+            uint32_t cnt = in.nprims;
+            if (cnt && !in.prims) {
                 node_path(f, e.idx, path, sizeof path);
                 st = hs_fail(err, HS_ERR_INPUT, "leaf %s has %u references and no array", path, cnt);
                 goto done;
@@ -148,22 +168,22 @@ static hs_status flatten(const hs_kd_tree *t, flat *f, hs_err *err) {
             L->off = f->nrefs;
             L->count = cnt;
             L->node = e.idx;
-            L->vox = e.vox;
+            L->vox = e.n.bounds;
             if (cnt) {
-                memcpy(f->refs + f->nrefs, e.n->p.refs, cnt * sizeof(uint32_t));
+                memcpy(f->refs + f->nrefs, in.prims, cnt * sizeof(uint32_t));
                 qsort(f->refs + f->nrefs, cnt, sizeof(uint32_t), cmp_u32);
             }
             f->nrefs += cnt;
             fn->a = (uint32_t)f->nl++;
             continue;
         }
-        if (kind > 2 || !e.n->p.child) {
+        if (in.nchildren != 2 || !in.child[0].ref || !in.child[1].ref) {
             node_path(f, e.idx, path, sizeof path);
-            st = hs_fail(err, HS_ERR_INPUT, "node %s: %s (run hs_kd_validate)", path,
-                         kind > 2 ? "bad node kind" : "inner node without children");
+            st = hs_fail(err, HS_ERR_INPUT, "node %s: inner node without children (run "
+                         "hs_kd_validate)", path);
             goto done;
         }
-        if (e.depth + 1 >= WALK_MAX_DEPTH) {
+        if (e.n.depth + 1 >= WALK_MAX_DEPTH) {
             node_path(f, e.idx, path, sizeof path);
             st = hs_fail(err, HS_ERR_LIMIT, "node %s: tree deeper than %d levels", path, WALK_MAX_DEPTH);
             goto done;
@@ -174,17 +194,16 @@ static hs_status flatten(const hs_kd_tree *t, flat *f, hs_err *err) {
         }
         if (!grow((void **)&f->nodes, &f->capn, f->nn + 2, sizeof *f->nodes)) goto oom;
         fn = &f->nodes[e.idx];
-        fn->split = e.n->u.split;
+        fn->split = split;
         fn->a = (uint32_t)f->nn;
-        f->nodes[f->nn] = (fnode){HS_KD_UNBUILT, 0, 0, e.idx};
-        f->nodes[f->nn + 1] = (fnode){HS_KD_UNBUILT, 0, 0, e.idx};
+        f->nodes[f->nn] = (fnode){FN_UNBUILT, 0, 0, e.idx};
+        f->nodes[f->nn + 1] = (fnode){FN_UNBUILT, 0, 0, e.idx};
         f->nn += 2;
-        hs_aabb vb = e.vox, va = e.vox;
-        vset(&vb.hi, (int)kind, e.n->u.split);
-        vset(&va.lo, (int)kind, e.n->u.split);
+        /* The children's voxels (in.child[k].bounds) are the parent's cut
+         * at the plane, as the checks below assume. */
         if (!grow((void **)&stack, &scap, sn + 2, sizeof *stack)) goto oom;
-        stack[sn++] = (wentry){&e.n->p.child[1], fn->a + 1, e.depth + 1, va};
-        stack[sn++] = (wentry){&e.n->p.child[0], fn->a, e.depth + 1, vb};
+        stack[sn++] = (wentry){in.child[1], fn->a + 1};
+        stack[sn++] = (wentry){in.child[0], fn->a};
     }
     goto done;
 oom:
@@ -214,7 +233,7 @@ typedef struct vlist {
 } vlist;
 
 typedef struct worker {
-    const hs_kd_tree *t;
+    const hs_accel *t;
     const flat *f;
     int clipped, strict;
     unsigned max_viol;
@@ -324,11 +343,11 @@ static int cover(worker *w, uint32_t p, const hs_tri *tri, const float vmn[3],
     const flat *f = w->f;
     const fnode *n = &f->nodes[ni];
     if (w->st != HS_OK) return 1;
-    if (n->kind == HS_KD_UNBUILT) {
+    if (n->kind == FN_UNBUILT) {
         w->unbuilt_reached++;
         return 1;
     }
-    if (n->kind == HS_KD_LEAF) {
+    if (n->kind == FN_LEAF) {
         const fleaf *L = &f->leaves[n->a];
         w->required++;
         if (leaf_has(f, L, p)) return 1;
@@ -433,17 +452,19 @@ static void merge_list(hs_kd_exact_report *r, const vlist *l, unsigned max) {
     for (unsigned i = 0; i < l->n && r->nviol < max; i++) r->viol[r->nviol++] = l->v[i];
 }
 
-hs_status hs_proof_kd_exact(const hs_kd_tree *t, const hs_kd_exact_opts *opts,
+hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
                             hs_kd_exact_report *r, hs_err *err) {
     memset(r, 0, sizeof *r);
-    if (!t || !t->root || !t->hier)
-        return hs_fail(err, HS_ERR_INPUT, "exact k-d check: no tree");
+    if (!t || !t->hier) return hs_fail(err, HS_ERR_INPUT, "exact k-d check: no tree");
+    if (strcmp(hs_accel_structure(t), "kd") != 0)
+        return hs_fail(err, HS_ERR_INPUT, "exact k-d check: a %s is not a k-d tree",
+                       hs_accel_structure(t));
     if (t->hier->ntris && !t->hier->tris)
         return hs_fail(err, HS_ERR_INPUT, "exact k-d check: hierarchy without triangles");
     hs_kd_exact_opts o = {-1, 0, 0, 0};
     if (opts) o = *opts;
     if (o.max_viol == 0 || o.max_viol > HS_KDX_MAX_VIOL) o.max_viol = HS_KDX_MAX_VIOL;
-    int clipped = o.clipped < 0 ? t->params.method == HS_KD_SORT_CLIP : o.clipped != 0;
+    int clipped = o.clipped < 0 ? hs_accel_clipped(t) : o.clipped != 0;
     unsigned nth = o.threads ? o.threads : hs_trace_default_threads();
     if (nth > 64) nth = 64;
     double t0 = hs_now();
@@ -918,7 +939,7 @@ static hs_ray random_ray(sampler *s, uint64_t i) {
     }
 }
 
-hs_status hs_proof_kd_rays(hs_kd_tree *t, const hs_kd_rays_opts *opts, hs_kd_rays_report *r,
+hs_status hs_proof_kd_rays(hs_accel *t, const hs_kd_rays_opts *opts, hs_kd_rays_report *r,
                            hs_err *err) {
     memset(r, 0, sizeof *r);
     if (!t || !t->hier) return hs_fail(err, HS_ERR_INPUT, "ray check: no tree");
@@ -961,7 +982,7 @@ hs_status hs_proof_kd_rays(hs_kd_tree *t, const hs_kd_rays_opts *opts, hs_kd_ray
         }
         if (!hs_exact_ray_ok(&ray)) continue; /* a degenerate camera ray: nothing to judge */
         hs_hit fh;
-        int fhit = hs_kd_intersect(t, &ray, &fh, NULL);
+        int fhit = hs_accel_intersect(t, &ray, &fh, NULL);
         hs_kdr_judgement j;
         st = hs_proof_ray_judge(orc, h, &ray, fhit, &fh, o.eps, &j, err);
         if (st != HS_OK) break;

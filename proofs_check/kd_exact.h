@@ -36,7 +36,7 @@
  *  counted as unbuilt_reached).
  *
  * hs_proof_kd_rays: "first hits equal the exact oracle". For m sampled
- * rays, hs_kd_intersect's hit is compared with hs_exact_oracle_first_hit
+ * rays, the structure's closest hit (hs_accel_intersect: any structure) is compared with hs_exact_oracle_first_hit
  * (proofs_check/exact.h). A ray agrees when both miss, or when the float
  * hit's primitive is in the exact tie set (all primitives at the minimal
  * exact distance) and its t lies within the tolerance of the exact t.
@@ -92,8 +92,8 @@
 
 #include <stdio.h>
 
-#include "builders/kd_trace.h"
-#include "builders/kdtree.h"
+#include "builders/accel.h"
+#include "builders/view_trace.h"
 #include "exact.h"
 
 #ifdef __cplusplus
@@ -163,8 +163,9 @@ typedef struct hs_kd_exact_report {
     int holds;                   /* violations == 0 */
 } hs_kd_exact_report;
 
-/* opts may be NULL (defaults). */
-hs_status hs_proof_kd_exact(const hs_kd_tree *t, const hs_kd_exact_opts *opts,
+/* t must be a k-d tree (hs_accel_structure "kd"; HS_ERR_INPUT otherwise),
+ * walked through hs_accel. opts may be NULL (defaults). */
+hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
                             hs_kd_exact_report *r, hs_err *err);
 void hs_proof_kd_exact_print(const hs_kd_exact_report *r, FILE *f);
 /* One JSON object, no trailing newline. */
@@ -239,9 +240,9 @@ typedef struct hs_kd_rays_report {
     int holds;           /* failures == 0 */
 } hs_kd_rays_report;
 
-/* Samples the rays, traces each with hs_kd_intersect (expanding a lazy
- * tree) and judges it. opts may be NULL (random rays, seed 0). */
-hs_status hs_proof_kd_rays(hs_kd_tree *t, const hs_kd_rays_opts *opts,
+/* Samples the rays, traces each with hs_accel_intersect (expanding a lazy
+ * structure) and judges it. Structure-neutral: runs on any hs_accel. opts may be NULL (random rays, seed 0). */
+hs_status hs_proof_kd_rays(hs_accel *t, const hs_kd_rays_opts *opts,
                            hs_kd_rays_report *r, hs_err *err);
 void hs_proof_kd_rays_print(const hs_kd_rays_report *r, FILE *f);
 void hs_proof_kd_rays_json(const hs_kd_rays_report *r, FILE *f);

@@ -17,10 +17,21 @@
 #include <sys/wait.h>
 
 #include "builders/clip.h"
+#include "builders/accel.h"
+#include "builders/kd_trace.h"
 #include "builders/kd_validate.h"
 #include "check.h"
 #include "proofs_check/kd_exact.h"
 #include "scenes/gen.h"
+
+/* The k-d trees of these tests (built by hs_kd_build or by hand) seen
+ * through hs_accel, as the checks take them: a borrowed view that lives
+ * to the end of the enclosing block. */
+static hs_accel *ta_borrow(hs_kd_tree *t, hs_accel *a) {
+    hs_accel_borrow_kd(t, a);
+    return a;
+}
+#define TA(t) ta_borrow((t), &(hs_accel){0})
 
 static hs_tri tri3(double ax, double ay, double az, double bx, double by, double bz, double cx,
                    double cy, double cz) {
@@ -497,7 +508,7 @@ static void both_checks(const char *family, hs_kd_method m) {
     CHECK_MSG(fx_build(&f, family, 10000, m, 0, &err), "%s", err.msg);
     CHECK_OK(hs_kd_validate(f.t, m == HS_KD_SORT_CLIP, &err), &err);
     hs_kd_exact_report xr;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     hs_proof_kd_exact_print(&xr, stdout);
     CHECK(xr.holds && xr.violations == 0 && xr.nviol == 0);
     CHECK(xr.clipped == (m == HS_KD_SORT_CLIP));
@@ -511,7 +522,7 @@ static void both_checks(const char *family, hs_kd_method m) {
     ro.rays = 1000;
     ro.seed = 3;
     hs_kd_rays_report rr;
-    CHECK_OK(hs_proof_kd_rays(f.t, &ro, &rr, &err), &err);
+    CHECK_OK(hs_proof_kd_rays(TA(f.t), &ro, &rr, &err), &err);
     hs_proof_kd_rays_print(&rr, stdout);
     CHECK(rr.holds && rr.failures == 0);
     CHECK_EQ_U(rr.rays, 1000);
@@ -520,7 +531,7 @@ static void both_checks(const char *family, hs_kd_method m) {
     ro.view = hs_scene_find_view(f.s, "near");
     CHECK(ro.view != NULL);
     ro.rays = 300;
-    CHECK_OK(hs_proof_kd_rays(f.t, &ro, &rr, &err), &err);
+    CHECK_OK(hs_proof_kd_rays(TA(f.t), &ro, &rr, &err), &err);
     CHECK(rr.holds && rr.from_view && rr.rays == 300);
     fx_free(&f);
 }
@@ -637,7 +648,7 @@ static void city_sort_clip(void) {
                   err.msg);
         CHECK_OK(hs_kd_validate(f.t, 1, &err), &err);
         hs_kd_exact_report xr;
-        CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+        CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
         hs_proof_kd_exact_print(&xr, stdout);
         CHECK(xr.holds && xr.violations == 0 && xr.missing == 0 && xr.unsound == 0);
         CHECK(xr.clipped == 1 && xr.loose == 0 && xr.refs == f.t->refs);
@@ -646,7 +657,7 @@ static void city_sort_clip(void) {
         ro.rays = 500;
         ro.seed = 7;
         hs_kd_rays_report rr;
-        CHECK_OK(hs_proof_kd_rays(f.t, &ro, &rr, &err), &err);
+        CHECK_OK(hs_proof_kd_rays(TA(f.t), &ro, &rr, &err), &err);
         CHECK(rr.holds && rr.failures == 0);
         fx_free(&f);
     }
@@ -662,7 +673,7 @@ static void lazy_built_part(void) {
     CHECK(v != NULL);
     CHECK_OK(hs_trace_view(f.t, v, 48, 36, 1, NULL, NULL, NULL, NULL, &err), &err);
     hs_kd_exact_report xr;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds && xr.unbuilt > 0 && xr.unbuilt_reached > 0 && xr.leaves > 0);
     CHECK_EQ_U(xr.unbuilt, f.t->unbuilt);
     uint64_t before = f.t->nodes;
@@ -670,9 +681,9 @@ static void lazy_built_part(void) {
     memset(&ro, 0, sizeof ro);
     ro.rays = 300;
     hs_kd_rays_report rr;
-    CHECK_OK(hs_proof_kd_rays(f.t, &ro, &rr, &err), &err);
+    CHECK_OK(hs_proof_kd_rays(TA(f.t), &ro, &rr, &err), &err);
     CHECK(rr.holds && f.t->nodes > before); /* the rays built more */
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds && xr.nodes == f.t->nodes);
     fx_free(&f);
 }
@@ -741,7 +752,7 @@ static void broken_tree(void) {
     lp.leaf->p.refs = copy;
     lp.leaf->u.count = m;
     hs_kd_exact_report xr;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     hs_proof_kd_exact_print(&xr, stdout);
     CHECK(!xr.holds && xr.missing == 1 && xr.violations == 1 && xr.nviol == 1);
     CHECK(xr.viol[0].kind == HS_KDX_MISSING && xr.viol[0].prim == lp.prim);
@@ -751,8 +762,8 @@ static void broken_tree(void) {
     /* The same with threads 1 and 2: identical reports but for timing. */
     hs_kd_exact_opts o1 = {-1, 1, 0, 0}, o2 = {-1, 2, 0, 0};
     hs_kd_exact_report r1, r2;
-    CHECK_OK(hs_proof_kd_exact(f.t, &o1, &r1, &err), &err);
-    CHECK_OK(hs_proof_kd_exact(f.t, &o2, &r2, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), &o1, &r1, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), &o2, &r2, &err), &err);
     CHECK(r1.threads == 1 && r2.threads == 2);
     r1.seconds = r2.seconds = 0;
     r1.threads = r2.threads = 0;
@@ -800,7 +811,7 @@ static void broken_tree(void) {
      * whose bounds meet it but whose triangle misses: soundness fails. */
     copy[m] = lp.prim; /* restore the removed one */
     lp.leaf->u.count = m + 1;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds);
     uint32_t far = HS_NONE, loose = HS_NONE;
     for (uint32_t p = 0; p < f.h->ntris && (far == HS_NONE || loose == HS_NONE); p++) {
@@ -820,30 +831,30 @@ static void broken_tree(void) {
     big[m + 1] = far;
     lp.leaf->p.refs = big;
     lp.leaf->u.count = m + 2;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.bounds_miss == 1 && xr.viol[0].kind == HS_KDX_BOUNDS && xr.viol[0].prim == far);
     if (loose != HS_NONE) {
         big[m + 1] = loose;
-        CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+        CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
         CHECK(!xr.holds && xr.unsound == 1 && xr.viol[0].kind == HS_KDX_UNSOUND);
         hs_kd_exact_opts ob = {0, 0, 0, 0}; /* by bounds it is only loose */
-        CHECK_OK(hs_proof_kd_exact(f.t, &ob, &xr, &err), &err);
+        CHECK_OK(hs_proof_kd_exact(TA(f.t), &ob, &xr, &err), &err);
         CHECK(xr.holds && xr.loose == 1);
     }
     /* A repeated and an out-of-range reference. */
     big[m + 1] = copy[0];
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.bad_refs == 1 && xr.viol[0].kind == HS_KDX_BAD_REF);
     big[m + 1] = f.h->ntris + 5;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.bad_refs == 1 && xr.viol[0].prim == f.h->ntris + 5);
     /* A leaf with references and no array is bad input. */
     lp.leaf->p.refs = NULL;
-    CHECK(hs_proof_kd_exact(f.t, NULL, &xr, &err) == HS_ERR_INPUT);
+    CHECK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err) == HS_ERR_INPUT);
     CHECK(strstr(err.msg, "no array") != NULL);
     lp.leaf->p.refs = orig;
     lp.leaf->u.count = n;
-    CHECK_OK(hs_proof_kd_exact(f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds);
     hs_free(copy);
     hs_free(big);
@@ -913,7 +924,7 @@ static void hand_planar(void) {
     hs_kd_node *c = hand_split(&f, f.t.root, 0, 0.5f);
     hand_leaf(&f, &c[0], 4, lo);
     hand_leaf(&f, &c[1], 3, hi);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK_MSG(xr.holds, "violations %llu", (unsigned long long)xr.violations);
     CHECK(xr.planar_nodes == 1);
     /* The in-plane one above instead: also fine. */
@@ -922,7 +933,7 @@ static void hand_planar(void) {
     c = hand_split(&f, f.t.root, 0, 0.5f);
     hand_leaf(&f, &c[0], 3, lo2);
     hand_leaf(&f, &c[1], 4, hi2);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds);
     /* On neither side: PLANAR at the root, in the plane x = 0.5. */
     static const uint32_t hi3[3] = {0, 2, 4};
@@ -930,7 +941,7 @@ static void hand_planar(void) {
     c = hand_split(&f, f.t.root, 0, 0.5f);
     hand_leaf(&f, &c[0], 3, lo2);
     hand_leaf(&f, &c[1], 3, hi3);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     hs_proof_kd_exact_print(&xr, stdout);
     CHECK(!xr.holds && xr.planar_lost == 1 && xr.viol[0].kind == HS_KDX_PLANAR);
     CHECK(xr.viol[0].prim == 1 && !strcmp(xr.viol[0].path, "root"));
@@ -947,7 +958,7 @@ static void hand_planar(void) {
     hand_leaf(&f, &d[1], 2, a1);
     hand_leaf(&f, &e[0], 2, b0);
     hand_leaf(&f, &e[1], 3, b1);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.planar_lost == 1 && xr.missing == 0);
     /* The toucher (3) only below: fine; the straddler (2) missing above: a
      * MISSING in leaf root.1 (interior). */
@@ -956,7 +967,7 @@ static void hand_planar(void) {
     c = hand_split(&f, f.t.root, 0, 0.5f);
     hand_leaf(&f, &c[0], 4, lo);
     hand_leaf(&f, &c[1], 2, hi4);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.missing == 1 && xr.viol[0].prim == 2 && !strcmp(xr.viol[0].path, "root.1"));
     CHECK(xr.viol[0].open_mask == HS_EXACT_OPEN_ALL);
     /* The floor (a root face, y = 0) missing above: MISSING in a pinned
@@ -966,7 +977,7 @@ static void hand_planar(void) {
     c = hand_split(&f, f.t.root, 0, 0.5f);
     hand_leaf(&f, &c[0], 4, lo);
     hand_leaf(&f, &c[1], 2, hi5);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.missing == 1 && xr.viol[0].prim == 0);
     CHECK(xr.viol[0].open_mask == (HS_EXACT_OPEN_X | HS_EXACT_OPEN_Z) && xr.viol[0].pinned[1] == 0.0f);
     /* A split plane on the voxel boundary (broken tree) does not crash. */
@@ -975,13 +986,13 @@ static void hand_planar(void) {
     static const uint32_t all[5] = {0, 1, 2, 3, 4};
     hand_leaf(&f, &c[0], 1, all);
     hand_leaf(&f, &c[1], 5, all);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds);
     /* A primitive outside the root voxel. */
     hand_scene(&f);
     f.t.bounds.hi.x = 0.95f;
     hand_leaf(&f, f.t.root, 5, all);
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.outside == 2);
 }
 
@@ -1053,7 +1064,7 @@ static void bad_input(void) {
     static const uint32_t all[5] = {0, 1, 2, 3, 4};
     hand_leaf(&f, f.t.root, 5, all);
     f.nodes[0].kind = 9;
-    CHECK(hs_proof_kd_exact(&f.t, NULL, &xr, &err) == HS_ERR_INPUT);
+    CHECK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err) == HS_ERR_INPUT);
     CHECK(strstr(err.msg, "root") != NULL);
     f.nodes[0].kind = HS_KD_LEAF;
     hs_view v;
@@ -1064,20 +1075,20 @@ static void bad_input(void) {
     memset(&ro, 0, sizeof ro);
     ro.view = &v;
     ro.rays = 10;
-    CHECK(hs_proof_kd_rays(&f.t, &ro, &rr, &err) == HS_ERR_INPUT);
+    CHECK(hs_proof_kd_rays(TA(&f.t), &ro, &rr, &err) == HS_ERR_INPUT);
     /* A hierarchy without triangles: random rays have nothing to aim at. */
     hand e;
     hand_init(&e, NULL, 0);
     hand_leaf(&e, e.t.root, 0, all);
     ro.view = NULL;
-    CHECK(hs_proof_kd_rays(&e.t, &ro, &rr, &err) == HS_ERR_INPUT);
-    CHECK_OK(hs_proof_kd_exact(&e.t, NULL, &xr, &err), &err);
+    CHECK(hs_proof_kd_rays(TA(&e.t), &ro, &rr, &err) == HS_ERR_INPUT);
+    CHECK_OK(hs_proof_kd_exact(TA(&e.t), NULL, &xr, &err), &err);
     CHECK(xr.holds && xr.leaves == 1);
     /* Good small tree, good report. */
-    CHECK_OK(hs_proof_kd_exact(&f.t, NULL, &xr, &err), &err);
+    CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds);
     ro.rays = 50;
-    CHECK_OK(hs_proof_kd_rays(&f.t, &ro, &rr, &err), &err);
+    CHECK_OK(hs_proof_kd_rays(TA(&f.t), &ro, &rr, &err), &err);
     CHECK(rr.holds && rr.rays == 50);
 }
 

@@ -11,6 +11,14 @@
 #include "check.h"
 #include "refbuild.h"
 
+/* The k-d trees of these tests seen through hs_accel, as the metrics take
+ * them: a borrowed view that lives to the end of the enclosing block. */
+static hs_accel *ta_borrow(hs_kd_tree *t, hs_accel *a) {
+    hs_accel_borrow_kd(t, a);
+    return a;
+}
+#define TA(t) ta_borrow((t), &(hs_accel){0})
+
 /* ==== hand-made trees ================================================= */
 
 /* A tree whose nodes the test lays out itself (no driver): root + leaves. */
@@ -75,7 +83,7 @@ static void csam_one_split(void) {
     m.t->root = &m.nodes[0];
     hs_kd_metrics km;
     hs_err err;
-    CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(m.t), &km, &err), &err);
     /* SA = 2(4 + 1 + 4) = 18, SA_L = 2(1 + 1 + 1) = 6, SA_R = 2(3 + 1 + 3) = 14. */
     const hs_sah sets[2] = {hs_sah_default(), hs_sah_pbrt()};
     const hs_kd_cost *got[2] = {&km.cost_default, &km.cost_pbrt};
@@ -108,11 +116,11 @@ static void csam_one_split(void) {
     CHECK(km.complete && km.unbuilt == 0);
     hs_kd_cost kc;
     hs_sah pb = hs_sah_pbrt();
-    CHECK_OK(hs_kd_cost_get(m.t, &pb, &kc, &err), &err);
+    CHECK_OK(hs_metrics_cost(TA(m.t), &pb, &kc, &err), &err);
     CHECK(kc.c_sam == km.cost_pbrt.c_sam);
     /* An empty leaf costs nothing, counts as a leaf, not in c. */
     m.nodes[1].u.count = 0;
-    CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(m.t), &km, &err), &err);
     double want = 1.0 + 14.0 / 18.0 * 1.5 * 5;
     CHECK(fabs(km.cost_default.c_sam - want) < 1e-12);
     CHECK(fabs(km.cost_default.c_leaf - 1.5 * 5) < 1e-12);
@@ -121,7 +129,7 @@ static void csam_one_split(void) {
     CHECK_EQ_U(km.distinct, 5);
     /* A reference past the hierarchy is reported, not followed. */
     m.refs[3] = 99;
-    CHECK(hs_kd_metrics_get(m.t, &km, &err) == HS_ERR_INTERNAL && strstr(err.msg, "99"));
+    CHECK(hs_metrics_get(TA(m.t), &km, &err) == HS_ERR_INTERNAL && strstr(err.msg, "99"));
     handmade_free(&m);
     hs_hier_free(h);
 }
@@ -142,7 +150,7 @@ static void q_leaf_only(void) {
         m.t->root = m.nodes;
         hs_kd_metrics km;
         hs_err err;
-        CHECK_OK(hs_kd_metrics_get(m.t, &km, &err), &err);
+        CHECK_OK(hs_metrics_get(TA(m.t), &km, &err), &err);
         CHECK(fabs(km.cost_default.c_sam - 1.5 * n) < 1e-9 * n);
         CHECK(fabs(km.cost_pbrt.c_sam - 80.0 * n) < 1e-9 * n);
         CHECK_MSG(fabs(km.cost_default.q - 0.5) < 1e-12, "n %u: q %.17g", n, km.cost_default.q);
@@ -179,7 +187,7 @@ static void csam_recursive(void) {
     hs_kd_tree *t = rb_build(h, 0);
     hs_kd_metrics km;
     hs_err err;
-    CHECK_OK(hs_kd_metrics_get(t, &km, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(t), &km, &err), &err);
     hs_sah d = hs_sah_default(), p = hs_sah_pbrt();
     double cd = rec_cost(t->root, t->bounds, &d), cp = rec_cost(t->root, t->bounds, &p);
     CHECK_MSG(fabs(km.cost_default.c_sam - cd) < 1e-9 * cd, "%.17g vs %.17g", km.cost_default.c_sam, cd);
@@ -214,7 +222,7 @@ static void csam_recursive(void) {
         hs_kd_tree *bt;
         CHECK_OK(hs_kd_build(h, &p, NULL, &bt, &err), &err);
         hs_kd_metrics bm;
-        CHECK_OK(hs_kd_metrics_get(bt, &bm, &err), &err);
+        CHECK_OK(hs_metrics_get(TA(bt), &bm, &err), &err);
         double r = rec_cost(bt->root, bt->bounds, &d);
         CHECK_MSG(fabs(bm.cost_default.c_sam - r) < 1e-9 * r, "%s: %.17g vs %.17g",
                   hs_kd_method_name((hs_kd_method)m), bm.cost_default.c_sam, r);
@@ -252,22 +260,22 @@ static void lazy_partial(void) {
     hs_kd_metrics me, ml;
     hs_ray_metrics rm;
     hs_err err;
-    CHECK_OK(hs_kd_metrics_get(e, &me, &err), &err);
-    CHECK_OK(hs_kd_metrics_get(l, &ml, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(e), &me, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(l), &ml, &err), &err);
     CHECK(!ml.complete && ml.unbuilt == 1 && ml.nodes == 0 && ml.unbuilt_prob == 1.0);
     CHECK(ml.cost_default.c_sam == 0.0 && isnan(ml.cost_default.q));
     hs_view v = test_view();
     v.fov_y = 8; /* a narrow view: part of the tree */
-    CHECK_OK(hs_kd_metrics_rays(l, &v, 16, 16, 2, &rm, NULL, &err), &err);
+    CHECK_OK(hs_metrics_rays(TA(l), &v, 16, 16, 2, &rm, NULL, &err), &err);
     CHECK(rm.expansions > 0 && rm.expansions == l->nodes);
-    CHECK_OK(hs_kd_metrics_get(l, &ml, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(l), &ml, &err), &err);
     CHECK(!ml.complete && ml.unbuilt > 0);
     CHECK(ml.unbuilt_prob > 0 && ml.unbuilt_prob < 1.0 * ml.unbuilt);
     CHECK(ml.nodes < me.nodes);
     CHECK(ml.cost_default.c_sam > 0 && ml.cost_default.c_sam < me.cost_default.c_sam);
     CHECK(isnan(ml.cost_default.q) && isnan(ml.cost_pbrt.q));
     CHECK_OK(hs_kd_expand_all(l, NULL, &err), &err);
-    CHECK_OK(hs_kd_metrics_get(l, &ml, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(l), &ml, &err), &err);
     CHECK(ml.complete);
     CHECK(ml.cost_default.c_sam == me.cost_default.c_sam);
     CHECK(ml.cost_pbrt.q == me.cost_pbrt.q);
@@ -290,8 +298,8 @@ static void ray_metrics(void) {
     hs_counters c;
     memset(&c, 0, sizeof c);
     hs_err err;
-    CHECK_OK(hs_kd_metrics_rays(t, &v, 40, 30, 1, &a, &c, &err), &err);
-    CHECK_OK(hs_kd_metrics_rays(t, &v, 40, 30, 2, &b, NULL, &err), &err);
+    CHECK_OK(hs_metrics_rays(TA(t), &v, 40, 30, 1, &a, &c, &err), &err);
+    CHECK_OK(hs_metrics_rays(TA(t), &v, 40, 30, 2, &b, NULL, &err), &err);
     CHECK_EQ_U(a.rays, 1200);
     CHECK_EQ_U(a.hits, c.hits);
     CHECK(fabs(a.nodes_per_ray * 1200 - (double)c.nodes_visited) < 1e-6);
@@ -302,7 +310,7 @@ static void ray_metrics(void) {
     CHECK(a.expansions == 0 && a.threads == 1 && b.threads == 2);
     hs_view bad = v;
     bad.fov_y = 200;
-    CHECK(hs_kd_metrics_rays(t, &bad, 40, 30, 1, &a, NULL, &err) == HS_ERR_INPUT);
+    CHECK(hs_metrics_rays(TA(t), &bad, 40, 30, 1, &a, NULL, &err) == HS_ERR_INPUT);
     hs_kd_free(t);
     hs_hier_free(h);
     hs_free(tris);
@@ -407,8 +415,8 @@ static void json_output(void) {
     hs_ray_metrics rm;
     hs_err err;
     hs_view v = test_view();
-    CHECK_OK(hs_kd_metrics_rays(t, &v, 20, 20, 1, &rm, NULL, &err), &err);
-    CHECK_OK(hs_kd_metrics_get(t, &km, &err), &err);
+    CHECK_OK(hs_metrics_rays(TA(t), &v, 20, 20, 1, &rm, NULL, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(t), &km, &err), &err);
     /* Incomplete lazy tree: q is NaN and must come out as null. */
     char *s = json_of(&km, &rm);
     CHECK_MSG(json_valid(s), "%s", s);
@@ -418,7 +426,7 @@ static void json_output(void) {
     CHECK(!strstr(s, "nan") && !strstr(s, "inf"));
     free(s);
     CHECK_OK(hs_kd_expand_all(t, NULL, &err), &err);
-    CHECK_OK(hs_kd_metrics_get(t, &km, &err), &err);
+    CHECK_OK(hs_metrics_get(TA(t), &km, &err), &err);
     s = json_of(&km, NULL);
     CHECK_MSG(json_valid(s), "%s", s);
     CHECK(!strstr(s, "\"q\":null") && strstr(s, "\"complete\":true"));
@@ -503,8 +511,8 @@ static void png_images(void) {
     hs_view v = test_view();
     hs_err err;
     const uint32_t W = 160, H = 120;
-    CHECK_OK(hs_render_png(t, &v, W, H, rpath, &err), &err);
-    CHECK_OK(hs_heatmap_png(t, &v, W, H, hpath, &err), &err);
+    CHECK_OK(hs_render_png(TA(t), &v, W, H, rpath, &err), &err);
+    CHECK_OK(hs_heatmap_png(TA(t), &v, W, H, hpath, &err), &err);
     CHECK_EQ_U(dir_entries(dir), 2); /* no temporary files left */
     png_data r, m;
     CHECK(png_load(rpath, &r));
@@ -540,15 +548,15 @@ static void png_images(void) {
     /* Errors leave nothing behind. */
     char bad[300];
     snprintf(bad, sizeof bad, "%s/no/such/dir/x.png", dir);
-    CHECK(hs_render_png(t, &v, W, H, bad, &err) == HS_ERR_IO);
-    CHECK(hs_heatmap_png(t, &v, W, H, bad, &err) == HS_ERR_IO);
+    CHECK(hs_render_png(TA(t), &v, W, H, bad, &err) == HS_ERR_IO);
+    CHECK(hs_heatmap_png(TA(t), &v, W, H, bad, &err) == HS_ERR_IO);
     hs_view bv = v;
     bv.fov_y = 0;
     char p3[256];
     snprintf(p3, sizeof p3, "%s/bad.png", dir);
-    CHECK(hs_render_png(t, &bv, W, H, p3, &err) == HS_ERR_INPUT);
-    CHECK(hs_heatmap_png(t, &bv, W, H, p3, &err) == HS_ERR_INPUT);
-    CHECK(hs_heatmap_png(t, &v, 0, H, p3, &err) == HS_ERR_INPUT);
+    CHECK(hs_render_png(TA(t), &bv, W, H, p3, &err) == HS_ERR_INPUT);
+    CHECK(hs_heatmap_png(TA(t), &bv, W, H, p3, &err) == HS_ERR_INPUT);
+    CHECK(hs_heatmap_png(TA(t), &v, 0, H, p3, &err) == HS_ERR_INPUT);
     CHECK_EQ_U(dir_entries(dir), 2);
     /* A larger image switches the legend to scale 2. */
     CHECK(hs_heatmap_legend_height(640) == 2 * hs_heatmap_legend_height(W));
