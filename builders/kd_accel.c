@@ -177,21 +177,21 @@ static const hs__kd_accel_impl sort_impl = {HS_KD_SORT, NULL},
 #define HIER_OPTS (HS__KD_OPTS_COMMON | HS_AOPT_A | HS_AOPT_ORDER | HS_AOPT_DIG)
 
 const hs_accel_builder hs__kd_sort_builder = {
-    "sort", "kd", "exact SAH, one up-front event sort (Wald & Havran 2006), O(n log n)",
+    "sort", "kd", "exact SAH, one up-front event sort, O(n log n)",
     HS__KD_OPTS_COMMON, 0, hs__kd_accel_defaults, hs__kd_accel_build, &sort_impl};
 const hs_accel_builder hs__kd_sort_clip_builder = {
-    "sort-clip", "kd", "exact SAH with perfect splits: triangles clipped to the voxel",
+    "sort-clip", "kd", "exact SAH, perfect splits (triangles clipped to voxels)",
     HS__KD_OPTS_COMMON, HS_ACCEL_CLIPPED, hs__kd_accel_defaults, hs__kd_accel_build,
     &sort_clip_impl};
 const hs_accel_builder hs__kd_scan_builder = {
-    "scan", "kd", "sampled SAH counts per axis (Hunt, Mark & Stoll 2006)",
+    "scan", "kd", "sampled SAH counts per axis (Hunt et al. 2006)",
     HS__KD_OPTS_COMMON | HS_AOPT_SAMPLES, 0, hs__kd_accel_defaults, hs__kd_accel_build,
     &scan_impl};
 const hs_accel_builder hs__kd_hier_builder = {
-    "hier", "kd", "from the input hierarchy: splits from a refined cut of >= a nodes (sec. 5)",
+    "hier", "kd", "from the input hierarchy: a cut of >= a nodes (sec. 5)",
     HIER_OPTS, 0, hs__kd_accel_defaults, hs__kd_accel_build, &hier_impl};
 const hs_accel_builder hs__kd_hier_scan_builder = {
-    "hier-scan", "kd", "from the input hierarchy, the cut scanned instead of sorted (sec. 7)",
+    "hier-scan", "kd", "from the input hierarchy, the cut scanned (sec. 7)",
     HIER_OPTS | HS_AOPT_SAMPLES, 0, hs__kd_accel_defaults, hs__kd_accel_build,
     &hier_scan_impl};
 

@@ -84,5 +84,5 @@ static const hs_kd_ops median_ops = {m_init, m_decide, m_free_state, m_fini};
 static const hs__kd_accel_impl median_impl = {HS_KD_SORT, &median_ops};
 
 const hs_accel_builder hs__kd_median_builder = {
-    "median", "kd", "example (docs/builders.md): median centroid split on the longest axis, no SAH",
+    "median", "kd", "example (docs/builders.md): median split, no SAH",
     HS_AOPT_MAX_DEPTH | HS_AOPT_LAZY, 0, hs__kd_accel_defaults, hs__kd_accel_build, &median_impl};
