@@ -165,7 +165,7 @@ int hs_brute_intersect(const hs_hier *h, const hs_ray *ray, hs_hit *hit) {
  * inv = -inf, an origin on the face would give 0 * -inf = NaN for one
  * bound and -inf for the other). The exit is enlarged by 1 + 2 gamma(3)
  * (Ize 2013), so that rounding never loses a ray that touches the box. */
-static int clip_box(const hs_aabb *b, const hs_ray_pre *p, float *t0, float *t1) {
+static HS_INLINE int clip_box(const hs_aabb *b, const hs_ray_pre *p, float *t0, float *t1) {
     const float lo[3] = {b->lo.x, b->lo.y, b->lo.z}, hi[3] = {b->hi.x, b->hi.y, b->hi.z};
     float n0 = *t0, n1 = *t1;
     for (int a = 0; a < 3; a++) {
@@ -303,7 +303,7 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
 }
 
 int hs_kd_intersect(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_counters *ctr) {
-    return traverse(t, ray, hit, ctr, NULL, 0);
+    return hs_kd_intersect_cost(t, ray, hit, ctr, NULL);
 }
 
 int hs_kd_occluded(hs_kd_tree *t, const hs_ray *ray, hs_counters *ctr, hs_ray_cost *cost) {
