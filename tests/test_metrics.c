@@ -265,11 +265,11 @@ static void csam_recursive(void) {
 }
 
 /* q of one tree of t's family under the default set. */
-static double tree_q(const hs_kd_tree *t, double *c_sam) {
+static double tree_q(hs_kd_tree *t, double *c_sam) {
     hs_kd_metrics km;
     hs_err err;
     *c_sam = NAN;
-    if (hs_kd_metrics_get(t, &km, &err) != HS_OK) {
+    if (hs_metrics_get(TA(t), &km, &err) != HS_OK) {
         fprintf(stderr, "metrics: %s\n", err.msg);
         return NAN;
     }
