@@ -4,12 +4,3 @@ hs_test(test_kd_sort ${CMAKE_CURRENT_LIST_DIR}/test_kd_sort.c
         first_hit first_hit_planes city_walls clip_walls exact_signs thin_wall city_bounded)
 # A copy of the split methods compiled with counters off (lean_identical).
 target_sources(test_kd_sort PRIVATE ${CMAKE_CURRENT_LIST_DIR}/kd_sort_lean.c)
-# Timing program (not a test): see the comment at the top of kd_sort_bench.c.
-# kd_sort_bench links the lean module set (counters compiled out),
-# kd_sort_bench_counted the counting one (same tree: compare the hashes).
-add_executable(kd_sort_bench ${CMAKE_CURRENT_LIST_DIR}/kd_sort_bench.c)
-target_link_libraries(kd_sort_bench PRIVATE ${HS_TOP_LIB_lean})
-set_target_properties(kd_sort_bench PROPERTIES LINKER_LANGUAGE CXX)
-add_executable(kd_sort_bench_counted ${CMAKE_CURRENT_LIST_DIR}/kd_sort_bench.c)
-target_link_libraries(kd_sort_bench_counted PRIVATE ${HS_TOP_LIB})
-set_target_properties(kd_sort_bench_counted PROPERTIES LINKER_LANGUAGE CXX)
