@@ -47,6 +47,10 @@ uint64_t hs_distinct_hits(const hs_hit *hits, size_t m, uint32_t n);
 /* One JSON object (no newline) with every field of r. */
 void hs_run_json(const hs_run *r, FILE *f);
 
+/* A JSON string: s in quotes, with '"', '\\' and control characters
+ * escaped (NULL writes ""). */
+void hs_json_str(FILE *f, const char *s);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,23 +1,13 @@
 /* cli/cmd_table1.c: `hiersah table1`: the paper's Table 1 (section 8):
- * the 8 configurations lazy x scan x hier on a near and a far view. */
+ * the 8 configurations lazy x scan x hier on a near and a far view. The
+ * measurement is analysis/table1.h; this file parses, runs and prints. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis/experiment.h"
+#include "analysis/leanrun.h"
+#include "analysis/table1.h"
 #include "kdopts.h"
-#include "lean.h"
-
-/* Row order of the paper's Table 1: + + +, + + -, + - +, ... - - -. */
-typedef struct config {
-    int lazy, scan, hier;
-} config;
-static const config cfgs[8] = {{1, 1, 1}, {1, 1, 0}, {1, 0, 1}, {1, 0, 0},
-                               {0, 1, 1}, {0, 1, 0}, {0, 0, 1}, {0, 0, 0}};
-
-static hs_kd_method method_of(const config *c) {
-    return c->hier ? (c->scan ? HS_KD_HIER_SCAN : HS_KD_HIER) : (c->scan ? HS_KD_SCAN : HS_KD_SORT);
-}
 
 static void help(FILE *f) {
     fprintf(f,
@@ -44,112 +34,69 @@ static void help(FILE *f) {
             "  --json             one JSON object per configuration and view\n");
 }
 
-typedef struct cell {
-    hs_run r;
-    double build_s, trace_s; /* lean times (or counting-build times) */
-} cell;
-
-int cmd_table1(int argc, char **argv) {
-    cli_args a = {argc, 1, argv, "table1"};
+/* Options, and their text as given (for the lean child's argv). */
+typedef struct t1_opts {
     cli_scene_src src;
-    memset(&src, 0, sizeof src);
-    const char *scene = "courtyard", *v, *res = "1024x768";
-    int json = 0, timing_lines = 0;
-    unsigned threads = 1, A = 50, samples = 32, repeat = 3;
-    char nbuf[32] = "", sbuf[32] = "", tbuf[32], abuf[32], smbuf[32], rbuf[32], mgbuf[32] = "";
-    while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
-        if (cli_flag(&a, "--json")) { json = 1; continue; }
-        if (cli_flag(&a, "--timing-lines")) { timing_lines = 1; continue; } /* internal */
-        if (cli_opt(&a, "--scene", &scene)) continue;
-        if (cli_opt(&a, "--n", &v)) {
-            src.n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS);
-            snprintf(nbuf, sizeof nbuf, "%llu", src.n);
+    const char *scene, *res;
+    int json, timing_lines;
+    unsigned threads, a, samples, repeat;
+    char nbuf[32], sbuf[32], mgbuf[32];
+} t1_opts;
+
+static void parse(cli_args *a, t1_opts *o) {
+    const char *v;
+    while (a->i < a->argc) {
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help(stdout); exit(0); }
+        if (cli_flag(a, "--json")) { o->json = 1; continue; }
+        if (cli_flag(a, "--timing-lines")) { o->timing_lines = 1; continue; } /* internal */
+        if (cli_opt(a, "--scene", &o->scene)) continue;
+        if (cli_opt(a, "--n", &v)) {
+            o->src.n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS);
+            snprintf(o->nbuf, sizeof o->nbuf, "%llu", o->src.n);
             continue;
         }
-        if (cli_opt(&a, "--seed", &v)) {
-            src.seed = cli_uint("--seed", v, 0, UINT64_MAX);
-            snprintf(sbuf, sizeof sbuf, "%llu", src.seed);
+        if (cli_opt(a, "--seed", &v)) {
+            o->src.seed = cli_uint("--seed", v, 0, UINT64_MAX);
+            snprintf(o->sbuf, sizeof o->sbuf, "%llu", o->src.seed);
             continue;
         }
-        if (cli_opt(&a, "--res", &res)) continue;
-        if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 1, 256); continue; }
-        if (cli_opt(&a, "--a", &v)) { A = (unsigned)cli_uint("--a", v, 2, 1u << 24); continue; }
-        if (cli_opt(&a, "--samples", &v)) { samples = (unsigned)cli_uint("--samples", v, 2, 4096); continue; }
-        if (cli_opt(&a, "--repeat", &v)) { repeat = (unsigned)cli_uint("--repeat", v, 1, 100); continue; }
-        if (cli_opt(&a, "--mesh-group", &v)) {
-            src.mesh_group = (unsigned)cli_uint("--mesh-group", v, 0, 1u << 30);
-            if (src.mesh_group == 1) cli_die(&a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
-            snprintf(mgbuf, sizeof mgbuf, "%u", src.mesh_group);
+        if (cli_opt(a, "--res", &o->res)) continue;
+        if (cli_opt(a, "--threads", &v)) { o->threads = (unsigned)cli_uint("--threads", v, 1, 256); continue; }
+        if (cli_opt(a, "--a", &v)) { o->a = (unsigned)cli_uint("--a", v, 2, 1u << 24); continue; }
+        if (cli_opt(a, "--samples", &v)) { o->samples = (unsigned)cli_uint("--samples", v, 2, 4096); continue; }
+        if (cli_opt(a, "--repeat", &v)) { o->repeat = (unsigned)cli_uint("--repeat", v, 1, 100); continue; }
+        if (cli_opt(a, "--mesh-group", &v)) {
+            o->src.mesh_group = (unsigned)cli_uint("--mesh-group", v, 0, 1u << 30);
+            if (o->src.mesh_group == 1) cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
+            snprintf(o->mgbuf, sizeof o->mgbuf, "%u", o->src.mesh_group);
             continue;
         }
-        cli_die(&a, CLI_USAGE, "unknown argument '%s' (see --help)", argv[a.i]);
+        cli_die(a, CLI_USAGE, "unknown argument '%s' (see --help)", a->argv[a->i]);
     }
-    uint32_t w, hh;
-    cli_res(&a, res, &w, &hh);
-    if (!strcmp(scene, "courtyard") || !strcmp(scene, "conference"))
-        src.family = scene;
+    if (!strcmp(o->scene, "courtyard") || !strcmp(o->scene, "conference"))
+        o->src.family = o->scene;
     else
-        src.file = scene;
-    if (src.family && !src.n) src.n = 500000;
-    hs_hier *h = NULL;
-    hs_scene *s = cli_scene_load(&a, &src, &h);
-    const hs_view *views[2];
-    static hs_view vcopy[2];
-    const char *vname[2] = {"near", "far"};
-    for (int k = 0; k < 2; k++) {
-        vcopy[k] = *cli_view(&a, s, h, vname[k]);
-        views[k] = &vcopy[k];
-    }
-    cell cells[8][2];
-    memset(cells, 0, sizeof cells);
-    /* The counting run needs one pass (counts are exact); timing passes keep
-     * the fastest of `repeat` runs. */
-    int lean_child = HS_ENABLE_COUNTERS && !timing_lines && cli_lean_path();
-    unsigned reps = lean_child ? 1 : repeat;
-    int total = 16, done = 0;
-    for (int c = 0; c < 8; c++)
-        for (int k = 0; k < 2; k++) {
-            hs_kd_params p;
-            hs_kd_params_default(&p, method_of(&cfgs[c]));
-            p.lazy = cfgs[c].lazy;
-            p.a = A;
-            p.scan_samples = samples;
-            hs_err err = {{0}};
-            for (unsigned rep = 0; rep < reps; rep++) {
-                hs_run r;
-                hs_status st = hs_run_config(h, &p, views[k], w, hh, threads, &r, &err);
-                if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
-                if (rep == 0 || r.build_s < cells[c][k].build_s) cells[c][k].build_s = r.build_s;
-                if (rep == 0 || r.trace_s < cells[c][k].trace_s) cells[c][k].trace_s = r.trace_s;
-                if (rep == 0) cells[c][k].r = r;
-            }
-            if (timing_lines)
-                printf("T %d %d %.9f %.9f\n", c, k, cells[c][k].build_s, cells[c][k].trace_s);
-            hs_progress("table1", (double)++done / total);
-        }
-    hs_progress_done();
-    if (timing_lines) {
-        hs_hier_free(h);
-        hs_scene_free(s);
-        return 0;
-    }
-    /* Times from the lean build, when there is one. */
-    const char *timing = "counting build (no hiersah-lean found)";
-    snprintf(tbuf, sizeof tbuf, "%u", threads);
-    snprintf(abuf, sizeof abuf, "%u", A);
-    snprintf(smbuf, sizeof smbuf, "%u", samples);
-    snprintf(rbuf, sizeof rbuf, "%u", repeat);
+        o->src.file = o->scene;
+    if (o->src.family && !o->src.n) o->src.n = 500000;
+}
+
+/* Times the same 16 cells with hiersah-lean (leanrun.h protocol). */
+static void lean_times(const cli_args *a, const t1_opts *o, hs_table1 *t) {
+    char tbuf[32], abuf[32], smbuf[32], rbuf[32];
+    snprintf(tbuf, sizeof tbuf, "%u", o->threads);
+    snprintf(abuf, sizeof abuf, "%u", o->a);
+    snprintf(smbuf, sizeof smbuf, "%u", o->samples);
+    snprintf(rbuf, sizeof rbuf, "%u", o->repeat);
     char *args[24];
     int na = 0;
     args[na++] = "table1";
     args[na++] = "--timing-lines";
     args[na++] = "--scene";
-    args[na++] = (char *)scene;
-    if (*nbuf) { args[na++] = "--n"; args[na++] = nbuf; }
-    if (*sbuf) { args[na++] = "--seed"; args[na++] = sbuf; }
+    args[na++] = (char *)o->scene;
+    if (*o->nbuf) { args[na++] = "--n"; args[na++] = (char *)o->nbuf; }
+    if (*o->sbuf) { args[na++] = "--seed"; args[na++] = (char *)o->sbuf; }
     args[na++] = "--res";
-    args[na++] = (char *)res;
+    args[na++] = (char *)o->res;
     args[na++] = "--threads";
     args[na++] = tbuf;
     args[na++] = "--a";
@@ -158,106 +105,136 @@ int cmd_table1(int argc, char **argv) {
     args[na++] = smbuf;
     args[na++] = "--repeat";
     args[na++] = rbuf;
-    if (*mgbuf) { args[na++] = "--mesh-group"; args[na++] = mgbuf; }
+    if (*o->mgbuf) { args[na++] = "--mesh-group"; args[na++] = (char *)o->mgbuf; }
     args[na] = NULL;
-    if (lean_child) {
-        fprintf(stderr, "hiersah table1: timing the same runs with %s\n", cli_lean_path());
-        char *out = cli_lean_run(args);
-        if (!out) cli_die(&a, CLI_INTERNAL, "the lean timing run failed");
-        int got = 0;
-        for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n")) {
-            int c, k;
-            double b, t;
-            if (sscanf(line, "T %d %d %lf %lf", &c, &k, &b, &t) == 4 && c >= 0 && c < 8 && k >= 0 && k < 2) {
-                cells[c][k].build_s = b;
-                cells[c][k].trace_s = t;
-                got++;
-            }
-        }
-        free(out);
-        if (got != 16) cli_die(&a, CLI_INTERNAL, "the lean timing run gave %d of 16 cells", got);
-        timing = "hiersah-lean (counters compiled out)";
-    } else if (!HS_ENABLE_COUNTERS) {
-        timing = "this lean build (work figures are 0: counters compiled out)";
-    }
-    const char *what = src.file ? src.file : src.family;
-    if (json) {
-        for (int c = 0; c < 8; c++)
-            for (int k = 0; k < 2; k++) {
-                printf("{\"scene\":");
-                cli_json_str(stdout, what);
-                printf(",\"view\":\"%s\",\"lazy\":%d,\"scan\":%d,\"hier\":%d,\"kd\":\"%s\","
-                       "\"width\":%u,\"height\":%u,\"threads\":%u,\"lean_build_s\":%.6f,"
-                       "\"lean_trace_s\":%.6f,\"run\":",
-                       vname[k], cfgs[c].lazy, cfgs[c].scan, cfgs[c].hier,
-                       hs_kd_method_name(method_of(&cfgs[c])), w, hh, threads, cells[c][k].build_s,
-                       cells[c][k].trace_s);
-                hs_run_json(&cells[c][k].r, stdout);
-                printf("}\n");
-            }
-    } else {
-        printf("Table 1: %s, n = %u; %ux%u primary rays, %u thread%s; a = %u, %u scan samples\n",
-               what, h->ntris, w, hh, threads, threads > 1 ? "s" : "", A, samples);
-        printf("input hierarchy: %u nodes, depth %u, F_I %u%s\n", h->nnodes, h->depth_max, h->fanout_max,
-               src.mesh_group ? " (meshes grouped by --mesh-group)" : " (the scene graph)");
-        printf("times from %s, fastest of %u runs; lazy build time = set-up + time spent\n"
-               "expanding nodes during the first trace; trace time = a second trace of the built tree\n\n",
-               timing, repeat);
-        printf("%-16s", "");
-        for (int k = 0; k < 2; k++)
-            printf("| %-9s v=%-8llu hit=%-8llu ", vname[k], (unsigned long long)cells[0][k].r.v,
-                   (unsigned long long)cells[7][k].r.distinct_hit);
-        printf("\n%-16s", "Lazy Scan Hier");
-        for (int k = 0; k < 2; k++) printf("| %11s %11s %8s ", "build", "trace", "");
+    fprintf(stderr, "hiersah table1: timing the same runs with %s\n", hs_lean_path());
+    double b[HS_T1_CELLS], tr[HS_T1_CELLS];
+    hs_err err = {{0}};
+    if (hs_lean_times(hs_lean_path(), args, HS_T1_CELLS, b, tr, &err) != HS_OK)
+        cli_die(a, CLI_INTERNAL, "the lean timing run failed: %s", err.msg);
+    hs_table1_set_times(t, b, tr);
+}
+
+static char sign(int x) { return x ? '+' : '-'; }
+
+/* The header and the table of times. */
+static void print_times(const t1_opts *o, const hs_hier *h, const hs_table1 *t, const char *timing) {
+    const char *what = o->src.file ? o->src.file : o->src.family;
+    printf("Table 1: %s, n = %u; %ux%u primary rays, %u thread%s; a = %u, %u scan samples\n",
+           what, h->ntris, t->p.w, t->p.h, o->threads, o->threads > 1 ? "s" : "", o->a, o->samples);
+    printf("input hierarchy: %u nodes, depth %u, F_I %u%s\n", h->nnodes, h->depth_max, h->fanout_max,
+           o->src.mesh_group ? " (meshes grouped by --mesh-group)" : " (the scene graph)");
+    printf("times from %s, fastest of %u runs; lazy build time = set-up + time spent\n"
+           "expanding nodes during the first trace; trace time = a second trace of the built tree\n\n",
+           timing, o->repeat);
+    printf("%-16s", "");
+    for (int k = 0; k < HS_T1_VIEWS; k++)
+        printf("| %-9s v=%-8llu hit=%-8llu ", hs_t1_view_names[k], (unsigned long long)t->cell[0][k].r.v,
+               (unsigned long long)t->cell[7][k].r.distinct_hit);
+    printf("\n%-16s", "Lazy Scan Hier");
+    for (int k = 0; k < HS_T1_VIEWS; k++) printf("| %11s %11s %8s ", "build", "trace", "");
+    printf("\n");
+    for (int c = 0; c < HS_T1_CONFIGS; c++) {
+        const hs_t1_config *cf = &hs_t1_configs[c];
+        printf("  %c    %c    %c   ", sign(cf->lazy), sign(cf->scan), sign(cf->hier));
+        for (int k = 0; k < HS_T1_VIEWS; k++)
+            printf("| %9.3f s %9.3f s %8s ", t->cell[c][k].build_s, t->cell[c][k].trace_s, "");
         printf("\n");
-        for (int c = 0; c < 8; c++) {
-            printf("  %c    %c    %c   ", cfgs[c].lazy ? '+' : '-', cfgs[c].scan ? '+' : '-',
-                   cfgs[c].hier ? '+' : '-');
-            for (int k = 0; k < 2; k++)
-                printf("| %9.3f s %9.3f s %8s ", cells[c][k].build_s, cells[c][k].trace_s, "");
-            printf("\n");
+    }
+}
+
+/* The counted work of every cell. */
+static void print_work(const hs_table1 *t) {
+    printf("\nCounted work (builders/counters.h) per configuration and view\n");
+    printf("%-5s %-10s %-5s %13s %12s %12s %11s %13s %9s %9s %9s %10s\n", "L S H", "builder",
+           "view", "work", "candidates", "sift", "refine", "prims_touch", "nodes", "v", "hit",
+           "C_SAM");
+    for (int c = 0; c < HS_T1_CONFIGS; c++)
+        for (int k = 0; k < HS_T1_VIEWS; k++) {
+            const hs_t1_config *cf = &hs_t1_configs[c];
+            const hs_run *r = &t->cell[c][k].r;
+            printf("%c %c %c %-10s %-5s %13llu %12llu %12llu %11llu %13llu %9llu %9llu %9llu %10.3f%s\n",
+                   sign(cf->lazy), sign(cf->scan), sign(cf->hier), hs_kd_method_name(hs_t1_method(cf)),
+                   hs_t1_view_names[k], (unsigned long long)hs_counters_work(&r->build),
+                   (unsigned long long)r->build.candidates, (unsigned long long)r->build.sift,
+                   (unsigned long long)r->build.refinements,
+                   (unsigned long long)r->build.prims_touched, (unsigned long long)r->nodes_built,
+                   (unsigned long long)r->v, (unsigned long long)r->distinct_hit, r->c_sam,
+                   r->complete ? "" : " (built part)");
         }
-        printf("\nCounted work (builders/counters.h) per configuration and view\n");
-        printf("%-5s %-10s %-5s %13s %12s %12s %11s %13s %9s %9s %9s %10s\n", "L S H", "builder",
-               "view", "work", "candidates", "sift", "refine", "prims_touch", "nodes", "v", "hit",
-               "C_SAM");
-        for (int c = 0; c < 8; c++)
-            for (int k = 0; k < 2; k++) {
-                const hs_run *r = &cells[c][k].r;
-                printf("%c %c %c %-10s %-5s %13llu %12llu %12llu %11llu %13llu %9llu %9llu %9llu %10.3f%s\n",
-                       cfgs[c].lazy ? '+' : '-', cfgs[c].scan ? '+' : '-', cfgs[c].hier ? '+' : '-',
-                       hs_kd_method_name(method_of(&cfgs[c])), vname[k],
-                       (unsigned long long)hs_counters_work(&r->build),
-                       (unsigned long long)r->build.candidates, (unsigned long long)r->build.sift,
-                       (unsigned long long)r->build.refinements,
-                       (unsigned long long)r->build.prims_touched, (unsigned long long)r->nodes_built,
-                       (unsigned long long)r->v, (unsigned long long)r->distinct_hit, r->c_sam,
-                       r->complete ? "" : " (built part)");
-            }
-        printf("\nRatios (time from %s; work counted)\n", HS_ENABLE_COUNTERS && cli_lean_path() ? "lean" : "this build");
-        for (int k = 0; k < 2; k++) {
-            const cell *lsh = &cells[0][k], *ls = &cells[1][k], *sort = &cells[7][k];
-            double wl = (double)hs_counters_work(&lsh->r.build);
-            printf("  %s: lazy+scan+hier vs lazy+scan: time %.2fx, work %.2fx\n", vname[k],
-                   ls->build_s / lsh->build_s, wl > 0 ? hs_counters_work(&ls->r.build) / wl : NAN);
-            printf("  %s: lazy+scan+hier vs sort (non-lazy): time %.2fx, work %.2fx\n", vname[k],
-                   sort->build_s / lsh->build_s, wl > 0 ? hs_counters_work(&sort->r.build) / wl : NAN);
-            for (int c = 0; c < 8; c += 2)
-                printf("  %s: hier vs no hier (lazy %c, scan %c): time %.2fx\n", vname[k],
-                       cfgs[c].lazy ? '+' : '-', cfgs[c].scan ? '+' : '-',
-                       cells[c + 1][k].build_s / cells[c][k].build_s);
-            if (HS_ENABLE_COUNTERS && lsh->r.v)
-                printf("  %s: lazy+scan+hier made %llu primitive reads (%.1f%% of n = %u), %.1f per v\n"
-                       "        (a hierarchy leaf that rays enter is read whole; F_I = %u)\n",
-                       vname[k], (unsigned long long)lsh->r.build.prims_touched,
-                       100.0 * (double)lsh->r.build.prims_touched / (h->ntris ? h->ntris : 1),
-                       h->ntris,
-                       (double)lsh->r.build.prims_touched / (double)lsh->r.v, h->fanout_max);
-            printf("  %s: trace time vs non-lazy sort:", vname[k]);
-            for (int c = 0; c < 8; c++)
-                printf(" %c%c%c %+.1f%%", cfgs[c].lazy ? '+' : '-', cfgs[c].scan ? '+' : '-',
-                       cfgs[c].hier ? '+' : '-', 100.0 * (cells[c][k].trace_s / sort->trace_s - 1));
-            printf("\n");
+}
+
+/* The ratios the paper quotes, per view. */
+static void print_ratios(const hs_hier *h, const hs_table1 *t, int lean) {
+    printf("\nRatios (time from %s; work counted)\n", lean ? "lean" : "this build");
+    for (int k = 0; k < HS_T1_VIEWS; k++) {
+        const char *vn = hs_t1_view_names[k];
+        hs_t1_ratios q;
+        hs_table1_ratios(t, k, &q);
+        printf("  %s: lazy+scan+hier vs lazy+scan: time %.2fx, work %.2fx\n", vn, q.time_ls, q.work_ls);
+        printf("  %s: lazy+scan+hier vs sort (non-lazy): time %.2fx, work %.2fx\n", vn, q.time_sort,
+               q.work_sort);
+        for (int c = 0; c < HS_T1_CONFIGS; c += 2)
+            printf("  %s: hier vs no hier (lazy %c, scan %c): time %.2fx\n", vn, sign(hs_t1_configs[c].lazy),
+                   sign(hs_t1_configs[c].scan), q.time_hier[c / 2]);
+        if (HS_ENABLE_COUNTERS && t->cell[0][k].r.v)
+            printf("  %s: lazy+scan+hier made %llu primitive reads (%.1f%% of n = %u), %.1f per v\n"
+                   "        (a hierarchy leaf that rays enter is read whole; F_I = %u)\n",
+                   vn, (unsigned long long)q.reads, q.reads_pct, h->ntris, q.reads_per_v, h->fanout_max);
+        printf("  %s: trace time vs non-lazy sort:", vn);
+        for (int c = 0; c < HS_T1_CONFIGS; c++) {
+            const hs_t1_config *cf = &hs_t1_configs[c];
+            printf(" %c%c%c %+.1f%%", sign(cf->lazy), sign(cf->scan), sign(cf->hier), q.trace_vs_sort[c]);
+        }
+        printf("\n");
+    }
+}
+
+int cmd_table1(int argc, char **argv) {
+    cli_args a = {argc, 1, argv, "table1"};
+    t1_opts o;
+    memset(&o, 0, sizeof o);
+    o.scene = "courtyard";
+    o.res = "1024x768";
+    o.threads = 1;
+    o.a = 50;
+    o.samples = 32;
+    o.repeat = 3;
+    parse(&a, &o);
+    hs_t1_params p = {0, 0, o.threads, o.a, o.samples, o.repeat};
+    cli_res(&a, o.res, &p.w, &p.h);
+    hs_hier *h = NULL;
+    hs_scene *s = cli_scene_load(&a, &o.src, &h);
+    hs_view vcopy[HS_T1_VIEWS];
+    const hs_view *views[HS_T1_VIEWS];
+    for (int k = 0; k < HS_T1_VIEWS; k++) {
+        vcopy[k] = *cli_view(&a, s, h, hs_t1_view_names[k]);
+        views[k] = &vcopy[k];
+    }
+    /* The counting run needs one pass (counts are exact); timing passes keep
+     * the fastest of `repeat` runs. */
+    int lean_child = HS_ENABLE_COUNTERS && !o.timing_lines && hs_lean_path();
+    if (lean_child) p.runs = 1;
+    static hs_table1 t;
+    hs_err err = {{0}};
+    hs_status st = hs_table1_run(h, views, &p, &t, &err);
+    if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+    if (o.timing_lines) {
+        hs_table1_emit_times(&t, stdout);
+    } else {
+        const char *timing = "counting build (no hiersah-lean found)";
+        if (lean_child) {
+            lean_times(&a, &o, &t);
+            timing = "hiersah-lean (counters compiled out)";
+        } else if (!HS_ENABLE_COUNTERS) {
+            timing = "this lean build (work figures are 0: counters compiled out)";
+        }
+        if (o.json) {
+            hs_table1_json(&t, o.src.file ? o.src.file : o.src.family, stdout);
+        } else {
+            print_times(&o, h, &t, timing);
+            print_work(&t);
+            print_ratios(h, &t, HS_ENABLE_COUNTERS && hs_lean_path());
         }
     }
     hs_hier_free(h);

@@ -1,0 +1,105 @@
+/* analysis/table1.c: the 16 cells of Table 1 and their ratios. */
+#include "table1.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "leanrun.h"
+
+const hs_t1_config hs_t1_configs[HS_T1_CONFIGS] = {{1, 1, 1}, {1, 1, 0}, {1, 0, 1}, {1, 0, 0},
+                                                   {0, 1, 1}, {0, 1, 0}, {0, 0, 1}, {0, 0, 0}};
+const char *const hs_t1_view_names[HS_T1_VIEWS] = {"near", "far"};
+
+hs_kd_method hs_t1_method(const hs_t1_config *c) {
+    return c->hier ? (c->scan ? HS_KD_HIER_SCAN : HS_KD_HIER) : (c->scan ? HS_KD_SCAN : HS_KD_SORT);
+}
+
+/* One cell: the fastest of p->runs runs, the work of the first. */
+static hs_status run_cell(const hs_hier *h, const hs_t1_config *c, const hs_view *v,
+                          const hs_t1_params *p, hs_t1_cell *cell, hs_err *err) {
+    hs_kd_params kp;
+    hs_kd_params_default(&kp, hs_t1_method(c));
+    kp.lazy = c->lazy;
+    kp.a = p->a;
+    kp.scan_samples = p->samples;
+    unsigned runs = p->runs ? p->runs : 1;
+    for (unsigned rep = 0; rep < runs; rep++) {
+        hs_run r;
+        hs_status st = hs_run_config(h, &kp, v, p->w, p->h, p->threads, &r, err);
+        if (st != HS_OK) return st;
+        if (rep == 0 || r.build_s < cell->build_s) cell->build_s = r.build_s;
+        if (rep == 0 || r.trace_s < cell->trace_s) cell->trace_s = r.trace_s;
+        if (rep == 0) cell->r = r;
+    }
+    return HS_OK;
+}
+
+hs_status hs_table1_run(const hs_hier *h, const hs_view *const views[HS_T1_VIEWS],
+                        const hs_t1_params *p, hs_table1 *out, hs_err *err) {
+    memset(out, 0, sizeof *out);
+    out->p = *p;
+    out->ntris = h->ntris;
+    int done = 0;
+    for (int c = 0; c < HS_T1_CONFIGS; c++)
+        for (int k = 0; k < HS_T1_VIEWS; k++) {
+            hs_status st = run_cell(h, &hs_t1_configs[c], views[k], p, &out->cell[c][k], err);
+            if (st != HS_OK) {
+                hs_progress_done();
+                return st;
+            }
+            hs_progress("table1", (double)++done / HS_T1_CELLS);
+        }
+    hs_progress_done();
+    return HS_OK;
+}
+
+void hs_table1_set_times(hs_table1 *t, const double *build_s, const double *trace_s) {
+    for (int c = 0; c < HS_T1_CONFIGS; c++)
+        for (int k = 0; k < HS_T1_VIEWS; k++) {
+            t->cell[c][k].build_s = build_s[c * HS_T1_VIEWS + k];
+            t->cell[c][k].trace_s = trace_s[c * HS_T1_VIEWS + k];
+        }
+}
+
+void hs_table1_emit_times(const hs_table1 *t, FILE *f) {
+    for (int c = 0; c < HS_T1_CONFIGS; c++)
+        for (int k = 0; k < HS_T1_VIEWS; k++)
+            hs_lean_emit(f, (unsigned)(c * HS_T1_VIEWS + k), t->cell[c][k].build_s,
+                         t->cell[c][k].trace_s);
+}
+
+void hs_table1_ratios(const hs_table1 *t, int k, hs_t1_ratios *o) {
+    memset(o, 0, sizeof *o);
+    const hs_t1_cell *lsh = &t->cell[0][k], *ls = &t->cell[1][k], *sort = &t->cell[7][k];
+    double wl = (double)hs_counters_work(&lsh->r.build);
+    o->time_ls = ls->build_s / lsh->build_s;
+    o->work_ls = wl > 0 ? hs_counters_work(&ls->r.build) / wl : NAN;
+    o->time_sort = sort->build_s / lsh->build_s;
+    o->work_sort = wl > 0 ? hs_counters_work(&sort->r.build) / wl : NAN;
+    for (int c = 0; c < HS_T1_CONFIGS; c += 2)
+        o->time_hier[c / 2] = t->cell[c + 1][k].build_s / t->cell[c][k].build_s;
+    for (int c = 0; c < HS_T1_CONFIGS; c++)
+        o->trace_vs_sort[c] = 100.0 * (t->cell[c][k].trace_s / sort->trace_s - 1);
+    o->reads = lsh->r.build.prims_touched;
+    o->reads_pct = 100.0 * (double)o->reads / (t->ntris ? t->ntris : 1);
+    o->reads_per_v = lsh->r.v ? (double)o->reads / (double)lsh->r.v : 0;
+}
+
+void hs_table1_json(const hs_table1 *t, const char *scene, FILE *f) {
+    for (int c = 0; c < HS_T1_CONFIGS; c++)
+        for (int k = 0; k < HS_T1_VIEWS; k++) {
+            const hs_t1_config *cf = &hs_t1_configs[c];
+            const hs_t1_cell *cell = &t->cell[c][k];
+            fprintf(f, "{\"scene\":");
+            hs_json_str(f, scene);
+            fprintf(f,
+                    ",\"view\":\"%s\",\"lazy\":%d,\"scan\":%d,\"hier\":%d,\"kd\":\"%s\","
+                    "\"width\":%u,\"height\":%u,\"threads\":%u,\"lean_build_s\":%.6f,"
+                    "\"lean_trace_s\":%.6f,\"run\":",
+                    hs_t1_view_names[k], cf->lazy, cf->scan, cf->hier,
+                    hs_kd_method_name(hs_t1_method(cf)), t->p.w, t->p.h, t->p.threads,
+                    cell->build_s, cell->trace_s);
+            hs_run_json(&cell->r, f);
+            fprintf(f, "}\n");
+        }
+}
