@@ -1,4 +1,4 @@
-/* tests/kd_trace_bench.c: timing program for primary-ray traversal (not a
+/* analysis/bench/kd_trace_bench.c: timing program for primary-ray traversal (not a
  * test). Builds one k-d tree over a generated scene, traces one view and
  * prints one machine-readable line per thread count:
  *   kd_trace_bench scene=heightfield n=999698 method=sort build_s=...
