@@ -24,6 +24,12 @@
  * images are warnings (images are never decoded). The first problem found
  * is reported; nothing partial is returned.
  *
+ * Safety (hs_gltf_opts): byte offsets and lengths are checked without
+ * overflow; buffer uris resolve inside the scene file's folder only, unless
+ * allowed; images are never opened; declared sizes and the instanced
+ * triangle count are checked against a memory budget before allocating.
+ * Views whose eye or target overflow float are errors naming the camera.
+ *
  * Export writes the node hierarchy, meshes (float32 POSITION with min/max,
  * uint32 indices, one buffer: the .glb BIN chunk or a data URI) and views as
  * perspective cameras on extra root nodes (-Z towards the target, +Y up as
@@ -61,13 +67,46 @@ typedef struct hs_gltf_report {
     char first_warning[256];
 } hs_gltf_report;
 
-/* Loads path (.gltf or .glb, decided by content). rep may be NULL; it is
- * filled on success (on failure it holds what was counted before the
- * error). *out is NULL on failure.
+/* Limits and permissions of a load: what a scene file may make hiersah
+ * read and allocate (docs/formats.md "What a scene file may do"). */
+typedef struct hs_gltf_opts {
+    /* 0 (default): a buffer uri must name a regular file inside the scene
+     * file's folder (relative, no ".." above it, no symbolic link leading
+     * out). 1: any regular file (CLI --allow-uri-outside). */
+    int allow_uri_outside;
+    /* Memory budget in bytes (CLI --max-memory): the scene file, its
+     * buffers, the decoded meshes (12 bytes per vertex and per triangle)
+     * and the hierarchy built from it (hs_hier_size_get) must fit, else
+     * HS_ERR_LIMIT before anything large is allocated. */
+    uint64_t max_bytes;
+    /* Mesh instances, counted once per path through the node graph
+     * (CLI --max-instances). */
+    uint64_t max_instances;
+    /* World-space triangles (instances expanded), at most
+     * HS_HIER_MAX_PRIMS. */
+    uint64_t max_triangles;
+} hs_gltf_opts;
+
+#define HS_GLTF_DEFAULT_MAX_BYTES (4ull << 30)
+#define HS_GLTF_DEFAULT_MAX_INSTANCES (1ull << 26)
+
+/* Fills o with the defaults: uris inside the folder, a 4 GiB budget, 2^26
+ * instances, HS_HIER_MAX_PRIMS triangles. */
+void hs_gltf_opts_default(hs_gltf_opts *o);
+
+/* Loads path (.gltf or .glb, decided by content) with the limits in opts
+ * (NULL: the defaults). rep may be NULL; it is filled on success (on
+ * failure it holds what was counted before the error). *out is NULL on
+ * failure. Images are never opened or read. Nothing that is not a regular
+ * file is read (a FIFO or device is refused, without blocking).
  * Errors: HS_ERR_IO (cannot read the file or an external buffer),
- * HS_ERR_INPUT (malformed; err->msg says what and where, e.g. a JSON
- * pointer, without the file name: callers prefix it), HS_ERR_LIMIT (4 GiB
- * files, 2^32 vertices in a mesh), HS_ERR_NOMEM. */
+ * HS_ERR_INPUT (malformed, or a uri outside the folder; err->msg says what
+ * and where, e.g. a JSON pointer, without the file name: callers prefix
+ * it), HS_ERR_LIMIT (4 GiB files, 2^32 vertices in a mesh, a limit of
+ * opts: the message names it), HS_ERR_NOMEM. */
+hs_status hs_gltf_load_opts(const char *path, const hs_gltf_opts *opts, hs_scene **out,
+                            hs_gltf_report *rep, hs_err *err);
+/* hs_gltf_load_opts with the defaults. */
 hs_status hs_gltf_load(const char *path, hs_scene **out, hs_gltf_report *rep,
                        hs_err *err);
 

@@ -260,6 +260,34 @@ out:
     return st;
 }
 
+hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out, hs_err *err) {
+    memset(out, 0, sizeof *out);
+    uint32_t K = opts ? opts->mesh_group : 0;
+    if (K == 1) return hs_fail(err, HS_ERR_INPUT, "--mesh-group must be 0 (off) or at least 2");
+    size_t nn = s->nnodes ? s->nnodes : 1;
+    uint32_t *prims = hs_trycalloc(nn, sizeof(uint32_t));
+    uint32_t *visits = hs_trycalloc(nn, sizeof(uint32_t));
+    uint32_t *kept = hs_trycalloc(nn, sizeof(uint32_t));
+    hs_status st = prims && visits && kept
+                       ? count_dag(s, K, prims, visits, kept, err)
+                       : hs_fail(err, HS_ERR_NOMEM, "out of memory (%u scene nodes)", s->nnodes);
+    uint64_t tris = 0, nkept = 1;
+    for (uint32_t r = 0; st == HS_OK && r < s->nroots; r++) {
+        tris += prims[s->roots[r]];
+        nkept += kept[s->roots[r]];
+    }
+    if (st == HS_OK && s->nroots == 1) nkept = prims[s->roots[0]] ? kept[s->roots[0]] : 1;
+    if (st == HS_OK) {
+        out->tris = tris;
+        out->nodes = nkept;
+        out->bytes = tris * sizeof(hs_tri) + nkept * sizeof(hs_hnode);
+    }
+    hs_free(prims);
+    hs_free(visits);
+    hs_free(kept);
+    return st;
+}
+
 hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
                              hs_hier **out, hs_err *err) {
     *out = NULL;

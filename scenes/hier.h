@@ -88,6 +88,16 @@ hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
                              hs_hier **out, hs_err *err);
 void hs_hier_free(hs_hier *h);
 
+/* What hs_hier_from_scene would allocate for s, without building it:
+ * world-space triangles, hierarchy nodes and their bytes (36 per triangle,
+ * 56 per node), each count saturating at UINT32_MAX. Same requirements as
+ * hs_hier_from_scene; O(scene nodes reached), 12 bytes per scene node.
+ * Errors: HS_ERR_INPUT (mesh_group 1), HS_ERR_NOMEM. */
+typedef struct hs_hier_size {
+    uint64_t tris, nodes, bytes;
+} hs_hier_size;
+hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out, hs_err *err);
+
 static inline uint32_t hs_hier_fanout(const hs_hier *h, uint32_t node) {
     return h->nodes[node].nchildren + h->nodes[node].ndirect;
 }

@@ -219,47 +219,6 @@ hs_status hs_scene_validate(const hs_scene *s, hs_err *err) {
     return check_cycles(s, err);
 }
 
-/* ==== transforms ====================================================== */
-
-void hs_mat_identity(double m[16]) {
-    memset(m, 0, 16 * sizeof(double));
-    m[0] = m[5] = m[10] = m[15] = 1.0;
-}
-
-void hs_mat_mul(const double a[16], const double b[16], double out[16]) {
-    for (int c = 0; c < 4; c++)
-        for (int r = 0; r < 4; r++) {
-            double v = 0;
-            for (int k = 0; k < 4; k++) v += a[k * 4 + r] * b[c * 4 + k];
-            out[c * 4 + r] = v;
-        }
-}
-
-void hs_mat_from_trs(const double t[3], const double q[4], const double s[3],
-                     double m[16]) {
-    double x = q[0], y = q[1], z = q[2], w = q[3];
-    double n = sqrt(x * x + y * y + z * z + w * w);
-    if (n > 0) { x /= n; y /= n; z /= n; w /= n; }
-    double r[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),
-                   2 * (x * z - y * w),     2 * (x * y - z * w),
-                   1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
-                   2 * (x * z + y * w),     2 * (y * z - x * w),
-                   1 - 2 * (x * x + y * y)};
-    for (int c = 0; c < 3; c++) {
-        for (int rr = 0; rr < 3; rr++) m[c * 4 + rr] = r[c * 3 + rr] * s[c];
-        m[c * 4 + 3] = 0;
-    }
-    m[12] = t[0];
-    m[13] = t[1];
-    m[14] = t[2];
-    m[15] = 1;
-}
-
-void hs_mat_apply(const double m[16], const double p[3], double out[3]) {
-    for (int r = 0; r < 3; r++)
-        out[r] = m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2] + m[12 + r];
-}
-
 /* ==== statistics ====================================================== */
 
 /* The path-counted statistics when the graph reachable from the roots is a

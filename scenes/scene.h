@@ -13,6 +13,7 @@
 #define HS_SCENE_H
 
 #include "base.h"
+#include "xform.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -83,16 +84,7 @@ const hs_view *hs_scene_find_view(const hs_scene *s, const char *name);
  * from the roots has no cycle. Fills err with the first problem found. */
 hs_status hs_scene_validate(const hs_scene *s, hs_err *err);
 
-/* ==== transforms ====================================================== */
-
-void hs_mat_identity(double m[16]);
-/* out = a * b (column-major); out may alias neither. */
-void hs_mat_mul(const double a[16], const double b[16], double out[16]);
-/* glTF TRS: translation t, rotation quaternion q = (x,y,z,w), scale s. */
-void hs_mat_from_trs(const double t[3], const double q[4], const double s[3],
-                     double out[16]);
-/* Applies m to point p (w = 1). */
-void hs_mat_apply(const double m[16], const double p[3], double out[3]);
+/* Transforms (hs_mat_*): xform.h. */
 
 /* ==== statistics ====================================================== */
 
