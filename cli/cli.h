@@ -48,10 +48,13 @@ typedef struct cli_scene_src {
     unsigned long long n, seed, occluded;
     int ecef;
     unsigned mesh_group;
+    int allow_uri_outside;                      /* --allow-uri-outside */
+    unsigned long long max_memory, max_instances; /* 0: the loader's default */
 } cli_scene_src;
 
 /* Consumes a scene-source option if argv[i] is one (--family, --n, --seed,
- * --occluded, --ecef, --mesh-group); returns 1 if it did. */
+ * --occluded, --ecef, --mesh-group, --allow-uri-outside, --max-memory,
+ * --max-instances); returns 1 if it did. */
 int cli_scene_opt(cli_args *a, cli_scene_src *src);
 /* Loads or generates the scene (exits 2 with "FILE: problem" on bad
  * input), and builds its hierarchy if h is non-NULL. */

@@ -94,7 +94,13 @@ const char cli_scene_help[] =
     "  --occluded M       add M triangles sealed out of every view\n"
     "  --ecef             city family: raw Earth-centred coordinates\n"
     "  --mesh-group K     group each mesh's triangles in index order into\n"
-    "                     hierarchy nodes of at most K (default 0: off)\n";
+    "                     hierarchy nodes of at most K (default 0: off)\n"
+    "  --allow-uri-outside  let FILE's buffer uris name files outside its folder\n"
+    "                     (absolute, '..', symbolic links; default: refused)\n"
+    "  --max-memory B     memory budget of a FILE's load and hierarchy, bytes\n"
+    "                     (default 4294967296; k/M/G suffixes are 10^3/6/9)\n"
+    "  --max-instances N  mesh instances a FILE's node graph may expand to\n"
+    "                     (default 67108864)\n";
 
 int cli_scene_opt(cli_args *a, cli_scene_src *src) {
     const char *v;
@@ -106,6 +112,12 @@ int cli_scene_opt(cli_args *a, cli_scene_src *src) {
         return 1;
     }
     if (cli_flag(a, "--ecef")) { src->ecef = 1; return 1; }
+    if (cli_flag(a, "--allow-uri-outside")) { src->allow_uri_outside = 1; return 1; }
+    if (cli_opt(a, "--max-memory", &v)) { src->max_memory = cli_uint("--max-memory", v, 1, UINT64_MAX); return 1; }
+    if (cli_opt(a, "--max-instances", &v)) {
+        src->max_instances = cli_uint("--max-instances", v, 1, UINT64_MAX);
+        return 1;
+    }
     if (cli_opt(a, "--mesh-group", &v)) {
         src->mesh_group = (unsigned)cli_uint("--mesh-group", v, 0, 1u << 30);
         if (src->mesh_group == 1) cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
@@ -125,7 +137,12 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
         what = src->file;
         hs_gltf_report rep;
         memset(&rep, 0, sizeof rep);
-        st = hs_gltf_load(src->file, &s, &rep, &err);
+        hs_gltf_opts lo;
+        hs_gltf_opts_default(&lo);
+        lo.allow_uri_outside = src->allow_uri_outside;
+        if (src->max_memory) lo.max_bytes = src->max_memory;
+        if (src->max_instances) lo.max_instances = src->max_instances;
+        st = hs_gltf_load_opts(src->file, &lo, &s, &rep, &err);
         if (st == HS_OK && rep.skipped_primitives)
             fprintf(stderr, "hiersah %s: %s: warning: skipped %u primitives that are not TRIANGLES\n",
                     a->verb, src->file, rep.skipped_primitives);

@@ -512,6 +512,7 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
     std::vector<uint64_t> buf_len;
     Parsed pj;
     uint64_t buf_bytes = 0;
+    size_t counts[6] = {0, 0, 0, 0, 0, 0};
     {
         parse_json(c.json, c.json_len, !c.glb, pj);
         const json &root = pj.root;
@@ -524,6 +525,8 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
                     str_in(root, "extensionsRequired", "KHR_mesh_quantization");
         if (root.contains("nodes") && root["nodes"].size() >= HS_NONE)
             fail(HS_ERR_LIMIT, "too many nodes");
+        static const char *const coll[6] = {"nodes", "cameras", "meshes", "accessors", "bufferViews", "materials"};
+        for (int k = 0; k < 6; k++) counts[k] = root.contains(coll[k]) ? root[coll[k]].size() : 0;
     }
     pj.root = json(); /* the DOM is not needed any more */
     std::string text;
@@ -536,6 +539,14 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
     tinygltf::FsCallbacks fs = {fs_exists, fs_expand, fs_read, fs_write, &pj};
     loader.SetFsCallbacks(fs);
     tinygltf::Model model;
+    /* tinygltf clear()s these and appends one by one: reserved, 10^5 nodes
+     * are not moved log2(10^5) times. */
+    model.nodes.reserve(counts[0]);
+    model.cameras.reserve(counts[1]);
+    model.meshes.reserve(counts[2]);
+    model.accessors.reserve(counts[3]);
+    model.bufferViews.reserve(counts[4]);
+    model.materials.reserve(counts[5]);
     std::string terr, twarn;
     /* basedir "": tinygltf asks the callbacks for the uris as they are. */
     bool ok = c.glb ? loader.LoadBinaryFromMemory(&model, &terr, &twarn, file.data, (unsigned int)file.size, "")
