@@ -292,7 +292,7 @@ hs_status hs__file_read(const char *path, const char *what, uint64_t max_size, h
     }
     if ((uint64_t)st.st_size > max_size) {
         close(fd);
-        return hs_fail(err, HS_ERR_LIMIT, "%s%sthe file has %llu bytes; the limit is %llu", what, sep,
+        return hs_fail(err, HS_ERR_LIMIT, "%s%sthe file has %llu bytes, more than %llu", what, sep,
                        (unsigned long long)st.st_size, (unsigned long long)max_size);
     }
     size_t n = (size_t)st.st_size;

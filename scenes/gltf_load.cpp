@@ -503,7 +503,13 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
     hs_err e;
     const uint64_t budget = o.max_bytes;
     hs__file file;
-    check(hs__file_read(path, "", std::min<uint64_t>(budget, 0xFFFFFFFEull), &file, &e), e);
+    hs_status rst = hs__file_read(path, "", std::min<uint64_t>(budget, 0xFFFFFFFEull), &file, &e);
+    if (rst == HS_ERR_LIMIT && budget < 0xFFFFFFFEull)
+        fail(HS_ERR_LIMIT, "%s: above the memory budget of %llu bytes (--max-memory)", e.msg,
+             (unsigned long long)budget);
+    if (rst == HS_ERR_LIMIT)
+        fail(HS_ERR_LIMIT, "%s: glTF files of 4 GiB or more are not supported", e.msg);
+    check(rst, e);
     hs_ptr<unsigned char> data(file.data);
     if (file.size == 0) fail(HS_ERR_INPUT, "empty file");
     hs__glb c;

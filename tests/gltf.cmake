@@ -10,7 +10,9 @@ hs_test(gltf ${CMAKE_CURRENT_LIST_DIR}/test_gltf.c
         gen_interleaved gen_sparse gen_quantized gen_data_uri gen_data_uri_large gen_missing_image
         gen_instancing gen_camera gen_mutations
         roundtrip_glb roundtrip_gltf roundtrip_shear roundtrip_corpus save_errors large_instanced
-        khronos_validator)
+        khronos_validator
+        hostile_offset_wrap hostile_uri_outside hostile_special_files hostile_declared_sizes
+        hostile_instances hostile_cameras hostile_camera_overflow hostile_cli)
 # The validator test runs tools/gltf_validate.js from the source tree.
 target_compile_definitions(gltf PRIVATE HS_REPO_ROOT="${CMAKE_SOURCE_DIR}")
 set_tests_properties(gltf.khronos_validator PROPERTIES SKIP_RETURN_CODE 77)

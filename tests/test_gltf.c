@@ -6,13 +6,17 @@
  * gen_*: files written at test time into a temporary directory (malformed
  * containers, accessors, node graphs, and the features the loader must
  * decode: strides, offsets, normalized, sparse, uint8, TRS, cameras).
- * roundtrip_*, save_*, large_instanced, khronos_validator: export. */
+ * roundtrip_*, save_*, large_instanced, khronos_validator: export.
+ * hostile_*: files a hostile user would write (offsets that wrap, uris
+ * leading out of the folder, FIFOs, declared sizes and instance counts
+ * beyond the limits, 10^5 cameras), each once a loader defect. */
 #define _XOPEN_SOURCE 700
 #include <errno.h>
 #include <ftw.h>
 #include <math.h>
 #include <stdarg.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "check.h"
@@ -101,6 +105,14 @@ static char *subst(const char *src, va_list ap) {
         s = r;
     }
     return s;
+}
+
+static char *subst_l(const char *src, ...) {
+    va_list ap;
+    va_start(ap, src);
+    char *r = subst(src, ap);
+    va_end(ap);
+    return r;
 }
 
 /* ==== a small hand-made asset ========================================= */
@@ -1634,6 +1646,329 @@ static void khronos_validator(void) {
     CHECK(system(cmd) == 0);
 }
 
+/* ==== hostile files =================================================== */
+
+/* A wedged load (a FIFO opened for reading waits for a writer) fails the
+ * case through SIGALRM instead of hanging until ctest's timeout. */
+static void guard(unsigned seconds) { alarm(seconds); }
+
+/* Writes text to path (relative to the temporary directory). */
+static const char *wtext(const char *name, const char *text) {
+    const char *p = tp(name);
+    return wfile(p, text, strlen(text)) ? p : NULL;
+}
+
+/* Loads path with opts and requires st and a message containing sub (and,
+ * when not NULL, not containing nsub). */
+static int expect_fail_opts(const char *path, const hs_gltf_opts *o, hs_status st, const char *sub,
+                            const char *nsub) {
+    hs_scene *s = NULL;
+    hs_err err;
+    err.msg[0] = 0;
+    hs_status got = hs_gltf_load_opts(path, o, &s, NULL, &err);
+    if (got == HS_OK) {
+        fprintf(stderr, "%s: loaded, but %s (\"%s\") was expected\n", path, hs_status_str(st), sub);
+        hs_scene_free(s);
+        return 0;
+    }
+    if (s || got != st || !contains_ci(err.msg, sub) || (nsub && contains_ci(err.msg, nsub))) {
+        fprintf(stderr, "%s: got %s \"%s\", expected %s containing \"%s\"%s%s\n", path, hs_status_str(got),
+                err.msg, hs_status_str(st), sub, nsub ? " and not " : "", nsub ? nsub : "");
+        return 0;
+    }
+    printf("  %s -> %s: %s\n", strrchr(path, '/') + 1, hs_status_str(got), err.msg);
+    return 1;
+}
+
+/* QUAD with its buffer uri replaced and a byteLength of len. */
+static char *quad_uri(const char *uri, unsigned len) {
+    if (strlen(uri) > 1200) return NULL;
+    char from[64], to[1400];
+    snprintf(from, sizeof from, "\"uri\":\"BIN\",\"byteLength\":60");
+    snprintf(to, sizeof to, "\"uri\":\"%s\",\"byteLength\":%u", uri, len);
+    return subst_l(QUAD, from, to, NULL);
+}
+
+/* Offsets whose sums wrap past 2^64 passed the layout checks: the loader
+ * read 8 bytes before the buffer, or crashed. */
+static void hostile_offset_wrap(void) {
+    unsigned char b[60];
+    quad_bin(b);
+    const char *p = make_asset("wrap_acc", QUAD, b, 60, "{\"bufferView\":0,", "{\"bufferView\":0,\"byteOffset\":18446744073709551608,", NULL);
+    CHECK(p && expect_fail(p, HS_ERR_INPUT, "accessor 0"));
+    p = make_asset("wrap_bv", QUAD, b, 60, "{\"buffer\":0,\"byteLength\":48}",
+                   "{\"buffer\":0,\"byteOffset\":18446744004990074880,\"byteLength\":68719476784}", NULL);
+    CHECK(p && expect_fail(p, HS_ERR_INPUT, "runs past the end of buffer 0"));
+    /* count * stride wraps: 12 * (count - 1) + 12 = 2^64 + 8. */
+    p = make_asset("wrap_count", QUAD, b, 60, "\"count\":4,", "\"count\":1537228672809129302,", NULL);
+    CHECK(p && expect_fail(p, HS_ERR_INPUT, "accessor 0"));
+    /* The same count of sparse values, without a base view. */
+    p = make_asset("wrap_sparse", QUAD, b, 60, "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
+                   "{\"componentType\":5126,\"count\":1537228672809129302,\"type\":\"VEC3\",\"sparse\":{"
+                   "\"count\":1537228672809129302,\"indices\":{\"bufferView\":1,\"componentType\":5123},"
+                   "\"values\":{\"bufferView\":0}}}",
+                   NULL);
+    CHECK(p && expect_fail(p, HS_ERR_INPUT, "sparse"));
+}
+
+/* Buffer uris leading out of the scene file's folder were read. */
+static void hostile_uri_outside(void) {
+    unsigned char b[61];
+    quad_bin(b);
+    b[60] = 0;
+    char d1[1024], d2[1024], link[1200], target[1200];
+    snprintf(d1, sizeof d1, "%s/a", tmpdir());
+    snprintf(d2, sizeof d2, "%s/a/b", tmpdir());
+    CHECK(mkdir(d1, 0777) == 0 && mkdir(d2, 0777) == 0);
+    /* Outside: 61 bytes, so a size in a message would show it was looked at. */
+    CHECK(wfile(tp("secret.bin"), b, 61));
+    CHECK(wfile(tp("a/b/q.bin"), b, 60));
+    static const char *const out[] = {"../../secret.bin", "%2e%2e/%2e%2e/secret.bin", "x/../../../secret.bin",
+                                      "..%2f..%2fsecret.bin"};
+    for (size_t k = 0; k < sizeof out / sizeof out[0]; k++) {
+        char *j = quad_uri(out[k], 60);
+        CHECK(j);
+        const char *p = wtext("a/b/out.gltf", j);
+        hs_free(j);
+        CHECK_MSG(p && expect_fail_opts(p, NULL, HS_ERR_INPUT, "outside the scene file's folder", "61"), "%s", out[k]);
+    }
+    char abs[1200];
+    snprintf(abs, sizeof abs, "%s", tp("secret.bin"));
+    char *j = quad_uri(abs, 60);
+    const char *p = wtext("a/b/abs.gltf", j);
+    hs_free(j);
+    CHECK(p && expect_fail_opts(p, NULL, HS_ERR_INPUT, "absolute uri refused", "61"));
+    /* A symbolic link inside the folder leading out of it. */
+    snprintf(link, sizeof link, "%s", tp("a/b/link.bin"));
+    snprintf(target, sizeof target, "%s", tp("secret.bin"));
+    CHECK(symlink(target, link) == 0);
+    j = quad_uri("link.bin", 60);
+    p = wtext("a/b/link.gltf", j);
+    hs_free(j);
+    CHECK(p && expect_fail_opts(p, NULL, HS_ERR_INPUT, "symbolic link", "61"));
+    /* Inside: a relative path through a subfolder, and a link to a file
+     * inside, load. */
+    CHECK(mkdir(tp("a/b/sub"), 0777) == 0);
+    CHECK(symlink("q.bin", tp("a/b/in.bin")) == 0);
+    static const char *const in[] = {"q.bin", "sub/../q.bin", "./q.bin", "in.bin", "%71.bin"};
+    for (size_t k = 0; k < sizeof in / sizeof in[0]; k++) {
+        j = quad_uri(in[k], 60);
+        p = wtext("a/b/in.gltf", j);
+        hs_free(j);
+        hs_hier *h = NULL;
+        hs_scene *s = p ? load_ok(p, NULL, &h) : NULL;
+        CHECK_MSG(s && h->ntris == 2, "%s", in[k]);
+        hs_hier_free(h);
+        hs_scene_free(s);
+    }
+    /* allow_uri_outside reads what it names (the first 60 bytes of 61 are
+     * not a match: the size is checked). */
+    hs_gltf_opts o;
+    hs_gltf_opts_default(&o);
+    o.allow_uri_outside = 1;
+    CHECK(wfile(tp("outside.bin"), b, 60));
+    j = quad_uri("../../outside.bin", 60);
+    p = wtext("a/b/allowed.gltf", j);
+    hs_free(j);
+    hs_scene *s = NULL;
+    hs_err err;
+    CHECK_OK(hs_gltf_load_opts(p, &o, &s, NULL, &err), &err);
+    CHECK(s->nmeshes == 1 && s->meshes[0].ntris == 2);
+    hs_scene_free(s);
+    j = quad_uri("../../secret.bin", 60);
+    p = wtext("a/b/allowed2.gltf", j);
+    hs_free(j);
+    CHECK(expect_fail_opts(p, &o, HS_ERR_INPUT, "'../../secret.bin' has 61 bytes but byteLength is 60", NULL));
+}
+
+/* FIFOs, directories and huge files: the scene file, a buffer or an image
+ * that is a FIFO hung the loader; a directory image exited with "out of
+ * memory"; a 1 GB image was read whole. Images are never opened now. */
+static void hostile_special_files(void) {
+    guard(60);
+    unsigned char b[60];
+    quad_bin(b);
+    CHECK(mkfifo(tp("fifo.gltf"), 0600) == 0);
+    CHECK(expect_fail(tp("fifo.gltf"), HS_ERR_IO, "not a regular file"));
+    CHECK(mkfifo(tp("fifo.bin"), 0600) == 0);
+    char *j = quad_uri("fifo.bin", 60);
+    const char *p = wtext("fifobuf.gltf", j);
+    hs_free(j);
+    CHECK(p && expect_fail(p, HS_ERR_IO, "not a regular file"));
+    CHECK(mkdir(tp("dir.bin"), 0777) == 0);
+    j = quad_uri("dir.bin", 60);
+    p = wtext("dirbuf.gltf", j);
+    hs_free(j);
+    CHECK(p && expect_fail(p, HS_ERR_IO, "directory"));
+    /* Images: a FIFO, a directory, a sparse 1 GiB file, one outside the
+     * folder. All load (no image is read); the missing one warns. */
+    CHECK(mkfifo(tp("fifo.png"), 0600) == 0);
+    CHECK(mkdir(tp("dir.png"), 0777) == 0);
+    FILE *f = fopen(tp("huge.png"), "wb");
+    CHECK(f && ftruncate(fileno(f), 1ll << 30) == 0 && fclose(f) == 0);
+    static const char *const img[] = {"fifo.png", "dir.png", "huge.png", "../outside.png"};
+    for (size_t k = 0; k < sizeof img / sizeof img[0]; k++) {
+        char im[256];
+        snprintf(im, sizeof im,
+                 "\"images\":[{\"uri\":\"%s\"}],\"textures\":[{\"source\":0}],"
+                 "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],\"asset\"",
+                 img[k]);
+        p = make_asset("img", QUAD, b, 60, "\"asset\"", im, "\"indices\":1}", "\"indices\":1,\"material\":0}", NULL);
+        hs_gltf_report rep;
+        hs_hier *h = NULL;
+        hs_scene *s = p ? load_ok(p, &rep, &h) : NULL;
+        CHECK_MSG(s && h->ntris == 2, "image %s", img[k]);
+        if (k == 3) CHECK_MSG(rep.warnings >= 1 && strstr(rep.first_warning, "outside"), "%s", rep.first_warning);
+        hs_hier_free(h);
+        hs_scene_free(s);
+    }
+    guard(0);
+}
+
+/* A 500-byte file declaring 3e8 vertices (a sparse accessor without a
+ * bufferView) ran out of memory (exit 3); now the budget refuses it before
+ * anything is allocated. */
+static void hostile_declared_sizes(void) {
+    guard(60);
+    unsigned char b[60];
+    quad_bin(b);
+    const char *p = make_asset(
+        "bigsparse", QUAD, b, 60, "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
+        "{\"componentType\":5126,\"count\":300000000,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
+        "\"indices\":{\"bufferView\":1,\"componentType\":5123},\"values\":{\"bufferView\":0}}}",
+        ",\"indices\":1}", "}", NULL);
+    CHECK(p && expect_fail(p, HS_ERR_LIMIT, "memory budget"));
+    /* The same in a small budget; a declared buffer over the budget. */
+    hs_gltf_opts o;
+    hs_gltf_opts_default(&o);
+    p = make_asset("small", QUAD, b, 60, NULL);
+    struct stat sb;
+    CHECK(p && stat(p, &sb) == 0);
+    uint64_t fsz = (uint64_t)sb.st_size;
+    o.max_bytes = 100; /* below the file */
+    CHECK(expect_fail_opts(p, &o, HS_ERR_LIMIT, "above the memory budget of 100 bytes", NULL));
+    o.max_bytes = fsz + 59; /* below the file and its 60-byte buffer */
+    CHECK(expect_fail_opts(p, &o, HS_ERR_LIMIT, "declare 60 bytes, above the memory budget", NULL));
+    o.max_bytes = fsz + 60 + 71; /* 4 vertices and 6 indices decode to 72 */
+    CHECK(expect_fail_opts(p, &o, HS_ERR_LIMIT, "decoded meshes need", NULL));
+    o.max_bytes = fsz + 60 + 72;
+    hs_scene *s = NULL;
+    hs_err err;
+    CHECK_OK(hs_gltf_load_opts(p, &o, &s, NULL, &err), &err);
+    hs_scene_free(s);
+    hs_gltf_opts_default(&o);
+    o.max_triangles = 1;
+    CHECK(expect_fail_opts(p, &o, HS_ERR_LIMIT, "2 world-space triangles", NULL));
+    guard(0);
+}
+
+/* A chain of n nodes each listing the next twice: 2^n instances of the
+ * quad at the end. */
+static const char *dag_asset(const char *name, int n) {
+    size_t cap = 64 * (size_t)n + 64;
+    char *nodes = hs_xmalloc(cap);
+    size_t at = (size_t)snprintf(nodes, cap, "\"nodes\":[");
+    for (int i = 0; i < n; i++) at += (size_t)snprintf(nodes + at, cap - at, "{\"children\":[%d,%d]},", i + 1, i + 1);
+    snprintf(nodes + at, cap - at, "{\"mesh\":0}]");
+    unsigned char b[60];
+    quad_bin(b);
+    const char *p = make_asset(name, QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", nodes, NULL);
+    hs_free(nodes);
+    return p;
+}
+
+/* A 3 KB node DAG expanding to 2^27 instances exited 3 (out of memory);
+ * 2^25 took 43 s and 6.5 GB before failing. Both are refused at load. */
+static void hostile_instances(void) {
+    guard(60);
+    const char *p = dag_asset("dag27", 27);
+    CHECK(p && expect_fail(p, HS_ERR_LIMIT, "134217728 mesh instances"));
+    p = dag_asset("dag25", 25);
+    CHECK(p && expect_fail(p, HS_ERR_LIMIT, "memory budget"));
+    hs_gltf_opts o;
+    hs_gltf_opts_default(&o);
+    o.max_instances = 1000;
+    p = dag_asset("dag10", 10);
+    CHECK(p && expect_fail_opts(p, &o, HS_ERR_LIMIT, "1024 mesh instances; the limit is 1000", NULL));
+    hs_hier *h = NULL;
+    hs_scene *s = load_ok(p, NULL, &h);
+    CHECK(s && h->ntris == 2048);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    guard(0);
+}
+
+/* 10^5 camera nodes with one name: naming the views was cubic (4,000
+ * took 29 s). The names stay "c", "c#2", ... */
+static void hostile_cameras(void) {
+    guard(120);
+    const uint32_t n = 100000;
+    size_t cap = 64 * (size_t)n + 1024;
+    char *nodes = hs_xmalloc(cap), *roots = hs_xmalloc(12 * (size_t)n + 64);
+    size_t at = (size_t)snprintf(nodes, cap, "\"cameras\":[{\"type\":\"perspective\",\"perspective\":"
+                                             "{\"yfov\":0.8,\"znear\":0.1,\"name\":\"c\"}}],\"nodes\":[{\"mesh\":0}");
+    size_t rt = (size_t)sprintf(roots, "\"nodes\":[0");
+    for (uint32_t i = 0; i < n; i++) {
+        at += (size_t)snprintf(nodes + at, cap - at, ",{\"camera\":0,\"name\":\"c\",\"translation\":[%u,0,5]}", i);
+        rt += (size_t)sprintf(roots + rt, ",%u", i + 1);
+    }
+    snprintf(nodes + at, cap - at, "]");
+    strcpy(roots + rt, "]}]");
+    unsigned char b[60];
+    quad_bin(b);
+    const char *p = make_asset("cams", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", nodes, "\"nodes\":[0]}]", roots, NULL);
+    hs_free(nodes);
+    hs_free(roots);
+    CHECK(p);
+    hs_scene *s = load_ok(p, NULL, NULL);
+    CHECK(s && s->nviews == n);
+    CHECK(strcmp(s->views[0].name, "c") == 0 && strcmp(s->views[1].name, "c#2") == 0);
+    CHECK(strcmp(s->views[n - 1].name, "c#100000") == 0 && s->views[n - 1].eye[0] == n - 1);
+    hs_scene_free(s);
+    guard(0);
+}
+
+/* A camera whose eye overflows float failed in the tracer, without the
+ * file's name; the loader names the camera now. */
+static void hostile_camera_overflow(void) {
+    unsigned char b[60];
+    quad_bin(b);
+    const char *p = make_asset("camfar", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+                               "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":0.8,\"znear\":0.1}}],"
+                               "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"name\":\"far\",\"translation\":[1e39,0,0]}]",
+                               "\"nodes\":[0]}]", "\"nodes\":[0,1]}]", NULL);
+    CHECK(p && expect_fail(p, HS_ERR_INPUT, "camera 0 (node 1, \"far\"): its position (1e+39, 0, 0) overflows float"));
+}
+
+/* The CLI: exit 2 and the file's name for a uri outside the folder; the
+ * option lets it load. */
+static void hostile_cli(void) {
+    unsigned char b[60];
+    quad_bin(b);
+    CHECK(mkdir(tp("c"), 0777) == 0 && wfile(tp("cli.bin"), b, 60));
+    char *j = quad_uri("../cli.bin", 60);
+    const char *p = wtext("c/cli.gltf", j);
+    hs_free(j);
+    CHECK(p);
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "'%s' info '%s' > '%s' 2>&1", HS_HIERSAH_EXE, p, tp("cli.out"));
+    int rc = system(cmd);
+    CHECK_MSG(WIFEXITED(rc) && WEXITSTATUS(rc) == 2, "exit %d", rc);
+    size_t n = 0;
+    unsigned char *out = rfile(tp("cli.out"), &n);
+    CHECK(out);
+    out[n] = 0;
+    CHECK_MSG(strstr((char *)out, "cli.gltf: buffer 0: '../cli.bin': the uri leads outside"), "%s", (char *)out);
+    hs_free(out);
+    snprintf(cmd, sizeof cmd, "'%s' info '%s' --allow-uri-outside > '%s' 2>&1", HS_HIERSAH_EXE, p, tp("cli.out"));
+    rc = system(cmd);
+    CHECK_MSG(WIFEXITED(rc) && WEXITSTATUS(rc) == 0, "exit %d", rc);
+    snprintf(cmd, sizeof cmd, "'%s' info '%s' --allow-uri-outside --max-memory 100 > '%s' 2>&1", HS_HIERSAH_EXE, p,
+             tp("cli.out"));
+    rc = system(cmd);
+    CHECK_MSG(WIFEXITED(rc) && WEXITSTATUS(rc) == 2, "exit %d", rc);
+}
+
 HS_TEST_MAIN(HS_CASE(corpus_walk), HS_CASE(corpus_index_out_of_range), HS_CASE(corpus_infinites),
              HS_CASE(corpus_missing_bin), HS_CASE(corpus_recursive_nodes),
              HS_CASE(corpus_incorrect_vertex_arrays), HS_CASE(corpus_wrong_types),
@@ -1646,4 +1981,7 @@ HS_TEST_MAIN(HS_CASE(corpus_walk), HS_CASE(corpus_index_out_of_range), HS_CASE(c
              HS_CASE(gen_interleaved), HS_CASE(gen_sparse), HS_CASE(gen_quantized), HS_CASE(gen_data_uri), HS_CASE(gen_data_uri_large),
              HS_CASE(gen_missing_image), HS_CASE(gen_instancing), HS_CASE(gen_camera), HS_CASE(gen_mutations),
              HS_CASE(roundtrip_glb), HS_CASE(roundtrip_gltf), HS_CASE(roundtrip_shear), HS_CASE(roundtrip_corpus), HS_CASE(save_errors),
-             HS_CASE(large_instanced), HS_CASE(khronos_validator))
+             HS_CASE(large_instanced), HS_CASE(khronos_validator),
+             HS_CASE(hostile_offset_wrap), HS_CASE(hostile_uri_outside), HS_CASE(hostile_special_files),
+             HS_CASE(hostile_declared_sizes), HS_CASE(hostile_instances), HS_CASE(hostile_cameras),
+             HS_CASE(hostile_camera_overflow), HS_CASE(hostile_cli))
