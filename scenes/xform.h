@@ -15,8 +15,12 @@
  *    the eigenvectors of A^T A (cyclic Jacobi), U and V made rotations (a
  *    reflection goes into a negative first singular value), stored as a
  *    parent T R S with R = U and a child rotation q2 = V^T (HS_XF_SPLIT).
- *    The product is checked against A (max element error <= 1e-9 times the
- *    largest singular value) before it is returned, else HS_ERR_INTERNAL.
+ *    The product U S V^T is checked against A (max element error <= 1e-9
+ *    times the largest singular value) before it is returned, else
+ *    HS_ERR_INTERNAL. The quaternions of U and V^T are less exact when A
+ *    is nearly singular (the eigenvectors come from A^T A): T R S R2
+ *    recomposes A within about 4e-16 smax cond^2, cond = smax / smin
+ *    (tests/test_xform.c measures it);
  * A projective last row (|m[3]|, |m[7]|, |m[11]|, |m[15] - 1| > 1e-9)
  * cannot be stored: HS_ERR_INPUT. Quaternions are (x, y, z, w), unit,
  * with w >= 0.
