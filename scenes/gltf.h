@@ -1,5 +1,7 @@
 /* scenes/gltf.h: glTF 2.0 import and export (.gltf and .glb), through
- * tinygltf (Debian libtinygltf-dev) in gltf.cpp.
+ * tinygltf (Debian libtinygltf-dev): gltf_json.cpp (JSON checks),
+ * gltf_load.cpp (the tinygltf adapter, decoding), gltf_save.cpp (export),
+ * gltf_check.c (byte ranges, uris, files) and xform.c (transform maths).
  *
  * Import keeps only what acceleration structures need: node transforms
  * (matrix or TRS), meshes' TRIANGLES primitives (uint8/16/32 indices or
@@ -21,7 +23,7 @@
  * that is used: index ranges and types, finite positions and transforms,
  * affine matrices, cameras, the node graph. Problems in data hiersah does
  * not use (normals, texture coordinates, materials) are not errors; missing
- * images are warnings (images are never decoded). The first problem found
+ * images are warnings (images are never opened). The first problem found
  * is reported; nothing partial is returned.
  *
  * Safety (hs_gltf_opts): byte offsets and lengths are checked without
