@@ -125,6 +125,9 @@ struct DomSax {
     bool start_array(size_t) {
         if (stack.size() >= kMaxDepth) return deep();
         stack.push_back(put(json::value_t::array));
+        /* Most glTF arrays are short (a translation, a quaternion, children):
+         * one allocation instead of growing 1, 2, 4. */
+        stack.back()->get_ref<json::array_t &>().reserve(4);
         return true;
     }
     bool end_array() {

@@ -403,7 +403,11 @@ void convert_cameras(const tinygltf::Model &model, const std::vector<uint32_t> &
     };
     std::vector<uint8_t> seen(s->nnodes, 0);
     std::vector<Fr> stk;
+    stk.reserve(roots.size() + 64);
     ViewNames names;
+    size_t ncam = 0;
+    for (const tinygltf::Node &n : model.nodes) ncam += n.camera >= 0;
+    names.used.reserve(ncam);
     for (size_t r = roots.size(); r-- > 0;) {
         Fr f;
         f.node = roots[r];
