@@ -2,6 +2,7 @@
  * simplified write API), legend text with stb_easy_font. */
 #define _POSIX_C_SOURCE 200809L
 #include "image.h"
+#include "scenes/outfile.h"
 
 #include <errno.h>
 #include <math.h>
@@ -33,46 +34,25 @@ hs_status hs_png_write(const char *path, uint32_t w, uint32_t h, int channels,
                        channels);
     if (w == 0 || h == 0 || w > 0x7fffffffu / (uint32_t)channels)
         return hs_fail(err, HS_ERR_INPUT, "%s: bad image size %ux%u", path, w, h);
-    size_t plen = strlen(path);
-    if (plen == 0 || plen > 4000) return hs_fail(err, HS_ERR_INPUT, "bad output path");
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp.XXXXXX", path);
-    int fd = mkstemp(tmp);
-    if (fd < 0)
-        return hs_fail(err, HS_ERR_IO, "%s: cannot create a temporary file: %s", path,
-                       strerror(errno));
-    FILE *f = fdopen(fd, "wb");
-    if (!f) {
-        int e = errno;
-        close(fd);
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: %s", path, strerror(e));
-    }
+    hs_outfile out;
+    hs_status st = hs_outfile_open(&out, path, err);
+    if (st != HS_OK) return st;
     png_image img;
     memset(&img, 0, sizeof img);
     img.version = PNG_IMAGE_VERSION;
     img.width = w;
     img.height = h;
     img.format = channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
-    int ok = png_image_write_to_stdio(&img, f, 0, pixels, (png_int_32)(w * (uint32_t)channels),
-                                      NULL);
+    int ok = png_image_write_to_stdio(&img, out.fp, 0, pixels,
+                                      (png_int_32)(w * (uint32_t)channels), NULL);
     char msg[128];
     snprintf(msg, sizeof msg, "%s", img.message);
     png_image_free(&img);
-    int wr = ferror(f);
-    if (fclose(f) != 0) wr = 1;
-    if (!ok || wr) {
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: cannot write PNG: %s", path,
-                       !ok ? msg : strerror(errno));
+    if (!ok) {
+        hs_outfile_abort(&out);
+        return hs_fail(err, HS_ERR_IO, "%s: cannot write PNG: %s", path, msg);
     }
-    if (rename(tmp, path) != 0) {
-        int e = errno;
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: cannot rename the temporary file: %s", path,
-                       strerror(e));
-    }
-    return HS_OK;
+    return hs_outfile_commit(&out, err);
 }
 
 /* ==== colour map and text ============================================= */

@@ -11,9 +11,10 @@
  * The heatmap file is therefore w x (h + hs_heatmap_legend_height(w))
  * pixels; the render is w x h. Both trace on one thread per processor.
  *
- * Files are written through a temporary file in the same directory and
- * renamed into place: on any error no file (and no partial file) is left
- * at path.
+ * Files are opened with scenes/outfile.h: a regular file is written through
+ * a temporary file in the same directory and renamed into place (on any
+ * error no file and no partial file is left at path; mode 0666 & ~umask);
+ * a character device, FIFO or "-" is written through.
  * Ownership: inputs borrowed for the call. Thread-safety: reentrant.
  * Complexity: O(w h) rays plus O(w h) pixels. */
 #ifndef HS_IMAGE_H

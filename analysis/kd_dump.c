@@ -1,18 +1,18 @@
 /* analysis/kd_dump.c: JSON dump of a k-d tree. */
 #define _POSIX_C_SOURCE 200809L
 #include "kd_dump.h"
+#include "scenes/outfile.h"
 
 #include <stdio.h>
-#include <unistd.h>
 
 static void vec(FILE *f, hs_vec3 v) { fprintf(f, "[%.9g,%.9g,%.9g]", v.x, v.y, v.z); }
 
 hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
                           hs_err *err) {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "w");
-    if (!f) return hs_fail(err, HS_ERR_IO, "%s: cannot create file", path);
+    hs_outfile out;
+    hs_status st = hs_outfile_open(&out, path, err);
+    if (st != HS_OK) return st;
+    FILE *f = out.fp;
     const hs_kd_params *p = &t->params;
     fprintf(f, "{\"format\":\"hiersah-kdtree\",\"version\":1,\"method\":\"%s\",\"lazy\":%d,",
             hs_kd_method_name(p->method), p->lazy);
@@ -93,14 +93,5 @@ hs_status hs_kd_dump_json(const hs_kd_tree *t, int triangles, const char *path,
         fprintf(f, "\n]");
     }
     fprintf(f, "}\n");
-    int bad = ferror(f);
-    if (fclose(f) != 0 || bad) {
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: write failed (disk full?)", path);
-    }
-    if (rename(tmp, path) != 0) {
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: cannot rename temporary file into place", path);
-    }
-    return HS_OK;
+    return hs_outfile_commit(&out, err); /* reports ferror and flush errors */
 }

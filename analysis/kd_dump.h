@@ -6,8 +6,10 @@
  * float32 exactly. With triangles = 1 the world-space triangles are included
  * (primitive i is triangles[i]), so the dump alone suffices to re-check
  * soundness, completeness and C_SAM.
- * Ownership: borrows the tree for the call. Writes to a temporary file and
- * renames it: no partial file on error. Complexity: O(nodes + refs (+ n)). */
+ * Ownership: borrows the tree for the call. Output opened with
+ * scenes/outfile.h (a regular file through a temporary file and rename, no
+ * partial file on error; devices, FIFOs and "-" written through).
+ * Complexity: O(nodes + refs (+ n)). */
 #ifndef HS_KD_DUMP_H
 #define HS_KD_DUMP_H
 

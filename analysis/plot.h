@@ -4,10 +4,14 @@
  *
  * A plot is one or more series of (x, y) points, each drawn as points, plus
  * optional fitted lines y = a + b x. The output format follows the file name
- * (.png via pngcairo, .svg). Output is written to a temporary file and
- * renamed: no partial file on failure.
+ * (.png via pngcairo, .svg). gnuplot works in a private folder made with
+ * mkdtemp under $TMPDIR (else /tmp): data, script and its output, removed
+ * after the call and on SIGINT/SIGTERM; the output is then copied into path
+ * opened with scenes/outfile.h (a regular file by temporary file and
+ * rename: no partial file on failure; a device, FIFO or "-" written
+ * through).
  * Ownership: all inputs borrowed for the call. Thread-safety: reentrant
- * (temporary files are unique per call). */
+ * (temporary folders are unique per call). */
 #ifndef HS_PLOT_H
 #define HS_PLOT_H
 

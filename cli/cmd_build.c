@@ -46,6 +46,7 @@ int cmd_build(int argc, char **argv) {
         src.file = argv[a.i++];
     }
     if (expand_all && !p.lazy) cli_die(&a, CLI_USAGE, "--expand-all needs --lazy");
+    if (dump_tris && !dump) cli_die(&a, CLI_USAGE, "--dump-triangles needs --dump FILE");
     hs_hier *h = NULL;
     hs_scene *s = cli_scene_load(&a, &src, &h);
     const char *what = src.file ? src.file : src.family;

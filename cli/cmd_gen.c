@@ -5,11 +5,24 @@
 #include "cli.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
+#include "scenes/outfile.h"
+
+static int ends_with_ci(const char *s, const char *suf) {
+    size_t n = strlen(s), m = strlen(suf);
+    if (n < m) return 0;
+    for (size_t i = 0; i < m; i++) {
+        char c = s[n - m + i];
+        if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
+        if (c != suf[i]) return 0;
+    }
+    return 1;
+}
+static int kind_is_stdout(const char *out) { return strcmp(out, "-") == 0; }
 
 static void help(FILE *f) {
     fprintf(f,
             "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef]\n"
-            "                   -o FILE.glb|FILE.gltf [--json]\n"
+            "                   -o FILE.glb|FILE.gltf|- [--json]\n"
             "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
             "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
             "  --n N          requested triangles (k, M suffixes; default per family)\n"
@@ -17,7 +30,12 @@ static void help(FILE *f) {
             "  --occluded M   add M triangles sealed inside a closed box that no view\n"
             "                 sees: n grows, the visible set stays the same\n"
             "  --ecef         city: raw Earth-centred coordinates instead of local ENU\n"
-            "  -o FILE        output file (required)\n"
+            "  -o FILE        output file (required): a name ending in .glb (binary\n"
+            "                 glTF) or .gltf (JSON glTF), any case; '-' (standard\n"
+            "                 output), a character device or a FIFO take any name and\n"
+            "                 get .gltf unless the name ends in .glb. A regular file\n"
+            "                 is replaced whole by rename; devices and FIFOs are\n"
+            "                 written through (docs/threat-model.md)\n"
             "  --json         print the summary as one JSON line\n\nfamilies:\n");
     for (const char *const *f2 = hs_gen_families(); *f2; f2++)
         fprintf(f, "  %-11s %s (default n %llu)\n", *f2, hs_gen_family_help(*f2),
@@ -44,6 +62,19 @@ int cmd_gen(int argc, char **argv) {
         cli_die(&a, CLI_USAGE, "unknown family '%s' (see hiersah gen --help)", src.family);
     if (!out) cli_die(&a, CLI_USAGE, "no output file: give -o FILE.glb");
     if (src.mesh_group) cli_die(&a, CLI_USAGE, "--mesh-group applies when reading a scene, not to gen");
+    /* The output is checked before generating: a directory, a socket, a
+     * dangling link or a name that is not .glb/.gltf is refused at once. */
+    {
+        hs_outfile_kind kind;
+        hs_err perr;
+        if (hs_outfile_probe(out, &kind, &perr) != HS_OK) cli_die(&a, CLI_USAGE, "%s", perr.msg);
+        if (kind == HS_OUTFILE_REGULAR && !ends_with_ci(out, ".glb") && !ends_with_ci(out, ".gltf"))
+            cli_die(&a, CLI_USAGE,
+                    "%s: gen writes glTF only: name the file FILE.glb (binary) or FILE.gltf "
+                    "(JSON), or give '-' for standard output", out);
+    }
+    /* With -o - the scene goes to stdout, so the summary goes to stderr. */
+    FILE *info = kind_is_stdout(out) ? stderr : stdout;
     double t0 = hs_now();
     hs_scene *s = cli_scene_load(&a, &src, NULL);
     double t1 = hs_now();
@@ -54,31 +85,33 @@ int cmd_gen(int argc, char **argv) {
     double t2 = hs_now();
     if (st != HS_OK) {
         hs_scene_free(s);
+        /* Output errors already start with the path. */
+        if (strncmp(err.msg, out, strlen(out)) == 0) cli_die(&a, cli_code(st), "%s", err.msg);
         cli_die(&a, cli_code(st), "%s: %s", out, err.msg);
     }
     unsigned long long req = s->requested_n;
     if (json) {
-        printf("{\"family\":");
-        cli_json_str(stdout, src.family);
-        printf(",\"seed\":%llu,\"requested_n\":%llu,\"n\":%llu,\"occluded\":%llu,"
+        fprintf(info, "{\"family\":");
+        cli_json_str(info, src.family);
+        fprintf(info, ",\"seed\":%llu,\"requested_n\":%llu,\"n\":%llu,\"occluded\":%llu,"
                "\"meshes\":%u,\"nodes\":%u,\"instances\":%llu,\"gen_s\":%.3f,\"write_s\":%.3f,\"file\":",
                (unsigned long long)s->seed, req, (unsigned long long)ss.triangles,
                (unsigned long long)s->occluded_tris, ss.meshes, ss.nodes,
                (unsigned long long)ss.instances, t1 - t0, t2 - t1);
-        cli_json_str(stdout, out);
-        printf("}\n");
+        cli_json_str(info, out);
+        fprintf(info, "}\n");
     } else {
-        printf("family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);
+        fprintf(info, "family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);
         unsigned long long want = req + (unsigned long long)s->occluded_tris;
-        printf("triangles   %llu (requested %llu%s%s)\n", (unsigned long long)ss.triangles, req,
+        fprintf(info, "triangles   %llu (requested %llu%s%s)\n", (unsigned long long)ss.triangles, req,
                s->occluded_tris ? " + occluded" : "",
                ss.triangles == want ? ", exact" : ", nearest the family makes");
         if (s->occluded_tris)
-            printf("occluded    %llu triangles sealed out of view\n", (unsigned long long)s->occluded_tris);
-        printf("meshes      %u, nodes %u, instances %llu, views %u\n", ss.meshes, ss.nodes,
+            fprintf(info, "occluded    %llu triangles sealed out of view\n", (unsigned long long)s->occluded_tris);
+        fprintf(info, "meshes      %u, nodes %u, instances %llu, views %u\n", ss.meshes, ss.nodes,
                (unsigned long long)ss.instances, ss.views);
-        printf("time        generate %.3f s, write %.3f s\n", t1 - t0, t2 - t1);
-        printf("wrote       %s\n", out);
+        fprintf(info, "time        generate %.3f s, write %.3f s\n", t1 - t0, t2 - t1);
+        fprintf(info, "wrote       %s\n", out);
     }
     hs_scene_free(s);
     return 0;

@@ -10,6 +10,7 @@
 #include "kdopts.h"
 #include "lean.h"
 #include "scenes/gen.h"
+#include "scenes/outfile.h"
 
 static void help(FILE *f) {
     fprintf(f,
@@ -172,8 +173,10 @@ int cmd_sweep(int argc, char **argv) {
     /* Records, fit, table, plot. */
     char path[4096];
     snprintf(path, sizeof path, "%s.jsonl", prefix);
-    FILE *jf = fopen(path, "w");
-    if (!jf) cli_die(&a, CLI_USAGE, "%s: cannot write", path);
+    hs_outfile jo;
+    hs_err jerr;
+    if (hs_outfile_open(&jo, path, &jerr) != HS_OK) cli_die(&a, CLI_USAGE, "%s", jerr.msg);
+    FILE *jf = jo.fp;
     double *xs = hs_xmalloc(points * sizeof(double)), *ws = hs_xmalloc(points * sizeof(double)),
            *ts = hs_xmalloc(points * sizeof(double)), *wpx = hs_xmalloc(points * sizeof(double));
     for (unsigned i = 0; i < points; i++) {
@@ -188,7 +191,7 @@ int cmd_sweep(int argc, char **argv) {
         hs_run_json(&pt[i].r, jf);
         fprintf(jf, "}\n");
     }
-    fclose(jf);
+    if (hs_outfile_commit(&jo, &jerr) != HS_OK) cli_die(&a, CLI_USAGE, "%s", jerr.msg);
     hs_fit fw, ft, fp;
     int okw = hs_fit_linear(xs, ws, points, &fw), okt = hs_fit_linear(xs, ts, points, &ft);
     int okp = hs_fit_power(xs, ws, points, &fp);

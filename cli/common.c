@@ -1,5 +1,6 @@
 /* cli/common.c: argument parsing and scene input shared by the verbs. */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -51,23 +52,81 @@ int cli_flag(cli_args *a, const char *name) {
     return 1;
 }
 
+/* Whole numbers: decimal digits with an optional fraction and exponent
+ * ("1.5e6", "2.5k") and a k/M/G suffix (10^3, 10^6, 10^9); the value must be
+ * whole and is computed exactly in integers, never through a double (so
+ * 18446744073709551615 is exact and 1e20 is "out of range", not rounded).
+ * Hexadecimal ("0x10") and octal-looking forms ("010") are refused rather
+ * than read in another base; so are signs, spaces, "inf" and "nan". */
+static void uint_bad(const char *opt, const char *s, const char *why) {
+    fprintf(stderr, "hiersah: %s: '%s' is not a whole number%s\n", opt, s, why);
+    exit(CLI_USAGE);
+}
+static void uint_range(const char *opt, const char *s, unsigned long long lo,
+                       unsigned long long hi) {
+    fprintf(stderr, "hiersah: %s: '%s' is out of range [%llu, %llu]\n", opt, s, lo, hi);
+    exit(CLI_USAGE);
+}
+
 unsigned long long cli_uint(const char *opt, const char *s,
                             unsigned long long lo, unsigned long long hi) {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end != s && (*end == 'k' || *end == 'K')) { v *= 1e3; end++; }
-    else if (end != s && (*end == 'M' || *end == 'm')) { v *= 1e6; end++; }
-    else if (end != s && (*end == 'G' || *end == 'g')) { v *= 1e9; end++; }
-    if (end == s || *end || errno || !(v >= 0) || v != floor(v) || v > 1.8e19) {
-        fprintf(stderr, "hiersah: %s: '%s' is not a whole number\n", opt, s);
-        exit(CLI_USAGE);
+    const char *p = s;
+    int neg = 0;
+    if (*p == '-') { neg = 1; p++; }
+    if (p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
+        uint_bad(opt, s, " (hexadecimal is not accepted; write it in decimal)");
+    if (p[0] == '0' && p[1] >= '0' && p[1] <= '9')
+        uint_bad(opt, s, " (a leading zero: octal-looking forms are not accepted)");
+    /* Significant digits (leading zeros dropped) and their decimal exponent. */
+    char dig[64];
+    size_t nd = 0, seen = 0;
+    long exp10 = 0;
+    for (; *p >= '0' && *p <= '9'; p++, seen++) {
+        if (nd == 0 && *p == '0') continue;
+        if (nd == sizeof dig) uint_bad(opt, s, " (too many digits)");
+        dig[nd++] = *p;
     }
-    unsigned long long u = (unsigned long long)v;
-    if (u < lo || u > hi) {
-        fprintf(stderr, "hiersah: %s: %llu is out of range [%llu, %llu]\n", opt, u, lo, hi);
-        exit(CLI_USAGE);
+    if (*p == '.') {
+        for (p++; *p >= '0' && *p <= '9'; p++, seen++) {
+            exp10--;
+            if (nd == 0 && *p == '0') continue;
+            if (nd == sizeof dig) uint_bad(opt, s, " (too many digits)");
+            dig[nd++] = *p;
+        }
     }
+    if (!seen) uint_bad(opt, s, "");
+    if (*p == 'e' || *p == 'E') {
+        p++;
+        int eneg = 0;
+        if (*p == '+' || *p == '-') eneg = *p++ == '-';
+        if (!(*p >= '0' && *p <= '9')) uint_bad(opt, s, "");
+        long e = 0;
+        for (; *p >= '0' && *p <= '9'; p++)
+            if (e < 100000) e = e * 10 + (*p - '0');
+        exp10 += eneg ? -e : e;
+    }
+    if (*p == 'k' || *p == 'K') { exp10 += 3; p++; }
+    else if (*p == 'M' || *p == 'm') { exp10 += 6; p++; }
+    else if (*p == 'G' || *p == 'g') { exp10 += 9; p++; }
+    if (*p) uint_bad(opt, s, "");
+    /* Drop trailing zero digits into the exponent; a negative exponent
+     * left over means a fraction. */
+    while (nd && dig[nd - 1] == '0') { nd--; exp10++; }
+    if (nd && exp10 < 0) uint_bad(opt, s, "");
+    unsigned long long u = 0;
+    if (nd) {
+        if ((long)nd + exp10 > 20) uint_range(opt, s, lo, hi);
+        for (size_t k = 0; k < nd; k++) {
+            unsigned d = (unsigned)(dig[k] - '0');
+            if (u > (ULLONG_MAX - d) / 10) uint_range(opt, s, lo, hi);
+            u = u * 10 + d;
+        }
+        for (long k = 0; k < exp10; k++) {
+            if (u > ULLONG_MAX / 10) uint_range(opt, s, lo, hi);
+            u *= 10;
+        }
+    }
+    if ((neg && u) || u < lo || u > hi) uint_range(opt, s, lo, hi);
     return u;
 }
 

@@ -27,9 +27,12 @@
  * written once per path; a camera node per view) whose one buffer is a
  * placeholder: tinygltf serializes the JSON, and the geometry is streamed
  * from the scene into the file (raw into the .glb BIN chunk, or base64 into
- * the data URI), so it is never copied. The file is written to
- * "<path>.tmp.<pid>", fsync'ed and renamed into place. */
+ * the data URI), so it is never copied. The output is opened with
+ * scenes/outfile.h: a regular file is written to a temporary file, fsync'ed
+ * and renamed into place; a character device, FIFO or "-" is written
+ * through. */
 #include "scenes/gltf.h"
+#include "scenes/outfile.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -1913,13 +1916,13 @@ std::string utf8_clean(const char *s) {
 }
 
 /* Closes and removes the temporary file unless committed. */
-struct TempFile {
-    std::string path;
-    FILE *path_open = nullptr;
-    bool keep = false;
-    ~TempFile() {
-        if (path_open) fclose(path_open);
-        if (!keep && !path.empty()) remove(path.c_str());
+/* An hs_outfile (scenes/outfile.h) aborted unless committed, so a thrown
+ * error removes the temporary file. */
+struct OutFile {
+    hs_outfile o;
+    bool open = false;
+    ~OutFile() {
+        if (open) hs_outfile_abort(&o);
     }
 };
 
@@ -2019,12 +2022,16 @@ void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes,
         if (at == std::string::npos || text.find(ph, at + 1) != std::string::npos)
             fail(HS_ERR_INTERNAL, "tinygltf output has no unique buffer placeholder");
     }
-    TempFile tmp;
-    tmp.path = std::string(path) + ".tmp." + std::to_string((long)getpid());
-    FILE *f = fopen(tmp.path.c_str(), "wb");
-    if (!f) fail(HS_ERR_IO, "cannot create '%s': %s", tmp.path.c_str(), strerror(errno));
-    tmp.path_open = f;
-    Out o(f, tmp.path);
+    OutFile of;
+    {
+        hs_err e;
+        hs_status st = hs_outfile_open(&of.o, path, &e);
+        if (st != HS_OK) fail(st, "%s", e.msg);
+    }
+    of.open = true;
+    FILE *f = of.o.fp;
+    const std::string name(path);
+    Out o(f, name);
     if (!glb) {
         if (at == std::string::npos) {
             o.raw(text.data(), text.size());
@@ -2060,13 +2067,10 @@ void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes,
         if (o.written != total) fail(HS_ERR_INTERNAL, "wrote %llu bytes, expected %llu",
                                      (unsigned long long)o.written, (unsigned long long)total);
     }
-    if (fflush(f) != 0 || fsync(fileno(f)) != 0)
-        fail(HS_ERR_IO, "write error on '%s': %s", tmp.path.c_str(), strerror(errno));
-    tmp.path_open = nullptr;
-    if (fclose(f) != 0) fail(HS_ERR_IO, "cannot close '%s': %s", tmp.path.c_str(), strerror(errno));
-    if (rename(tmp.path.c_str(), path) != 0)
-        fail(HS_ERR_IO, "cannot rename '%s' to '%s': %s", tmp.path.c_str(), path, strerror(errno));
-    tmp.keep = true;
+    of.open = false;
+    hs_err e;
+    hs_status st = hs_outfile_commit(&of.o, &e); /* flush, fsync, rename */
+    if (st != HS_OK) fail(st, "%s", e.msg);
 }
 
 void save_impl(const hs_scene *s, const char *path) {

@@ -32,8 +32,9 @@
  * the same hs_hier results. Transforms are written as matrices where glTF
  * and the Khronos validator accept them, else as TRS; a sheared matrix
  * becomes two nodes (T*R*S, then a rotation), which adds one hierarchy node
- * per path on reload. Meshes without triangles are not written. Output goes
- * to "<path>.tmp.<pid>", renamed into place: no partial file, ever.
+ * per path on reload. Meshes without triangles are not written. Output is
+ * opened with scenes/outfile.h: a regular file is replaced by rename (no
+ * partial file, ever), a character device, FIFO or "-" is written through.
  *
  * Ownership: the loaded scene is the caller's (hs_scene_free). s and path
  * are borrowed for the call. Thread-safety: reentrant. C++ exceptions never
