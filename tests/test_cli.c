@@ -131,6 +131,94 @@ static void no_partial_output(void) {
     remove(bad);
 }
 
+/* --dump-triangles alone used to be ignored silently. */
+static void dump_triangles_needs_dump(void) {
+    CHECK(run("build --family soup --n 200 --kd sort --dump-triangles") == 2);
+    CHECK_MSG(strstr(err_buf, "--dump-triangles needs --dump"), "%s", err_buf);
+    const char *d = tmp("tris.json");
+    char a[512];
+    snprintf(a, sizeof a, "build --family soup --n 200 --kd sort --dump %s --dump-triangles", d);
+    CHECK_MSG(run(a) == 0, "%s", err_buf);
+    FILE *f = fopen(d, "r");
+    CHECK(f != NULL);
+    size_t n = fread(out_buf, 1, sizeof out_buf - 1, f);
+    out_buf[n] = 0;
+    fclose(f);
+    CHECK(strstr(out_buf, "\"triangles\":["));
+    remove(d);
+}
+
+/* Whole numbers: exact, range errors said as such, hex and octal refused. */
+static void number_forms(void) {
+    /* 1e20 is a whole number, too large: "out of range", not "not a whole number". */
+    CHECK(run("gen soup --n 1e20 -o /dev/null") == 2);
+    CHECK_MSG(strstr(err_buf, "'1e20' is out of range") && !strstr(err_buf, "not a whole"), "%s",
+              err_buf);
+    CHECK(run("gen soup --n 99999999999999999999999 -o /dev/null") == 2 &&
+          strstr(err_buf, "out of range"));
+    CHECK(run("gen soup --n 0 -o /dev/null") == 2 && strstr(err_buf, "out of range"));
+    CHECK(run("gen soup --n -5 -o /dev/null") == 2 && strstr(err_buf, "out of range"));
+    /* Hexadecimal and octal-looking forms are refused, not read in base 16 or 8. */
+    CHECK(run("gen soup --n 0x10 -o /dev/null") == 2);
+    CHECK_MSG(strstr(err_buf, "'0x10'") && strstr(err_buf, "hexadecimal"), "%s", err_buf);
+    CHECK(run("gen soup --n 0X1F -o /dev/null") == 2 && strstr(err_buf, "hexadecimal"));
+    CHECK(run("gen soup --n 010 -o /dev/null") == 2 && strstr(err_buf, "octal"));
+    /* Other malformed forms. */
+    const char *bad[] = {"1.5", "2.5e-3k", "inf", "nan", "1e", "k", "", "' 5'", "5x", "+5", "1e3.5"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char a[128];
+        snprintf(a, sizeof a, "gen soup --n %s -o /dev/null", bad[i][0] ? bad[i] : "''");
+        CHECK_MSG(run(a) == 2 && strstr(err_buf, "not a whole number"), "%s: %s", bad[i], err_buf);
+    }
+    /* Accepted forms give the same scene as the plain number. */
+    const char *good[][2] = {{"1e3", "1000"}, {"2k", "2000"}, {"1.5k", "1500"}, {"0.002M", "2000"},
+                             {"15e2", "1500"}, {"1000.0", "1000"}, {"0.0015e6", "1500"}, {"2.5e-1k", "250"}};
+    for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+        char a[256];
+        snprintf(a, sizeof a, "gen soup --n %s -o /dev/null --json", good[i][0]);
+        CHECK_MSG(run(a) == 0, "%s: %s", good[i][0], err_buf);
+        char want[64];
+        snprintf(want, sizeof want, "\"requested_n\":%s,", good[i][1]);
+        CHECK_MSG(strstr(out_buf, want), "%s: %s", good[i][0], out_buf);
+    }
+    /* The full 64-bit seed range is exact (a double would round it). */
+    CHECK(run("gen soup --n 100 --seed 18446744073709551615 -o /dev/null --json") == 0);
+    CHECK_MSG(strstr(out_buf, "\"seed\":18446744073709551615,"), "%s", out_buf);
+    CHECK(run("gen soup --n 100 --seed 18446744073709551616 -o /dev/null") == 2 &&
+          strstr(err_buf, "out of range"));
+}
+
+/* gen writes glTF only: other extensions are refused before generating. */
+static void gen_extensions(void) {
+    const char *f = tmp("x.obj");
+    char a[512];
+    snprintf(a, sizeof a, "gen soup --n 100 -o %s", f);
+    CHECK(run(a) == 2 && !exists(f));
+    CHECK_MSG(strstr(err_buf, f) && strstr(err_buf, ".glb") && strstr(err_buf, ".gltf"), "%s", err_buf);
+    snprintf(a, sizeof a, "gen soup --n 100 -o %s", tmp("noext"));
+    CHECK(run(a) == 2 && !exists(tmp("noext")));
+    /* Any case; .glb is binary, .gltf is JSON. */
+    const char *g1 = tmp("UP.GLB"), *g2 = tmp("up.GlTf");
+    snprintf(a, sizeof a, "gen soup --n 100 -o %s", g1);
+    CHECK_MSG(run(a) == 0, "%s", err_buf);
+    snprintf(a, sizeof a, "gen soup --n 100 -o %s", g2);
+    CHECK_MSG(run(a) == 0, "%s", err_buf);
+    char head[4] = {0};
+    FILE *h = fopen(g1, "rb");
+    CHECK(h && fread(head, 1, 4, h) == 4);
+    fclose(h);
+    CHECK(memcmp(head, "glTF", 4) == 0);
+    h = fopen(g2, "rb");
+    CHECK(h && fread(head, 1, 1, h) == 1);
+    fclose(h);
+    CHECK(head[0] == '{');
+    remove(g1);
+    remove(g2);
+    /* '-' writes JSON glTF to stdout and the summary to stderr. */
+    CHECK(run("gen soup --n 100 -o -") == 0);
+    CHECK(out_buf[0] == '{' && strstr(out_buf, "\"asset\"") && strstr(err_buf, "wrote"));
+}
+
 static void build_validate_all(void) {
     const char *k[] = {"sort", "sort-clip", "scan", "hier", "hier-scan"};
     const char *fam[] = {"courtyard", "conference", "hard"};
@@ -256,4 +344,5 @@ static void families_validate(void) {
 HS_TEST_MAIN(HS_CASE(help_and_version), HS_CASE(usage_errors), HS_CASE(gen_info_roundtrip),
              HS_CASE(bad_corpus), HS_CASE(no_partial_output), HS_CASE(build_validate_all),
              HS_CASE(trace_render), HS_CASE(lazy_expand_all), HS_CASE(table1_small),
-             HS_CASE(sweep_small), HS_CASE(families_validate))
+             HS_CASE(sweep_small), HS_CASE(families_validate), HS_CASE(dump_triangles_needs_dump),
+             HS_CASE(number_forms), HS_CASE(gen_extensions))
