@@ -24,6 +24,17 @@ if(HS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# libFuzzer harnesses (tests/fuzz): every file instrumented for coverage,
+# ASan and UBSan; the harnesses link libFuzzer's main. A separate build tree.
+option(HS_FUZZ "Build the libFuzzer harnesses in tests/fuzz (clang only)" OFF)
+if(HS_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HS_FUZZ=ON needs clang and clang++ (libFuzzer)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 add_compile_definitions(HS_VERSION="${PROJECT_VERSION}")
 
 find_package(Threads REQUIRED)
@@ -77,6 +88,7 @@ hs_module_set("_lean" 0 hiersah-lean)
 
 enable_testing()
 add_subdirectory(tests)
+add_subdirectory(tests/fuzz) # corpus replay always; libFuzzer runs with HS_FUZZ
 file(GLOB HS_BENCH_CMAKE CONFIGURE_DEPENDS analysis/bench/CMakeLists.txt)
 if(HS_BENCH_CMAKE)
   add_subdirectory(analysis/bench)
