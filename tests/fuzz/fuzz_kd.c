@@ -8,7 +8,9 @@
  * mostly from a coarse grid so that coincident, coplanar, axis-aligned and
  * degenerate triangles are common, plus raw floats and extreme values),
  * build parameters (a, scan samples, dig, refinement order, depth cap, mesh
- * grouping) and rays. Per builder and mode the oracles are the documented
+ * grouping), the builder (bits 3-7 of the first byte modulo the number of
+ * builders, so every builder is fuzzed; each input builds one eagerly and
+ * lazily) and rays. Per builder and mode the oracles are the documented
  * claims of builders/kdtree.h, kd_validate.h and kd_trace.h:
  *  - hs_kd_build returns HS_OK (or HS_ERR_NOMEM/HS_ERR_LIMIT), never
  *    HS_ERR_INTERNAL, and hs_kd_validate passes (clipped for sort-clip);
@@ -253,7 +255,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         hits += (unsigned)hs_brute_intersect(h, &rays[k], &ref[k]);
     }
     int builds = 0;
-    for (int m = 0; m < HS_KD_NMETHODS; m++) {
+    /* One builder per input (bits 3.. of the first byte), eager then lazy:
+     * every builder is reached, and an input costs two builds. */
+    {
+        int m = (f0 >> 3) % HS_KD_NMETHODS;
         const char *name = hs_kd_method_name((hs_kd_method)m);
         hs_kd_tree *eager = NULL;
         for (int lazy = 0; lazy < 2; lazy++) {

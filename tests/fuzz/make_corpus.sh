@@ -129,14 +129,15 @@ def mesh(vs, ts):
     for v in vs: out += [c(a) for a in v]
     for t in ts: out += list(t)
     return out
-kd("cube", [0, 10, 14, 2, 0, 0, 0] + mesh(cube_v, cube_t) + [0, 0, 0, 0, 0] + [16] + [1] * 16)
+for m, name in enumerate(["sort", "sort-clip", "scan", "hier", "hier-scan"]):
+    kd(f"cube-{name}", [m << 3, 10, 14, 2, 0, 0, 0] + mesh(cube_v, cube_t) + [0, 0, 0, 0, 0] + [16] + [1] * 16)
 # Coplanar, axis-aligned and degenerate triangles in the z = 0 plane.
 flat_v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (2, 0, 0), (0, 0, 0)]
 flat_t = [(0, 1, 2), (1, 3, 2), (0, 1, 4), (0, 0, 0), (0, 5, 1), (1, 2, 3)]
-kd("coplanar", [1, 2, 2, 0, 0, 0, 0] + mesh(flat_v, flat_t) + [0, 0, 0, 0, 0] + [20] + [2, 3, 4] * 7)
+kd("coplanar", [1 | 1 << 3, 2, 2, 0, 0, 0, 0] + mesh(flat_v, flat_t) + [0, 0, 0, 0, 0] + [20] + [2, 3, 4] * 7)
 # Instancing: a mesh under a chain of translated nodes, two roots, lazy-hard
 # parameters (a = 2, area order, depth cap).
-inst = [2 | 1 | 4, 0, 30, 5, 3, 6, 0] + mesh(cube_v, cube_t[:4])
+inst = [2 | 1 | 4 | 3 << 3, 0, 30, 5, 3, 6, 0] + mesh(cube_v, cube_t[:4])
 inst += [5]  # 1 + 5 % 12 = 6 nodes
 for i in range(6):
     inst += [0 if i % 2 == 0 else 1, 1, c(i), c(i / 2), c(-i)]
@@ -145,7 +146,7 @@ for i in range(5):
 inst += [1, 30] + [1, 2, 3, 4] * 10
 kd("instances", inst)
 # Extreme coordinates: raw floats (0xF0 marker) and the special table.
-ext = [0, 5, 5, 1, 0, 0, 0, 5, 3]
+ext = [4 << 3, 5, 5, 1, 0, 0, 0, 5, 3]
 for v in (1e30, -1e30, 3e38, 1e-30, 16777216.0, 0.1):
     ext += [0xF0] + list(struct.pack(">f", v))
 ext += [0xF8, 0xF9, 0xFA, 0xFB, 0xFC, 0xFD, 0xFE, 0xFF, 120, 121, 122, 123]
