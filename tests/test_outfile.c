@@ -12,6 +12,7 @@
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <dirent.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "check.h"
@@ -422,6 +423,58 @@ static void cli_devnull(void) {
              HS_HIERSAH_EXE);
     CHECK(sh(cmd) == 0);
     CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
+    /* render -o /dev/null. */
+    snprintf(cmd, sizeof cmd, "%s render --family soup --n 200 --res 16x16 -o /dev/null >/dev/null",
+             HS_HIERSAH_EXE);
+    CHECK(sh(cmd) == 0);
+    CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
+}
+
+/* `hiersah gen` killed by SIGTERM while it writes leaves neither the output
+ * nor its temporary file (it used to leave a 54 MB FILE.tmp.PID). The test
+ * polls for the temporary file, then kills; if the write is over before the
+ * poll sees it, it retries with a larger scene. */
+static void cli_sigterm(void) {
+    const char *out = tp("big.glb");
+    for (unsigned long long n = 2000000; n <= 32000000; n *= 4) {
+        pid_t pid = fork();
+        CHECK(pid >= 0);
+        if (pid == 0) {
+            char nb[32];
+            snprintf(nb, sizeof nb, "%llu", n);
+            int devnull = open("/dev/null", O_WRONLY);
+            if (devnull >= 0) dup2(devnull, 1);
+            execl(HS_HIERSAH_EXE, HS_HIERSAH_EXE, "gen", "soup", "--n", nb, "-o", out, (char *)NULL);
+            _exit(127);
+        }
+        int seen = 0, st = 0;
+        pid_t done = 0;
+        for (int k = 0; k < 600000 && !seen; k++) {
+            if (leftovers() > 0) seen = 1;
+            else if ((done = waitpid(pid, &st, WNOHANG)) == pid) break;
+            else nanosleep(&(struct timespec){0, 50000}, NULL);
+        }
+        if (!seen) {
+            CHECK(done == pid && WIFEXITED(st) && WEXITSTATUS(st) == 0);
+            CHECK(unlink(out) == 0);
+            continue;
+        }
+        CHECK(kill(pid, SIGTERM) == 0);
+        CHECK(waitpid(pid, &st, 0) == pid);
+        if (WIFEXITED(st) && WEXITSTATUS(st) == 0) { /* finished first */
+            CHECK(unlink(out) == 0);
+            CHECK(leftovers() == 0);
+            continue;
+        }
+        CHECK_MSG(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM, "status %d", st);
+        CHECK(leftovers() == 0);
+        struct stat sb;
+        CHECK(stat(out, &sb) != 0);
+        printf("  killed gen --n %llu mid-write: no output, no temporary file\n", n);
+        return;
+    }
+    printf("  the write was always over before it could be interrupted\n");
+    exit(77);
 }
 
 static void cli_fifo(void) {
@@ -464,5 +517,5 @@ HS_TEST_MAIN(HS_CASE(regular_replaced), HS_CASE(abort_removes_temp), HS_CASE(rea
              HS_CASE(fifo_written_through), HS_CASE(dash_is_stdout), HS_CASE(symlink_followed),
              HS_CASE(directory_refused), HS_CASE(sigterm_removes_temp),
              HS_CASE(sigint_removes_temp), HS_CASE(ignored_signal_kept),
-             HS_CASE(registry_limits), HS_CASE(cli_devnull), HS_CASE(cli_fifo),
+             HS_CASE(registry_limits), HS_CASE(cli_devnull), HS_CASE(cli_sigterm), HS_CASE(cli_fifo),
              HS_CASE(cli_stdout), HS_CASE(cli_directory))
