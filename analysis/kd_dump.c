@@ -1,10 +1,10 @@
 /* analysis/kd_dump.c: JSON dump of a k-d tree, walked through hs_accel. */
 #define _POSIX_C_SOURCE 200809L
 #include "kd_dump.h"
+#include "scenes/outfile.h"
 
 #include <stdio.h>
 #include <string.h>
-#include <unistd.h>
 
 static void vec(FILE *f, hs_vec3 v) { fprintf(f, "[%.9g,%.9g,%.9g]", v.x, v.y, v.z); }
 
@@ -13,10 +13,10 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
     if (strcmp(hs_accel_structure(t), "kd") != 0)
         return hs_fail(err, HS_ERR_INPUT, "%s: the dump format holds k-d trees only (this is a %s)",
                        path, hs_accel_structure(t));
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "w");
-    if (!f) return hs_fail(err, HS_ERR_IO, "%s: cannot create file", path);
+    hs_outfile out;
+    hs_status st = hs_outfile_open(&out, path, err);
+    if (st != HS_OK) return st;
+    FILE *f = out.fp;
     const hs_accel_params *p = &t->params;
     fprintf(f, "{\"format\":\"hiersah-kdtree\",\"version\":1,\"method\":\"%s\",\"lazy\":%d,",
             hs_accel_name(t), p->lazy);
@@ -43,7 +43,7 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
     stk[sp++] = hs_accel_root(t);
     uint64_t *pstk = hs_xmalloc(cap * sizeof(uint64_t));
     pstk[0] = UINT64_MAX;
-    hs_status st = HS_OK;
+    st = HS_OK;
     while (sp && st == HS_OK) {
         hs_accel_node n = stk[--sp];
         uint64_t par = pstk[sp], me = next++;
@@ -95,8 +95,7 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
     hs_free(size);
     hs_free(parent);
     if (st != HS_OK) {
-        fclose(f);
-        remove(tmp);
+        hs_outfile_abort(&out);
         return st;
     }
     if (triangles) {
@@ -110,14 +109,5 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
         fprintf(f, "\n]");
     }
     fprintf(f, "}\n");
-    int bad = ferror(f);
-    if (fclose(f) != 0 || bad) {
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: write failed (disk full?)", path);
-    }
-    if (rename(tmp, path) != 0) {
-        remove(tmp);
-        return hs_fail(err, HS_ERR_IO, "%s: cannot rename temporary file into place", path);
-    }
-    return HS_OK;
+    return hs_outfile_commit(&out, err); /* reports ferror and flush errors */
 }

@@ -8,8 +8,10 @@
  * soundness, completeness and C_SAM.
  * The tree is read through hs_accel's walk; a structure that is not a k-d
  * tree is refused (HS_ERR_INPUT) before any file is made.
- * Ownership: borrows the tree for the call. Writes to a temporary file and
- * renames it: no partial file on error. Complexity: O(nodes + refs (+ n)). */
+ * Ownership: borrows the tree for the call. Output opened with
+ * scenes/outfile.h (a regular file through a temporary file and rename, no
+ * partial file on error; devices, FIFOs and "-" written through).
+ * Complexity: O(nodes + refs (+ n)). */
 #ifndef HS_KD_DUMP_H
 #define HS_KD_DUMP_H
 

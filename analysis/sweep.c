@@ -6,6 +6,7 @@
 
 #include "leanrun.h"
 #include "plot.h"
+#include "scenes/outfile.h"
 #include "scenes/gen.h"
 
 const char *hs_sweep_xname(hs_sweep_kind k) { return k == HS_SWEEP_V ? "v" : "n"; }
@@ -167,11 +168,11 @@ void hs_sweep_jsonl(const hs_sweep *s, FILE *f) {
 }
 
 hs_status hs_sweep_write_jsonl(const hs_sweep *s, const char *path, hs_err *err) {
-    FILE *f = fopen(path, "w");
-    if (!f) return hs_fail(err, HS_ERR_IO, "%s: cannot write", path);
-    hs_sweep_jsonl(s, f);
-    if (ferror(f) | fclose(f)) return hs_fail(err, HS_ERR_IO, "%s: cannot write", path);
-    return HS_OK;
+    hs_outfile out;
+    hs_status st = hs_outfile_open(&out, path, err);
+    if (st != HS_OK) return st;
+    hs_sweep_jsonl(s, out.fp);
+    return hs_outfile_commit(&out, err); /* reports ferror and flush errors */
 }
 
 hs_status hs_sweep_plot(const hs_sweep *s, const char *path, hs_err *err) {
