@@ -15,6 +15,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+# Debug: HS_ASSERT and assert() live; -O1 keeps the suite fast and gcc's
+# flow-based warnings (-Wmaybe-uninitialized) on; libstdc++ and glibc
+# bounds checks on.
+set(CMAKE_C_FLAGS_DEBUG "-O1 -g -D_FORTIFY_SOURCE=2")
+set(CMAKE_CXX_FLAGS_DEBUG "-O1 -g -D_FORTIFY_SOURCE=2 -D_GLIBCXX_ASSERTIONS")
 
 add_compile_options(-Wall -Wextra)
 if(HS_WERROR)

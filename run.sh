@@ -8,9 +8,10 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/setup.sh
-hs_setup
+hs_setup gcc
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release >build-release.configure.log 2>&1 ||
+cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=gcc -DCMAKE_CXX_COMPILER=g++ \
+    >build-release.configure.log 2>&1 ||
     { cat build-release.configure.log; exit 1; }
 cmake --build build-release -j "$jobs" --target hiersah hiersah-lean >build-release.build.log 2>&1 ||
     { tail -40 build-release.build.log; exit 1; }
