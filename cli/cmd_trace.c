@@ -80,6 +80,11 @@ int cmd_trace(int argc, char **argv) {
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
         uint64_t dh = hs_distinct_hits(hits, (size_t)w * hh, h->ntris);
         uint64_t vv = hs_accel_distinct_refs(t);
+        /* Both counts need a table of n flags: UINT64_MAX (v) or 0 distinct
+         * hits for a non-zero hit count mean that it could not be made. */
+        if (vv == UINT64_MAX || (dh == 0 && ts.hits > 0))
+            cli_die(&a, CLI_INTERNAL, "%s: out of memory counting distinct primitives (n = %u)", what,
+                    h->ntris);
         hs_accel_stats as;
         hs_accel_stats_get(t, &as);
         double nodes_ray = ts.rays ? (double)ts.nodes_visited / ts.rays : 0;
