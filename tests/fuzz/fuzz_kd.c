@@ -1,6 +1,8 @@
 /* tests/fuzz/fuzz_kd.c: libFuzzer harness for the path from a small scene
- * to a built, validated and traced k-d tree, for every builder of
- * hs_kd_method (sort, sort-clip, scan, hier, hier-scan), eager and lazy.
+ * to a built, validated and traced acceleration structure, for every
+ * builder of the hs_accel registry (builders/accel.h: today the k-d
+ * builders sort, sort-clip, scan, hier, hier-scan and the median example),
+ * eager and, where the builder reads HS_AOPT_LAZY, lazy.
  *
  * The input bytes are decoded into an hs_scene (decode_scene below: up to 3
  * meshes of up to 48 triangles, up to 12 nodes with identity, translation,
@@ -9,16 +11,18 @@
  * degenerate triangles are common, plus raw floats and extreme values),
  * build parameters (a, scan samples, dig, refinement order, depth cap, mesh
  * grouping), the builder (bits 3-7 of the first byte modulo the number of
- * builders, so every builder is fuzzed; each input builds one eagerly and
- * lazily) and rays. Per builder and mode the oracles are the documented
- * claims of builders/kdtree.h, kd_validate.h and kd_trace.h:
- *  - hs_kd_build returns HS_OK (or HS_ERR_NOMEM/HS_ERR_LIMIT), never
- *    HS_ERR_INTERNAL, and hs_kd_validate passes (clipped for sort-clip);
+ * registered builders, so every builder is fuzzed; each input builds one
+ * eagerly and lazily) and rays. Per builder and mode the oracles are the
+ * documented claims of builders/accel.h (and, for k-d trees, kdtree.h,
+ * kd_validate.h and kd_trace.h):
+ *  - hs_accel_build returns HS_OK (or HS_ERR_NOMEM/HS_ERR_LIMIT), never
+ *    HS_ERR_INTERNAL, and hs_accel_validate passes;
  *  - every ray's closest hit through the tree equals the brute force over
  *    all triangles (same primitive, same t, bit for bit; ties go to the
  *    lower index);
- *  - a lazy tree traced and then expanded fully validates and equals the
- *    eager tree of the same builder node for node.
+ *  - a lazy structure traced and then expanded fully validates and equals
+ *    the eager one of the same builder node for node (kinds, regions, k-d
+ *    planes, leaf ids), walked through hs_accel.
  * A broken oracle calls abort(), which libFuzzer reports as a crash.
  * Bounds: at most 1024 world-space triangles (instances expanded) and 40
  * rays per input, so one input takes milliseconds. */
@@ -28,9 +32,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "builders/accel.h"
 #include "builders/kd_trace.h"
-#include "builders/kd_validate.h"
-#include "builders/kdtree.h"
 #include "scenes/hier.h"
 #include "scenes/scene.h"
 
@@ -187,26 +190,32 @@ static hs_ray make_ray(rd *r, const hs_hier *h, uint64_t *seed) {
     return ray;
 }
 
-/* 1 if the two (fully built) trees are the same node for node. */
-static int same_tree(const hs_kd_node *a, const hs_kd_node *b) {
-    /* Iterative: depth is at most 200 (kdtree.h), so 2 * 201 pending pairs. */
-    const hs_kd_node *sa[512], *sb[512];
+/* 1 if the two (fully built) structures are the same node for node,
+ * walked through hs_accel. */
+static int same_accel(const hs_accel *x, const hs_accel *y) {
+    enum { CAP = 4096 };
+    static hs_accel_node sx[CAP], sy[CAP];
     int sp = 0;
-    sa[sp] = a, sb[sp] = b, sp++;
+    sx[sp] = hs_accel_root(x), sy[sp] = hs_accel_root(y), sp++;
+    hs_err err;
     while (sp) {
         sp--;
-        a = sa[sp], b = sb[sp];
-        uint32_t ka = hs_kd_kind(a), kb = hs_kd_kind(b);
-        if (ka != kb) return 0;
-        if (ka < 3) {
-            if (memcmp(&a->u.split, &b->u.split, sizeof(float)) != 0) return 0;
-            if (sp + 2 > 512) return 0;
-            sa[sp] = &a->p.child[0], sb[sp] = &b->p.child[0], sp++;
-            sa[sp] = &a->p.child[1], sb[sp] = &b->p.child[1], sp++;
-        } else if (ka == HS_KD_LEAF) {
-            if (a->u.count != b->u.count) return 0;
-            if (a->u.count && memcmp(a->p.refs, b->p.refs, sizeof(uint32_t) * a->u.count) != 0)
-                return 0;
+        hs_accel_node a = sx[sp], b = sy[sp];
+        hs_accel_node_info ia, ib;
+        if (hs_accel_node_get(x, &a, &ia, &err) != HS_OK || hs_accel_node_get(y, &b, &ib, &err) != HS_OK)
+            return 0;
+        if (ia.kind != ib.kind || memcmp(&a.bounds, &b.bounds, sizeof a.bounds) != 0 || a.depth != b.depth)
+            return 0;
+        if (ia.kind == HS_ACCEL_INNER) {
+            int ka, kb;
+            float pa = 0, pb = 0;
+            int sa = hs_accel_kd_split(x, &a, &ka, &pa), sb = hs_accel_kd_split(y, &b, &kb, &pb);
+            if (sa != sb || (sa && (ka != kb || memcmp(&pa, &pb, sizeof pa) != 0))) return 0;
+            if (ia.nchildren != ib.nchildren || sp + (int)ia.nchildren > CAP) return 0;
+            for (uint32_t c = 0; c < ia.nchildren; c++) sx[sp] = ia.child[c], sy[sp] = ib.child[c], sp++;
+        } else if (ia.kind == HS_ACCEL_LEAF) {
+            if (ia.nprims != ib.nprims) return 0;
+            if (ia.nprims && memcmp(ia.prims, ib.prims, sizeof(uint32_t) * ia.nprims) != 0) return 0;
         } else {
             return 0; /* unbuilt after expand_all */
         }
@@ -258,30 +267,30 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     /* One builder per input (bits 3.. of the first byte), eager then lazy:
      * every builder is reached, and an input costs two builds. */
     {
-        int m = (f0 >> 3) % HS_KD_NMETHODS;
-        const char *name = hs_kd_method_name((hs_kd_method)m);
-        hs_kd_tree *eager = NULL;
+        const hs_accel_builder *b = hs_accel_builder_at((size_t)(f0 >> 3) % hs_accel_builder_count());
+        const char *name = b->name;
+        hs_accel *eager = NULL;
         for (int lazy = 0; lazy < 2; lazy++) {
-            hs_kd_params p;
-            hs_kd_params_default(&p, (hs_kd_method)m);
+            if (lazy && !(b->options & HS_AOPT_LAZY)) break;
+            hs_accel_params p;
+            hs_accel_params_default(b, &p);
             p.a = 2 + fa % 40;
-            p.scan_samples = 2 + fs % 63;
+            p.samples = 2 + fs % 63;
             p.dig = fd % 6;
-            p.order = (f0 & 1) ? HS_REFINE_AREA : HS_REFINE_FIFO;
+            p.order = (f0 & 1) ? HS_ACCEL_ORDER_AREA : HS_ACCEL_ORDER_FIFO;
             p.max_depth = (f0 & 4) ? 1 + fm % 30 : 0;
             p.lazy = lazy;
             hs_counters c;
             memset(&c, 0, sizeof c);
-            hs_kd_tree *t = NULL;
-            st = hs_kd_build(h, &p, &c, &t, &err);
+            hs_accel *t = NULL;
+            st = hs_accel_build(b, h, &p, &c, &t, &err);
             if (st == HS_ERR_NOMEM || st == HS_ERR_LIMIT) continue;
-            if (st != HS_OK) fail("hs_kd_build", name, lazy, err.msg);
+            if (st != HS_OK) fail("hs_accel_build", name, lazy, err.msg);
             builds++;
-            if (hs_kd_validate(t, m == HS_KD_SORT_CLIP, &err) != HS_OK)
-                fail("hs_kd_validate after build", name, lazy, err.msg);
+            if (hs_accel_validate(t, &err) != HS_OK) fail("hs_accel_validate after build", name, lazy, err.msg);
             for (unsigned k = 0; k < nrays; k++) {
                 hs_hit hit;
-                int got = hs_kd_intersect(t, &rays[k], &hit, &c);
+                int got = hs_accel_intersect(t, &rays[k], &hit, &c);
                 int want = ref[k].prim != HS_NONE;
                 if (hit.flags & HS_HIT_FALLBACK) continue; /* OOM during expansion */
                 if (got != want || hit.prim != ref[k].prim ||
@@ -295,22 +304,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                 }
             }
             if (lazy) {
-                st = hs_kd_expand_all(t, &c, &err);
+                st = hs_accel_expand_all(t, &c, &err);
                 if (st == HS_ERR_NOMEM) {
-                    hs_kd_free(t);
+                    hs_accel_free(t);
                     continue;
                 }
-                if (st != HS_OK) fail("hs_kd_expand_all", name, lazy, err.msg);
-                if (hs_kd_validate(t, m == HS_KD_SORT_CLIP, &err) != HS_OK)
-                    fail("hs_kd_validate after expand_all", name, lazy, err.msg);
-                if (eager && !same_tree(eager->root, t->root))
-                    fail("expanded lazy tree differs from the eager tree", name, lazy, NULL);
-                hs_kd_free(t);
+                if (st != HS_OK) fail("hs_accel_expand_all", name, lazy, err.msg);
+                if (hs_accel_validate(t, &err) != HS_OK)
+                    fail("hs_accel_validate after expand_all", name, lazy, err.msg);
+                if (eager && !same_accel(eager, t))
+                    fail("expanded lazy structure differs from the eager one", name, lazy, NULL);
+                hs_accel_free(t);
             } else {
                 eager = t;
             }
         }
-        hs_kd_free(eager);
+        hs_accel_free(eager);
     }
     if (getenv("HS_FUZZ_VERBOSE"))
         fprintf(stderr, "fuzz_kd: %u triangles, %u hierarchy nodes, %u rays (%u hit), %d builds\n",

@@ -129,7 +129,7 @@ def mesh(vs, ts):
     for v in vs: out += [c(a) for a in v]
     for t in ts: out += list(t)
     return out
-for m, name in enumerate(["sort", "sort-clip", "scan", "hier", "hier-scan"]):
+for m, name in enumerate(["sort", "sort-clip", "scan", "hier", "hier-scan", "median"]):  # registry order
     kd(f"cube-{name}", [m << 3, 10, 14, 2, 0, 0, 0] + mesh(cube_v, cube_t) + [0, 0, 0, 0, 0] + [16] + [1] * 16)
 # Coplanar, axis-aligned and degenerate triangles in the z = 0 plane.
 flat_v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (2, 0, 0), (0, 0, 0)]
