@@ -1,12 +1,14 @@
-/* analysis/experiment.h: one measured run of a k-d configuration on a
+/* analysis/experiment.h: one measured run of a builder configuration (a
+ * registered builder, builders/accel.h, and its hs_accel_params) on a
  * view, the unit of Table 1 and of the sweeps (paper section 8).
  *
- * A run builds the tree (eager: all of it; lazy: the root only), traces the
- * view's primary rays once (a lazy tree is built as rays enter it), then
- * traces them again over the now-built tree:
+ * A run builds the structure (eager: all of it; lazy: the root only),
+ * traces the view's primary rays once (a lazy structure is built as rays
+ * enter it), then traces them again over the now-built structure:
  *   build_s = build time                        (eager)
  *           = set-up time + expansion time        (lazy: the wall clock
- *             spent deciding nodes inside hs_kd_expand during trace 1)
+ *             spent expanding nodes during trace 1, hs_accel_stats
+ *             expand_seconds)
  *   trace_s = trace2_s (the same warm trace for every configuration)
  * Work is counted exactly: build work = work(build) + work(first trace),
  * which for lazy trees is the expansion work (counters.h "work"). In a lean
@@ -16,8 +18,10 @@
 #ifndef HS_EXPERIMENT_H
 #define HS_EXPERIMENT_H
 
-#include "builders/kd_trace.h"
-#include "builders/kdtree.h"
+#include <stdio.h>
+
+#include "builders/accel.h"
+#include "builders/view_trace.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -31,14 +35,16 @@ typedef struct hs_run {
     hs_counters trace;     /* traversal counters of the second trace */
     uint64_t nodes_built, v, distinct_hit, rays, hits;
     double nodes_per_ray, tris_per_ray;
-    double c_sam;          /* C_SAM of the built part (tree's SAH set) */
+    double c_sam;          /* C_SAM of the built part (its own SAH set) */
     int complete;          /* 1: no node left unbuilt */
 } hs_run;
 
-/* Runs p on view v at w x h with `threads` tracing threads. */
-hs_status hs_run_config(const hs_hier *h, const hs_kd_params *p, const hs_view *v,
-                        uint32_t w, uint32_t hh, unsigned threads, hs_run *out,
-                        hs_err *err);
+/* Runs builder b with parameters p (NULL: b's defaults) on view v at
+ * w x h with `threads` tracing threads. HS_ERR_INPUT for no builder; the
+ * builder's and the tracer's errors. */
+hs_status hs_run_config(const hs_hier *h, const hs_accel_builder *b, const hs_accel_params *p,
+                        const hs_view *v, uint32_t w, uint32_t hh, unsigned threads,
+                        hs_run *out, hs_err *err);
 
 /* Distinct primitives among m hits (prim HS_NONE = miss) of a hierarchy of
  * n primitives. O(m + n); 0 on OOM. */

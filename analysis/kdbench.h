@@ -1,6 +1,7 @@
 /* analysis/kdbench.h: the k-d benchmark of analysis/bench/bench_kd.c as a
- * measurement: for one generated scene, every k-d builder (sort,
- * sort-clip, scan, hier, hier-scan) built eagerly, single-threaded: the
+ * measurement: for one generated scene, every registered k-d SAH builder
+ * (builders/accel.h; today sort, sort-clip, scan, hier, hier-scan) built
+ * eagerly with its registry defaults, single-threaded: the
  * best-of-R build time, C_SAM of the tree (its own SAH set), node count,
  * the measured ray cost of the scene's near view (nodes + triangles per
  * primary ray, counted by the traversal even in lean builds) and the best
@@ -13,17 +14,23 @@
 
 #include <stdio.h>
 
-#include "builders/kdtree.h"
+#include "builders/accel.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-enum { HS_KDBENCH_METHODS = 5 };
-/* The builders, sort first (the ratios are against it). */
-extern const hs_kd_method hs_kdbench_methods[HS_KDBENCH_METHODS];
+/* Most rows a bench holds. */
+enum { HS_KDBENCH_MAX = 16 };
+
+/* The builders benched, into out[0..cap): every registered "kd" builder in
+ * registration order, "sort" first (the ratios are against it), except
+ * example builders that are not SAH builders (docs/builders.md's
+ * "median"). Returns how many (at most cap). */
+size_t hs_kdbench_builders(const hs_accel_builder **out, size_t cap);
 
 typedef struct hs_kdbench_row {
+    const hs_accel_builder *builder; /* registry entry (static) */
     double build_s;   /* fastest of `repeat` builds */
     double csam;      /* C_SAM, tree's SAH set */
     double cost_ray;  /* (nodes visited + triangles tested) / rays */
@@ -36,7 +43,8 @@ typedef struct hs_kdbench {
     uint32_t ntris;
     unsigned repeat;
     uint32_t w, h;
-    hs_kdbench_row row[HS_KDBENCH_METHODS];
+    unsigned nrows;   /* hs_kdbench_builders' count; row[0] is sort */
+    hs_kdbench_row row[HS_KDBENCH_MAX];
 } hs_kdbench;
 
 /* Generates family with n triangles (seed 1) and measures every builder
@@ -45,7 +53,7 @@ typedef struct hs_kdbench {
 hs_status hs_kdbench_run(const char *family, unsigned long long n, unsigned repeat, uint32_t w,
                          uint32_t h, hs_kdbench *out, hs_err *err);
 
-/* One JSON object (and newline) for builder m: bench ("kd"), family, n,
+/* One JSON object (and newline) for row m: bench ("kd"), family, n,
  * kd, build_s, mtri_per_s, c_sam, cost_per_ray, mrays_per_s_1thread,
  * nodes, repeat, res. */
 void hs_kdbench_json(const hs_kdbench *b, int m, FILE *f);

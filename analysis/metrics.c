@@ -146,13 +146,6 @@ hs_status hs_metrics_cost(const hs_accel *t, const hs_sah *s, hs_kd_cost *out, h
     return HS_OK;
 }
 
-hs_status hs_kd_cost_get(struct hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err) {
-    if (!t) return hs_fail(err, HS_ERR_INPUT, "no tree");
-    hs_accel a;
-    hs_accel_borrow_kd(t, &a);
-    return hs_metrics_cost(&a, s, out, err);
-}
-
 hs_status hs_metrics_get(const hs_accel *t, hs_kd_metrics *m, hs_err *err) {
     walk_out o;
     hs_status st = walk(t, 1, &o, err);

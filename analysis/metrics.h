@@ -104,11 +104,6 @@ hs_status hs_metrics_get(const hs_accel *t, hs_kd_metrics *m, hs_err *err);
 hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
                           unsigned threads, hs_ray_metrics *r, hs_counters *ctr, hs_err *err);
 
-/* Transitional: hs_metrics_cost of a tree from hs_kd_build (kdtree.h), for
- * callers not yet on hs_accel. */
-struct hs_kd_tree;
-hs_status hs_kd_cost_get(struct hs_kd_tree *t, const hs_sah *s, hs_kd_cost *out, hs_err *err);
-
 /* The paper's quality of an F-ary tree over n primitives whose cost is
  * c_sam under an SAH set with primitive-test cost k_i:
  * q = (c_sam / k_i / (F n))^(1 / log_F n) (paper section 4, with c = F).

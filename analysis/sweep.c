@@ -71,6 +71,7 @@ static hs_status check_params(const hs_sweep_params *p, hs_err *err) {
     if (p->kind == HS_SWEEP_N && (!p->base || p->max_n <= p->base))
         return hs_fail(err, HS_ERR_INPUT, "--max (%llu) must exceed --base (%llu)", p->max_n, p->base);
     if (p->kind == HS_SWEEP_N && !p->view) return hs_fail(err, HS_ERR_INPUT, "sweep n: no view given");
+    if (!p->builder) return hs_fail(err, HS_ERR_INPUT, "sweep: no builder given");
     return HS_OK;
 }
 
@@ -112,7 +113,7 @@ hs_status hs_sweep_run(const hs_sweep_params *p, hs_sweep *out, hs_err *err) {
         }
         hs_view cam = over_v ? lerp_view(&v0, &v1, (double)i / (p->points - 1)) : v0;
         hs_sweep_point *pt = &out->pt[i];
-        st = hs_run_config(h, &p->kd, &cam, p->w, p->h, p->threads, &pt->r, err);
+        st = hs_run_config(h, p->builder, &p->accel, &cam, p->w, p->h, p->threads, &pt->r, err);
         pt->build_s = pt->r.build_s;
         pt->trace_s = pt->r.trace_s;
         hs_progress("sweep", (double)(i + 1) / p->points);
@@ -160,7 +161,7 @@ void hs_sweep_jsonl(const hs_sweep *s, FILE *f) {
         hs_json_str(f, s->p.family);
         fprintf(f, ",\"kd\":\"%s\",\"lazy\":%d,\"point\":%u,\"x\":%.0f,\"lean_build_s\":%.6f,"
                    "\"lean_trace_s\":%.6f,\"run\":",
-                hs_kd_method_name(s->p.kd.method), s->p.kd.lazy, i, s->x[i], s->pt[i].build_s,
+                s->p.builder->name, s->p.accel.lazy, i, s->x[i], s->pt[i].build_s,
                 s->pt[i].trace_s);
         hs_run_json(&s->pt[i].r, f);
         fprintf(f, "}\n");
@@ -182,7 +183,7 @@ hs_status hs_sweep_plot(const hs_sweep *s, const char *path, hs_err *err) {
         {"build time (s)", s->x, s->time, s->m, 0, 0, 0, 1}};
     char title[256];
     snprintf(title, sizeof title, "sweep %s: %s %s%s", hs_sweep_xname(s->p.kind), s->p.family,
-             hs_kd_method_name(s->p.kd.method), s->p.kd.lazy ? " (lazy)" : "");
+             s->p.builder->name, s->p.accel.lazy ? " (lazy)" : "");
     hs_plot pl = {title, over_v ? "v (distinct primitives referenced)" : "n (triangles)", "work",
                   "build time (s)", 0, 0, se, 2};
     return hs_plot_write(&pl, path, err);

@@ -3,8 +3,8 @@
  *
  * sweep n: point i of m generates the base scene (params.base triangles of
  *   the family) plus occluded geometry (sealed out of every view) so that
- *   the total grows geometrically from base to max_n, and runs params.kd on
- *   params.view: x = n. Eager work should grow as n log n; lazy work should
+ *   the total grows geometrically from base to max_n, and runs
+ *   params.builder (with params.accel) on params.view: x = n. Eager work should grow as n log n; lazy work should
  *   stay flat, since v does not grow (Observation 3).
  * sweep v: one scene of params.n triangles; point i traces the view
  *   interpolated from "near" (i = 0) to "far" (i = m - 1), lazily by
@@ -47,7 +47,8 @@ typedef struct hs_sweep_params {
     const char *view;              /* sweep n: the view traced */
     uint32_t w, h;                 /* rays per point: w x h */
     unsigned threads;              /* tracing threads */
-    hs_kd_params kd;               /* the builder (and lazy or not) */
+    const hs_accel_builder *builder; /* registered builder (builders/accel.h) */
+    hs_accel_params accel;         /* its parameters (and lazy or not) */
     hs_sweep_view_fn view_fn;      /* NULL: the scene's own views only */
     void *view_ctx;
 } hs_sweep_params;
@@ -76,7 +77,8 @@ void hs_sweep_n_size(const hs_sweep_params *p, unsigned i, unsigned long long *b
                      unsigned long long *occluded);
 
 /* Runs the sweep. HS_ERR_INPUT on bad parameters (m < 2, max_n <= base,
- * unknown family, missing view); the generator's and builders' errors.
+ * unknown family, missing view, no builder); the generator's and
+ * builders' errors.
  * On failure *out is freed. Shows progress on stderr. */
 hs_status hs_sweep_run(const hs_sweep_params *p, hs_sweep *out, hs_err *err);
 
@@ -90,7 +92,8 @@ void hs_sweep_emit_times(const hs_sweep *s, FILE *f);
 /* "n" or "v". */
 const char *hs_sweep_xname(hs_sweep_kind k);
 
-/* One JSON object per point and line: sweep ("n" | "v"), family, kd, lazy,
+/* One JSON object per point and line: sweep ("n" | "v"), family, kd (the
+ * builder's name), lazy,
  * point, x, lean_build_s, lean_trace_s (the point times), run. */
 void hs_sweep_jsonl(const hs_sweep *s, FILE *f);
 /* The records to a file. HS_ERR_IO "PATH: cannot write". */

@@ -10,22 +10,25 @@ const hs_t1_config hs_t1_configs[HS_T1_CONFIGS] = {{1, 1, 1}, {1, 1, 0}, {1, 0, 
                                                    {0, 1, 1}, {0, 1, 0}, {0, 0, 1}, {0, 0, 0}};
 const char *const hs_t1_view_names[HS_T1_VIEWS] = {"near", "far"};
 
-hs_kd_method hs_t1_method(const hs_t1_config *c) {
-    return c->hier ? (c->scan ? HS_KD_HIER_SCAN : HS_KD_HIER) : (c->scan ? HS_KD_SCAN : HS_KD_SORT);
+const hs_accel_builder *hs_t1_builder(const hs_t1_config *c) {
+    return hs_accel_builder_find("kd", c->hier ? (c->scan ? "hier-scan" : "hier")
+                                               : (c->scan ? "scan" : "sort"));
 }
 
 /* One cell: the fastest of p->runs runs, the work of the first. */
 static hs_status run_cell(const hs_hier *h, const hs_t1_config *c, const hs_view *v,
                           const hs_t1_params *p, hs_t1_cell *cell, hs_err *err) {
-    hs_kd_params kp;
-    hs_kd_params_default(&kp, hs_t1_method(c));
-    kp.lazy = c->lazy;
-    kp.a = p->a;
-    kp.scan_samples = p->samples;
+    const hs_accel_builder *b = hs_t1_builder(c);
+    if (!b) return hs_fail(err, HS_ERR_INTERNAL, "table1: a builder is not registered");
+    hs_accel_params ap;
+    hs_accel_params_default(b, &ap);
+    ap.lazy = c->lazy;
+    ap.a = p->a;
+    ap.samples = p->samples;
     unsigned runs = p->runs ? p->runs : 1;
     for (unsigned rep = 0; rep < runs; rep++) {
         hs_run r;
-        hs_status st = hs_run_config(h, &kp, v, p->w, p->h, p->threads, &r, err);
+        hs_status st = hs_run_config(h, b, &ap, v, p->w, p->h, p->threads, &r, err);
         if (st != HS_OK) return st;
         if (rep == 0 || r.build_s < cell->build_s) cell->build_s = r.build_s;
         if (rep == 0 || r.trace_s < cell->trace_s) cell->trace_s = r.trace_s;
@@ -97,7 +100,7 @@ void hs_table1_json(const hs_table1 *t, const char *scene, FILE *f) {
                     "\"width\":%u,\"height\":%u,\"threads\":%u,\"lean_build_s\":%.6f,"
                     "\"lean_trace_s\":%.6f,\"run\":",
                     hs_t1_view_names[k], cf->lazy, cf->scan, cf->hier,
-                    hs_kd_method_name(hs_t1_method(cf)), t->p.w, t->p.h, t->p.threads,
+                    hs_t1_builder(cf)->name, t->p.w, t->p.h, t->p.threads,
                     cell->build_s, cell->trace_s);
             hs_run_json(&cell->r, f);
             fprintf(f, "}\n");

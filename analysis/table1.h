@@ -33,14 +33,15 @@ typedef struct hs_t1_config {
 extern const hs_t1_config hs_t1_configs[HS_T1_CONFIGS];
 /* View names: "near", "far". */
 extern const char *const hs_t1_view_names[HS_T1_VIEWS];
-/* The builder of a configuration. */
-hs_kd_method hs_t1_method(const hs_t1_config *c);
+/* The registered k-d builder of a configuration (builders/accel.h): sort,
+ * scan, hier or hier-scan by scan and hier (lazy is a parameter). */
+const hs_accel_builder *hs_t1_builder(const hs_t1_config *c);
 
 typedef struct hs_t1_params {
     uint32_t w, h;      /* image size: w * h primary rays per trace */
     unsigned threads;   /* tracing threads */
-    unsigned a;         /* hs_kd_params.a of every builder */
-    unsigned samples;   /* hs_kd_params.scan_samples */
+    unsigned a;         /* hs_accel_params.a of every builder */
+    unsigned samples;   /* hs_accel_params.samples */
     unsigned runs;      /* runs per cell (>= 1): times are the fastest */
 } hs_t1_params;
 

@@ -229,12 +229,14 @@ uint64_t hs_accel_distinct_refs(const hs_accel *a);
  * first failure; HS_ERR_NOMEM. O(nodes + refs + n). */
 hs_status hs_accel_validate(const hs_accel *a, hs_err *err);
 
-/* ==== k-d trees built without the registry (transitional) ============== */
+/* ==== k-d trees built without the registry ============================= */
 
 struct hs_kd_tree;
 /* Makes *out a borrowed view of a tree from hs_kd_build (kdtree.h): no
  * allocation, hs_accel_free must not be called on it; t must outlive it.
- * For callers not yet converted to hs_accel_build. */
+ * For the k-d tree's own tests and bench programs, which build trees by
+ * hand or with a reference builder (tests/kd_as_accel.h); everything
+ * above builders/ builds through hs_accel_build. */
 void hs_accel_borrow_kd(struct hs_kd_tree *t, hs_accel *out);
 
 #ifdef __cplusplus

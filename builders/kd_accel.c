@@ -195,7 +195,7 @@ const hs_accel_builder hs__kd_hier_scan_builder = {
     HIER_OPTS | HS_AOPT_SAMPLES, 0, hs__kd_accel_defaults, hs__kd_accel_build,
     &hier_scan_impl};
 
-/* ==== transitional: trees built by hs_kd_build ========================= */
+/* ==== trees built without the registry (tests) ========================= */
 
 void hs_accel_borrow_kd(struct hs_kd_tree *t, hs_accel *out) {
     memset(out, 0, sizeof *out);
@@ -206,12 +206,4 @@ void hs_accel_borrow_kd(struct hs_kd_tree *t, hs_accel *out) {
     params_from_tree(&t->params, &out->params);
     out->impl = t;
     out->owns_impl = 0;
-}
-
-hs_status hs_trace_view(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
-                        unsigned threads, hs_hit *hits, uint32_t *cost, hs_counters *ctr,
-                        hs_trace_stats *stats, hs_err *err) {
-    hs_accel a;
-    hs_accel_borrow_kd(t, &a);
-    return hs_view_trace(&a, v, w, h, threads, hits, cost, ctr, stats, err);
 }

@@ -69,12 +69,6 @@ int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
  * found, not the closest). Same traversal, stopping at the first hit. */
 int hs_kd_occluded(hs_kd_tree *t, const hs_ray *ray, hs_counters *ctr, hs_ray_cost *cost);
 
-/* Transitional: hs_view_trace (view_trace.h) on a tree from hs_kd_build,
- * for callers not yet on hs_accel (implemented in builders/kd_accel.c). */
-hs_status hs_trace_view(hs_kd_tree *t, const hs_view *v, uint32_t w, uint32_t h,
-                        unsigned threads, hs_hit *hits, uint32_t *cost,
-                        hs_counters *ctr, hs_trace_stats *stats, hs_err *err);
-
 #ifdef __cplusplus
 }
 #endif

@@ -41,6 +41,7 @@ static void help(FILE *f) {
 
 typedef struct sweep_opts {
     hs_sweep_params p;
+    cli_builder kd;
     const char *prefix, *res;
     int svg, timing_lines;
 } sweep_opts;
@@ -62,13 +63,15 @@ static void parse(cli_args *a, sweep_opts *o) {
         if (cli_opt(a, "--n", &v)) { p->n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS); continue; }
         if (cli_opt(a, "--points", &v)) { p->points = (unsigned)cli_uint("--points", v, 2, 100); continue; }
         if (cli_opt(a, "--threads", &v)) { p->threads = (unsigned)cli_uint("--threads", v, 1, 256); continue; }
-        if (cli_kd_opt(a, &p->kd)) continue;
+        if (cli_builder_opt(a, &o->kd)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see --help)", a->argv[a->i]);
     }
     if (p->kind == HS_SWEEP_N && p->max_n <= p->base)
         cli_die(a, CLI_USAGE, "--max (%llu) must exceed --base (%llu)", p->max_n, p->base);
     if (!hs_gen_family_help(p->family)) cli_die(a, CLI_USAGE, "unknown family '%s'", p->family);
     cli_res(a, o->res, &p->w, &p->h);
+    p->builder = o->kd.b;
+    p->accel = o->kd.p;
     if (!o->prefix) o->prefix = p->kind == HS_SWEEP_V ? "out/sweep-v" : "out/sweep-n";
 }
 
@@ -108,8 +111,8 @@ static void print_sweep(const hs_sweep *sw, const char *timing) {
     int over_v = p->kind == HS_SWEEP_V;
     const char *xn = hs_sweep_xname(p->kind);
     unsigned m = sw->m;
-    printf("sweep %s: %s, %s%s, %ux%u rays, times from %s\n", xn, p->family, hs_kd_method_name(p->kd.method),
-           p->kd.lazy ? " (lazy)" : "", p->w, p->h, timing);
+    printf("sweep %s: %s, %s%s, %ux%u rays, times from %s\n", xn, p->family, p->builder->name,
+           p->accel.lazy ? " (lazy)" : "", p->w, p->h, timing);
     printf("%10s %10s %10s %14s %12s %10s %10s\n", "n", "v", "hit", "work", over_v ? "work/v" : "work/n",
            "build_s", "trace_s");
     for (unsigned i = 0; i < m; i++)
@@ -149,8 +152,8 @@ int cmd_sweep(int argc, char **argv) {
     p->seed = 1;
     p->points = over_v ? 10 : 7;
     p->threads = 1;
-    cli_kd_defaults(&p->kd);
-    if (over_v) p->kd.lazy = 1;
+    cli_builder_defaults(&o.kd);
+    if (over_v) o.kd.p.lazy = 1;
     p->view_fn = view_of;
     p->view_ctx = &a;
     parse(&a, &o);

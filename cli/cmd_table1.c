@@ -154,7 +154,7 @@ static void print_work(const hs_table1 *t) {
             const hs_t1_config *cf = &hs_t1_configs[c];
             const hs_run *r = &t->cell[c][k].r;
             printf("%c %c %c %-10s %-5s %13llu %12llu %12llu %11llu %13llu %9llu %9llu %9llu %10.3f%s\n",
-                   sign(cf->lazy), sign(cf->scan), sign(cf->hier), hs_kd_method_name(hs_t1_method(cf)),
+                   sign(cf->lazy), sign(cf->scan), sign(cf->hier), hs_t1_builder(cf)->name,
                    hs_t1_view_names[k], (unsigned long long)hs_counters_work(&r->build),
                    (unsigned long long)r->build.candidates, (unsigned long long)r->build.sift,
                    (unsigned long long)r->build.refinements,

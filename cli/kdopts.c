@@ -4,7 +4,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "builders/kdtree.h" /* the transitional cli_kd_* only */
 #include "scenes/views.h"
 
 #define DEFAULT_BUILDER "hier-scan"
@@ -89,33 +88,6 @@ hs_accel *cli_builder_build(const cli_args *a, const hs_hier *h, const cli_build
     hs_status st = hs_accel_build(c->b, h, &c->p, ctr, &t, &err);
     if (st != HS_OK) cli_die(a, cli_code(st), "k-d build (%s): %s", c->b->name, err.msg);
     return t;
-}
-
-/* ==== transitional: hs_kd_params ======================================= */
-
-void cli_kd_defaults(struct hs_kd_params *p) { hs_kd_params_default(p, HS_KD_HIER_SCAN); }
-
-int cli_kd_opt(cli_args *a, struct hs_kd_params *p) {
-    const char *v;
-    if (cli_opt(a, "--kd", &v)) {
-        const hs_accel_builder *b = builder_arg(a, v);
-        hs_kd_method m;
-        if (!hs_kd_method_parse(b->name, &m))
-            cli_die(a, CLI_USAGE, "--kd: builder '%s' is not available in this verb", v);
-        p->method = m;
-        return 1;
-    }
-    hs_accel_params q = {p->sah, p->max_depth, p->a, p->order == HS_REFINE_AREA, p->scan_samples,
-                         p->dig, p->lazy};
-    if (!param_opt(a, &q)) return 0;
-    p->sah = q.sah;
-    p->max_depth = q.max_depth;
-    p->a = q.a;
-    p->order = q.order == HS_ACCEL_ORDER_AREA ? HS_REFINE_AREA : HS_REFINE_FIFO;
-    p->scan_samples = q.samples;
-    p->dig = q.dig;
-    p->lazy = q.lazy;
-    return 1;
 }
 
 /* ==== views ============================================================= */

@@ -37,9 +37,4 @@ void cli_res(const cli_args *a, const char *s, uint32_t *w, uint32_t *h);
  * call. */
 const hs_view *cli_view(const cli_args *a, const hs_scene *s, const hs_hier *h, const char *name);
 
-/* Transitional, for the verbs that still build through kdtree.h (table1,
- * sweep): the same options into an hs_kd_params. */
-struct hs_kd_params;
-void cli_kd_defaults(struct hs_kd_params *p);
-int cli_kd_opt(cli_args *a, struct hs_kd_params *p);
 #endif

@@ -21,17 +21,10 @@
 #include "builders/kd_trace.h"
 #include "builders/kd_validate.h"
 #include "check.h"
+#include "kd_as_accel.h"
 #include "proofs_check/kd_exact.h"
 #include "scenes/gen.h"
 
-/* The k-d trees of these tests (built by hs_kd_build or by hand) seen
- * through hs_accel, as the checks take them: a borrowed view that lives
- * to the end of the enclosing block. */
-static hs_accel *ta_borrow(hs_kd_tree *t, hs_accel *a) {
-    hs_accel_borrow_kd(t, a);
-    return a;
-}
-#define TA(t) ta_borrow((t), &(hs_accel){0})
 
 static hs_tri tri3(double ax, double ay, double az, double bx, double by, double bz, double cx,
                    double cy, double cz) {
@@ -671,7 +664,7 @@ static void lazy_built_part(void) {
     CHECK_MSG(fx_build(&f, "courtyard", 10000, HS_KD_HIER_SCAN, 1, &err), "%s", err.msg);
     const hs_view *v = hs_scene_find_view(f.s, "near");
     CHECK(v != NULL);
-    CHECK_OK(hs_trace_view(f.t, v, 48, 36, 1, NULL, NULL, NULL, NULL, &err), &err);
+    CHECK_OK(hs_view_trace(TA(f.t), v, 48, 36, 1, NULL, NULL, NULL, NULL, &err), &err);
     hs_kd_exact_report xr;
     CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
     CHECK(xr.holds && xr.unbuilt > 0 && xr.unbuilt_reached > 0 && xr.leaves > 0);

@@ -158,21 +158,24 @@ static hs_status tiny_table1(hs_table1 *t, hs_err *err) {
     return hs_table1_run(g_hier, views, &p, t, err);
 }
 
-/* The counters a lazy tree of method m needs to be complete (expanded
- * everywhere): the eager tree's, by the builders' contract. */
-static hs_status lazy_all_work(hs_kd_method m, uint64_t *work, uint64_t *nodes, hs_err *err) {
-    hs_kd_params p;
-    hs_kd_params_default(&p, m);
+/* The counters a lazy structure of builder b needs to be complete (expanded
+ * everywhere): the eager one's, by the builders' contract. */
+static hs_status lazy_all_work(const hs_accel_builder *b, uint64_t *work, uint64_t *nodes,
+                               hs_err *err) {
+    hs_accel_params p;
+    hs_accel_params_default(b, &p);
     p.lazy = 1;
     hs_counters c;
     memset(&c, 0, sizeof c);
-    hs_kd_tree *t;
-    hs_status st = hs_kd_build(g_hier, &p, &c, &t, err);
+    hs_accel *t;
+    hs_status st = hs_accel_build(b, g_hier, &p, &c, &t, err);
     if (st != HS_OK) return st;
-    st = hs_kd_expand_all(t, &c, err);
+    st = hs_accel_expand_all(t, &c, err);
     *work = hs_counters_work(&c);
-    *nodes = t->nodes;
-    hs_kd_free(t);
+    hs_accel_stats as;
+    hs_accel_stats_get(t, &as);
+    *nodes = as.nodes;
+    hs_accel_free(t);
     return st;
 }
 
@@ -195,7 +198,7 @@ static void table1_cells(void) {
             CHECK_EQ_U(cell->r.rays, 32 * 24);
             if (!cf->lazy) {
                 uint64_t w, nodes;
-                CHECK_OK(lazy_all_work(hs_t1_method(cf), &w, &nodes, &err), &err);
+                CHECK_OK(lazy_all_work(hs_t1_builder(cf), &w, &nodes, &err), &err);
                 CHECK_EQ_U(hs_counters_work(&cell->r.build), w);
                 CHECK_EQ_U(cell->r.nodes_built, nodes);
                 CHECK(cell->r.complete);
@@ -270,7 +273,7 @@ static void table1_json(void) {
         const hs_t1_cell *cell = &t.cell[c][k];
         CHECK(!strcmp(jget(&d, "scene"), "tiny \"yard\""));
         CHECK(!strcmp(jget(&d, "view"), hs_t1_view_names[k]));
-        CHECK(!strcmp(jget(&d, "kd"), hs_kd_method_name(hs_t1_method(&hs_t1_configs[c]))));
+        CHECK(!strcmp(jget(&d, "kd"), hs_t1_builder(&hs_t1_configs[c])->name));
         CHECK(jnum(&d, "lazy") == hs_t1_configs[c].lazy && jnum(&d, "scan") == hs_t1_configs[c].scan &&
               jnum(&d, "hier") == hs_t1_configs[c].hier);
         CHECK(jnum(&d, "width") == 32 && jnum(&d, "height") == 24 && jnum(&d, "threads") == 1);
@@ -311,7 +314,8 @@ static void sweep_params(hs_sweep_params *p, hs_sweep_kind kind) {
     p->w = 24;
     p->h = 16;
     p->threads = 1;
-    hs_kd_params_default(&p->kd, HS_KD_HIER_SCAN);
+    p->builder = hs_accel_builder_find("kd", "hier-scan");
+    hs_accel_params_default(p->builder, &p->accel);
 }
 
 static void check_fits(const hs_sweep *s) {
@@ -378,7 +382,7 @@ static void sweep_n(void) {
 static void sweep_n_lazy(void) {
     hs_sweep_params p;
     sweep_params(&p, HS_SWEEP_N);
-    p.kd.lazy = 1;
+    p.accel.lazy = 1;
     hs_sweep s;
     hs_err err = {{0}};
     CHECK_OK(hs_sweep_run(&p, &s, &err), &err);
@@ -398,7 +402,7 @@ static void sweep_n_lazy(void) {
 static void sweep_v(void) {
     hs_sweep_params p;
     sweep_params(&p, HS_SWEEP_V);
-    p.kd.lazy = 1;
+    p.accel.lazy = 1;
     hs_sweep s;
     hs_err err = {{0}};
     CHECK_OK(hs_sweep_run(&p, &s, &err), &err);
@@ -507,19 +511,27 @@ static void kdbench_small(void) {
     CHECK_OK(hs_kdbench_run("courtyard", 5000, 2, 24, 16, &b, &err), &err);
     CHECK(tiny_scene("courtyard", 5000));
     CHECK_EQ_U(b.ntris, g_hier->ntris);
-    for (int m = 0; m < HS_KDBENCH_METHODS; m++) {
+    /* The rows: every registered k-d builder but the example "median",
+     * sort first. */
+    const hs_accel_builder *bs[HS_KDBENCH_MAX];
+    size_t nb = hs_kdbench_builders(bs, HS_KDBENCH_MAX);
+    static const char *const want[] = {"sort", "sort-clip", "scan", "hier", "hier-scan"};
+    CHECK_EQ_U(nb, 5);
+    CHECK_EQ_U(b.nrows, nb);
+    for (size_t m = 0; m < nb && m < 5; m++) CHECK(!strcmp(bs[m]->name, want[m]));
+    for (unsigned m = 0; m < b.nrows; m++) {
         const hs_kdbench_row *r = &b.row[m];
+        CHECK(r->builder == bs[m]);
         CHECK(r->build_s > 0 && r->mrays > 0 && r->cost_ray > 0);
-        hs_kd_params p;
-        hs_kd_params_default(&p, hs_kdbench_methods[m]);
-        hs_kd_tree *t;
-        CHECK_OK(hs_kd_build(g_hier, &p, NULL, &t, &err), &err);
+        hs_accel *t;
+        CHECK_OK(hs_accel_build(bs[m], g_hier, NULL, NULL, &t, &err), &err);
         hs_kd_cost c;
-        hs_status st = hs_kd_cost_get(t, &t->params.sah, &c, &err);
-        uint64_t nodes = t->nodes;
-        hs_kd_free(t);
+        hs_status st = hs_metrics_cost(t, &t->params.sah, &c, &err);
+        hs_accel_stats as;
+        hs_accel_stats_get(t, &as);
+        hs_accel_free(t);
         CHECK_OK(st, &err);
-        CHECK_EQ_U(r->nodes, nodes);
+        CHECK_EQ_U(r->nodes, as.nodes);
         CHECK(r->csam == c.c_sam);
     }
     tiny_free();

@@ -15,6 +15,7 @@
 #include "builders/kd_trace.h"
 #include "builders/kdtree.h"
 #include "check.h"
+#include "kd_as_accel.h"
 #include "testutil.h"
 #include "scenes/gen.h"
 #include "scenes/geo.h"
@@ -253,7 +254,7 @@ static void views_see_geometry(void) {
         CHECK_OK(hs_kd_build(h, NULL, NULL, &t, &err), &err);
         for (uint32_t v = 0; v < s->nviews; v++) {
             hs_trace_stats ts;
-            CHECK_OK(hs_trace_view(t, &s->views[v], 128, 96, 1, NULL, NULL, NULL, &ts, &err), &err);
+            CHECK_OK(hs_view_trace(TA(t), &s->views[v], 128, 96, 1, NULL, NULL, NULL, &ts, &err), &err);
             CHECK_MSG(ts.hits * 10 >= ts.rays, "%s view %s: %llu of %llu rays hit", *f,
                       s->views[v].name, (unsigned long long)ts.hits, (unsigned long long)ts.rays);
         }
@@ -722,7 +723,7 @@ static void gltf_roundtrip(void) {
 static uint64_t visible(hs_kd_tree *t, const hs_view *v, uint32_t n) {
     hs_hit *hits = hs_xmalloc(sizeof(hs_hit) * 1024 * 768);
     hs_err err;
-    if (hs_trace_view(t, v, 1024, 768, 0, hits, NULL, NULL, NULL, &err) != HS_OK) {
+    if (hs_view_trace(TA(t), v, 1024, 768, 0, hits, NULL, NULL, NULL, &err) != HS_OK) {
         fprintf(stderr, "trace: %s\n", err.msg);
         exit(1);
     }

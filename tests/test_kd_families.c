@@ -13,6 +13,7 @@
 #include "builders/kd_trace.h"
 #include "builders/kd_validate.h"
 #include "check.h"
+#include "kd_as_accel.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
 
@@ -116,8 +117,8 @@ static void run_scene(hs_scene *s) {
         memset(&a1, 0, sizeof a1);
         memset(&a2, 0, sizeof a2);
         hs_trace_stats s1, s2;
-        CHECK_OK(hs_trace_view(t1, v, 64, 48, 1, NULL, NULL, &a1, &s1, &err), &err);
-        CHECK_OK(hs_trace_view(t2, v, 64, 48, 2, NULL, NULL, &a2, &s2, &err), &err);
+        CHECK_OK(hs_view_trace(TA(t1), v, 64, 48, 1, NULL, NULL, &a1, &s1, &err), &err);
+        CHECK_OK(hs_view_trace(TA(t2), v, 64, 48, 2, NULL, NULL, &a2, &s2, &err), &err);
         CHECK_MSG(memcmp(&a1, &a2, sizeof a1) == 0 && s1.hits == s2.hits, "%s: 1 vs 2 threads differ", name);
         /* Lazy: trace (expands what the rays reach), validate the built part,
          * hits agree; then expand all and compare with the eager tree. */

@@ -10,6 +10,7 @@
 #include "builders/kd_trace.h"
 #include "builders/kd_validate.h"
 #include "check.h"
+#include "kd_as_accel.h"
 #include "refbuild.h"
 
 /* ==== tree kinds ====================================================== */
@@ -889,7 +890,7 @@ static void view_repeatable(void) {
                 t = make_tree(h, &kinds[k]);
             }
             memset(&c[run], 0, sizeof c[run]);
-            CHECK_OK(hs_trace_view(t, &v, W, H, threads[run], hit[run], cost[run], &c[run],
+            CHECK_OK(hs_view_trace(TA(t), &v, W, H, threads[run], hit[run], cost[run], &c[run],
                                    &st[run], &err), &err);
             CHECK_EQ_U(st[run].threads, threads[run]);
             CHECK_EQ_U(st[run].rays, np);
@@ -920,7 +921,7 @@ static void view_repeatable(void) {
     hs_kd_tree *t = make_tree(h, &kinds[0]);
     hs_view b = test_view();
     b.fov_y = -3;
-    CHECK(hs_trace_view(t, &b, W, H, 2, NULL, NULL, NULL, NULL, &err) == HS_ERR_INPUT);
+    CHECK(hs_view_trace(TA(t), &b, W, H, 2, NULL, NULL, NULL, NULL, &err) == HS_ERR_INPUT);
     hs_kd_free(t);
     for (int i = 0; i < 3; i++) {
         hs_free(hit[i]);
@@ -987,7 +988,7 @@ static void empty_scene(void) {
     hs_err err;
     hs_counters c;
     memset(&c, 0, sizeof c);
-    CHECK_OK(hs_trace_view(t, &v, 8, 8, 2, NULL, NULL, &c, NULL, &err), &err);
+    CHECK_OK(hs_view_trace(TA(t), &v, 8, 8, 2, NULL, NULL, &c, NULL, &err), &err);
     CHECK_EQ_U(c.rays, 64);
     CHECK_EQ_U(c.hits, 0);
     hs_kd_free(t);

@@ -10,16 +10,10 @@
 #include "analysis/image.h"
 #include "analysis/metrics.h"
 #include "check.h"
+#include "kd_as_accel.h"
 #include "refbuild.h"
 #include "scenes/gen.h"
 
-/* The k-d trees of these tests seen through hs_accel, as the metrics take
- * them: a borrowed view that lives to the end of the enclosing block. */
-static hs_accel *ta_borrow(hs_kd_tree *t, hs_accel *a) {
-    hs_accel_borrow_kd(t, a);
-    return a;
-}
-#define TA(t) ta_borrow((t), &(hs_accel){0})
 
 /* ==== hand-made trees ================================================= */
 

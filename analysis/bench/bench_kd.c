@@ -1,8 +1,9 @@
 /* analysis/bench/bench_kd.c: the k-d benchmark, measured side by
  * side in one run on the lean build (counters compiled out).
  *
- * For each scene (courtyard, conference; n = 10^6 by default) and builder
- * (sort, sort-clip, scan, hier, hier-scan): best-of-R single-threaded build
+ * For each scene (courtyard, conference; n = 10^6 by default) and
+ * registered k-d SAH builder (hs_kdbench_builders: sort, sort-clip, scan,
+ * hier, hier-scan): best-of-R single-threaded build
  * time, Mtri/s, C_SAM (default SAH set), the measured ray cost of the near
  * view (nodes + triangles per primary ray, counted by the traversal even
  * in lean builds), and primary-ray throughput on one thread; then the
@@ -21,10 +22,10 @@ static void print_table(const hs_kdbench *b) {
     printf("\n%s, n = %u (best of %u, one thread, lean build)\n", b->family, b->ntris, b->repeat);
     printf("%-10s %9s %8s %9s %10s %9s %11s %10s %9s\n", "builder", "build s", "Mtri/s",
            "speedup", "C_SAM", "C_SAM/x", "cost/ray", "cost/x", "Mrays/s");
-    for (int m = 0; m < HS_KDBENCH_METHODS; m++) {
+    for (unsigned m = 0; m < b->nrows; m++) {
         const hs_kdbench_row *r = &b->row[m], *s = &b->row[0];
         printf("%-10s %9.3f %8.2f %8.2fx %10.3f %9.3f %11.2f %10.3f %9.2f\n",
-               hs_kd_method_name(hs_kdbench_methods[m]), r->build_s, b->ntris / r->build_s / 1e6,
+               r->builder->name, r->build_s, b->ntris / r->build_s / 1e6,
                s->build_s / r->build_s, r->csam, r->csam / s->csam, r->cost_ray,
                r->cost_ray / s->cost_ray, r->mrays);
     }
@@ -54,7 +55,7 @@ int main(int argc, char **argv) {
             fprintf(stderr, "bench_kd: %s\n", err.msg);
             return 2;
         }
-        for (int m = 0; m < HS_KDBENCH_METHODS; m++) hs_kdbench_json(&b, m, stdout);
+        for (unsigned m = 0; m < b.nrows; m++) hs_kdbench_json(&b, (int)m, stdout);
         print_table(&b);
         fflush(stdout);
     }

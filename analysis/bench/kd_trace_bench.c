@@ -24,6 +24,7 @@
 #include <sys/resource.h>
 
 #include "builders/kd_trace.h"
+#include "kd_as_accel.h"
 #include "scenes/gen.h"
 #include "refbuild.h"
 
@@ -137,7 +138,7 @@ int main(int argc, char **argv) {
     double build_s = hs_now() - t0;
     for (uint32_t vi = 0; vi < nviews; vi++) {
         const hs_view *vw = &views[vi];
-        if (hs_trace_view(t, vw, 256, 256, 1, NULL, NULL, NULL, NULL, &err) != HS_OK) {
+        if (hs_view_trace(TA(t), vw, 256, 256, 1, NULL, NULL, NULL, NULL, &err) != HS_OK) {
             fprintf(stderr, "kd_trace_bench: %s\n", err.msg);
             return 1;
         }
@@ -146,7 +147,7 @@ int main(int argc, char **argv) {
             if (*p == ',') p++;
             hs_trace_stats st;
             double c0 = cpu_now();
-            if (hs_trace_view(t, vw, w, h, th, NULL, NULL, NULL, &st, &err) != HS_OK) {
+            if (hs_view_trace(TA(t), vw, w, h, th, NULL, NULL, NULL, &st, &err) != HS_OK) {
                 fprintf(stderr, "kd_trace_bench: %s\n", err.msg);
                 return 1;
             }
