@@ -4,8 +4,9 @@
  * sweep n: point i of m generates the base scene (params.base triangles of
  *   the family) plus occluded geometry (sealed out of every view) so that
  *   the total grows geometrically from base to max_n, and runs
- *   params.builder (with params.accel) on params.view: x = n. Eager work should grow as n log n; lazy work should
- *   stay flat, since v does not grow (Observation 3).
+ *   params.builder (with params.accel) on params.view: x = n. Eager work
+ *   should grow as n log n; lazy work should stay flat, since v does not
+ *   grow (Observation 3).
  * sweep v: one scene of params.n triangles; point i traces the view
  *   interpolated from "near" (i = 0) to "far" (i = m - 1), lazily by
  *   default: x = v, the distinct primitives referenced by the built part.
@@ -47,7 +48,7 @@ typedef struct hs_sweep_params {
     const char *view;              /* sweep n: the view traced */
     uint32_t w, h;                 /* rays per point: w x h */
     unsigned threads;              /* tracing threads */
-    const hs_accel_builder *builder; /* registered builder (builders/accel.h) */
+    const hs_accel_builder *builder; /* registered (builders/accel.h) */
     hs_accel_params accel;         /* its parameters (and lazy or not) */
     hs_sweep_view_fn view_fn;      /* NULL: the scene's own views only */
     void *view_ctx;
@@ -93,8 +94,8 @@ void hs_sweep_emit_times(const hs_sweep *s, FILE *f);
 const char *hs_sweep_xname(hs_sweep_kind k);
 
 /* One JSON object per point and line: sweep ("n" | "v"), family, kd (the
- * builder's name), lazy,
- * point, x, lean_build_s, lean_trace_s (the point times), run. */
+ * builder's name), lazy, point, x, lean_build_s, lean_trace_s (the point
+ * times), run. */
 void hs_sweep_jsonl(const hs_sweep *s, FILE *f);
 /* The records to a file. HS_ERR_IO "PATH: cannot write". */
 hs_status hs_sweep_write_jsonl(const hs_sweep *s, const char *path, hs_err *err);
