@@ -67,6 +67,25 @@ _Static_assert(sizeof(hs_tri) == 9 * sizeof(float), "hs_tri must be 9 packed flo
 #else
 #define HS_INLINE inline
 #endif
+/* The sign of the hit distance of the ray through triangle f (9 floats),
+ * recomputed in double precision in the same sheared frame: 1 if the hit
+ * lies ahead of the origin (t > 0). Called only when the float t is within
+ * its error bound of zero (tri_test). */
+static int t_ahead_double(const hs_ray_pre *p, const float *f) {
+    const int kx = p->kx, ky = p->ky, kz = p->kz;
+    const double ox = p->org[kx], oy = p->org[ky], oz = p->org[kz];
+    const double sx = p->sx, sy = p->sy, sz = p->sz;
+    const double Az = f[kz] - oz, Bz = f[3 + kz] - oz, Cz = f[6 + kz] - oz;
+    const double ax = (f[kx] - ox) - sx * Az, ay = (f[ky] - oy) - sy * Az;
+    const double bx = (f[3 + kx] - ox) - sx * Bz, by = (f[3 + ky] - oy) - sy * Bz;
+    const double cx = (f[6 + kx] - ox) - sx * Cz, cy = (f[6 + ky] - oy) - sy * Cz;
+    const double U = cx * by - cy * bx, V = ax * cy - ay * cx, W = bx * ay - by * ax;
+    const double det = U + V + W;
+    if (det == 0.0) return 0;
+    const double T = U * (sz * Az) + V * (sz * Bz) + W * (sz * Cz);
+    return det > 0.0 ? T > 0.0 : T < 0.0;
+}
+
 static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
                            float *tout, float *uout, float *vout) {
     const float *f = &tri->v[0].x;
@@ -97,6 +116,30 @@ static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin
     if (det > 0.0f ? T < 0.0f : T > 0.0f) return 0; /* behind the origin */
     float t = T / det + 0.0f;                        /* -0 becomes +0 */
     if (!(t >= tmin && t <= tmax)) return 0;
+    /* t must be above zero for certain (compare Pharr, Jakob and Humphreys,
+     * pbrt 3rd ed., section 3.9.6): T sums three products that cancel when
+     * the triangle's plane passes near the ray origin, and with vertices far
+     * larger than their distance to the ray (a sliver of 10^8 units seen
+     * edge-on) rounding can turn a hit behind the origin into one ahead of
+     * it, far outside the triangle (found by fuzz_kd). dT bounds the error
+     * of t from the errors of the translated and sheared vertices, of the
+     * edge functions and of T. Where t <= dT, the sign of t is decided
+     * again in double precision (errors 2^-29 of the float ones), so that
+     * a ray leaving a closed surface from just inside still hits it
+     * (tests/test_kd_trace.c split_planes) while the false hit goes. Only
+     * hit candidates pay for the bound; very few for the recomputation. */
+    {
+        const float g2 = 2.0f * 0x1p-24f / (1.0f - 2.0f * 0x1p-24f);
+        const float g5 = 5.0f * 0x1p-24f / (1.0f - 5.0f * 0x1p-24f);
+        const float maxZt = fmaxf(fabsf(Az), fmaxf(fabsf(Bz), fabsf(Cz))) * fabsf(p->sz);
+        const float maxXt = fmaxf(fabsf(ax), fmaxf(fabsf(bx), fabsf(cx)));
+        const float maxYt = fmaxf(fabsf(ay), fmaxf(fabsf(by), fabsf(cy)));
+        const float dZ = GAMMA3 * maxZt, dX = g5 * (maxXt + maxZt), dY = g5 * (maxYt + maxZt);
+        const float dE = 2.0f * (g2 * maxXt * maxYt + dY * maxXt + dX * maxYt);
+        const float maxE = fmaxf(fabsf(U), fmaxf(fabsf(V), fabsf(W)));
+        const float dT = 3.0f * (GAMMA3 * maxE * maxZt + dE * maxZt + dZ * maxE) / fabsf(det);
+        if (!(t > dT) && !t_ahead_double(p, f)) return 0;
+    }
     /* Rounding can give a zero-area triangle a sliver of sheared area. */
     if (hs_tri_degenerate(tri)) return 0;
     *tout = t;

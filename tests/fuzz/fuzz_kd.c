@@ -300,6 +300,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                              "ray %u org (%a %a %a) dir (%a %a %a): tree prim %u t %a, brute prim %u t %a",
                              k, rays[k].org.x, rays[k].org.y, rays[k].org.z, rays[k].dir.x,
                              rays[k].dir.y, rays[k].dir.z, hit.prim, hit.t, ref[k].prim, ref[k].t);
+                    if (getenv("HS_FUZZ_VERBOSE")) {
+                        uint32_t q = want ? ref[k].prim : (hit.prim < h->ntris ? hit.prim : 0);
+                        const hs_tri *tr = &h->tris[q];
+                        fprintf(stderr, "scene bounds (%a %a %a)..(%a %a %a); triangle %u:", h->bounds.lo.x,
+                                h->bounds.lo.y, h->bounds.lo.z, h->bounds.hi.x, h->bounds.hi.y,
+                                h->bounds.hi.z, q);
+                        for (int v = 0; v < 3; v++)
+                            fprintf(stderr, " (%a %a %a)", tr->v[v].x, tr->v[v].y, tr->v[v].z);
+                        fprintf(stderr, "\n");
+                    }
                     fail("closest hit differs from brute force", name, lazy, msg);
                 }
             }
