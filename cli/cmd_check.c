@@ -1,7 +1,9 @@
 /* cli/cmd_check.c: `hiersah check kd FILE|--family F [--kd M] [--lazy]
  * [--rays M] [--seed S] [--json]`: exact (CGAL) checks of a k-d tree
  * (proofs_check/kd_exact.h): leaf contents against exact triangle/voxel
- * intersection, and first hits against the exact ray oracle. */
+ * intersection, and first hits against the exact ray oracle.
+ * `check linear` and `check lazy` (complexity claims) are in
+ * cli/cmd_claims.c. */
 #include <string.h>
 
 #include "kdopts.h"
@@ -13,6 +15,12 @@ static void help(FILE *f) {
     fprintf(f,
             "usage: hiersah check kd FILE|--family F [--kd M] [options] [--lazy]\n"
             "                        [--rays M] [--seed S] [--view V] [--json]\n"
+            "       hiersah check linear [options]  Observation 2: from-hierarchy build\n"
+            "                                       work is O(n) (check linear --help)\n"
+            "       hiersah check lazy [options]    Observation 3: lazy from-hierarchy\n"
+            "                                       build work is O(v + log n)\n"
+            "                                       (check lazy --help)\n"
+            "\ncheck kd:"
             "\nBuilds a k-d tree and checks two claims exactly (CGAL, exact rational\n"
             "arithmetic on the float input):\n"
             "  1. every leaf references exactly the primitives meeting its voxel:\n"
@@ -55,9 +63,10 @@ int cmd_check(int argc, char **argv) {
         return CLI_OK;
     }
     if (argc < 2 || argv[1][0] == '-')
-        cli_die(&a, CLI_USAGE, "which check? (hiersah check kd ...; see --help)");
+        cli_die(&a, CLI_USAGE, "which check? (kd, linear, lazy; see --help)");
+    if (!strcmp(argv[1], "linear") || !strcmp(argv[1], "lazy")) return cmd_check_claim(argc, argv);
     if (strcmp(argv[1], "kd") != 0)
-        cli_die(&a, CLI_USAGE, "unknown check '%s' (kd; see --help)", argv[1]);
+        cli_die(&a, CLI_USAGE, "unknown check '%s' (kd, linear, lazy; see --help)", argv[1]);
     a.i = 2;
     cli_scene_src src;
     memset(&src, 0, sizeof src);

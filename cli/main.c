@@ -19,7 +19,7 @@ static const verb verbs[] = {
     {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
     {"table1", cmd_table1, "the paper's Table 1: lazy x scan x hier on near and far views"},
     {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
-    {"check", cmd_check, "exact (CGAL) checks of a k-d tree: leaf contents and first hits"},
+    {"check", cmd_check, "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
 };
 
 static void usage(FILE *f) {
