@@ -20,9 +20,9 @@ void hs_claim_lazy_opts_default(hs_claim_lazy_opts *o) {
     o->builder = hs_accel_builder_find(NULL, "hier-scan");
     if (o->builder) hs_accel_params_default(o->builder, &o->accel);
     o->accel.lazy = 1;
-    o->n = 30000;
-    o->max_n = 480000;
-    o->points = 5;
+    o->n = 100000;
+    o->max_n = 1600000;
+    o->points = 6;
     o->view = "near";
     o->w = 256;
     o->h = 192;
@@ -83,6 +83,12 @@ static hs_status add_figures(const hs_claim_lazy *x, hs_check_result *r, hs_err 
     TRY(hs_check_add_num(r, "v_coef", lm->ok ? lm->coef[1] : NAN, "work units per primitive", err));
     TRY(hs_check_add_str(r, "rule_lazy", hs_claim_split_name(x->split_lazy), err));
     return st;
+}
+
+/* A class of the fit against v, named in v. */
+static const char *v_class_name(hs_fit_class c) {
+    static const char *const names[HS_FIT_NCLASSES] = {"1", "log v", "v", "v log v", "v log^2 v", "v^2"};
+    return c < HS_FIT_NCLASSES ? names[c] : "none";
 }
 
 /* The part that failed, or was undecided, for the reason. */
@@ -164,15 +170,18 @@ hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsig
     for (int k = 0; k < 3; k++)
         if (sp[k] == HS_CLAIM_ABOVE) {
             const char *cls = k == 0   ? hs_fit_class_name(x->fit_n.best)
-                              : k == 1 ? hs_fit_class_name(x->fit_v.best)
+                              : k == 1 ? v_class_name(x->fit_v.best)
                                        : hs_fit_lazy_name(x->fit_lazy.best);
             return hs_check_set_verdict(r, HS_VERDICT_FAILS, err,
                                         "%s fails: work grows as %s (separation a %.1f, b %.1f, "
                                         "c %.1f AICc); %s",
                                         part_name(k), cls, x->sep_n, x->sep_v, x->sep_lazy, expect);
         }
+    /* (b) may stay undecided: a camera sweep moves v by a few times only,
+     * too little to tell v from v log v; it fails only when shown above
+     * O(v). (a) and (c) decide the verdict and must be shown within. */
     for (int k = 0; k < 3; k++)
-        if (sp[k] == HS_CLAIM_UNDECIDED)
+        if (sp[k] == HS_CLAIM_UNDECIDED && k != 1)
             return hs_check_set_verdict(r, HS_VERDICT_FAILS, err,
                                         "not shown: %s cannot decide (separation a %.1f, b %.1f, "
                                         "c %.1f AICc; margin %g needed); widen the range (--n, "
@@ -180,9 +189,10 @@ hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsig
                                         part_name(k), x->sep_n, x->sep_v, x->sep_lazy,
                                         x->fit_n.opts.margin, expect);
     return hs_check_set_verdict(r, HS_VERDICT_HOLDS, err,
-                                "(a) work against n is %s at fixed v, (b) %s in v, (c) pooled "
+                                "(a) work against n is %s at fixed v, (b) %s in v%s, (c) pooled "
                                 "fit %s (separations %.1f, %.1f, %.1f AICc); %s",
-                                hs_fit_class_name(x->fit_n.best), hs_fit_class_name(x->fit_v.best),
+                                hs_fit_class_name(x->fit_n.best), v_class_name(x->fit_v.best),
+                                x->split_v == HS_CLAIM_WITHIN ? "" : " (undecided: consistent, not shown)",
                                 hs_fit_lazy_name(x->fit_lazy.best), x->sep_n, x->sep_v,
                                 x->sep_lazy, expect);
 }

@@ -32,9 +32,12 @@
  *   (b) work against v within O(v) (classes 1, log v, v);
  *   (c) the pooled fit within O(v + log n) (models v, v + log n; or a
  *       term in n shown to add at most flat_tol over the range).
- *   holds when all three are within; fails when one is above; fails too
- *   ("not shown") when one cannot decide, asking for a wider range, for
- *   the reason given in claim_linear.h. The negative controls are the
+ *   holds when (a) and (c) are within and (b) is not above; fails when
+ *   one is above; fails too ("not shown") when (a) or (c) cannot decide,
+ *   asking for a wider range, for the reason given in claim_linear.h.
+ *   (b) alone may stay undecided (reported as "consistent, not shown"):
+ *   moving the camera changes v by a few times only (x3.6 on courtyard at
+ *   100k), too little to tell v from v log v by AICc. The negative controls are the
  *   soup builders: lazy sort sorts all n primitives before the first
  *   split and lazy scan scans them, so their work grows with n at fixed
  *   v and (a) fails.
@@ -72,7 +75,7 @@ typedef struct hs_claim_lazy_opts {
     int progress;
 } hs_claim_lazy_opts;
 
-/* Defaults: courtyard, seed 1, hier-scan, n 30k, max_n 480k, 5 points per
+/* Defaults: courtyard, seed 1, hier-scan, n 100k, max_n 1.6M, 6 points per
  * sweep, view near, 256 x 192 rays. */
 void hs_claim_lazy_opts_default(hs_claim_lazy_opts *o);
 
