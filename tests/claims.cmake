@@ -1,0 +1,10 @@
+# Complexity-claim checks: check linear (Observation 2) and check lazy
+# (Observation 3), proofs_check/claim_linear.h, claim_lazy.h. Label
+# `claims`: the rules on synthetic series, measured positive and negative
+# controls on small courtyard scenes, and the command end to end.
+hs_test(claims ${CMAKE_CURRENT_LIST_DIR}/test_claims.c
+  CASES linear_rules linear_undecided lazy_rules from_hierarchy linear_hier_scan_holds
+        linear_sort_fails linear_occluded_holds lazy_hier_scan_holds lazy_sort_fails
+        lazy_scan_fails cli_claims
+  LABELS claims)
+add_dependencies(claims hiersah)
