@@ -32,6 +32,13 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
     float d[3] = {ray->dir.x, ray->dir.y, ray->dir.z};
     for (int a = 0; a < 3; a++) {
         if (!isfinite(o[a]) || !isfinite(d[a])) return 0;
+        /* A component whose reciprocal overflows (|d| < 2^-128, subnormal)
+         * is taken as zero, keeping its sign: the slab distances would be
+         * (x - o) * inf = inf for planes the ray does reach (fuzz_kd found
+         * a ray with d.x = 1.9e-39 that brute force saw hit a vertex at
+         * x = 0 and every tree missed). The ray moves by under 2^-128 t
+         * across that axis, and tree and brute force see the same ray. */
+        if (fabsf(d[a]) < 0x1p-128f) d[a] = copysignf(0.0f, d[a]);
         p->org[a] = o[a];
         p->dir[a] = d[a];
         p->inv[a] = 1.0f / d[a]; /* +-inf for +-0: the sign is kept */

@@ -57,7 +57,8 @@ typedef struct hs_ray_pre {
 } hs_ray_pre;
 
 /* 0 if the ray is unusable (a non-finite component, zero direction, NaN
- * tmin/tmax): such a ray hits nothing. */
+ * tmin/tmax): such a ray hits nothing. A direction component under 2^-128
+ * in magnitude (its reciprocal overflows float) is taken as zero. */
 int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *pre);
 
 /* Tests one triangle against a prepared ray. On a hit with tmin <= t <= tmax
