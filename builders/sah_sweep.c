@@ -4,15 +4,28 @@
  * events.
  *
  * Workload: once per node, over every event of the node's three lists (a
- * few to 10^6+). The inner loop groups the events at one position and
- * counts them by type without branching on the type (types come in random
- * order, so a branch would be mispredicted about every other event); a
- * plane costs a few multiplications (no division: planes are ranked, see
- * sah_impl.h). */
+ * few to 10^6+). The lists are sorted by (position, type), so the events
+ * at one position come as three runs, ends, planars, starts (W&H 2006),
+ * and the inner loop reads them as three runs: one compare per event and a
+ * well-predicted exit from each run. (Counting each event into its type
+ * without a branch, per-event multiplies and a compare of the next key,
+ * was 10-15% slower on hier and sort at 1M triangles: the runs are short
+ * and mostly empty, so their branches predict well.) A plane costs a few
+ * multiplications (no division: planes are ranked, see sah_impl.h). */
 #include "sah_impl.h"
 
 /* Weight of event e: 1 (unit) or the element's weight. */
 #define EV_W(unit, wt, e) ((unit) ? 1u : hs_sah_weight((wt), hs_sah_event_id(e)))
+
+/* The sweep below is instantiated per (unit, stop) with both constant, so
+ * each instance is a loop of its own with no test of either per event (as
+ * a plain `static inline`, gcc kept one generic out-of-line copy and tested
+ * both per event: a quarter slower). */
+#if defined(__GNUC__)
+#define SWEEP_INLINE static inline __attribute__((always_inline))
+#else
+#define SWEEP_INLINE static inline
+#endif
 
 /* The candidates of one axis, W&H's typed runs (ends, planars, starts at
  * one position). Besides the positions strictly inside the voxel, flat
@@ -22,8 +35,9 @@
  * that lies on the voxel's boundary, which no element bound inside the
  * voxel can do (DESIGN.md pitfalls). It is taken only when no event lies
  * between the face and the plane, so the counts are those of the face.
- * unit is a constant at each call below, so each gets its own loop. */
-static inline uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit,
+ * unit and stop are constants at each call below (sweep_axis_u<unit>s<stop>),
+ * so each gets its own loop. */
+SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit,
                                   uint64_t nl, uint64_t nr, const axis_geom *g, int k,
                                   int stop, hs_split *best, uint64_t *evs) {
     const hs_sah_event *e_start = e;
@@ -45,14 +59,19 @@ static inline uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int 
             break;
         }
         uint64_t pe = 0, pp = 0, ps = 0;
-        do { /* the sentinel's key is no position's */
-            unsigned ty = hs_sah_event_type(*e);
-            uint64_t w = EV_W(unit, wt, *e);
-            pe += (ty == HS_EV_END) * w;
-            pp += (ty == HS_EV_PLANAR) * w;
-            ps += (ty == HS_EV_START) * w;
+        uint64_t o = hs_sah_event_order(e0) & ~(uint64_t)3;
+        while (hs_sah_event_order(*e) == o) {
+            pe += EV_W(unit, wt, *e);
             e++;
-        } while (hs_sah_event_key(*e) == key);
+        }
+        while (hs_sah_event_order(*e) == o + 1) {
+            pp += EV_W(unit, wt, *e);
+            e++;
+        }
+        while (hs_sah_event_order(*e) == o + 2) {
+            ps += EV_W(unit, wt, *e);
+            e++;
+        }
         if (key == khi && pp && kdn && prev < kdn)
             cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kdn), nl, nr, best);
         nr -= pe + pp;
@@ -67,11 +86,27 @@ static inline uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int 
     return cands;
 }
 
+#define SWEEP_INSTANCE(UNIT, STOP)                                                     \
+    static uint64_t sweep_axis_u##UNIT##s##STOP(const hs_sah_event *e, hs_sah_weights wt,   \
+                                                uint64_t nl, uint64_t nr,                  \
+                                                const axis_geom *g, int k, hs_split *best, \
+                                                uint64_t *evs) {                           \
+        return sweep_axis(e, wt, UNIT, nl, nr, g, k, STOP, best, evs);                     \
+    }
+SWEEP_INSTANCE(0, 0)
+SWEEP_INSTANCE(0, 1)
+SWEEP_INSTANCE(1, 0)
+SWEEP_INSTANCE(1, 1)
+#undef SWEEP_INSTANCE
+
 uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t nl,
                             uint64_t nr, const axis_geom *g, int k, int stop,
                             hs_split *best, uint64_t *evs) {
-    if (!wt.w) return sweep_axis(e, wt, 1, nl, nr, g, k, stop, best, evs);
-    return sweep_axis(e, wt, 0, nl, nr, g, k, stop, best, evs);
+    if (!wt.w)
+        return stop ? sweep_axis_u1s1(e, wt, nl, nr, g, k, best, evs)
+                    : sweep_axis_u1s0(e, wt, nl, nr, g, k, best, evs);
+    return stop ? sweep_axis_u0s1(e, wt, nl, nr, g, k, best, evs)
+                : sweep_axis_u0s0(e, wt, nl, nr, g, k, best, evs);
 }
 
 void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
