@@ -46,34 +46,45 @@ typedef struct axis_geom {
     uint32_t wlo, whi;       /* planes in there pass the rules (hs_sah_wide_window) */
 } axis_geom;
 
-static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *ru) {
-    axis_geom g;
-    g.sah = ru->sah;
-    g.area = hs_aabb_area(vox);
-    g.flat = hs_aabb_flat(vox);
-    g.zero = !(g.area > 0);
-    g.lo = hs_vget(vox.lo, axis);
-    g.hi = hs_vget(vox.hi, axis);
+/* The parts of the geometry shared by the three axes (once per node). */
+static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru) {
+    g->sah = ru->sah;
+    g->area = hs_aabb_area(vox);
+    g->flat = hs_aabb_flat(vox);
+    g->zero = !(g->area > 0);
+    g->cih = ru->sah->c_i * (g->zero ? 1.0 : g->area / 2);
+    g->ki = ru->sah->k_i;
+    g->keep = 1.0 - ru->sah->empty_bonus;
+    g->thin = ru->thin;
+}
+
+/* The rest, for one axis (after hs__sah_geom_node on the same voxel). */
+static inline void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis,
+                                     const hs_sah_rules *ru) {
+    g->lo = hs_vget(vox.lo, axis);
+    g->hi = hs_vget(vox.hi, axis);
     int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
     double d1 = (double)hs_vget(vox.hi, a1) - hs_vget(vox.lo, a1);
     double d2 = (double)hs_vget(vox.hi, a2) - hs_vget(vox.lo, a2);
-    g.s12 = d1 + d2;
-    g.p12 = d1 * d2;
-    g.cih = ru->sah->c_i * (g.zero ? 1.0 : g.area / 2);
-    g.ki = ru->sah->k_i;
-    g.keep = 1.0 - ru->sah->empty_bonus;
-    g.thin = ru->thin;
-    g.dmax = hs_sah_max3(d1, d2, g.hi - g.lo);
-    g.slab = g.thin && hs_sah_slab(g.hi - g.lo, g.dmax);
-    g.klo = hs_sah_fkey((float)g.lo);
-    g.khi = hs_sah_fkey((float)g.hi);
-    g.wlo = UINT32_MAX;
-    g.whi = 0;
-    if (g.thin && !g.slab) hs_sah_wide_window(g.klo, g.khi, &g.wlo, &g.whi);
+    g->s12 = d1 + d2;
+    g->p12 = d1 * d2;
+    g->dmax = hs_sah_max3(d1, d2, g->hi - g->lo);
+    g->slab = g->thin && hs_sah_slab(g->hi - g->lo, g->dmax);
+    g->klo = hs_sah_fkey((float)g->lo);
+    g->khi = hs_sah_fkey((float)g->hi);
+    g->wlo = UINT32_MAX;
+    g->whi = 0;
+    if (g->thin && !g->slab) hs_sah_wide_window(g->klo, g->khi, &g->wlo, &g->whi);
     /* Face candidates only where the face slab keeps a real area. */
-    g.faces = ru->faces && hs_sah_face_guard(g.p12, g.area);
-    g.kin = g.kdn = 0;
-    if (g.faces) hs_sah_face_keys((float)g.lo, (float)g.hi, &g.kin, &g.kdn);
+    g->faces = ru->faces && hs_sah_face_guard(g->p12, g->area);
+    g->kin = g->kdn = 0;
+    if (g->faces) hs_sah_face_keys((float)g->lo, (float)g->hi, &g->kin, &g->kdn);
+}
+
+static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *ru) {
+    axis_geom g;
+    hs__sah_geom_node(&g, vox, ru);
+    hs__sah_geom_axis(&g, vox, axis, ru);
     return g;
 }
 

@@ -43,6 +43,15 @@ SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int u
     const hs_sah_event *e_start = e;
     const uint32_t klo = g->klo, khi = g->khi, kin = g->kin, kdn = g->kdn;
     uint64_t cands = 0;
+    /* Events below the low face (straddlers' starts and whatever ends
+     * there) only move the counts: no candidate lies below klo, and a
+     * position below klo is below kdn too, so prev may stay 0. */
+    for (; hs_sah_event_key(*e) < klo; e++) { /* the sentinel's key is above all */
+        unsigned ty = hs_sah_event_type(*e);
+        uint64_t w = EV_W(unit, wt, *e);
+        nl += ty != HS_EV_END ? w : 0;
+        nr -= ty != HS_EV_START ? w : 0;
+    }
     uint32_t prev = 0; /* last position seen (0: below everything) */
     for (;;) {
         hs_sah_event e0 = *e;
@@ -112,9 +121,11 @@ uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t n
 void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
                    hs_aabb vox, const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
     uint64_t cands = 0, evs = 0;
+    axis_geom g;
+    hs__sah_geom_node(&g, vox, ru);
     for (int k = 0; k < 3; k++) {
         if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
-        axis_geom g = hs__sah_geom(vox, k, ru);
+        hs__sah_geom_axis(&g, vox, k, ru);
         cands += hs__sah_sweep_axis(ev[k], wt, 0, wsum, &g, k, ru->stop_at_face, best, &evs);
     }
     hs__sah_finish(best);
