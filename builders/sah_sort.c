@@ -163,10 +163,17 @@ hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
 
 void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
                   size_t nb, hs_sah_event *out) {
+    /* Branch-free: which list the next event comes from is data dependent
+     * (sort-clip merges its straddlers' events into every axis). */
     size_t i = 0, j = 0, k = 0;
-    while (i < na && j < nb)
-        out[k++] = hs_sah_event_order(b[j]) < hs_sah_event_order(a[i]) ? b[j++] : a[i++];
-    while (i < na) out[k++] = a[i++];
-    while (j < nb) out[k++] = b[j++];
+    while (i < na && j < nb) {
+        hs_sah_event x = a[i], y = b[j];
+        size_t tb = hs_sah_event_order(y) < hs_sah_event_order(x);
+        out[k++] = tb ? y : x;
+        j += tb;
+        i += tb ^ 1;
+    }
+    if (i < na) memcpy(out + k, a + i, (na - i) * sizeof *out);
+    if (j < nb) memcpy(out + k, b + j, (nb - j) * sizeof *out);
 }
 
