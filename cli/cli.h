@@ -10,6 +10,7 @@
 
 #include <stdio.h>
 
+#include "analysis/experiment.h" /* hs_json_str: JSON strings */
 #include "scenes/hier.h"
 #include "scenes/scene.h"
 
@@ -76,7 +77,5 @@ int cmd_check(int argc, char **argv);
  * argv[1] the claim. */
 int cmd_check_claim(int argc, char **argv);
 
-/* JSON string output with escaping. */
-void cli_json_str(FILE *f, const char *s);
 
 #endif

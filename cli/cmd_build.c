@@ -76,7 +76,7 @@ int cmd_build(int argc, char **argv) {
     }
     if (json) {
         printf("{\"scene\":");
-        cli_json_str(stdout, what);
+        hs_json_str(stdout, what);
         printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"order\":\"%s\",\"samples\":%u,"
                "\"dig\":%u,\"max_depth\":%u,\"sah\":\"%s\",\"counters_compiled\":%d,"
                "\"build_s\":%.6f,\"expand_s\":%.6f,\"counters\":",

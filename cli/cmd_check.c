@@ -146,7 +146,7 @@ int cmd_check(int argc, char **argv) {
     hs_accel_stats_get(t, &fin);
     if (json) {
         printf("{\"check\":\"kd\",\"scene\":");
-        cli_json_str(stdout, what);
+        hs_json_str(stdout, what);
         printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"samples\":%u,\"max_depth\":%u,"
                "\"sah\":\"%s\",\"build_s\":%.6f,\"nodes_before_rays\":%llu,\"nodes\":%llu,"
                "\"holds\":%s,\"leaves\":",

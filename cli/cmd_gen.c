@@ -92,13 +92,13 @@ int cmd_gen(int argc, char **argv) {
     unsigned long long req = s->requested_n;
     if (json) {
         fprintf(info, "{\"family\":");
-        cli_json_str(info, src.family);
+        hs_json_str(info, src.family);
         fprintf(info, ",\"seed\":%llu,\"requested_n\":%llu,\"n\":%llu,\"occluded\":%llu,"
                "\"meshes\":%u,\"nodes\":%u,\"instances\":%llu,\"gen_s\":%.3f,\"write_s\":%.3f,\"file\":",
                (unsigned long long)s->seed, req, (unsigned long long)ss.triangles,
                (unsigned long long)s->occluded_tris, ss.meshes, ss.nodes,
                (unsigned long long)ss.instances, t1 - t0, t2 - t1);
-        cli_json_str(info, out);
+        hs_json_str(info, out);
         fprintf(info, "}\n");
     } else {
         fprintf(info, "family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);

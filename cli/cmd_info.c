@@ -55,7 +55,7 @@ int cmd_info(int argc, char **argv) {
     hs_aabb b = h->bounds;
     if (json) {
         printf("{\"scene\":");
-        cli_json_str(stdout, what);
+        hs_json_str(stdout, what);
         printf(",\"triangles\":%llu,\"mesh_triangles\":%llu,\"vertices\":%llu,\"meshes\":%u,"
                "\"nodes\":%u,\"instances\":%llu,\"views\":%u,\"scene_depth\":%u,",
                (unsigned long long)ss.triangles, (unsigned long long)ss.mesh_triangles,
@@ -81,7 +81,7 @@ int cmd_info(int argc, char **argv) {
         printf("],\"views\":[");
         for (uint32_t v = 0; v < s->nviews; v++) {
             printf("%s", v ? "," : "");
-            cli_json_str(stdout, s->views[v].name);
+            hs_json_str(stdout, s->views[v].name);
         }
         printf("],\"load_s\":%.3f,\"hier_s\":%.3f,\"peak_mib\":%.1f}\n", t1 - t0, t2 - t1, peak);
     } else {

@@ -91,9 +91,9 @@ int cmd_trace(int argc, char **argv) {
         double tris_ray = ts.rays ? (double)ts.tris_tested / ts.rays : 0;
         if (json) {
             printf("{\"scene\":");
-            cli_json_str(stdout, what);
+            hs_json_str(stdout, what);
             printf(",\"view\":");
-            cli_json_str(stdout, view->name);
+            hs_json_str(stdout, view->name);
             printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"width\":%u,\"height\":%u,\"threads\":%u,"
                    "\"build_s\":%.6f,\"trace_s\":%.6f,\"rays\":%llu,\"hits\":%llu,"
                    "\"rays_per_s\":%.1f,\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,"

@@ -236,13 +236,3 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
     return s;
 }
 
-void cli_json_str(FILE *f, const char *s) {
-    fputc('"', f);
-    for (; s && *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
-        else if (c < 0x20) fprintf(f, "\\u%04x", c);
-        else fputc(c, f);
-    }
-    fputc('"', f);
-}

@@ -260,17 +260,27 @@ out:
     return st;
 }
 
+/* Validates the mesh grouping K and counts the DAG (count_dag) into three
+ * new arrays of one entry per scene node (the caller frees them, also on
+ * failure; they are NULL or zeroed when the count did not run). */
+static hs_status counts_new(const hs_scene *s, uint32_t K, uint32_t **prims, uint32_t **visits,
+                            uint32_t **kept, hs_err *err) {
+    *prims = *visits = *kept = NULL;
+    if (K == 1) return hs_fail(err, HS_ERR_INPUT, "--mesh-group must be 0 (off) or at least 2");
+    size_t nn = s->nnodes ? s->nnodes : 1;
+    *prims = hs_trycalloc(nn, sizeof(uint32_t));
+    *visits = hs_trycalloc(nn, sizeof(uint32_t));
+    *kept = hs_trycalloc(nn, sizeof(uint32_t));
+    if (!*prims || !*visits || !*kept)
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (%u scene nodes)", s->nnodes);
+    return count_dag(s, K, *prims, *visits, *kept, err);
+}
+
 hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out, hs_err *err) {
     memset(out, 0, sizeof *out);
     uint32_t K = opts ? opts->mesh_group : 0;
-    if (K == 1) return hs_fail(err, HS_ERR_INPUT, "--mesh-group must be 0 (off) or at least 2");
-    size_t nn = s->nnodes ? s->nnodes : 1;
-    uint32_t *prims = hs_trycalloc(nn, sizeof(uint32_t));
-    uint32_t *visits = hs_trycalloc(nn, sizeof(uint32_t));
-    uint32_t *kept = hs_trycalloc(nn, sizeof(uint32_t));
-    hs_status st = prims && visits && kept
-                       ? count_dag(s, K, prims, visits, kept, err)
-                       : hs_fail(err, HS_ERR_NOMEM, "out of memory (%u scene nodes)", s->nnodes);
+    uint32_t *prims, *visits, *kept;
+    hs_status st = counts_new(s, K, &prims, &visits, &kept, err);
     uint64_t tris = 0, nkept = 1;
     for (uint32_t r = 0; st == HS_OK && r < s->nroots; r++) {
         tris += prims[s->roots[r]];
@@ -292,14 +302,8 @@ hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
                              hs_hier **out, hs_err *err) {
     *out = NULL;
     uint32_t K = opts ? opts->mesh_group : 0;
-    if (K == 1) return hs_fail(err, HS_ERR_INPUT, "--mesh-group must be 0 (off) or at least 2");
-    size_t nn = s->nnodes ? s->nnodes : 1;
-    uint32_t *prims = hs_trycalloc(nn, sizeof(uint32_t));
-    uint32_t *visits = hs_trycalloc(nn, sizeof(uint32_t));
-    uint32_t *kept = hs_trycalloc(nn, sizeof(uint32_t));
-    hs_status st = prims && visits && kept
-                       ? count_dag(s, K, prims, visits, kept, err)
-                       : hs_fail(err, HS_ERR_NOMEM, "out of memory (%u scene nodes)", s->nnodes);
+    uint32_t *prims, *visits, *kept;
+    hs_status st = counts_new(s, K, &prims, &visits, &kept, err);
     /* Totals over the roots: one root is the hierarchy's root (kept even if
      * empty), several get a common one (src HS_NONE). */
     uint64_t tris = 0, nvisits = 0, nkept = 1;
