@@ -18,19 +18,7 @@
 #include "scenes/hier.h"
 #include "scenes/scene.h"
 
-/* The options of this file's builds (builders/kd_build.h): the defaults,
- * with the switches a before/after case last set (cases run one at a
- * time, and set them back). */
-static hs_kd_opts t_opts = {.thin = 1, .faces = 1, .net = 1};
-static int set_opt(int *f, int on) {
-    int was = *f;
-    *f = on != 0;
-    return was;
-}
-static hs_status tbuild(const hs_hier *h, const hs_kd_params *p, hs_counters *c,
-                        hs_kd_tree **t, hs_err *err) {
-    return hs__kd_build_opts(h, p, &t_opts, NULL, c, t, err);
-}
+#include "kd_opts.h"
 
 /* ==== scenes =========================================================== */
 
