@@ -292,9 +292,9 @@ hs_status hs__gen_courtyard(hs__gen *g) {
             double a = 2 * M_PI * (i + 0.5) / 8;
             /* One draw per statement: argument order is unspecified in C
              * (scale first keeps the scenes this family always made). */
-            double sc = hs_rng_range(&g->rng, 0.85, 1.15);
+            double scale = hs_rng_range(&g->rng, 0.85, 1.15);
             double yaw = hs_rng_range(&g->rng, 0, 2 * M_PI);
-            hs__mat_try(m, 17 * cos(a), 0, 17 * sin(a), yaw, sc);
+            hs__mat_try(m, 17 * cos(a), 0, 17 * sin(a), yaw, scale);
             hs__gen_node(g, tn, NULL, m, tree[kind]);
             left -= tree_t[kind];
         }

@@ -7,6 +7,8 @@ function(hs_test exe src)
   cmake_parse_arguments(T "" "" "CASES;LABELS" ${ARGN})
   add_executable(${exe} ${src})
   target_link_libraries(${exe} PRIVATE ${HS_TOP_LIB})
+  # Tests may include any module's headers (and sources), cli/ included.
+  target_include_directories(${exe} PRIVATE ${CMAKE_SOURCE_DIR})
   set_target_properties(${exe} PROPERTIES LINKER_LANGUAGE CXX)
   target_compile_definitions(${exe} PRIVATE
     HS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -209,10 +209,10 @@ static void csam_recursive(void) {
      * SAH builders beat the median split on the SAH they minimise. */
     double median_cost = cd;
     for (int m = 0; m < HS_KD_NMETHODS; m++) {
-        hs_kd_params p;
-        hs_kd_params_default(&p, (hs_kd_method)m);
+        hs_kd_params bp;
+        hs_kd_params_default(&bp, (hs_kd_method)m);
         hs_kd_tree *bt;
-        CHECK_OK(hs_kd_build(h, &p, NULL, &bt, &err), &err);
+        CHECK_OK(hs_kd_build(h, &bp, NULL, &bt, &err), &err);
         hs_kd_metrics bm;
         CHECK_OK(hs_kd_metrics_get(bt, &bm, &err), &err);
         double r = rec_cost(bt->root, bt->bounds, &d);
