@@ -5,14 +5,30 @@
 #include "check.h"
 #include "kd_testlib.h"
 #include "builders/kd_hier.h"
+#include "builders/kd_trace.h"
 #include "builders/sah_eval.h"
 #include "scenes/gen.h"
+#include "builders/kd_build.h"
+
+/* The options of this file's builds (builders/kd_build.h): the defaults,
+ * with the switches a before/after case last set (cases run one at a
+ * time, and set them back). */
+static hs_kd_opts t_opts = {.thin = 1, .faces = 1, .net = 1};
+static int set_opt(int *f, int on) {
+    int was = *f;
+    *f = on != 0;
+    return was;
+}
+static hs_status tbuild(const hs_hier *h, const hs_kd_params *p, hs_counters *c,
+                        hs_kd_tree **t, hs_err *err) {
+    return hs__kd_build_opts(h, p, &t_opts, NULL, c, t, err);
+}
 
 static hs_kd_tree *build_p(const hs_hier *h, const hs_kd_params *p, hs_counters *c) {
     hs_kd_tree *t = NULL;
     hs_err err;
     if (c) memset(c, 0, sizeof *c);
-    if (hs_kd_build(h, p, c, &t, &err) != HS_OK) {
+    if (tbuild(h, p, c, &t, &err) != HS_OK) {
         fprintf(stderr, "build: %s\n", err.msg);
         return NULL;
     }
@@ -45,9 +61,9 @@ static void check_method_n(hs_hier *h, hs_kd_method m, hs_refine_order o, uint64
     *net = 0;
     CHECK(h);
     hs_counters c1, c2;
-    int was = hs__kd_hier_safety_net(0);
+    int was = set_opt(&t_opts.net, 0);
     hs_kd_tree *t = build(h, m, o, 0, 0, &c1), *t2 = build(h, m, o, 0, 0, &c2);
-    hs__kd_hier_safety_net(was);
+    set_opt(&t_opts.net, was);
     CHECK(t && t2);
     char msg[512];
     CHECK_MSG(tl_validate(t, msg), "%s", msg);
@@ -156,9 +172,9 @@ static void allowance(void) {
     p.a = 4;
     p.dig = 0;
     hs_counters c0, c4, cn;
-    int was = hs__kd_hier_safety_net(0);
+    int was = set_opt(&t_opts.net, 0);
     hs_kd_tree *t0 = build_p(h, &p, &c0);
-    hs__kd_hier_safety_net(was);
+    set_opt(&t_opts.net, was);
     hs_kd_tree *tn = build_p(h, &p, &cn);
     p.dig = 16;
     hs_kd_tree *t4 = build_p(h, &p, &c4);
@@ -282,7 +298,7 @@ static void locality(void) {
         hs_kd_method meth = m ? HS_KD_HIER_SCAN : HS_KD_HIER;
         hs_kd_hier_audit a;
         audit_new(&a, h);
-        hs__kd_hier_set_audit(&a);
+        t_opts.audit = &a;
         hs_counters c;
         hs_kd_tree *l = build(h, meth, HS_REFINE_FIFO, 4, 1, &c);
         CHECK(l);
@@ -305,9 +321,9 @@ static void locality(void) {
         audit_free(&a);
 
         audit_new(&a, h);
-        hs__kd_hier_set_audit(&a);
+        t_opts.audit = &a;
         hs_kd_tree *e = build(h, meth, HS_REFINE_AREA, 4, 0, &c);
-        hs__kd_hier_set_audit(NULL);
+        t_opts.audit = NULL;
         CHECK(e);
         CHECK_EQ_U(c.prims_touched, a.prims_read);
         CHECK_MSG(audit_ok(h, &a, msg), "eager: %s", msg);
@@ -330,7 +346,7 @@ static void sorted_order(void) {
         hs_kd_hier_audit a;
         memset(&a, 0, sizeof a);
         a.verify = 1;
-        hs__kd_hier_set_audit(&a);
+        t_opts.audit = &a;
         hs_counters ci, cr;
         hs_kd_tree *ti = build(h, meth, HS_REFINE_FIFO, 4, 0, &ci);
         CHECK(ti);
@@ -339,7 +355,7 @@ static void sorted_order(void) {
         a.verify = 0;
         a.resort = 1;
         hs_kd_tree *tr = build(h, meth, HS_REFINE_FIFO, 4, 0, &cr);
-        hs__kd_hier_set_audit(NULL);
+        t_opts.audit = NULL;
         CHECK(tr);
         char msg[512];
         CHECK_MSG(tl_same_node(ti->root, tr->root, msg), "%s", msg);
@@ -470,10 +486,10 @@ static void net_case(hs_hier *h, const char *name) {
             CHECK_MSG(l <= 2 * lref + 8, "largest leaf %u vs scan %u", l, lref);
             hs_kd_free(t);
         }
-    int was = hs__kd_hier_safety_net(0);
+    int was = set_opt(&t_opts.net, 0);
     hs_counters c;
     hs_kd_tree *t = build(h, HS_KD_HIER, HS_REFINE_FIFO, 4, 0, &c);
-    hs__kd_hier_safety_net(was);
+    set_opt(&t_opts.net, was);
     CHECK(t);
     if (t) {
         CHECK_EQ_U(c.fallbacks, 0);
@@ -560,7 +576,7 @@ static void net_unused_on_good_scenes(void) {
 static void unbounded_cut_is_sort(void) {
     hs_hier *h = scene_hier(tl_conference(9, 6, 6, 13), 0);
     CHECK(h);
-    hs__sah_face_candidates(0);
+    set_opt(&t_opts.faces, 0);
     hs_kd_params p;
     hs_kd_params_default(&p, HS_KD_HIER);
     p.a = 1u << 30;
@@ -568,7 +584,7 @@ static void unbounded_cut_is_sort(void) {
     hs_kd_tree *a = build_p(h, &p, &c);
     hs_kd_params_default(&p, HS_KD_SORT);
     hs_kd_tree *b = build_p(h, &p, NULL);
-    hs__sah_face_candidates(1);
+    set_opt(&t_opts.faces, 1);
     CHECK(a && b);
     char msg[512];
     CHECK_EQ_U(c.cut_max, h->ntris);
@@ -641,6 +657,83 @@ static void bad_params(void) {
     hs_hier_free(h);
 }
 
+/* The first unbuilt node below n (depth first), or NULL. */
+static hs_kd_node *first_unbuilt(hs_kd_node *n) {
+    uint32_t k = hs_kd_kind(n);
+    if (k == HS_KD_UNBUILT) return n;
+    if (!hs_kd_is_inner(k)) return NULL;
+    hs_kd_node *u = first_unbuilt(&n->p.child[0]);
+    return u ? u : first_unbuilt(&n->p.child[1]);
+}
+
+/* A node that cannot be built stays unbuilt, for every method: with a
+ * state budget (the method's pool refuses per-node states after the first
+ * few, as out of memory would), a lazy tree expands until the budget is
+ * spent; then expansion reports HS_ERR_NOMEM and leaves the node unbuilt
+ * (asking again changes nothing), the tree stays valid, rays that reach it
+ * fall back to brute force (HS_HIT_FALLBACK) with the eager tree's hits,
+ * and nothing aborts. An eager build under the same budget returns
+ * HS_ERR_NOMEM and no tree. */
+static void expand_failure(void) {
+    hs_hier *h = scene_hier(tl_courtyard(4, 4, 8, 11), 0);
+    CHECK(h);
+    char msg[512];
+    for (int m = 0; m < HS_KD_NMETHODS; m++) {
+        const char *name = hs_kd_method_name((hs_kd_method)m);
+        hs_kd_params p;
+        hs_kd_params_default(&p, (hs_kd_method)m);
+        hs_kd_opts o;
+        hs__kd_opts_default(&o);
+        o.state_budget = 7; /* the root's state and three splits */
+        hs_kd_tree *t = NULL, *ref = NULL, *e = NULL;
+        hs_err err;
+        CHECK_OK(hs_kd_build(h, &p, NULL, &ref, &err), &err);
+        CHECK_MSG(hs__kd_build_opts(h, &p, &o, NULL, NULL, &e, &err) == HS_ERR_NOMEM && !e,
+                  "%s: eager build under the budget", name);
+        p.lazy = 1;
+        CHECK_OK(hs__kd_build_opts(h, &p, &o, NULL, NULL, &t, &err), &err);
+        hs_status st = hs_kd_expand_all(t, NULL, &err);
+        CHECK_MSG(st == HS_ERR_NOMEM, "%s: expand_all gave status %d", name, (int)st);
+        printf("  %s: %llu nodes built, %llu unbuilt: %s\n", name, (unsigned long long)t->nodes,
+               (unsigned long long)t->unbuilt, err.msg);
+        CHECK(t->unbuilt > 0 && t->nodes >= 3);
+        hs_kd_node *u = first_unbuilt(t->root);
+        CHECK(u);
+        uint32_t k = 0;
+        CHECK(hs_kd_expand_node(t, u, NULL, &k, &err) == HS_ERR_NOMEM && k == HS_KD_UNBUILT);
+        CHECK(hs_kd_expand(t, u, NULL) == HS_KD_UNBUILT && hs_kd_kind(u) == HS_KD_UNBUILT);
+        CHECK_MSG(tl_validate(t, msg), "%s: %s", name, msg);
+        /* Rays from around the scene towards points inside it. */
+        hs_rng r;
+        hs_rng_seed(&r, 5 + (uint64_t)m);
+        hs_aabb b = h->bounds;
+        hs_vec3 c = {(b.lo.x + b.hi.x) / 2, (b.lo.y + b.hi.y) / 2, (b.lo.z + b.hi.z) / 2};
+        float rad = (b.hi.x - b.lo.x) + (b.hi.y - b.lo.y) + (b.hi.z - b.lo.z);
+        unsigned fallbacks = 0, hits = 0;
+        for (int i = 0; i < 400; i++) {
+            hs_vec3 q = {(float)hs_rng_range(&r, b.lo.x, b.hi.x),
+                         (float)hs_rng_range(&r, b.lo.y, b.hi.y),
+                         (float)hs_rng_range(&r, b.lo.z, b.hi.z)};
+            double th = hs_rng_range(&r, 0, 6.283185307179586), z = hs_rng_range(&r, -1, 1);
+            double rr = sqrt(1 - z * z);
+            hs_vec3 org = {c.x + rad * (float)(rr * cos(th)), c.y + rad * (float)z,
+                           c.z + rad * (float)(rr * sin(th))};
+            hs_ray ray = {org, {q.x - org.x, q.y - org.y, q.z - org.z}, 0.0f, INFINITY};
+            hs_hit a, want;
+            int ha = hs_kd_intersect(t, &ray, &a, NULL), hw = hs_kd_intersect(ref, &ray, &want, NULL);
+            CHECK_MSG(ha == hw && (!ha || a.t == want.t), "%s ray %d: hit %d t %g, eager %d t %g",
+                      name, i, ha, (double)a.t, hw, (double)want.t);
+            fallbacks += (a.flags & HS_HIT_FALLBACK) != 0;
+            hits += (unsigned)ha;
+        }
+        printf("  %s: %u of 400 rays fell back, %u hits\n", name, fallbacks, hits);
+        CHECK(fallbacks > 0 && hits > 0);
+        hs_kd_free(t);
+        hs_kd_free(ref);
+    }
+    hs_hier_free(h);
+}
+
 HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
              HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
@@ -648,4 +741,5 @@ HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(quality), HS_CASE(generated), HS_CASE(unbounded_cut_is_sort),
              HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
              HS_CASE(bad_params), HS_CASE(net_random_family), HS_CASE(net_spanning),
-             HS_CASE(net_lazy_equals_eager), HS_CASE(net_unused_on_good_scenes))
+             HS_CASE(net_lazy_equals_eager), HS_CASE(net_unused_on_good_scenes),
+             HS_CASE(expand_failure))
