@@ -299,6 +299,9 @@ static void best_two(const double *aic, const int *ok, size_t k, size_t *b1, siz
     }
 }
 
+/* Long (about 130 lines) on purpose: the fits, the growth interval, the
+ * Akaike weights and the three decision rules read one scratch buffer and
+ * one set of candidates, in the order the rules are documented (fit.h). */
 hs_status hs_fit_choose(const double *n, const double *y, size_t m, const hs_fit_opts *opts,
                         hs_fit_choice *out, hs_err *err) {
     memset(out, 0, sizeof *out);

@@ -6,21 +6,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "accel_registry.h"
+
 /* ==== registry ========================================================= */
 
-/* Every builder, in the order listings show them: one line per builder.
- * Each entry is defined in the builder's own file. */
-#define HS_ACCEL_BUILDERS(X)                                                  \
-    X(hs__kd_sort_builder)      /* builders/kd_accel.c */                     \
-    X(hs__kd_sort_clip_builder) /* builders/kd_accel.c */                     \
-    X(hs__kd_scan_builder)      /* builders/kd_accel.c */                     \
-    X(hs__kd_hier_builder)      /* builders/kd_accel.c */                     \
-    X(hs__kd_hier_scan_builder) /* builders/kd_accel.c */                     \
-    X(hs__kd_median_builder)    /* builders/kd_median.c */
-
-#define DECLARE(b) extern const hs_accel_builder b;
-HS_ACCEL_BUILDERS(DECLARE)
-#undef DECLARE
+/* Every builder (accel_registry.h: the list, one line per builder). */
 #define ENTRY(b) &b,
 static const hs_accel_builder *const registry[] = {HS_ACCEL_BUILDERS(ENTRY)};
 #undef ENTRY

@@ -9,7 +9,7 @@
  * figures, validate it, free it. A structure implements hs_accel_ops; a
  * builder is one hs_accel_builder entry (name, structure, the options it
  * reads, defaults, a one-line help, a build function) listed once in the
- * registry (builders/accel.c), in the spirit of pbrt-v4, which creates its
+ * registry (builders/accel_registry.h), in the spirit of pbrt-v4, which creates its
  * aggregates by name from a parameter dictionary. docs/builders.md shows
  * how to add one.
  *

@@ -1,6 +1,6 @@
 /* builders/counters.h: work counters shared by every builder and traversal.
  *
- * Units (DESIGN.md "Counters"), counted per event, exact and repeatable:
+ * Units (README "Definitions", docs/definitions.md "Work"), counted per event, exact and repeatable:
  *  nodes        output tree nodes created (inner + leaves), lazy: built ones
  *  leaves       leaves created (empty leaves included)
  *  candidates   split candidates whose SAH cost was evaluated

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "accel_registry.h"
 #include "kd_trace.h"
 #include "kd_validate.h"
 #include "kdtree.h"

@@ -227,11 +227,11 @@ hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_spl
         b += k >> 1;
     }
     for (int k = 0; k < 3; k++) {
-        hs_sah_event *wl = st_ev(L, k), *wr = st_ev(R, k);
-        hs_sah_splice(cv->ev[k], cv->cnt[k], cls, &wl, &wr);
-        HS_CHECK(wl == st_ev(L, k) + cl[k] && wr == st_ev(R, k) + cr[k]);
-        *wl = HS_SAH_SENTINEL;
-        *wr = HS_SAH_SENTINEL;
+        hs_sah_event *evl = st_ev(L, k), *evr = st_ev(R, k);
+        hs_sah_splice(cv->ev[k], cv->cnt[k], cls, &evl, &evr);
+        HS_CHECK(evl == st_ev(L, k) + cl[k] && evr == st_ev(R, k) + cr[k]);
+        *evl = HS_SAH_SENTINEL;
+        *evr = HS_SAH_SENTINEL;
     }
     state_free(&x->pool, s);
     out->leaf = 0;

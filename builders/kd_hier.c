@@ -26,7 +26,7 @@
  *     The cut then has x < a + F_I elements, or fewer when fully refined
  *     (section 5). The new elements' events are sorted and merged into the
  *     kept ones: the parent's order is never re-sorted (the constant-factor
- *     lever of DESIGN.md's pitfalls).
+ *     lever; kd_hier.h's resort switch measures it).
  *  2. choose the plane over the weighted cut: exact sweep (`hier`), scan
  *     (`hier-scan`, section 7, cuts above 2 S; the sweep below).
  *  3. no plane beats the leaf cost K_I * (total weight): the section-9
@@ -121,7 +121,10 @@ static hitem heap_pop(hitem *hp, size_t *n) {
 /* Refines cut *cv until it holds >= target elements or no node is left;
  * the result goes to slot sl's buffers and *cv points at it. *refined
  * counts the nodes refined. The new events are sorted and merged when the
- * cut is sorted and stays so (hier; hier-scan up to 2 S), else appended. */
+ * cut is sorted and stays so (hier; hier-scan up to 2 S), else appended.
+ * Long (about 145 lines) on purpose: the FIFO refinement, the survivors'
+ * compaction and the sorted merge share the queue and the per-axis event
+ * cursors, and the out-of-memory path must unmark exactly what was marked. */
 static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
                         hs_counters *c, uint64_t *refined, hs_err *err) {
     *refined = 0;

@@ -12,7 +12,7 @@
  *
  * It also holds two switches used to measure and verify the sorted-order
  * lever (the cut's sorted events are kept from parent to child and only the
- * refined-in elements are sorted and merged, DESIGN.md pitfalls):
+ * refined-in elements are sorted and merged):
  *  resort  1: drop the inherited order and sort the whole cut at every node
  *          (the "before" of that lever; the trees are identical)
  *  verify  1: at every node, compare the inherited events with a fresh sort

@@ -6,6 +6,7 @@
  * driver, and hs_accel from kd_accel.h. O(n log^2 n). */
 #include <stdlib.h>
 
+#include "accel_registry.h"
 #include "kd_accel.h"
 
 typedef struct mstate { uint32_t n, id[]; } mstate; /* one node's primitives */

@@ -35,7 +35,7 @@
  * builders/sah_eval.h (2^-20 of the extent inside the face, when no event
  * lies in between, with its sliver guard; the one definition the hier and
  * scan evaluators use) cuts the empty space off a ground plane or a wall on
- * the boundary (DESIGN.md pitfalls); the flat primitives go to the face's
+ * the boundary; the flat primitives go to the face's
  * side. A plane that would leave a child slab under 16 floats and under
  * 2^-10 of the voxel's largest extent wide is skipped unless the other
  * child is reached by no primitive (the thin-slab rule of sah_eval.h,
@@ -309,12 +309,12 @@ static hs_status init_clip(hs_kd_tree *t, hs_counters *c, void **ctx,
 
 /* ==== plane ============================================================ */
 
-typedef struct best {
+typedef struct sweep_best {
     double cost;
     int axis;
     float pos;
     int planar_left; /* primitives in the plane go below */
-} best;
+} sweep_best;
 
 /* The cheapest plane of the node, by the engine's exact sweep
  * (sah_eval.h: every distinct event position strictly inside the voxel
@@ -327,7 +327,7 @@ typedef struct best {
  * rather than hs_split.cost: the two differ in the last bits, and this is
  * the value the sort methods have always compared with (their trees stay
  * what they were). A voxel of zero area ranks by the cost itself. */
-static int sweep(sctx *x, const sstate *s, hs_aabb vox, hs_counters *c, best *b) {
+static int sweep(sctx *x, const sstate *s, hs_aabb vox, hs_counters *c, sweep_best *b) {
     hs_sah_event *ev[3] = {(hs_sah_event *)st_clist(s, 0), (hs_sah_event *)st_clist(s, 1),
                            (hs_sah_event *)st_clist(s, 2)};
     hs_sah_weights unit = {0, NULL};
@@ -382,7 +382,7 @@ static hs_status make_leaf(sctx *x, sstate *s, hs_kd_decision *out, hs_err *err)
  * it -> above only, a planar event by its side of the plane (in the plane:
  * the side the sweep chose), everything else both. Branch-free (a table
  * and a select): the event types come in random order. */
-static void classify(sctx *x, const sstate *s, const best *b) {
+static void classify(sctx *x, const sstate *s, const sweep_best *b) {
     const hs_sah_event *e = st_clist(s, b->axis);
     size_t m = s->cnt[b->axis];
     uint8_t *cls = x->cls;
@@ -457,7 +457,7 @@ static void count_children(const sctx *x, const sstate *s, int axis, ccount *cc)
 /* sort: straddlers' events go to both children unchanged. The children's
  * list sizes are counted first, so each child gets a block of its exact
  * size. */
-static hs_status split_plain(sctx *x, sstate *s, const best *b, sstate **lp,
+static hs_status split_plain(sctx *x, sstate *s, const sweep_best *b, sstate **lp,
                              sstate **rp, hs_err *err) {
     const uint8_t *cls = x->cls;
     ccount cct, *cc = &cct;
@@ -484,7 +484,10 @@ static hs_status split_plain(sctx *x, sstate *s, const best *b, sstate **lp,
  * context's buffers at the parent's offsets (a child never has more events
  * on an axis than its parent: clipped bounds only shrink, and stay flat
  * where they were) and then copied into blocks of their exact size. */
-static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const best *b,
+/* Long (about 125 lines) on purpose: the straddlers' collection, the
+ * splice, the clipping and the per-side assembly work in the same context
+ * buffers at the parent's offsets; split, each part would need them all. */
+static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b,
                             hs_counters *c, sstate **lp, sstate **rp, hs_err *err) {
     int axis = b->axis;
     uint8_t *cls = x->cls;
@@ -618,7 +621,7 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
     sctx *x = vctx;
     sstate *s = vst;
     uint32_t N = s->nprims;
-    best b = {INFINITY, 0, 0.0f, 1};
+    sweep_best b = {INFINITY, 0, 0.0f, 1};
     int found = 0;
     if (N > 0 && depth < x->max_depth) found = sweep(x, s, vox, c, &b);
     if (!found || hs_sah_leaf(&x->sah, N) <= b.cost) return make_leaf(x, s, out, err);

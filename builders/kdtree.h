@@ -1,6 +1,6 @@
 /* builders/kdtree.h: SAH k-d trees over an input hierarchy, eager or lazy.
  *
- * Builders (DESIGN.md "Builders"), all over the one SAH of sah.h:
+ * Builders (docs/builders.md), all over the one SAH of sah.h:
  *   sort       exact SAH, one up-front event sort (Wald & Havran 2006),
  *              O(n log n)
  *   sort-clip  the same with perfect splits: triangles clipped to the voxel
@@ -135,7 +135,7 @@ static inline uint32_t hs_kd_kind(const hs_kd_node *n) {
     return __atomic_load_n(&n->kind, __ATOMIC_ACQUIRE);
 }
 
-/* Distinct primitives referenced by built leaves (v of DESIGN.md). O(nodes +
+/* Distinct primitives referenced by built leaves (v of docs/definitions.md). O(nodes +
  * refs + n). Returns UINT64_MAX when the n-bit scratch cannot be had
  * (hs_kd_count_distinct says so with a status). */
 uint64_t hs_kd_distinct_refs(const hs_kd_tree *t);

@@ -1,5 +1,5 @@
 /* builders/sah.h: the one SAH cost definition used by every builder and
- * every metric (DESIGN.md "SAH cost of a node").
+ * every metric (docs/definitions.md "SAH constants and C_SAM").
  *
  *   split cost  C = lambda * (C_I + K_I * (SA_L/SA * N_L + SA_R/SA * N_R))
  *   leaf cost   K_I * N

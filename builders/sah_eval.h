@@ -37,7 +37,7 @@
  *         are sorted and swept exactly. O(m) per axis: each level keeps
  *         about 2 / (S + 1) of the events. (Fixed samples alone can never
  *         cut exactly at a flat sheet or at a vertex shared by many
- *         triangles; DESIGN.md pitfalls.)
+ *         triangles.)
  * The result depends only on the multiset of elements (weights are summed
  * in integers; among equal costs the first candidate in (axis, position)
  * order wins, planar-below before planar-above), so the order of elements
@@ -164,7 +164,7 @@ static inline void hs_sah_face_keys(float lo, float hi, uint32_t *kin, uint32_t 
  * across that axis (p12 = the product of the other two extents, in double)
  * is at least 2^-20 of half the voxel's area (hs_aabb_area): a child of a
  * sliver would have next to no area and hide its elements at no cost
- * (DESIGN.md pitfalls). area <= 0: never. */
+ * area <= 0: never. */
 static inline int hs_sah_face_guard(double p12, double area) {
     return area > 0 && p12 >= 0x1p-20 * (area / 2);
 }

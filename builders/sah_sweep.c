@@ -20,7 +20,7 @@
  * 2^-20 of the voxel's extent from it (g->kin above lo, g->kdn below hi;
  * hs_sah_face_keys): it cuts the empty space off a ground plane or a wall
  * that lies on the voxel's boundary, which no element bound inside the
- * voxel can do (DESIGN.md pitfalls). It is taken only when no event lies
+ * voxel can do (sah_eval.h, hs_sah_face_keys). It is taken only when no event lies
  * between the face and the plane, so the counts are those of the face.
  * unit is a constant at each call below, so each gets its own loop. */
 static inline uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit,

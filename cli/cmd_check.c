@@ -48,6 +48,9 @@ static void help(FILE *f) {
             cli_scene_help, cli_kd_help);
 }
 
+/* Long (about 120 lines) on purpose: options, build, the two claims in
+ * their required order (rays before leaves on a lazy tree) and the report,
+ * which prints options and figures of every stage, as one flow. */
 int cmd_check(int argc, char **argv) {
     cli_args a = {argc, 1, argv, "check"};
     if (argc >= 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {

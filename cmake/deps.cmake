@@ -1,5 +1,5 @@
 # Required Debian packages. Each is wrapped in an INTERFACE target so that
-# only the module that may use it links it (DESIGN.md layering).
+# only the module that may use it links it, PRIVATE (layering: CMakeLists.txt).
 find_package(PkgConfig REQUIRED)
 
 pkg_check_modules(TINYGLTF QUIET tinygltf)

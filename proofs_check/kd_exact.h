@@ -1,6 +1,6 @@
 /* proofs_check/kd_exact.h: exact (CGAL) checks of k-d trees: leaf contents
  * against exact triangle/voxel intersection, and first hits against the
- * exact ray oracle (DESIGN.md "Checks": exact clipping, ray oracle).
+ * exact ray oracle (README "check: exact (CGAL) checks of a tree").
  *
  * hs_proof_kd_exact: "every leaf references exactly the primitives meeting
  * its voxel (exact, CGAL)". Over the built part of the tree:

@@ -53,6 +53,9 @@ int hs_snake_case(const char *s) {
     return 1;
 }
 
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 0)))
+#endif
 static char *vfmt(const char *fmt, va_list ap) {
     va_list aq;
     va_copy(aq, ap);

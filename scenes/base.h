@@ -7,6 +7,13 @@
 #ifndef HS_BASE_H
 #define HS_BASE_H
 
+/* The trees, hashes and exact checks rely on IEEE semantics (NaN tests,
+ * signed zeros, no reassociation): -ffast-math would change them silently.
+ * Tests: base.fast_math_rejected_c / _cxx (tests/base.cmake). */
+#ifdef __FAST_MATH__
+#error "hiersah must not be compiled with -ffast-math (it needs IEEE float semantics)"
+#endif
+
 #include <stddef.h>
 #include <stdint.h>
 #include <float.h>

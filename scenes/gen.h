@@ -14,7 +14,7 @@
  * made without them; in the input hierarchy the sealed subtree is the
  * root's last child, so its triangles come last.
  *
- * Families (DESIGN.md "Scenes"):
+ * Families (README "gen: generate a scene family"):
  *   courtyard   instanced buildings around courts; leaf fanout in the
  *               thousands (the paper's Courtyard 64)
  *   conference  a room of clustered furniture (the paper's Conference)

@@ -176,6 +176,10 @@ static hs_status place(hs__gen *g, hs_geo_pos origin, size_t npts,
     return st;
 }
 
+/* Long (about 150 lines) on purpose: meshes, blocks by distance from the
+ * centre, districts, lots through GeographicLib and the views share the
+ * centre's frame and one fixed order of random draws, which the scene
+ * hashes the tests pin depend on; one function keeps it in plain sight. */
 hs_status hs__gen_city(hs__gen *g) {
     uint64_t n = g->n;
     hs__gen_root(g, g->p->ecef ? "city-ecef" : "city-enu");

@@ -41,6 +41,10 @@ static double terrain_at(const terrain *t, double x, double z) {
     return h00 + u * (h01 - h00) + s * (h11 - h01);
 }
 
+/* Long (about 150 lines) on purpose: the family's random draws happen in
+ * one fixed order (tree meshes, terrain, trees, views) and the scene hashes
+ * the tests pin depend on that order; one function keeps it in plain
+ * sight. */
 hs_status hs__gen_forest(hs__gen *g) {
     uint64_t n = g->n;
     hs__gen_root(g, "forest");

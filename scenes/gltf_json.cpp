@@ -580,6 +580,11 @@ void read_buffer(Parsed &p, size_t i, const std::string &uri, uint64_t len, cons
 
 } // namespace
 
+/* Long (about 210 lines) on purpose: one check per glTF array, in the
+ * order the arrays refer to each other (buffers, images, bufferViews,
+ * accessors, meshes, cameras, nodes), each reading the sizes the ones
+ * before it recorded; kept together so that every bound a later check
+ * relies on is visibly established above it (docs/threat-model.md). */
 std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *path, const hs_gltf_opts &o,
                                    uint64_t budget, Warnings &warn) {
     const json &root = pj.root;

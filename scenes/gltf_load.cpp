@@ -502,6 +502,11 @@ bool fs_write(std::string *err, const std::string &, const std::vector<unsigned 
          what, (unsigned long long)need, need / 1073741824.0, (unsigned long long)budget, budget / 1073741824.0);
 }
 
+/* Long (about 170 lines) on purpose: the load in the order its limits
+ * apply (read, .glb container, JSON schema and layout against the budget,
+ * tinygltf, meshes with their declared sizes, roots, the instanced scene);
+ * each step bounds what the next may allocate, and one function keeps the
+ * budget and the warnings in one place. */
 hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep) {
     Warnings warn;
     hs_err e;

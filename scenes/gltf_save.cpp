@@ -235,6 +235,11 @@ void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes,
     if (st != HS_OK) fail(st, "%s", e.msg);
 }
 
+/* Builds the tinygltf model and writes it. Long (about 230 lines) on
+ * purpose: one pass in file order (geometry layout, buffer views and
+ * accessors, meshes, the nodes with the DAG expanded per path, the views
+ * as cameras), each stage numbering what the next refers to; split, the
+ * stages would hand most of the model's index bookkeeping to each other. */
 void save_impl(const hs_scene *s, const char *path) {
     if (!s || !path || !*path) fail(HS_ERR_INPUT, "no scene or no path");
     {

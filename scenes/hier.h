@@ -1,4 +1,4 @@
-/* scenes/hier.h: the input hierarchy hs_hier (DESIGN.md "Input hierarchy").
+/* scenes/hier.h: the input hierarchy hs_hier (README "Definitions").
  *
  * A tree whose leaves are world-space primitives and whose inner nodes carry
  * an AABB and the number of primitives below. Built from a scene with one

@@ -726,6 +726,8 @@ static void pick_leaf(hs_kd_node *n, hs_aabb vox, const hs_hier *h, const uint32
     pick_leaf(&n->p.child[1], hi, h, cnt, lp);
 }
 
+/* Long (about 130 lines) on purpose: one fixture, broken in turn in each
+ * way the exact checks must name (numbered below), restored between. */
 static void broken_tree(void) {
     tree_fx f;
     hs_err err;

@@ -969,6 +969,10 @@ static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K,
     return st;
 }
 
+/* Long (about 130 lines) on purpose: an independent reference for
+ * hs_hier_from_scene written as one straight pass (prune, number
+ * breadth-first, primitive ranges, world-space triangles), so that it can be
+ * read against the definition in README "Definitions". */
 static hs_status ref_emit(ref_builder *b, const hs_scene *s, uint32_t troot,
                       hs_hier **out, hs_err *err) {
     /* Subtree counts: children always have larger temp indices (preorder). */

@@ -1,4 +1,4 @@
-/* tests/test_kd_families.c: issue 3's acceptance test. For every builder
+/* tests/test_kd_families.c: the builders' acceptance test. For every builder
  * (sort, sort-clip, scan, hier, hier-scan), eager and lazy, on several
  * generated families and on 2CylinderEngine.glb:
  *  - the tree passes hs_kd_validate (soundness and completeness);

@@ -439,7 +439,7 @@ static void scan_linear(void) {
  * only plane that cuts the empty space off it lies just above the floor
  * (2^-20 of the voxel's height); the sweep and the scan both find it (without it the exact sweep
  * has no candidate at all on that axis and leaves the sheet in a tall leaf:
- * DESIGN.md pitfalls). */
+ * see builders/sah_eval.h, hs_sah_face_keys). */
 static void face_candidates(void) {
     hs_sah sah = hs_sah_default();
     hs_aabb vox = {{0, 0, 0}, {10, 10, 10}};

@@ -38,6 +38,8 @@ static double cpu_now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* Long (about 140 lines) on purpose: a timing program read top to bottom
+ * (options, scene, rounds over the methods, the table). */
 int main(int argc, char **argv) {
     const char *scene = "courtyard";
     uint64_t n = 1000000, seed = 1;

@@ -21,6 +21,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "fuzz.h"
 #include "scenes/gltf.h"
 #include "scenes/hier.h"
 #include "scenes/scene.h"

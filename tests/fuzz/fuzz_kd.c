@@ -32,6 +32,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fuzz.h"
 #include "builders/accel.h"
 #include "builders/kd_trace.h"
 #include "scenes/hier.h"
