@@ -80,7 +80,7 @@ int main(int argc, char **argv) {
             nn++;
         }
         closedir(d);
-        qsort(names, nn, sizeof *names, cmp);
+        if (nn) qsort(names, nn, sizeof *names, cmp); /* names is NULL when empty */
         for (size_t k = 0; k < nn; k++) {
             struct stat fs;
             if (stat(names[k], &fs) == 0 && S_ISREG(fs.st_mode)) {
