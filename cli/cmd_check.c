@@ -2,8 +2,8 @@
  * [--rays M] [--seed S] [--json]`: exact (CGAL) checks of a k-d tree
  * (proofs_check/kd_exact.h): leaf contents against exact triangle/voxel
  * intersection, and first hits against the exact ray oracle.
- * `check linear` and `check lazy` (complexity claims) are in
- * cli/cmd_claims.c. */
+ * `check linear`, `check lazy` (complexity claims), `check assumptions`,
+ * `check quality` (Observation 1) and `check all` are in cli/cmd_claims.c. */
 #include <string.h>
 
 #include "kdopts.h"
@@ -20,6 +20,10 @@ static void help(FILE *f) {
             "       hiersah check lazy [options]    Observation 3: lazy from-hierarchy\n"
             "                                       build work is O(v + log n)\n"
             "                                       (check lazy --help)\n"
+            "       hiersah check assumptions [...] assumptions 1 and 2 of Observation 1\n"
+            "       hiersah check quality [...]     Observation 1: q' <= Q (exit 3 when\n"
+            "                                       the assumptions do not hold)\n"
+            "       hiersah check all [...]         every check, one verdict table\n"
             "\ncheck kd:"
             "\nBuilds a k-d tree and checks two claims exactly (CGAL, exact rational\n"
             "arithmetic on the float input):\n"
@@ -63,10 +67,12 @@ int cmd_check(int argc, char **argv) {
         return CLI_OK;
     }
     if (argc < 2 || argv[1][0] == '-')
-        cli_die(&a, CLI_USAGE, "which check? (kd, linear, lazy; see --help)");
-    if (!strcmp(argv[1], "linear") || !strcmp(argv[1], "lazy")) return cmd_check_claim(argc, argv);
+        cli_die(&a, CLI_USAGE, "which check? (kd, linear, lazy, assumptions, quality, all; see --help)");
+    if (!strcmp(argv[1], "linear") || !strcmp(argv[1], "lazy") || !strcmp(argv[1], "assumptions") ||
+        !strcmp(argv[1], "quality") || !strcmp(argv[1], "all"))
+        return cmd_check_claim(argc, argv);
     if (strcmp(argv[1], "kd") != 0)
-        cli_die(&a, CLI_USAGE, "unknown check '%s' (kd, linear, lazy; see --help)", argv[1]);
+        cli_die(&a, CLI_USAGE, "unknown check '%s' (kd, linear, lazy, assumptions, quality, all; see --help)", argv[1]);
     a.i = 2;
     cli_scene_src src;
     memset(&src, 0, sizeof src);
