@@ -395,8 +395,8 @@ static void help_all(FILE *f) {
             "  quality      Observation 1 (check quality)\n"
             "kd, assumptions and quality run on the scene (default --family courtyard\n"
             "--n 100k); linear and lazy grow the family themselves and are left out for\n"
-            "a FILE. --quick shrinks linear (10k..160k) and lazy (20k..320k, 128x96\n"
-            "rays) for smoke tests. Exit status: the worst verdict (bad input > fails >\n"
+            "a FILE. --quick shrinks linear (10k..160k) and lazy (n sweep 100k..800k)\n"
+            "for smoke tests. Exit status: the worst verdict (bad input > fails >\n"
             "assumptions not met > holds): 0, 1, 2, 3.\n\n"
             "  --rays M           kd: sampled rays (default 200)\n"
             "  --quick            small linear and lazy ranges\n"
@@ -550,10 +550,7 @@ static int check_all(cli_args *a) {
         }
         zo.progress = 1;
         if (quick) {
-            zo.n = 20000;
-            zo.max_n = 320000;
-            zo.w = 128;
-            zo.h = 96;
+            zo.max_n = 800000;
         }
         hs_claim_lazy zx;
         if (!json) fprintf(stderr, "check all: lazy\n");

@@ -8,3 +8,9 @@ hs_test(claims ${CMAKE_CURRENT_LIST_DIR}/test_claims.c
         lazy_scan_fails cli_claims
   LABELS claims)
 add_dependencies(claims hiersah)
+# Observation 1 and its assumptions (check assumptions, check quality,
+# check all): proofs_check/claim_assumptions.h, claim_quality.h.
+hs_test(claims2 ${CMAKE_CURRENT_LIST_DIR}/test_claims2.c
+  CASES quality_rules courtyard_holds random_fails cli_obs1
+  LABELS claims)
+add_dependencies(claims2 hiersah)
