@@ -184,7 +184,7 @@ static uint32_t common_ancestor(const hs_hier *h, const hs_href *cut, size_t len
 
 /* q of an SAH tree over the collection's boxes clipped to v. */
 static hs_status collection_q(walker *w, const hs_href *cut, size_t len, const hs_aabb *v,
-                              double *q, hs_err *err) {
+                              double *q, int *leaf, hs_err *err) {
     const hs_hier *h = w->h;
     hs_hier *sub = hs_trycalloc(1, sizeof *sub);
     if (!sub) return hs_fail(err, HS_ERR_NOMEM, "out of memory (collection)");
@@ -225,7 +225,11 @@ static hs_status collection_q(walker *w, const hs_href *cut, size_t len, const h
     if (st == HS_OK) {
         hs_kd_cost c;
         st = hs_metrics_cost(t, &p.sah, &c, err);
-        if (st == HS_OK) *q = hs_quality(c.c_sam, p.sah.k_i, (double)len, 2.0);
+        if (st == HS_OK) {
+            *q = hs_quality(c.c_sam, p.sah.k_i, (double)len, 2.0);
+            /* no better than one leaf over the x elements */
+            *leaf = c.c_sam / p.sah.k_i >= (double)len * (1 - 1e-9);
+        }
     }
     hs_accel_free(t);
     hs_hier_free(sub);
@@ -299,10 +303,12 @@ static hs_status walk(walker *w, hs_err *err) {
                 w->x->collections++;
             } else if (w->seen++ % w->stride == 0) {
                 double q = NAN;
-                st = collection_q(w, b.p + off, len, &e.node.bounds, &q, err);
+                int leaf = 0;
+                st = collection_q(w, b.p + off, len, &e.node.bounds, &q, &leaf, err);
                 if (st != HS_OK) break;
                 hs_claim_assumptions *x = w->x;
                 x->evaluated++;
+                x->one_leaf += (uint64_t)leaf;
                 if (!(q <= x->Q)) x->over++;
                 if (q > x->q2_max || x->evaluated == 1) x->q2_max = q;
                 if (q < x->q2_min || x->evaluated == 1) x->q2_min = q;
@@ -374,6 +380,7 @@ hs_status hs_claim_assumptions_figures(const hs_claim_assumptions *x, hs_check_r
     TRY(hs_check_add_int(r, "collections", (int64_t)x->collections, NULL, err));
     TRY(hs_check_add_int(r, "evaluated", (int64_t)x->evaluated, NULL, err));
     TRY(hs_check_add_int(r, "over_q", (int64_t)x->over, NULL, err));
+    TRY(hs_check_add_int(r, "a2_one_leaf", (int64_t)x->one_leaf, NULL, err));
     TRY(hs_check_add_num(r, "a2_q_max", x->q2_max, NULL, err));
     TRY(hs_check_add_num(r, "a2_q_mean", x->q2_mean, NULL, err));
     TRY(hs_check_add_num(r, "a2_q_min", x->q2_min, NULL, err));
@@ -513,10 +520,12 @@ void hs_claim_assumptions_print(const hs_claim_assumptions *x, FILE *f) {
                "   tree's own measure)\n");
     fprintf(f, "assumption 2: %s tree (%.2f s, q' %.4f), %llu nodes walked, %llu collections with a\n"
                "  hierarchy node, %llu evaluated (SAH tree by %s over the clipped boxes, q with\n"
-               "  n = x): q min %.4f mean %.4f max %.4f, x mean %.1f max %u, %llu over Q\n",
+               "  n = x): q min %.4f mean %.4f max %.4f, x mean %.1f max %u, %llu over Q, %llu no\n"
+               "  better than one leaf over their x elements\n",
             x->builder, x->seconds_hier, x->q_prime, (unsigned long long)x->out_nodes,
             (unsigned long long)x->collections, (unsigned long long)x->evaluated, x->sub_builder,
-            x->q2_min, x->q2_mean, x->q2_max, x->x_mean, x->x_max, (unsigned long long)x->over);
+            x->q2_min, x->q2_mean, x->q2_max, x->x_mean, x->x_max, (unsigned long long)x->over,
+            (unsigned long long)x->one_leaf);
     for (unsigned i = 0; i < x->nworst; i++)
         fprintf(f, "  worst %u: q %.4f, x %u (%u hierarchy nodes), output node %s (depth %u), "
                    "under %s\n",

@@ -43,6 +43,8 @@
  * (each element one primitive test, c = 2). The assumption holds when
  * every evaluated q <= Q; the worst collections are named by the output
  * node's path, x, and the hierarchy path of the cut's common ancestor.
+ * Also counted: collections whose SAH tree is no better than one leaf
+ * (every element spans the region: the `random` family's case).
  *
  * Verdict: holds when both hold, fails when one fails (reason names
  * which), bad_input for a hierarchy that cannot be measured.
@@ -115,6 +117,8 @@ typedef struct hs_claim_assumptions {
     uint64_t collections;    /* collections that count */
     uint64_t evaluated;      /* of which evaluated */
     uint64_t over;           /* evaluated with q > Q */
+    uint64_t one_leaf;       /* evaluated whose SAH tree is no better than one
+                                leaf (C_SAM / K_I >= x: no split helps) */
     double q2_max, q2_mean, q2_min;
     uint32_t x_max;
     double x_mean;
