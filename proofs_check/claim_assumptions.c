@@ -75,7 +75,7 @@ typedef struct walker {
     int evaluate;
     uint64_t stride, seen;
     hs_claim_assumptions *x;
-    double q2_sum, x_sum;
+    double q2_sum, x_sum, cut_sum;
 } walker;
 
 /* Refines the cut cut[0 .. *len) in place (room for growth is reserved by
@@ -297,7 +297,11 @@ static hs_status walk(walker *w, hs_err *err) {
         b.n = off + len;
         uint32_t nnode = 0;
         for (size_t i = 0; i < len; i++) nnode += !hs_href_is_prim(b.p[off + i]);
-        if (w->evaluate) w->x->out_nodes++;
+        if (w->evaluate) {
+            w->x->out_nodes++;
+            w->cut_sum += (double)len;
+            if (len > w->x->cut_max) w->x->cut_max = (uint32_t)len;
+        }
         if (nnode && len >= 2) {
             if (!w->evaluate) {
                 w->x->collections++;
@@ -377,6 +381,12 @@ hs_status hs_claim_assumptions_figures(const hs_claim_assumptions *x, hs_check_r
     TRY(hs_check_add_num(r, "q_i_fanout", x->hier.q, NULL, err));
     TRY(hs_check_add_bool(r, "a1_holds", x->a1_holds, err));
     TRY(hs_check_add_int(r, "out_nodes", (int64_t)x->out_nodes, "nodes", err));
+    TRY(hs_check_add_num(r, "cut_mean", x->cut_mean, "elements", err));
+    TRY(hs_check_add_int(r, "cut_max", (int64_t)x->cut_max, "elements", err));
+    TRY(hs_check_add_num(r, "builder_cut_mean", x->builder_cut_mean, "elements", err));
+    TRY(hs_check_add_int(r, "builder_cut_max", (int64_t)x->builder_cut_max, "elements", err));
+    TRY(hs_check_add_int(r, "builder_fallbacks", (int64_t)x->builder_fallbacks, "nodes", err));
+    TRY(hs_check_add_int(r, "builder_allowance", (int64_t)x->builder_allowance, "nodes", err));
     TRY(hs_check_add_int(r, "collections", (int64_t)x->collections, NULL, err));
     TRY(hs_check_add_int(r, "evaluated", (int64_t)x->evaluated, NULL, err));
     TRY(hs_check_add_int(r, "over_q", (int64_t)x->over, NULL, err));
@@ -403,12 +413,12 @@ hs_status hs_claim_assumptions_figures(const hs_claim_assumptions *x, hs_check_r
 /* Builds b over h eagerly and returns its q (and the structure in *keep
  * when keep is non-NULL). */
 static hs_status build_q(const hs_accel_builder *b, const hs_accel_params *p, const hs_hier *h,
-                         double *q, double *sec, hs_accel **keep, hs_err *err) {
+                         double *q, double *sec, hs_accel **keep, hs_counters *ctr, hs_err *err) {
     hs_accel_params pp = *p;
     pp.lazy = 0;
     hs_accel *t = NULL;
     double t0 = hs_now();
-    hs_status st = hs_accel_build(b, h, &pp, NULL, &t, err);
+    hs_status st = hs_accel_build(b, h, &pp, ctr, &t, err);
     *sec = hs_now() - t0;
     if (st != HS_OK) return st;
     hs_kd_cost c;
@@ -454,12 +464,18 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     hs_accel_params fp;
     hs_accel_params_default(o->full, &fp);
     fp.sah = o->accel.sah;
-    TRY(build_q(o->full, &fp, h, &x->q_full, &x->seconds_full, NULL, err));
+    TRY(build_q(o->full, &fp, h, &x->q_full, &x->seconds_full, NULL, NULL, err));
     x->Q_given = !isnan(o->Q);
     x->Q = x->Q_given ? o->Q : x->q_full;
     if (o->progress) hs_progress("check assumptions (from-hierarchy tree)", 0.2);
     hs_accel *t = NULL;
-    TRY(build_q(o->builder, &o->accel, h, &x->q_prime, &x->seconds_hier, &t, err));
+    hs_counters bc;
+    memset(&bc, 0, sizeof bc);
+    TRY(build_q(o->builder, &o->accel, h, &x->q_prime, &x->seconds_hier, &t, &bc, err));
+    x->builder_cut_mean = bc.cut_nodes ? (double)bc.cut_sum / (double)bc.cut_nodes : NAN;
+    x->builder_cut_max = bc.cut_max;
+    x->builder_fallbacks = bc.fallbacks;
+    x->builder_allowance = bc.allowance;
     walker w;
     memset(&w, 0, sizeof w);
     w.o = o;
@@ -478,6 +494,7 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     hs_accel_free(t);
     if (o->progress) hs_progress_done();
     if (st != HS_OK) return st;
+    x->cut_mean = x->out_nodes ? w.cut_sum / (double)x->out_nodes : NAN;
     x->q2_mean = x->evaluated ? w.q2_sum / (double)x->evaluated : NAN;
     x->x_mean = x->evaluated ? w.x_sum / (double)x->evaluated : NAN;
     if (!x->evaluated) x->q2_max = x->q2_min = NAN;
@@ -490,7 +507,7 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     if (!(x->q_i == x->q_i))
         return hs_check_set_verdict(r, HS_VERDICT_BAD_INPUT, err,
                                     "the hierarchy's quality is undefined (n %.0f)", x->hier.n);
-    char a1[200], a2[400];
+    char a1[200], a2[480];
     snprintf(a1, sizeof a1, "assumption 1 %s: q_I (%s reading) %.4f %s Q %.4f",
              x->a1_holds ? "holds" : "FAILS", hs_a1_reading_name(x->reading), x->q_i,
              x->a1_holds ? "<=" : ">", x->Q);
@@ -503,6 +520,11 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
                  x->worst[0].kd_path, x->worst[0].hier_path);
     else
         snprintf(a2, sizeof a2, "assumption 2 holds vacuously: no cut held a hierarchy node");
+    if (x->builder_fallbacks) {
+        size_t l = strlen(a2);
+        snprintf(a2 + l, sizeof a2 - l, " (the builder's safety net fired at %llu nodes)",
+                 (unsigned long long)x->builder_fallbacks);
+    }
     return hs_check_set_verdict(r, x->a1_holds && x->a2_holds ? HS_VERDICT_HOLDS : HS_VERDICT_FAILS,
                                 err, "%s; %s", a1, a2);
 }
@@ -526,6 +548,10 @@ void hs_claim_assumptions_print(const hs_claim_assumptions *x, FILE *f) {
             (unsigned long long)x->collections, (unsigned long long)x->evaluated, x->sub_builder,
             x->q2_min, x->q2_mean, x->q2_max, x->x_mean, x->x_max, (unsigned long long)x->over,
             (unsigned long long)x->one_leaf);
+    fprintf(f, "  cuts reproduced: mean x %.2f, max %u over every node; the builder's own counters:\n"
+               "  mean x %.2f, max %llu (safety net %llu nodes, allowance %llu)\n",
+            x->cut_mean, x->cut_max, x->builder_cut_mean, (unsigned long long)x->builder_cut_max,
+            (unsigned long long)x->builder_fallbacks, (unsigned long long)x->builder_allowance);
     for (unsigned i = 0; i < x->nworst; i++)
         fprintf(f, "  worst %u: q %.4f, x %u (%u hierarchy nodes), output node %s (depth %u), "
                    "under %s\n",

@@ -32,7 +32,10 @@
  * region, refined FIFO (smallest hierarchy index first) while it has
  * fewer than a elements (the root starts from the hierarchy root). The
  * section-9 allowance and the safety net are not reproduced (they refine
- * further only where assumption 2 already failed). A collection counts
+ * further only where assumption 2 already failed); the reproduced mean and
+ * largest x over every node are reported beside the builder's own counters
+ * (cut_sum / cut_nodes, cut_max, fallbacks) so that the reproduction can
+ * be compared with what the build did. A collection counts
  * when it holds at least one hierarchy node and x >= 2 elements (a cut of
  * primitives only is the full SAH's own problem). Up to `samples`
  * collections, evenly spaced in walk order, are evaluated: each element's
@@ -114,6 +117,11 @@ typedef struct hs_claim_assumptions {
     double seconds_full, seconds_hier;
     uint32_t a, fi;          /* cut size and F_I */
     uint64_t out_nodes;      /* from-hierarchy nodes walked */
+    double cut_mean;         /* reproduced cut x, mean over every node */
+    uint32_t cut_max;
+    double builder_cut_mean; /* the builder's counters (cut_sum / cut_nodes), */
+    uint64_t builder_cut_max;/* to compare with the reproduction */
+    uint64_t builder_fallbacks, builder_allowance;
     uint64_t collections;    /* collections that count */
     uint64_t evaluated;      /* of which evaluated */
     uint64_t over;           /* evaluated with q > Q */
