@@ -210,6 +210,17 @@ static void cli_obs1(void) {
     CHECK(run("check all --quick --family courtyard --n 20k --Q 0.85 --rays 100") == code);
     CHECK(strstr(out_buf, "key figure") && strstr(out_buf, "assumptions") &&
           strstr(out_buf, "quality") && strstr(out_buf, "worst"));
+    /* a FILE: the same scene written as glTF; linear and lazy are left out */
+    char glb[128];
+    snprintf(glb, sizeof glb, "/tmp/hs_claims2_%ld.glb", (long)getpid());
+    snprintf(a, sizeof a, "gen courtyard --n 20k -o %s", glb);
+    CHECK(run(a) == 0);
+    snprintf(a, sizeof a, "check assumptions %s --Q 0.85", glb);
+    CHECK(run(a) == 0 && strstr(out_buf, "triangles") && strstr(out_buf, "under /"));
+    snprintf(a, sizeof a, "check all %s --Q 0.85 --rays 50 --json", glb);
+    code = run(a);
+    remove(glb);
+    CHECK(json_lines(&worst) == 3 && worst == code && code == 0);
     /* bad input */
     CHECK(run("check assumptions --kd sort --family courtyard --n 20k --json") == 2);
     CHECK(strstr(out_buf, "\"verdict\":\"bad_input\""));
