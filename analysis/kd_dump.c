@@ -13,11 +13,29 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
     if (strcmp(hs_accel_structure(t), "kd") != 0)
         return hs_fail(err, HS_ERR_INPUT, "%s: the dump format holds k-d trees only (this is a %s)",
                        path, hs_accel_structure(t));
-    hs_outfile out;
-    hs_status st = hs_outfile_open(&out, path, err);
-    if (st != HS_OK) return st;
-    FILE *f = out.fp;
     const hs_accel_params *p = &t->params;
+    /* Scratch first (no file is made when it cannot be had). */
+    size_t cap = 2 * ((size_t)p->max_depth + 4), sp = 0;
+    hs_accel_stats ts;
+    hs_accel_stats_get(t, &ts);
+    uint64_t total = ts.nodes + ts.unbuilt;
+    hs_accel_node *stk = hs_trymalloc(cap * sizeof *stk);
+    uint64_t *size = hs_trycalloc(total ? total : 1, sizeof(uint64_t));
+    uint64_t *parent = hs_trymalloc((total ? total : 1) * sizeof(uint64_t));
+    uint64_t *pstk = hs_trymalloc(cap * sizeof(uint64_t));
+    hs_outfile out;
+    hs_status st = stk && size && parent && pstk
+                       ? hs_outfile_open(&out, path, err)
+                       : hs_fail(err, HS_ERR_NOMEM, "%s: out of memory (%llu nodes)", path,
+                                 (unsigned long long)total);
+    if (st != HS_OK) {
+        hs_free(stk);
+        hs_free(size);
+        hs_free(parent);
+        hs_free(pstk);
+        return st;
+    }
+    FILE *f = out.fp;
     fprintf(f, "{\"format\":\"hiersah-kdtree\",\"version\":1,\"method\":\"%s\",\"lazy\":%d,",
             hs_accel_name(t), p->lazy);
     fprintf(f, "\"sah\":{\"name\":\"%s\",\"c_i\":%.17g,\"k_i\":%.17g,\"empty_bonus\":%.17g},",
@@ -30,18 +48,10 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
     /* Preorder with explicit stack; a node's children get the next numbers
      * in the order they are written, so record each inner node's children
      * indices by counting subtree sizes first. Simpler: two passes. */
-    size_t cap = 2 * ((size_t)p->max_depth + 4), sp = 0;
-    hs_accel_node *stk = hs_xmalloc(cap * sizeof *stk);
     hs_accel_node_info in;
-    hs_accel_stats ts;
-    hs_accel_stats_get(t, &ts);
     /* Pass 1: subtree sizes in preorder, stored in preorder. */
-    uint64_t total = ts.nodes + ts.unbuilt;
-    uint64_t *size = hs_xcalloc(total ? total : 1, sizeof(uint64_t));
-    uint64_t *parent = hs_xmalloc((total ? total : 1) * sizeof(uint64_t));
     uint64_t next = 0;
     stk[sp++] = hs_accel_root(t);
-    uint64_t *pstk = hs_xmalloc(cap * sizeof(uint64_t));
     pstk[0] = UINT64_MAX;
     st = HS_OK;
     while (sp && st == HS_OK) {
