@@ -19,8 +19,8 @@ uint64_t hs_distinct_hits(const hs_hit *hits, size_t m, uint32_t n) {
 }
 
 hs_status hs_run_config(const hs_hier *h, const hs_accel_builder *b, const hs_accel_params *p,
-                        const hs_view *v, uint32_t w, uint32_t hh, unsigned threads,
-                        hs_run *r, hs_err *err) {
+                        const hs_view *v, uint32_t w, uint32_t hh, unsigned threads, hs_run *r,
+                        hs_err *err) {
     memset(r, 0, sizeof *r);
     r->n = h->ntris;
     if (!b) return hs_fail(err, HS_ERR_INPUT, "no builder");
@@ -71,7 +71,8 @@ hs_status hs_run_config(const hs_hier *h, const hs_accel_builder *b, const hs_ac
 
 void hs_run_json(const hs_run *r, FILE *f) {
     fprintf(f,
-            "{\"n\":%u,\"build_s\":%.6f,\"trace_s\":%.6f,\"setup_s\":%.6f,\"expand_s\":%.6f,\"trace1_s\":%.6f,"
+            "{\"n\":%u,\"build_s\":%.6f,\"trace_s\":%.6f,\"setup_s\":%.6f,\"expand_s\":%.6f,"
+            "\"trace1_s\":%.6f,"
             "\"trace2_s\":%.6f,\"nodes_built\":%llu,\"v\":%llu,\"distinct_hit\":%llu,"
             "\"rays\":%llu,\"hits\":%llu,\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,"
             "\"c_sam\":%.6f,\"complete\":%s,\"work\":%llu,\"build\":",
@@ -88,9 +89,12 @@ void hs_json_str(FILE *f, const char *s) {
     fputc('"', f);
     for (; s && *s; s++) {
         unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
-        else if (c < 0x20) fprintf(f, "\\u%04x", c);
-        else fputc(c, f);
+        if (c == '"' || c == '\\')
+            fprintf(f, "\\%c", c);
+        else if (c < 0x20)
+            fprintf(f, "\\u%04x", c);
+        else
+            fputc(c, f);
     }
     fputc('"', f);
 }

@@ -28,23 +28,23 @@ extern "C" {
 #endif
 
 typedef struct hs_run {
-    uint32_t n;            /* primitives */
+    uint32_t n; /* primitives */
     double setup_s, expand_s, trace1_s, trace2_s;
     double build_s, trace_s;
-    hs_counters build;     /* build + expansion work of the first trace */
-    hs_counters trace;     /* traversal counters of the second trace */
+    hs_counters build; /* build + expansion work of the first trace */
+    hs_counters trace; /* traversal counters of the second trace */
     uint64_t nodes_built, v, distinct_hit, rays, hits;
     double nodes_per_ray, tris_per_ray;
-    double c_sam;          /* C_SAM of the built part (its own SAH set) */
-    int complete;          /* 1: no node left unbuilt */
+    double c_sam; /* C_SAM of the built part (its own SAH set) */
+    int complete; /* 1: no node left unbuilt */
 } hs_run;
 
 /* Runs builder b with parameters p (NULL: b's defaults) on view v at
  * w x h with `threads` tracing threads. HS_ERR_INPUT for no builder; the
  * builder's and the tracer's errors. */
 hs_status hs_run_config(const hs_hier *h, const hs_accel_builder *b, const hs_accel_params *p,
-                        const hs_view *v, uint32_t w, uint32_t hh, unsigned threads,
-                        hs_run *out, hs_err *err);
+                        const hs_view *v, uint32_t w, uint32_t hh, unsigned threads, hs_run *out,
+                        hs_err *err);
 
 /* Distinct primitives among m hits (prim HS_NONE = miss) of a hierarchy of
  * n primitives. O(m + n); 0 on OOM. */

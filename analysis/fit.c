@@ -60,8 +60,10 @@ double hs_fit_t_quantile(double p, double df) {
     while (t_cdf_pos(hi, df) < q && hi < 1e12) hi *= 2;
     for (int i = 0; i < 200 && hi - lo > 1e-13 * hi; i++) {
         double mid = 0.5 * (lo + hi);
-        if (t_cdf_pos(mid, df) < q) lo = mid;
-        else hi = mid;
+        if (t_cdf_pos(mid, df) < q)
+            lo = mid;
+        else
+            hi = mid;
     }
     double t = 0.5 * (lo + hi);
     return p > 0.5 ? t : -t;
@@ -195,7 +197,11 @@ int hs_fit_linear(const double *x, const double *y, size_t m, hs_fit *o) {
 
 int hs_fit_power(const double *x, const double *y, size_t m, hs_fit *o) {
     double *lx = malloc((m ? m : 1) * sizeof(double)), *ly = malloc((m ? m : 1) * sizeof(double));
-    if (!lx || !ly) { free(lx); free(ly); return 0; }
+    if (!lx || !ly) {
+        free(lx);
+        free(ly);
+        return 0;
+    }
     size_t k = 0;
     for (size_t i = 0; i < m; i++)
         if (x[i] > 0 && y[i] > 0) {
@@ -232,7 +238,8 @@ static hs_status opts_get(const hs_fit_opts *in, hs_fit_opts *o, hs_err *err) {
     }
     *o = *in;
     if (!(o->margin > 0) || !isfinite(o->margin))
-        return hs_fail(err, HS_ERR_INPUT, "fit: margin must be a positive number (got %g)", o->margin);
+        return hs_fail(err, HS_ERR_INPUT, "fit: margin must be a positive number (got %g)",
+                       o->margin);
     if (!(o->flat_tol > 0) || !isfinite(o->flat_tol))
         return hs_fail(err, HS_ERR_INPUT, "fit: flat tolerance must be a positive number (got %g)",
                        o->flat_tol);
@@ -240,7 +247,8 @@ static hs_status opts_get(const hs_fit_opts *in, hs_fit_opts *o, hs_err *err) {
         return hs_fail(err, HS_ERR_INPUT, "fit: confidence level must lie in (0, 1) (got %g)",
                        o->conf);
     if (o->boot < 100)
-        return hs_fail(err, HS_ERR_INPUT, "fit: at least 100 bootstrap resamples (got %u)", o->boot);
+        return hs_fail(err, HS_ERR_INPUT, "fit: at least 100 bootstrap resamples (got %u)",
+                       o->boot);
     return HS_OK;
 }
 
@@ -255,10 +263,10 @@ static hs_status points_check(const char *what, const double *x, size_t m, int z
 
 /* ==== one variable ==================================================== */
 
-static const char *const class_names[HS_FIT_NCLASSES] = {"1", "log n", "n", "n log n",
-                                                         "n log^2 n", "n^2"};
-static const char *const class_keys[HS_FIT_NCLASSES] = {"const", "log_n", "n", "n_log_n",
-                                                        "n_log2_n", "n2"};
+static const char *const class_names[HS_FIT_NCLASSES] = {"1",       "log n",     "n",
+                                                         "n log n", "n log^2 n", "n^2"};
+static const char *const class_keys[HS_FIT_NCLASSES] = {"const",   "log_n",    "n",
+                                                        "n_log_n", "n_log2_n", "n2"};
 
 const char *hs_fit_class_name(hs_fit_class c) {
     return (unsigned)c < HS_FIT_NCLASSES ? class_names[c] : "?";
@@ -362,7 +370,8 @@ hs_status hs_fit_choose(const double *n, const double *y, size_t m, const hs_fit
             flat_known = 0;
             continue;
         }
-        double dg = hs_fit_class_term((hs_fit_class)c, nmax) - hs_fit_class_term((hs_fit_class)c, nmin);
+        double dg = hs_fit_class_term((hs_fit_class)c, nmax) -
+                    hs_fit_class_term((hs_fit_class)c, nmin);
         double t = m > 2 ? hs_fit_t_quantile(0.5 + 0.5 * o->conf, (double)(m - 2)) : NAN;
         md->growth = md->b * dg / a1;
         md->growth_lo = (md->b - t * md->se_b) * dg / a1;
@@ -431,7 +440,8 @@ hs_status hs_fit_choose(const double *n, const double *y, size_t m, const hs_fit
         out->why = "flat: no class grows by more than the tolerance over the range";
         return HS_OK;
     }
-    out->why = "no growth class beats 1 by the margin, and the series is not flat within the tolerance";
+    out->why =
+        "no growth class beats 1 by the margin, and the series is not flat within the tolerance";
     return HS_OK;
 }
 
@@ -533,7 +543,8 @@ hs_status hs_fit_per_n_log(const double *n, const double *y, size_t m, const hs_
     hs_fit_opts o;
     hs_status st = opts_get(opts, &o, err);
     if (st != HS_OK) return st;
-    if (m < 3) return hs_fail(err, HS_ERR_INPUT, "fit: work per element needs 3 points (got %zu)", m);
+    if (m < 3)
+        return hs_fail(err, HS_ERR_INPUT, "fit: work per element needs 3 points (got %zu)", m);
     if ((st = points_check("n", n, m, 0, err)) != HS_OK) return st;
     if ((st = points_check("y", y, m, 0, err)) != HS_OK) return st;
     out->m = m;
@@ -646,7 +657,8 @@ hs_status hs_fit_lazy_choose(const double *v, const double *n, const double *y, 
         md->aicc = aic[c] = aicc(f.rss, m, p);
         md->candidate = cand[c] = isfinite(md->aicc) && (p == 2 || md->coef[2] > 0);
         if (p == 3 && m > 3) {
-            double dh = lazy_term((hs_fit_lazy_class)c, nmax) - lazy_term((hs_fit_lazy_class)c, nmin);
+            double dh = lazy_term((hs_fit_lazy_class)c, nmax) -
+                        lazy_term((hs_fit_lazy_class)c, nmin);
             double t = hs_fit_t_quantile(0.5 + 0.5 * out->opts.conf, (double)(m - 3));
             md->growth = md->coef[2] * dh / ymean;
             md->growth_lo = (md->coef[2] - t * md->se[2]) * dh / ymean;
@@ -654,7 +666,8 @@ hs_status hs_fit_lazy_choose(const double *v, const double *n, const double *y, 
             if (c >= HS_FIT_LAZY_V_N) {
                 double e = fmax(fabs(md->growth_lo), fabs(md->growth_hi));
                 out->nterm_bound = isfinite(e) && isfinite(out->nterm_bound)
-                                       ? fmax(out->nterm_bound, e) : NAN;
+                                       ? fmax(out->nterm_bound, e)
+                                       : NAN;
             }
         }
     }
@@ -717,9 +730,12 @@ static void jnum(FILE *f, double x) {
 static void jstr(FILE *f, const char *s) {
     fputc('"', f);
     for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-        if (*p == '"' || *p == '\\') fprintf(f, "\\%c", *p);
-        else if (*p < 0x20) fprintf(f, "\\u%04x", *p);
-        else fputc(*p, f);
+        if (*p == '"' || *p == '\\')
+            fprintf(f, "\\%c", *p);
+        else if (*p < 0x20)
+            fprintf(f, "\\u%04x", *p);
+        else
+            fputc(*p, f);
     }
     fputc('"', f);
 }
@@ -746,7 +762,9 @@ void hs_fit_choice_print(const hs_fit_choice *c, FILE *f, int indent) {
             fprintf(f, "%*s  %-10s not fitted\n", indent, "", hs_fit_class_name((hs_fit_class)k));
             continue;
         }
-        fprintf(f, "%*s  %-10s y = %.6g + %.6g g   rel. rms %.3g  AICc %.4g  weight %.3f  growth %.3g [%.3g, %.3g]%s\n",
+        fprintf(f,
+                "%*s  %-10s y = %.6g + %.6g g   rel. rms %.3g  AICc %.4g  weight %.3f  growth %.3g "
+                "[%.3g, %.3g]%s\n",
                 indent, "", hs_fit_class_name((hs_fit_class)k), md->a, md->b, md->rel_rms, md->aicc,
                 md->weight, md->growth, md->growth_lo, md->growth_hi,
                 md->candidate ? "" : "  (not a candidate)");
@@ -760,14 +778,20 @@ void hs_fit_choice_json(const hs_fit_choice *c, FILE *f) {
     jkey(f, "decided", 0);
     fputs(c->decided ? "true" : "false", f);
     jkey(f, "class", 0);
-    if (c->decided) jstr(f, hs_fit_class_key(c->best));
-    else fputs("null", f);
+    if (c->decided)
+        jstr(f, hs_fit_class_key(c->best));
+    else
+        fputs("null", f);
     jkey(f, "best", 0);
-    if (c->best < HS_FIT_NCLASSES) jstr(f, hs_fit_class_key(c->best));
-    else fputs("null", f);
+    if (c->best < HS_FIT_NCLASSES)
+        jstr(f, hs_fit_class_key(c->best));
+    else
+        fputs("null", f);
     jkey(f, "runner_up", 0);
-    if (c->runner_up < HS_FIT_NCLASSES) jstr(f, hs_fit_class_key(c->runner_up));
-    else fputs("null", f);
+    if (c->runner_up < HS_FIT_NCLASSES)
+        jstr(f, hs_fit_class_key(c->runner_up));
+    else
+        fputs("null", f);
     jkey(f, "margin", 0);
     jnum(f, c->margin);
     jkey(f, "margin_needed", 0);
@@ -814,18 +838,23 @@ void hs_fit_lazy_print(const hs_fit_lazy *c, FILE *f, int indent) {
     if (c->runner_up < HS_FIT_LAZY_NCLASSES)
         fprintf(f, "; runner-up %s, AICc margin %.3g of %.3g", hs_fit_lazy_name(c->runner_up),
                 c->margin, c->opts.margin);
-    fprintf(f, "; O(v + log n) ahead of a term in n by %.3g; a term in n moves y by at most %.3g "
-               "over the range; %zu points)\n",
+    fprintf(f,
+            "; O(v + log n) ahead of a term in n by %.3g; a term in n moves y by at most %.3g "
+            "over the range; %zu points)\n",
             c->margin_vlogn, c->nterm_bound, c->m);
     for (int k = 0; k < HS_FIT_LAZY_NCLASSES; k++) {
         const hs_fit_lazy_model *md = &c->model[k];
         if (!md->ok) {
-            fprintf(f, "%*s  %-12s not fitted\n", indent, "", hs_fit_lazy_name((hs_fit_lazy_class)k));
+            fprintf(f, "%*s  %-12s not fitted\n", indent, "",
+                    hs_fit_lazy_name((hs_fit_lazy_class)k));
             continue;
         }
-        fprintf(f, "%*s  %-12s y = %.6g + %.6g v + %.6g h(n)   rel. rms %.3g  AICc %.4g  weight %.3f%s\n",
-                indent, "", hs_fit_lazy_name((hs_fit_lazy_class)k), md->coef[0], md->coef[1],
-                md->coef[2], md->rel_rms, md->aicc, md->weight, md->candidate ? "" : "  (not a candidate)");
+        fprintf(
+            f,
+            "%*s  %-12s y = %.6g + %.6g v + %.6g h(n)   rel. rms %.3g  AICc %.4g  weight %.3f%s\n",
+            indent, "", hs_fit_lazy_name((hs_fit_lazy_class)k), md->coef[0], md->coef[1],
+            md->coef[2], md->rel_rms, md->aicc, md->weight,
+            md->candidate ? "" : "  (not a candidate)");
     }
 }
 
@@ -836,14 +865,20 @@ void hs_fit_lazy_json(const hs_fit_lazy *c, FILE *f) {
     jkey(f, "decided", 0);
     fputs(c->decided ? "true" : "false", f);
     jkey(f, "model", 0);
-    if (c->decided) jstr(f, hs_fit_lazy_key(c->best));
-    else fputs("null", f);
+    if (c->decided)
+        jstr(f, hs_fit_lazy_key(c->best));
+    else
+        fputs("null", f);
     jkey(f, "best", 0);
-    if (c->best < HS_FIT_LAZY_NCLASSES) jstr(f, hs_fit_lazy_key(c->best));
-    else fputs("null", f);
+    if (c->best < HS_FIT_LAZY_NCLASSES)
+        jstr(f, hs_fit_lazy_key(c->best));
+    else
+        fputs("null", f);
     jkey(f, "runner_up", 0);
-    if (c->runner_up < HS_FIT_LAZY_NCLASSES) jstr(f, hs_fit_lazy_key(c->runner_up));
-    else fputs("null", f);
+    if (c->runner_up < HS_FIT_LAZY_NCLASSES)
+        jstr(f, hs_fit_lazy_key(c->runner_up));
+    else
+        fputs("null", f);
     jkey(f, "margin", 0);
     jnum(f, c->margin);
     jkey(f, "margin_needed", 0);

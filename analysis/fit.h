@@ -61,9 +61,9 @@ extern "C" {
 /* ==== the old fits ==================================================== */
 
 typedef struct hs_fit {
-    double a, b;  /* linear: y = a + b x; power: y = a x^b */
-    double r2;    /* coefficient of determination of the fitted form */
-    size_t m;     /* points used */
+    double a, b; /* linear: y = a + b x; power: y = a x^b */
+    double r2;   /* coefficient of determination of the fitted form */
+    size_t m;    /* points used */
 } hs_fit;
 
 /* Returns 0 if fewer than 2 points or all x equal. */
@@ -109,34 +109,34 @@ double hs_fit_class_term(hs_fit_class c, double n);
 double hs_fit_class_doubling(hs_fit_class c, double n);
 
 typedef struct hs_fit_model {
-    int ok;            /* fitted (enough points, design of full rank) */
-    int candidate;     /* takes part in the choice (ok, finite AICc, and
+    int ok;                      /* fitted (enough points, design of full rank) */
+    int candidate;               /* takes part in the choice (ok, finite AICc, and
                           b > 0 for a growth class) */
-    double a, b;       /* y = a + b g(n) (b = 0 for the constant) */
-    double se_a, se_b; /* standard errors */
-    double rss;        /* sum of squared relative residuals (unfloored) */
-    double rel_rms;    /* sqrt(rss / m): typical relative miss */
-    double aicc;       /* NaN when m is too small for the class */
-    double weight;     /* Akaike weight among the candidates */
-    double growth;     /* b (g(n_max) - g(n_min)) / a_1; 0 for the constant */
+    double a, b;                 /* y = a + b g(n) (b = 0 for the constant) */
+    double se_a, se_b;           /* standard errors */
+    double rss;                  /* sum of squared relative residuals (unfloored) */
+    double rel_rms;              /* sqrt(rss / m): typical relative miss */
+    double aicc;                 /* NaN when m is too small for the class */
+    double weight;               /* Akaike weight among the candidates */
+    double growth;               /* b (g(n_max) - g(n_min)) / a_1; 0 for the constant */
     double growth_lo, growth_hi; /* its interval at conf */
 } hs_fit_model;
 
 typedef struct hs_fit_choice {
-    size_t m;              /* points */
-    int decided;           /* 1: `best` is the answer */
-    int growth_evident;    /* rule 2 applied */
-    hs_fit_class best;     /* the chosen (or, undecided, the best-scoring)
+    size_t m;               /* points */
+    int decided;            /* 1: `best` is the answer */
+    int growth_evident;     /* rule 2 applied */
+    hs_fit_class best;      /* the chosen (or, undecided, the best-scoring)
                               class; HS_FIT_NCLASSES when none could be
                               fitted */
-    hs_fit_class runner_up;/* HS_FIT_NCLASSES when there is none */
-    double margin;         /* AICc(runner_up) - AICc(best); NaN if none.
+    hs_fit_class runner_up; /* HS_FIT_NCLASSES when there is none */
+    double margin;          /* AICc(runner_up) - AICc(best); NaN if none.
                               When "1" is chosen by rule 3 the runner-up is
                               the best growth class and the margin may be
                               negative (below the decision margin). */
-    double flat_bound;     /* largest |growth interval end| over the classes */
-    const char *why;       /* static one-line reason */
-    hs_fit_opts opts;      /* as used */
+    double flat_bound;      /* largest |growth interval end| over the classes */
+    const char *why;        /* static one-line reason */
+    hs_fit_opts opts;       /* as used */
     hs_fit_model model[HS_FIT_NCLASSES];
 } hs_fit_choice;
 
@@ -150,8 +150,8 @@ hs_status hs_fit_choose(const double *n, const double *y, size_t m, const hs_fit
 /* ==== power law, doubling ratios, work per element ==================== */
 
 typedef struct hs_fit_exponent {
-    double k, c;     /* y ~ c n^k */
-    double lo, hi;   /* bootstrap percentile interval of k at conf; NaN
+    double k, c;   /* y ~ c n^k */
+    double lo, hi; /* bootstrap percentile interval of k at conf; NaN
                         for 2 points */
     size_t m;
     unsigned boot;
@@ -170,13 +170,13 @@ hs_status hs_fit_exponent_get(const double *n, const double *y, size_t m, const 
 size_t hs_fit_doubling(const double *n, const double *y, size_t m, double *ratio);
 
 typedef struct hs_fit_per_n {
-    double a, b;      /* y / n = a + b log2 n (least squares, relative) */
+    double a, b; /* y / n = a + b log2 n (least squares, relative) */
     double se_b;
-    double lo, hi;    /* interval of b at conf (Student t) */
-    double rel;       /* b / (y/n at the geometric mid n): relative growth
+    double lo, hi; /* interval of b at conf (Student t) */
+    double rel;    /* b / (y/n at the geometric mid n): relative growth
                          of work per element per doubling of n */
     double rel_lo, rel_hi;
-    int trend;        /* +1: interval above 0 (grows like log n per
+    int trend; /* +1: interval above 0 (grows like log n per
                          element or faster), 0: contains 0 (consistent
                          with O(n)), -1: below 0 */
     size_t m;
@@ -190,10 +190,10 @@ hs_status hs_fit_per_n_log(const double *n, const double *y, size_t m, const hs_
 /* ==== two variables: lazy builds, y = a + b v + c h(n) ================= */
 
 typedef enum hs_fit_lazy_class {
-    HS_FIT_LAZY_V = 0,     /* a + b v */
-    HS_FIT_LAZY_V_LOGN,    /* a + b v + c log n */
-    HS_FIT_LAZY_V_N,       /* a + b v + c n */
-    HS_FIT_LAZY_V_NLOGN,   /* a + b v + c n log n */
+    HS_FIT_LAZY_V = 0,   /* a + b v */
+    HS_FIT_LAZY_V_LOGN,  /* a + b v + c log n */
+    HS_FIT_LAZY_V_N,     /* a + b v + c n */
+    HS_FIT_LAZY_V_NLOGN, /* a + b v + c n log n */
     HS_FIT_LAZY_NCLASSES
 } hs_fit_lazy_class;
 
@@ -203,8 +203,8 @@ const char *hs_fit_lazy_name(hs_fit_lazy_class c);
 const char *hs_fit_lazy_key(hs_fit_lazy_class c);
 
 typedef struct hs_fit_lazy_model {
-    int ok, candidate;  /* candidate: ok, finite AICc, c > 0 (or no c) */
-    double coef[3];     /* a, b, c (c = 0 for HS_FIT_LAZY_V) */
+    int ok, candidate; /* candidate: ok, finite AICc, c > 0 (or no c) */
+    double coef[3];    /* a, b, c (c = 0 for HS_FIT_LAZY_V) */
     double se[3];
     double rss, rel_rms, aicc, weight;
     /* c (h(n_max) - h(n_min)) / mean y: what the term in n adds over the
@@ -217,7 +217,7 @@ typedef struct hs_fit_lazy {
     size_t m;
     int decided;
     hs_fit_lazy_class best, runner_up; /* HS_FIT_LAZY_NCLASSES: none */
-    double margin;       /* AICc(runner_up) - AICc(best) */
+    double margin;                     /* AICc(runner_up) - AICc(best) */
     /* How much better the best of {v, v + log n} scores than the best of
      * {v + n, v + n log n} (AICc difference; large and positive: no term
      * in n is needed, O(v + log n) is supported; negative: it is not). */

@@ -20,8 +20,8 @@ hs_status hs_hier_cost_get(const hs_hier *h, const hs_sah *s, hs_hier_cost *out,
     double inner = 0, leaf = 0;
     for (uint32_t i = 0; i < h->nnodes; i++) {
         const hs_hnode *nd = &h->nodes[i];
-        if (nd->nchildren && ((uint64_t)nd->child_first + nd->nchildren > h->nnodes ||
-                              nd->child_first <= i)) {
+        if (nd->nchildren &&
+            ((uint64_t)nd->child_first + nd->nchildren > h->nnodes || nd->child_first <= i)) {
             hs_free(prob);
             return hs_fail(err, HS_ERR_INPUT, "hierarchy node %u: children [%u, +%u) out of order",
                            i, nd->child_first, nd->nchildren);

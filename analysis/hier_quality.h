@@ -31,14 +31,14 @@ extern "C" {
 #endif
 
 typedef struct hs_hier_cost {
-    hs_sah sah;         /* the set used */
-    double c_sam;       /* root's recursive cost */
-    double inner_part;  /* C_I terms; c_sam = inner_part + leaf_part */
-    double leaf_part;   /* K_I terms (primitive tests) */
-    double fanout;      /* F used: max(F_I, 2) */
-    double n;           /* primitives */
-    double q;           /* quality as an F-ary tree; NaN if undefined */
-    double q_binary;    /* the same cost read with F = 2 (for comparison) */
+    hs_sah sah;        /* the set used */
+    double c_sam;      /* root's recursive cost */
+    double inner_part; /* C_I terms; c_sam = inner_part + leaf_part */
+    double leaf_part;  /* K_I terms (primitive tests) */
+    double fanout;     /* F used: max(F_I, 2) */
+    double n;          /* primitives */
+    double q;          /* quality as an F-ary tree; NaN if undefined */
+    double q_binary;   /* the same cost read with F = 2 (for comparison) */
 } hs_hier_cost;
 
 /* Fills out for h under SAH set s. HS_ERR_INPUT for an empty hierarchy,

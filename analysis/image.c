@@ -43,8 +43,8 @@ hs_status hs_png_write(const char *path, uint32_t w, uint32_t h, int channels,
     img.width = w;
     img.height = h;
     img.format = channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
-    int ok = png_image_write_to_stdio(&img, out.fp, 0, pixels,
-                                      (png_int_32)(w * (uint32_t)channels), NULL);
+    int ok = png_image_write_to_stdio(&img, out.fp, 0, pixels, (png_int_32)(w * (uint32_t)channels),
+                                      NULL);
     char msg[128];
     snprintf(msg, sizeof msg, "%s", img.message);
     png_image_free(&img);
@@ -60,14 +60,13 @@ hs_status hs_png_write(const char *path, uint32_t w, uint32_t h, int channels,
 void hs_viridis(double x, uint8_t rgb[3]) {
     /* Degree-6 polynomial fit of matplotlib's viridis (Matt Zucker,
      * shadertoy WlfXRN), per channel c0 + x (c1 + x (c2 + ...)). */
-    static const double c[7][3] = {
-        {0.2777273272234177, 0.005407344544966578, 0.3340998053353061},
-        {0.1050930431085774, 1.404613529898575, 1.384590162594685},
-        {-0.3308618287255563, 0.214847559468213, 0.09509516302823659},
-        {-4.634230498983486, -5.799100973351585, -19.33244095627987},
-        {6.228269936347081, 14.17993336680509, 56.69055260068105},
-        {4.776384997670288, -13.74514537774601, -65.35303263337234},
-        {-5.435455855934631, 4.645852612178535, 26.3124352495832}};
+    static const double c[7][3] = {{0.2777273272234177, 0.005407344544966578, 0.3340998053353061},
+                                   {0.1050930431085774, 1.404613529898575, 1.384590162594685},
+                                   {-0.3308618287255563, 0.214847559468213, 0.09509516302823659},
+                                   {-4.634230498983486, -5.799100973351585, -19.33244095627987},
+                                   {6.228269936347081, 14.17993336680509, 56.69055260068105},
+                                   {4.776384997670288, -13.74514537774601, -65.35303263337234},
+                                   {-5.435455855934631, 4.645852612178535, 26.3124352495832}};
     if (!(x >= 0.0)) x = 0.0; /* NaN too */
     if (x > 1.0) x = 1.0;
     for (int k = 0; k < 3; k++) {
@@ -142,8 +141,8 @@ hs_status hs_heatmap_write(const char *path, const uint32_t *cost, uint32_t w, u
     for (size_t i = 0; i < (size_t)w * h; i++) hs_viridis((cost[i] - lo) / span, c.rgb + 3 * i);
     /* Legend: bar, then "min" under its left end and "max" under its right. */
     fill_rect(&c, 0, h, w, H, BG);
-    const long pad = 4 * s, bx0 = pad, bx1 = (long)w - pad, by0 = (long)h + pad,
-               by1 = by0 + 10 * s, ty = by1 + pad;
+    const long pad = 4 * s, bx0 = pad, bx1 = (long)w - pad, by0 = (long)h + pad, by1 = by0 + 10 * s,
+               ty = by1 + pad;
     for (long x = bx0; x < bx1; x++) {
         uint8_t col[3];
         hs_viridis(bx1 - bx0 > 1 ? (double)(x - bx0) / (double)(bx1 - bx0 - 1) : 0.0, col);
@@ -167,8 +166,8 @@ hs_status hs_heatmap_write(const char *path, const uint32_t *cost, uint32_t w, u
 
 /* ==== from a tree ===================================================== */
 
-hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
-                         const char *path, hs_err *err) {
+hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
+                         hs_err *err) {
     hs_camera cam;
     hs_status st = hs_camera_init(&cam, v, w, h, err);
     if (st != HS_OK) return st;
@@ -180,8 +179,8 @@ hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
     return st;
 }
 
-hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
-                        const char *path, hs_err *err) {
+hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
+                        hs_err *err) {
     hs_camera cam;
     hs_status st = hs_camera_init(&cam, v, w, h, err);
     if (st != HS_OK) return st;

@@ -28,10 +28,10 @@
 extern "C" {
 #endif
 
-hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
-                        const char *path, hs_err *err);
-hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
-                         const char *path, hs_err *err);
+hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
+                        hs_err *err);
+hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
+                         hs_err *err);
 
 /* Height of the heatmap's legend strip for an image w pixels wide. */
 uint32_t hs_heatmap_legend_height(uint32_t w);

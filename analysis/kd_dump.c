@@ -8,8 +8,7 @@
 
 static void vec(FILE *f, hs_vec3 v) { fprintf(f, "[%.9g,%.9g,%.9g]", v.x, v.y, v.z); }
 
-hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
-                          hs_err *err) {
+hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path, hs_err *err) {
     if (strcmp(hs_accel_structure(t), "kd") != 0)
         return hs_fail(err, HS_ERR_INPUT, "%s: the dump format holds k-d trees only (this is a %s)",
                        path, hs_accel_structure(t));
@@ -86,14 +85,13 @@ hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
         float split;
         if (in.kind == HS_ACCEL_INNER && hs_accel_kd_split(t, &n, &axis, &split)) {
             uint64_t below = me + 1, above = me + 1 + size[me + 1];
-            fprintf(f, "{\"axis\":%d,\"split\":%.9g,\"below\":%llu,\"above\":%llu}", axis,
-                    split, (unsigned long long)below, (unsigned long long)above);
+            fprintf(f, "{\"axis\":%d,\"split\":%.9g,\"below\":%llu,\"above\":%llu}", axis, split,
+                    (unsigned long long)below, (unsigned long long)above);
             stk[sp++] = in.child[1];
             stk[sp++] = in.child[0];
         } else if (in.kind == HS_ACCEL_LEAF) {
             fprintf(f, "{\"leaf\":[");
-            for (uint32_t i = 0; i < in.nprims; i++)
-                fprintf(f, "%s%u", i ? "," : "", in.prims[i]);
+            for (uint32_t i = 0; i < in.nprims; i++) fprintf(f, "%s%u", i ? "," : "", in.prims[i]);
             fprintf(f, "]}");
         } else {
             fprintf(f, "{\"unbuilt\":true}");

@@ -21,8 +21,7 @@
 extern "C" {
 #endif
 
-hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path,
-                          hs_err *err);
+hs_status hs_kd_dump_json(const hs_accel *t, int triangles, const char *path, hs_err *err);
 
 #ifdef __cplusplus
 }

@@ -108,6 +108,6 @@ void hs_kdbench_json(const hs_kdbench *b, int m, FILE *f) {
             "\"mtri_per_s\":%.4f,\"c_sam\":%.6f,\"cost_per_ray\":%.4f,\"mrays_per_s_1thread\":%.4f,"
             "\"nodes\":%llu,\"repeat\":%u,\"res\":\"%ux%u\"}\n",
             b->family, b->ntris, r->builder ? r->builder->name : "?", r->build_s,
-            b->ntris / r->build_s / 1e6, r->csam, r->cost_ray, r->mrays, (unsigned long long)r->nodes,
-            b->repeat, b->w, b->h);
+            b->ntris / r->build_s / 1e6, r->csam, r->cost_ray, r->mrays,
+            (unsigned long long)r->nodes, b->repeat, b->w, b->h);
 }

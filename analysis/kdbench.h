@@ -31,10 +31,10 @@ size_t hs_kdbench_builders(const hs_accel_builder **out, size_t cap);
 
 typedef struct hs_kdbench_row {
     const hs_accel_builder *builder; /* registry entry (static) */
-    double build_s;   /* fastest of `repeat` builds */
-    double csam;      /* C_SAM, tree's SAH set */
-    double cost_ray;  /* (nodes visited + triangles tested) / rays */
-    double mrays;     /* best of `repeat` traces, 10^6 rays/s, 1 thread */
+    double build_s;                  /* fastest of `repeat` builds */
+    double csam;                     /* C_SAM, tree's SAH set */
+    double cost_ray;                 /* (nodes visited + triangles tested) / rays */
+    double mrays;                    /* best of `repeat` traces, 10^6 rays/s, 1 thread */
     uint64_t nodes;
 } hs_kdbench_row;
 
@@ -43,7 +43,7 @@ typedef struct hs_kdbench {
     uint32_t ntris;
     unsigned repeat;
     uint32_t w, h;
-    unsigned nrows;   /* hs_kdbench_builders' count; row[0] is sort */
+    unsigned nrows; /* hs_kdbench_builders' count; row[0] is sort */
     hs_kdbench_row row[HS_KDBENCH_MAX];
 } hs_kdbench;
 

@@ -37,7 +37,8 @@ static hs_status read_all(int fd, char **out, hs_err *err) {
             char *nb = realloc(buf, cap *= 2);
             if (!nb) {
                 free(buf);
-                return hs_fail(err, HS_ERR_NOMEM, "out of memory reading the lean program's output");
+                return hs_fail(err, HS_ERR_NOMEM,
+                               "out of memory reading the lean program's output");
             }
             buf = nb;
         }
@@ -81,12 +82,14 @@ hs_status hs_lean_run(const char *exe, char *const args[], char **out, hs_err *e
     hs_status st = read_all(fd[0], &buf, err);
     close(fd[0]);
     int status = 0;
-    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
     if (st != HS_OK) return st;
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
         free(buf);
         if (WIFEXITED(status))
-            return hs_fail(err, HS_ERR_INTERNAL, "%s failed (exit status %d)", exe, WEXITSTATUS(status));
+            return hs_fail(err, HS_ERR_INTERNAL, "%s failed (exit status %d)", exe,
+                           WEXITSTATUS(status));
         return hs_fail(err, HS_ERR_INTERNAL, "%s failed (status %d)", exe, status);
     }
     *out = buf;
@@ -142,13 +145,14 @@ hs_status hs_lean_parse(const char *out, unsigned m, double *build_s, double *tr
         if (!e)
             st = hs_fail(err, HS_ERR_INPUT, "lean timing output, line %u: no end of line", line);
         else if (!parse_line(s, e, &i, &b, &t))
-            st = hs_fail(err, HS_ERR_INPUT, "lean timing output, line %u: not 'T <i> <build_s> <trace_s>'",
-                         line);
+            st = hs_fail(err, HS_ERR_INPUT,
+                         "lean timing output, line %u: not 'T <i> <build_s> <trace_s>'", line);
         else if (i >= m)
-            st = hs_fail(err, HS_ERR_INPUT, "lean timing output, line %u: cell %lu out of range [0, %u)",
-                         line, i, m);
+            st = hs_fail(err, HS_ERR_INPUT,
+                         "lean timing output, line %u: cell %lu out of range [0, %u)", line, i, m);
         else if (seen[i])
-            st = hs_fail(err, HS_ERR_INPUT, "lean timing output, line %u: cell %lu given twice", line, i);
+            st = hs_fail(err, HS_ERR_INPUT, "lean timing output, line %u: cell %lu given twice",
+                         line, i);
         else {
             seen[i] = 1;
             build_s[i] = b;

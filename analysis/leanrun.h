@@ -48,8 +48,7 @@ void hs_lean_emit(FILE *f, unsigned i, double build_s, double trace_s);
 /* Parses a child's stdout with m cells into build_s[m], trace_s[m].
  * HS_ERR_INPUT naming the line and the problem if it is malformed (the
  * arrays are then unspecified). O(length + m). */
-hs_status hs_lean_parse(const char *out, unsigned m, double *build_s, double *trace_s,
-                        hs_err *err);
+hs_status hs_lean_parse(const char *out, unsigned m, double *build_s, double *trace_s, hs_err *err);
 
 /* hs_lean_run then hs_lean_parse; a malformed output is HS_ERR_INTERNAL
  * (the two programs disagree: a bug). */

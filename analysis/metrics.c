@@ -82,8 +82,8 @@ static hs_status walk(const hs_accel *t, int want_distinct, walk_out *o, hs_err 
                 uint32_t r = in.prims[i];
                 if (r >= np) {
                     st = hs_fail(err, HS_ERR_INTERNAL,
-                                 "leaf at depth %u references primitive %u of %" PRIu64,
-                                 depth, r, np);
+                                 "leaf at depth %u references primitive %u of %" PRIu64, depth, r,
+                                 np);
                     goto out;
                 }
                 if (seen && !(seen[r >> 3] & (1u << (r & 7)))) {
@@ -176,8 +176,8 @@ hs_status hs_metrics_get(const hs_accel *t, hs_kd_metrics *m, hs_err *err) {
     return HS_OK;
 }
 
-hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
-                          unsigned threads, hs_ray_metrics *r, hs_counters *ctr, hs_err *err) {
+hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, unsigned threads,
+                          hs_ray_metrics *r, hs_counters *ctr, hs_err *err) {
     hs_trace_stats s;
     hs_accel_stats before, after;
     hs_accel_stats_get(t, &before);
@@ -255,10 +255,10 @@ static void jcost(FILE *f, const hs_kd_cost *c) {
 
 void hs_kd_metrics_json(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f) {
     fprintf(f,
-            "{\"format\":\"hiersah-kdmetrics\",\"version\":1,\"prims\":%" PRIu64 ",\"nodes\":%" PRIu64 ",\"inner\":%" PRIu64
-            ",\"leaves\":%" PRIu64 ",\"empty_leaves\":%" PRIu64 ",\"unbuilt\":%" PRIu64
-            ",\"refs\":%" PRIu64 ",\"distinct\":%" PRIu64 ",\"leaf_max\":%" PRIu64
-            ",\"depth_max\":%u",
+            "{\"format\":\"hiersah-kdmetrics\",\"version\":1,\"prims\":%" PRIu64
+            ",\"nodes\":%" PRIu64 ",\"inner\":%" PRIu64 ",\"leaves\":%" PRIu64
+            ",\"empty_leaves\":%" PRIu64 ",\"unbuilt\":%" PRIu64 ",\"refs\":%" PRIu64
+            ",\"distinct\":%" PRIu64 ",\"leaf_max\":%" PRIu64 ",\"depth_max\":%u",
             m->prims, m->nodes, m->inner, m->leaves, m->empty_leaves, m->unbuilt, m->refs,
             m->distinct, m->leaf_max, m->depth_max);
     fputs(",\"depth_mean\":", f);
@@ -299,15 +299,14 @@ void hs_kd_metrics_json(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f
     jnum(f, r->tris_per_ray);
     fputs(",\"cost_per_ray\":", f);
     jnum(f, r->cost_per_ray);
-    fprintf(f, ",\"cost_max\":%" PRIu64 ",\"expansions\":%" PRIu64 ",\"threads\":%u",
-            r->cost_max, r->expansions, r->threads);
+    fprintf(f, ",\"cost_max\":%" PRIu64 ",\"expansions\":%" PRIu64 ",\"threads\":%u", r->cost_max,
+            r->expansions, r->threads);
     fputs(",\"rays_per_s\":", f);
     jnum(f, r->rays_per_s);
     fputs("}}", f);
 }
 
-void hs_kd_metrics_print(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f,
-                         int indent) {
+void hs_kd_metrics_print(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f, int indent) {
 #define LINE(name, fmt, ...) fprintf(f, "%*s%-16s " fmt "\n", indent, "", name, __VA_ARGS__)
     LINE("prims", "%" PRIu64, m->prims);
     LINE("nodes", "%" PRIu64 " (%" PRIu64 " inner, %" PRIu64 " leaves, %" PRIu64 " empty)",
@@ -323,13 +322,15 @@ void hs_kd_metrics_print(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *
     const hs_kd_cost *cs[3] = {&m->cost_tree, &m->cost_default, &m->cost_pbrt};
     const char *lab[3] = {"cost (tree)", "cost (default)", "cost (pbrt)"};
     for (int i = 0; i < 3; i++)
-        LINE(lab[i], "C_SAM %.6g (inner %.6g, leaves %.6g), mean leaf %.4g, q %.4f  [%s C_I %g K_I %g]",
+        LINE(lab[i],
+             "C_SAM %.6g (inner %.6g, leaves %.6g), mean leaf %.4g, q %.4f  [%s C_I %g K_I %g]",
              cs[i]->c_sam, cs[i]->inner_part, cs[i]->leaf_part, cs[i]->c_leaf, cs[i]->q,
              cs[i]->sah.name ? cs[i]->sah.name : "?", cs[i]->sah.c_i, cs[i]->sah.k_i);
     if (r)
-        LINE("rays", "%s %ux%u: %" PRIu64 " rays, %" PRIu64 " hits, %.2f nodes + %.2f tris per ray "
-                     "(max %" PRIu64 "), %.3g rays/s on %u threads",
-             r->view ? r->view : "(view)", r->width, r->height, r->rays, r->hits,
-             r->nodes_per_ray, r->tris_per_ray, r->cost_max, r->rays_per_s, r->threads);
+        LINE("rays",
+             "%s %ux%u: %" PRIu64 " rays, %" PRIu64 " hits, %.2f nodes + %.2f tris per ray "
+             "(max %" PRIu64 "), %.3g rays/s on %u threads",
+             r->view ? r->view : "(view)", r->width, r->height, r->rays, r->hits, r->nodes_per_ray,
+             r->tris_per_ray, r->cost_max, r->rays_per_s, r->threads);
 #undef LINE
 }

@@ -52,42 +52,42 @@ extern "C" {
 #define HS_METRICS_HIST 33
 
 typedef struct hs_kd_cost {
-    hs_sah sah;      /* the set used (name is a static string) */
-    double c_sam;    /* root's recursive cost (built part of a lazy tree) */
-    double c_leaf;   /* K_I * mean references per non-empty leaf (a shape
+    hs_sah sah;                   /* the set used (name is a static string) */
+    double c_sam;                 /* root's recursive cost (built part of a lazy tree) */
+    double c_leaf;                /* K_I * mean references per non-empty leaf (a shape
                         figure; q does not use it) */
-    double q;        /* quality, NaN when undefined or the tree is incomplete */
+    double q;                     /* quality, NaN when undefined or the tree is incomplete */
     double inner_part, leaf_part; /* c_sam = inner_part + leaf_part */
 } hs_kd_cost;
 
 typedef struct hs_kd_metrics {
-    uint64_t prims;        /* n: primitives of the hierarchy */
+    uint64_t prims; /* n: primitives of the hierarchy */
     uint64_t nodes, inner, leaves, empty_leaves, unbuilt;
-    uint64_t refs;         /* references stored in leaves */
-    uint64_t distinct;     /* distinct primitives referenced (v) */
-    uint64_t leaf_max;     /* largest leaf */
-    uint32_t depth_max;    /* deepest leaf (root = 0) */
-    double depth_mean;     /* mean depth over all leaves, empty ones included */
-    double depth_mean_sa;  /* mean leaf depth weighted by SA_leaf / SA_root */
-    double refs_per_prim;  /* refs / n */
-    double refs_per_leaf;  /* refs / non-empty leaves */
-    double unbuilt_prob;   /* sum over unbuilt nodes of SA_node / SA_root */
+    uint64_t refs;        /* references stored in leaves */
+    uint64_t distinct;    /* distinct primitives referenced (v) */
+    uint64_t leaf_max;    /* largest leaf */
+    uint32_t depth_max;   /* deepest leaf (root = 0) */
+    double depth_mean;    /* mean depth over all leaves, empty ones included */
+    double depth_mean_sa; /* mean leaf depth weighted by SA_leaf / SA_root */
+    double refs_per_prim; /* refs / n */
+    double refs_per_leaf; /* refs / non-empty leaves */
+    double unbuilt_prob;  /* sum over unbuilt nodes of SA_node / SA_root */
     uint64_t leaf_hist[HS_METRICS_HIST];
-    int complete;          /* 1 if no node is unbuilt */
-    hs_kd_cost cost_tree;  /* under the tree's own params.sah */
+    int complete;         /* 1 if no node is unbuilt */
+    hs_kd_cost cost_tree; /* under the tree's own params.sah */
     hs_kd_cost cost_default, cost_pbrt;
 } hs_kd_metrics;
 
 /* Measured ray cost of primary rays on one view. */
 typedef struct hs_ray_metrics {
-    const char *view;      /* borrowed view name (may be NULL) */
+    const char *view; /* borrowed view name (may be NULL) */
     uint32_t width, height;
     uint64_t rays, hits;
     double nodes_per_ray, tris_per_ray, cost_per_ray; /* cost = nodes + tris */
-    uint64_t cost_max;     /* largest nodes + triangles of one ray */
-    uint64_t expansions;   /* lazy nodes built while tracing */
+    uint64_t cost_max;                                /* largest nodes + triangles of one ray */
+    uint64_t expansions;                              /* lazy nodes built while tracing */
     unsigned threads;
-    double rays_per_s;     /* wall clock: not repeatable */
+    double rays_per_s; /* wall clock: not repeatable */
 } hs_ray_metrics;
 
 /* C_SAM and q of t under the SAH set s. */
@@ -101,8 +101,8 @@ hs_status hs_metrics_get(const hs_accel *t, hs_kd_metrics *m, hs_err *err);
  * fills r (all fields). On a lazy tree this builds what the rays reach:
  * call hs_metrics_get afterwards to see the built part. ctr may be
  * NULL. Errors: those of hs_view_trace. */
-hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
-                          unsigned threads, hs_ray_metrics *r, hs_counters *ctr, hs_err *err);
+hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, unsigned threads,
+                          hs_ray_metrics *r, hs_counters *ctr, hs_err *err);
 
 /* The paper's quality of an F-ary tree over n primitives whose cost is
  * c_sam under an SAH set with primitive-test cost k_i:
@@ -117,8 +117,7 @@ double hs_quality(double c_sam, double k_i, double n, double fanout);
 void hs_kd_metrics_json(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f);
 /* Human summary, one "name value" line each, indented by 'indent'; r may
  * be NULL. */
-void hs_kd_metrics_print(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f,
-                         int indent);
+void hs_kd_metrics_print(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f, int indent);
 
 #ifdef __cplusplus
 }

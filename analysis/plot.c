@@ -10,9 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-int hs_plot_available(void) {
-    return system("command -v gnuplot >/dev/null 2>&1") == 0;
-}
+int hs_plot_available(void) { return system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 static void qstr(FILE *f, const char *s) {
     fputc('"', f);
@@ -53,7 +51,8 @@ static void work_remove(plot_work *w) {
 static hs_status work_make(plot_work *w, hs_err *err) {
     for (int k = 0; k < 4; k++) w->slot[k] = -1;
     const char *base = getenv("TMPDIR");
-    if (!base || !*base || strchr(base, '\'') || strchr(base, '"') || strlen(base) > 400) base = "/tmp";
+    if (!base || !*base || strchr(base, '\'') || strchr(base, '"') || strlen(base) > 400)
+        base = "/tmp";
     snprintf(w->dir, sizeof w->dir, "%s/hiersah-plot.XXXXXX", base);
     if (!mkdtemp(w->dir))
         return hs_fail(err, HS_ERR_IO, "cannot make a temporary folder in %s for gnuplot: %s", base,
@@ -101,7 +100,8 @@ hs_status hs_plot_write(const hs_plot *p, const char *path, hs_err *err) {
     if (!svg && !ends_with(path, ".png"))
         return hs_fail(err, HS_ERR_INPUT, "%s: plot file must end in .png or .svg", path);
     if (!hs_plot_available())
-        return hs_fail(err, HS_ERR_IO, "gnuplot not found (install the Debian package gnuplot-nox)");
+        return hs_fail(err, HS_ERR_IO,
+                       "gnuplot not found (install the Debian package gnuplot-nox)");
     /* Refuse a directory or socket before running gnuplot. */
     hs_outfile_kind kind;
     hs_status st = hs_outfile_probe(path, &kind, err);

@@ -27,9 +27,9 @@ typedef struct hs_plot_series {
     const char *title;
     const double *x, *y;
     size_t m;
-    int has_fit;     /* draw y = fit_a + fit_b x over the series' x range */
+    int has_fit; /* draw y = fit_a + fit_b x over the series' x range */
     double fit_a, fit_b;
-    int axis2;       /* 1: plot against the right-hand y axis */
+    int axis2; /* 1: plot against the right-hand y axis */
 } hs_plot_series;
 
 typedef struct hs_plot {

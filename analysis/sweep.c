@@ -14,7 +14,8 @@ const char *hs_sweep_xname(hs_sweep_kind k) { return k == HS_SWEEP_V ? "v" : "n"
 void hs_sweep_n_size(const hs_sweep_params *p, unsigned i, unsigned long long *base,
                      unsigned long long *occluded) {
     double f = (double)i / (p->points - 1);
-    unsigned long long total = (unsigned long long)llround(p->base * pow((double)p->max_n / p->base, f));
+    unsigned long long total = (unsigned long long)llround(p->base *
+                                                           pow((double)p->max_n / p->base, f));
     *base = p->base;
     *occluded = total > p->base ? total - p->base : 0;
     if (*occluded && *occluded < HS_GEN_OCCLUDED_MIN) *occluded = HS_GEN_OCCLUDED_MIN;
@@ -65,12 +66,15 @@ static hs_status load_scene(const hs_sweep_params *p, unsigned i, hs_scene **s, 
 }
 
 static hs_status check_params(const hs_sweep_params *p, hs_err *err) {
-    if (p->points < 2) return hs_fail(err, HS_ERR_INPUT, "a sweep needs at least 2 points, not %u", p->points);
+    if (p->points < 2)
+        return hs_fail(err, HS_ERR_INPUT, "a sweep needs at least 2 points, not %u", p->points);
     if (!p->family || !hs_gen_family_help(p->family))
         return hs_fail(err, HS_ERR_INPUT, "unknown family '%s'", p->family ? p->family : "");
     if (p->kind == HS_SWEEP_N && (!p->base || p->max_n <= p->base))
-        return hs_fail(err, HS_ERR_INPUT, "--max (%llu) must exceed --base (%llu)", p->max_n, p->base);
-    if (p->kind == HS_SWEEP_N && !p->view) return hs_fail(err, HS_ERR_INPUT, "sweep n: no view given");
+        return hs_fail(err, HS_ERR_INPUT, "--max (%llu) must exceed --base (%llu)", p->max_n,
+                       p->base);
+    if (p->kind == HS_SWEEP_N && !p->view)
+        return hs_fail(err, HS_ERR_INPUT, "sweep n: no view given");
     if (!p->builder) return hs_fail(err, HS_ERR_INPUT, "sweep: no builder given");
     return HS_OK;
 }
@@ -159,8 +163,9 @@ void hs_sweep_jsonl(const hs_sweep *s, FILE *f) {
     for (unsigned i = 0; i < s->m; i++) {
         fprintf(f, "{\"sweep\":\"%s\",\"family\":", hs_sweep_xname(s->p.kind));
         hs_json_str(f, s->p.family);
-        fprintf(f, ",\"kd\":\"%s\",\"lazy\":%d,\"point\":%u,\"x\":%.0f,\"lean_build_s\":%.6f,"
-                   "\"lean_trace_s\":%.6f,\"run\":",
+        fprintf(f,
+                ",\"kd\":\"%s\",\"lazy\":%d,\"point\":%u,\"x\":%.0f,\"lean_build_s\":%.6f,"
+                "\"lean_trace_s\":%.6f,\"run\":",
                 s->p.builder->name, s->p.accel.lazy, i, s->x[i], s->pt[i].build_s,
                 s->pt[i].trace_s);
         hs_run_json(&s->pt[i].r, f);
@@ -184,8 +189,10 @@ hs_status hs_sweep_plot(const hs_sweep *s, const char *path, hs_err *err) {
     char title[256];
     snprintf(title, sizeof title, "sweep %s: %s %s%s", hs_sweep_xname(s->p.kind), s->p.family,
              s->p.builder->name, s->p.accel.lazy ? " (lazy)" : "");
-    hs_plot pl = {title, over_v ? "v (distinct primitives referenced)" : "n (triangles)", "work",
-                  "build time (s)", 0, 0, se, 2};
+    hs_plot pl = {title,  over_v ? "v (distinct primitives referenced)" : "n (triangles)",
+                  "work", "build time (s)",
+                  0,      0,
+                  se,     2};
     return hs_plot_write(&pl, path, err);
 }
 

@@ -40,17 +40,17 @@ typedef hs_status (*hs_sweep_view_fn)(void *ctx, const hs_scene *s, const hs_hie
 
 typedef struct hs_sweep_params {
     hs_sweep_kind kind;
-    const char *family;            /* generated family (scenes/gen.h) */
-    unsigned long long seed;       /* generator seed (0 means 1) */
-    unsigned long long base, max_n; /* sweep n: base and largest total n */
-    unsigned long long n;          /* sweep v: scene triangles */
-    unsigned points;               /* m >= 2 */
-    const char *view;              /* sweep n: the view traced */
-    uint32_t w, h;                 /* rays per point: w x h */
-    unsigned threads;              /* tracing threads */
+    const char *family;              /* generated family (scenes/gen.h) */
+    unsigned long long seed;         /* generator seed (0 means 1) */
+    unsigned long long base, max_n;  /* sweep n: base and largest total n */
+    unsigned long long n;            /* sweep v: scene triangles */
+    unsigned points;                 /* m >= 2 */
+    const char *view;                /* sweep n: the view traced */
+    uint32_t w, h;                   /* rays per point: w x h */
+    unsigned threads;                /* tracing threads */
     const hs_accel_builder *builder; /* registered (builders/accel.h) */
-    hs_accel_params accel;         /* its parameters (and lazy or not) */
-    hs_sweep_view_fn view_fn;      /* NULL: the scene's own views only */
+    hs_accel_params accel;           /* its parameters (and lazy or not) */
+    hs_sweep_view_fn view_fn;        /* NULL: the scene's own views only */
     void *view_ctx;
 } hs_sweep_params;
 
@@ -61,13 +61,13 @@ typedef struct hs_sweep_point {
 
 typedef struct hs_sweep {
     hs_sweep_params p;
-    unsigned m;              /* points */
-    hs_sweep_point *pt;      /* [m] */
+    unsigned m;         /* points */
+    hs_sweep_point *pt; /* [m] */
     /* Derived (hs_sweep_refit): */
-    double *x;               /* n (triangles) or v */
-    double *work;            /* hs_counters_work of the build counters */
-    double *time;            /* build_s */
-    double *work_per_x;      /* work / n, or work / v (v = 0 counts as 1) */
+    double *x;          /* n (triangles) or v */
+    double *work;       /* hs_counters_work of the build counters */
+    double *time;       /* build_s */
+    double *work_per_x; /* work / n, or work / v (v = 0 counts as 1) */
     hs_fit fit_work, fit_time, fit_power;
     int ok_work, ok_time, ok_power; /* 1 if the fit exists */
 } hs_sweep;

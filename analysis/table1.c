@@ -99,9 +99,8 @@ void hs_table1_json(const hs_table1 *t, const char *scene, FILE *f) {
                     ",\"view\":\"%s\",\"lazy\":%d,\"scan\":%d,\"hier\":%d,\"kd\":\"%s\","
                     "\"width\":%u,\"height\":%u,\"threads\":%u,\"lean_build_s\":%.6f,"
                     "\"lean_trace_s\":%.6f,\"run\":",
-                    hs_t1_view_names[k], cf->lazy, cf->scan, cf->hier,
-                    hs_t1_builder(cf)->name, t->p.w, t->p.h, t->p.threads,
-                    cell->build_s, cell->trace_s);
+                    hs_t1_view_names[k], cf->lazy, cf->scan, cf->hier, hs_t1_builder(cf)->name,
+                    t->p.w, t->p.h, t->p.threads, cell->build_s, cell->trace_s);
             hs_run_json(&cell->r, f);
             fprintf(f, "}\n");
         }

@@ -38,11 +38,11 @@ extern const char *const hs_t1_view_names[HS_T1_VIEWS];
 const hs_accel_builder *hs_t1_builder(const hs_t1_config *c);
 
 typedef struct hs_t1_params {
-    uint32_t w, h;      /* image size: w * h primary rays per trace */
-    unsigned threads;   /* tracing threads */
-    unsigned a;         /* hs_accel_params.a of every builder */
-    unsigned samples;   /* hs_accel_params.samples */
-    unsigned runs;      /* runs per cell (>= 1): times are the fastest */
+    uint32_t w, h;    /* image size: w * h primary rays per trace */
+    unsigned threads; /* tracing threads */
+    unsigned a;       /* hs_accel_params.a of every builder */
+    unsigned samples; /* hs_accel_params.samples */
+    unsigned runs;    /* runs per cell (>= 1): times are the fastest */
 } hs_t1_params;
 
 typedef struct hs_t1_cell {
@@ -52,7 +52,7 @@ typedef struct hs_t1_cell {
 
 typedef struct hs_table1 {
     hs_t1_params p;
-    uint32_t ntris;          /* primitives of the hierarchy */
+    uint32_t ntris; /* primitives of the hierarchy */
     hs_t1_cell cell[HS_T1_CONFIGS][HS_T1_VIEWS];
 } hs_table1;
 
@@ -60,13 +60,13 @@ typedef struct hs_table1 {
  * of trace_s), work of hs_counters_work of the cells' build counters; a
  * work ratio is NaN when lazy+scan+hier counted no work (lean build). */
 typedef struct hs_t1_ratios {
-    double time_ls, work_ls;     /* lazy+scan over lazy+scan+hier */
-    double time_sort, work_sort; /* non-lazy sort over lazy+scan+hier */
+    double time_ls, work_ls;             /* lazy+scan over lazy+scan+hier */
+    double time_sort, work_sort;         /* non-lazy sort over lazy+scan+hier */
     double time_hier[HS_T1_CONFIGS / 2]; /* config 2j+1 over 2j (no hier over hier) */
     double trace_vs_sort[HS_T1_CONFIGS]; /* percent: 100 (trace_s / sort's - 1) */
-    uint64_t reads;              /* primitive reads of lazy+scan+hier */
-    double reads_pct;            /* 100 reads / n */
-    double reads_per_v;          /* reads / v (0 when v = 0) */
+    uint64_t reads;                      /* primitive reads of lazy+scan+hier */
+    double reads_pct;                    /* 100 reads / n */
+    double reads_per_v;                  /* reads / v (0 when v = 0) */
 } hs_t1_ratios;
 
 /* Measures the 16 cells on h with views[0] (near) and views[1] (far).

@@ -105,8 +105,8 @@ uint64_t hs_accel_distinct_refs(const hs_accel *a) { return a->ops->distinct_ref
 typedef struct vwalk {
     const hs_accel *a;
     uint32_t n;
-    uint32_t *stamp;  /* per primitive: last leaf (1-based) that listed it */
-    uint8_t *seen;    /* per primitive: referenced somewhere */
+    uint32_t *stamp; /* per primitive: last leaf (1-based) that listed it */
+    uint8_t *seen;   /* per primitive: referenced somewhere */
     uint32_t leaf_no;
     hs_accel_stats got;
     char path[4096];
@@ -136,8 +136,8 @@ static hs_status vnode(vwalk *w, const hs_accel_node *n, size_t plen) {
         w->got.refs += in.nprims;
         w->leaf_no++;
         if (in.nprims && !in.prims)
-            return hs_fail(w->err, HS_ERR_INTERNAL, "leaf %s: %u references but no list",
-                           vpath(w), in.nprims);
+            return hs_fail(w->err, HS_ERR_INTERNAL, "leaf %s: %u references but no list", vpath(w),
+                           in.nprims);
         for (uint32_t i = 0; i < in.nprims; i++) {
             uint32_t r = in.prims[i];
             if (r >= w->n)

@@ -48,8 +48,10 @@ extern "C" {
 /* ==== parameters ======================================================= */
 
 /* Cut refinement order of the from-hierarchy builders. */
-enum { HS_ACCEL_ORDER_FIFO = 0, /* breadth first, as in the paper */
-       HS_ACCEL_ORDER_AREA = 1  /* best first by surface area (paper's footnote 1) */ };
+enum {
+    HS_ACCEL_ORDER_FIFO = 0, /* breadth first, as in the paper */
+    HS_ACCEL_ORDER_AREA = 1  /* best first by surface area (paper's footnote 1) */
+};
 
 /* The options a builder may read (hs_accel_builder.options). */
 enum {
@@ -65,13 +67,13 @@ enum {
 /* One parameter block for every builder; a builder reads the fields its
  * options name and ignores the others. Defaults come from its entry. */
 typedef struct hs_accel_params {
-    hs_sah sah;          /* cost constants (sah.h) */
-    unsigned max_depth;  /* 0: the builder's cap (k-d: hs_depth_cap(n)) */
-    unsigned a;          /* from-hierarchy: refine the cut to >= a nodes */
-    int order;           /* HS_ACCEL_ORDER_* */
-    unsigned samples;    /* scan: samples per axis */
-    unsigned dig;        /* from-hierarchy: section-9 allowance factor */
-    int lazy;            /* 1: build nodes only when traversal asks */
+    hs_sah sah;         /* cost constants (sah.h) */
+    unsigned max_depth; /* 0: the builder's cap (k-d: hs_depth_cap(n)) */
+    unsigned a;         /* from-hierarchy: refine the cut to >= a nodes */
+    int order;          /* HS_ACCEL_ORDER_* */
+    unsigned samples;   /* scan: samples per axis */
+    unsigned dig;       /* from-hierarchy: section-9 allowance factor */
+    int lazy;           /* 1: build nodes only when traversal asks */
 } hs_accel_params;
 
 /* ==== nodes ============================================================ */
@@ -86,17 +88,17 @@ typedef enum hs_accel_kind {
 
 /* A node as the walk sees it. */
 typedef struct hs_accel_node {
-    const void *ref;  /* structure-private handle */
-    hs_aabb bounds;   /* its region: k-d voxel, BVH box */
-    uint32_t depth;   /* root = 0 */
+    const void *ref; /* structure-private handle */
+    hs_aabb bounds;  /* its region: k-d voxel, BVH box */
+    uint32_t depth;  /* root = 0 */
 } hs_accel_node;
 
 typedef struct hs_accel_node_info {
     hs_accel_kind kind;
-    uint32_t nchildren;                        /* inner: 2 (k-d) .. MAX */
+    uint32_t nchildren;                         /* inner: 2 (k-d) .. MAX */
     hs_accel_node child[HS_ACCEL_MAX_CHILDREN]; /* inner; k-d: 0 below, 1 above */
-    uint32_t nprims;                           /* leaf: primitive references */
-    const uint32_t *prims;                     /* leaf: nprims ids into h->tris */
+    uint32_t nprims;                            /* leaf: primitive references */
+    const uint32_t *prims;                      /* leaf: nprims ids into h->tris */
 } hs_accel_node_info;
 
 /* ==== the object ======================================================= */
@@ -164,7 +166,7 @@ struct hs_accel_builder {
      * parameters, HS_ERR_NOMEM on OOM. */
     hs_status (*build)(const hs_accel_builder *b, const hs_hier *h, const hs_accel_params *p,
                        hs_counters *c, hs_accel **out, hs_err *err);
-    const void *impl;      /* builder-private (k-d: its split method) */
+    const void *impl; /* builder-private (k-d: its split method) */
 };
 
 /* ==== registry ========================================================= */
@@ -193,12 +195,11 @@ const char *hs_accel_name(const hs_accel *a);      /* builder name */
 const char *hs_accel_structure(const hs_accel *a); /* "kd" | "bvh" */
 int hs_accel_clipped(const hs_accel *a);           /* builder has HS_ACCEL_CLIPPED */
 
-static inline int hs_accel_intersect(hs_accel *a, const hs_ray *r, hs_hit *hit,
-                                     hs_counters *c) {
+static inline int hs_accel_intersect(hs_accel *a, const hs_ray *r, hs_hit *hit, hs_counters *c) {
     return a->ops->intersect(a, r, hit, c, NULL);
 }
-static inline int hs_accel_intersect_cost(hs_accel *a, const hs_ray *r, hs_hit *hit,
-                                          hs_counters *c, hs_ray_cost *cost) {
+static inline int hs_accel_intersect_cost(hs_accel *a, const hs_ray *r, hs_hit *hit, hs_counters *c,
+                                          hs_ray_cost *cost) {
     return a->ops->intersect(a, r, hit, c, cost);
 }
 static inline int hs_accel_occluded(hs_accel *a, const hs_ray *r, hs_counters *c) {

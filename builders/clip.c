@@ -44,9 +44,12 @@ static inline double dmax(double a, double b) { return a > b ? a : b; }
 static inline double dmin(double a, double b) { return a < b ? a : b; }
 
 static void vset(hs_vec3 *v, int axis, float x) {
-    if (axis == 0) v->x = x;
-    else if (axis == 1) v->y = x;
-    else v->z = x;
+    if (axis == 0)
+        v->x = x;
+    else if (axis == 1)
+        v->y = x;
+    else
+        v->z = x;
 }
 
 /* ==== exact signs ========================================================
@@ -78,13 +81,12 @@ static int exp_sign(const double *x, int m) {
 int hs_orient2d_exact(float ax, float ay, float bx, float by, float cx, float cy) {
     /* (bx - ax)(cy - ay) - (by - ay)(cx - ax), expanded (the ax ay terms
      * cancel). */
-    double t[6] = {(double)bx * cy, -(double)bx * ay, -(double)ax * cy,
-                   -(double)by * cx, (double)by * ax, (double)ay * cx};
+    double t[6] = {(double)bx * cy,  -(double)bx * ay, -(double)ax * cy,
+                   -(double)by * cx, (double)by * ax,  (double)ay * cx};
     return exp_sign(t, 6);
 }
 
-int hs_orient3d_exact(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c,
-                      const hs_vec3 *d) {
+int hs_orient3d_exact(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c, const hs_vec3 *d) {
     /* det[b - a; c - a; d - a] = -det[[a 1]; [b 1]; [c 1]; [d 1]]: the sum
      * over the 24 permutations (p, q, r, s) of the four points of
      * sgn * p_x q_y r_z (s gives the column of ones). */
@@ -144,9 +146,9 @@ static int def_side(const hs_tri *t, const hs_pdef *d, int axis, float s) {
          * n = (v1 - v0) x (v2 - v0). */
         int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
         /* n_axis = orient2d of the vertices projected on (a1, a2) */
-        int nc = hs_orient2d_exact(hs_vget(t->v[0], a1), hs_vget(t->v[0], a2),
-                                   hs_vget(t->v[1], a1), hs_vget(t->v[1], a2),
-                                   hs_vget(t->v[2], a1), hs_vget(t->v[2], a2));
+        int nc = hs_orient2d_exact(hs_vget(t->v[0], a1), hs_vget(t->v[0], a2), hs_vget(t->v[1], a1),
+                                   hs_vget(t->v[1], a2), hs_vget(t->v[2], a1),
+                                   hs_vget(t->v[2], a2));
         if (nc == 0) return 2; /* the plane is parallel to the line */
         hs_vec3 Y = t->v[0];
         vset(&Y, d->a1, d->s1);
@@ -155,8 +157,7 @@ static int def_side(const hs_tri *t, const hs_pdef *d, int axis, float s) {
         int o = hs_orient3d_exact(&t->v[0], &t->v[1], &t->v[2], &Y);
         return -o * nc;
     }
-    default:
-        return 2;
+    default: return 2;
     }
 }
 
@@ -188,8 +189,8 @@ void hs_poly_from_tri(hs_poly *p, const hs_tri *t) {
  * when it is 0); otherwise |v - s| >= |fl(v - s)| (1 - 2^-53) must exceed
  * the radius, or the side is decided exactly from the vertex's definition.
  * 2: undecidable (a degenerate definition, or s not a float). */
-static int side_of(const hs_poly *p, int i, int axis, double s, int fs_ok, float fs,
-                   double sg, double *dout) {
+static int side_of(const hs_poly *p, int i, int axis, double s, int fs_ok, float fs, double sg,
+                   double *dout) {
     double d = sg * (p->v[i][axis] - s);
     double r = p->r[i][axis];
     *dout = d;
@@ -274,8 +275,7 @@ static void cut(hs_poly *out, const hs_poly *in, int ia, int ib, int sa, int sb,
     }
 }
 
-void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s,
-                       int keep_above) {
+void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s, int keep_above) {
     out->n = 0;
     out->unsure = in->unsure;
     out->tri = in->tri;
@@ -392,8 +392,10 @@ static void exact_round(const hs_poly *p, int i, int axis, float *lo, float *hi)
             a = b = m;
             break;
         }
-        if (e > 0) a = m;
-        else b = m;
+        if (e > 0)
+            a = m;
+        else
+            b = m;
     }
     *lo = hs_sah_funkey(a);
     *hi = hs_sah_funkey(b);
@@ -525,8 +527,7 @@ int hs_tri_box_overlap(const hs_tri *t, hs_aabb b, double tol) {
         e[2][k] = v[0][k] - v[2][k];
     }
     /* Triangle normal (zero for a degenerate triangle: never separating). */
-    double n[3] = {e[0][1] * e[1][2] - e[0][2] * e[1][1],
-                   e[0][2] * e[1][0] - e[0][0] * e[1][2],
+    double n[3] = {e[0][1] * e[1][2] - e[0][2] * e[1][1], e[0][2] * e[1][0] - e[0][0] * e[1][2],
                    e[0][0] * e[1][1] - e[0][1] * e[1][0]};
     double d = n[0] * v[0][0] + n[1] * v[0][1] + n[2] * v[0][2];
     double r = h[0] * fabs(n[0]) + h[1] * fabs(n[1]) + h[2] * fabs(n[2]);

@@ -69,14 +69,14 @@ typedef struct hs_psup {
  * def[i] describes, and the edge from w[i] to w[i + 1] lies on sup[i]. In
  * particular the exact polygon is empty iff n == 0. */
 typedef struct hs_poly {
-    int n;                      /* vertices; 0 = empty */
-    int unsure;                 /* 1: a side decision could be made neither
+    int n;      /* vertices; 0 = empty */
+    int unsure; /* 1: a side decision could be made neither
                                    by the radius nor exactly (a degenerate
                                    configuration, or overflow): v, r and n
                                    no longer bound the exact polygon */
-    hs_tri tri;                 /* the clipped triangle (for def) */
+    hs_tri tri; /* the clipped triangle (for def) */
     double v[HS_POLY_MAX][3];
-    double r[HS_POLY_MAX][3];   /* error radii (0 for input vertices) */
+    double r[HS_POLY_MAX][3]; /* error radii (0 for input vertices) */
     hs_pdef def[HS_POLY_MAX];
     hs_psup sup[HS_POLY_MAX];
 } hs_poly;
@@ -91,8 +91,7 @@ void hs_poly_from_tri(hs_poly *p, const hs_tri *t);
  * a float value (a voxel face or split plane): with any other double the
  * exact side test is not available and an undecidable side makes out
  * unsure. out and in must not alias; an unsure 'in' gives an unsure 'out'. */
-void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s,
-                       int keep_above);
+void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s, int keep_above);
 
 /* Exact side of vertex i of p (not unsure) with respect to the plane at
  * s (a float) on 'axis': sign of (exact vertex coordinate - s), -1, 0 or
@@ -144,8 +143,7 @@ int hs_tri_box_overlap(const hs_tri *t, hs_aabb b, double tol);
  * sign((bx - ax)(cy - ay) - (by - ay)(cx - ax)); orient3d of a, b, c, d is
  * sign(det[b - a; c - a; d - a]) = sign(d - a . (b - a) x (c - a)). */
 int hs_orient2d_exact(float ax, float ay, float bx, float by, float cx, float cy);
-int hs_orient3d_exact(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c,
-                      const hs_vec3 *d);
+int hs_orient3d_exact(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c, const hs_vec3 *d);
 
 /* Largest float <= x and smallest float >= x (x finite). */
 float hs_round_down(double x);

@@ -40,8 +40,8 @@ extern "C" {
 #endif
 
 typedef struct hs_counters {
-    uint64_t nodes, leaves, candidates, events, sorted, sort_work, sift, refinements,
-        clips, prims_touched, leaf_refs, expansions;
+    uint64_t nodes, leaves, candidates, events, sorted, sort_work, sift, refinements, clips,
+        prims_touched, leaf_refs, expansions;
     uint64_t cut_max, cut_sum, cut_nodes, cut_over, allowance, fallbacks, depth_max,
         node_candidates_max, node_sift_max;
     uint64_t rays, nodes_visited, tris_tested, hits;
@@ -52,13 +52,13 @@ typedef struct hs_counters {
 #endif
 
 #if HS_ENABLE_COUNTERS
-#define HS_COUNT(c, f, n)                                                  \
-    do {                                                                   \
-        if (c) (c)->f += (uint64_t)(n);                                    \
+#define HS_COUNT(c, f, n)               \
+    do {                                \
+        if (c) (c)->f += (uint64_t)(n); \
     } while (0)
-#define HS_COUNT_MAX(c, f, v)                                              \
-    do {                                                                   \
-        if ((c) && (uint64_t)(v) > (c)->f) (c)->f = (uint64_t)(v);         \
+#define HS_COUNT_MAX(c, f, v)                                      \
+    do {                                                           \
+        if ((c) && (uint64_t)(v) > (c)->f) (c)->f = (uint64_t)(v); \
     } while (0)
 #else
 #define HS_COUNT(c, f, n) ((void)sizeof(c), (void)sizeof(n))
@@ -75,8 +75,8 @@ static inline uint64_t hs_sort_cost(uint64_t m) {
 /* Total build work in one unit: candidates + events + sort_work + sift +
  * refinements + clips + prims_touched. Complexity checks fit this figure. */
 static inline uint64_t hs_counters_work(const hs_counters *c) {
-    return c->candidates + c->events + c->sort_work + c->sift + c->refinements +
-           c->clips + c->prims_touched;
+    return c->candidates + c->events + c->sort_work + c->sift + c->refinements + c->clips +
+           c->prims_touched;
 }
 
 /* a += b (sums add, maxima take the max). */

@@ -49,9 +49,16 @@ static hs_status kd_node(const hs_accel *a, const hs_accel_node *n, hs_accel_nod
         /* Child voxels: the parent's, cut at the plane (kdtree.h). */
         const float s = kn->u.split;
         hs_aabb lo = n->bounds, hi = n->bounds;
-        if (k == 0) { lo.hi.x = s; hi.lo.x = s; }
-        else if (k == 1) { lo.hi.y = s; hi.lo.y = s; }
-        else { lo.hi.z = s; hi.lo.z = s; }
+        if (k == 0) {
+            lo.hi.x = s;
+            hi.lo.x = s;
+        } else if (k == 1) {
+            lo.hi.y = s;
+            hi.lo.y = s;
+        } else {
+            lo.hi.z = s;
+            hi.lo.z = s;
+        }
         out->kind = HS_ACCEL_INNER;
         out->nchildren = 2;
         out->child[0] = (hs_accel_node){&kn->p.child[0], lo, n->depth + 1};
@@ -112,8 +119,8 @@ static void kd_destroy(hs_accel *a) {
 }
 
 static const hs_accel_ops kd_ops = {
-    "kd",        kd_intersect, kd_occluded, kd_root,     kd_node,  kd_split,
-    kd_expand,   kd_expand_all, kd_stats,   kd_distinct, kd_validate, kd_destroy,
+    "kd",      kd_intersect,  kd_occluded, kd_root,     kd_node,     kd_split,
+    kd_expand, kd_expand_all, kd_stats,    kd_distinct, kd_validate, kd_destroy,
 };
 
 /* ==== building ========================================================= */
@@ -136,9 +143,8 @@ void hs__kd_accel_defaults(const hs_accel_builder *b, hs_accel_params *p) {
     params_from_tree(&kp, p);
 }
 
-hs_status hs__kd_accel_build(const hs_accel_builder *b, const hs_hier *h,
-                             const hs_accel_params *p, hs_counters *c, hs_accel **out,
-                             hs_err *err) {
+hs_status hs__kd_accel_build(const hs_accel_builder *b, const hs_hier *h, const hs_accel_params *p,
+                             hs_counters *c, hs_accel **out, hs_err *err) {
     const hs__kd_accel_impl *im = b->impl;
     *out = NULL;
     hs_kd_params kp;
@@ -171,29 +177,54 @@ hs_status hs__kd_accel_build(const hs_accel_builder *b, const hs_hier *h,
 }
 
 static const hs__kd_accel_impl sort_impl = {HS_KD_SORT, NULL},
-                                sort_clip_impl = {HS_KD_SORT_CLIP, NULL},
-                                scan_impl = {HS_KD_SCAN, NULL}, hier_impl = {HS_KD_HIER, NULL},
-                                hier_scan_impl = {HS_KD_HIER_SCAN, NULL};
+                               sort_clip_impl = {HS_KD_SORT_CLIP, NULL},
+                               scan_impl = {HS_KD_SCAN, NULL}, hier_impl = {HS_KD_HIER, NULL},
+                               hier_scan_impl = {HS_KD_HIER_SCAN, NULL};
 
 #define HIER_OPTS (HS__KD_OPTS_COMMON | HS_AOPT_A | HS_AOPT_ORDER | HS_AOPT_DIG)
 
-const hs_accel_builder hs__kd_sort_builder = {
-    "sort", "kd", "exact SAH, one up-front event sort, O(n log n)",
-    HS__KD_OPTS_COMMON, 0, hs__kd_accel_defaults, hs__kd_accel_build, &sort_impl};
+const hs_accel_builder hs__kd_sort_builder = {"sort",
+                                              "kd",
+                                              "exact SAH, one up-front event sort, O(n log n)",
+                                              HS__KD_OPTS_COMMON,
+                                              0,
+                                              hs__kd_accel_defaults,
+                                              hs__kd_accel_build,
+                                              &sort_impl};
 const hs_accel_builder hs__kd_sort_clip_builder = {
-    "sort-clip", "kd", "exact SAH, perfect splits (triangles clipped to voxels)",
-    HS__KD_OPTS_COMMON, HS_ACCEL_CLIPPED, hs__kd_accel_defaults, hs__kd_accel_build,
+    "sort-clip",
+    "kd",
+    "exact SAH, perfect splits (triangles clipped to voxels)",
+    HS__KD_OPTS_COMMON,
+    HS_ACCEL_CLIPPED,
+    hs__kd_accel_defaults,
+    hs__kd_accel_build,
     &sort_clip_impl};
-const hs_accel_builder hs__kd_scan_builder = {
-    "scan", "kd", "sampled SAH counts per axis (Hunt et al. 2006)",
-    HS__KD_OPTS_COMMON | HS_AOPT_SAMPLES, 0, hs__kd_accel_defaults, hs__kd_accel_build,
-    &scan_impl};
+const hs_accel_builder hs__kd_scan_builder = {"scan",
+                                              "kd",
+                                              "sampled SAH counts per axis (Hunt et al. 2006)",
+                                              HS__KD_OPTS_COMMON | HS_AOPT_SAMPLES,
+                                              0,
+                                              hs__kd_accel_defaults,
+                                              hs__kd_accel_build,
+                                              &scan_impl};
 const hs_accel_builder hs__kd_hier_builder = {
-    "hier", "kd", "from the input hierarchy: a cut of >= a nodes (sec. 5)",
-    HIER_OPTS, 0, hs__kd_accel_defaults, hs__kd_accel_build, &hier_impl};
+    "hier",
+    "kd",
+    "from the input hierarchy: a cut of >= a nodes (sec. 5)",
+    HIER_OPTS,
+    0,
+    hs__kd_accel_defaults,
+    hs__kd_accel_build,
+    &hier_impl};
 const hs_accel_builder hs__kd_hier_scan_builder = {
-    "hier-scan", "kd", "from the input hierarchy, the cut scanned (sec. 7)",
-    HIER_OPTS | HS_AOPT_SAMPLES, 0, hs__kd_accel_defaults, hs__kd_accel_build,
+    "hier-scan",
+    "kd",
+    "from the input hierarchy, the cut scanned (sec. 7)",
+    HIER_OPTS | HS_AOPT_SAMPLES,
+    0,
+    hs__kd_accel_defaults,
+    hs__kd_accel_build,
     &hier_scan_impl};
 
 /* ==== trees built without the registry (tests) ========================= */

@@ -11,15 +11,14 @@
 #include "kd_build.h"
 
 typedef struct hs__kd_accel_impl {
-    hs_kd_method method; /* params.method of the tree (for its ops when ops is NULL) */
+    hs_kd_method method;  /* params.method of the tree (for its ops when ops is NULL) */
     const hs_kd_ops *ops; /* NULL: the method's own; else built by hs__kd_build_ops */
 } hs__kd_accel_impl;
 
 /* hs_accel_builder.defaults and .build of every k-d builder. */
 void hs__kd_accel_defaults(const hs_accel_builder *b, hs_accel_params *p);
-hs_status hs__kd_accel_build(const hs_accel_builder *b, const hs_hier *h,
-                             const hs_accel_params *p, hs_counters *c, hs_accel **out,
-                             hs_err *err);
+hs_status hs__kd_accel_build(const hs_accel_builder *b, const hs_hier *h, const hs_accel_params *p,
+                             hs_counters *c, hs_accel **out, hs_err *err);
 
 /* The options every k-d builder reads. */
 #define HS__KD_OPTS_COMMON (HS_AOPT_SAH | HS_AOPT_MAX_DEPTH | HS_AOPT_LAZY)

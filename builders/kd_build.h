@@ -21,24 +21,23 @@
 #include "kdtree.h"
 
 typedef struct hs_kd_decision {
-    int leaf;        /* 1: leaf with refs/nrefs; 0: split */
-    uint32_t *refs;  /* leaf: from hs__kd_refs (may be NULL when nrefs = 0) */
+    int leaf;       /* 1: leaf with refs/nrefs; 0: split */
+    uint32_t *refs; /* leaf: from hs__kd_refs (may be NULL when nrefs = 0) */
     uint32_t nrefs;
-    int axis;        /* split */
-    float pos;       /* split plane; strictly inside the voxel on axis */
+    int axis;            /* split */
+    float pos;           /* split plane; strictly inside the voxel on axis */
     void *below, *above; /* split: the children's states */
 } hs_kd_decision;
 
 typedef struct hs_kd_ops {
     /* Creates the method's context and the root's state (voxel t->bounds). */
-    hs_status (*init)(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
-                      hs_err *err);
+    hs_status (*init)(hs_kd_tree *t, hs_counters *c, void **ctx, void **root, hs_err *err);
     /* Decides one node and consumes st (frees it or hands it to a child).
      * On failure st is NOT consumed and no child state exists: the eager
      * driver frees st, a lazy node keeps it and stays unbuilt.
      * depth: root = 0; at depth >= t->params.max_depth it must make a leaf. */
-    hs_status (*decide)(void *ctx, void *st, hs_aabb vox, unsigned depth,
-                        hs_counters *c, hs_kd_decision *out, hs_err *err);
+    hs_status (*decide)(void *ctx, void *st, hs_aabb vox, unsigned depth, hs_counters *c,
+                        hs_kd_decision *out, hs_err *err);
     /* Frees a state that will never be decided (unbuilt nodes at free). */
     void (*free_state)(void *ctx, void *st);
     void (*fini)(void *ctx);
@@ -76,13 +75,12 @@ const hs_kd_opts *hs__kd_opts(const hs_kd_tree *t);
  * method (NULL: the one params->method names). Tests drive the real
  * driver, eager and lazy, with options or with a reference method of their
  * own (tests/refbuild.h). */
-hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params,
-                            const hs_kd_opts *opts, const hs_kd_ops *method,
-                            hs_counters *c, hs_kd_tree **out, hs_err *err);
+hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params, const hs_kd_opts *opts,
+                            const hs_kd_ops *method, hs_counters *c, hs_kd_tree **out, hs_err *err);
 
 /* The methods, by hs_kd_method (kdtree.c holds the one table of names and
  * ops). */
-extern const hs_kd_ops hs__kd_sort_ops, hs__kd_sort_clip_ops, hs__kd_scan_ops,
-    hs__kd_hier_ops, hs__kd_hier_scan_ops;
+extern const hs_kd_ops hs__kd_sort_ops, hs__kd_sort_clip_ops, hs__kd_scan_ops, hs__kd_hier_ops,
+    hs__kd_hier_scan_ops;
 
 #endif

@@ -70,8 +70,8 @@ hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_sp
 
 /* The cut's primitives, then its nodes expanded down to the primitives that
  * overlap the closed voxel (depth first, children in order). */
-hs_status hs__cut_make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
-                            hs_counters *c, hs_kd_decision *out, hs_err *err) {
+hs_status hs__cut_make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs_counters *c,
+                            hs_kd_decision *out, hs_err *err) {
     size_t nref = 0, rcap = (size_t)cv->nel + 64;
     uint32_t *refs = vgrow(&x->refs, rcap * sizeof(uint32_t));
     if (!refs) goto oom;
@@ -137,9 +137,8 @@ oom:
 
 /* ==== split ============================================================= */
 
-hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_split *sp,
-                                int dug, int net, hs_counters *c, hs_kd_decision *out,
-                                hs_err *err) {
+hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_split *sp, int dug,
+                                int net, hs_counters *c, hs_kd_decision *out, hs_err *err) {
     int axis = sp->axis;
     uint8_t *cls = x->cls;
     uint32_t kp = hs_sah_fkey(sp->pos);
@@ -164,8 +163,10 @@ hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_spl
             cls[id] = (uint8_t)(keep | (k >= kp ? C_R : C_B));
             continue;
         }
-        if (t == HS_EV_END) v = k <= kp ? keep | C_L : v;
-        else v = keep | (k < kp ? C_L : (k > kp ? C_R : in_plane));
+        if (t == HS_EV_END)
+            v = k <= kp ? keep | C_L : v;
+        else
+            v = keep | (k < kp ? C_L : (k > kp ? C_R : in_plane));
         cls[id] = (uint8_t)v;
         accl += x->pack[0][v];
         accr += x->pack[1][v];
@@ -255,8 +256,8 @@ void hs__cut_fini(void *vctx) {
         hs_free(x->sl[s].nodes.p);
         for (int k = 0; k < 3; k++) hs_free(x->sl[s].ev[k].p);
     }
-    vbuf *bs[] = {&x->work, &x->heap, &x->evnew[0], &x->evnew[1], &x->evnew[2],
-                  &x->evtmp, &x->refs, &x->stk};
+    vbuf *bs[] = {&x->work,     &x->heap,  &x->evnew[0], &x->evnew[1],
+                  &x->evnew[2], &x->evtmp, &x->refs,     &x->stk};
     for (size_t i = 0; i < sizeof bs / sizeof bs[0]; i++) hs_free(bs[i]->p);
     hs_free(x);
 }

@@ -118,16 +118,16 @@ typedef struct slot {
 typedef struct hctx {
     hs_kd_tree *t;
     const hs_hier *h;
-    uint32_t n;        /* primitives: ids below n */
+    uint32_t n; /* primitives: ids below n */
     int scan;
-    int soup;          /* the `scan` method: a cut of every primitive, no nodes */
+    int soup; /* the `scan` method: a cut of every primitive, no nodes */
     size_t a, samples2, fi, allow;
-    uint64_t net_min;  /* safety net: leaves above this weight (0: off) */
+    uint64_t net_min; /* safety net: leaves above this weight (0: off) */
     hs_sah sah;
     hs_sah_rules rules; /* the build's evaluation options */
     hs_sah_scratch *scr;
-    uint8_t *cls;      /* n + nnodes element classes */
-    uint32_t *wnode;   /* nnodes: nprims of the nodes that entered a cut */
+    uint8_t *cls;    /* n + nnodes element classes */
+    uint32_t *wnode; /* nnodes: nprims of the nodes that entered a cut */
     slot sl[3];
     vbuf work, heap, evnew[3], evtmp, refs, stk;
     hs_kd_hier_audit *audit;
@@ -216,12 +216,11 @@ hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_sp
                            hs_err *err);
 /* A leaf of the cut's primitives and of its nodes expanded down to the
  * primitives in vox; consumes s on success. */
-hs_status hs__cut_make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
-                            hs_counters *c, hs_kd_decision *out, hs_err *err);
+hs_status hs__cut_make_leaf(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs_counters *c,
+                            hs_kd_decision *out, hs_err *err);
 /* The children of a split of cut *cv (dug, net: their flags); consumes s
  * on success. */
-hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_split *sp,
-                                int dug, int net, hs_counters *c, hs_kd_decision *out,
-                                hs_err *err);
+hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_split *sp, int dug,
+                                int net, hs_counters *c, hs_kd_decision *out, hs_err *err);
 
 #endif

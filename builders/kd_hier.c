@@ -108,8 +108,14 @@ static hitem heap_pop(hitem *hp, size_t *n) {
     for (;;) {
         size_t l = 2 * i + 1, r = l + 1, b = i;
         const hitem *bv = &v;
-        if (l < *n && hbefore(&hp[l], bv)) { b = l; bv = &hp[l]; }
-        if (r < *n && hbefore(&hp[r], bv)) { b = r; bv = &hp[r]; }
+        if (l < *n && hbefore(&hp[l], bv)) {
+            b = l;
+            bv = &hp[l];
+        }
+        if (r < *n && hbefore(&hp[r], bv)) {
+            b = r;
+            bv = &hp[r];
+        }
         if (b == i) break;
         hp[i] = hp[b];
         i = b;
@@ -125,8 +131,8 @@ static hitem heap_pop(hitem *hp, size_t *n) {
  * Long (about 145 lines) on purpose: the FIFO refinement, the survivors'
  * compaction and the sorted merge share the queue and the per-axis event
  * cursors, and the out-of-memory path must unmark exactly what was marked. */
-static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
-                        hs_counters *c, uint64_t *refined, hs_err *err) {
+static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl, hs_counters *c,
+                        uint64_t *refined, hs_err *err) {
     *refined = 0;
     if (cv->nel >= target || !cv->nnode) return HS_OK;
     size_t wcap = (size_t)cv->nnode + x->fi + 16;
@@ -221,7 +227,8 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
     /* hier-scan: a big batch of new elements in a big cut is left unsorted
      * (the cut is scanned); otherwise the new elements are merged in. */
     size_t old_dead = 0;
-    for (uint32_t i = 0; i < cv->nnode; i++) old_dead += (x->cls[x->n + cv->nodes[i]] & C_DEAD) != 0;
+    for (uint32_t i = 0; i < cv->nnode; i++)
+        old_dead += (x->cls[x->n + cv->nodes[i]] & C_DEAD) != 0;
     uint64_t nnew = nel - (cv->nel - old_dead);
     int keep = cv->sorted && !(x->scan && nel > x->samples2 && nnew > x->samples2);
     cutv r;
@@ -233,8 +240,7 @@ static hs_status refine(hctx *x, cutv *cv, size_t target, hs_aabb vox, int sl,
     hs_status st = HS_OK;
     for (int k = 0; k < 3; k++) {
         hs_sah_event *out = vgrow(&S->ev[k], (cv->cnt[k] + ne[k] + 1) * sizeof(hs_sah_event));
-        hs_sah_event *tmp = keep ? vgrow(&x->evtmp, (cv->cnt[k] + 1) * sizeof(hs_sah_event))
-                                 : out;
+        hs_sah_event *tmp = keep ? vgrow(&x->evtmp, (cv->cnt[k] + 1) * sizeof(hs_sah_event)) : out;
         if (!out || !tmp) goto oom;
         size_t f = 0;
         for (size_t j = 0; j < cv->cnt[k]; j++) {
@@ -281,8 +287,7 @@ static uint64_t net_bound(size_t a) {
     return b > NET_FLOOR ? b : NET_FLOOR;
 }
 
-static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan,
-                             hs_err *err) {
+static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan, hs_err *err) {
     *ctx = NULL;
     *root = NULL;
     const hs_hier *h = t->hier;
@@ -330,13 +335,12 @@ static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan,
     return HS_OK;
 }
 
-static hs_status init_hier(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
-                           hs_err *err) {
+static hs_status init_hier(hs_kd_tree *t, hs_counters *c, void **ctx, void **root, hs_err *err) {
     (void)c;
     return init_common(t, ctx, root, 0, err);
 }
-static hs_status init_hier_scan(hs_kd_tree *t, hs_counters *c, void **ctx,
-                                void **root, hs_err *err) {
+static hs_status init_hier_scan(hs_kd_tree *t, hs_counters *c, void **ctx, void **root,
+                                hs_err *err) {
     (void)c;
     return init_common(t, ctx, root, 1, err);
 }
@@ -356,8 +360,8 @@ static void record_cut(hctx *x, size_t n, const hstate *s, hs_counters *c) {
  * primitives (slot 2) and decide again with the same evaluator; a split
  * found there is a soup build of this node (the children hold primitives
  * only and are marked `net`). */
-static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
-                             hs_counters *c, hs_kd_decision *out, hs_err *err) {
+static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs_counters *c,
+                             hs_kd_decision *out, hs_err *err) {
     if (!x->net_min || !cv->nnode || cv->wsum <= x->net_min)
         return hs__cut_make_leaf(x, s, cv, vox, c, out, err);
     cutv w = *cv;
@@ -376,8 +380,8 @@ static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox,
     return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
 }
 
-static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
-                        hs_counters *c, hs_kd_decision *out, hs_err *err) {
+static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
+                        hs_kd_decision *out, hs_err *err) {
     hctx *x = vctx;
     hstate *s = vst;
     cutv w = view_of(s);
@@ -420,5 +424,4 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
 }
 
 const hs_kd_ops hs__kd_hier_ops = {init_hier, decide, hs__cut_free_state, hs__cut_fini};
-const hs_kd_ops hs__kd_hier_scan_ops = {init_hier_scan, decide, hs__cut_free_state,
-                                        hs__cut_fini};
+const hs_kd_ops hs__kd_hier_scan_ops = {init_hier_scan, decide, hs__cut_free_state, hs__cut_fini};

@@ -28,9 +28,9 @@
 #include <stdint.h>
 
 typedef struct hs_kd_hier_audit {
-    uint8_t *node_read;    /* may be NULL: hierarchy node records read */
-    uint8_t *node_refined; /* may be NULL: nodes replaced by their children */
-    uint8_t *prim_read;    /* may be NULL: triangle records read */
+    uint8_t *node_read;              /* may be NULL: hierarchy node records read */
+    uint8_t *node_refined;           /* may be NULL: nodes replaced by their children */
+    uint8_t *prim_read;              /* may be NULL: triangle records read */
     uint64_t nodes_read, prims_read; /* reads made (repeats included) */
     uint64_t event_mismatch;         /* verify: nodes whose events differed */
     uint64_t events_verified;        /* verify: nodes checked */

@@ -9,7 +9,9 @@
 #include "accel_registry.h"
 #include "kd_accel.h"
 
-typedef struct mstate { uint32_t n, id[]; } mstate; /* one node's primitives */
+typedef struct mstate {
+    uint32_t n, id[];
+} mstate; /* one node's primitives */
 
 static mstate *mnew(uint32_t n) {
     mstate *s = malloc(sizeof *s + (size_t)n * sizeof(uint32_t));
@@ -84,6 +86,11 @@ static void m_fini(void *ctx) { (void)ctx; }
 static const hs_kd_ops median_ops = {m_init, m_decide, m_free_state, m_fini};
 static const hs__kd_accel_impl median_impl = {HS_KD_SORT, &median_ops};
 
-const hs_accel_builder hs__kd_median_builder = {
-    "median", "kd", "example (docs/builders.md): median split, no SAH",
-    HS_AOPT_MAX_DEPTH | HS_AOPT_LAZY, 0, hs__kd_accel_defaults, hs__kd_accel_build, &median_impl};
+const hs_accel_builder hs__kd_median_builder = {"median",
+                                                "kd",
+                                                "example (docs/builders.md): median split, no SAH",
+                                                HS_AOPT_MAX_DEPTH | HS_AOPT_LAZY,
+                                                0,
+                                                hs__kd_accel_defaults,
+                                                hs__kd_accel_build,
+                                                &median_impl};

@@ -25,9 +25,7 @@ static hs_status init_soup_scan(hs_kd_tree *t, hs_counters *c, void **ctx, void 
         return hs_fail(err, HS_ERR_LIMIT, "scan builder: %u primitives (limit %u)", h->ntris,
                        HS_SAH_MAX_IDS - 1);
     hctx *x = hs__cut_ctx_new(t, (size_t)h->ntris + 1, 0, 1);
-    if (!x)
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan root, %u primitives)",
-                       h->ntris);
+    if (!x) return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan root, %u primitives)", h->ntris);
     x->soup = 1;
     /* Pass 1: which primitives belong, and their flat axes (their class). */
     size_t cnt[3] = {0, 0, 0};
@@ -44,8 +42,7 @@ static hs_status init_soup_scan(hs_kd_tree *t, hs_counters *c, void **ctx, void 
     hstate *s = state_new(&x->pool, 0, cnt);
     if (!s) {
         hs__cut_fini(x);
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan root, %u primitives)",
-                       h->ntris);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan root, %u primitives)", h->ntris);
     }
     s->nel = nel;
     s->wsum = nel;
@@ -63,8 +60,8 @@ static hs_status init_soup_scan(hs_kd_tree *t, hs_counters *c, void **ctx, void 
     return HS_OK;
 }
 
-static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
-                        hs_counters *c, hs_kd_decision *out, hs_err *err) {
+static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
+                        hs_kd_decision *out, hs_err *err) {
     hctx *x = vctx;
     hstate *s = vst;
     cutv w = view_of(s);

@@ -96,9 +96,7 @@ static size_t st_off(const sstate *s, int a) {
 }
 static hs_sah_event *st_list(sstate *s, int a) { return s->ev + st_off(s, a); }
 static const hs_sah_event *st_clist(const sstate *s, int a) { return s->ev + st_off(s, a); }
-static size_t st_total(const sstate *s) {
-    return (size_t)s->cnt[0] + s->cnt[1] + s->cnt[2];
-}
+static size_t st_total(const sstate *s) { return (size_t)s->cnt[0] + s->cnt[1] + s->cnt[2]; }
 static void st_seal(sstate *s) {
     for (int a = 0; a < 3; a++) s->ev[st_off(s, a) + s->cnt[a]] = HS_SAH_SENTINEL;
 }
@@ -113,18 +111,18 @@ typedef struct sctx {
     int clip;
     hs_sah sah;
     unsigned max_depth;
-    hs_sah_rules rules; /* the build's options (thin, faces), fixed at init */
-    uint8_t *cls;   /* n: class of each primitive in the node being split */
+    hs_sah_rules rules;  /* the build's options (thin, faces), fixed at init */
+    uint8_t *cls;        /* n: class of each primitive in the node being split */
     hs_sah_scratch *scr; /* the engine's sort buffers */
-    hs_pool pool;   /* state blocks */
+    hs_pool pool;        /* state blocks */
     /* sort-clip scratch, grown on demand */
-    uint32_t *sidx;  /* n: straddler index of a primitive */
-    size_t scap;     /* capacity of the per-straddler arrays */
-    uint32_t *strad; /* straddlers' primitive indices */
-    hs_aabb *scur;   /* their current bounds */
-    hs_aabb *sbox[2];/* their bounds clipped to the below / above child */
-    hs_sah_event *ebuf; /* 2 * scap + 1 events */
-    hs_sah_event *chbuf[2];  /* children's lists before they get their blocks */
+    uint32_t *sidx;         /* n: straddler index of a primitive */
+    size_t scap;            /* capacity of the per-straddler arrays */
+    uint32_t *strad;        /* straddlers' primitive indices */
+    hs_aabb *scur;          /* their current bounds */
+    hs_aabb *sbox[2];       /* their bounds clipped to the below / above child */
+    hs_sah_event *ebuf;     /* 2 * scap + 1 events */
+    hs_sah_event *chbuf[2]; /* children's lists before they get their blocks */
     size_t chcap;
     uint32_t *leafbuf; /* a leaf's references, gathered */
     size_t leafcap;
@@ -209,15 +207,14 @@ static int ctx_reserve_leaf(sctx *x, size_t n) {
 
 /* ==== init ============================================================= */
 
-static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp,
-                             void **rootp, hs_err *err, int clip) {
+static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp, void **rootp, hs_err *err,
+                             int clip) {
     *ctxp = NULL;
     *rootp = NULL;
     const hs_hier *h = t->hier;
     uint32_t n = h->ntris;
     if (n >= HS_SAH_MAX_IDS)
-        return hs_fail(err, HS_ERR_LIMIT,
-                       "the sort builder takes at most %u triangles (got %u)",
+        return hs_fail(err, HS_ERR_LIMIT, "the sort builder takes at most %u triangles (got %u)",
                        HS_SAH_MAX_IDS - 1, n);
     sctx *x = hs_trycalloc(1, sizeof *x);
     if (!x) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
@@ -251,14 +248,13 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp,
         for (int i = 0; i < 3; i++)
             if (!isfinite(tr->v[i].x) || !isfinite(tr->v[i].y) || !isfinite(tr->v[i].z)) {
                 ctx_free(x);
-                return hs_fail(err, HS_ERR_INPUT,
-                               "triangle %u has a non-finite vertex coordinate", p);
+                return hs_fail(err, HS_ERR_INPUT, "triangle %u has a non-finite vertex coordinate",
+                               p);
             }
         hs_aabb b = hs_aabb_intersect(hs_tri_bounds(tr), root);
         if (hs_aabb_is_empty(b)) {
             ctx_free(x);
-            return hs_fail(err, HS_ERR_INPUT,
-                           "triangle %u lies outside the hierarchy's bounds", p);
+            return hs_fail(err, HS_ERR_INPUT, "triangle %u lies outside the hierarchy's bounds", p);
         }
         unsigned flat = 0;
         for (int a = 0; a < 3; a++) {
@@ -272,8 +268,7 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp,
     sstate *s = st_new(x, n, cnt);
     if (!s) {
         ctx_free(x);
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory (%zu events)",
-                       cnt[0] + cnt[1] + cnt[2]);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (%zu events)", cnt[0] + cnt[1] + cnt[2]);
     }
     hs_sah_event *ev[3] = {st_list(s, 0), st_list(s, 1), st_list(s, 2)};
     for (uint32_t p = 0; p < n; p++) {
@@ -297,13 +292,11 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp,
     return HS_OK;
 }
 
-static hs_status init_sort(hs_kd_tree *t, hs_counters *c, void **ctx,
-                           void **root, hs_err *err) {
+static hs_status init_sort(hs_kd_tree *t, hs_counters *c, void **ctx, void **root, hs_err *err) {
     return init_common(t, c, ctx, root, err, 0);
 }
 
-static hs_status init_clip(hs_kd_tree *t, hs_counters *c, void **ctx,
-                           void **root, hs_err *err) {
+static hs_status init_clip(hs_kd_tree *t, hs_counters *c, void **ctx, void **root, hs_err *err) {
     return init_common(t, c, ctx, root, err, 1);
 }
 
@@ -363,8 +356,8 @@ static hs_status make_leaf(sctx *x, sstate *s, hs_kd_decision *out, hs_err *err)
             k += hs_sah_event_type(e[i]) != HS_EV_END;
         }
         if (k != N)
-            return hs_fail(err, HS_ERR_INTERNAL,
-                           "leaf event list holds %u primitives, not %u", k, N);
+            return hs_fail(err, HS_ERR_INTERNAL, "leaf event list holds %u primitives, not %u", k,
+                           N);
         memcpy(refs, buf, N * sizeof *refs);
     }
     out->leaf = 1;
@@ -437,7 +430,8 @@ static void count_children(const sctx *x, const sstate *s, int axis, ccount *cc)
     memset(h, 0, sizeof h);
     for (size_t i = 0; i < m; i++) {
         hs_sah_event ev = e[i];
-        unsigned bin = (cls[hs_sah_event_id(ev)] & 63u) | ((unsigned)(hs_sah_event_type(ev) == HS_EV_START) << 6);
+        unsigned bin = (cls[hs_sah_event_id(ev)] & 63u) |
+                       ((unsigned)(hs_sah_event_type(ev) == HS_EV_START) << 6);
         h[i & 1][bin]++;
     }
     for (unsigned v = 0; v < 64; v++) {
@@ -457,8 +451,8 @@ static void count_children(const sctx *x, const sstate *s, int axis, ccount *cc)
 /* sort: straddlers' events go to both children unchanged. The children's
  * list sizes are counted first, so each child gets a block of its exact
  * size. */
-static hs_status split_plain(sctx *x, sstate *s, const sweep_best *b, sstate **lp,
-                             sstate **rp, hs_err *err) {
+static hs_status split_plain(sctx *x, sstate *s, const sweep_best *b, sstate **lp, sstate **rp,
+                             hs_err *err) {
     const uint8_t *cls = x->cls;
     ccount cct, *cc = &cct;
     count_children(x, s, b->axis, cc);
@@ -487,8 +481,8 @@ static hs_status split_plain(sctx *x, sstate *s, const sweep_best *b, sstate **l
 /* Long (about 125 lines) on purpose: the straddlers' collection, the
  * splice, the clipping and the per-side assembly work in the same context
  * buffers at the parent's offsets; split, each part would need them all. */
-static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b,
-                            hs_counters *c, sstate **lp, sstate **rp, hs_err *err) {
+static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b, hs_counters *c,
+                            sstate **lp, sstate **rp, hs_err *err) {
     int axis = b->axis;
     uint8_t *cls = x->cls;
 
@@ -496,7 +490,9 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
     const hs_sah_event *ea = st_clist(s, axis);
     size_t ma = s->cnt[axis], ns = 0;
     for (size_t i = 0; i < ma; i++)
-        if (hs_sah_event_type(ea[i]) == HS_EV_START && (cls[hs_sah_event_id(ea[i])] & C_MASK) == C_B) ns++;
+        if (hs_sah_event_type(ea[i]) == HS_EV_START &&
+            (cls[hs_sah_event_id(ea[i])] & C_MASK) == C_B)
+            ns++;
     if (!ctx_reserve(x, ns) || !ctx_reserve_children(x, st_total(s) + 3))
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (%zu straddlers)", ns);
     ns = 0;
@@ -529,10 +525,20 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
                 hs_aabb *cb = &x->scur[x->sidx[p]];
                 float pos = hs_sah_funkey(hs_sah_event_key(ev));
                 if (ty != HS_EV_END) {
-                    if (a == 0) cb->lo.x = pos; else if (a == 1) cb->lo.y = pos; else cb->lo.z = pos;
+                    if (a == 0)
+                        cb->lo.x = pos;
+                    else if (a == 1)
+                        cb->lo.y = pos;
+                    else
+                        cb->lo.z = pos;
                 }
                 if (ty != HS_EV_START) {
-                    if (a == 0) cb->hi.x = pos; else if (a == 1) cb->hi.y = pos; else cb->hi.z = pos;
+                    if (a == 0)
+                        cb->hi.x = pos;
+                    else if (a == 1)
+                        cb->hi.y = pos;
+                    else
+                        cb->hi.z = pos;
                 }
                 continue;
             }
@@ -551,9 +557,16 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
 
     /* Clip each straddler to both child voxels. */
     hs_aabb cv[2] = {vox, vox};
-    if (axis == 0) { cv[0].hi.x = b->pos; cv[1].lo.x = b->pos; }
-    else if (axis == 1) { cv[0].hi.y = b->pos; cv[1].lo.y = b->pos; }
-    else { cv[0].hi.z = b->pos; cv[1].lo.z = b->pos; }
+    if (axis == 0) {
+        cv[0].hi.x = b->pos;
+        cv[1].lo.x = b->pos;
+    } else if (axis == 1) {
+        cv[0].hi.y = b->pos;
+        cv[1].lo.y = b->pos;
+    } else {
+        cv[0].hi.z = b->pos;
+        cv[1].lo.z = b->pos;
+    }
     for (size_t j = 0; j < ns; j++) {
         const hs_tri *tr = &x->tris[x->strad[j]];
         hs_aabb cur = x->scur[j];
@@ -580,14 +593,15 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
         for (size_t j = 0; j < ns; j++) {
             if (hs_aabb_is_empty(bb[j])) continue;
             nprim[side]++;
-            for (int a = 0; a < 3; a++) cnt[a] += hs_vget(bb[j].lo, a) == hs_vget(bb[j].hi, a) ? 1 : 2;
+            for (int a = 0; a < 3; a++)
+                cnt[a] += hs_vget(bb[j].lo, a) == hs_vget(bb[j].hi, a) ? 1 : 2;
         }
         for (int a = 0; a < 3; a++)
             if (cnt[a] > s->cnt[a]) {
                 if (ch[0]) st_free(x, ch[0]);
                 return hs_fail(err, HS_ERR_INTERNAL,
-                               "clipped child has %zu events on axis %d, its parent %u",
-                               cnt[a], a, s->cnt[a]);
+                               "clipped child has %zu events on axis %d, its parent %u", cnt[a], a,
+                               s->cnt[a]);
             }
         ch[side] = st_new(x, nprim[side], cnt);
         if (!ch[side]) {
@@ -616,8 +630,8 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
 
 /* ==== decide =========================================================== */
 
-static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth,
-                        hs_counters *c, hs_kd_decision *out, hs_err *err) {
+static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
+                        hs_kd_decision *out, hs_err *err) {
     sctx *x = vctx;
     sstate *s = vst;
     uint32_t N = s->nprims;

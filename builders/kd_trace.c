@@ -94,7 +94,7 @@ static int t_ahead_double(const hs_ray_pre *p, const float *f) {
 }
 
 static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
-                           float *tout, float *uout, float *vout) {
+                              float *tout, float *uout, float *vout) {
     const float *f = &tri->v[0].x;
     const int kx = p->kx, ky = p->ky, kz = p->kz;
     const float ox = p->org[kx], oy = p->org[ky], oz = p->org[kz];
@@ -107,21 +107,19 @@ static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin
     float W = bx * ay - by * ax;
     /* A nonzero float edge value has the exact sign (rounding is monotonic),
      * so mixed signs are a miss before any fallback. */
-    if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f))
-        return 0;
+    if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return 0;
     if (U == 0.0f || V == 0.0f || W == 0.0f) {
         /* Products of two floats are exact in double; one rounding left. */
         U = (float)((double)cx * (double)by - (double)cy * (double)bx);
         V = (float)((double)ax * (double)cy - (double)ay * (double)cx);
         W = (float)((double)bx * (double)ay - (double)by * (double)ax);
-        if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f))
-            return 0;
+        if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return 0;
     }
     const float det = U + V + W;
     if (det == 0.0f) return 0;
     const float T = U * (p->sz * Az) + V * (p->sz * Bz) + W * (p->sz * Cz);
     if (det > 0.0f ? T < 0.0f : T > 0.0f) return 0; /* behind the origin */
-    float t = T / det + 0.0f;                        /* -0 becomes +0 */
+    float t = T / det + 0.0f;                       /* -0 becomes +0 */
     if (!(t >= tmin && t <= tmax)) return 0;
     /* t must be above zero for certain (compare Pharr, Jakob and Humphreys,
      * pbrt 3rd ed., section 3.9.6): T sums three products that cancel when
@@ -155,8 +153,8 @@ static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin
     return 1;
 }
 
-int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
-               float *tout, float *uout, float *vout) {
+int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax, float *tout,
+               float *uout, float *vout) {
     return tri_test(p, tri, tmin, tmax, tout, uout, vout);
 }
 
@@ -181,8 +179,7 @@ int hs_intersect_tri(const hs_ray *ray, const hs_tri *tri, hs_hit *hit) {
 }
 
 /* Brute force over tris[0..n) on a prepared ray; ties to the lower index. */
-static int brute(const hs_tri *tris, uint32_t n, const hs_ray_pre *p, float tmin,
-                 hs_hit *hit) {
+static int brute(const hs_tri *tris, uint32_t n, const hs_ray_pre *p, float tmin, hs_hit *hit) {
     float best = hit->t;
     uint32_t bp = HS_NONE;
     for (uint32_t i = 0; i < n; i++) {
@@ -347,8 +344,8 @@ done:
     return hit->prim != HS_NONE;
 }
 
-int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
-                         hs_counters *ctr, hs_ray_cost *cost) {
+int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_counters *ctr,
+                         hs_ray_cost *cost) {
     return traverse(t, ray, hit, ctr, cost, 0);
 }
 
@@ -360,4 +357,3 @@ int hs_kd_occluded(hs_kd_tree *t, const hs_ray *ray, hs_counters *ctr, hs_ray_co
     hs_hit hit;
     return traverse(t, ray, &hit, ctr, cost, 1);
 }
-

@@ -62,8 +62,8 @@ int hs_kd_intersect(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_counters *
 /* The same with the ray's traversal cost returned (nodes visited, triangles
  * tested, hs_ray_cost), also when counters are compiled out. cost may be
  * NULL. */
-int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit,
-                         hs_counters *ctr, hs_ray_cost *cost);
+int hs_kd_intersect_cost(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_counters *ctr,
+                         hs_ray_cost *cost);
 
 /* Any hit: 1 if some primitive is hit with tmin <= t <= tmax (the first
  * found, not the closest). Same traversal, stopping at the first hit. */

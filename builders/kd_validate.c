@@ -30,8 +30,8 @@ typedef struct vstate {
     hs_status st;
     char path[PATH_MAX_LEN];
     uint64_t inner, leaves, refs, unbuilt, depth_max;
-    uint32_t *stamp; /* per primitive: id of the last leaf seen referencing it */
-    size_t *off;     /* CSR: n + 1 offsets (counts during the walk) */
+    uint32_t *stamp;          /* per primitive: id of the last leaf seen referencing it */
+    size_t *off;              /* CSR: n + 1 offsets (counts during the walk) */
     const hs_kd_node **leafs; /* CSR payload */
     /* Completeness failure, recorded at the leaf that misses a reference. */
     const hs_kd_node *fleaf;
@@ -54,9 +54,8 @@ static const char *boxstr(hs_aabb b, char *buf, size_t sz) {
     if (hs_aabb_is_empty(b))
         snprintf(buf, sz, "(empty)");
     else
-        snprintf(buf, sz, "[%.9g %.9g %.9g]-[%.9g %.9g %.9g]", (double)b.lo.x,
-                 (double)b.lo.y, (double)b.lo.z, (double)b.hi.x, (double)b.hi.y,
-                 (double)b.hi.z);
+        snprintf(buf, sz, "[%.9g %.9g %.9g]-[%.9g %.9g %.9g]", (double)b.lo.x, (double)b.lo.y,
+                 (double)b.lo.z, (double)b.hi.x, (double)b.hi.y, (double)b.hi.z);
     return buf;
 }
 
@@ -64,29 +63,33 @@ static const char axis_name[3] = {'x', 'y', 'z'};
 
 /* ==== structural walk ================================================= */
 
-static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo,
-                         hs_aabb *hi) {
+static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
     *lo = vox;
     *hi = vox;
-    if (axis == 0) { lo->hi.x = pos; hi->lo.x = pos; }
-    else if (axis == 1) { lo->hi.y = pos; hi->lo.y = pos; }
-    else { lo->hi.z = pos; hi->lo.z = pos; }
+    if (axis == 0) {
+        lo->hi.x = pos;
+        hi->lo.x = pos;
+    } else if (axis == 1) {
+        lo->hi.y = pos;
+        hi->lo.y = pos;
+    } else {
+        lo->hi.z = pos;
+        hi->lo.z = pos;
+    }
 }
 
-static int check_leaf(vstate *v, const hs_kd_node *nd, hs_aabb vox,
-                      unsigned depth) {
+static int check_leaf(vstate *v, const hs_kd_node *nd, hs_aabb vox, unsigned depth) {
     char pb[PATH_MAX_LEN], b1[128], b2[128];
     uint32_t c = nd->u.count;
     const uint32_t *r = nd->p.refs;
     if (c && !r) {
         v->st = hs_fail(v->err, HS_ERR_INTERNAL,
-                        "leaf %s (depth %u) has %u references but no array",
-                        pathstr(v, depth, pb), depth, c);
+                        "leaf %s (depth %u) has %u references but no array", pathstr(v, depth, pb),
+                        depth, c);
         return 0;
     }
     if (v->leaves >= UINT32_MAX - 1) {
-        v->st = hs_fail(v->err, HS_ERR_LIMIT, "tree has more than %u leaves",
-                        UINT32_MAX - 2);
+        v->st = hs_fail(v->err, HS_ERR_LIMIT, "tree has more than %u leaves", UINT32_MAX - 2);
         return 0;
     }
     uint32_t id = (uint32_t)v->leaves + 1;
@@ -126,8 +129,8 @@ static int check_leaf(vstate *v, const hs_kd_node *nd, hs_aabb vox,
             v->st = hs_fail(v->err, HS_ERR_INTERNAL,
                             "leaf %s (depth %u, voxel %s) references primitive "
                             "%u (bounds %s) but its %s the voxel",
-                            pathstr(v, depth, pb), depth, boxstr(vox, b1, sizeof b1),
-                            p, boxstr(pb2, b2, sizeof b2),
+                            pathstr(v, depth, pb), depth, boxstr(vox, b1, sizeof b1), p,
+                            boxstr(pb2, b2, sizeof b2),
                             v->clipped ? "triangle misses" : "bounds miss");
             return 0;
         }
@@ -149,8 +152,7 @@ static int walk(vstate *v, const hs_kd_node *nd, hs_aabb vox, unsigned depth) {
             v->st = hs_fail(v->err, HS_ERR_INTERNAL,
                             "node %s (depth %u) has kind %u (0..2 = inner, %d = "
                             "leaf, %d = unbuilt)",
-                            pathstr(v, depth, pb), depth, k, HS_KD_LEAF,
-                            HS_KD_UNBUILT);
+                            pathstr(v, depth, pb), depth, k, HS_KD_LEAF, HS_KD_UNBUILT);
             return 0;
         }
         if (depth >= v->maxd) {
@@ -166,8 +168,8 @@ static int walk(vstate *v, const hs_kd_node *nd, hs_aabb vox, unsigned depth) {
             v->st = hs_fail(v->err, HS_ERR_INTERNAL,
                             "node %s (depth %u, voxel %s): plane %c = %.9g is not "
                             "strictly inside the voxel's [%.9g, %.9g]",
-                            pathstr(v, depth, pb), depth, boxstr(vox, b1, sizeof b1),
-                            axis_name[k], (double)s, (double)lo, (double)hi);
+                            pathstr(v, depth, pb), depth, boxstr(vox, b1, sizeof b1), axis_name[k],
+                            (double)s, (double)lo, (double)hi);
             return 0;
         }
         if (!nd->p.child) {
@@ -195,8 +197,7 @@ static void fill(vstate *v, const hs_kd_node *nd, size_t *pos) {
         uint32_t k = hs_kd_kind(nd);
         if (k == HS_KD_UNBUILT) return;
         if (k == HS_KD_LEAF) {
-            for (uint32_t i = 0; i < nd->u.count; i++)
-                v->leafs[pos[nd->p.refs[i]]++] = nd;
+            for (uint32_t i = 0; i < nd->u.count; i++) v->leafs[pos[nd->p.refs[i]]++] = nd;
             return;
         }
         fill(v, &nd->p.child[0], pos);
@@ -226,16 +227,17 @@ static int has_ref(const vstate *v, uint32_t p, const hs_kd_node *leaf) {
         size_t mid = a + (b - a) / 2;
         uintptr_t x = (uintptr_t)l[mid];
         if (x == key) return 1;
-        if (x < key) a = mid + 1;
-        else b = mid;
+        if (x < key)
+            a = mid + 1;
+        else
+            b = mid;
     }
     return 0;
 }
 
 /* ==== completeness ==================================================== */
 
-static void record_miss(vstate *v, const hs_kd_node *leaf, hs_aabb vox,
-                        unsigned depth) {
+static void record_miss(vstate *v, const hs_kd_node *leaf, hs_aabb vox, unsigned depth) {
     v->fleaf = leaf;
     v->fvox = vox;
     v->fdepth = depth;
@@ -245,8 +247,8 @@ static void record_miss(vstate *v, const hs_kd_node *leaf, hs_aabb vox,
 static hs_aabb box_meet(hs_aabb a, hs_aabb b) { return hs_aabb_intersect(a, b); }
 
 /* Bounds mode: ext = the primitive's bounds clipped to vox. */
-static int need_box(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox,
-                    hs_aabb ext, unsigned depth) {
+static int need_box(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox, hs_aabb ext,
+                    unsigned depth) {
     for (;;) {
         uint32_t k = hs_kd_kind(nd);
         if (k == HS_KD_UNBUILT) return 1;
@@ -256,7 +258,7 @@ static int need_box(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox,
             return 0;
         }
         float s = nd->u.split;
-        int below = hs_vget(ext.lo, (int)k) < s, above = hs_vget(ext.hi, (int)k) > s;
+        int below = hs_vget(ext.lo, (int)k)<s, above = hs_vget(ext.hi, (int)k)> s;
         hs_aabb lv, hv;
         child_voxels(vox, (int)k, s, &lv, &hv);
         const hs_kd_node *ch = nd->p.child;
@@ -301,8 +303,8 @@ static void poly_fresh(hs_poly *cur, const hs_tri *tri, hs_aabb vox) {
     hs_poly_clip_box(cur, vox);
 }
 
-static int need_poly(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox,
-                     const hs_poly *in, unsigned depth) {
+static int need_poly(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox, const hs_poly *in,
+                     unsigned depth) {
     const hs_tri *tri = &v->tris[p];
     hs_poly cur = *in, tmp;
     unsigned since = 0; /* clips since the last fresh one */
@@ -316,7 +318,7 @@ static int need_poly(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox,
             fresh = 1;
         }
         if (cur.unsure) return 1; /* undecidable here */
-        if (!cur.n) return 1; /* the exact triangle misses vox */
+        if (!cur.n) return 1;     /* the exact triangle misses vox */
         if (k == HS_KD_LEAF) {
             if (has_ref(v, p, nd)) return 1;
             record_miss(v, nd, vox, depth);
@@ -391,9 +393,8 @@ hs_status hs_kd_validate(const hs_kd_tree *t, int clipped, hs_err *err) {
 
     for (uint32_t p = 0; p < v.n; p++) {
         hs_aabb b = hs_tri_bounds(&v.tris[p]);
-        if (!(b.lo.x >= t->bounds.lo.x && b.lo.y >= t->bounds.lo.y &&
-              b.lo.z >= t->bounds.lo.z && b.hi.x <= t->bounds.hi.x &&
-              b.hi.y <= t->bounds.hi.y && b.hi.z <= t->bounds.hi.z))
+        if (!(b.lo.x >= t->bounds.lo.x && b.lo.y >= t->bounds.lo.y && b.lo.z >= t->bounds.lo.z &&
+              b.hi.x <= t->bounds.hi.x && b.hi.y <= t->bounds.hi.y && b.hi.z <= t->bounds.hi.z))
             return hs_fail(err, HS_ERR_INTERNAL,
                            "primitive %u (bounds %s) is not inside the root "
                            "voxel %s",
@@ -414,14 +415,13 @@ hs_status hs_kd_validate(const hs_kd_tree *t, int clipped, hs_err *err) {
     }
 
     /* Counters. */
-    if (t->nodes != v.inner + v.leaves || t->leaves != v.leaves ||
-        t->refs != v.refs || t->depth_max != v.depth_max ||
-        t->unbuilt != v.unbuilt) {
+    if (t->nodes != v.inner + v.leaves || t->leaves != v.leaves || t->refs != v.refs ||
+        t->depth_max != v.depth_max || t->unbuilt != v.unbuilt) {
         st = hs_fail(err, HS_ERR_INTERNAL,
-                     "tree counters disagree with its nodes: nodes %" PRIu64
-                     " (counted %" PRIu64 " inner + %" PRIu64 " leaves), leaves %" PRIu64
-                     " (%" PRIu64 "), refs %" PRIu64 " (%" PRIu64 "), depth_max %" PRIu64
-                     " (%" PRIu64 "), unbuilt %" PRIu64 " (%" PRIu64 ")",
+                     "tree counters disagree with its nodes: nodes %" PRIu64 " (counted %" PRIu64
+                     " inner + %" PRIu64 " leaves), leaves %" PRIu64 " (%" PRIu64 "), refs %" PRIu64
+                     " (%" PRIu64 "), depth_max %" PRIu64 " (%" PRIu64 "), unbuilt %" PRIu64
+                     " (%" PRIu64 ")",
                      t->nodes, v.inner, v.leaves, t->leaves, v.leaves, t->refs, v.refs,
                      t->depth_max, v.depth_max, t->unbuilt, v.unbuilt);
         goto done;
@@ -467,8 +467,7 @@ hs_status hs_kd_validate(const hs_kd_tree *t, int clipped, hs_err *err) {
             st = hs_fail(err, HS_ERR_INTERNAL,
                          "primitive %u (bounds %s) reaches into leaf %s (depth %u, "
                          "voxel %s) but that leaf does not reference it",
-                         p, boxstr(hs_tri_bounds(tri), b1, sizeof b1),
-                         v.fpath, v.fdepth,
+                         p, boxstr(hs_tri_bounds(tri), b1, sizeof b1), v.fpath, v.fdepth,
                          boxstr(v.fvox, b2, sizeof b2));
             goto done;
         }

@@ -112,8 +112,8 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n) {
  * its children are valid nodes: a lazy reader that saw the axis before the
  * children were marked unbuilt would read zeroed children as x-splits with
  * no child array. */
-static hs_kd_node *apply(hs_kd_tree *t, hs_kd_node *n, const hs_kd_decision *d,
-                         unsigned depth, hs_counters *c) {
+static hs_kd_node *apply(hs_kd_tree *t, hs_kd_node *n, const hs_kd_decision *d, unsigned depth,
+                         hs_counters *c) {
     HS_COUNT(c, nodes, 1);
     t->nodes++;
     if (depth > t->depth_max) t->depth_max = depth;
@@ -140,17 +140,22 @@ static void publish_inner(hs_kd_node *n, int axis) {
     __atomic_store_n(&n->kind, (uint32_t)axis, __ATOMIC_RELEASE);
 }
 
-static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo,
-                         hs_aabb *hi) {
+static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
     *lo = vox;
     *hi = vox;
-    if (axis == 0) { lo->hi.x = pos; hi->lo.x = pos; }
-    else if (axis == 1) { lo->hi.y = pos; hi->lo.y = pos; }
-    else { lo->hi.z = pos; hi->lo.z = pos; }
+    if (axis == 0) {
+        lo->hi.x = pos;
+        hi->lo.x = pos;
+    } else if (axis == 1) {
+        lo->hi.y = pos;
+        hi->lo.y = pos;
+    } else {
+        lo->hi.z = pos;
+        hi->lo.z = pos;
+    }
 }
 
-static hs_status check_decision(const hs_kd_decision *d, hs_aabb vox,
-                                hs_err *err) {
+static hs_status check_decision(const hs_kd_decision *d, hs_aabb vox, hs_err *err) {
     if (d->leaf) return HS_OK;
     if (d->axis < 0 || d->axis > 2 || !(d->pos > hs_vget(vox.lo, d->axis)) ||
         !(d->pos < hs_vget(vox.hi, d->axis)))
@@ -163,8 +168,8 @@ static hs_status check_decision(const hs_kd_decision *d, hs_aabb vox,
     return HS_OK;
 }
 
-static hs_status make_unbuilt(hs_kd_tree *t, hs_kd_node *n, void *state,
-                              hs_aabb vox, unsigned depth) {
+static hs_status make_unbuilt(hs_kd_tree *t, hs_kd_node *n, void *state, hs_aabb vox,
+                              unsigned depth) {
     pending *p = pending_new(t->impl);
     if (!p) return HS_ERR_NOMEM;
     p->state = state;
@@ -191,8 +196,7 @@ typedef struct work {
 #define WALK_CAP(max_depth) (2 * ((size_t)(max_depth) + 4))
 
 /* Eager: decides depth first, below child first. */
-static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
-                             hs_err *err) {
+static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c, hs_err *err) {
     struct hs_kd_impl *im = t->impl;
     size_t cap = WALK_CAP(t->params.max_depth), sp = 0;
     work *stk = hs_trymalloc(cap * sizeof(work));
@@ -247,14 +251,14 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c,
     return st;
 }
 
-hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params,
-                      hs_counters *c, hs_kd_tree **out, hs_err *err) {
+hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params, hs_counters *c,
+                      hs_kd_tree **out, hs_err *err) {
     return hs__kd_build_opts(h, params, NULL, NULL, c, out, err);
 }
 
-hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params,
-                            const hs_kd_opts *opts, const hs_kd_ops *method,
-                            hs_counters *c, hs_kd_tree **out, hs_err *err) {
+hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params, const hs_kd_opts *opts,
+                            const hs_kd_ops *method, hs_counters *c, hs_kd_tree **out,
+                            hs_err *err) {
     *out = NULL;
     hs_kd_params p;
     if (params)
@@ -272,8 +276,7 @@ hs_status hs__kd_build_opts(const hs_hier *h, const hs_kd_params *params,
         return hs_fail(err, HS_ERR_INPUT, "bad SAH constants");
     if (p.max_depth == 0) p.max_depth = hs_depth_cap(h->ntris);
     if (p.max_depth > HS_KD_MAX_DEPTH)
-        return hs_fail(err, HS_ERR_INPUT, "depth cap %u is above %u", p.max_depth,
-                       HS_KD_MAX_DEPTH);
+        return hs_fail(err, HS_ERR_INPUT, "depth cap %u is above %u", p.max_depth, HS_KD_MAX_DEPTH);
 
     double t0 = hs_now();
     hs_kd_tree *t = hs_trycalloc(1, sizeof *t);

@@ -45,7 +45,7 @@ typedef enum hs_kd_method {
     HS_KD_NMETHODS
 } hs_kd_method;
 
-const char *hs_kd_method_name(hs_kd_method m); /* "sort", "sort-clip", ... */
+const char *hs_kd_method_name(hs_kd_method m);            /* "sort", "sort-clip", ... */
 int hs_kd_method_parse(const char *s, hs_kd_method *out); /* 1 if known */
 
 typedef enum hs_refine_order {
@@ -94,13 +94,13 @@ typedef struct hs_kd_node {
 
 typedef struct hs_kd_tree {
     hs_kd_node *root;
-    hs_aabb bounds;        /* root voxel = hierarchy bounds */
-    const hs_hier *hier;   /* borrowed */
-    hs_kd_params params;   /* as resolved (max_depth filled in) */
+    hs_aabb bounds;      /* root voxel = hierarchy bounds */
+    const hs_hier *hier; /* borrowed */
+    hs_kd_params params; /* as resolved (max_depth filled in) */
     /* Built so far (a lazy tree grows these as it is expanded). */
     uint64_t nodes, leaves, refs, unbuilt, depth_max;
-    double build_seconds;  /* eager build, or lazy set-up, wall clock */
-    double expand_seconds; /* lazy: wall clock spent deciding nodes in
+    double build_seconds;    /* eager build, or lazy set-up, wall clock */
+    double expand_seconds;   /* lazy: wall clock spent deciding nodes in
                               hs_kd_expand (under the lock), summed */
     struct hs_kd_impl *impl; /* private */
 } hs_kd_tree;
@@ -108,8 +108,8 @@ typedef struct hs_kd_tree {
 /* Builds a tree over all primitives of h. A lazy tree comes back with only
  * its root (unbuilt). params may be NULL (sort defaults). ctr may be NULL.
  * Returns HS_ERR_INPUT for bad parameters, HS_ERR_NOMEM on OOM. */
-hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params,
-                      hs_counters *ctr, hs_kd_tree **out, hs_err *err);
+hs_status hs_kd_build(const hs_hier *h, const hs_kd_params *params, hs_counters *ctr,
+                      hs_kd_tree **out, hs_err *err);
 void hs_kd_free(hs_kd_tree *t);
 
 /* Lazy trees: builds node n (which must belong to t) if it is unbuilt; its
@@ -122,8 +122,8 @@ uint32_t hs_kd_expand(hs_kd_tree *t, hs_kd_node *n, hs_counters *ctr);
  * expansion, or HS_ERR_NOMEM / HS_ERR_LIMIT / HS_ERR_INTERNAL (err filled,
  * *kind = HS_KD_UNBUILT, the node unbuilt: a later call may succeed when
  * memory is back, except after HS_ERR_INTERNAL, a bug, which stays). */
-hs_status hs_kd_expand_node(hs_kd_tree *t, hs_kd_node *n, hs_counters *ctr,
-                            uint32_t *kind, hs_err *err);
+hs_status hs_kd_expand_node(hs_kd_tree *t, hs_kd_node *n, hs_counters *ctr, uint32_t *kind,
+                            hs_err *err);
 /* Expands every unbuilt node (turns a lazy tree into the eager one). On
  * failure returns the first failing node's status; the nodes built so far
  * stay built, the rest unbuilt. */

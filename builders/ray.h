@@ -29,8 +29,8 @@ extern "C" {
 #endif
 
 typedef struct hs_ray {
-    hs_vec3 org, dir;  /* dir need not be normalised; t is in units of dir */
-    float tmin, tmax;  /* accepted hits: tmin <= t <= tmax; tmin < 0 acts as 0 */
+    hs_vec3 org, dir; /* dir need not be normalised; t is in units of dir */
+    float tmin, tmax; /* accepted hits: tmin <= t <= tmax; tmin < 0 acts as 0 */
 } hs_ray;
 
 enum { HS_HIT_FALLBACK = 1 }; /* hs_hit.flags: brute force after a failed expansion */
@@ -63,8 +63,8 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *pre);
 
 /* Tests one triangle against a prepared ray. On a hit with tmin <= t <= tmax
  * returns 1 and sets *t, *u, *v; otherwise returns 0. */
-int hs_ray_tri(const hs_ray_pre *pre, const hs_tri *tri, float tmin, float tmax,
-               float *t, float *u, float *v);
+int hs_ray_tri(const hs_ray_pre *pre, const hs_tri *tri, float tmin, float tmax, float *t, float *u,
+               float *v);
 
 /* Convenience: the same for one ray and one triangle (prim set to 0). */
 int hs_intersect_tri(const hs_ray *ray, const hs_tri *tri, hs_hit *hit);

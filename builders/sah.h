@@ -41,8 +41,14 @@ static inline hs_sah hs_sah_pbrt(void) {
 }
 /* Looks a set up by name; returns 0 if unknown. */
 static inline int hs_sah_by_name(const char *name, hs_sah *out) {
-    if (strcmp(name, "default") == 0) { *out = hs_sah_default(); return 1; }
-    if (strcmp(name, "pbrt") == 0) { *out = hs_sah_pbrt(); return 1; }
+    if (strcmp(name, "default") == 0) {
+        *out = hs_sah_default();
+        return 1;
+    }
+    if (strcmp(name, "pbrt") == 0) {
+        *out = hs_sah_pbrt();
+        return 1;
+    }
     return 0;
 }
 
@@ -51,8 +57,8 @@ static inline double hs_sah_leaf(const hs_sah *s, double n) { return s->k_i * n;
 /* Cost of splitting a voxel of area 'area' into children of areas al, ar
  * holding nl and nr primitives (weights). 'flat' = the voxel has zero
  * extent on some axis (no empty bonus for cutting off a flat sliver). */
-static inline double hs_sah_split(const hs_sah *s, double area, double al,
-                                  double ar, double nl, double nr, int flat) {
+static inline double hs_sah_split(const hs_sah *s, double area, double al, double ar, double nl,
+                                  double nr, int flat) {
     double pl = area > 0 ? al / area : 0.5, pr = area > 0 ? ar / area : 0.5;
     double c = s->c_i + s->k_i * (pl * nl + pr * nr);
     if ((nl == 0 || nr == 0) && !flat) c *= 1.0 - s->empty_bonus;
@@ -60,12 +66,18 @@ static inline double hs_sah_split(const hs_sah *s, double area, double al,
 }
 
 /* Areas of the two halves of box b cut at 'pos' on 'axis'. */
-static inline void hs_sah_halves(hs_aabb b, int axis, float pos, double *al,
-                                 double *ar) {
+static inline void hs_sah_halves(hs_aabb b, int axis, float pos, double *al, double *ar) {
     hs_aabb l = b, r = b;
-    if (axis == 0) { l.hi.x = pos; r.lo.x = pos; }
-    else if (axis == 1) { l.hi.y = pos; r.lo.y = pos; }
-    else { l.hi.z = pos; r.lo.z = pos; }
+    if (axis == 0) {
+        l.hi.x = pos;
+        r.lo.x = pos;
+    } else if (axis == 1) {
+        l.hi.y = pos;
+        r.lo.y = pos;
+    } else {
+        l.hi.z = pos;
+        r.lo.z = pos;
+    }
     *al = hs_aabb_area(l);
     *ar = hs_aabb_area(r);
 }

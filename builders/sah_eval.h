@@ -61,12 +61,12 @@
 #include "sah.h"
 
 typedef struct hs_split {
-    int found;        /* 1: a candidate exists (its cost may exceed a leaf) */
-    int axis;         /* 0, 1, 2 */
-    float pos;        /* strictly inside the voxel on axis */
-    int planar_below; /* elements flat on the plane: 1 below, 0 above */
-    double cost;      /* hs_sah_split of the plane; +inf when !found */
-    double nl, nr;    /* weighted counts below / above (planar included) */
+    int found;           /* 1: a candidate exists (its cost may exceed a leaf) */
+    int axis;            /* 0, 1, 2 */
+    float pos;           /* strictly inside the voxel on axis */
+    int planar_below;    /* elements flat on the plane: 1 below, 0 above */
+    double cost;         /* hs_sah_split of the plane; +inf when !found */
+    double nl, nr;       /* weighted counts below / above (planar included) */
     uint64_t candidates; /* planes costed by this call */
     /* internal: ranking (cost * area / 2) and the chosen plane's inputs, so
      * that hs_sah_split runs once per call, not per improvement */
@@ -219,14 +219,12 @@ static inline double hs_sah_max3(double a, double b, double c) {
  * stay. */
 #define HS_SAH_SLAB_REL 0x1p-16
 static inline int hs_sah_slab(double dk, double dmax) { return dk < HS_SAH_SLAB_REL * dmax; }
-static inline int hs_sah_slab_ok(int slab, uint64_t nl, uint64_t nr) {
-    return !slab || (nl && nr);
-}
+static inline int hs_sah_slab_ok(int slab, uint64_t nl, uint64_t nr) { return !slab || (nl && nr); }
 
 /* 1: the plane at kp may be costed under the thin-slab rule above (dmax:
  * the voxel's largest extent); callers also apply hs_sah_slab_ok. */
-static inline int hs_sah_width_ok(uint32_t klo, uint32_t khi, uint32_t kp, uint64_t nl,
-                                  uint64_t nr, double dmax) {
+static inline int hs_sah_width_ok(uint32_t klo, uint32_t khi, uint32_t kp, uint64_t nl, uint64_t nr,
+                                  double dmax) {
     int nb = kp - klo < HS_SAH_MIN_WIDTH, na = khi - kp < HS_SAH_MIN_WIDTH;
     if (!nb && !na) return 1; /* the common case: no float arithmetic */
     double p = hs_sah_funkey(kp);
@@ -238,16 +236,14 @@ static inline int hs_sah_width_ok(uint32_t klo, uint32_t khi, uint32_t kp, uint6
 /* The keys [*wlo, *whi] where hs_sah_width_ok is 1 whatever the counts
  * (planes at least HS_SAH_MIN_WIDTH floats from both faces): a sweep tests
  * only the planes outside it (empty when the voxel is narrow). */
-static inline void hs_sah_wide_window(uint32_t klo, uint32_t khi, uint32_t *wlo,
-                                      uint32_t *whi) {
+static inline void hs_sah_wide_window(uint32_t klo, uint32_t khi, uint32_t *wlo, uint32_t *whi) {
     *wlo = klo <= UINT32_MAX - HS_SAH_MIN_WIDTH ? klo + HS_SAH_MIN_WIDTH : UINT32_MAX;
     *whi = khi >= HS_SAH_MIN_WIDTH ? khi - HS_SAH_MIN_WIDTH : 0;
 }
 
 /* Appends the events of bounds b on axis to o (start before end); returns
  * the new end. */
-static inline hs_sah_event *hs_sah_emit(hs_sah_event *o, const hs_aabb *b, int axis,
-                                        uint32_t id) {
+static inline hs_sah_event *hs_sah_emit(hs_sah_event *o, const hs_aabb *b, int axis, uint32_t id) {
     float lo = hs_vget(b->lo, axis), hi = hs_vget(b->hi, axis);
     if (lo == hi) {
         *o++ = hs_sah_event_make(lo, HS_EV_PLANAR, id);
@@ -280,13 +276,13 @@ void hs_sah_scratch_trim(hs_sah_scratch *s);
  * their input order (the sort methods' leaves list their references in
  * event order); 0 lets them come out in any order (faster for mid sizes).
  * Counts sorted += n, sort_work += hs_sort_cost(n). HS_ERR_NOMEM on OOM. */
-hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
-                      hs_counters *c, hs_err *err);
+hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s, hs_counters *c,
+                      hs_err *err);
 
 /* Merges two sorted event arrays into out (na + nb slots); of equal
  * (position, type), a's come first. */
-void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
-                  size_t nb, hs_sah_event *out);
+void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b, size_t nb,
+                  hs_sah_event *out);
 
 /* Sweeps the three axes' events, each list sorted by (position, type) and
  * followed by HS_SAH_SENTINEL (wsum = the elements' total weight), and
@@ -298,15 +294,14 @@ void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
  * axis), under the thin-slab and slab rules (hs_sah_width_ok,
  * hs_sah_slab_ok).
  * Counts candidates (also into best->candidates). */
-void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
-                   hs_aabb vox, const hs_sah_rules *ru, hs_counters *c, hs_split *best);
+void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
+                   const hs_sah_rules *ru, hs_counters *c, hs_split *best);
 
 /* Scan over the three axes' events, in any order (an element's events may
  * be anywhere in its axis' list). samples in 2..4096. */
-hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
-                             hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
-                             const hs_sah_rules *ru, unsigned samples, hs_sah_scratch *s,
-                             hs_counters *c, hs_split *out, hs_err *err);
+hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3], hs_sah_weights wt,
+                             uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, unsigned samples,
+                             hs_sah_scratch *s, hs_counters *c, hs_split *out, hs_err *err);
 
 /* ==== box API ============================================================
  * The same over m weighted boxes (any bounds; the builders clip them). */
@@ -317,21 +312,19 @@ typedef struct hs_wbox {
 } hs_wbox;
 
 /* Exact cheapest plane over b[0..m). */
-hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox,
-                       const hs_sah_rules *ru, hs_sah_scratch *s, hs_counters *c,
-                       hs_split *out, hs_err *err);
+hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah_rules *ru,
+                       hs_sah_scratch *s, hs_counters *c, hs_split *out, hs_err *err);
 
 /* Approximate cheapest plane: 'samples' per axis (2..4096), refined near the
  * best sample of each axis; the exact sweep when m <= 2 * samples. */
-hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
-                      const hs_sah_rules *ru, unsigned samples, hs_sah_scratch *s,
-                      hs_counters *c, hs_split *out, hs_err *err);
+hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah_rules *ru,
+                      unsigned samples, hs_sah_scratch *s, hs_counters *c, hs_split *out,
+                      hs_err *err);
 
 /* Where an element with bounds b goes after the split (the rule the
  * evaluators count by). */
 enum { HS_SIDE_NONE = 0, HS_SIDE_BELOW = 1, HS_SIDE_ABOVE = 2, HS_SIDE_BOTH = 3 };
-static inline int hs_sah_side(const hs_aabb *b, int axis, float pos,
-                              int planar_below) {
+static inline int hs_sah_side(const hs_aabb *b, int axis, float pos, int planar_below) {
     float lo = hs_vget(b->lo, axis), hi = hs_vget(b->hi, axis);
     if (lo == pos && hi == pos) return planar_below ? HS_SIDE_BELOW : HS_SIDE_ABOVE;
     return (lo < pos ? HS_SIDE_BELOW : 0) | (hi > pos ? HS_SIDE_ABOVE : 0);
@@ -359,15 +352,21 @@ static inline void hs_sah_splice(const hs_sah_event *e, size_t m, const uint8_t 
 
 /* Box b clipped to the child voxel on the split axis. */
 static inline hs_aabb hs_sah_clip_below(hs_aabb b, int axis, float pos) {
-    if (axis == 0) b.hi.x = hs_minf(b.hi.x, pos);
-    else if (axis == 1) b.hi.y = hs_minf(b.hi.y, pos);
-    else b.hi.z = hs_minf(b.hi.z, pos);
+    if (axis == 0)
+        b.hi.x = hs_minf(b.hi.x, pos);
+    else if (axis == 1)
+        b.hi.y = hs_minf(b.hi.y, pos);
+    else
+        b.hi.z = hs_minf(b.hi.z, pos);
     return b;
 }
 static inline hs_aabb hs_sah_clip_above(hs_aabb b, int axis, float pos) {
-    if (axis == 0) b.lo.x = hs_maxf(b.lo.x, pos);
-    else if (axis == 1) b.lo.y = hs_maxf(b.lo.y, pos);
-    else b.lo.z = hs_maxf(b.lo.z, pos);
+    if (axis == 0)
+        b.lo.x = hs_maxf(b.lo.x, pos);
+    else if (axis == 1)
+        b.lo.y = hs_maxf(b.lo.y, pos);
+    else
+        b.lo.z = hs_maxf(b.lo.z, pos);
     return b;
 }
 

@@ -16,11 +16,11 @@ struct hs_sah_scratch {
     size_t tmpcap;
     hs_sah_event *rev; /* scan refinement's events */
     size_t revcap;
-    uint32_t *w;       /* box API: weights */
+    uint32_t *w; /* box API: weights */
     size_t wcap;
-    float *samp;       /* 3 * S sample positions */
-    uint64_t *bins;    /* 3 * 3 * (S + 1) counters, then S sample keys */
-    size_t sampcap;    /* S the two above have room for */
+    float *samp;    /* 3 * S sample positions */
+    uint64_t *bins; /* 3 * 3 * (S + 1) counters, then S sample keys */
+    size_t sampcap; /* S the two above have room for */
 };
 
 /* Grows *buf to at least n events (geometrically); 0 on OOM. */
@@ -36,14 +36,14 @@ typedef struct axis_geom {
     const hs_sah *sah;
     double lo, hi, s12, p12; /* other axes' extents: sum and product */
     double area, cih, ki, keep;
-    double dmax;             /* the voxel's largest extent */
+    double dmax; /* the voxel's largest extent */
     int flat, zero;
-    int thin;                /* the thin-slab rules are on (hs_sah_rules.thin) */
-    int slab;                /* the voxel is a slab across the axis (and thin) */
-    int faces;               /* face candidates on this axis (rules and guard) */
-    uint32_t klo, khi;       /* keys of the voxel's faces on the axis */
-    uint32_t kin, kdn;       /* keys of the face candidates (0: none) */
-    uint32_t wlo, whi;       /* planes in there pass the rules (hs_sah_wide_window) */
+    int thin;          /* the thin-slab rules are on (hs_sah_rules.thin) */
+    int slab;          /* the voxel is a slab across the axis (and thin) */
+    int faces;         /* face candidates on this axis (rules and guard) */
+    uint32_t klo, khi; /* keys of the voxel's faces on the axis */
+    uint32_t kin, kdn; /* keys of the face candidates (0: none) */
+    uint32_t wlo, whi; /* planes in there pass the rules (hs_sah_wide_window) */
 } axis_geom;
 
 /* The parts of the geometry shared by the three axes (once per node). */
@@ -59,8 +59,7 @@ static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rul
 }
 
 /* The rest, for one axis (after hs__sah_geom_node on the same voxel). */
-static inline void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis,
-                                     const hs_sah_rules *ru) {
+static inline void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis, const hs_sah_rules *ru) {
     g->lo = hs_vget(vox.lo, axis);
     g->hi = hs_vget(vox.hi, axis);
     int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
@@ -88,9 +87,8 @@ static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *
     return g;
 }
 
-static inline void hs__sah_take(const axis_geom *g, int axis, float p, int below,
-                                double nl, double nr, double hl, double hr, double rank,
-                                hs_split *best) {
+static inline void hs__sah_take(const axis_geom *g, int axis, float p, int below, double nl,
+                                double nr, double hl, double hr, double rank, hs_split *best) {
     best->found = 1;
     best->axis = axis;
     best->pos = p;
@@ -109,8 +107,8 @@ static inline void hs__sah_take(const axis_geom *g, int axis, float p, int below
 /* The chosen plane's cost, by the one definition (sah.h). */
 static inline void hs__sah_finish(hs_split *best) {
     if (!best->dirty_) return;
-    best->cost = hs_sah_split(best->sah_, best->area_, 2 * best->hl_, 2 * best->hr_,
-                              best->nl, best->nr, best->flat_);
+    best->cost = hs_sah_split(best->sah_, best->area_, 2 * best->hl_, 2 * best->hr_, best->nl,
+                              best->nr, best->flat_);
     best->dirty_ = 0;
 }
 
@@ -118,8 +116,8 @@ static inline void hs__sah_finish(hs_split *best) {
  * and np flat boxes on it (tried on either side, below first: below wins
  * ties); updates best on a strictly better rank. No width rule: the face
  * candidates' entry. */
-static inline void cost_face(const axis_geom *g, int axis, float p, uint64_t nl,
-                             uint64_t nr, uint64_t np, hs_split *best) {
+static inline void cost_face(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
+                             uint64_t np, hs_split *best) {
     double hl = 0.5, hr = 0.5;
     if (!g->zero) {
         hl = ((double)p - g->lo) * g->s12 + g->p12;
@@ -141,20 +139,19 @@ static inline void cost_face(const axis_geom *g, int axis, float p, uint64_t nl,
 /* The same for a plane at an element bound or a sample, under the
  * thin-slab and slab rules (sah_eval.h); returns 1 if the plane was
  * costed. */
-static inline int cost_plane(const axis_geom *g, int axis, float p, uint64_t nl,
-                             uint64_t nr, uint64_t np, hs_split *best) {
+static inline int cost_plane(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
+                             uint64_t np, hs_split *best) {
     uint32_t kp = hs_sah_fkey(p);
     if (!(kp >= g->wlo && kp <= g->whi) && g->thin &&
-        (!hs_sah_slab_ok(g->slab, nl, nr) ||
-         !hs_sah_width_ok(g->klo, g->khi, kp, nl, nr, g->dmax)))
+        (!hs_sah_slab_ok(g->slab, nl, nr) || !hs_sah_width_ok(g->klo, g->khi, kp, nl, nr, g->dmax)))
         return 0;
     cost_face(g, axis, p, nl, nr, np, best);
     return 1;
 }
 
 /* A face candidate: the slab rule only; returns 1 if costed. */
-static inline int cost_face_cand(const axis_geom *g, int axis, float p, uint64_t nl,
-                                 uint64_t nr, hs_split *best) {
+static inline int cost_face_cand(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
+                                 hs_split *best) {
     if (!hs_sah_slab_ok(g->slab, nl, nr)) return 0;
     cost_face(g, axis, p, nl, nr, 0, best);
     return 1;
@@ -165,14 +162,12 @@ static inline int cost_face_cand(const axis_geom *g, int axis, float p, uint64_t
  * the first event), nr (ending above it). stop: read only up to the high
  * face (hs_sah_rules.stop_at_face). Returns the candidates costed and adds
  * the events read to *evs. */
-uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t nl,
-                            uint64_t nr, const axis_geom *g, int k, int stop,
-                            hs_split *best, uint64_t *evs);
+uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t nl, uint64_t nr,
+                            const axis_geom *g, int k, int stop, hs_split *best, uint64_t *evs);
 
 /* Events of b[0..m) per axis (id = index) and their weights, in the
  * scratch (the box API of sah_sweep.c and sah_scan.c). */
-hs_status hs__sah_box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s,
-                             size_t nev[3], hs_sah_weights *wt, uint64_t *wsum,
-                             hs_err *err);
+hs_status hs__sah_box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s, size_t nev[3],
+                             hs_sah_weights *wt, uint64_t *wsum, hs_err *err);
 
 #endif

@@ -13,9 +13,8 @@
  * sample also counts in plan (sample j - 1 stored at j). f is the event's
  * position in sample spacings: the guess is corrected against the keys, so
  * the bin is exact. */
-static inline void bin_event(uint32_t key, unsigned t, uint64_t w, float f,
-                             const uint32_t *skey, uint32_t ns, uint64_t *locnt,
-                             uint64_t *hicnt, uint64_t *plan) {
+static inline void bin_event(uint32_t key, unsigned t, uint64_t w, float f, const uint32_t *skey,
+                             uint32_t ns, uint64_t *locnt, uint64_t *hicnt, uint64_t *plan) {
     uint32_t b = f > 0 ? (f < (float)ns ? (uint32_t)f : ns) : 0;
     if (t == HS_EV_END) { /* samples < hi */
         while (b < ns && skey[b] < key) b++;
@@ -64,10 +63,10 @@ static int cost_samples(const axis_geom *g, int k, const float *samp, uint32_t n
  * events, so an axis of m events costs O(m) and one small sort.
  * nlA: weight of elements starting at or below A that are no longer in the
  * list; nrB: of elements ending at or above B that are not. */
-static hs_status refine_axis(const hs_sah_event *e, size_t n, hs_sah_weights wt,
-                             const axis_geom *g, int k, uint32_t kA, uint32_t kB,
-                             size_t S, hs_sah_scratch *s, hs_counters *c, hs_split *out,
-                             uint64_t *cands, uint64_t *evs, hs_err *err) {
+static hs_status refine_axis(const hs_sah_event *e, size_t n, hs_sah_weights wt, const axis_geom *g,
+                             int k, uint32_t kA, uint32_t kB, size_t S, hs_sah_scratch *s,
+                             hs_counters *c, hs_split *out, uint64_t *cands, uint64_t *evs,
+                             hs_err *err) {
     if (!hs__sah_grow(&s->rev, &s->revcap, n + 1))
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (scan refinement)");
     hs_sah_event *in = s->rev;
@@ -127,8 +126,7 @@ static hs_status refine_axis(const hs_sah_event *e, size_t n, hs_sah_weights wt,
             uint32_t key = hs_sah_event_key(ej);
             unsigned t = hs_sah_event_type(ej);
             uint64_t w = hs_sah_weight(wt, hs_sah_event_id(ej));
-            bin_event(key, t, w, (hs_sah_funkey(key) - fA) * fscale, skey, ns, locnt, hicnt,
-                      plan);
+            bin_event(key, t, w, (hs_sah_funkey(key) - fA) * fscale, skey, ns, locnt, hicnt, plan);
         }
         *evs += q;
         hs_split lv;
@@ -143,10 +141,9 @@ static hs_status refine_axis(const hs_sah_event *e, size_t n, hs_sah_weights wt,
     }
 }
 
-hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
-                             hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
-                             const hs_sah_rules *ru, unsigned samples, hs_sah_scratch *s,
-                             hs_counters *c, hs_split *out, hs_err *err) {
+hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3], hs_sah_weights wt,
+                             uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, unsigned samples,
+                             hs_sah_scratch *s, hs_counters *c, hs_split *out, hs_err *err) {
     hs_split_none(out);
     if (samples < 2 || samples > 4096)
         return hs_fail(err, HS_ERR_INPUT, "scan samples must be in 2..4096 (got %u)", samples);
@@ -212,23 +209,22 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
             }
             lo_block |= key > klo && key <= kin;
             hi_block |= key >= kdn && key < khi;
-            bin_event(key, t, w, (hs_sah_funkey(key) - flo) * fscale, skey, ns, locnt, hicnt,
-                      plan);
+            bin_event(key, t, w, (hs_sah_funkey(key) - flo) * fscale, skey, ns, locnt, hicnt, plan);
         }
         hs_split ax;
         hs_split_none(&ax);
         int bi = cost_samples(&g, k, samp, ns, locnt, hicnt, plan, 0, wsum, &ax, &cands);
         if (lo_flat && !lo_block && kin)
-            cands += (uint64_t)cost_face_cand(&g, k, hs_sah_funkey(kin), lo_start,
-                                              wsum - lo_end, &ax);
+            cands += (uint64_t)cost_face_cand(&g, k, hs_sah_funkey(kin), lo_start, wsum - lo_end,
+                                              &ax);
         if (hi_flat && !hi_block && kdn)
-            cands += (uint64_t)cost_face_cand(&g, k, hs_sah_funkey(kdn), wsum - hi_start,
-                                              hi_end, &ax);
+            cands += (uint64_t)cost_face_cand(&g, k, hs_sah_funkey(kdn), wsum - hi_start, hi_end,
+                                              &ax);
         if (ax.rank < out->rank) *out = ax;
         if (bi < 0) continue;
         hs_status st = refine_axis(e, nev[k], wt, &g, k, bi > 0 ? skey[bi - 1] : klo,
-                                   (uint32_t)bi + 1 < ns ? skey[bi + 1] : khi, S, s, c,
-                                   out, &cands, &evs, err);
+                                   (uint32_t)bi + 1 < ns ? skey[bi + 1] : khi, S, s, c, out, &cands,
+                                   &evs, err);
         if (st != HS_OK) return st;
     }
     hs__sah_finish(out);
@@ -238,10 +234,9 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3],
     return HS_OK;
 }
 
-
-hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox,
-                      const hs_sah_rules *ru, unsigned samples, hs_sah_scratch *s,
-                      hs_counters *c, hs_split *out, hs_err *err) {
+hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah_rules *ru,
+                      unsigned samples, hs_sah_scratch *s, hs_counters *c, hs_split *out,
+                      hs_err *err) {
     if (samples < 2 || samples > 4096) {
         hs_split_none(out);
         return hs_fail(err, HS_ERR_INPUT, "scan samples must be in 2..4096 (got %u)", samples);

@@ -11,9 +11,7 @@
 
 #include <stdlib.h>
 
-hs_sah_scratch *hs_sah_scratch_new(void) {
-    return hs_trycalloc(1, sizeof(hs_sah_scratch));
-}
+hs_sah_scratch *hs_sah_scratch_new(void) { return hs_trycalloc(1, sizeof(hs_sah_scratch)); }
 
 void hs_sah_scratch_free(hs_sah_scratch *s) {
     if (!s) return;
@@ -143,8 +141,8 @@ static void radix_sort(hs_sah_event *a, size_t n, hs_sah_event *tmp) {
     if (src != a) memcpy(a, src, n * sizeof *a);
 }
 
-hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
-                      hs_counters *c, hs_err *err) {
+hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s, hs_counters *c,
+                      hs_err *err) {
     HS_COUNT(c, sorted, n);
     HS_COUNT(c, sort_work, hs_sort_cost(n));
     if (n < (stable ? STABLE_SMALL : 1024)) {
@@ -161,8 +159,8 @@ hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
     return HS_OK;
 }
 
-void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
-                  size_t nb, hs_sah_event *out) {
+void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b, size_t nb,
+                  hs_sah_event *out) {
     /* Branch-free: which list the next event comes from is data dependent
      * (sort-clip merges its straddlers' events into every axis). */
     size_t i = 0, j = 0, k = 0;
@@ -176,4 +174,3 @@ void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b,
     if (i < na) memcpy(out + k, a + i, (na - i) * sizeof *out);
     if (j < nb) memcpy(out + k, b + j, (nb - j) * sizeof *out);
 }
-

@@ -37,9 +37,9 @@
  * between the face and the plane, so the counts are those of the face.
  * unit and stop are constants at each call below (sweep_axis_u<unit>s<stop>),
  * so each gets its own loop. */
-SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit,
-                                  uint64_t nl, uint64_t nr, const axis_geom *g, int k,
-                                  int stop, hs_split *best, uint64_t *evs) {
+SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit, uint64_t nl,
+                                 uint64_t nr, const axis_geom *g, int k, int stop, hs_split *best,
+                                 uint64_t *evs) {
     const hs_sah_event *e_start = e;
     const uint32_t klo = g->klo, khi = g->khi, kin = g->kin, kdn = g->kdn;
     uint64_t cands = 0;
@@ -95,12 +95,11 @@ SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int u
     return cands;
 }
 
-#define SWEEP_INSTANCE(UNIT, STOP)                                                     \
-    static uint64_t sweep_axis_u##UNIT##s##STOP(const hs_sah_event *e, hs_sah_weights wt,   \
-                                                uint64_t nl, uint64_t nr,                  \
-                                                const axis_geom *g, int k, hs_split *best, \
-                                                uint64_t *evs) {                           \
-        return sweep_axis(e, wt, UNIT, nl, nr, g, k, STOP, best, evs);                     \
+#define SWEEP_INSTANCE(UNIT, STOP)                                                            \
+    static uint64_t sweep_axis_u##UNIT##s##STOP(const hs_sah_event *e, hs_sah_weights wt,     \
+                                                uint64_t nl, uint64_t nr, const axis_geom *g, \
+                                                int k, hs_split *best, uint64_t *evs) {       \
+        return sweep_axis(e, wt, UNIT, nl, nr, g, k, STOP, best, evs);                        \
     }
 SWEEP_INSTANCE(0, 0)
 SWEEP_INSTANCE(0, 1)
@@ -108,9 +107,8 @@ SWEEP_INSTANCE(1, 0)
 SWEEP_INSTANCE(1, 1)
 #undef SWEEP_INSTANCE
 
-uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t nl,
-                            uint64_t nr, const axis_geom *g, int k, int stop,
-                            hs_split *best, uint64_t *evs) {
+uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t nl, uint64_t nr,
+                            const axis_geom *g, int k, int stop, hs_split *best, uint64_t *evs) {
     if (!wt.w)
         return stop ? sweep_axis_u1s1(e, wt, nl, nr, g, k, best, evs)
                     : sweep_axis_u1s0(e, wt, nl, nr, g, k, best, evs);
@@ -118,8 +116,8 @@ uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t n
                 : sweep_axis_u0s0(e, wt, nl, nr, g, k, best, evs);
 }
 
-void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
-                   hs_aabb vox, const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
+void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
+                   const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
     uint64_t cands = 0, evs = 0;
     axis_geom g;
     hs__sah_geom_node(&g, vox, ru);
@@ -137,9 +135,8 @@ void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum,
 /* ==== box API ========================================================== */
 
 /* Events of b[0..m) per axis (id = index) and their weights, in scratch. */
-hs_status hs__sah_box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s,
-                            size_t nev[3], hs_sah_weights *wt, uint64_t *wsum,
-                            hs_err *err) {
+hs_status hs__sah_box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s, size_t nev[3],
+                             hs_sah_weights *wt, uint64_t *wsum, hs_err *err) {
     if (m >= HS_SAH_MAX_IDS)
         return hs_fail(err, HS_ERR_LIMIT, "%zu boxes in one node (limit %u)", m,
                        HS_SAH_MAX_IDS - 1);
@@ -170,9 +167,8 @@ hs_status hs__sah_box_events(const hs_wbox *b, size_t m, hs_sah_scratch *s,
     return HS_OK;
 }
 
-hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox,
-                       const hs_sah_rules *ru, hs_sah_scratch *s, hs_counters *c,
-                       hs_split *out, hs_err *err) {
+hs_status hs_sah_sweep(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah_rules *ru,
+                       hs_sah_scratch *s, hs_counters *c, hs_split *out, hs_err *err) {
     hs_split_none(out);
     if (m == 0) return HS_OK;
     size_t nev[3];

@@ -20,24 +20,21 @@ static void cross3(const double a[3], const double b[3], double o[3]) {
     o[1] = a[2] * b[0] - a[0] * b[2];
     o[2] = a[0] * b[1] - a[1] * b[0];
 }
-static int finite3(const double a[3]) {
-    return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]);
-}
+static int finite3(const double a[3]) { return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]); }
 
-hs_status hs_camera_init(hs_camera *c, const hs_view *v, uint32_t w, uint32_t h,
-                         hs_err *err) {
+hs_status hs_camera_init(hs_camera *c, const hs_view *v, uint32_t w, uint32_t h, hs_err *err) {
     memset(c, 0, sizeof *c);
     const char *name = v->name ? v->name : "(unnamed)";
     if (w == 0 || h == 0)
         return hs_fail(err, HS_ERR_INPUT, "image size %ux%u: both sides must be at least 1", w, h);
-    if (w > HS_TRACE_MAX_SIDE || h > HS_TRACE_MAX_SIDE ||
-        (uint64_t)w * h > HS_TRACE_MAX_PIXELS)
+    if (w > HS_TRACE_MAX_SIDE || h > HS_TRACE_MAX_SIDE || (uint64_t)w * h > HS_TRACE_MAX_PIXELS)
         return hs_fail(err, HS_ERR_LIMIT,
                        "image size %ux%u is above the limit (side %u, %u pixels)", w, h,
                        HS_TRACE_MAX_SIDE, HS_TRACE_MAX_PIXELS);
-    if (!finite3(v->eye) || !finite3(v->target) || !finite3(v->up) ||
-        !isfinite(v->fov_y) || !isfinite(v->aspect))
-        return hs_fail(err, HS_ERR_INPUT, "view %s: non-finite eye, target, up, fov or aspect", name);
+    if (!finite3(v->eye) || !finite3(v->target) || !finite3(v->up) || !isfinite(v->fov_y) ||
+        !isfinite(v->aspect))
+        return hs_fail(err, HS_ERR_INPUT, "view %s: non-finite eye, target, up, fov or aspect",
+                       name);
     if (!(v->fov_y > 0.0 && v->fov_y < 180.0))
         return hs_fail(err, HS_ERR_INPUT, "view %s: fov_y %g must be in (0, 180) degrees", name,
                        v->fov_y);
@@ -125,9 +122,9 @@ static void *run_rows(void *arg) {
     return NULL;
 }
 
-hs_status hs_view_trace(hs_accel *a, const hs_view *v, uint32_t w, uint32_t h,
-                        unsigned threads, hs_hit *hits, uint32_t *cost,
-                        hs_counters *ctr, hs_trace_stats *stats, hs_err *err) {
+hs_status hs_view_trace(hs_accel *a, const hs_view *v, uint32_t w, uint32_t h, unsigned threads,
+                        hs_hit *hits, uint32_t *cost, hs_counters *ctr, hs_trace_stats *stats,
+                        hs_err *err) {
     hs_camera cam;
     hs_status st = hs_camera_init(&cam, v, w, h, err);
     if (st != HS_OK) return st;

@@ -36,8 +36,7 @@ typedef struct hs_camera {
  * w / h when that is 0. HS_ERR_INPUT for a non-finite view, eye == target,
  * an up vector parallel to the view direction, fov_y outside (0, 180),
  * a negative aspect or a zero image size; HS_ERR_LIMIT above the limits. */
-hs_status hs_camera_init(hs_camera *c, const hs_view *v, uint32_t w, uint32_t h,
-                         hs_err *err);
+hs_status hs_camera_init(hs_camera *c, const hs_view *v, uint32_t w, uint32_t h, hs_err *err);
 /* Primary ray through pixel (x, y): origin at the eye, unit direction,
  * tmin 0, tmax FLT_MAX. */
 hs_ray hs_camera_ray(const hs_camera *c, uint32_t x, uint32_t y);
@@ -48,11 +47,11 @@ typedef struct hs_trace_stats {
     uint64_t rays, hits;
     /* Traversal cost, kept also when counters are compiled out. */
     uint64_t nodes_visited, tris_tested;
-    uint32_t cost_max;   /* largest nodes + triangles of one ray */
-    uint64_t fallbacks;  /* rays that fell back to brute force (OOM) */
-    unsigned threads;    /* threads actually used */
-    double seconds;      /* wall clock of the trace */
-    double rays_per_s;   /* rays / seconds (0 if too fast to time) */
+    uint32_t cost_max;  /* largest nodes + triangles of one ray */
+    uint64_t fallbacks; /* rays that fell back to brute force (OOM) */
+    unsigned threads;   /* threads actually used */
+    double seconds;     /* wall clock of the trace */
+    double rays_per_s;  /* rays / seconds (0 if too fast to time) */
 } hs_trace_stats;
 
 /* Number of online processors (at least 1). */
@@ -68,9 +67,9 @@ unsigned hs_trace_default_threads(void);
  * ctr, stats may be NULL. Errors: those of hs_camera_init; HS_ERR_NOMEM.
  * If a thread cannot be started, its rows are traced by the calling
  * thread. */
-hs_status hs_view_trace(hs_accel *a, const hs_view *v, uint32_t w, uint32_t h,
-                        unsigned threads, hs_hit *hits, uint32_t *cost, hs_counters *ctr,
-                        hs_trace_stats *stats, hs_err *err);
+hs_status hs_view_trace(hs_accel *a, const hs_view *v, uint32_t w, uint32_t h, unsigned threads,
+                        hs_hit *hits, uint32_t *cost, hs_counters *ctr, hs_trace_stats *stats,
+                        hs_err *err);
 
 #ifdef __cplusplus
 }

@@ -30,8 +30,8 @@ int cli_opt(cli_args *a, const char *name, const char **val);
 /* If argv[i] is the flag `name`, consumes it and returns 1. */
 int cli_flag(cli_args *a, const char *name);
 /* Parses a whole number in [lo, hi] (accepts 1e6, 10k, 2M) or exits 2. */
-unsigned long long cli_uint(const char *opt, const char *s,
-                            unsigned long long lo, unsigned long long hi);
+unsigned long long cli_uint(const char *opt, const char *s, unsigned long long lo,
+                            unsigned long long hi);
 double cli_double(const char *opt, const char *s, double lo, double hi);
 /* Prints "hiersah VERB: message" to stderr and exits with code. */
 void cli_die(const cli_args *a, int code, const char *fmt, ...)
@@ -49,7 +49,7 @@ typedef struct cli_scene_src {
     unsigned long long n, seed, occluded;
     int ecef;
     unsigned mesh_group;
-    int allow_uri_outside;                      /* --allow-uri-outside */
+    int allow_uri_outside;                        /* --allow-uri-outside */
     unsigned long long max_memory, max_instances; /* 0: the loader's default */
 } cli_scene_src;
 
@@ -59,8 +59,7 @@ typedef struct cli_scene_src {
 int cli_scene_opt(cli_args *a, cli_scene_src *src);
 /* Loads or generates the scene (exits 2 with "FILE: problem" on bad
  * input), and builds its hierarchy if h is non-NULL. */
-hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src,
-                         hs_hier **h);
+hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **h);
 /* Help text for the scene-source options, for verbs' --help. */
 extern const char cli_scene_help[];
 
@@ -76,6 +75,5 @@ int cmd_check(int argc, char **argv);
 /* `check linear`, `lazy`, `assumptions`, `quality`, `all` (cli/cmd_claims.c); argv[0] is "check",
  * argv[1] the claim. */
 int cmd_check_claim(int argc, char **argv);
-
 
 #endif

@@ -34,14 +34,30 @@ int cmd_build(int argc, char **argv) {
     const char *dump = NULL;
     int json = 0, validate = 0, dump_tris = 0, expand_all = 0;
     while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
-        if (cli_flag(&a, "--json")) { json = 1; continue; }
-        if (cli_flag(&a, "--validate")) { validate = 1; continue; }
-        if (cli_flag(&a, "--dump-triangles")) { dump_tris = 1; continue; }
-        if (cli_flag(&a, "--expand-all")) { expand_all = 1; continue; }
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
+            help(stdout);
+            return 0;
+        }
+        if (cli_flag(&a, "--json")) {
+            json = 1;
+            continue;
+        }
+        if (cli_flag(&a, "--validate")) {
+            validate = 1;
+            continue;
+        }
+        if (cli_flag(&a, "--dump-triangles")) {
+            dump_tris = 1;
+            continue;
+        }
+        if (cli_flag(&a, "--expand-all")) {
+            expand_all = 1;
+            continue;
+        }
         if (cli_opt(&a, "--dump", &dump)) continue;
         if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
-        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (argv[a.i][0] == '-')
+            cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }

@@ -70,12 +70,15 @@ int cmd_check(int argc, char **argv) {
         return CLI_OK;
     }
     if (argc < 2 || argv[1][0] == '-')
-        cli_die(&a, CLI_USAGE, "which check? (kd, linear, lazy, assumptions, quality, all; see --help)");
+        cli_die(&a, CLI_USAGE,
+                "which check? (kd, linear, lazy, assumptions, quality, all; see --help)");
     if (!strcmp(argv[1], "linear") || !strcmp(argv[1], "lazy") || !strcmp(argv[1], "assumptions") ||
         !strcmp(argv[1], "quality") || !strcmp(argv[1], "all"))
         return cmd_check_claim(argc, argv);
     if (strcmp(argv[1], "kd") != 0)
-        cli_die(&a, CLI_USAGE, "unknown check '%s' (kd, linear, lazy, assumptions, quality, all; see --help)", argv[1]);
+        cli_die(&a, CLI_USAGE,
+                "unknown check '%s' (kd, linear, lazy, assumptions, quality, all; see --help)",
+                argv[1]);
     a.i = 2;
     cli_scene_src src;
     memset(&src, 0, sizeof src);
@@ -89,22 +92,48 @@ int cmd_check(int argc, char **argv) {
     double eps = 0x1p-18;
     uint32_t w = 0, hh = 0;
     while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return CLI_OK; }
-        if (cli_flag(&a, "--json")) { json = 1; continue; }
-        if (cli_flag(&a, "--clipped")) { force_clipped = 1; continue; }
-        if (cli_flag(&a, "--strict")) { strict = 1; continue; }
-        if (cli_opt(&a, "--rays", &v)) { rays = cli_uint("--rays", v, 0, 1ull << 32); continue; }
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
+            help(stdout);
+            return CLI_OK;
+        }
+        if (cli_flag(&a, "--json")) {
+            json = 1;
+            continue;
+        }
+        if (cli_flag(&a, "--clipped")) {
+            force_clipped = 1;
+            continue;
+        }
+        if (cli_flag(&a, "--strict")) {
+            strict = 1;
+            continue;
+        }
+        if (cli_opt(&a, "--rays", &v)) {
+            rays = cli_uint("--rays", v, 0, 1ull << 32);
+            continue;
+        }
         if (cli_opt(&a, "--ray-seed", &v)) {
             ray_seed = cli_uint("--ray-seed", v, 0, UINT64_MAX);
             have_ray_seed = 1;
             continue;
         }
         if (cli_opt(&a, "--view", &view_name)) continue;
-        if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); have_res = 1; continue; }
-        if (cli_opt(&a, "--eps", &v)) { eps = cli_double("--eps", v, 1e-15, 0.5); continue; }
-        if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 0, 64); continue; }
+        if (cli_opt(&a, "--res", &v)) {
+            cli_res(&a, v, &w, &hh);
+            have_res = 1;
+            continue;
+        }
+        if (cli_opt(&a, "--eps", &v)) {
+            eps = cli_double("--eps", v, 1e-15, 0.5);
+            continue;
+        }
+        if (cli_opt(&a, "--threads", &v)) {
+            threads = (unsigned)cli_uint("--threads", v, 0, 64);
+            continue;
+        }
         if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
-        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (argv[a.i][0] == '-')
+            cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }
@@ -159,19 +188,20 @@ int cmd_check(int argc, char **argv) {
         printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"samples\":%u,\"max_depth\":%u,"
                "\"sah\":\"%s\",\"build_s\":%.6f,\"nodes_before_rays\":%llu,\"nodes\":%llu,"
                "\"holds\":%s,\"leaves\":",
-               h->ntris, cb.b->name, p->lazy, p->a, p->samples, t->params.max_depth,
-               p->sah.name, t_build, (unsigned long long)pre_nodes,
-               (unsigned long long)fin.nodes, holds ? "true" : "false");
+               h->ntris, cb.b->name, p->lazy, p->a, p->samples, t->params.max_depth, p->sah.name,
+               t_build, (unsigned long long)pre_nodes, (unsigned long long)fin.nodes,
+               holds ? "true" : "false");
         hs_proof_kd_exact_json(&xr, stdout);
         printf(",\"rays\":");
-        if (rays) hs_proof_kd_rays_json(&rr, stdout);
-        else printf("null");
+        if (rays)
+            hs_proof_kd_rays_json(&rr, stdout);
+        else
+            printf("null");
         printf("}\n");
     } else {
         printf("scene           %s (%u triangles, F_I %u)\n", what, h->ntris, h->fanout_max);
-        printf("builder         %s%s, depth cap %u, SAH %s; built in %.3f s\n",
-               cb.b->name, p->lazy ? " (lazy)" : "", t->params.max_depth, p->sah.name,
-               t_build);
+        printf("builder         %s%s, depth cap %u, SAH %s; built in %.3f s\n", cb.b->name,
+               p->lazy ? " (lazy)" : "", t->params.max_depth, p->sah.name, t_build);
         if (p->lazy)
             printf("lazy            near view traced at %ux%u: %llu nodes built; %llu after the "
                    "ray check\n",
@@ -179,8 +209,10 @@ int cmd_check(int argc, char **argv) {
         printf("\n");
         hs_proof_kd_exact_print(&xr, stdout);
         printf("\n");
-        if (rays) hs_proof_kd_rays_print(&rr, stdout);
-        else printf("claim           first hits equal the exact oracle: skipped (--rays 0)\n");
+        if (rays)
+            hs_proof_kd_rays_print(&rr, stdout);
+        else
+            printf("claim           first hits equal the exact oracle: skipped (--rays 0)\n");
         printf("\nresult          %s\n", holds ? "both claims hold" : "a claim FAILS");
     }
     hs_accel_free(t);

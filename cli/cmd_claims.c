@@ -80,8 +80,10 @@ static void help_lazy(FILE *f) {
 
 /* Writes the result (summary or JSON, and JUnit) and returns its exit code. */
 static int finish(const cli_args *a, const hs_check_result *r, int json, const char *junit) {
-    if (json) hs_check_json(r, stdout);
-    else hs_check_print(r, stdout);
+    if (json)
+        hs_check_json(r, stdout);
+    else
+        hs_check_print(r, stdout);
     fflush(stdout);
     if (junit) {
         hs_err err = {{0}};
@@ -117,21 +119,47 @@ static int check_linear(cli_args *a) {
     int json = 0;
     const char *junit = NULL, *v;
     while (a->i < a->argc) {
-        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help_linear(stdout); return CLI_OK; }
-        if (cli_flag(a, "--json")) { json = 1; continue; }
-        if (cli_flag(a, "--occluded-growth")) { o.occluded_growth = 1; continue; }
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help_linear(stdout);
+            return CLI_OK;
+        }
+        if (cli_flag(a, "--json")) {
+            json = 1;
+            continue;
+        }
+        if (cli_flag(a, "--occluded-growth")) {
+            o.occluded_growth = 1;
+            continue;
+        }
         if (cli_opt(a, "--junit", &junit)) continue;
         if (cli_opt(a, "--family", &o.family)) continue;
-        if (cli_opt(a, "--seed", &v)) { o.seed = cli_uint("--seed", v, 0, UINT64_MAX); continue; }
-        if (cli_opt(a, "--base", &v)) { o.base = cli_uint("--base", v, 1, HS_GEN_MAX_N); continue; }
-        if (cli_opt(a, "--max", &v)) { o.max_n = cli_uint("--max", v, 1, HS_GEN_MAX_N); continue; }
-        if (cli_opt(a, "--points", &v)) { o.points = (unsigned)cli_uint("--points", v, 2, 100); continue; }
-        if (cli_opt(a, "--margin", &v)) { o.fit.margin = cli_double("--margin", v, 1e-3, 1e6); continue; }
+        if (cli_opt(a, "--seed", &v)) {
+            o.seed = cli_uint("--seed", v, 0, UINT64_MAX);
+            continue;
+        }
+        if (cli_opt(a, "--base", &v)) {
+            o.base = cli_uint("--base", v, 1, HS_GEN_MAX_N);
+            continue;
+        }
+        if (cli_opt(a, "--max", &v)) {
+            o.max_n = cli_uint("--max", v, 1, HS_GEN_MAX_N);
+            continue;
+        }
+        if (cli_opt(a, "--points", &v)) {
+            o.points = (unsigned)cli_uint("--points", v, 2, 100);
+            continue;
+        }
+        if (cli_opt(a, "--margin", &v)) {
+            o.fit.margin = cli_double("--margin", v, 1e-3, 1e6);
+            continue;
+        }
         if (cli_builder_opt(a, &cb)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see check linear --help)", a->argv[a->i]);
     }
-    if (cb.p.lazy) cli_die(a, CLI_USAGE, "--lazy: check linear measures eager builds (see check lazy)");
-    if (o.max_n <= o.base) cli_die(a, CLI_USAGE, "--max (%llu) must exceed --base (%llu)", o.max_n, o.base);
+    if (cb.p.lazy)
+        cli_die(a, CLI_USAGE, "--lazy: check linear measures eager builds (see check lazy)");
+    if (o.max_n <= o.base)
+        cli_die(a, CLI_USAGE, "--max (%llu) must exceed --base (%llu)", o.max_n, o.base);
     if (!hs_gen_family_help(o.family)) cli_die(a, CLI_USAGE, "unknown family '%s'", o.family);
     o.builder = cb.b;
     o.accel = cb.p;
@@ -165,17 +193,38 @@ static int check_lazy(cli_args *a) {
     int json = 0;
     const char *junit = NULL, *v, *res = NULL;
     while (a->i < a->argc) {
-        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help_lazy(stdout); return CLI_OK; }
-        if (cli_flag(a, "--json")) { json = 1; continue; }
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help_lazy(stdout);
+            return CLI_OK;
+        }
+        if (cli_flag(a, "--json")) {
+            json = 1;
+            continue;
+        }
         if (cli_opt(a, "--junit", &junit)) continue;
         if (cli_opt(a, "--family", &o.family)) continue;
         if (cli_opt(a, "--view", &o.view)) continue;
         if (cli_opt(a, "--res", &res)) continue;
-        if (cli_opt(a, "--seed", &v)) { o.seed = cli_uint("--seed", v, 0, UINT64_MAX); continue; }
-        if (cli_opt(a, "--n", &v)) { o.n = cli_uint("--n", v, 1, HS_GEN_MAX_N); continue; }
-        if (cli_opt(a, "--max", &v)) { o.max_n = cli_uint("--max", v, 1, HS_GEN_MAX_N); continue; }
-        if (cli_opt(a, "--points", &v)) { o.points = (unsigned)cli_uint("--points", v, 3, 100); continue; }
-        if (cli_opt(a, "--margin", &v)) { o.fit.margin = cli_double("--margin", v, 1e-3, 1e6); continue; }
+        if (cli_opt(a, "--seed", &v)) {
+            o.seed = cli_uint("--seed", v, 0, UINT64_MAX);
+            continue;
+        }
+        if (cli_opt(a, "--n", &v)) {
+            o.n = cli_uint("--n", v, 1, HS_GEN_MAX_N);
+            continue;
+        }
+        if (cli_opt(a, "--max", &v)) {
+            o.max_n = cli_uint("--max", v, 1, HS_GEN_MAX_N);
+            continue;
+        }
+        if (cli_opt(a, "--points", &v)) {
+            o.points = (unsigned)cli_uint("--points", v, 3, 100);
+            continue;
+        }
+        if (cli_opt(a, "--margin", &v)) {
+            o.fit.margin = cli_double("--margin", v, 1e-3, 1e6);
+            continue;
+        }
         if (cli_builder_opt(a, &cb)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see check lazy --help)", a->argv[a->i]);
     }
@@ -196,7 +245,8 @@ static int check_lazy(cli_args *a) {
     if (!json) {
         printf("check lazy: %s, %s (lazy; %s), %ux%u rays\n", o.family, o.builder->name,
                x.from_hierarchy ? "reads the hierarchy: expected to hold"
-                                : "no hierarchy: expected to grow with n", o.w, o.h);
+                                : "no hierarchy: expected to grow with n",
+               o.w, o.h);
         hs_claim_lazy_print(&x, stdout);
         printf("\n");
     }
@@ -269,13 +319,25 @@ static void obs1_defaults(obs1_args *o) {
 
 static int obs1_opt(cli_args *a, obs1_args *o, int quality) {
     const char *v;
-    if (cli_opt(a, "--Q", &v)) { o->q.as.Q = cli_double("--Q", v, 1e-9, 1.0); return 1; }
-    if (quality && cli_opt(a, "--tol", &v)) { o->q.tol = cli_double("--tol", v, 0, 1.0); return 1; }
-    if (cli_opt(a, "--samples", &v)) { o->q.as.samples = (unsigned)cli_uint("--samples", v, 1, 1u << 24); return 1; }
+    if (cli_opt(a, "--Q", &v)) {
+        o->q.as.Q = cli_double("--Q", v, 1e-9, 1.0);
+        return 1;
+    }
+    if (quality && cli_opt(a, "--tol", &v)) {
+        o->q.tol = cli_double("--tol", v, 0, 1.0);
+        return 1;
+    }
+    if (cli_opt(a, "--samples", &v)) {
+        o->q.as.samples = (unsigned)cli_uint("--samples", v, 1, 1u << 24);
+        return 1;
+    }
     if (cli_opt(a, "--reading", &v)) {
-        if (!strcmp(v, "binary")) o->q.as.reading = HS_A1_BINARY;
-        else if (!strcmp(v, "fanout")) o->q.as.reading = HS_A1_FANOUT;
-        else cli_die(a, CLI_USAGE, "--reading: binary or fanout, not '%s'", v);
+        if (!strcmp(v, "binary"))
+            o->q.as.reading = HS_A1_BINARY;
+        else if (!strcmp(v, "fanout"))
+            o->q.as.reading = HS_A1_FANOUT;
+        else
+            cli_die(a, CLI_USAGE, "--reading: binary or fanout, not '%s'", v);
         return 1;
     }
     if (cli_scene_opt(a, &o->src) || cli_builder_opt(a, &o->cb)) return 1;
@@ -292,9 +354,11 @@ static int obs1_opt(cli_args *a, obs1_args *o, int quality) {
 static hs_scene *obs1_load(cli_args *a, obs1_args *o, hs_hier **h, char *input, size_t cap) {
     if (!o->src.file && !o->src.family) o->src.family = "courtyard";
     if (o->src.family && !o->src.n) o->src.n = 100000;
-    if (o->cb.p.lazy) cli_die(a, CLI_USAGE, "--lazy: the assumption and quality checks build eagerly");
+    if (o->cb.p.lazy)
+        cli_die(a, CLI_USAGE, "--lazy: the assumption and quality checks build eagerly");
     hs_scene *s = cli_scene_load(a, &o->src, h);
-    if (o->src.file) snprintf(input, cap, "%s (%u triangles)", o->src.file, (*h)->ntris);
+    if (o->src.file)
+        snprintf(input, cap, "%s (%u triangles)", o->src.file, (*h)->ntris);
     else
         snprintf(input, cap, "%s seed %llu, %u triangles", o->src.family,
                  o->src.seed ? o->src.seed : 1, (*h)->ntris);
@@ -308,7 +372,8 @@ static int finish_all(const cli_args *a, hs_check_result *const *rs, size_t n, i
                       const char *junit) {
     hs_verdict v[16];
     for (size_t i = 0; i < n; i++) {
-        if (json) hs_check_json(rs[i], stdout);
+        if (json)
+            hs_check_json(rs[i], stdout);
         else {
             hs_check_print(rs[i], stdout);
             if (i + 1 < n) printf("\n");
@@ -331,8 +396,14 @@ static int check_obs1(cli_args *a, int quality) {
     int json = 0;
     const char *junit = NULL;
     while (a->i < a->argc) {
-        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help_obs1(stdout, quality); return CLI_OK; }
-        if (cli_flag(a, "--json")) { json = 1; continue; }
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help_obs1(stdout, quality);
+            return CLI_OK;
+        }
+        if (cli_flag(a, "--json")) {
+            json = 1;
+            continue;
+        }
         if (cli_opt(a, "--junit", &junit)) continue;
         if (obs1_opt(a, &o, quality)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see %s --help)", a->argv[a->i], a->verb);
@@ -360,9 +431,10 @@ static int check_obs1(cli_args *a, int quality) {
     if (!json) {
         printf("check %s: %s, %s (a %u); assumption 1 read with F = %s\n",
                quality ? "quality" : "assumptions", input, x.builder, x.a,
-               x.reading == HS_A1_BINARY ? "2 (binary: the output tree's measure; F = F_I gives "
-                                           "q_I near 0 everywhere and cannot fail)"
-                                         : "F_I (fanout: the literal form; cannot fail in practice)");
+               x.reading == HS_A1_BINARY
+                   ? "2 (binary: the output tree's measure; F = F_I gives "
+                     "q_I near 0 everywhere and cannot fail)"
+                   : "F_I (fanout: the literal form; cannot fail in practice)");
         hs_claim_assumptions_print(&x, stdout);
         printf("\n");
     }
@@ -405,12 +477,16 @@ static void help_all(FILE *f) {
             cli_scene_help, cli_kd_help);
 }
 
-#define TRYR(e) do { if ((st = (e)) != HS_OK) return st; } while (0)
+#define TRYR(e)                             \
+    do {                                    \
+        if ((st = (e)) != HS_OK) return st; \
+    } while (0)
 
 /* check kd as a result record: exact leaves and first hits. */
 static hs_status run_kd(const obs1_args *o, const hs_hier *h, const char *input, uint64_t rays,
                         hs_check_result *r, hs_err *err) {
-    hs_status st = hs_check_init(r, "kd", "k-d tree leaves hold exactly the primitives meeting "
+    hs_status st = hs_check_init(r, "kd",
+                                 "k-d tree leaves hold exactly the primitives meeting "
                                  "their voxel, first hits equal the exact oracle",
                                  "section 2 (structure soundness; exact CGAL check)", err);
     if (st != HS_OK) return st;
@@ -440,17 +516,18 @@ static hs_status run_kd(const obs1_args *o, const hs_hier *h, const char *input,
     TRYR(hs_check_add_int(r, "leaf_violations", (int64_t)xr.violations, NULL, err));
     TRYR(hs_check_add_int(r, "rays", (int64_t)rr.rays, NULL, err));
     TRYR(hs_check_add_int(r, "ray_failures", (int64_t)rr.failures, NULL, err));
-    TRYR(hs_check_add_int(r, "rays_excused", (int64_t)(rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY]),
-                          NULL, err));
+    TRYR(hs_check_add_int(r, "rays_excused",
+                          (int64_t)(rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY]), NULL,
+                          err));
     TRYR(hs_check_set_bound(r, 0, err, "0 leaf violations, 0 ray failures"));
     int holds = xr.holds && (!rays || rr.holds);
-    return hs_check_set_verdict(r, holds ? HS_VERDICT_HOLDS : HS_VERDICT_FAILS, err,
-                                "%llu leaf violations over %llu leaves, %llu of %llu rays wrong "
-                                "(%llu excused)",
-                                (unsigned long long)xr.violations, (unsigned long long)xr.leaves,
-                                (unsigned long long)rr.failures, (unsigned long long)rr.rays,
-                                (unsigned long long)(rr.count[HS_KDR_NEAR_TIE] +
-                                                     rr.count[HS_KDR_BOUNDARY]));
+    return hs_check_set_verdict(
+        r, holds ? HS_VERDICT_HOLDS : HS_VERDICT_FAILS, err,
+        "%llu leaf violations over %llu leaves, %llu of %llu rays wrong "
+        "(%llu excused)",
+        (unsigned long long)xr.violations, (unsigned long long)xr.leaves,
+        (unsigned long long)rr.failures, (unsigned long long)rr.rays,
+        (unsigned long long)(rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY]));
 }
 
 /* A result that could not be measured, as bad_input. */
@@ -492,11 +569,23 @@ static int check_all(cli_args *a) {
     const char *junit = NULL, *v;
     uint64_t rays = 200;
     while (a->i < a->argc) {
-        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help_all(stdout); return CLI_OK; }
-        if (cli_flag(a, "--json")) { json = 1; continue; }
-        if (cli_flag(a, "--quick")) { quick = 1; continue; }
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help_all(stdout);
+            return CLI_OK;
+        }
+        if (cli_flag(a, "--json")) {
+            json = 1;
+            continue;
+        }
+        if (cli_flag(a, "--quick")) {
+            quick = 1;
+            continue;
+        }
         if (cli_opt(a, "--junit", &junit)) continue;
-        if (cli_opt(a, "--rays", &v)) { rays = cli_uint("--rays", v, 0, 1ull << 32); continue; }
+        if (cli_opt(a, "--rays", &v)) {
+            rays = cli_uint("--rays", v, 0, 1ull << 32);
+            continue;
+        }
         if (obs1_opt(a, &o, 0)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see check all --help)", a->argv[a->i]);
     }
@@ -532,7 +621,8 @@ static int check_all(cli_args *a) {
         hs_claim_linear lx;
         if (!json) fprintf(stderr, "check all: linear\n");
         if ((st = hs_claim_linear_run(&lo, &lx, &res[n], &err)) != HS_OK) {
-            if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT) cli_die(a, cli_code(st), "linear: %s", err.msg);
+            if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT)
+                cli_die(a, cli_code(st), "linear: %s", err.msg);
             as_bad(&res[n], "linear", HS_CLAIM_LINEAR_TITLE, HS_CLAIM_LINEAR_SECTION, &err);
         } else {
             hs_claim_linear_free(&lx);
@@ -555,7 +645,8 @@ static int check_all(cli_args *a) {
         hs_claim_lazy zx;
         if (!json) fprintf(stderr, "check all: lazy\n");
         if ((st = hs_claim_lazy_run(&zo, &zx, &res[n], &err)) != HS_OK) {
-            if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT) cli_die(a, cli_code(st), "lazy: %s", err.msg);
+            if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT)
+                cli_die(a, cli_code(st), "lazy: %s", err.msg);
             as_bad(&res[n], "lazy", HS_CLAIM_LAZY_TITLE, HS_CLAIM_LAZY_SECTION, &err);
         } else {
             hs_claim_lazy_free(&zx);
@@ -571,8 +662,10 @@ static int check_all(cli_args *a) {
     hs_claim_assumptions x;
     st = hs_claim_quality_run(&o.q, h, s, input, &x, &res[n], &res[n + 1], &err);
     if (st != HS_OK) {
-        if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT) cli_die(a, cli_code(st), "assumptions: %s", err.msg);
-        as_bad(&res[n], "assumptions", HS_CLAIM_ASSUMPTIONS_TITLE, HS_CLAIM_ASSUMPTIONS_SECTION, &err);
+        if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT)
+            cli_die(a, cli_code(st), "assumptions: %s", err.msg);
+        as_bad(&res[n], "assumptions", HS_CLAIM_ASSUMPTIONS_TITLE, HS_CLAIM_ASSUMPTIONS_SECTION,
+               &err);
         as_bad(&res[n + 1], "quality", HS_CLAIM_QUALITY_TITLE, HS_CLAIM_QUALITY_SECTION, &err);
     }
     rs[n] = &res[n];

@@ -20,23 +20,22 @@ static int ends_with_ci(const char *s, const char *suf) {
 static int kind_is_stdout(const char *out) { return strcmp(out, "-") == 0; }
 
 static void help(FILE *f) {
-    fprintf(f,
-            "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef]\n"
-            "                   -o FILE.glb|FILE.gltf|- [--json]\n"
-            "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
-            "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
-            "  --n N          requested triangles (k, M suffixes; default per family)\n"
-            "  --seed S       seed (default 1)\n"
-            "  --occluded M   add M triangles sealed inside a closed box that no view\n"
-            "                 sees: n grows, the visible set stays the same\n"
-            "  --ecef         city: raw Earth-centred coordinates instead of local ENU\n"
-            "  -o FILE        output file (required): a name ending in .glb (binary\n"
-            "                 glTF) or .gltf (JSON glTF), any case; '-' (standard\n"
-            "                 output), a character device or a FIFO take any name and\n"
-            "                 get .gltf unless the name ends in .glb. A regular file\n"
-            "                 is replaced whole by rename; devices and FIFOs are\n"
-            "                 written through (docs/threat-model.md)\n"
-            "  --json         print the summary as one JSON line\n\nfamilies:\n");
+    fprintf(f, "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef]\n"
+               "                   -o FILE.glb|FILE.gltf|- [--json]\n"
+               "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
+               "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
+               "  --n N          requested triangles (k, M suffixes; default per family)\n"
+               "  --seed S       seed (default 1)\n"
+               "  --occluded M   add M triangles sealed inside a closed box that no view\n"
+               "                 sees: n grows, the visible set stays the same\n"
+               "  --ecef         city: raw Earth-centred coordinates instead of local ENU\n"
+               "  -o FILE        output file (required): a name ending in .glb (binary\n"
+               "                 glTF) or .gltf (JSON glTF), any case; '-' (standard\n"
+               "                 output), a character device or a FIFO take any name and\n"
+               "                 get .gltf unless the name ends in .glb. A regular file\n"
+               "                 is replaced whole by rename; devices and FIFOs are\n"
+               "                 written through (docs/threat-model.md)\n"
+               "  --json         print the summary as one JSON line\n\nfamilies:\n");
     for (const char *const *f2 = hs_gen_families(); *f2; f2++)
         fprintf(f, "  %-11s %s (default n %llu)\n", *f2, hs_gen_family_help(*f2),
                 (unsigned long long)hs_gen_default_n(*f2));
@@ -49,19 +48,33 @@ int cmd_gen(int argc, char **argv) {
     const char *out = NULL, *v;
     int json = 0;
     while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
-        if (cli_opt(&a, "-o", &v) || cli_opt(&a, "--output", &v)) { out = v; continue; }
-        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
+            help(stdout);
+            return 0;
+        }
+        if (cli_opt(&a, "-o", &v) || cli_opt(&a, "--output", &v)) {
+            out = v;
+            continue;
+        }
+        if (cli_flag(&a, "--json")) {
+            json = 1;
+            continue;
+        }
         if (cli_scene_opt(&a, &src)) continue;
-        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (argv[a.i][0] == '-')
+            cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.family) cli_die(&a, CLI_USAGE, "more than one FAMILY given ('%s')", argv[a.i]);
         src.family = argv[a.i++];
     }
-    if (!src.family) { help(stderr); return CLI_USAGE; }
+    if (!src.family) {
+        help(stderr);
+        return CLI_USAGE;
+    }
     if (!hs_gen_family_help(src.family))
         cli_die(&a, CLI_USAGE, "unknown family '%s' (see hiersah gen --help)", src.family);
     if (!out) cli_die(&a, CLI_USAGE, "no output file: give -o FILE.glb");
-    if (src.mesh_group) cli_die(&a, CLI_USAGE, "--mesh-group applies when reading a scene, not to gen");
+    if (src.mesh_group)
+        cli_die(&a, CLI_USAGE, "--mesh-group applies when reading a scene, not to gen");
     /* The output is checked before generating: a directory, a socket, a
      * dangling link or a name that is not .glb/.gltf is refused at once. */
     {
@@ -71,7 +84,8 @@ int cmd_gen(int argc, char **argv) {
         if (kind == HS_OUTFILE_REGULAR && !ends_with_ci(out, ".glb") && !ends_with_ci(out, ".gltf"))
             cli_die(&a, CLI_USAGE,
                     "%s: gen writes glTF only: name the file FILE.glb (binary) or FILE.gltf "
-                    "(JSON), or give '-' for standard output", out);
+                    "(JSON), or give '-' for standard output",
+                    out);
     }
     /* With -o - the scene goes to stdout, so the summary goes to stderr. */
     FILE *info = kind_is_stdout(out) ? stderr : stdout;
@@ -93,23 +107,26 @@ int cmd_gen(int argc, char **argv) {
     if (json) {
         fprintf(info, "{\"family\":");
         hs_json_str(info, src.family);
-        fprintf(info, ",\"seed\":%llu,\"requested_n\":%llu,\"n\":%llu,\"occluded\":%llu,"
-               "\"meshes\":%u,\"nodes\":%u,\"instances\":%llu,\"gen_s\":%.3f,\"write_s\":%.3f,\"file\":",
-               (unsigned long long)s->seed, req, (unsigned long long)ss.triangles,
-               (unsigned long long)s->occluded_tris, ss.meshes, ss.nodes,
-               (unsigned long long)ss.instances, t1 - t0, t2 - t1);
+        fprintf(info,
+                ",\"seed\":%llu,\"requested_n\":%llu,\"n\":%llu,\"occluded\":%llu,"
+                "\"meshes\":%u,\"nodes\":%u,\"instances\":%llu,\"gen_s\":%.3f,\"write_s\":%.3f,"
+                "\"file\":",
+                (unsigned long long)s->seed, req, (unsigned long long)ss.triangles,
+                (unsigned long long)s->occluded_tris, ss.meshes, ss.nodes,
+                (unsigned long long)ss.instances, t1 - t0, t2 - t1);
         hs_json_str(info, out);
         fprintf(info, "}\n");
     } else {
         fprintf(info, "family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);
         unsigned long long want = req + (unsigned long long)s->occluded_tris;
-        fprintf(info, "triangles   %llu (requested %llu%s%s)\n", (unsigned long long)ss.triangles, req,
-               s->occluded_tris ? " + occluded" : "",
-               ss.triangles == want ? ", exact" : ", nearest the family makes");
+        fprintf(info, "triangles   %llu (requested %llu%s%s)\n", (unsigned long long)ss.triangles,
+                req, s->occluded_tris ? " + occluded" : "",
+                ss.triangles == want ? ", exact" : ", nearest the family makes");
         if (s->occluded_tris)
-            fprintf(info, "occluded    %llu triangles sealed out of view\n", (unsigned long long)s->occluded_tris);
+            fprintf(info, "occluded    %llu triangles sealed out of view\n",
+                    (unsigned long long)s->occluded_tris);
         fprintf(info, "meshes      %u, nodes %u, instances %llu, views %u\n", ss.meshes, ss.nodes,
-               (unsigned long long)ss.instances, ss.views);
+                (unsigned long long)ss.instances, ss.views);
         fprintf(info, "time        generate %.3f s, write %.3f s\n", t1 - t0, t2 - t1);
         fprintf(info, "wrote       %s\n", out);
     }

@@ -5,12 +5,13 @@
 #include "cli.h"
 
 static void help(FILE *f) {
-    fprintf(f, "usage: hiersah info FILE|--family F [options] [--json]\n"
-               "\nPrints a scene's statistics and those of its input hierarchy\n"
-               "(one node per scene-graph node and per mesh instance): triangles,\n"
-               "meshes, nodes, instances, depth, F_I (largest fanout), bounds,\n"
-               "degenerate triangles, fanout histogram, per-level fanout, views,\n"
-               "load time and peak memory.\n\n%s  --json             one JSON object on one line\n",
+    fprintf(f,
+            "usage: hiersah info FILE|--family F [options] [--json]\n"
+            "\nPrints a scene's statistics and those of its input hierarchy\n"
+            "(one node per scene-graph node and per mesh instance): triangles,\n"
+            "meshes, nodes, instances, depth, F_I (largest fanout), bounds,\n"
+            "degenerate triangles, fanout histogram, per-level fanout, views,\n"
+            "load time and peak memory.\n\n%s  --json             one JSON object on one line\n",
             cli_scene_help);
 }
 
@@ -26,10 +27,17 @@ int cmd_info(int argc, char **argv) {
     memset(&src, 0, sizeof src);
     int json = 0;
     while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help(stdout); return 0; }
-        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
+            help(stdout);
+            return 0;
+        }
+        if (cli_flag(&a, "--json")) {
+            json = 1;
+            continue;
+        }
         if (cli_scene_opt(&a, &src)) continue;
-        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (argv[a.i][0] == '-')
+            cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }
@@ -72,8 +80,10 @@ int cmd_info(int argc, char **argv) {
                    b.hi.x, b.hi.y, b.hi.z);
         printf("\"fanout_hist\":[");
         int last = 0;
-        for (int k = 0; k < HS_HIER_HIST; k++) if (hs.fanout_hist[k]) last = k;
-        for (int k = 0; k <= last; k++) printf("%s%llu", k ? "," : "", (unsigned long long)hs.fanout_hist[k]);
+        for (int k = 0; k < HS_HIER_HIST; k++)
+            if (hs.fanout_hist[k]) last = k;
+        for (int k = 0; k <= last; k++)
+            printf("%s%llu", k ? "," : "", (unsigned long long)hs.fanout_hist[k]);
         printf("],\"levels\":[");
         for (uint32_t d = 0; d < hs.levels; d++)
             printf("%s{\"nodes\":%u,\"fanout_max\":%u,\"fanout_mean\":%.3f}", d ? "," : "",
@@ -100,15 +110,16 @@ int cmd_info(int argc, char **argv) {
         if (hs_aabb_is_empty(b))
             printf("bounds          empty\n");
         else
-            printf("bounds          [%.6g %.6g %.6g] .. [%.6g %.6g %.6g]\n", b.lo.x, b.lo.y,
-                   b.lo.z, b.hi.x, b.hi.y, b.hi.z);
+            printf("bounds          [%.6g %.6g %.6g] .. [%.6g %.6g %.6g]\n", b.lo.x, b.lo.y, b.lo.z,
+                   b.hi.x, b.hi.y, b.hi.z);
         printf("fanout          ");
         for (int k = 0; k < HS_HIER_HIST; k++)
             if (hs.fanout_hist[k]) {
                 if (k == 0)
                     printf(" 1:%llu", (unsigned long long)hs.fanout_hist[k]);
                 else
-                    printf(" %u-%u:%llu", 1u << k, (2u << k) - 1, (unsigned long long)hs.fanout_hist[k]);
+                    printf(" %u-%u:%llu", 1u << k, (2u << k) - 1,
+                           (unsigned long long)hs.fanout_hist[k]);
             }
         printf("\nlevels          depth: nodes, max fanout, mean fanout\n");
         for (uint32_t d = 0; d < hs.levels; d++)

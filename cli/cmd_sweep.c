@@ -50,19 +50,46 @@ static void parse(cli_args *a, sweep_opts *o) {
     hs_sweep_params *p = &o->p;
     const char *v;
     while (a->i < a->argc) {
-        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help(stdout); exit(0); }
-        if (cli_flag(a, "--svg")) { o->svg = 1; continue; }
-        if (cli_flag(a, "--timing-lines")) { o->timing_lines = 1; continue; } /* internal */
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help(stdout);
+            exit(0);
+        }
+        if (cli_flag(a, "--svg")) {
+            o->svg = 1;
+            continue;
+        }
+        if (cli_flag(a, "--timing-lines")) {
+            o->timing_lines = 1;
+            continue;
+        } /* internal */
         if (cli_opt(a, "--family", &p->family)) continue;
         if (cli_opt(a, "--view", &p->view)) continue;
         if (cli_opt(a, "-o", &o->prefix)) continue;
         if (cli_opt(a, "--res", &o->res)) continue;
-        if (cli_opt(a, "--seed", &v)) { p->seed = cli_uint("--seed", v, 0, UINT64_MAX); continue; }
-        if (cli_opt(a, "--base", &v)) { p->base = cli_uint("--base", v, 1, HS_HIER_MAX_PRIMS); continue; }
-        if (cli_opt(a, "--max", &v)) { p->max_n = cli_uint("--max", v, 1, HS_HIER_MAX_PRIMS); continue; }
-        if (cli_opt(a, "--n", &v)) { p->n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS); continue; }
-        if (cli_opt(a, "--points", &v)) { p->points = (unsigned)cli_uint("--points", v, 2, 100); continue; }
-        if (cli_opt(a, "--threads", &v)) { p->threads = (unsigned)cli_uint("--threads", v, 1, 256); continue; }
+        if (cli_opt(a, "--seed", &v)) {
+            p->seed = cli_uint("--seed", v, 0, UINT64_MAX);
+            continue;
+        }
+        if (cli_opt(a, "--base", &v)) {
+            p->base = cli_uint("--base", v, 1, HS_HIER_MAX_PRIMS);
+            continue;
+        }
+        if (cli_opt(a, "--max", &v)) {
+            p->max_n = cli_uint("--max", v, 1, HS_HIER_MAX_PRIMS);
+            continue;
+        }
+        if (cli_opt(a, "--n", &v)) {
+            p->n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS);
+            continue;
+        }
+        if (cli_opt(a, "--points", &v)) {
+            p->points = (unsigned)cli_uint("--points", v, 2, 100);
+            continue;
+        }
+        if (cli_opt(a, "--threads", &v)) {
+            p->threads = (unsigned)cli_uint("--threads", v, 1, 256);
+            continue;
+        }
         if (cli_builder_opt(a, &o->kd)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see --help)", a->argv[a->i]);
     }
@@ -90,7 +117,10 @@ static void lean_times(const cli_args *a, hs_sweep *sw) {
     char **args = hs_xcalloc((size_t)a->argc + 2, sizeof(char *));
     int na = 0;
     for (int k = 0; k < a->argc; k++) {
-        if (!strcmp(a->argv[k], "-o")) { k++; continue; }
+        if (!strcmp(a->argv[k], "-o")) {
+            k++;
+            continue;
+        }
         args[na++] = a->argv[k];
     }
     args[na++] = "--timing-lines";
@@ -113,19 +143,22 @@ static void print_sweep(const hs_sweep *sw, const char *timing) {
     unsigned m = sw->m;
     printf("sweep %s: %s, %s%s, %ux%u rays, times from %s\n", xn, p->family, p->builder->name,
            p->accel.lazy ? " (lazy)" : "", p->w, p->h, timing);
-    printf("%10s %10s %10s %14s %12s %10s %10s\n", "n", "v", "hit", "work", over_v ? "work/v" : "work/n",
-           "build_s", "trace_s");
+    printf("%10s %10s %10s %14s %12s %10s %10s\n", "n", "v", "hit", "work",
+           over_v ? "work/v" : "work/n", "build_s", "trace_s");
     for (unsigned i = 0; i < m; i++)
         printf("%10u %10llu %10llu %14.0f %12.2f %10.4f %10.4f\n", sw->pt[i].r.n,
-               (unsigned long long)sw->pt[i].r.v, (unsigned long long)sw->pt[i].r.distinct_hit, sw->work[i],
-               sw->work_per_x[i], sw->pt[i].build_s, sw->pt[i].trace_s);
+               (unsigned long long)sw->pt[i].r.v, (unsigned long long)sw->pt[i].r.distinct_hit,
+               sw->work[i], sw->work_per_x[i], sw->pt[i].build_s, sw->pt[i].trace_s);
     if (sw->ok_work)
-        printf("fit work = %.4g + %.4g %s (r^2 %.4f)\n", sw->fit_work.a, sw->fit_work.b, xn, sw->fit_work.r2);
+        printf("fit work = %.4g + %.4g %s (r^2 %.4f)\n", sw->fit_work.a, sw->fit_work.b, xn,
+               sw->fit_work.r2);
     if (sw->ok_power) printf("fit work ~ %s^%.3f (log-log)\n", xn, sw->fit_power.b);
     if (sw->ok_time)
-        printf("fit time = %.4g + %.4g %s s (r^2 %.4f)\n", sw->fit_time.a, sw->fit_time.b, xn, sw->fit_time.r2);
+        printf("fit time = %.4g + %.4g %s s (r^2 %.4f)\n", sw->fit_time.a, sw->fit_time.b, xn,
+               sw->fit_time.r2);
     if (!over_v)
-        printf("work per triangle: %.2f at n = %u, %.2f at n = %u (ratio %.3f); total work ratio %.3f\n",
+        printf("work per triangle: %.2f at n = %u, %.2f at n = %u (ratio %.3f); total work ratio "
+               "%.3f\n",
                sw->work_per_x[0], sw->pt[0].r.n, sw->work_per_x[m - 1], sw->pt[m - 1].r.n,
                sw->work_per_x[m - 1] / sw->work_per_x[0], sw->work[m - 1] / sw->work[0]);
 }
@@ -137,7 +170,8 @@ int cmd_sweep(int argc, char **argv) {
         return argc < 2 ? CLI_USAGE : 0;
     }
     int over_v = !strcmp(argv[1], "v");
-    if (!over_v && strcmp(argv[1], "n")) cli_die(&a, CLI_USAGE, "sweep what? 'n' or 'v', not '%s'", argv[1]);
+    if (!over_v && strcmp(argv[1], "n"))
+        cli_die(&a, CLI_USAGE, "sweep what? 'n' or 'v', not '%s'", argv[1]);
     a.i = 2;
     sweep_opts o;
     memset(&o, 0, sizeof o);

@@ -10,28 +10,27 @@
 #include "kdopts.h"
 
 static void help(FILE *f) {
-    fprintf(f,
-            "usage: hiersah table1 [--scene courtyard|conference|FILE] [--n N] [--seed S]\n"
-            "                      [--res WxH] [--threads T] [--a N] [--samples S]\n"
-            "                      [--mesh-group K] [--json]\n"
-            "\nReproduces Table 1 of Hunt, Mark & Fussell 2007: build and trace time of\n"
-            "the 8 configurations lazy x scan x hier (builders sort, scan, hier,\n"
-            "hier-scan, eager and lazy) on the scene's near and far views, with the\n"
-            "counted work, v, and C_SAM of the built part, and the ratios the paper\n"
-            "quotes. Times come from hiersah-lean (counters compiled out), run as a\n"
-            "child process; work figures from this build. Tracing is single-threaded\n"
-            "by default, as in the paper.\n\n"
-            "  --scene S          courtyard (default) | conference | a glTF FILE\n"
-            "  --n N              triangles of a generated scene (default 500k)\n"
-            "  --seed S           generator seed (default 1)\n"
-            "  --res WxH          image size (default 1024x768)\n"
-            "  --threads T        tracing threads (default 1)\n"
-            "  --a N, --samples S as for build\n"
-            "  --mesh-group K     group each mesh's triangles in index order into\n"
-            "                     hierarchy nodes of at most K (default 0: the scene\n"
-            "                     graph as it is, mesh leaves of fanout up to F_I)\n"
-            "  --repeat R         timings: the fastest of R runs (default 3)\n"
-            "  --json             one JSON object per configuration and view\n");
+    fprintf(f, "usage: hiersah table1 [--scene courtyard|conference|FILE] [--n N] [--seed S]\n"
+               "                      [--res WxH] [--threads T] [--a N] [--samples S]\n"
+               "                      [--mesh-group K] [--json]\n"
+               "\nReproduces Table 1 of Hunt, Mark & Fussell 2007: build and trace time of\n"
+               "the 8 configurations lazy x scan x hier (builders sort, scan, hier,\n"
+               "hier-scan, eager and lazy) on the scene's near and far views, with the\n"
+               "counted work, v, and C_SAM of the built part, and the ratios the paper\n"
+               "quotes. Times come from hiersah-lean (counters compiled out), run as a\n"
+               "child process; work figures from this build. Tracing is single-threaded\n"
+               "by default, as in the paper.\n\n"
+               "  --scene S          courtyard (default) | conference | a glTF FILE\n"
+               "  --n N              triangles of a generated scene (default 500k)\n"
+               "  --seed S           generator seed (default 1)\n"
+               "  --res WxH          image size (default 1024x768)\n"
+               "  --threads T        tracing threads (default 1)\n"
+               "  --a N, --samples S as for build\n"
+               "  --mesh-group K     group each mesh's triangles in index order into\n"
+               "                     hierarchy nodes of at most K (default 0: the scene\n"
+               "                     graph as it is, mesh leaves of fanout up to F_I)\n"
+               "  --repeat R         timings: the fastest of R runs (default 3)\n"
+               "  --json             one JSON object per configuration and view\n");
 }
 
 /* Options, and their text as given (for the lean child's argv). */
@@ -46,9 +45,18 @@ typedef struct t1_opts {
 static void parse(cli_args *a, t1_opts *o) {
     const char *v;
     while (a->i < a->argc) {
-        if (cli_flag(a, "--help") || cli_flag(a, "-h")) { help(stdout); exit(0); }
-        if (cli_flag(a, "--json")) { o->json = 1; continue; }
-        if (cli_flag(a, "--timing-lines")) { o->timing_lines = 1; continue; } /* internal */
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help(stdout);
+            exit(0);
+        }
+        if (cli_flag(a, "--json")) {
+            o->json = 1;
+            continue;
+        }
+        if (cli_flag(a, "--timing-lines")) {
+            o->timing_lines = 1;
+            continue;
+        } /* internal */
         if (cli_opt(a, "--scene", &o->scene)) continue;
         if (cli_opt(a, "--n", &v)) {
             o->src.n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS);
@@ -61,13 +69,26 @@ static void parse(cli_args *a, t1_opts *o) {
             continue;
         }
         if (cli_opt(a, "--res", &o->res)) continue;
-        if (cli_opt(a, "--threads", &v)) { o->threads = (unsigned)cli_uint("--threads", v, 1, 256); continue; }
-        if (cli_opt(a, "--a", &v)) { o->a = (unsigned)cli_uint("--a", v, 2, 1u << 24); continue; }
-        if (cli_opt(a, "--samples", &v)) { o->samples = (unsigned)cli_uint("--samples", v, 2, 4096); continue; }
-        if (cli_opt(a, "--repeat", &v)) { o->repeat = (unsigned)cli_uint("--repeat", v, 1, 100); continue; }
+        if (cli_opt(a, "--threads", &v)) {
+            o->threads = (unsigned)cli_uint("--threads", v, 1, 256);
+            continue;
+        }
+        if (cli_opt(a, "--a", &v)) {
+            o->a = (unsigned)cli_uint("--a", v, 2, 1u << 24);
+            continue;
+        }
+        if (cli_opt(a, "--samples", &v)) {
+            o->samples = (unsigned)cli_uint("--samples", v, 2, 4096);
+            continue;
+        }
+        if (cli_opt(a, "--repeat", &v)) {
+            o->repeat = (unsigned)cli_uint("--repeat", v, 1, 100);
+            continue;
+        }
         if (cli_opt(a, "--mesh-group", &v)) {
             o->src.mesh_group = (unsigned)cli_uint("--mesh-group", v, 0, 1u << 30);
-            if (o->src.mesh_group == 1) cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
+            if (o->src.mesh_group == 1)
+                cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
             snprintf(o->mgbuf, sizeof o->mgbuf, "%u", o->src.mesh_group);
             continue;
         }
@@ -93,8 +114,14 @@ static void lean_times(const cli_args *a, const t1_opts *o, hs_table1 *t) {
     args[na++] = "--timing-lines";
     args[na++] = "--scene";
     args[na++] = (char *)o->scene;
-    if (*o->nbuf) { args[na++] = "--n"; args[na++] = (char *)o->nbuf; }
-    if (*o->sbuf) { args[na++] = "--seed"; args[na++] = (char *)o->sbuf; }
+    if (*o->nbuf) {
+        args[na++] = "--n";
+        args[na++] = (char *)o->nbuf;
+    }
+    if (*o->sbuf) {
+        args[na++] = "--seed";
+        args[na++] = (char *)o->sbuf;
+    }
     args[na++] = "--res";
     args[na++] = (char *)o->res;
     args[na++] = "--threads";
@@ -105,7 +132,10 @@ static void lean_times(const cli_args *a, const t1_opts *o, hs_table1 *t) {
     args[na++] = smbuf;
     args[na++] = "--repeat";
     args[na++] = rbuf;
-    if (*o->mgbuf) { args[na++] = "--mesh-group"; args[na++] = (char *)o->mgbuf; }
+    if (*o->mgbuf) {
+        args[na++] = "--mesh-group";
+        args[na++] = (char *)o->mgbuf;
+    }
     args[na] = NULL;
     fprintf(stderr, "hiersah table1: timing the same runs with %s\n", hs_lean_path());
     double b[HS_T1_CELLS], tr[HS_T1_CELLS];
@@ -118,18 +148,22 @@ static void lean_times(const cli_args *a, const t1_opts *o, hs_table1 *t) {
 static char sign(int x) { return x ? '+' : '-'; }
 
 /* The header and the table of times. */
-static void print_times(const t1_opts *o, const hs_hier *h, const hs_table1 *t, const char *timing) {
+static void print_times(const t1_opts *o, const hs_hier *h, const hs_table1 *t,
+                        const char *timing) {
     const char *what = o->src.file ? o->src.file : o->src.family;
-    printf("Table 1: %s, n = %u; %ux%u primary rays, %u thread%s; a = %u, %u scan samples\n",
-           what, h->ntris, t->p.w, t->p.h, o->threads, o->threads > 1 ? "s" : "", o->a, o->samples);
-    printf("input hierarchy: %u nodes, depth %u, F_I %u%s\n", h->nnodes, h->depth_max, h->fanout_max,
+    printf("Table 1: %s, n = %u; %ux%u primary rays, %u thread%s; a = %u, %u scan samples\n", what,
+           h->ntris, t->p.w, t->p.h, o->threads, o->threads > 1 ? "s" : "", o->a, o->samples);
+    printf("input hierarchy: %u nodes, depth %u, F_I %u%s\n", h->nnodes, h->depth_max,
+           h->fanout_max,
            o->src.mesh_group ? " (meshes grouped by --mesh-group)" : " (the scene graph)");
-    printf("times from %s, fastest of %u runs; lazy build time = set-up + time spent\n"
-           "expanding nodes during the first trace; trace time = a second trace of the built tree\n\n",
-           timing, o->repeat);
+    printf(
+        "times from %s, fastest of %u runs; lazy build time = set-up + time spent\n"
+        "expanding nodes during the first trace; trace time = a second trace of the built tree\n\n",
+        timing, o->repeat);
     printf("%-16s", "");
     for (int k = 0; k < HS_T1_VIEWS; k++)
-        printf("| %-9s v=%-8llu hit=%-8llu ", hs_t1_view_names[k], (unsigned long long)t->cell[0][k].r.v,
+        printf("| %-9s v=%-8llu hit=%-8llu ", hs_t1_view_names[k],
+               (unsigned long long)t->cell[0][k].r.v,
                (unsigned long long)t->cell[7][k].r.distinct_hit);
     printf("\n%-16s", "Lazy Scan Hier");
     for (int k = 0; k < HS_T1_VIEWS; k++) printf("| %11s %11s %8s ", "build", "trace", "");
@@ -153,7 +187,8 @@ static void print_work(const hs_table1 *t) {
         for (int k = 0; k < HS_T1_VIEWS; k++) {
             const hs_t1_config *cf = &hs_t1_configs[c];
             const hs_run *r = &t->cell[c][k].r;
-            printf("%c %c %c %-10s %-5s %13llu %12llu %12llu %11llu %13llu %9llu %9llu %9llu %10.3f%s\n",
+            printf("%c %c %c %-10s %-5s %13llu %12llu %12llu %11llu %13llu %9llu %9llu %9llu "
+                   "%10.3f%s\n",
                    sign(cf->lazy), sign(cf->scan), sign(cf->hier), hs_t1_builder(cf)->name,
                    hs_t1_view_names[k], (unsigned long long)hs_counters_work(&r->build),
                    (unsigned long long)r->build.candidates, (unsigned long long)r->build.sift,
@@ -171,20 +206,23 @@ static void print_ratios(const hs_hier *h, const hs_table1 *t, int lean) {
         const char *vn = hs_t1_view_names[k];
         hs_t1_ratios q;
         hs_table1_ratios(t, k, &q);
-        printf("  %s: lazy+scan+hier vs lazy+scan: time %.2fx, work %.2fx\n", vn, q.time_ls, q.work_ls);
+        printf("  %s: lazy+scan+hier vs lazy+scan: time %.2fx, work %.2fx\n", vn, q.time_ls,
+               q.work_ls);
         printf("  %s: lazy+scan+hier vs sort (non-lazy): time %.2fx, work %.2fx\n", vn, q.time_sort,
                q.work_sort);
         for (int c = 0; c < HS_T1_CONFIGS; c += 2)
-            printf("  %s: hier vs no hier (lazy %c, scan %c): time %.2fx\n", vn, sign(hs_t1_configs[c].lazy),
-                   sign(hs_t1_configs[c].scan), q.time_hier[c / 2]);
+            printf("  %s: hier vs no hier (lazy %c, scan %c): time %.2fx\n", vn,
+                   sign(hs_t1_configs[c].lazy), sign(hs_t1_configs[c].scan), q.time_hier[c / 2]);
         if (HS_ENABLE_COUNTERS && t->cell[0][k].r.v)
             printf("  %s: lazy+scan+hier made %llu primitive reads (%.1f%% of n = %u), %.1f per v\n"
                    "        (a hierarchy leaf that rays enter is read whole; F_I = %u)\n",
-                   vn, (unsigned long long)q.reads, q.reads_pct, h->ntris, q.reads_per_v, h->fanout_max);
+                   vn, (unsigned long long)q.reads, q.reads_pct, h->ntris, q.reads_per_v,
+                   h->fanout_max);
         printf("  %s: trace time vs non-lazy sort:", vn);
         for (int c = 0; c < HS_T1_CONFIGS; c++) {
             const hs_t1_config *cf = &hs_t1_configs[c];
-            printf(" %c%c%c %+.1f%%", sign(cf->lazy), sign(cf->scan), sign(cf->hier), q.trace_vs_sort[c]);
+            printf(" %c%c%c %+.1f%%", sign(cf->lazy), sign(cf->scan), sign(cf->hier),
+                   q.trace_vs_sort[c]);
         }
         printf("\n");
     }

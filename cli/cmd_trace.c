@@ -35,17 +35,30 @@ int cmd_trace(int argc, char **argv) {
     uint32_t w = 1024, hh = 768;
     unsigned threads = 0;
     while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help_trace(stdout); return 0; }
-        if (cli_flag(&a, "--json")) { json = 1; continue; }
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
+            help_trace(stdout);
+            return 0;
+        }
+        if (cli_flag(&a, "--json")) {
+            json = 1;
+            continue;
+        }
         if (cli_opt(&a, "--view", &v)) {
             if (nviews == 16) cli_die(&a, CLI_USAGE, "at most 16 --view options");
             views[nviews++] = v;
             continue;
         }
-        if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); continue; }
-        if (cli_opt(&a, "--threads", &v)) { threads = (unsigned)cli_uint("--threads", v, 0, 256); continue; }
+        if (cli_opt(&a, "--res", &v)) {
+            cli_res(&a, v, &w, &hh);
+            continue;
+        }
+        if (cli_opt(&a, "--threads", &v)) {
+            threads = (unsigned)cli_uint("--threads", v, 0, 256);
+            continue;
+        }
         if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
-        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (argv[a.i][0] == '-')
+            cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }
@@ -83,8 +96,8 @@ int cmd_trace(int argc, char **argv) {
         /* Both counts need a table of n flags: UINT64_MAX (v) or 0 distinct
          * hits for a non-zero hit count mean that it could not be made. */
         if (vv == UINT64_MAX || (dh == 0 && ts.hits > 0))
-            cli_die(&a, CLI_INTERNAL, "%s: out of memory counting distinct primitives (n = %u)", what,
-                    h->ntris);
+            cli_die(&a, CLI_INTERNAL, "%s: out of memory counting distinct primitives (n = %u)",
+                    what, h->ntris);
         hs_accel_stats as;
         hs_accel_stats_get(t, &as);
         double nodes_ray = ts.rays ? (double)ts.nodes_visited / ts.rays : 0;
@@ -99,10 +112,10 @@ int cmd_trace(int argc, char **argv) {
                    "\"rays_per_s\":%.1f,\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,"
                    "\"cost_max\":%u,\"built_nodes\":%llu,\"v\":%llu,\"distinct_hit\":%llu,"
                    "\"build_counters\":",
-                   h->ntris, cb.b->name, p->lazy, w, hh, ts.threads, t1 - t0,
-                   ts.seconds, (unsigned long long)ts.rays, (unsigned long long)ts.hits,
-                   ts.rays_per_s, nodes_ray, tris_ray, ts.cost_max,
-                   (unsigned long long)as.nodes, (unsigned long long)vv, (unsigned long long)dh);
+                   h->ntris, cb.b->name, p->lazy, w, hh, ts.threads, t1 - t0, ts.seconds,
+                   (unsigned long long)ts.rays, (unsigned long long)ts.hits, ts.rays_per_s,
+                   nodes_ray, tris_ray, ts.cost_max, (unsigned long long)as.nodes,
+                   (unsigned long long)vv, (unsigned long long)dh);
             hs_counters_json(&cbc, stdout);
             printf(",\"trace_counters\":");
             hs_counters_json(&ct, stdout);
@@ -116,16 +129,18 @@ int cmd_trace(int argc, char **argv) {
                    ts.rays_per_s / 1e6, ts.threads ? ts.rays_per_s / 1e6 / ts.threads : 0.0);
             printf("rays            %llu, hits %llu (%.1f%%)\n", (unsigned long long)ts.rays,
                    (unsigned long long)ts.hits, ts.rays ? 100.0 * ts.hits / ts.rays : 0.0);
-            printf("per ray         %.2f nodes, %.2f triangles (max cost %u)\n", nodes_ray, tris_ray,
-                   ts.cost_max);
+            printf("per ray         %.2f nodes, %.2f triangles (max cost %u)\n", nodes_ray,
+                   tris_ray, ts.cost_max);
             printf("tree            %llu nodes built, v = %llu primitives referenced, %llu "
                    "distinct primitives hit\n",
                    (unsigned long long)as.nodes, (unsigned long long)vv, (unsigned long long)dh);
             if (p->lazy && HS_ENABLE_COUNTERS)
-                printf("lazy work       %llu (build at set-up %llu, while tracing %llu; %llu expansions)\n",
+                printf("lazy work       %llu (build at set-up %llu, while tracing %llu; %llu "
+                       "expansions)\n",
                        (unsigned long long)(hs_counters_work(&cbc) + hs_counters_work(&ct)),
                        (unsigned long long)hs_counters_work(&cbc),
-                       (unsigned long long)hs_counters_work(&ct), (unsigned long long)ct.expansions);
+                       (unsigned long long)hs_counters_work(&ct),
+                       (unsigned long long)ct.expansions);
             if (i + 1 < nl) printf("\n");
         }
         hs_accel_free(t);
@@ -160,13 +175,23 @@ int cmd_render(int argc, char **argv) {
     int heat = 0;
     uint32_t w = 800, hh = 600;
     while (a.i < argc) {
-        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) { help_render(stdout); return 0; }
-        if (cli_flag(&a, "--heatmap")) { heat = 1; continue; }
+        if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
+            help_render(stdout);
+            return 0;
+        }
+        if (cli_flag(&a, "--heatmap")) {
+            heat = 1;
+            continue;
+        }
         if (cli_opt(&a, "--view", &view)) continue;
         if (cli_opt(&a, "-o", &out) || cli_opt(&a, "--output", &out)) continue;
-        if (cli_opt(&a, "--res", &v)) { cli_res(&a, v, &w, &hh); continue; }
+        if (cli_opt(&a, "--res", &v)) {
+            cli_res(&a, v, &w, &hh);
+            continue;
+        }
         if (cli_scene_opt(&a, &src) || cli_builder_opt(&a, &cb)) continue;
-        if (argv[a.i][0] == '-') cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
+        if (argv[a.i][0] == '-')
+            cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }
@@ -179,8 +204,8 @@ int cmd_render(int argc, char **argv) {
     hs_status st = heat ? hs_heatmap_png(t, vw, w, hh, out, &err)
                         : hs_render_png(t, vw, w, hh, out, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "%s: %s", out, err.msg);
-    printf("wrote %s (%s of view %s, %ux%u, %s)\n", out, heat ? "traversal-cost heatmap" : "shaded image",
-           vw->name, w, hh, cb.b->name);
+    printf("wrote %s (%s of view %s, %ux%u, %s)\n", out,
+           heat ? "traversal-cost heatmap" : "shaded image", vw->name, w, hh, cb.b->name);
     hs_accel_free(t);
     hs_hier_free(h);
     hs_scene_free(s);

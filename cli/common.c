@@ -68,11 +68,14 @@ static void uint_range(const char *opt, const char *s, unsigned long long lo,
     exit(CLI_USAGE);
 }
 
-unsigned long long cli_uint(const char *opt, const char *s,
-                            unsigned long long lo, unsigned long long hi) {
+unsigned long long cli_uint(const char *opt, const char *s, unsigned long long lo,
+                            unsigned long long hi) {
     const char *p = s;
     int neg = 0;
-    if (*p == '-') { neg = 1; p++; }
+    if (*p == '-') {
+        neg = 1;
+        p++;
+    }
     if (p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
         uint_bad(opt, s, " (hexadecimal is not accepted; write it in decimal)");
     if (p[0] == '0' && p[1] >= '0' && p[1] <= '9')
@@ -105,13 +108,23 @@ unsigned long long cli_uint(const char *opt, const char *s,
             if (e < 100000) e = e * 10 + (*p - '0');
         exp10 += eneg ? -e : e;
     }
-    if (*p == 'k' || *p == 'K') { exp10 += 3; p++; }
-    else if (*p == 'M' || *p == 'm') { exp10 += 6; p++; }
-    else if (*p == 'G' || *p == 'g') { exp10 += 9; p++; }
+    if (*p == 'k' || *p == 'K') {
+        exp10 += 3;
+        p++;
+    } else if (*p == 'M' || *p == 'm') {
+        exp10 += 6;
+        p++;
+    } else if (*p == 'G' || *p == 'g') {
+        exp10 += 9;
+        p++;
+    }
     if (*p) uint_bad(opt, s, "");
     /* Drop trailing zero digits into the exponent; a negative exponent
      * left over means a fraction. */
-    while (nd && dig[nd - 1] == '0') { nd--; exp10++; }
+    while (nd && dig[nd - 1] == '0') {
+        nd--;
+        exp10++;
+    }
     if (nd && exp10 < 0) uint_bad(opt, s, "");
     unsigned long long u = 0;
     if (nd) {
@@ -163,23 +176,42 @@ const char cli_scene_help[] =
 
 int cli_scene_opt(cli_args *a, cli_scene_src *src) {
     const char *v;
-    if (cli_opt(a, "--family", &v)) { src->family = v; return 1; }
-    if (cli_opt(a, "--n", &v)) { src->n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS); return 1; }
-    if (cli_opt(a, "--seed", &v)) { src->seed = cli_uint("--seed", v, 0, UINT64_MAX); return 1; }
+    if (cli_opt(a, "--family", &v)) {
+        src->family = v;
+        return 1;
+    }
+    if (cli_opt(a, "--n", &v)) {
+        src->n = cli_uint("--n", v, 1, HS_HIER_MAX_PRIMS);
+        return 1;
+    }
+    if (cli_opt(a, "--seed", &v)) {
+        src->seed = cli_uint("--seed", v, 0, UINT64_MAX);
+        return 1;
+    }
     if (cli_opt(a, "--occluded", &v)) {
         src->occluded = cli_uint("--occluded", v, 0, HS_HIER_MAX_PRIMS);
         return 1;
     }
-    if (cli_flag(a, "--ecef")) { src->ecef = 1; return 1; }
-    if (cli_flag(a, "--allow-uri-outside")) { src->allow_uri_outside = 1; return 1; }
-    if (cli_opt(a, "--max-memory", &v)) { src->max_memory = cli_uint("--max-memory", v, 1, UINT64_MAX); return 1; }
+    if (cli_flag(a, "--ecef")) {
+        src->ecef = 1;
+        return 1;
+    }
+    if (cli_flag(a, "--allow-uri-outside")) {
+        src->allow_uri_outside = 1;
+        return 1;
+    }
+    if (cli_opt(a, "--max-memory", &v)) {
+        src->max_memory = cli_uint("--max-memory", v, 1, UINT64_MAX);
+        return 1;
+    }
     if (cli_opt(a, "--max-instances", &v)) {
         src->max_instances = cli_uint("--max-instances", v, 1, UINT64_MAX);
         return 1;
     }
     if (cli_opt(a, "--mesh-group", &v)) {
         src->mesh_group = (unsigned)cli_uint("--mesh-group", v, 0, 1u << 30);
-        if (src->mesh_group == 1) cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
+        if (src->mesh_group == 1)
+            cli_die(a, CLI_USAGE, "--mesh-group must be 0 (off) or at least 2");
         return 1;
     }
     return 0;
@@ -190,8 +222,7 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
     hs_scene *s = NULL;
     hs_status st;
     const char *what;
-    if (src->file && src->family)
-        cli_die(a, CLI_USAGE, "give a FILE or --family, not both");
+    if (src->file && src->family) cli_die(a, CLI_USAGE, "give a FILE or --family, not both");
     if (src->file) {
         what = src->file;
         hs_gltf_report rep;
@@ -203,14 +234,16 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
         if (src->max_instances) lo.max_instances = src->max_instances;
         st = hs_gltf_load_opts(src->file, &lo, &s, &rep, &err);
         if (st == HS_OK && rep.skipped_primitives)
-            fprintf(stderr, "hiersah %s: %s: warning: skipped %u primitives that are not TRIANGLES\n",
+            fprintf(stderr,
+                    "hiersah %s: %s: warning: skipped %u primitives that are not TRIANGLES\n",
                     a->verb, src->file, rep.skipped_primitives);
         if (st == HS_OK && rep.warnings)
             fprintf(stderr, "hiersah %s: %s: warning: %s%s\n", a->verb, src->file,
                     rep.first_warning, rep.warnings > 1 ? " (and more)" : "");
     } else if (src->family) {
         what = src->family;
-        hs_gen_params gp = {src->family, src->n, src->seed ? src->seed : 1, src->occluded, src->ecef};
+        hs_gen_params gp = {src->family, src->n, src->seed ? src->seed : 1, src->occluded,
+                            src->ecef};
         st = hs_gen(&gp, &s, &err);
     } else {
         cli_die(a, CLI_USAGE, "no scene: give a FILE or --family F (see --help)");
@@ -235,4 +268,3 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
     }
     return s;
 }
-

@@ -44,21 +44,40 @@ const char *cli_builder_help(void) {
 /* Every option but --kd. */
 static int param_opt(cli_args *a, hs_accel_params *p) {
     const char *v;
-    if (cli_opt(a, "--a", &v)) { p->a = (unsigned)cli_uint("--a", v, 2, 1u << 24); return 1; }
+    if (cli_opt(a, "--a", &v)) {
+        p->a = (unsigned)cli_uint("--a", v, 2, 1u << 24);
+        return 1;
+    }
     if (cli_opt(a, "--order", &v)) {
-        if (!strcmp(v, "fifo")) p->order = HS_ACCEL_ORDER_FIFO;
-        else if (!strcmp(v, "area")) p->order = HS_ACCEL_ORDER_AREA;
-        else cli_die(a, CLI_USAGE, "--order: '%s' is not fifo or area", v);
+        if (!strcmp(v, "fifo"))
+            p->order = HS_ACCEL_ORDER_FIFO;
+        else if (!strcmp(v, "area"))
+            p->order = HS_ACCEL_ORDER_AREA;
+        else
+            cli_die(a, CLI_USAGE, "--order: '%s' is not fifo or area", v);
         return 1;
     }
-    if (cli_opt(a, "--samples", &v)) { p->samples = (unsigned)cli_uint("--samples", v, 2, 4096); return 1; }
-    if (cli_opt(a, "--dig", &v)) { p->dig = (unsigned)cli_uint("--dig", v, 0, 1000); return 1; }
-    if (cli_opt(a, "--max-depth", &v)) { p->max_depth = (unsigned)cli_uint("--max-depth", v, 1, 200); return 1; }
+    if (cli_opt(a, "--samples", &v)) {
+        p->samples = (unsigned)cli_uint("--samples", v, 2, 4096);
+        return 1;
+    }
+    if (cli_opt(a, "--dig", &v)) {
+        p->dig = (unsigned)cli_uint("--dig", v, 0, 1000);
+        return 1;
+    }
+    if (cli_opt(a, "--max-depth", &v)) {
+        p->max_depth = (unsigned)cli_uint("--max-depth", v, 1, 200);
+        return 1;
+    }
     if (cli_opt(a, "--sah", &v)) {
-        if (!hs_sah_by_name(v, &p->sah)) cli_die(a, CLI_USAGE, "--sah: unknown set '%s' (default, pbrt)", v);
+        if (!hs_sah_by_name(v, &p->sah))
+            cli_die(a, CLI_USAGE, "--sah: unknown set '%s' (default, pbrt)", v);
         return 1;
     }
-    if (cli_flag(a, "--lazy")) { p->lazy = 1; return 1; }
+    if (cli_flag(a, "--lazy")) {
+        p->lazy = 1;
+        return 1;
+    }
     return 0;
 }
 

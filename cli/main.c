@@ -19,17 +19,17 @@ static const verb verbs[] = {
     {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
     {"table1", cmd_table1, "the paper's Table 1: lazy x scan x hier on near and far views"},
     {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
-    {"check", cmd_check, "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
+    {"check", cmd_check,
+     "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
 };
 
 static void usage(FILE *f) {
-    fprintf(f,
-            "usage: hiersah VERB [options]   (hiersah VERB --help for a verb)\n"
-            "\n"
-            "hiersah builds SAH k-d trees from scene hierarchies, eagerly\n"
-            "and lazily, counts the work of every build, and checks the\n"
-            "claims of Hunt, Mark & Fussell 2007 on real and generated\n"
-            "scenes.\n\nverbs:\n");
+    fprintf(f, "usage: hiersah VERB [options]   (hiersah VERB --help for a verb)\n"
+               "\n"
+               "hiersah builds SAH k-d trees from scene hierarchies, eagerly\n"
+               "and lazily, counts the work of every build, and checks the\n"
+               "claims of Hunt, Mark & Fussell 2007 on real and generated\n"
+               "scenes.\n\nverbs:\n");
     for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
         fprintf(f, "  %-10s %s\n", verbs[i].name, verbs[i].summary);
     fprintf(f, "\nbuilders (--kd M):\n");

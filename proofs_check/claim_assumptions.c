@@ -9,9 +9,7 @@
 #include "analysis/metrics.h"
 #include "proofs_check/claim_fit.h"
 
-const char *hs_a1_reading_name(hs_a1_reading r) {
-    return r == HS_A1_FANOUT ? "fanout" : "binary";
-}
+const char *hs_a1_reading_name(hs_a1_reading r) { return r == HS_A1_FANOUT ? "fanout" : "binary"; }
 
 void hs_claim_assumptions_opts_default(hs_claim_assumptions_opts *o) {
     memset(o, 0, sizeof *o);
@@ -113,11 +111,15 @@ static void node_name(const hs_hier *h, const hs_scene *s, uint32_t i, char *out
     const hs_hnode *nd = &h->nodes[i];
     const char *nm = NULL;
     if (s) {
-        if (nd->kind == HS_HNODE_SCENE && nd->src < s->nnodes) nm = s->nodes[nd->src].name;
-        else if (nd->kind != HS_HNODE_SCENE && nd->src < s->nmeshes) nm = s->meshes[nd->src].name;
+        if (nd->kind == HS_HNODE_SCENE && nd->src < s->nnodes)
+            nm = s->nodes[nd->src].name;
+        else if (nd->kind != HS_HNODE_SCENE && nd->src < s->nmeshes)
+            nm = s->meshes[nd->src].name;
     }
-    if (nm && *nm) snprintf(out, cap, "%s%s", nm, nd->kind == HS_HNODE_GROUP ? "(group)" : "");
-    else snprintf(out, cap, "#%u", i);
+    if (nm && *nm)
+        snprintf(out, cap, "%s%s", nm, nd->kind == HS_HNODE_GROUP ? "(group)" : "");
+    else
+        snprintf(out, cap, "#%u", i);
 }
 
 /* "/a/b/c" from the root to node i (the root's own name left out when the
@@ -359,7 +361,10 @@ static hs_status walk(walker *w, hs_err *err) {
 
 /* ==== the check ========================================================= */
 
-#define TRY(e) do { if ((st = (e)) != HS_OK) return st; } while (0)
+#define TRY(e)                              \
+    do {                                    \
+        if ((st = (e)) != HS_OK) return st; \
+    } while (0)
 
 hs_status hs_claim_assumptions_figures(const hs_claim_assumptions *x, hs_check_result *r,
                                        hs_err *err) {
@@ -424,14 +429,16 @@ static hs_status build_q(const hs_accel_builder *b, const hs_accel_params *p, co
     hs_kd_cost c;
     st = hs_metrics_cost(t, &pp.sah, &c, err);
     *q = st == HS_OK ? c.q : NAN;
-    if (keep && st == HS_OK) *keep = t;
-    else hs_accel_free(t);
+    if (keep && st == HS_OK)
+        *keep = t;
+    else
+        hs_accel_free(t);
     return st;
 }
 
 hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_hier *h,
-                                   const hs_scene *s, const char *input,
-                                   hs_claim_assumptions *x, hs_check_result *r, hs_err *err) {
+                                   const hs_scene *s, const char *input, hs_claim_assumptions *x,
+                                   hs_check_result *r, hs_err *err) {
     memset(x, 0, sizeof *x);
     memset(r, 0, sizeof *r);
     hs_status st = hs_check_init(r, "assumptions", HS_CLAIM_ASSUMPTIONS_TITLE,
@@ -445,11 +452,13 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
                        "the cuts of a from-hierarchy build (use hier or hier-scan)",
                        o->builder->name);
     if (o->accel.order != HS_ACCEL_ORDER_FIFO)
-        return hs_fail(err, HS_ERR_INPUT, "check assumptions reproduces FIFO cuts only (--order fifo)");
+        return hs_fail(err, HS_ERR_INPUT,
+                       "check assumptions reproduces FIFO cuts only (--order fifo)");
     if (!o->samples) return hs_fail(err, HS_ERR_INPUT, "--samples must be at least 1");
     if (!(isnan(o->Q) || (o->Q > 0 && o->Q <= 1)))
         return hs_fail(err, HS_ERR_INPUT, "--Q must lie in (0, 1], not %g", o->Q);
-    if (!h || h->ntris < 2) return hs_fail(err, HS_ERR_INPUT, "the hierarchy needs 2 triangles at least");
+    if (!h || h->ntris < 2)
+        return hs_fail(err, HS_ERR_INPUT, "the hierarchy needs 2 triangles at least");
     double t0 = hs_now();
     x->builder = o->builder->name;
     x->full_builder = o->full->name;
@@ -502,8 +511,9 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     x->a2_holds = x->over == 0;
     r->seconds = hs_now() - t0;
     TRY(hs_claim_assumptions_figures(x, r, err));
-    TRY(hs_check_set_bound(r, x->Q, err, "q_I <= Q and every sampled collection q <= Q, Q = %.4f (%s)",
-                           x->Q, x->Q_given ? "given" : "q of the full SAH tree"));
+    TRY(hs_check_set_bound(r, x->Q, err,
+                           "q_I <= Q and every sampled collection q <= Q, Q = %.4f (%s)", x->Q,
+                           x->Q_given ? "given" : "q of the full SAH tree"));
     if (!(x->q_i == x->q_i))
         return hs_check_set_verdict(r, HS_VERDICT_BAD_INPUT, err,
                                     "the hierarchy's quality is undefined (n %.0f)", x->hier.n);
@@ -516,8 +526,8 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
                  "assumption 2 %s: %llu of %llu sampled collections (of %llu) have q > Q; worst "
                  "%.4f at %s under %s",
                  x->a2_holds ? "holds" : "FAILS", (unsigned long long)x->over,
-                 (unsigned long long)x->evaluated, (unsigned long long)x->collections, x->worst[0].q,
-                 x->worst[0].kd_path, x->worst[0].hier_path);
+                 (unsigned long long)x->evaluated, (unsigned long long)x->collections,
+                 x->worst[0].q, x->worst[0].kd_path, x->worst[0].hier_path);
     else
         snprintf(a2, sizeof a2, "assumption 2 holds vacuously: no cut held a hierarchy node");
     if (x->builder_fallbacks) {
@@ -533,28 +543,32 @@ void hs_claim_assumptions_print(const hs_claim_assumptions *x, FILE *f) {
     fprintf(f, "n %.0f, F_I %u, a %u; Q = %.4f (%s; full SAH tree %s q %.4f, built in %.2f s)\n",
             x->hier.n, x->fi, x->a, x->Q, x->Q_given ? "given" : "q of the full SAH tree",
             x->full_builder, x->q_full, x->seconds_full);
-    fprintf(f, "assumption 1: hierarchy C_SAM %.1f primitive tests; q_I binary (F = 2) %.4f, "
-               "fanout (F = F_I = %u) %.4f; reading used: %s\n",
+    fprintf(f,
+            "assumption 1: hierarchy C_SAM %.1f primitive tests; q_I binary (F = 2) %.4f, "
+            "fanout (F = F_I = %u) %.4f; reading used: %s\n",
             x->hier.c_sam / x->hier.sah.k_i, x->hier.q_binary, x->fi, x->hier.q,
             hs_a1_reading_name(x->reading));
     fprintf(f, "  (the fanout reading divides by log_F_I n with F_I the largest fanout and gives\n"
                "   q_I near 0 on every family: it cannot fail; the binary reading is the output\n"
                "   tree's own measure)\n");
-    fprintf(f, "assumption 2: %s tree (%.2f s, q' %.4f), %llu nodes walked, %llu collections with a\n"
-               "  hierarchy node, %llu evaluated (SAH tree by %s over the clipped boxes, q with\n"
-               "  n = x): q min %.4f mean %.4f max %.4f, x mean %.1f max %u, %llu over Q, %llu no\n"
-               "  better than one leaf over their x elements\n",
+    fprintf(f,
+            "assumption 2: %s tree (%.2f s, q' %.4f), %llu nodes walked, %llu collections with a\n"
+            "  hierarchy node, %llu evaluated (SAH tree by %s over the clipped boxes, q with\n"
+            "  n = x): q min %.4f mean %.4f max %.4f, x mean %.1f max %u, %llu over Q, %llu no\n"
+            "  better than one leaf over their x elements\n",
             x->builder, x->seconds_hier, x->q_prime, (unsigned long long)x->out_nodes,
             (unsigned long long)x->collections, (unsigned long long)x->evaluated, x->sub_builder,
             x->q2_min, x->q2_mean, x->q2_max, x->x_mean, x->x_max, (unsigned long long)x->over,
             (unsigned long long)x->one_leaf);
-    fprintf(f, "  cuts reproduced: mean x %.2f, max %u over every node; the builder's own counters:\n"
-               "  mean x %.2f, max %llu (safety net %llu nodes, allowance %llu)\n",
+    fprintf(f,
+            "  cuts reproduced: mean x %.2f, max %u over every node; the builder's own counters:\n"
+            "  mean x %.2f, max %llu (safety net %llu nodes, allowance %llu)\n",
             x->cut_mean, x->cut_max, x->builder_cut_mean, (unsigned long long)x->builder_cut_max,
             (unsigned long long)x->builder_fallbacks, (unsigned long long)x->builder_allowance);
     for (unsigned i = 0; i < x->nworst; i++)
-        fprintf(f, "  worst %u: q %.4f, x %u (%u hierarchy nodes), output node %s (depth %u), "
-                   "under %s\n",
+        fprintf(f,
+                "  worst %u: q %.4f, x %u (%u hierarchy nodes), output node %s (depth %u), "
+                "under %s\n",
                 i + 1, x->worst[i].q, x->worst[i].x, x->worst[i].nnode, x->worst[i].kd_path,
                 x->worst[i].depth, x->worst[i].hier_path);
 }

@@ -72,8 +72,9 @@
 extern "C" {
 #endif
 
-#define HS_CLAIM_ASSUMPTIONS_TITLE \
-    "assumptions 1 and 2 of Observation 1: hierarchy quality q_I <= Q, SAH trees over cut collections q <= Q"
+#define HS_CLAIM_ASSUMPTIONS_TITLE                                                          \
+    "assumptions 1 and 2 of Observation 1: hierarchy quality q_I <= Q, SAH trees over cut " \
+    "collections q <= Q"
 #define HS_CLAIM_ASSUMPTIONS_SECTION "section 5.1, assumptions 1 and 2"
 
 typedef enum hs_a1_reading {
@@ -92,7 +93,7 @@ typedef struct hs_claim_assumptions_opts {
     const hs_accel_builder *sub;     /* SAH builder over collections; default sort */
     double Q;                        /* NaN: q of the full SAH tree */
     hs_a1_reading reading;
-    unsigned samples;                /* collections evaluated at most (default 1000) */
+    unsigned samples; /* collections evaluated at most (default 1000) */
     int progress;
 } hs_claim_assumptions_opts;
 
@@ -100,32 +101,32 @@ void hs_claim_assumptions_opts_default(hs_claim_assumptions_opts *o);
 
 typedef struct hs_claim_offender {
     double q;
-    uint32_t x, nnode;  /* elements, of which hierarchy nodes */
-    uint32_t depth;     /* output node depth */
-    char kd_path[80];   /* "root.0110" (child digits; truncated deep down) */
-    char hier_path[200];/* the cut nodes' common ancestor, by name */
+    uint32_t x, nnode;   /* elements, of which hierarchy nodes */
+    uint32_t depth;      /* output node depth */
+    char kd_path[80];    /* "root.0110" (child digits; truncated deep down) */
+    char hier_path[200]; /* the cut nodes' common ancestor, by name */
 } hs_claim_offender;
 
 typedef struct hs_claim_assumptions {
-    hs_hier_cost hier;       /* the hierarchy's cost, both readings */
+    hs_hier_cost hier; /* the hierarchy's cost, both readings */
     hs_a1_reading reading;
-    double q_i;              /* the chosen reading */
-    double Q;                /* the bound used */
-    int Q_given;             /* 1: from the options, 0: q of the full tree */
-    double q_full;           /* q of the full SAH tree (NaN if not built) */
-    double q_prime;          /* q of the from-hierarchy tree */
+    double q_i;     /* the chosen reading */
+    double Q;       /* the bound used */
+    int Q_given;    /* 1: from the options, 0: q of the full tree */
+    double q_full;  /* q of the full SAH tree (NaN if not built) */
+    double q_prime; /* q of the from-hierarchy tree */
     double seconds_full, seconds_hier;
-    uint32_t a, fi;          /* cut size and F_I */
-    uint64_t out_nodes;      /* from-hierarchy nodes walked */
-    double cut_mean;         /* reproduced cut x, mean over every node */
+    uint32_t a, fi;     /* cut size and F_I */
+    uint64_t out_nodes; /* from-hierarchy nodes walked */
+    double cut_mean;    /* reproduced cut x, mean over every node */
     uint32_t cut_max;
-    double builder_cut_mean; /* the builder's counters (cut_sum / cut_nodes), */
-    uint64_t builder_cut_max;/* to compare with the reproduction */
+    double builder_cut_mean;  /* the builder's counters (cut_sum / cut_nodes), */
+    uint64_t builder_cut_max; /* to compare with the reproduction */
     uint64_t builder_fallbacks, builder_allowance;
-    uint64_t collections;    /* collections that count */
-    uint64_t evaluated;      /* of which evaluated */
-    uint64_t over;           /* evaluated with q > Q */
-    uint64_t one_leaf;       /* evaluated whose SAH tree is no better than one
+    uint64_t collections; /* collections that count */
+    uint64_t evaluated;   /* of which evaluated */
+    uint64_t over;        /* evaluated with q > Q */
+    uint64_t one_leaf;    /* evaluated whose SAH tree is no better than one
                                 leaf (C_SAM / K_I >= x: no split helps) */
     double q2_max, q2_mean, q2_min;
     uint32_t x_max;
@@ -142,8 +143,8 @@ typedef struct hs_claim_assumptions {
  * builder that does not read the hierarchy, a non-FIFO order), an empty
  * hierarchy, the builders' errors; HS_ERR_NOMEM. */
 hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_hier *h,
-                                   const hs_scene *s, const char *input,
-                                   hs_claim_assumptions *x, hs_check_result *r, hs_err *err);
+                                   const hs_scene *s, const char *input, hs_claim_assumptions *x,
+                                   hs_check_result *r, hs_err *err);
 
 /* Adds x's figures to r (used by check assumptions and check quality). */
 hs_status hs_claim_assumptions_figures(const hs_claim_assumptions *x, hs_check_result *r,

@@ -41,7 +41,7 @@ hs_claim_split hs_claim_split_choice(const hs_fit_choice *c, hs_fit_class bound,
         return c->best <= bound ? HS_CLAIM_WITHIN : HS_CLAIM_ABOVE;
     if (c->m < 5) return HS_CLAIM_UNDECIDED; /* fit.h: fewer than 5 never decide */
     double margin = c->opts.margin;
-    if (isfinite(in) && !isfinite(out)) return HS_CLAIM_WITHIN;   /* nothing above fits */
+    if (isfinite(in) && !isfinite(out)) return HS_CLAIM_WITHIN; /* nothing above fits */
     if (!isfinite(in) && isfinite(out)) return HS_CLAIM_ABOVE;
     if (!isfinite(s)) return HS_CLAIM_UNDECIDED;
     if (s >= margin) return HS_CLAIM_WITHIN;
@@ -84,7 +84,8 @@ hs_status hs_claim_scene(const char *family, uint64_t n, uint64_t seed, uint64_t
     if (st == HS_OK) {
         hs_hier_opts ho = {0};
         st = hs_hier_from_scene(*s, &ho, h, err);
-        if (st == HS_OK && (*h)->ntris == 0) st = hs_fail(err, HS_ERR_INPUT, "the scene has no triangles");
+        if (st == HS_OK && (*h)->ntris == 0)
+            st = hs_fail(err, HS_ERR_INPUT, "the scene has no triangles");
         if (st != HS_OK) hs_err_prefix(err, family);
     }
     if (st != HS_OK) {
@@ -101,17 +102,17 @@ hs_status hs_claim_add_choice(hs_check_result *r, const char *prefix, const hs_f
     char k[64];
     hs_status st;
     snprintf(k, sizeof k, "%s_class", prefix);
-    if ((st = hs_check_add_str(r, k, c->best < HS_FIT_NCLASSES ? hs_fit_class_name(c->best) : "none",
-                               err)) != HS_OK)
+    if ((st = hs_check_add_str(
+             r, k, c->best < HS_FIT_NCLASSES ? hs_fit_class_name(c->best) : "none", err)) != HS_OK)
         return st;
     snprintf(k, sizeof k, "%s_decided", prefix);
     if ((st = hs_check_add_bool(r, k, c->decided, err)) != HS_OK) return st;
     snprintf(k, sizeof k, "%s_margin", prefix);
     if ((st = hs_check_add_num(r, k, c->margin, "AICc", err)) != HS_OK) return st;
     snprintf(k, sizeof k, "%s_runner_up", prefix);
-    if ((st = hs_check_add_str(r, k,
-                               c->runner_up < HS_FIT_NCLASSES ? hs_fit_class_name(c->runner_up) : "none",
-                               err)) != HS_OK)
+    if ((st = hs_check_add_str(
+             r, k, c->runner_up < HS_FIT_NCLASSES ? hs_fit_class_name(c->runner_up) : "none",
+             err)) != HS_OK)
         return st;
     snprintf(k, sizeof k, "%s_why", prefix);
     return hs_check_add_str(r, k, c->why ? c->why : "", err);

@@ -8,8 +8,6 @@
 #include "builders/view_trace.h"
 #include "scenes/gen.h"
 
-
-
 #define LAZY_V_SPREAD 0.10 /* (a): v may vary this much and still count as fixed */
 #define LAZY_V_RANGE 2.0   /* (b): v must grow by this factor */
 
@@ -35,7 +33,10 @@ void hs_claim_lazy_free(hs_claim_lazy *x) {
     memset(x, 0, sizeof *x);
 }
 
-#define TRY(e) do { if ((st = (e)) != HS_OK) return st; } while (0)
+#define TRY(e)                              \
+    do {                                    \
+        if ((st = (e)) != HS_OK) return st; \
+    } while (0)
 
 static hs_status add_figures(const hs_claim_lazy *x, hs_check_result *r, hs_err *err) {
     hs_status st = HS_OK;
@@ -69,17 +70,20 @@ static hs_status add_figures(const hs_claim_lazy *x, hs_check_result *r, hs_err 
     TRY(hs_check_add_str(r, "rule_v", hs_claim_split_name(x->split_v), err));
     const hs_fit_lazy *fl = &x->fit_lazy;
     TRY(hs_check_add_str(r, "fit_lazy_class",
-                         fl->best < HS_FIT_LAZY_NCLASSES ? hs_fit_lazy_name(fl->best) : "none", err));
+                         fl->best < HS_FIT_LAZY_NCLASSES ? hs_fit_lazy_name(fl->best) : "none",
+                         err));
     TRY(hs_check_add_bool(r, "fit_lazy_decided", fl->decided, err));
     TRY(hs_check_add_num(r, "fit_lazy_margin", fl->margin, "AICc", err));
-    TRY(hs_check_add_str(r, "fit_lazy_runner_up",
-                         fl->runner_up < HS_FIT_LAZY_NCLASSES ? hs_fit_lazy_name(fl->runner_up) : "none",
-                         err));
+    TRY(hs_check_add_str(
+        r, "fit_lazy_runner_up",
+        fl->runner_up < HS_FIT_LAZY_NCLASSES ? hs_fit_lazy_name(fl->runner_up) : "none", err));
     TRY(hs_check_add_num(r, "fit_lazy_margin_vlogn", fl->margin_vlogn, "AICc", err));
     TRY(hs_check_add_num(r, "fit_lazy_nterm_bound", fl->nterm_bound, NULL, err));
     const hs_fit_lazy_model *lm = &fl->model[HS_FIT_LAZY_V_LOGN];
-    TRY(hs_check_add_num(r, "log_n_coef", lm->ok ? lm->coef[2] : NAN, "work units per log2 n", err));
-    TRY(hs_check_add_num(r, "log_n_coef_se", lm->ok ? lm->se[2] : NAN, "work units per log2 n", err));
+    TRY(hs_check_add_num(r, "log_n_coef", lm->ok ? lm->coef[2] : NAN, "work units per log2 n",
+                         err));
+    TRY(hs_check_add_num(r, "log_n_coef_se", lm->ok ? lm->se[2] : NAN, "work units per log2 n",
+                         err));
     TRY(hs_check_add_num(r, "v_coef", lm->ok ? lm->coef[1] : NAN, "work units per primitive", err));
     TRY(hs_check_add_str(r, "rule_lazy", hs_claim_split_name(x->split_lazy), err));
     return st;
@@ -87,13 +91,16 @@ static hs_status add_figures(const hs_claim_lazy *x, hs_check_result *r, hs_err 
 
 /* A class of the fit against v, named in v. */
 static const char *v_class_name(hs_fit_class c) {
-    static const char *const names[HS_FIT_NCLASSES] = {"1", "log v", "v", "v log v", "v log^2 v", "v^2"};
+    static const char *const names[HS_FIT_NCLASSES] = {"1",       "log v",     "v",
+                                                       "v log v", "v log^2 v", "v^2"};
     return c < HS_FIT_NCLASSES ? names[c] : "none";
 }
 
 /* The part that failed, or was undecided, for the reason. */
 static const char *part_name(int k) {
-    return k == 0 ? "(a) flat in n at fixed v" : k == 1 ? "(b) linear in v" : "(c) pooled v + log n";
+    return k == 0   ? "(a) flat in n at fixed v"
+           : k == 1 ? "(b) linear in v"
+                    : "(c) pooled v + log n";
 }
 
 hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsigned m_v,
@@ -103,8 +110,8 @@ hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsig
     hs_status st = hs_check_init(r, "lazy", HS_CLAIM_LAZY_TITLE, HS_CLAIM_LAZY_SECTION, err);
     if (st != HS_OK) return st;
     if (m_n < 3 || m_v < 3)
-        return hs_fail(err, HS_ERR_INPUT, "the lazy check needs 3 points per sweep at least (%u, %u)",
-                       m_n, m_v);
+        return hs_fail(err, HS_ERR_INPUT,
+                       "the lazy check needs 3 points per sweep at least (%u, %u)", m_n, m_v);
     unsigned m = m_n + m_v;
     x->pt = hs_trycalloc(m, sizeof *x->pt);
     double *n = hs_trycalloc(m, sizeof(double)), *v = hs_trycalloc(m, sizeof(double)),
@@ -137,8 +144,10 @@ hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsig
     x->v_range = bmin > 0 ? bmax / bmin : 0;
     st = hs_fit_choose(n, w, m_n, fit, &x->fit_n, err);
     if (st == HS_OK) {
-        if (bmin > 0) st = hs_fit_choose(v + m_n, w + m_n, m_v, fit, &x->fit_v, err);
-        else st = hs_fail(err, HS_ERR_INPUT, "a v sweep point has v = 0 (nothing visible)");
+        if (bmin > 0)
+            st = hs_fit_choose(v + m_n, w + m_n, m_v, fit, &x->fit_v, err);
+        else
+            st = hs_fail(err, HS_ERR_INPUT, "a v sweep point has v = 0 (nothing visible)");
     }
     if (st == HS_OK) st = hs_fit_lazy_choose(v, n, w, m, fit, &x->fit_lazy, err);
     hs_free(n);
@@ -161,11 +170,13 @@ hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsig
     if (x->v_spread > LAZY_V_SPREAD)
         return hs_check_set_verdict(r, HS_VERDICT_ASSUMPTIONS_NOT_MET, err,
                                     "v was not fixed in the n sweep (spread %.0f%% > %.0f%%); "
-                                    "claim not tested", 100 * x->v_spread, 100 * LAZY_V_SPREAD);
+                                    "claim not tested",
+                                    100 * x->v_spread, 100 * LAZY_V_SPREAD);
     if (x->v_range < LAZY_V_RANGE)
         return hs_check_set_verdict(r, HS_VERDICT_ASSUMPTIONS_NOT_MET, err,
                                     "the v sweep moved v by a factor %.2f only (%.0f needed); "
-                                    "claim not tested", x->v_range, LAZY_V_RANGE);
+                                    "claim not tested",
+                                    x->v_range, LAZY_V_RANGE);
     hs_claim_split sp[3] = {x->split_n, x->split_v, x->split_lazy};
     for (int k = 0; k < 3; k++)
         if (sp[k] == HS_CLAIM_ABOVE) {
@@ -188,13 +199,13 @@ hs_status hs_claim_lazy_judge(const hs_claim_lazy_point *pt, unsigned m_n, unsig
                                         "--max) or add --points; %s",
                                         part_name(k), x->sep_n, x->sep_v, x->sep_lazy,
                                         x->fit_n.opts.margin, expect);
-    return hs_check_set_verdict(r, HS_VERDICT_HOLDS, err,
-                                "(a) work against n is %s at fixed v, (b) %s in v%s, (c) pooled "
-                                "fit %s (separations %.1f, %.1f, %.1f AICc); %s",
-                                hs_fit_class_name(x->fit_n.best), v_class_name(x->fit_v.best),
-                                x->split_v == HS_CLAIM_WITHIN ? "" : " (undecided: consistent, not shown)",
-                                hs_fit_lazy_name(x->fit_lazy.best), x->sep_n, x->sep_v,
-                                x->sep_lazy, expect);
+    return hs_check_set_verdict(
+        r, HS_VERDICT_HOLDS, err,
+        "(a) work against n is %s at fixed v, (b) %s in v%s, (c) pooled "
+        "fit %s (separations %.1f, %.1f, %.1f AICc); %s",
+        hs_fit_class_name(x->fit_n.best), v_class_name(x->fit_v.best),
+        x->split_v == HS_CLAIM_WITHIN ? "" : " (undecided: consistent, not shown)",
+        hs_fit_lazy_name(x->fit_lazy.best), x->sep_n, x->sep_v, x->sep_lazy, expect);
 }
 
 /* Lerp of two views (t in [0,1]), as analysis/sweep.c moves the camera. */
@@ -311,7 +322,8 @@ hs_status hs_claim_lazy_run(const hs_claim_lazy_opts *o, hs_claim_lazy *x, hs_ch
     if (!o->builder) return hs_fail(err, HS_ERR_INPUT, "no builder given");
     if (!(o->builder->options & HS_AOPT_LAZY))
         return hs_fail(err, HS_ERR_INPUT, "builder '%s' cannot build lazily", o->builder->name);
-    if (o->points < 3) return hs_fail(err, HS_ERR_INPUT, "--points must be at least 3, not %u", o->points);
+    if (o->points < 3)
+        return hs_fail(err, HS_ERR_INPUT, "--points must be at least 3, not %u", o->points);
     if (!o->family || !hs_gen_family_help(o->family))
         return hs_fail(err, HS_ERR_INPUT, "unknown family '%s'", o->family ? o->family : "");
     if (!o->n || o->max_n <= o->n)
@@ -327,7 +339,8 @@ hs_status hs_claim_lazy_run(const hs_claim_lazy_opts *o, hs_claim_lazy *x, hs_ch
     /* (a): n sweep by occluded triangles, fixed view. */
     for (unsigned i = 0; i < m && st == HS_OK; i++) {
         double f = (double)i / (double)(m - 1);
-        unsigned long long tot = (unsigned long long)llround((double)o->n * pow((double)o->max_n / (double)o->n, f));
+        unsigned long long tot = (unsigned long long)llround(
+            (double)o->n * pow((double)o->max_n / (double)o->n, f));
         unsigned long long occ = tot > o->n ? tot - o->n : 0;
         if (occ && occ < HS_GEN_OCCLUDED_MIN) occ = HS_GEN_OCCLUDED_MIN;
         st = hs_claim_scene(o->family, o->n, o->seed, occ, &s, &h, err);
@@ -379,8 +392,9 @@ hs_status hs_claim_lazy_run(const hs_claim_lazy_opts *o, hs_claim_lazy *x, hs_ch
 
 void hs_claim_lazy_print(const hs_claim_lazy *x, FILE *f) {
     for (int sw = 0; sw < 2; sw++) {
-        fprintf(f, "%s\n", sw ? "(b) v sweep at fixed n (camera near -> far):"
-                              : "(a) n sweep at fixed v (occluded triangles added):");
+        fprintf(f, "%s\n",
+                sw ? "(b) v sweep at fixed n (camera near -> far):"
+                   : "(a) n sweep at fixed v (occluded triangles added):");
         fprintf(f, "%10s %8s %12s %9s %7s %9s %9s %9s\n", "n", "v", "work", "work/v", "log2n",
                 "kd_first", "hier_vis", "hier_max");
         unsigned lo = sw ? x->m_n : 0, hi = sw ? x->m_n + x->m_v : x->m_n;
@@ -393,12 +407,14 @@ void hs_claim_lazy_print(const hs_claim_lazy *x, FILE *f) {
     }
     fprintf(f, "(a) fit of work against n (v fixed; spread %.1f%%):\n", 100 * x->v_spread);
     hs_fit_choice_print(&x->fit_n, f, 2);
-    fprintf(f, "    bound O(log n): %s (separation %.1f AICc)\n", hs_claim_split_name(x->split_n), x->sep_n);
+    fprintf(f, "    bound O(log n): %s (separation %.1f AICc)\n", hs_claim_split_name(x->split_n),
+            x->sep_n);
     fprintf(f, "(b) fit of work against v (v range x%.2f):\n", x->v_range);
     hs_fit_choice_print(&x->fit_v, f, 2);
-    fprintf(f, "    bound O(v): %s (separation %.1f AICc)\n", hs_claim_split_name(x->split_v), x->sep_v);
+    fprintf(f, "    bound O(v): %s (separation %.1f AICc)\n", hs_claim_split_name(x->split_v),
+            x->sep_v);
     fprintf(f, "(c) pooled fit work = a + b v + c h(n):\n");
     hs_fit_lazy_print(&x->fit_lazy, f, 2);
-    fprintf(f, "    bound O(v + log n): %s (separation %.1f AICc)\n", hs_claim_split_name(x->split_lazy),
-            x->sep_lazy);
+    fprintf(f, "    bound O(v + log n): %s (separation %.1f AICc)\n",
+            hs_claim_split_name(x->split_lazy), x->sep_lazy);
 }

@@ -80,26 +80,26 @@ typedef struct hs_claim_lazy_opts {
 void hs_claim_lazy_opts_default(hs_claim_lazy_opts *o);
 
 typedef struct hs_claim_lazy_point {
-    int sweep;            /* 0: n sweep (a), 1: v sweep (b) */
-    double n, v, work;    /* triangles, visible (referenced) primitives, work */
-    double seconds;       /* set-up + first trace, wall clock */
-    uint32_t kd_first_depth;   /* smallest depth of a built leaf with a primitive */
-    uint32_t kd_depth_max;     /* deepest built node */
-    uint32_t hier_depth_min;   /* input-hierarchy depth of referenced prims */
+    int sweep;               /* 0: n sweep (a), 1: v sweep (b) */
+    double n, v, work;       /* triangles, visible (referenced) primitives, work */
+    double seconds;          /* set-up + first trace, wall clock */
+    uint32_t kd_first_depth; /* smallest depth of a built leaf with a primitive */
+    uint32_t kd_depth_max;   /* deepest built node */
+    uint32_t hier_depth_min; /* input-hierarchy depth of referenced prims */
     uint32_t hier_depth_max;
-    uint32_t hier_depth;       /* deepest node of the whole input hierarchy */
-    uint64_t nodes;            /* nodes built */
+    uint32_t hier_depth; /* deepest node of the whole input hierarchy */
+    uint64_t nodes;      /* nodes built */
 } hs_claim_lazy_point;
 
 typedef struct hs_claim_lazy {
-    unsigned m_n, m_v;           /* points of (a) and (b) */
-    hs_claim_lazy_point *pt;     /* [m_n + m_v], (a) first */
+    unsigned m_n, m_v;       /* points of (a) and (b) */
+    hs_claim_lazy_point *pt; /* [m_n + m_v], (a) first */
     hs_fit_choice fit_n, fit_v;
     hs_fit_lazy fit_lazy;
     hs_claim_split split_n, split_v, split_lazy;
     double sep_n, sep_v, sep_lazy;
-    double v_spread;             /* (a): max v / min v - 1 */
-    double v_range;              /* (b): max v / min v */
+    double v_spread; /* (a): max v / min v - 1 */
+    double v_range;  /* (b): max v / min v */
     int from_hierarchy;
 } hs_claim_lazy;
 

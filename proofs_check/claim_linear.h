@@ -55,15 +55,15 @@ extern "C" {
 #define HS_CLAIM_LINEAR_SECTION "section 5.2, Observation 2"
 
 typedef struct hs_claim_linear_opts {
-    const char *family;               /* scene family (scenes/gen.h) */
-    unsigned long long seed;          /* generator seed (0 means 1) */
-    const hs_accel_builder *builder;  /* registered builder */
-    hs_accel_params accel;            /* its parameters; lazy is cleared */
-    unsigned long long base, max_n;   /* range of n: base < max_n */
-    unsigned points;                  /* m >= 2 (5 or more can decide) */
-    int occluded_growth;              /* 1: grow by occluded triangles */
-    hs_fit_opts fit;                  /* fit options */
-    int progress;                     /* 1: progress on stderr (a terminal) */
+    const char *family;              /* scene family (scenes/gen.h) */
+    unsigned long long seed;         /* generator seed (0 means 1) */
+    const hs_accel_builder *builder; /* registered builder */
+    hs_accel_params accel;           /* its parameters; lazy is cleared */
+    unsigned long long base, max_n;  /* range of n: base < max_n */
+    unsigned points;                 /* m >= 2 (5 or more can decide) */
+    int occluded_growth;             /* 1: grow by occluded triangles */
+    hs_fit_opts fit;                 /* fit options */
+    int progress;                    /* 1: progress on stderr (a terminal) */
 } hs_claim_linear_opts;
 
 /* Defaults: courtyard, seed 1, hier-scan with its defaults, 20k..320k in
@@ -72,17 +72,17 @@ void hs_claim_linear_opts_default(hs_claim_linear_opts *o);
 
 typedef struct hs_claim_linear {
     unsigned m;
-    double *n, *work, *seconds;  /* [m]: triangles, counted work, build time */
-    double *ratio;               /* [m - 1]: doubling ratios (0: none) */
+    double *n, *work, *seconds; /* [m]: triangles, counted work, build time */
+    double *ratio;              /* [m - 1]: doubling ratios (0: none) */
     size_t nratio;
     hs_fit_choice choice;
     hs_fit_exponent expo;
     int expo_ok;
     hs_fit_per_n per_n;
     int per_n_ok;
-    hs_claim_split split;        /* the bound rule's answer */
-    double sep;                  /* its separation (AICc) */
-    int from_hierarchy;          /* builder reads the hierarchy (HS_AOPT_A) */
+    hs_claim_split split; /* the bound rule's answer */
+    double sep;           /* its separation (AICc) */
+    int from_hierarchy;   /* builder reads the hierarchy (HS_AOPT_A) */
 } hs_claim_linear;
 
 /* The verdict on a measured (or synthetic) series: fits work against n,
@@ -99,8 +99,8 @@ hs_status hs_claim_linear_judge(const double *n, const double *work, const doubl
  * max_n <= base, points < 2, unknown family, a size the family cannot
  * make), the generator's and builder's errors. On error x is freed and r
  * may be partly filled (hs_check_free it). */
-hs_status hs_claim_linear_run(const hs_claim_linear_opts *o, hs_claim_linear *x,
-                              hs_check_result *r, hs_err *err);
+hs_status hs_claim_linear_run(const hs_claim_linear_opts *o, hs_claim_linear *x, hs_check_result *r,
+                              hs_err *err);
 
 void hs_claim_linear_free(hs_claim_linear *x);
 

@@ -11,12 +11,16 @@ void hs_claim_quality_opts_default(hs_claim_quality_opts *o) {
     o->tol = 0;
 }
 
-#define TRY(e) do { if ((st = (e)) != HS_OK) return st; } while (0)
+#define TRY(e)                              \
+    do {                                    \
+        if ((st = (e)) != HS_OK) return st; \
+    } while (0)
 
 hs_status hs_claim_quality_judge(const hs_claim_assumptions *x, double tol, const char *input,
                                  hs_check_result *r, hs_err *err) {
     memset(r, 0, sizeof *r);
-    hs_status st = hs_check_init(r, "quality", HS_CLAIM_QUALITY_TITLE, HS_CLAIM_QUALITY_SECTION, err);
+    hs_status st = hs_check_init(r, "quality", HS_CLAIM_QUALITY_TITLE, HS_CLAIM_QUALITY_SECTION,
+                                 err);
     if (st != HS_OK) return st;
     if (input) TRY(hs_check_set_input(r, input, err));
     TRY(hs_check_add_num(r, "q_prime", x->q_prime, NULL, err));
@@ -39,22 +43,24 @@ hs_status hs_claim_quality_judge(const hs_claim_assumptions *x, double tol, cons
     if (x->Q_given && x->q_full > x->Q)
         return hs_check_set_verdict(r, HS_VERDICT_ASSUMPTIONS_NOT_MET, err,
                                     "the full SAH tree has q %.4f > Q %.4f: the observation's "
-                                    "premise fails; claim not tested", x->q_full, x->Q);
+                                    "premise fails; claim not tested",
+                                    x->q_full, x->Q);
     if (!x->a1_holds || !x->a2_holds)
-        return hs_check_set_verdict(r, HS_VERDICT_ASSUMPTIONS_NOT_MET, err,
-                                    "%s%s%s (q_I %.4f, worst collection q %.4f, Q %.4f); claim "
-                                    "not tested (q' %.4f reported only)",
-                                    x->a1_holds ? "" : "assumption 1 fails",
-                                    !x->a1_holds && !x->a2_holds ? ", " : "",
-                                    x->a2_holds ? "" : "assumption 2 fails", x->q_i, x->q2_max,
-                                    x->Q, x->q_prime);
+        return hs_check_set_verdict(
+            r, HS_VERDICT_ASSUMPTIONS_NOT_MET, err,
+            "%s%s%s (q_I %.4f, worst collection q %.4f, Q %.4f); claim "
+            "not tested (q' %.4f reported only)",
+            x->a1_holds ? "" : "assumption 1 fails", !x->a1_holds && !x->a2_holds ? ", " : "",
+            x->a2_holds ? "" : "assumption 2 fails", x->q_i, x->q2_max, x->Q, x->q_prime);
     if (x->q_prime <= x->Q + tol)
         return hs_check_set_verdict(r, HS_VERDICT_HOLDS, err,
                                     "q' %.4f <= Q %.4f%s (full SAH tree q %.4f); assumptions hold",
                                     x->q_prime, x->Q, tol > 0 ? " + tol" : "", x->q_full);
-    return hs_check_set_verdict(r, HS_VERDICT_FAILS, err,
-                                "q' %.4f > Q %.4f%s (full SAH tree q %.4f) although the assumptions "
-                                "hold", x->q_prime, x->Q, tol > 0 ? " + tol" : "", x->q_full);
+    return hs_check_set_verdict(
+        r, HS_VERDICT_FAILS, err,
+        "q' %.4f > Q %.4f%s (full SAH tree q %.4f) although the assumptions "
+        "hold",
+        x->q_prime, x->Q, tol > 0 ? " + tol" : "", x->q_full);
 }
 
 hs_status hs_claim_quality_run(const hs_claim_quality_opts *o, const hs_hier *h, const hs_scene *s,

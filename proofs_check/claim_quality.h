@@ -25,7 +25,8 @@
 extern "C" {
 #endif
 
-#define HS_CLAIM_QUALITY_TITLE "the from-hierarchy tree has quality q' <= Q when the full SAH tree has q <= Q"
+#define HS_CLAIM_QUALITY_TITLE \
+    "the from-hierarchy tree has quality q' <= Q when the full SAH tree has q <= Q"
 #define HS_CLAIM_QUALITY_SECTION "section 5.1, Observation 1"
 
 typedef struct hs_claim_quality_opts {

@@ -37,9 +37,7 @@ thread_local hs_exact_stats g_stats;
 // against a bug.
 enum { POLY_CAP = 32 };
 
-template <class NT> struct V3 {
-    NT c[3];
-};
+template <class NT> struct V3 { NT c[3]; };
 
 template <class NT> struct Poly {
     int n;
@@ -168,23 +166,31 @@ float round_q(const QQ &q, bool up) {
         while (QQ((double)f) < q) f = std::nextafter(f, INFINITY);
         for (;;) {
             float g = std::nextafter(f, -INFINITY);
-            if (QQ((double)g) >= q) f = g;
-            else break;
+            if (QQ((double)g) >= q)
+                f = g;
+            else
+                break;
         }
     } else {
         while (QQ((double)f) > q) f = std::nextafter(f, -INFINITY);
         for (;;) {
             float g = std::nextafter(f, INFINITY);
-            if (QQ((double)g) <= q) f = g;
-            else break;
+            if (QQ((double)g) <= q)
+                f = g;
+            else
+                break;
         }
     }
     return f;
 }
 
 void box_arrays(hs_aabb b, double lo[3], double hi[3]) {
-    lo[0] = b.lo.x; lo[1] = b.lo.y; lo[2] = b.lo.z;
-    hi[0] = b.hi.x; hi[1] = b.hi.y; hi[2] = b.hi.z;
+    lo[0] = b.lo.x;
+    lo[1] = b.lo.y;
+    lo[2] = b.lo.z;
+    hi[0] = b.hi.x;
+    hi[1] = b.hi.y;
+    hi[2] = b.hi.z;
 }
 
 hs_status fail_exception(hs_err *err, const char *what) {
@@ -267,13 +273,15 @@ void ray_setup(RayCtx &c, const hs_ray *r) {
     c.bounded = std::isfinite(r->tmax);
     c.tmax = c.bounded ? EK::FT((double)r->tmax) : EK::FT(0);
     c.k = dominant_axis(r->dir);
-    c.od[0] = r->org.x; c.od[1] = r->org.y; c.od[2] = r->org.z;
-    c.dd[0] = r->dir.x; c.dd[1] = r->dir.y; c.dd[2] = r->dir.z;
+    c.od[0] = r->org.x;
+    c.od[1] = r->org.y;
+    c.od[2] = r->org.z;
+    c.dd[0] = r->dir.x;
+    c.dd[1] = r->dir.y;
+    c.dd[2] = r->dir.z;
 }
 
-EK::FT param_of(const RayCtx &c, const EK::Point_3 &p) {
-    return (p[c.k] - c.o[c.k]) / c.d[c.k];
-}
+EK::FT param_of(const RayCtx &c, const EK::Point_3 &p) { return (p[c.k] - c.o[c.k]) / c.d[c.k]; }
 
 // Returns 1 on a hit (t, rt filled), 0 on a miss. A ray lying in the
 // triangle's plane does not hit it (rt->coplanar says whether it meets it).
@@ -322,12 +330,13 @@ extern "C" {
 hs_status hs_exact_tri_cell(const hs_tri *t, hs_aabb b, unsigned open_mask, int *meets,
                             hs_err *err) {
     *meets = 0;
-    if (!t || !finite_tri(t)) return hs_fail(err, HS_ERR_INPUT, "exact triangle/box: non-finite triangle");
+    if (!t || !finite_tri(t))
+        return hs_fail(err, HS_ERR_INPUT, "exact triangle/box: non-finite triangle");
     if (!finite_box(b)) return hs_fail(err, HS_ERR_INPUT, "exact triangle/box: non-finite box");
     double lo[3], hi[3];
     box_arrays(b, lo, hi);
     for (int ax = 0; ax < 3; ax++) {
-        if (lo[ax] > hi[ax]) return HS_OK; // empty box
+        if (lo[ax] > hi[ax]) return HS_OK;                              // empty box
         if (((open_mask >> ax) & 1u) && lo[ax] == hi[ax]) return HS_OK; // empty interval
     }
     int s = cell_shortcut(t, lo, hi, open_mask);
@@ -403,7 +412,8 @@ int hs_exact_tri_box_cgal(const hs_tri *t, hs_aabb b, int open) {
             pts.push_back(s->target());
         } else if (const EK::Triangle_3 *tr = boost::get<EK::Triangle_3>(&*res)) {
             for (int i = 0; i < 3; i++) pts.push_back(tr->vertex(i));
-        } else if (const std::vector<EK::Point_3> *v = boost::get<std::vector<EK::Point_3>>(&*res)) {
+        } else if (const std::vector<EK::Point_3> *v = boost::get<std::vector<EK::Point_3>>(
+                       &*res)) {
             pts = *v;
         }
         if (pts.empty()) return 0;
@@ -464,7 +474,8 @@ hs_status hs_exact_ray_cmp(const hs_ray *r, const hs_tri *a, const hs_tri *b, in
 
 hs_status hs_exact_oracle_new(const hs_hier *h, hs_exact_oracle **out, hs_err *err) {
     *out = nullptr;
-    if (!h || (h->ntris && !h->tris)) return hs_fail(err, HS_ERR_INPUT, "exact oracle: no hierarchy");
+    if (!h || (h->ntris && !h->tris))
+        return hs_fail(err, HS_ERR_INPUT, "exact oracle: no hierarchy");
     hs_exact_oracle *o = nullptr;
     try {
         o = new hs_exact_oracle;
@@ -485,7 +496,8 @@ hs_status hs_exact_oracle_new(const hs_hier *h, hs_exact_oracle **out, hs_err *e
             for (int k = 0; k < 3; k++) {
                 o->lo[k][i] = l[k];
                 o->hi[k][i] = u[k];
-                o->scale = std::max(o->scale, std::max(std::fabs((double)l[k]), std::fabs((double)u[k])));
+                o->scale = std::max(o->scale,
+                                    std::max(std::fabs((double)l[k]), std::fabs((double)u[k])));
             }
         }
         *out = o;
@@ -498,12 +510,13 @@ hs_status hs_exact_oracle_new(const hs_hier *h, hs_exact_oracle **out, hs_err *e
 
 void hs_exact_oracle_free(hs_exact_oracle *o) { delete o; }
 
-hs_status hs_exact_oracle_first_hit(const hs_exact_oracle *o, const hs_ray *ray,
-                                    hs_exact_hit *hit, hs_err *err) {
+hs_status hs_exact_oracle_first_hit(const hs_exact_oracle *o, const hs_ray *ray, hs_exact_hit *hit,
+                                    hs_err *err) {
     *hit = hs_exact_hit();
     hit->prim = HS_NONE;
     if (!o) return hs_fail(err, HS_ERR_INPUT, "exact first hit: no oracle");
-    if (!ray || !ray_usable(ray)) return hs_fail(err, HS_ERR_INPUT, "exact first hit: unusable ray");
+    if (!ray || !ray_usable(ray))
+        return hs_fail(err, HS_ERR_INPUT, "exact first hit: unusable ray");
     try {
         RayCtx c;
         ray_setup(c, ray);

@@ -78,15 +78,14 @@ int hs_exact_tri_box(const hs_tri *t, hs_aabb b, int open);
 /* The general form: *meets = 1 iff the triangle meets the cell whose axis
  * a is the open interval (lo, hi) when bit a of open_mask is set, else the
  * closed interval [lo, hi] (a point when lo == hi). */
-hs_status hs_exact_tri_cell(const hs_tri *t, hs_aabb b, unsigned open_mask,
-                            int *meets, hs_err *err);
+hs_status hs_exact_tri_cell(const hs_tri *t, hs_aabb b, unsigned open_mask, int *meets,
+                            hs_err *err);
 
 /* Bounds of the triangle clipped to the closed box b, computed exactly and
  * rounded outward to float (so they contain the exact clipped polygon and
  * are the smallest float box that does). *out is empty (hs_aabb_is_empty)
  * when the triangle misses b. */
-hs_status hs_exact_clip_bounds(const hs_tri *t, hs_aabb b, hs_aabb *out,
-                               hs_err *err);
+hs_status hs_exact_clip_bounds(const hs_tri *t, hs_aabb b, hs_aabb *out, hs_err *err);
 
 /* Independent reference for tests: the same question answered with CGAL's
  * own Triangle_3/Iso_cuboid_3 code: do_intersect in Epick (closed), and
@@ -124,46 +123,43 @@ int hs_exact_ray_ok(const hs_ray *r);
 
 /* Exact test of one triangle. HS_ERR_INPUT for an unusable ray or a
  * non-finite vertex. */
-hs_status hs_exact_ray_tri(const hs_ray *r, const hs_tri *t, hs_exact_rt *out,
-                           hs_err *err);
+hs_status hs_exact_ray_tri(const hs_ray *r, const hs_tri *t, hs_exact_rt *out, hs_err *err);
 
 /* Compares the exact hit distances of two triangles that both hit the ray:
  * *cmp = -1, 0, +1 as t(a) <, =, > t(b). HS_ERR_INPUT if either misses. */
-hs_status hs_exact_ray_cmp(const hs_ray *r, const hs_tri *a, const hs_tri *b,
-                           int *cmp, hs_err *err);
+hs_status hs_exact_ray_cmp(const hs_ray *r, const hs_tri *a, const hs_tri *b, int *cmp,
+                           hs_err *err);
 
 /* Largest tie set an hs_exact_hit lists (nties counts them all). */
 #define HS_EXACT_MAX_TIES 32
 
 typedef struct hs_exact_hit {
-    int hit;            /* 1 if some triangle is hit */
-    double t;           /* the minimal exact t, rounded to nearest double */
-    uint32_t prim;      /* lowest primitive index at that t (HS_NONE: none) */
-    uint32_t nties;     /* primitives at exactly that t (>= 1 on a hit) */
+    int hit;                          /* 1 if some triangle is hit */
+    double t;                         /* the minimal exact t, rounded to nearest double */
+    uint32_t prim;                    /* lowest primitive index at that t (HS_NONE: none) */
+    uint32_t nties;                   /* primitives at exactly that t (>= 1 on a hit) */
     uint32_t ties[HS_EXACT_MAX_TIES]; /* the first of them, ascending */
-    double edge_dist;   /* hs_exact_rt.edge_dist of prim */
-    uint32_t coplanar_skipped; /* candidates met edge-on (ray in their plane) */
-    uint64_t candidates;  /* boxes the ray met (slab prefilter) */
-    uint64_t exact_tests; /* exact triangle tests made */
+    double edge_dist;                 /* hs_exact_rt.edge_dist of prim */
+    uint32_t coplanar_skipped;        /* candidates met edge-on (ray in their plane) */
+    uint64_t candidates;              /* boxes the ray met (slab prefilter) */
+    uint64_t exact_tests;             /* exact triangle tests made */
 } hs_exact_hit;
 
 /* A reusable oracle over a hierarchy's triangles: keeps their bounds in
  * structure-of-arrays form (24 bytes per triangle) for the prefilter. */
 typedef struct hs_exact_oracle hs_exact_oracle;
 
-hs_status hs_exact_oracle_new(const hs_hier *h, hs_exact_oracle **out,
-                              hs_err *err);
+hs_status hs_exact_oracle_new(const hs_hier *h, hs_exact_oracle **out, hs_err *err);
 void hs_exact_oracle_free(hs_exact_oracle *o);
 
 /* The exact first hit of the ray among all triangles of the oracle's
  * hierarchy. hit is always written (hit->hit = 0 and prim = HS_NONE when
  * nothing is hit). HS_ERR_INPUT for an unusable ray. */
-hs_status hs_exact_oracle_first_hit(const hs_exact_oracle *o, const hs_ray *ray,
-                                    hs_exact_hit *hit, hs_err *err);
+hs_status hs_exact_oracle_first_hit(const hs_exact_oracle *o, const hs_ray *ray, hs_exact_hit *hit,
+                                    hs_err *err);
 
 /* One-shot form over h (builds and frees an oracle: O(n) extra memory). */
-hs_status hs_exact_first_hit(const hs_hier *h, const hs_ray *ray,
-                             hs_exact_hit *hit, hs_err *err);
+hs_status hs_exact_first_hit(const hs_hier *h, const hs_ray *ray, hs_exact_hit *hit, hs_err *err);
 
 #ifdef __cplusplus
 }

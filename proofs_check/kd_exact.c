@@ -23,9 +23,12 @@ const char *hs_kdx_kind_name(int kind) {
 
 static float vget(hs_vec3 v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
 static void vset(hs_vec3 *v, int a, float x) {
-    if (a == 0) v->x = x;
-    else if (a == 1) v->y = x;
-    else v->z = x;
+    if (a == 0)
+        v->x = x;
+    else if (a == 1)
+        v->y = x;
+    else
+        v->z = x;
 }
 
 /* ==== the flattened tree ==============================================
@@ -36,14 +39,14 @@ static void vset(hs_vec3 *v, int a, float x) {
  * per reference. */
 
 typedef struct fnode {
-    uint32_t kind;   /* 0..2 (inner: axis), FN_LEAF, FN_UNBUILT */
+    uint32_t kind; /* 0..2 (inner: axis), FN_LEAF, FN_UNBUILT */
     float split;
     uint32_t a;      /* inner: first child; leaf: leaf index */
     uint32_t parent; /* HS_NONE for the root */
 } fnode;
 
 typedef struct fleaf {
-    uint64_t off;   /* first reference in flat.refs */
+    uint64_t off; /* first reference in flat.refs */
     uint32_t count;
     uint32_t node;
     hs_aabb vox;
@@ -156,7 +159,8 @@ static hs_status flatten(const hs_accel *t, flat *f, hs_err *err) {
             uint32_t cnt = in.nprims;
             if (cnt && !in.prims) {
                 node_path(f, e.idx, path, sizeof path);
-                st = hs_fail(err, HS_ERR_INPUT, "leaf %s has %u references and no array", path, cnt);
+                st = hs_fail(err, HS_ERR_INPUT, "leaf %s has %u references and no array", path,
+                             cnt);
                 goto done;
             }
             if (!grow((void **)&f->leaves, &f->capl, f->nl + 1, sizeof *f->leaves)) goto oom;
@@ -179,13 +183,16 @@ static hs_status flatten(const hs_accel *t, flat *f, hs_err *err) {
         }
         if (in.nchildren != 2 || !in.child[0].ref || !in.child[1].ref) {
             node_path(f, e.idx, path, sizeof path);
-            st = hs_fail(err, HS_ERR_INPUT, "node %s: inner node without children (run "
-                         "hs_kd_validate)", path);
+            st = hs_fail(err, HS_ERR_INPUT,
+                         "node %s: inner node without children (run "
+                         "hs_kd_validate)",
+                         path);
             goto done;
         }
         if (e.n.depth + 1 >= WALK_MAX_DEPTH) {
             node_path(f, e.idx, path, sizeof path);
-            st = hs_fail(err, HS_ERR_LIMIT, "node %s: tree deeper than %d levels", path, WALK_MAX_DEPTH);
+            st = hs_fail(err, HS_ERR_LIMIT, "node %s: tree deeper than %d levels", path,
+                         WALK_MAX_DEPTH);
             goto done;
         }
         if (f->nn + 2 > UINT32_MAX - 1) {
@@ -219,8 +226,10 @@ static int leaf_has(const flat *f, const fleaf *L, uint32_t p) {
     size_t lo = 0, hi = L->count;
     while (lo < hi) {
         size_t m = (lo + hi) / 2;
-        if (r[m] < p) lo = m + 1;
-        else hi = m;
+        if (r[m] < p)
+            lo = m + 1;
+        else
+            hi = m;
     }
     return lo < L->count && r[lo] == p;
 }
@@ -240,8 +249,8 @@ typedef struct worker {
     size_t leaf0, leaf1;
     uint32_t prim0, prim1;
     /* results */
-    uint64_t bad_refs, bounds_miss, unsound, loose, rounding, required, missing, planar_lost, outside,
-        planar_nodes, unbuilt_reached, exact_tests, exact_fallbacks;
+    uint64_t bad_refs, bounds_miss, unsound, loose, rounding, required, missing, planar_lost,
+        outside, planar_nodes, unbuilt_reached, exact_tests, exact_fallbacks;
     vlist sound, complete, round;
     hs_status st;
     hs_err err;
@@ -338,8 +347,8 @@ static hs_aabb cell_box(hs_aabb vox, const cell *c) {
 /* Is primitive p found wherever it meets cell c of node ni (voxel vox)?
  * The caller knows that p meets c. rec = 0 explores an in-plane
  * alternative without recording violations. */
-static int cover(worker *w, uint32_t p, const hs_tri *tri, const float vmn[3],
-                 const float vmx[3], uint32_t ni, hs_aabb vox, cell c, int rec) {
+static int cover(worker *w, uint32_t p, const hs_tri *tri, const float vmn[3], const float vmx[3],
+                 uint32_t ni, hs_aabb vox, cell c, int rec) {
     const flat *f = w->f;
     const fnode *n = &f->nodes[ni];
     if (w->st != HS_OK) return 1;
@@ -452,8 +461,8 @@ static void merge_list(hs_kd_exact_report *r, const vlist *l, unsigned max) {
     for (unsigned i = 0; i < l->n && r->nviol < max; i++) r->viol[r->nviol++] = l->v[i];
 }
 
-hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
-                            hs_kd_exact_report *r, hs_err *err) {
+hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts, hs_kd_exact_report *r,
+                            hs_err *err) {
     memset(r, 0, sizeof *r);
     if (!t || !t->hier) return hs_fail(err, HS_ERR_INPUT, "exact k-d check: no tree");
     if (strcmp(hs_accel_structure(t), "kd") != 0)
@@ -500,8 +509,10 @@ hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
     for (unsigned k = 1; k < nth; k++) started[k] = pthread_create(&th[k], NULL, work, &w[k]) == 0;
     work(&w[0]);
     for (unsigned k = 1; k < nth; k++) {
-        if (started[k]) pthread_join(th[k], NULL);
-        else work(&w[k]);
+        if (started[k])
+            pthread_join(th[k], NULL);
+        else
+            work(&w[k]);
     }
     r->clipped = clipped;
     r->prims = n;
@@ -532,9 +543,11 @@ hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
     for (unsigned k = 0; k < nth; k++) merge_list(r, &w[k].sound, o.max_viol);
     for (unsigned k = 0; k < nth; k++) merge_list(r, &w[k].complete, o.max_viol);
     for (unsigned k = 0; k < nth; k++)
-        for (unsigned i = 0; i < w[k].round.n && r->nround < 4; i++) r->round[r->nround++] = w[k].round.v[i];
+        for (unsigned i = 0; i < w[k].round.n && r->nround < 4; i++)
+            r->round[r->nround++] = w[k].round.v[i];
     r->strict = o.strict != 0;
-    r->violations = r->bad_refs + r->bounds_miss + r->unsound + r->missing + r->planar_lost + r->outside;
+    r->violations = r->bad_refs + r->bounds_miss + r->unsound + r->missing + r->planar_lost +
+                    r->outside;
     r->holds = st == HS_OK && r->violations == 0;
     r->seconds = hs_now() - t0;
     hs_free(w);
@@ -547,14 +560,14 @@ hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
 /* ==== report ========================================================== */
 
 static void print_box(FILE *f, hs_aabb b) {
-    fprintf(f, "[%.9g %.9g %.9g]-[%.9g %.9g %.9g]", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y,
-            b.hi.z);
+    fprintf(f, "[%.9g %.9g %.9g]-[%.9g %.9g %.9g]", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
 }
 
 static void print_cell(FILE *f, const hs_kdx_viol *v) {
     if (v->kind != HS_KDX_MISSING && v->kind != HS_KDX_PLANAR) return;
     if (v->open_mask == HS_EXACT_OPEN_ALL) {
-        fprintf(f, " (meets the %s)", v->kind == HS_KDX_MISSING ? "voxel's interior" : "node's interior");
+        fprintf(f, " (meets the %s)",
+                v->kind == HS_KDX_MISSING ? "voxel's interior" : "node's interior");
         return;
     }
     fprintf(f, " (lies in");
@@ -589,34 +602,41 @@ void hs_proof_kd_exact_print(const hs_kd_exact_report *r, FILE *f) {
                          "triangles that miss it are counted as loose)");
     fprintf(f, "  completeness  each triangle meeting a leaf voxel's interior (or, lying in a "
                "split plane or root face, that face's interior) is referenced there\n");
-    fprintf(f, "tree            %u primitives; built %llu nodes, %llu leaves, %llu references; "
-               "%llu unbuilt\n",
+    fprintf(f,
+            "tree            %u primitives; built %llu nodes, %llu leaves, %llu references; "
+            "%llu unbuilt\n",
             r->prims, (unsigned long long)r->nodes, (unsigned long long)r->leaves,
             (unsigned long long)r->refs, (unsigned long long)r->unbuilt);
     if (r->clipped)
-        fprintf(f, "soundness       %llu bad references, %llu bounds misses, %llu unsound; %llu within "
-                   "%d ulps of the voxel (%s)\n",
-                (unsigned long long)r->bad_refs, (unsigned long long)r->bounds_miss,
-                (unsigned long long)r->unsound, (unsigned long long)r->rounding, HS_KDX_ROUND_ULPS,
-                r->strict ? "strict: counted as unsound" : "the builder's outward rounding");
+        fprintf(
+            f,
+            "soundness       %llu bad references, %llu bounds misses, %llu unsound; %llu within "
+            "%d ulps of the voxel (%s)\n",
+            (unsigned long long)r->bad_refs, (unsigned long long)r->bounds_miss,
+            (unsigned long long)r->unsound, (unsigned long long)r->rounding, HS_KDX_ROUND_ULPS,
+            r->strict ? "strict: counted as unsound" : "the builder's outward rounding");
     else
-        fprintf(f, "soundness       %llu bad references, %llu bounds misses; %llu loose (%.2f%% of "
-                   "references)\n",
+        fprintf(f,
+                "soundness       %llu bad references, %llu bounds misses; %llu loose (%.2f%% of "
+                "references)\n",
                 (unsigned long long)r->bad_refs, (unsigned long long)r->bounds_miss,
-                (unsigned long long)r->loose, r->refs ? 100.0 * (double)r->loose / (double)r->refs : 0.0);
+                (unsigned long long)r->loose,
+                r->refs ? 100.0 * (double)r->loose / (double)r->refs : 0.0);
     for (unsigned i = 0; i < r->nround; i++) {
-        fprintf(f, "  rounding      leaf %s references primitive %u, which misses the voxel ", r->round[i].path,
-                r->round[i].prim);
+        fprintf(f, "  rounding      leaf %s references primitive %u, which misses the voxel ",
+                r->round[i].path, r->round[i].prim);
         print_box(f, r->round[i].voxel);
         fprintf(f, " by rounding only\n");
     }
-    fprintf(f, "completeness    %llu requirements checked: %llu missing, %llu in-plane lost, %llu "
-               "outside the root; %llu in-plane decisions, %llu reached unbuilt nodes\n",
+    fprintf(f,
+            "completeness    %llu requirements checked: %llu missing, %llu in-plane lost, %llu "
+            "outside the root; %llu in-plane decisions, %llu reached unbuilt nodes\n",
             (unsigned long long)r->required, (unsigned long long)r->missing,
             (unsigned long long)r->planar_lost, (unsigned long long)r->outside,
             (unsigned long long)r->planar_nodes, (unsigned long long)r->unbuilt_reached);
-    fprintf(f, "work            %llu exact tests (%llu exact-rational fallbacks), %.3f s on %u "
-               "threads\n",
+    fprintf(f,
+            "work            %llu exact tests (%llu exact-rational fallbacks), %.3f s on %u "
+            "threads\n",
             (unsigned long long)r->exact_tests, (unsigned long long)r->exact_fallbacks, r->seconds,
             r->threads);
     for (unsigned i = 0; i < r->nviol; i++) {
@@ -629,7 +649,8 @@ void hs_proof_kd_exact_print(const hs_kd_exact_report *r, FILE *f) {
         fputc('\n', f);
     }
     if (r->violations > r->nviol)
-        fprintf(f, "  ...           and %llu more\n", (unsigned long long)(r->violations - r->nviol));
+        fprintf(f, "  ...           and %llu more\n",
+                (unsigned long long)(r->violations - r->nviol));
     fprintf(f, "verdict         %s (%llu violations)\n", r->holds ? "holds" : "FAILS",
             (unsigned long long)r->violations);
 }
@@ -644,7 +665,8 @@ void hs_proof_kd_exact_json(const hs_kd_exact_report *r, FILE *f) {
             "{\"claim\":\"every leaf references exactly the primitives meeting its voxel (exact, "
             "CGAL)\",\"holds\":%s,\"clipped\":%d,\"prims\":%u,\"nodes\":%llu,\"leaves\":%llu,"
             "\"refs\":%llu,\"unbuilt\":%llu,\"bad_refs\":%llu,\"bounds_miss\":%llu,"
-            "\"unsound\":%llu,\"loose\":%llu,\"rounding\":%llu,\"strict\":%d,\"required\":%llu,\"missing\":%llu,"
+            "\"unsound\":%llu,\"loose\":%llu,\"rounding\":%llu,\"strict\":%d,\"required\":%llu,"
+            "\"missing\":%llu,"
             "\"planar_lost\":%llu,\"outside\":%llu,\"planar_nodes\":%llu,"
             "\"unbuilt_reached\":%llu,\"exact_tests\":%llu,\"exact_fallbacks\":%llu,"
             "\"threads\":%u,\"seconds\":%.6f,\"violations\":%llu,\"first\":[",
@@ -653,16 +675,16 @@ void hs_proof_kd_exact_json(const hs_kd_exact_report *r, FILE *f) {
             (unsigned long long)r->unbuilt, (unsigned long long)r->bad_refs,
             (unsigned long long)r->bounds_miss, (unsigned long long)r->unsound,
             (unsigned long long)r->loose, (unsigned long long)r->rounding, r->strict,
-            (unsigned long long)r->required,
-            (unsigned long long)r->missing, (unsigned long long)r->planar_lost,
-            (unsigned long long)r->outside, (unsigned long long)r->planar_nodes,
-            (unsigned long long)r->unbuilt_reached, (unsigned long long)r->exact_tests,
-            (unsigned long long)r->exact_fallbacks, r->threads, r->seconds,
-            (unsigned long long)r->violations);
+            (unsigned long long)r->required, (unsigned long long)r->missing,
+            (unsigned long long)r->planar_lost, (unsigned long long)r->outside,
+            (unsigned long long)r->planar_nodes, (unsigned long long)r->unbuilt_reached,
+            (unsigned long long)r->exact_tests, (unsigned long long)r->exact_fallbacks, r->threads,
+            r->seconds, (unsigned long long)r->violations);
     for (unsigned i = 0; i < r->nviol; i++) {
         const hs_kdx_viol *v = &r->viol[i];
-        fprintf(f, "%s{\"kind\":\"%s\",\"node\":\"%s\",\"depth\":%u,\"prim\":%u,\"open\":%u,"
-                   "\"pinned\":[%.9g,%.9g,%.9g],\"voxel\":",
+        fprintf(f,
+                "%s{\"kind\":\"%s\",\"node\":\"%s\",\"depth\":%u,\"prim\":%u,\"open\":%u,"
+                "\"pinned\":[%.9g,%.9g,%.9g],\"voxel\":",
                 i ? "," : "", hs_kdx_kind_name(v->kind), v->path, v->depth, v->prim, v->open_mask,
                 v->pinned[0], v->pinned[1], v->pinned[2]);
         json_box(f, v->voxel);
@@ -674,8 +696,8 @@ void hs_proof_kd_exact_json(const hs_kd_exact_report *r, FILE *f) {
 /* ==== rays ============================================================ */
 
 const char *hs_kdr_verdict_name(int v) {
-    static const char *names[HS_KDR_NVERDICTS] = {"agree",     "near-tie",  "boundary", "wrong-prim",
-                                                  "false-hit", "missed",    "t-error"};
+    static const char *names[HS_KDR_NVERDICTS] = {"agree",     "near-tie", "boundary", "wrong-prim",
+                                                  "false-hit", "missed",   "t-error"};
     return v >= 0 && v < HS_KDR_NVERDICTS ? names[v] : "?";
 }
 
@@ -687,8 +709,9 @@ static double dlen(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + 
 static double ray_scale(const hs_ray *r, const hs_tri *t) {
     double s = 0;
     for (int i = 0; i < 3; i++)
-        s = fmax(s, fmax(fabs((double)t->v[i].x - r->org.x),
-                         fmax(fabs((double)t->v[i].y - r->org.y), fabs((double)t->v[i].z - r->org.z))));
+        s = fmax(
+            s, fmax(fabs((double)t->v[i].x - r->org.x),
+                    fmax(fabs((double)t->v[i].y - r->org.y), fabs((double)t->v[i].z - r->org.z))));
     return s;
 }
 
@@ -763,7 +786,8 @@ static double tri_dist(const hs_tri *t, const double p[3]) {
     double d = w[0] * e1[0] + w[1] * e1[1] + w[2] * e1[2];
     double e = w[0] * e2[0] + w[1] * e2[1] + w[2] * e2[2];
     double det = a * c - b * b;
-    double edge = fmin(seg_dist(p, v[0], v[1]), fmin(seg_dist(p, v[1], v[2]), seg_dist(p, v[2], v[0])));
+    double edge = fmin(seg_dist(p, v[0], v[1]),
+                       fmin(seg_dist(p, v[1], v[2]), seg_dist(p, v[2], v[0])));
     if (det > 0) {
         double s = (c * d - b * e) / det, u = (a * e - b * d) / det;
         if (s >= 0 && u >= 0 && s + u <= 1) {
@@ -785,12 +809,12 @@ static int in_ties(const hs_exact_hit *x, uint32_t p) {
     return 0;
 }
 
-hs_status hs_proof_ray_judge(const hs_exact_oracle *o, const hs_hier *h, const hs_ray *ray,
-                             int hit, const hs_hit *fh, double eps, hs_kdr_judgement *j,
-                             hs_err *err) {
+hs_status hs_proof_ray_judge(const hs_exact_oracle *o, const hs_hier *h, const hs_ray *ray, int hit,
+                             const hs_hit *fh, double eps, hs_kdr_judgement *j, hs_err *err) {
     memset(j, 0, sizeof *j);
     j->exact_prim = HS_NONE;
-    if (!o || !h || !ray || (hit && !fh)) return hs_fail(err, HS_ERR_INPUT, "ray judge: missing argument");
+    if (!o || !h || !ray || (hit && !fh))
+        return hs_fail(err, HS_ERR_INPUT, "ray judge: missing argument");
     if (!(eps > 0)) eps = 0x1p-18;
     hs_exact_hit x;
     hs_status st = hs_exact_oracle_first_hit(o, ray, &x, err);
@@ -854,9 +878,12 @@ hs_status hs_proof_ray_judge(const hs_exact_oracle *o, const hs_hier *h, const h
     if (st != HS_OK) return st;
     if (rt.hit) {
         j->t_err = fabs((double)fh->t - x.t);
-        if (fabs(rt.t - x.t) <= tol) j->verdict = HS_KDR_NEAR_TIE;
-        else if (x.edge_dist <= dx) j->verdict = HS_KDR_BOUNDARY;
-        else j->verdict = HS_KDR_WRONG_PRIM;
+        if (fabs(rt.t - x.t) <= tol)
+            j->verdict = HS_KDR_NEAR_TIE;
+        else if (x.edge_dist <= dx)
+            j->verdict = HS_KDR_BOUNDARY;
+        else
+            j->verdict = HS_KDR_WRONG_PRIM;
         return HS_OK;
     }
     /* The float test hit a triangle the exact ray misses. */
@@ -1020,20 +1047,26 @@ hs_status hs_proof_kd_rays(hs_accel *t, const hs_kd_rays_opts *opts, hs_kd_rays_
 
 void hs_proof_kd_rays_print(const hs_kd_rays_report *r, FILE *f) {
     fprintf(f, "claim           first hits equal the exact oracle (CGAL) on sampled rays\n");
-    fprintf(f, "  tolerance     positions within delta = %.3g L (L: max |v - o| of the triangle); "
-               "|dt| |d| <= delta kappa / max(|cos|, 2^-10)\n", r->eps);
+    fprintf(f,
+            "  tolerance     positions within delta = %.3g L (L: max |v - o| of the triangle); "
+            "|dt| |d| <= delta kappa / max(|cos|, 2^-10)\n",
+            r->eps);
     fprintf(f, "rays            %llu %s rays (seed %llu): %llu float hits, %llu exact hits\n",
             (unsigned long long)r->rays, r->from_view ? "view" : "random",
             (unsigned long long)r->seed, (unsigned long long)r->float_hits,
             (unsigned long long)r->exact_hits);
-    fprintf(f, "agree           %llu (%llu of them exact ties); largest t error %.3g of the "
-               "tolerance\n",
+    fprintf(f,
+            "agree           %llu (%llu of them exact ties); largest t error %.3g of the "
+            "tolerance\n",
             (unsigned long long)r->count[HS_KDR_AGREE], (unsigned long long)r->ties, r->t_err_max);
     fprintf(f, "excused         %llu near ties, %llu boundary hits\n",
-            (unsigned long long)r->count[HS_KDR_NEAR_TIE], (unsigned long long)r->count[HS_KDR_BOUNDARY]);
-    fprintf(f, "failures        %llu wrong primitive, %llu false hits, %llu missed, %llu t errors\n",
-            (unsigned long long)r->count[HS_KDR_WRONG_PRIM], (unsigned long long)r->count[HS_KDR_FALSE_HIT],
-            (unsigned long long)r->count[HS_KDR_MISSED], (unsigned long long)r->count[HS_KDR_T_ERROR]);
+            (unsigned long long)r->count[HS_KDR_NEAR_TIE],
+            (unsigned long long)r->count[HS_KDR_BOUNDARY]);
+    fprintf(
+        f, "failures        %llu wrong primitive, %llu false hits, %llu missed, %llu t errors\n",
+        (unsigned long long)r->count[HS_KDR_WRONG_PRIM],
+        (unsigned long long)r->count[HS_KDR_FALSE_HIT], (unsigned long long)r->count[HS_KDR_MISSED],
+        (unsigned long long)r->count[HS_KDR_T_ERROR]);
     fprintf(f, "oracle work     %.1f candidate boxes and %.2f exact tests per ray, %.3f s\n",
             r->rays ? (double)r->candidates / (double)r->rays : 0.0,
             r->rays ? (double)r->exact_tests / (double)r->rays : 0.0, r->seconds);
@@ -1042,11 +1075,15 @@ void hs_proof_kd_rays_print(const hs_kd_rays_report *r, FILE *f) {
         fprintf(f, "  violation     [%s] ray %llu org (%.9g %.9g %.9g) dir (%.9g %.9g %.9g): ",
                 hs_kdr_verdict_name(v->verdict), (unsigned long long)v->index, v->ray.org.x,
                 v->ray.org.y, v->ray.org.z, v->ray.dir.x, v->ray.dir.y, v->ray.dir.z);
-        if (v->float_prim == HS_NONE) fprintf(f, "float miss");
-        else fprintf(f, "float prim %u t %.9g", v->float_prim, v->float_t);
-        if (v->exact_prim == HS_NONE) fprintf(f, ", exact miss\n");
-        else fprintf(f, ", exact prim %u t %.17g (%u tied, tolerance %.3g)\n", v->exact_prim,
-                     v->exact_t, v->nties, v->t_tol);
+        if (v->float_prim == HS_NONE)
+            fprintf(f, "float miss");
+        else
+            fprintf(f, "float prim %u t %.9g", v->float_prim, v->float_t);
+        if (v->exact_prim == HS_NONE)
+            fprintf(f, ", exact miss\n");
+        else
+            fprintf(f, ", exact prim %u t %.17g (%u tied, tolerance %.3g)\n", v->exact_prim,
+                    v->exact_t, v->nties, v->t_tol);
     }
     if (r->failures > r->nviol)
         fprintf(f, "  ...           and %llu more\n", (unsigned long long)(r->failures - r->nviol));

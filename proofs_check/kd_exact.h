@@ -119,7 +119,7 @@ enum hs_kdx_kind {
 const char *hs_kdx_kind_name(int kind); /* "bad-ref", "bounds", ... */
 
 typedef struct hs_kdx_viol {
-    int kind;           /* enum hs_kdx_kind */
+    int kind; /* enum hs_kdx_kind */
     uint32_t prim;
     uint32_t depth;     /* of the node named by path */
     hs_aabb voxel;      /* the node's voxel */
@@ -130,43 +130,43 @@ typedef struct hs_kdx_viol {
 } hs_kdx_viol;
 
 typedef struct hs_kd_exact_opts {
-    int clipped;        /* -1: from the tree (sort-clip), 0: bounds, 1: triangles */
-    unsigned threads;   /* 0: one per processor */
-    unsigned max_viol;  /* violations kept (0: HS_KDX_MAX_VIOL) */
-    int strict;         /* 1: rounding references are violations too */
+    int clipped;       /* -1: from the tree (sort-clip), 0: bounds, 1: triangles */
+    unsigned threads;  /* 0: one per processor */
+    unsigned max_viol; /* violations kept (0: HS_KDX_MAX_VIOL) */
+    int strict;        /* 1: rounding references are violations too */
 } hs_kd_exact_opts;
 
 typedef struct hs_kd_exact_report {
-    int clipped;                 /* the soundness rule used */
-    uint32_t prims;              /* n */
+    int clipped;                           /* the soundness rule used */
+    uint32_t prims;                        /* n */
     uint64_t nodes, leaves, refs, unbuilt; /* built part, as walked */
     /* soundness */
     uint64_t bad_refs, bounds_miss, unsound;
-    uint64_t loose;              /* unclipped trees: triangle misses its voxel */
-    uint64_t rounding;           /* clipped trees: misses it by rounding only */
+    uint64_t loose;    /* unclipped trees: triangle misses its voxel */
+    uint64_t rounding; /* clipped trees: misses it by rounding only */
     int strict;
-    uint32_t nround;             /* the first rounding references (not violations) */
+    uint32_t nround; /* the first rounding references (not violations) */
     hs_kdx_viol round[4];
     /* completeness */
-    uint64_t required;           /* (leaf, primitive) requirements checked */
+    uint64_t required; /* (leaf, primitive) requirements checked */
     uint64_t missing, planar_lost, outside;
-    uint64_t planar_nodes;       /* in-plane decisions (either side may cover) */
-    uint64_t unbuilt_reached;    /* requirements that reached an unbuilt node */
+    uint64_t planar_nodes;    /* in-plane decisions (either side may cover) */
+    uint64_t unbuilt_reached; /* requirements that reached an unbuilt node */
     /* work */
-    uint64_t exact_tests;        /* hs_exact_tri_cell calls that clipped */
-    uint64_t exact_fallbacks;    /* of which the interval filter could not decide */
+    uint64_t exact_tests;     /* hs_exact_tri_cell calls that clipped */
+    uint64_t exact_fallbacks; /* of which the interval filter could not decide */
     unsigned threads;
     double seconds;
-    uint64_t violations;         /* all of the kinds above but loose */
+    uint64_t violations; /* all of the kinds above but loose */
     uint32_t nviol;
     hs_kdx_viol viol[HS_KDX_MAX_VIOL];
-    int holds;                   /* violations == 0 */
+    int holds; /* violations == 0 */
 } hs_kd_exact_report;
 
 /* t must be a k-d tree (hs_accel_structure "kd"; HS_ERR_INPUT otherwise),
  * walked through hs_accel. opts may be NULL (defaults). */
-hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts,
-                            hs_kd_exact_report *r, hs_err *err);
+hs_status hs_proof_kd_exact(const hs_accel *t, const hs_kd_exact_opts *opts, hs_kd_exact_report *r,
+                            hs_err *err);
 void hs_proof_kd_exact_print(const hs_kd_exact_report *r, FILE *f);
 /* One JSON object, no trailing newline. */
 void hs_proof_kd_exact_json(const hs_kd_exact_report *r, FILE *f);
@@ -174,39 +174,38 @@ void hs_proof_kd_exact_json(const hs_kd_exact_report *r, FILE *f);
 /* ==== rays ============================================================ */
 
 enum hs_kdr_verdict {
-    HS_KDR_AGREE = 0,    /* same primitive (or a tie), t in tolerance; or both miss */
-    HS_KDR_NEAR_TIE,     /* excused: float primitive within t tolerance of the minimum */
-    HS_KDR_BOUNDARY,     /* excused: a hit within delta of its triangle's boundary */
-    HS_KDR_WRONG_PRIM,   /* failure: another primitive, clearly farther */
-    HS_KDR_FALSE_HIT,    /* failure: float hit, the exact ray hits nothing there */
-    HS_KDR_MISSED,       /* failure: float miss, the exact ray hits */
-    HS_KDR_T_ERROR,      /* failure: right primitive, t outside the tolerance */
+    HS_KDR_AGREE = 0,  /* same primitive (or a tie), t in tolerance; or both miss */
+    HS_KDR_NEAR_TIE,   /* excused: float primitive within t tolerance of the minimum */
+    HS_KDR_BOUNDARY,   /* excused: a hit within delta of its triangle's boundary */
+    HS_KDR_WRONG_PRIM, /* failure: another primitive, clearly farther */
+    HS_KDR_FALSE_HIT,  /* failure: float hit, the exact ray hits nothing there */
+    HS_KDR_MISSED,     /* failure: float miss, the exact ray hits */
+    HS_KDR_T_ERROR,    /* failure: right primitive, t outside the tolerance */
     HS_KDR_NVERDICTS
 };
 const char *hs_kdr_verdict_name(int v); /* "agree", "near-tie", ... */
 
 typedef struct hs_kdr_judgement {
-    int verdict;         /* enum hs_kdr_verdict */
+    int verdict; /* enum hs_kdr_verdict */
     int exact_hit;
     double exact_t;
     uint32_t exact_prim; /* lowest index of the tie set */
     uint32_t nties;
-    double t_tol;        /* the t tolerance of this ray (0 when no exact hit) */
-    double t_err;        /* |t_float - t_exact| when both hit */
-    double delta;        /* the position tolerance eps * L */
+    double t_tol;           /* the t tolerance of this ray (0 when no exact hit) */
+    double t_err;           /* |t_float - t_exact| when both hit */
+    double delta;           /* the position tolerance eps * L */
     double exact_edge_dist; /* exact hit: its distance to its triangle's boundary */
     uint64_t candidates, exact_tests;
 } hs_kdr_judgement;
 
 /* Judges one float result (hit != 0 with fh, or a miss) of ray against the
  * exact oracle o over h (the oracle's hierarchy). eps <= 0: 2^-18. */
-hs_status hs_proof_ray_judge(const hs_exact_oracle *o, const hs_hier *h,
-                             const hs_ray *ray, int hit, const hs_hit *fh,
-                             double eps, hs_kdr_judgement *j, hs_err *err);
+hs_status hs_proof_ray_judge(const hs_exact_oracle *o, const hs_hier *h, const hs_ray *ray, int hit,
+                             const hs_hit *fh, double eps, hs_kdr_judgement *j, hs_err *err);
 
 typedef struct hs_kdr_viol {
     int verdict;
-    uint64_t index;      /* ray number in the sample */
+    uint64_t index; /* ray number in the sample */
     hs_ray ray;
     uint32_t float_prim; /* HS_NONE: miss */
     float float_t;
@@ -216,12 +215,12 @@ typedef struct hs_kdr_viol {
 } hs_kdr_viol;
 
 typedef struct hs_kd_rays_opts {
-    const hs_view *view; /* NULL: random rays */
+    const hs_view *view;    /* NULL: random rays */
     uint32_t width, height; /* view: the image sampled (0: 640 x 480) */
-    uint64_t rays;       /* 0: 1000 */
+    uint64_t rays;          /* 0: 1000 */
     uint64_t seed;
-    double eps;          /* <= 0: 2^-18 */
-    unsigned max_viol;   /* 0: HS_KDX_MAX_VIOL */
+    double eps;        /* <= 0: 2^-18 */
+    unsigned max_viol; /* 0: HS_KDX_MAX_VIOL */
 } hs_kd_rays_opts;
 
 typedef struct hs_kd_rays_report {
@@ -230,20 +229,20 @@ typedef struct hs_kd_rays_report {
     double eps;
     uint64_t float_hits, exact_hits;
     uint64_t count[HS_KDR_NVERDICTS]; /* rays per verdict */
-    uint64_t ties;       /* agreeing hits whose exact tie set has > 1 primitive */
-    uint64_t failures;   /* WRONG_PRIM + FALSE_HIT + MISSED + T_ERROR */
-    double t_err_max;    /* largest t_err / t_tol over agreeing hits */
+    uint64_t ties;                    /* agreeing hits whose exact tie set has > 1 primitive */
+    uint64_t failures;                /* WRONG_PRIM + FALSE_HIT + MISSED + T_ERROR */
+    double t_err_max;                 /* largest t_err / t_tol over agreeing hits */
     uint64_t candidates, exact_tests; /* oracle work, summed */
     double seconds;
     uint32_t nviol;
     hs_kdr_viol viol[HS_KDX_MAX_VIOL];
-    int holds;           /* failures == 0 */
+    int holds; /* failures == 0 */
 } hs_kd_rays_report;
 
 /* Samples the rays, traces each with hs_accel_intersect (expanding a lazy
  * structure) and judges it. Structure-neutral: runs on any hs_accel. opts may be NULL (random rays, seed 0). */
-hs_status hs_proof_kd_rays(hs_accel *t, const hs_kd_rays_opts *opts,
-                           hs_kd_rays_report *r, hs_err *err);
+hs_status hs_proof_kd_rays(hs_accel *t, const hs_kd_rays_opts *opts, hs_kd_rays_report *r,
+                           hs_err *err);
 void hs_proof_kd_rays_print(const hs_kd_rays_report *r, FILE *f);
 void hs_proof_kd_rays_json(const hs_kd_rays_report *r, FILE *f);
 

@@ -14,9 +14,7 @@ static const char *const verdict_keys[4] = {"holds", "fails", "bad_input", "assu
 static const char *const verdict_words[4] = {"HOLDS", "FAILS", "BAD INPUT",
                                              "ASSUMPTIONS NOT MET (claim not tested)"};
 
-const char *hs_verdict_key(hs_verdict v) {
-    return (unsigned)v < 4 ? verdict_keys[v] : "unknown";
-}
+const char *hs_verdict_key(hs_verdict v) { return (unsigned)v < 4 ? verdict_keys[v] : "unknown"; }
 
 int hs_verdict_exit(hs_verdict v) {
     switch (v) {
@@ -56,7 +54,8 @@ int hs_snake_case(const char *s) {
 #if defined(__GNUC__)
 __attribute__((format(printf, 1, 0)))
 #endif
-static char *vfmt(const char *fmt, va_list ap) {
+static char *
+vfmt(const char *fmt, va_list ap) {
     va_list aq;
     va_copy(aq, ap);
     int len = vsnprintf(NULL, 0, fmt, aq);
@@ -127,7 +126,8 @@ hs_status hs_check_set_bound(hs_check_result *r, double value, hs_err *err, cons
     return HS_OK;
 }
 
-hs_status hs_check_set_verdict(hs_check_result *r, hs_verdict v, hs_err *err, const char *fmt, ...) {
+hs_status hs_check_set_verdict(hs_check_result *r, hs_verdict v, hs_err *err, const char *fmt,
+                               ...) {
     if ((unsigned)v > 3)
         return hs_fail(err, HS_ERR_INPUT, "check %s: unknown verdict %d", r->claim ? r->claim : "?",
                        (int)v);
@@ -249,7 +249,8 @@ void hs_check_print(const hs_check_result *r, FILE *f) {
     }
     if (r->bound) fprintf(f, "bound    %s\n", r->bound);
     fprintf(f, "verdict  %s (exit %d)%s%s\n", verdict_words[v], hs_verdict_exit(v),
-            r->reason ? ": " : "", r->reason ? r->reason : (r->verdict_set ? "" : ": no verdict was set"));
+            r->reason ? ": " : "",
+            r->reason ? r->reason : (r->verdict_set ? "" : ": no verdict was set"));
 }
 
 /* ==== JSON ============================================================ */
@@ -272,11 +273,16 @@ static void jstr(FILE *f, const char *s) {
     }
     fputc('"', f);
     for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-        if (*p == '"' || *p == '\\') fprintf(f, "\\%c", *p);
-        else if (*p == '\n') fputs("\\n", f);
-        else if (*p == '\t') fputs("\\t", f);
-        else if (*p < 0x20 || *p == 0x7f) fprintf(f, "\\u%04x", *p);
-        else fputc(*p, f);
+        if (*p == '"' || *p == '\\')
+            fprintf(f, "\\%c", *p);
+        else if (*p == '\n')
+            fputs("\\n", f);
+        else if (*p == '\t')
+            fputs("\\t", f);
+        else if (*p < 0x20 || *p == 0x7f)
+            fprintf(f, "\\u%04x", *p);
+        else
+            fputc(*p, f);
     }
     fputc('"', f);
 }
@@ -295,7 +301,8 @@ void hs_check_json(const hs_check_result *r, FILE *f) {
     jstr(f, r->input);
     fputs(",\"verdict\":", f);
     jstr(f, hs_verdict_key(v));
-    fprintf(f, ",\"holds\":%s,\"tested\":%s,\"exit_code\":%d", v == HS_VERDICT_HOLDS ? "true" : "false",
+    fprintf(f, ",\"holds\":%s,\"tested\":%s,\"exit_code\":%d",
+            v == HS_VERDICT_HOLDS ? "true" : "false",
             v == HS_VERDICT_HOLDS || v == HS_VERDICT_FAILS ? "true" : "false", hs_verdict_exit(v));
     fputs(",\"reason\":", f);
     jstr(f, r->reason ? r->reason : (r->verdict_set ? "" : "no verdict was set"));
@@ -348,8 +355,10 @@ static void xesc(FILE *f, const char *s, int attr) {
         case '\n': fputs(attr ? "&#10;" : "\n", f); break;
         case '\t': fputs(attr ? "&#9;" : "\t", f); break;
         default:
-            if (*p < 0x20 || *p == 0x7f) fputc('?', f);
-            else fputc(*p, f);
+            if (*p < 0x20 || *p == 0x7f)
+                fputc('?', f);
+            else
+                fputc(*p, f);
         }
     }
 }
@@ -376,7 +385,10 @@ static void junit_details(const hs_check_result *r, FILE *f) {
         case HS_VALUE_NUM: snprintf(line, sizeof line, "%.6g", v->num); break;
         case HS_VALUE_INT: snprintf(line, sizeof line, "%" PRId64, v->i); break;
         case HS_VALUE_BOOL: snprintf(line, sizeof line, "%s", v->b ? "yes" : "no"); break;
-        case HS_VALUE_STR: line[0] = 0; xesc(f, v->str, 0); break;
+        case HS_VALUE_STR:
+            line[0] = 0;
+            xesc(f, v->str, 0);
+            break;
         }
         fputs(line, f);
         if (v->unit) {
@@ -424,8 +436,8 @@ void hs_check_junit(const hs_check_result *const *r, size_t n, const char *suite
         fputs(">\n", f);
         const char *reason = x->reason ? x->reason : (x->verdict_set ? "" : "no verdict was set");
         if (v == HS_VERDICT_FAILS || v == HS_VERDICT_BAD_INPUT) {
-            fprintf(f, "    <%s type=\"%s\" message=\"", v == HS_VERDICT_FAILS ? "failure" : "error",
-                    hs_verdict_key(v));
+            fprintf(f, "    <%s type=\"%s\" message=\"",
+                    v == HS_VERDICT_FAILS ? "failure" : "error", hs_verdict_key(v));
             xesc(f, reason, 1);
             fputs("\">", f);
             junit_details(x, f);

@@ -72,8 +72,8 @@ typedef enum hs_value_kind {
 } hs_value_kind;
 
 typedef struct hs_check_value {
-    char *name;  /* snake_case key */
-    char *unit;  /* NULL or e.g. "primitive tests" */
+    char *name; /* snake_case key */
+    char *unit; /* NULL or e.g. "primitive tests" */
     hs_value_kind kind;
     double num;
     int64_t i;
@@ -82,14 +82,14 @@ typedef struct hs_check_value {
 } hs_check_value;
 
 typedef struct hs_check_result {
-    char *claim;   /* snake_case key, e.g. "linear" */
-    char *title;   /* the claim in words */
-    char *section; /* where the paper states it */
-    char *input;   /* what was checked (family and n, file); may be NULL */
-    char *bound;   /* the bound in words, e.g. "q' <= Q = 0.8"; may be NULL */
+    char *claim;        /* snake_case key, e.g. "linear" */
+    char *title;        /* the claim in words */
+    char *section;      /* where the paper states it */
+    char *input;        /* what was checked (family and n, file); may be NULL */
+    char *bound;        /* the bound in words, e.g. "q' <= Q = 0.8"; may be NULL */
     double bound_value; /* NaN if none */
     hs_verdict verdict;
-    char *reason;  /* one line: why this verdict */
+    char *reason;   /* one line: why this verdict */
     double seconds; /* wall clock of the check (NaN: not reported) */
     hs_check_value *values;
     size_t nvalues, cap;

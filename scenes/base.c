@@ -48,8 +48,7 @@ const char *hs_status_str(hs_status st) {
 }
 
 void hs__check_failed(const char *expr, const char *file, int line) {
-    fprintf(stderr, "hiersah: internal check failed: %s (%s:%d)\n", expr, file,
-            line);
+    fprintf(stderr, "hiersah: internal check failed: %s (%s:%d)\n", expr, file, line);
     abort();
 }
 
@@ -129,9 +128,7 @@ uint64_t hs_rng_next(hs_rng *r) {
 double hs_rng_unit(hs_rng *r) {
     return (double)(hs_rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
 }
-double hs_rng_range(hs_rng *r, double lo, double hi) {
-    return lo + (hi - lo) * hs_rng_unit(r);
-}
+double hs_rng_range(hs_rng *r, double lo, double hi) { return lo + (hi - lo) * hs_rng_unit(r); }
 uint32_t hs_rng_below(hs_rng *r, uint32_t n) {
     return n ? (uint32_t)(((hs_rng_next(r) >> 32) * (uint64_t)n) >> 32) : 0;
 }

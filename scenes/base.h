@@ -49,9 +49,9 @@ void hs_err_prefix(hs_err *err, const char *prefix);
 const char *hs_status_str(hs_status st);
 
 /* Always-on check for impossible states: prints file:line and aborts. */
-#define HS_CHECK(cond)                                                      \
-    do {                                                                    \
-        if (!(cond)) hs__check_failed(#cond, __FILE__, __LINE__);           \
+#define HS_CHECK(cond)                                            \
+    do {                                                          \
+        if (!(cond)) hs__check_failed(#cond, __FILE__, __LINE__); \
     } while (0)
 #ifdef NDEBUG
 #define HS_ASSERT(cond) ((void)0)
@@ -120,15 +120,14 @@ static inline hs_aabb hs_aabb_intersect(hs_aabb a, hs_aabb b) {
 }
 /* Closed-box overlap: touching boxes overlap. */
 static inline int hs_aabb_overlaps(hs_aabb a, hs_aabb b) {
-    return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y &&
-           b.lo.y <= a.hi.y && a.lo.z <= b.hi.z && b.lo.z <= a.hi.z;
+    return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y &&
+           a.lo.z <= b.hi.z && b.lo.z <= a.hi.z;
 }
 /* Surface area in double (float loses the small children of huge boxes).
  * 0 for an empty box; a flat box has the area of its two faces. */
 static inline double hs_aabb_area(hs_aabb b) {
     if (hs_aabb_is_empty(b)) return 0.0;
-    double dx = (double)b.hi.x - b.lo.x, dy = (double)b.hi.y - b.lo.y,
-           dz = (double)b.hi.z - b.lo.z;
+    double dx = (double)b.hi.x - b.lo.x, dy = (double)b.hi.y - b.lo.y, dz = (double)b.hi.z - b.lo.z;
     return 2.0 * (dx * dy + dy * dz + dz * dx);
 }
 static inline hs_aabb hs_tri_bounds(const hs_tri *t) {
@@ -148,7 +147,7 @@ typedef struct hs_rng {
 } hs_rng;
 void hs_rng_seed(hs_rng *r, uint64_t seed);
 uint64_t hs_rng_next(hs_rng *r);
-double hs_rng_unit(hs_rng *r);                       /* [0,1) */
+double hs_rng_unit(hs_rng *r);                        /* [0,1) */
 double hs_rng_range(hs_rng *r, double lo, double hi); /* [lo,hi) */
 uint32_t hs_rng_below(hs_rng *r, uint32_t n);         /* [0,n) */
 

@@ -103,8 +103,7 @@ void hs__mb_quad(hs__mb *b, uint32_t a, uint32_t c, uint32_t d, uint32_t e) {
     hs__mb_t(b, a, d, e);
 }
 
-void hs__mb_box(hs__mb *b, double x0, double y0, double z0, double x1,
-                double y1, double z1) {
+void hs__mb_box(hs__mb *b, double x0, double y0, double z0, double x1, double y1, double z1) {
     uint32_t v[8];
     for (int i = 0; i < 8; i++)
         v[i] = hs__mb_v(b, (i & 1) ? x1 : x0, (i & 2) ? y1 : y0, (i & 4) ? z1 : z0);
@@ -118,8 +117,7 @@ void hs__mb_box(hs__mb *b, double x0, double y0, double z0, double x1,
 }
 
 /* A ring of seg vertices at height y, radius r around (cx, cz). */
-static uint32_t ring(hs__mb *b, double cx, double cz, double y, double r,
-                     uint32_t seg) {
+static uint32_t ring(hs__mb *b, double cx, double cz, double y, double r, uint32_t seg) {
     uint32_t first = b->nv;
     for (uint32_t i = 0; i < seg; i++) {
         double a = 2.0 * M_PI * i / seg;
@@ -138,8 +136,8 @@ static void cap(hs__mb *b, uint32_t first, uint32_t seg, int flip) {
     }
 }
 
-void hs__mb_cyl(hs__mb *b, double cx, double cz, double y0, double y1,
-                double r, uint32_t seg, int caps) {
+void hs__mb_cyl(hs__mb *b, double cx, double cz, double y0, double y1, double r, uint32_t seg,
+                int caps) {
     if (seg < 3) seg = 3;
     uint32_t lo = ring(b, cx, cz, y0, r, seg), hi = ring(b, cx, cz, y1, r, seg);
     for (uint32_t i = 0; i < seg; i++) {
@@ -152,8 +150,8 @@ void hs__mb_cyl(hs__mb *b, double cx, double cz, double y0, double y1,
     }
 }
 
-void hs__mb_cone(hs__mb *b, double cx, double cz, double y0, double y1,
-                 double r0, double rtop, uint32_t seg, int caps) {
+void hs__mb_cone(hs__mb *b, double cx, double cz, double y0, double y1, double r0, double rtop,
+                 uint32_t seg, int caps) {
     if (seg < 3) seg = 3;
     uint32_t lo = ring(b, cx, cz, y0, r0, seg);
     if (rtop > 0) {
@@ -170,8 +168,8 @@ void hs__mb_cone(hs__mb *b, double cx, double cz, double y0, double y1,
     if (caps) cap(b, lo, seg, 1);
 }
 
-void hs__mb_panel(hs__mb *b, const double o[3], const double u[3],
-                  const double v[3], uint32_t nu, uint32_t nv) {
+void hs__mb_panel(hs__mb *b, const double o[3], const double u[3], const double v[3], uint32_t nu,
+                  uint32_t nv) {
     if (!nu || !nv) return;
     hs__mb_reserve(b, (uint64_t)(nu + 1) * (nv + 1), 2ull * nu * nv);
     uint32_t first = b->nv;
@@ -188,8 +186,7 @@ void hs__mb_panel(hs__mb *b, const double o[3], const double u[3],
         }
 }
 
-void hs__mb_sphere(hs__mb *b, const double c[3], const double r[3],
-                   uint32_t nlat, uint32_t nlon) {
+void hs__mb_sphere(hs__mb *b, const double c[3], const double r[3], uint32_t nlat, uint32_t nlon) {
     if (nlat < 2) nlat = 2;
     if (nlon < 3) nlon = 3;
     uint32_t south = hs__mb_v(b, c[0], c[1] - r[1], c[2]);
@@ -198,13 +195,11 @@ void hs__mb_sphere(hs__mb *b, const double c[3], const double r[3],
         double phi = M_PI * j / nlat - M_PI / 2, cp = cos(phi), sp = sin(phi);
         for (uint32_t i = 0; i < nlon; i++) {
             double th = 2.0 * M_PI * i / nlon;
-            hs__mb_v(b, c[0] + r[0] * cp * cos(th), c[1] + r[1] * sp,
-                     c[2] - r[2] * cp * sin(th));
+            hs__mb_v(b, c[0] + r[0] * cp * cos(th), c[1] + r[1] * sp, c[2] - r[2] * cp * sin(th));
         }
     }
     uint32_t north = hs__mb_v(b, c[0], c[1] + r[1], c[2]);
-    for (uint32_t i = 0; i < nlon; i++)
-        hs__mb_t(b, south, first + (i + 1) % nlon, first + i);
+    for (uint32_t i = 0; i < nlon; i++) hs__mb_t(b, south, first + (i + 1) % nlon, first + i);
     for (uint32_t j = 0; j + 2 < nlat; j++) {
         uint32_t a = first + j * nlon, up = a + nlon;
         for (uint32_t i = 0; i < nlon; i++) {
@@ -213,12 +208,11 @@ void hs__mb_sphere(hs__mb *b, const double c[3], const double r[3],
         }
     }
     uint32_t last = first + (nlat - 2) * nlon;
-    for (uint32_t i = 0; i < nlon; i++)
-        hs__mb_t(b, last + i, last + (i + 1) % nlon, north);
+    for (uint32_t i = 0; i < nlon; i++) hs__mb_t(b, last + i, last + (i + 1) % nlon, north);
 }
 
-void hs__mb_strip(hs__mb *b, const double o[3], const double u[3],
-                  const double v[3], uint64_t ntris) {
+void hs__mb_strip(hs__mb *b, const double o[3], const double u[3], const double v[3],
+                  uint64_t ntris) {
     if (!ntris) return;
     /* Rows of cols quads; the last row is partial, and an odd count ends
      * with one half quad. */
@@ -258,8 +252,7 @@ uint32_t hs__mb_commit(hs__gen *g, hs__mb *b, const char *name) {
     }
     if (b->oom) {
         hs__mb_free(b);
-        hs__gen_fail(g, HS_ERR_NOMEM, "out of memory building mesh %s",
-                     name ? name : "");
+        hs__gen_fail(g, HS_ERR_NOMEM, "out of memory building mesh %s", name ? name : "");
         return HS_NONE;
     }
     /* Trim to size: generated meshes live as long as the scene. */
@@ -292,8 +285,8 @@ uint32_t hs__mb_commit(hs__gen *g, hs__mb *b, const char *name) {
 
 /* ==== nodes and views ================================================= */
 
-uint32_t hs__gen_node(hs__gen *g, uint32_t parent, const char *name,
-                      const double m[16], uint32_t mesh) {
+uint32_t hs__gen_node(hs__gen *g, uint32_t parent, const char *name, const double m[16],
+                      uint32_t mesh) {
     if (!HS__GEN_OK(g)) return HS_NONE;
     uint32_t id = hs_scene_add_node(g->s, name, m, mesh);
     if (id == HS_NONE || (name && !g->s->nodes[id].name)) {
@@ -338,9 +331,8 @@ uint32_t hs__gen_root(hs__gen *g, const char *name) {
     return g->root;
 }
 
-void hs__gen_filler(hs__gen *g, uint32_t parent, const char *name,
-                    const double o[3], const double u[3], const double v[3],
-                    uint64_t ntris) {
+void hs__gen_filler(hs__gen *g, uint32_t parent, const char *name, const double o[3],
+                    const double u[3], const double v[3], uint64_t ntris) {
     if (!ntris || !HS__GEN_OK(g)) return;
     if (ntris > 0xFFFFFFF0u) {
         hs__gen_fail(g, HS_ERR_LIMIT, "filler of %llu triangles is too large",
@@ -354,8 +346,8 @@ void hs__gen_filler(hs__gen *g, uint32_t parent, const char *name,
     hs__gen_node(g, parent, name, NULL, m);
 }
 
-void hs__gen_view(hs__gen *g, const char *name, const double eye[3],
-                  const double target[3], const double up[3], double fov_y) {
+void hs__gen_view(hs__gen *g, const char *name, const double eye[3], const double target[3],
+                  const double up[3], double fov_y) {
     if (!HS__GEN_OK(g)) return;
     hs_view v;
     memset(&v, 0, sizeof v);
@@ -376,8 +368,7 @@ void hs__mat_t(double m[16], double x, double y, double z) {
     m[14] = z;
 }
 
-void hs__mat_try(double m[16], double x, double y, double z, double yaw,
-                 double s) {
+void hs__mat_try(double m[16], double x, double y, double z, double yaw, double s) {
     double c = cos(yaw), sn = sin(yaw);
     hs_mat_identity(m);
     /* Rotation about +Y (right-handed): x' = c x + s z, z' = -s x + c z. */
@@ -391,8 +382,7 @@ void hs__mat_try(double m[16], double x, double y, double z, double yaw,
     m[14] = z;
 }
 
-void hs__mat_trz(double m[16], double x, double y, double z, double yaw,
-                 double s) {
+void hs__mat_trz(double m[16], double x, double y, double z, double yaw, double s) {
     double c = cos(yaw), sn = sin(yaw);
     hs_mat_identity(m);
     m[0] = c * s;
@@ -417,8 +407,7 @@ typedef struct bframe {
     double m[16];
 } bframe;
 
-hs_status hs__scene_bounds(const hs_scene *s, double lo[3], double hi[3],
-                           hs_err *err) {
+hs_status hs__scene_bounds(const hs_scene *s, double lo[3], double hi[3], hs_err *err) {
     for (int k = 0; k < 3; k++) {
         lo[k] = DBL_MAX;
         hi[k] = -DBL_MAX;
@@ -459,8 +448,7 @@ hs_status hs__scene_bounds(const hs_scene *s, double lo[3], double hi[3],
             if (nd->mesh != HS_NONE && s->meshes[nd->mesh].ntris) {
                 const double *b = &mb[6 * (size_t)nd->mesh];
                 for (int c = 0; c < 8; c++) {
-                    double p[3] = {b[(c & 1) ? 3 : 0], b[(c & 2) ? 4 : 1],
-                                   b[(c & 4) ? 5 : 2]},
+                    double p[3] = {b[(c & 1) ? 3 : 0], b[(c & 2) ? 4 : 1], b[(c & 4) ? 5 : 2]},
                            q[3];
                     hs_mat_apply(w, p, q);
                     for (int k = 0; k < 3; k++) {
@@ -513,8 +501,7 @@ static int v3norm(double a[3]) {
     return 1;
 }
 
-int hs__box_outside_view(const hs_view *v, const double lo[3],
-                         const double hi[3]) {
+int hs__box_outside_view(const hs_view *v, const double lo[3], const double hi[3]) {
     double f[3], r[3], u[3];
     v3sub(v->target, v->eye, f);
     if (!v3norm(f)) return 0;
@@ -579,12 +566,12 @@ static hs_status add_occluded(hs__gen *g, uint64_t M) {
     uint64_t slots = k + (rem ? 1 : 0);
     uint64_t side = 1;
     while (side * side * side < slots) side++;
-    double sp = R / 16; /* instance spacing */
+    double sp = R / 16;                             /* instance spacing */
     double H = 0.5 * sp * (double)side + 0.25 * sp; /* box half size */
 
     /* Candidate centres: below the scene first, then to the sides, then
      * above, further and further away, until outside every view. */
-    static const double dirs[8][3] = {{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}, {0, 0, 1},
+    static const double dirs[8][3] = {{0, 0, 0},  {1, 0, 0}, {-1, 0, 0}, {0, 0, 1},
                                       {0, 0, -1}, {0, 1, 0}, {0, -1, 0}, {0, 0, 0}};
     double cand[8][3];
     for (int d = 0; d < 8; d++) memcpy(cand[d], dirs[d], sizeof cand[d]);
@@ -610,8 +597,7 @@ static hs_status add_occluded(hs__gen *g, uint64_t M) {
         }
     }
     if (!found)
-        return hs__gen_fail(g, HS_ERR_INTERNAL,
-                            "no place outside every view for the occluded box");
+        return hs__gen_fail(g, HS_ERR_INTERNAL, "no place outside every view for the occluded box");
 
     hs_rng rng;
     hs_rng_seed(&rng, g->p->seed ^ 0x6f63636c75646564ull); /* "occluded" */
@@ -677,8 +663,8 @@ static const family families[] = {
      "(GeographicLib): local east-north-up metres, or raw Earth-centred "
      "metres with --ecef",
      200000, 5000, hs__gen_city, 1},
-    {"forest", "thousands of instances of a few tree meshes on a terrain",
-     100000, 2000, hs__gen_forest, 4},
+    {"forest", "thousands of instances of a few tree meshes on a terrain", 100000, 2000,
+     hs__gen_forest, 4},
     {"soup",
      "no hierarchy: one root node with one mesh of small random triangles "
      "in a box",
@@ -687,12 +673,10 @@ static const family families[] = {
      "adversarial: meshes of spatially scattered triangles under a random "
      "tree (the hierarchy is a bad sort)",
      100000, 64, hs__gen_random, 56},
-    {"chain",
-     "adversarial: every mesh under a chain of 20-100 fanout-1 nodes",
-     100000, 500, hs__gen_chain, 40},
-    {"wide",
-     "adversarial: one node with n children of one triangle each (F_I = n)",
-     100000, 2, hs__gen_wide, 190},
+    {"chain", "adversarial: every mesh under a chain of 20-100 fanout-1 nodes", 100000, 500,
+     hs__gen_chain, 40},
+    {"wide", "adversarial: one node with n children of one triangle each (F_I = n)", 100000, 2,
+     hs__gen_wide, 190},
     {"overlap",
      "adversarial: sibling meshes of long thin interleaved rods, each "
      "spanning the scene (boxes overlap heavily)",
@@ -712,8 +696,9 @@ static const family *find_family(const char *name) {
 }
 
 /* The same order as families[] (tests/test_gen.c checks both). */
-static const char *const family_names[] = {"courtyard", "conference", "city", "forest", "soup",
-                                           "random", "chain", "wide", "overlap", "hard", NULL};
+static const char *const family_names[] = {"courtyard", "conference", "city",  "forest",
+                                           "soup",      "random",     "chain", "wide",
+                                           "overlap",   "hard",       NULL};
 
 const char *const *hs_gen_families(void) { return family_names; }
 
@@ -748,16 +733,16 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
         size_t len = 0;
         list[0] = '\0';
         for (size_t i = 0; i < NFAM; i++)
-            len += (size_t)snprintf(list + len, sizeof list - len, "%s%s",
-                                    i ? ", " : "", families[i].name);
+            len += (size_t)snprintf(list + len, sizeof list - len, "%s%s", i ? ", " : "",
+                                    families[i].name);
         return hs_fail(err, HS_ERR_INPUT, "unknown scene family '%s' (known: %s)",
                        p->family ? p->family : "(none)", list);
     }
     uint64_t n = p->n ? p->n : f->def_n;
     if (n < f->min_n || n > HS_GEN_MAX_N)
         return hs_fail(err, HS_ERR_INPUT,
-                       "%s: n = %llu triangles is out of range (valid: %llu to %llu)",
-                       f->name, (unsigned long long)n, (unsigned long long)f->min_n,
+                       "%s: n = %llu triangles is out of range (valid: %llu to %llu)", f->name,
+                       (unsigned long long)n, (unsigned long long)f->min_n,
                        (unsigned long long)HS_GEN_MAX_N);
     if (p->occluded && (p->occluded < HS_GEN_OCCLUDED_MIN || p->occluded > HS_GEN_MAX_N))
         return hs_fail(err, HS_ERR_INPUT,
@@ -767,8 +752,8 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
                        (unsigned long long)HS_GEN_MAX_N, HS__BOX_TRIS);
     if (n + p->occluded > (uint64_t)HS_HIER_MAX_PRIMS)
         return hs_fail(err, HS_ERR_INPUT,
-                       "%s: n + occluded = %llu triangles exceeds the limit of %llu",
-                       f->name, (unsigned long long)(n + p->occluded),
+                       "%s: n + occluded = %llu triangles exceeds the limit of %llu", f->name,
+                       (unsigned long long)(n + p->occluded),
                        (unsigned long long)(uint64_t)HS_HIER_MAX_PRIMS);
 #ifdef _SC_PHYS_PAGES
     {
@@ -784,8 +769,8 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
     }
 #endif
     if (p->ecef && strcmp(f->name, "city") != 0)
-        return hs_fail(err, HS_ERR_INPUT,
-                       "%s: the ecef option applies to the city family only", f->name);
+        return hs_fail(err, HS_ERR_INPUT, "%s: the ecef option applies to the city family only",
+                       f->name);
 
     hs__gen g;
     memset(&g, 0, sizeof g);
@@ -811,17 +796,15 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
     if (HS__GEN_OK(&g)) {
         hs_err verr;
         if (hs_scene_validate(g.s, &verr) != HS_OK)
-            hs__gen_fail(&g, HS_ERR_INTERNAL, "%s: generated scene is invalid: %s",
-                         f->name, verr.msg);
+            hs__gen_fail(&g, HS_ERR_INTERNAL, "%s: generated scene is invalid: %s", f->name,
+                         verr.msg);
     }
     if (HS__GEN_OK(&g)) {
         hs_scene_stats ss;
         hs_scene_stats_get(g.s, &ss);
         if (ss.triangles != n + p->occluded)
-            hs__gen_fail(&g, HS_ERR_INTERNAL,
-                         "%s: made %llu triangles instead of %llu", f->name,
-                         (unsigned long long)ss.triangles,
-                         (unsigned long long)(n + p->occluded));
+            hs__gen_fail(&g, HS_ERR_INTERNAL, "%s: made %llu triangles instead of %llu", f->name,
+                         (unsigned long long)ss.triangles, (unsigned long long)(n + p->occluded));
     }
     if (!HS__GEN_OK(&g)) {
         hs_scene_free(g.s);

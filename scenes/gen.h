@@ -49,7 +49,7 @@ extern "C" {
 
 typedef struct hs_gen_params {
     const char *family;
-    uint64_t n;        /* requested triangles (0: the family's default) */
+    uint64_t n; /* requested triangles (0: the family's default) */
     uint64_t seed;
     uint64_t occluded; /* extra sealed-in triangles (0: none) */
     int ecef;          /* city only: 1 = raw Earth-centred coordinates */

@@ -27,8 +27,7 @@ static void cube_views(hs__gen *g, double L) {
 /* A random rotation (uniform quaternion, Shoemake) with scale s and
  * translation t, as a column-major matrix. */
 static void random_rigid(hs_rng *r, const double t[3], double s, double m[16]) {
-    double u1 = hs_rng_unit(r), u2 = 2 * M_PI * hs_rng_unit(r),
-           u3 = 2 * M_PI * hs_rng_unit(r);
+    double u1 = hs_rng_unit(r), u2 = 2 * M_PI * hs_rng_unit(r), u3 = 2 * M_PI * hs_rng_unit(r);
     double a = sqrt(1 - u1), b = sqrt(u1);
     double q[4] = {a * sin(u2), a * cos(u2), b * sin(u3), b * cos(u3)};
     double sc[3] = {s, s, s};
@@ -62,8 +61,7 @@ hs_status hs__gen_soup(hs__gen *g) {
                 s = x * x + y * y;
             } while (s >= 1 || s == 0);
             double f = 2 * sqrt(1 - s);
-            v[k] = hs__mb_v(&b, c[0] + r * x * f, c[1] + r * y * f,
-                            c[2] + r * (1 - 2 * s));
+            v[k] = hs__mb_v(&b, c[0] + r * x * f, c[1] + r * y * f, c[2] + r * (1 - 2 * s));
         }
         hs__mb_t(&b, v[0], v[1], v[2]);
         if ((i & 0xFFFFF) == 0) hs_progress("soup", (double)i / n);
@@ -253,7 +251,8 @@ hs_status hs__gen_chain(hs__gen *g) {
         double x = sp * (double)(obj % side), z = sp * (double)(obj / side);
         double fx = hs_rng_unit(&g->rng), yaw = hs_rng_range(&g->rng, 0, 2 * M_PI);
         if (obj % side == 0)
-            row = hs__gen_node(g, root, hs__name(name, sizeof name, "row", obj / side), NULL, HS_NONE);
+            row = hs__gen_node(g, root, hs__name(name, sizeof name, "row", obj / side), NULL,
+                               HS_NONE);
         uint32_t at = row;
         for (uint32_t i = 0; i < len && HS__GEN_OK(g); i++) {
             double m[16];
@@ -266,8 +265,8 @@ hs_status hs__gen_chain(hs__gen *g) {
                 m[12] += (1 - fx) * x;
                 m[14] += (1 - fx) * z;
             }
-            at = hs__gen_node(g, at, i == 0 ? hs__name(name, sizeof name, "chain", obj) : NULL,
-                              m, HS_NONE);
+            at = hs__gen_node(g, at, i == 0 ? hs__name(name, sizeof name, "chain", obj) : NULL, m,
+                              HS_NONE);
         }
         double m[16];
         hs__mat_try(m, 0, 0, 0, yaw, 1);

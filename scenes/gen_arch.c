@@ -1,8 +1,7 @@
 /* scenes/gen_arch.c: facades, windows, columns and roofs (gen_arch.h). */
 #include "gen_arch.h"
 
-static void fpoint(const hs__facade *f, double s, double y, double d,
-                   double out[3]) {
+static void fpoint(const hs__facade *f, double s, double y, double d, double out[3]) {
     out[0] = f->o[0];
     out[1] = f->o[1] + y;
     out[2] = f->o[2];
@@ -10,18 +9,17 @@ static void fpoint(const hs__facade *f, double s, double y, double d,
     out[f->na] += f->ns * d;
 }
 
-void hs__fbox(hs__mb *b, const hs__facade *f, double s0, double s1, double y0,
-              double y1, double d0, double d1) {
+void hs__fbox(hs__mb *b, const hs__facade *f, double s0, double s1, double y0, double y1, double d0,
+              double d1) {
     double p[3], q[3];
     fpoint(f, s0, y0, d0, p);
     fpoint(f, s1, y1, d1, q);
-    hs__mb_box(b, p[0] < q[0] ? p[0] : q[0], p[1] < q[1] ? p[1] : q[1],
-               p[2] < q[2] ? p[2] : q[2], p[0] > q[0] ? p[0] : q[0],
-               p[1] > q[1] ? p[1] : q[1], p[2] > q[2] ? p[2] : q[2]);
+    hs__mb_box(b, p[0] < q[0] ? p[0] : q[0], p[1] < q[1] ? p[1] : q[1], p[2] < q[2] ? p[2] : q[2],
+               p[0] > q[0] ? p[0] : q[0], p[1] > q[1] ? p[1] : q[1], p[2] > q[2] ? p[2] : q[2]);
 }
 
-void hs__fquad(hs__mb *b, const hs__facade *f, double s0, double s1,
-               double y0, double y1, double d) {
+void hs__fquad(hs__mb *b, const hs__facade *f, double s0, double s1, double y0, double y1,
+               double d) {
     double p[4][3];
     fpoint(f, s0, y0, d, p[0]);
     fpoint(f, s1, y0, d, p[1]);
@@ -37,11 +35,11 @@ void hs__fquad(hs__mb *b, const hs__facade *f, double s0, double s1,
         hs__mb_quad(b, v[0], v[3], v[2], v[1]);
 }
 
-void hs__window(hs__mb *b, const hs__facade *f, double s, double y, double w,
-                double h, int mullion) {
+void hs__window(hs__mb *b, const hs__facade *f, double s, double y, double w, double h,
+                int mullion) {
     double s0 = s - 0.5 * w, s1 = s + 0.5 * w;
-    hs__fquad(b, f, s0, s1, y, y + h, 0.04);                     /* pane */
-    hs__fbox(b, f, s0 - 0.12, s1 + 0.12, y - 0.14, y, 0, 0.28);      /* sill */
+    hs__fquad(b, f, s0, s1, y, y + h, 0.04);                            /* pane */
+    hs__fbox(b, f, s0 - 0.12, s1 + 0.12, y - 0.14, y, 0, 0.28);         /* sill */
     hs__fbox(b, f, s0 - 0.10, s1 + 0.10, y + h, y + h + 0.22, 0, 0.16); /* lintel */
     if (mullion) {
         hs__fbox(b, f, s - 0.05, s + 0.05, y, y + h, 0, 0.1);
@@ -49,15 +47,14 @@ void hs__window(hs__mb *b, const hs__facade *f, double s, double y, double w,
     }
 }
 
-void hs__column(hs__mb *b, double x, double z, double y0, double y1, double r,
-                uint32_t seg) {
+void hs__column(hs__mb *b, double x, double z, double y0, double y1, double r, uint32_t seg) {
     hs__mb_box(b, x - 1.5 * r, y0, z - 1.5 * r, x + 1.5 * r, y0 + 0.5 * r, z + 1.5 * r);
     hs__mb_cyl(b, x, z, y0 + 0.5 * r, y1 - 0.5 * r, r, seg, 0);
     hs__mb_box(b, x - 1.4 * r, y1 - 0.5 * r, z - 1.4 * r, x + 1.4 * r, y1, z + 1.4 * r);
 }
 
-void hs__gable(hs__mb *b, double x0, double x1, double z0, double z1, double y,
-               double rise, uint32_t nu, uint32_t nv) {
+void hs__gable(hs__mb *b, double x0, double x1, double z0, double z1, double y, double rise,
+               uint32_t nu, uint32_t nv) {
     double zm = 0.5 * (z0 + z1);
     /* South slope (z0 up to the ridge) and north slope (z1 up to it). */
     double o1[3] = {x0, y, z0}, u1[3] = {x1 - x0, 0, 0}, v1[3] = {0, rise, zm - z0};
@@ -73,8 +70,7 @@ void hs__gable(hs__mb *b, double x0, double x1, double z0, double z1, double y,
     hs__mb_quad(b, a, d, e, c); /* underside */
 }
 
-void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
-              const hs__wallspec *w) {
+void hs__wall(hs__mb *b, const hs__facade *f, double len, double height, const hs__wallspec *w) {
     uint32_t nb = w->bays, nf = w->floors;
     if (!nb || !nf) return;
     /* Grid lines: s breaks at every opening edge, y breaks per floor (the
@@ -119,17 +115,22 @@ void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
             if (bay == db && (si & 1) && yj == 0) continue;
             if (win && !(bay == db && fl == 0)) {
                 double s0 = sb[si], s1 = sb[si + 1], y0 = yb[yj], y1 = yb[yj + 1];
-                hs__fquad(b, f, s0, s1, y0, y1, -0.15);     /* pane */
+                hs__fquad(b, f, s0, s1, y0, y1, -0.15);                     /* pane */
                 hs__fbox(b, f, s0 - 0.1, s1 + 0.1, y0 - 0.22, y0, 0, 0.32); /* sill */
                 /* Reveals: the four sides of the opening. */
                 double q[8][3];
-                fpoint(f, s0, y0, 0, q[0]); fpoint(f, s1, y0, 0, q[1]);
-                fpoint(f, s1, y1, 0, q[2]); fpoint(f, s0, y1, 0, q[3]);
-                fpoint(f, s0, y0, -0.15, q[4]); fpoint(f, s1, y0, -0.15, q[5]);
-                fpoint(f, s1, y1, -0.15, q[6]); fpoint(f, s0, y1, -0.15, q[7]);
+                fpoint(f, s0, y0, 0, q[0]);
+                fpoint(f, s1, y0, 0, q[1]);
+                fpoint(f, s1, y1, 0, q[2]);
+                fpoint(f, s0, y1, 0, q[3]);
+                fpoint(f, s0, y0, -0.15, q[4]);
+                fpoint(f, s1, y0, -0.15, q[5]);
+                fpoint(f, s1, y1, -0.15, q[6]);
+                fpoint(f, s0, y1, -0.15, q[7]);
                 uint32_t v[8];
                 for (int k = 0; k < 8; k++) v[k] = hs__mb_v(b, q[k][0], q[k][1], q[k][2]);
-                for (int k = 0; k < 4; k++) hs__mb_quad(b, v[k], v[4 + k], v[4 + (k + 1) % 4], v[(k + 1) % 4]);
+                for (int k = 0; k < 4; k++)
+                    hs__mb_quad(b, v[k], v[4 + k], v[4 + (k + 1) % 4], v[(k + 1) % 4]);
                 if (w->mullion) {
                     double sm = 0.5 * (s0 + s1), yt = y0 + 0.62 * (y1 - y0);
                     hs__fbox(b, f, sm - 0.06, sm + 0.06, y0, y1, -0.15, -0.05);
@@ -150,9 +151,12 @@ void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
         double s0 = sb[2 * db + 1], s1 = sb[2 * db + 2], y1 = yb[2];
         hs__fquad(b, f, s0, s1, 0, y1, -0.25);
         double q[6][3];
-        fpoint(f, s0, 0, 0, q[0]); fpoint(f, s0, y1, 0, q[1]); fpoint(f, s1, y1, 0, q[2]);
+        fpoint(f, s0, 0, 0, q[0]);
+        fpoint(f, s0, y1, 0, q[1]);
+        fpoint(f, s1, y1, 0, q[2]);
         fpoint(f, s1, 0, 0, q[3]);
-        fpoint(f, s0, 0, -0.25, q[4]); fpoint(f, s0, y1, -0.25, q[5]);
+        fpoint(f, s0, 0, -0.25, q[4]);
+        fpoint(f, s0, y1, -0.25, q[5]);
         uint32_t v[8];
         for (int k = 0; k < 4; k++) v[k] = hs__mb_v(b, q[k][0], q[k][1], q[k][2]);
         v[4] = hs__mb_v(b, q[4][0], q[4][1], q[4][2]);
@@ -161,10 +165,10 @@ void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
         fpoint(f, s1, 0, -0.25, q[1]);
         v[6] = hs__mb_v(b, q[0][0], q[0][1], q[0][2]);
         v[7] = hs__mb_v(b, q[1][0], q[1][1], q[1][2]);
-        hs__mb_quad(b, v[0], v[4], v[5], v[1]); /* left reveal */
-        hs__mb_quad(b, v[1], v[5], v[6], v[2]); /* head */
-        hs__mb_quad(b, v[2], v[6], v[7], v[3]); /* right reveal */
-        hs__fbox(b, f, s0 - 0.4, s1 + 0.4, 0, 0.15, 0, 0.6);         /* step */
+        hs__mb_quad(b, v[0], v[4], v[5], v[1]);                         /* left reveal */
+        hs__mb_quad(b, v[1], v[5], v[6], v[2]);                         /* head */
+        hs__mb_quad(b, v[2], v[6], v[7], v[3]);                         /* right reveal */
+        hs__fbox(b, f, s0 - 0.4, s1 + 0.4, 0, 0.15, 0, 0.6);            /* step */
         hs__fbox(b, f, s0 - 0.3, s1 + 0.3, y1 + 0.1, y1 + 0.3, 0, 0.8); /* hood */
     }
     for (uint32_t i = 0; w->pilasters && i <= nb; i++) {
@@ -185,7 +189,7 @@ void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
             if ((i + j) & 1) continue;
             double c = len * (i + 0.5) / nb, hw = 0.5 * w->win_w + 0.35;
             double y = w->base + j * w->floor_h;
-            hs__fbox(b, f, c - hw, c + hw, y - 0.15, y, 0, 1.0);       /* slab */
+            hs__fbox(b, f, c - hw, c + hw, y - 0.15, y, 0, 1.0);          /* slab */
             hs__fbox(b, f, c - hw, c + hw, y + 0.95, y + 1.05, 0.9, 1.0); /* rail */
             for (int k = 0; k < 5; k++) {
                 double sk = c - hw + 0.1 + (2 * hw - 0.2) * k / 4;
@@ -196,8 +200,8 @@ void hs__wall(hs__mb *b, const hs__facade *f, double len, double height,
 
 /* Top grid (sign +1) or bottom grid (sign -1) of a cushion/pad; returns
  * its first vertex. The bottom bulges down from y = 0 when it is a pad. */
-static uint32_t pad_grid(hs__mb *b, double w, double d, double h, uint32_t nu,
-                         uint32_t nv, int top, int bulge) {
+static uint32_t pad_grid(hs__mb *b, double w, double d, double h, uint32_t nu, uint32_t nv, int top,
+                         int bulge) {
     uint32_t first = b->nv;
     for (uint32_t j = 0; j <= nv; j++)
         for (uint32_t i = 0; i <= nu; i++) {
@@ -228,8 +232,8 @@ static uint32_t grid_ring(uint32_t first, uint32_t nu, uint32_t nv, uint32_t *ed
     return k;
 }
 
-static void pad_any(hs__mb *b, double w, double d, double h, uint32_t nu,
-                    uint32_t nv, int two_sided) {
+static void pad_any(hs__mb *b, double w, double d, double h, uint32_t nu, uint32_t nv,
+                    int two_sided) {
     if (nu < 1) nu = 1;
     if (nv < 1) nv = 1;
     if (2 * (nu + nv) > 4 * 256) return;
@@ -253,8 +257,7 @@ static void pad_any(hs__mb *b, double w, double d, double h, uint32_t nu,
     }
 }
 
-void hs__cushion(hs__mb *b, double w, double d, double h, uint32_t nu,
-                 uint32_t nv) {
+void hs__cushion(hs__mb *b, double w, double d, double h, uint32_t nu, uint32_t nv) {
     pad_any(b, w, d, h, nu, nv, 0);
 }
 

@@ -45,8 +45,8 @@ static void zup(hs__mb *b, double tx, double ty, double tz) {
 /* Bands (one box per floor, proud of the walls) and fins (full-height
  * boxes along each side) on a rectangular tier [-wx, wx] x [-wy, wy]
  * from z0 to z1. */
-static void tier(hs__mb *b, double wx, double wy, double z0, double z1,
-                 uint32_t floors, uint32_t fx, uint32_t fy) {
+static void tier(hs__mb *b, double wx, double wy, double z0, double z1, uint32_t floors,
+                 uint32_t fx, uint32_t fy) {
     hs__mb_box(b, -wx, -wy, z0, wx, wy, z1);
     double fh = (z1 - z0) / floors;
     for (uint32_t f = 1; f <= floors; f++) {
@@ -71,7 +71,7 @@ static uint32_t slab_tower(hs__gen *g, hs__mb *b) {
     hs__mb_box(b, -12, 7.5, 72, 12, 8, 73.5);
     hs__mb_box(b, -12, -8, 72, -11.5, 8, 73.5);
     hs__mb_box(b, 11.5, -8, 72, 12, 8, 73.5);
-    hs__mb_box(b, -6, -4, 72, 0, 3, 76);    /* plant rooms */
+    hs__mb_box(b, -6, -4, 72, 0, 3, 76); /* plant rooms */
     hs__mb_box(b, 2, -3, 72, 7, 2, 75);
     zup(b, 8, 4, 72);
     hs__mb_cyl(b, 0, 0, 0, 6, 1.2, 16, 1); /* water tank */
@@ -92,8 +92,7 @@ static uint32_t stepped_tower(hs__gen *g, hs__mb *b) {
 static uint32_t round_tower(hs__gen *g, hs__mb *b) {
     zup(b, 0, 0, 0);
     hs__mb_cyl(b, 0, 0, 0, 90, 12, 48, 1);
-    for (int f = 1; f <= 25; f++)
-        hs__mb_cyl(b, 0, 0, 3.6 * f - 0.4, 3.6 * f, 12.4, 48, 0);
+    for (int f = 1; f <= 25; f++) hs__mb_cyl(b, 0, 0, 3.6 * f - 0.4, 3.6 * f, 12.4, 48, 0);
     hs__mb_cone(b, 0, 0, 90, 96, 12, 6, 48, 1); /* crown */
     hs__mb_xf(b, NULL);
     return hs__mb_commit(g, b, "city/round-tower");
@@ -103,9 +102,9 @@ static uint32_t low_rise(hs__gen *g, hs__mb *b) {
     const double wx = 18, wy = 14, h = 12;
     hs__mb_box(b, -wx, -wy, 0, wx, wy, h);
     /* Gable roof: a prism along x (2 slopes + 2 gable ends + eaves). */
-    uint32_t a = hs__mb_v(b, -wx, -wy, h), c = hs__mb_v(b, wx, -wy, h),
-             d = hs__mb_v(b, wx, wy, h), e = hs__mb_v(b, -wx, wy, h),
-             r0 = hs__mb_v(b, -wx, 0, h + 6), r1 = hs__mb_v(b, wx, 0, h + 6);
+    uint32_t a = hs__mb_v(b, -wx, -wy, h), c = hs__mb_v(b, wx, -wy, h), d = hs__mb_v(b, wx, wy, h),
+             e = hs__mb_v(b, -wx, wy, h), r0 = hs__mb_v(b, -wx, 0, h + 6),
+             r1 = hs__mb_v(b, wx, 0, h + 6);
     hs__mb_quad(b, a, c, r1, r0);
     hs__mb_quad(b, d, e, r0, r1);
     hs__mb_t(b, e, a, r0);
@@ -135,8 +134,7 @@ typedef struct bk {
 
 static int bk_cmp(const void *pa, const void *pb) {
     const bk *a = pa, *b = pb;
-    long da = (long)a->i * a->i + (long)a->j * a->j,
-         db = (long)b->i * b->i + (long)b->j * b->j;
+    long da = (long)a->i * a->i + (long)a->j * a->j, db = (long)b->i * b->i + (long)b->j * b->j;
     if (da != db) return da < db ? -1 : 1;
     if (a->j != b->j) return a->j < b->j ? -1 : 1;
     return a->i < b->i ? -1 : (a->i > b->i);
@@ -144,8 +142,7 @@ static int bk_cmp(const void *pa, const void *pb) {
 
 /* World matrix of a lot: its local ENU axes (rot, row-major, in the target
  * frame) times a yaw about up and a scale, at position p. */
-static void lot_matrix(const double rot[9], const double p[3], double yaw,
-                       double s, double m[16]) {
+static void lot_matrix(const double rot[9], const double p[3], double yaw, double s, double m[16]) {
     double c = cos(yaw) * s, sn = sin(yaw) * s;
     /* local = Rz(yaw) * s: columns (c, sn, 0), (-sn, c, 0), (0, 0, s). */
     double L[3][3] = {{c, sn, 0}, {-sn, c, 0}, {0, 0, s}}; /* L[col][row] */
@@ -162,8 +159,8 @@ static void lot_matrix(const double rot[9], const double p[3], double yaw,
 }
 
 /* Positions and frames of npts geodetic points in the chosen frame. */
-static hs_status place(hs__gen *g, hs_geo_pos origin, size_t npts,
-                       const hs_geo_pos *pts, double *pos, double *rot) {
+static hs_status place(hs__gen *g, hs_geo_pos origin, size_t npts, const hs_geo_pos *pts,
+                       double *pos, double *rot) {
     if (g->p->ecef) {
         for (size_t i = 0; i < npts; i++) {
             hs_status st = hs_geo_to_ecef(pts[i], pos + 3 * i, rot + 9 * i, g->err);
@@ -195,8 +192,7 @@ hs_status hs__gen_city(hs__gen *g) {
     mesh[1] = stepped_tower(g, &b);
     mesh[2] = round_tower(g, &b);
     mesh[3] = low_rise(g, &b);
-    for (int k = 0; k < 4; k++)
-        mt[k] = HS__GEN_OK(g) ? g->s->meshes[mesh[k]].ntris : 0;
+    for (int k = 0; k < 4; k++) mt[k] = HS__GEN_OK(g) ? g->s->meshes[mesh[k]].ntris : 0;
     /* Ground tile: the block and half of each street around it. */
     double go[3] = {-0.5 * BLOCK, -0.5 * BLOCK, 0}, gu[3] = {BLOCK, 0, 0}, gv[3] = {0, BLOCK, 0};
     hs__mb_panel(&b, go, gu, gv, 4, 4);

@@ -57,8 +57,8 @@ static uint32_t chair_mesh(hs__gen *g, hs__mb *b, uint32_t *tris) {
         hs__mb_box(b, 0, 0.06, -0.02, 0.3, 0.09, 0.02); /* leg (along local +x) */
         hs__mb_xf(b, NULL);
     }
-    hs__mb_cyl(b, 0, 0, 0.06, 0.25, 0.04, 8, 1); /* sleeve */
-    hs__mb_cyl(b, 0, 0, 0.25, 0.42, 0.025, 8, 1); /* gas column */
+    hs__mb_cyl(b, 0, 0, 0.06, 0.25, 0.04, 8, 1);         /* sleeve */
+    hs__mb_cyl(b, 0, 0, 0.25, 0.42, 0.025, 8, 1);        /* gas column */
     hs__mb_box(b, -0.22, 0.42, -0.21, 0.22, 0.45, 0.21); /* seat pan */
     hs__mat_t(m, 0, 0.45, 0);
     hs__mb_xf(b, m);
@@ -87,14 +87,14 @@ static void setting(hs__mb *b, double x, double z, double yaw, double top) {
     double m[16];
     hs__mat_try(m, x, top, z, yaw, 1);
     hs__mb_xf(b, m);
-    hs__mb_box(b, -0.17, 0, -0.12, 0.17, 0.02, 0.12);          /* laptop base */
-    hs__mb_box(b, -0.17, 0.02, -0.13, 0.17, 0.24, -0.12);      /* screen */
-    hs__mb_cyl(b, 0.28, 0.05, 0, 0.12, 0.035, 16, 1);          /* glass */
-    hs__mb_box(b, -0.42, 0, -0.05, -0.22, 0.01, 0.2);          /* notepad */
-    hs__mb_cyl(b, 0.05, -0.3, 0, 0.02, 0.05, 12, 1);           /* mic base */
-    hs__mb_cyl(b, 0.05, -0.3, 0.02, 0.32, 0.006, 8, 0);        /* gooseneck */
+    hs__mb_box(b, -0.17, 0, -0.12, 0.17, 0.02, 0.12);     /* laptop base */
+    hs__mb_box(b, -0.17, 0.02, -0.13, 0.17, 0.24, -0.12); /* screen */
+    hs__mb_cyl(b, 0.28, 0.05, 0, 0.12, 0.035, 16, 1);     /* glass */
+    hs__mb_box(b, -0.42, 0, -0.05, -0.22, 0.01, 0.2);     /* notepad */
+    hs__mb_cyl(b, 0.05, -0.3, 0, 0.02, 0.05, 12, 1);      /* mic base */
+    hs__mb_cyl(b, 0.05, -0.3, 0.02, 0.32, 0.006, 8, 0);   /* gooseneck */
     double hc[3] = {0.05, 0.34, -0.3}, hr[3] = {0.02, 0.03, 0.02};
-    hs__mb_sphere(b, hc, hr, 4, 8);                            /* mic head */
+    hs__mb_sphere(b, hc, hr, 4, 8); /* mic head */
     hs__mb_xf(b, NULL);
 }
 
@@ -104,9 +104,9 @@ static void jug(hs__mb *b, double x, double z, double top) {
 }
 
 typedef struct ttype {
-    uint32_t node, tris;      /* shared table subtree (frame + setting) */
+    uint32_t node, tris; /* shared table subtree (frame + setting) */
     uint32_t nchairs;
-    double chair[8][3];       /* x, z, yaw of each chair */
+    double chair[8][3]; /* x, z, yaw of each chair */
 } ttype;
 
 static ttype rect_table(hs__gen *g, hs__mb *b) {
@@ -118,26 +118,39 @@ static ttype rect_table(hs__gen *g, hs__mb *b) {
     double to[3] = {-L / 2, top, Wd / 2}, tu[3] = {L, 0, 0}, tv[3] = {0, 0, -Wd};
     hs__mb_panel(b, to, tu, tv, 24, 8);
     hs__mb_box(b, -L / 2, top - 0.04, -Wd / 2, L / 2, top - 0.001, Wd / 2);
-    hs__mb_box(b, -L / 2 - 0.02, top - 0.06, -Wd / 2 - 0.02, L / 2 + 0.02, top - 0.04, -Wd / 2 + 0.02);
-    hs__mb_box(b, -L / 2 - 0.02, top - 0.06, Wd / 2 - 0.02, L / 2 + 0.02, top - 0.04, Wd / 2 + 0.02);
+    hs__mb_box(b, -L / 2 - 0.02, top - 0.06, -Wd / 2 - 0.02, L / 2 + 0.02, top - 0.04,
+               -Wd / 2 + 0.02);
+    hs__mb_box(b, -L / 2 - 0.02, top - 0.06, Wd / 2 - 0.02, L / 2 + 0.02, top - 0.04,
+               Wd / 2 + 0.02);
     hs__mb_box(b, -L / 2 - 0.02, top - 0.06, -Wd / 2, -L / 2 + 0.02, top - 0.04, Wd / 2);
     hs__mb_box(b, L / 2 - 0.02, top - 0.06, -Wd / 2, L / 2 + 0.02, top - 0.04, Wd / 2);
     for (int k = 0; k < 4; k++) {
-        double x = (k & 1) ? L / 2 - 0.15 : -L / 2 + 0.15, z = (k & 2) ? Wd / 2 - 0.15 : -Wd / 2 + 0.15;
+        double x = (k & 1) ? L / 2 - 0.15 : -L / 2 + 0.15,
+               z = (k & 2) ? Wd / 2 - 0.15 : -Wd / 2 + 0.15;
         hs__mb_cyl(b, x, z, 0, top - 0.06, 0.04, 16, 1);
     }
-    hs__mb_box(b, -L / 2 + 0.15, top - 0.16, -Wd / 2 + 0.12, L / 2 - 0.15, top - 0.06, -Wd / 2 + 0.14);
-    hs__mb_box(b, -L / 2 + 0.15, top - 0.16, Wd / 2 - 0.14, L / 2 - 0.15, top - 0.06, Wd / 2 - 0.12);
+    hs__mb_box(b, -L / 2 + 0.15, top - 0.16, -Wd / 2 + 0.12, L / 2 - 0.15, top - 0.06,
+               -Wd / 2 + 0.14);
+    hs__mb_box(b, -L / 2 + 0.15, top - 0.16, Wd / 2 - 0.14, L / 2 - 0.15, top - 0.06,
+               Wd / 2 - 0.12);
     hs__mb_box(b, -L / 2 + 0.3, 0.3, -0.01, L / 2 - 0.3, top - 0.16, 0.01); /* modesty panel */
     t.tris += child_mesh(g, b, t.node, "table-rect/frame");
     t.nchairs = 8;
     for (int i = 0; i < 3; i++) {
         double x = -1.2 + 1.2 * i;
-        t.chair[i][0] = x; t.chair[i][1] = -1.2; t.chair[i][2] = 0;
-        t.chair[3 + i][0] = x; t.chair[3 + i][1] = 1.2; t.chair[3 + i][2] = M_PI;
+        t.chair[i][0] = x;
+        t.chair[i][1] = -1.2;
+        t.chair[i][2] = 0;
+        t.chair[3 + i][0] = x;
+        t.chair[3 + i][1] = 1.2;
+        t.chair[3 + i][2] = M_PI;
     }
-    t.chair[6][0] = -2.3; t.chair[6][1] = 0; t.chair[6][2] = 0.5 * M_PI;
-    t.chair[7][0] = 2.3; t.chair[7][1] = 0; t.chair[7][2] = -0.5 * M_PI;
+    t.chair[6][0] = -2.3;
+    t.chair[6][1] = 0;
+    t.chair[6][2] = 0.5 * M_PI;
+    t.chair[7][0] = 2.3;
+    t.chair[7][1] = 0;
+    t.chair[7][2] = -0.5 * M_PI;
     for (uint32_t c = 0; c < t.nchairs; c++) {
         /* The setting in front of the chair, on the table. */
         double yaw = t.chair[c][2];
@@ -211,9 +224,8 @@ static uint32_t shelf_mesh(hs__gen *g, hs__mb *b, const char *name, uint32_t *tr
 
 /* A grid of kx x kz instances of mesh m (one patch of px x pz) at height
  * y under parent, grouped in rows; returns the triangles made. */
-static uint64_t patches(hs__gen *g, uint32_t parent, const char *name, uint32_t m,
-                        uint32_t kx, uint32_t kz, double x0, double z0, double px, double pz,
-                        double y) {
+static uint64_t patches(hs__gen *g, uint32_t parent, const char *name, uint32_t m, uint32_t kx,
+                        uint32_t kz, double x0, double z0, double px, double pz, double y) {
     char nm[64];
     double mt[16];
     uint32_t grp = hs__gen_node(g, parent, name, NULL, HS_NONE);
@@ -286,8 +298,8 @@ static void room(hs__gen *g, hs__mb *b, double rw, double rd, uint64_t *left) {
     hs__facade dw = {{-rw / 2, 0, rd / 2}, 2, -1, 0, 1};
     for (int i = 0; i < 2; i++) {
         double s = rd * (i + 1) / 3;
-        hs__fbox(b, &dw, s - 0.55, s + 0.55, 0, 2.2, 0, 0.05);     /* leaf */
-        hs__fbox(b, &dw, s - 0.65, s - 0.55, 0, 2.3, 0, 0.08);     /* frame */
+        hs__fbox(b, &dw, s - 0.55, s + 0.55, 0, 2.2, 0, 0.05); /* leaf */
+        hs__fbox(b, &dw, s - 0.65, s - 0.55, 0, 2.3, 0, 0.08); /* frame */
         hs__fbox(b, &dw, s + 0.55, s + 0.65, 0, 2.3, 0, 0.08);
         hs__fbox(b, &dw, s - 0.65, s + 0.65, 2.2, 2.3, 0, 0.08);
     }
@@ -331,8 +343,10 @@ hs_status hs__gen_conference(hs__gen *g) {
         double shell = fit_t + kx * kz * (800.0 + 212.0) + 2.0 * (kx + kz) * 144.0;
         double cap = shell + (double)cols * rows * cluster_t + shelf_avg * nshelf_x;
         if (cap >= (double)n || cols * rows > 4000000u) break;
-        if (cols <= 1.5 * rows) cols++;
-        else rows++;
+        if (cols <= 1.5 * rows)
+            cols++;
+        else
+            rows++;
     }
     uint64_t left = n;
     room(g, &b, rw, rd, &left);

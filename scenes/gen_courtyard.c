@@ -39,19 +39,18 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define CELL 130.0  /* court pitch */
-#define RING 50.0   /* distance of building centres from the court centre */
-#define SLOT 28.0   /* spacing of the three buildings along a side */
+#define CELL 130.0 /* court pitch */
+#define RING 50.0  /* distance of building centres from the court centre */
+#define SLOT 28.0  /* spacing of the three buildings along a side */
 
 typedef struct btype {
     const char *name;
-    uint32_t node;  /* shared subtree */
-    uint32_t tris;  /* triangles of one instance */
+    uint32_t node; /* shared subtree */
+    uint32_t tris; /* triangles of one instance */
 } btype;
 
 /* Links a new mesh node under the type node. */
-static uint32_t part(hs__gen *g, hs__mb *b, uint32_t type_node, const char *name,
-                     uint32_t *tris) {
+static uint32_t part(hs__gen *g, hs__mb *b, uint32_t type_node, const char *name, uint32_t *tris) {
     *tris += b->nt;
     uint32_t m = hs__mb_commit(g, b, name);
     return hs__gen_node(g, type_node, name, NULL, m);
@@ -63,10 +62,38 @@ static hs__facade facade(int k, double W, double D) {
     hs__facade f;
     memset(&f, 0, sizeof f);
     switch (k) {
-    case 0: f.o[0] = -W / 2; f.o[2] = D / 2; f.ua = 0; f.us = 1; f.na = 2; f.ns = 1; break;
-    case 1: f.o[0] = W / 2; f.o[2] = -D / 2; f.ua = 0; f.us = -1; f.na = 2; f.ns = -1; break;
-    case 2: f.o[0] = W / 2; f.o[2] = D / 2; f.ua = 2; f.us = -1; f.na = 0; f.ns = 1; break;
-    default: f.o[0] = -W / 2; f.o[2] = -D / 2; f.ua = 2; f.us = 1; f.na = 0; f.ns = -1; break;
+    case 0:
+        f.o[0] = -W / 2;
+        f.o[2] = D / 2;
+        f.ua = 0;
+        f.us = 1;
+        f.na = 2;
+        f.ns = 1;
+        break;
+    case 1:
+        f.o[0] = W / 2;
+        f.o[2] = -D / 2;
+        f.ua = 0;
+        f.us = -1;
+        f.na = 2;
+        f.ns = -1;
+        break;
+    case 2:
+        f.o[0] = W / 2;
+        f.o[2] = D / 2;
+        f.ua = 2;
+        f.us = -1;
+        f.na = 0;
+        f.ns = 1;
+        break;
+    default:
+        f.o[0] = -W / 2;
+        f.o[2] = -D / 2;
+        f.ua = 2;
+        f.us = 1;
+        f.na = 0;
+        f.ns = -1;
+        break;
     }
     return f;
 }
@@ -103,7 +130,7 @@ static btype hall(hs__gen *g, hs__mb *b) {
     hs__mb_box(b, 7, H + 2, -3, 8, H + 7, -2);
     part(g, b, t.node, "hall/roof", &t.tris);
     for (int i = 0; i < 6; i++) hs__column(b, -6.5 + 2.6 * i, D / 2 + 2.6, 0, 8.2, 0.36, 16);
-    hs__mb_box(b, -7.6, 8.2, D / 2 + 1.4, 7.6, 9.2, D / 2 + 3.4); /* entablature */
+    hs__mb_box(b, -7.6, 8.2, D / 2 + 1.4, 7.6, 9.2, D / 2 + 3.4);      /* entablature */
     hs__gable(b, -7.6, 7.6, D / 2 + 1.4, D / 2 + 3.4, 9.2, 1.5, 2, 1); /* pediment */
     part(g, b, t.node, "hall/portico", &t.tris);
     return t;
@@ -162,7 +189,7 @@ static btype arcade(hs__gen *g, hs__mb *b) {
     part(g, b, t.node, "arcade/body", &t.tris);
     double ro[3] = {-W / 2, H, D / 2}, ru[3] = {W, 0, 0}, rv[3] = {0, 0, -D};
     hs__mb_panel(b, ro, ru, rv, 24, 12);
-    hs__mb_box(b, -W / 2, H, D / 2 - 0.3, W / 2, H + 0.15, D / 2);      /* parapet base */
+    hs__mb_box(b, -W / 2, H, D / 2 - 0.3, W / 2, H + 0.15, D / 2);       /* parapet base */
     hs__mb_box(b, -W / 2, H + 0.9, D / 2 - 0.3, W / 2, H + 1.05, D / 2); /* rail */
     for (int i = 0; i < 24; i++) {
         double x = -W / 2 + 0.5 + (W - 1) * i / 23;
@@ -172,7 +199,8 @@ static btype arcade(hs__gen *g, hs__mb *b) {
     hs__mb_box(b, -W / 2, H, -D / 2, -W / 2 + 0.3, H + 1.0, D / 2);
     hs__mb_box(b, W / 2 - 0.3, H, -D / 2, W / 2, H + 1.0, D / 2);
     part(g, b, t.node, "arcade/roof", &t.tris);
-    for (int i = 0; i <= 10; i++) hs__column(b, -W / 2 + 0.4 + (W - 0.8) * i / 10, D / 2 - 0.4, 0, 4.0, 0.3, 16);
+    for (int i = 0; i <= 10; i++)
+        hs__column(b, -W / 2 + 0.4 + (W - 0.8) * i / 10, D / 2 - 0.4, 0, 4.0, 0.3, 16);
     hs__mb_box(b, -W / 2, 4.0, D / 2 - 0.8, W / 2, 4.4, D / 2); /* beam */
     part(g, b, t.node, "arcade/columns", &t.tris);
     return t;
@@ -199,8 +227,8 @@ static btype chapel(hs__gen *g, hs__mb *b) {
     double bx = -W / 2 + 3;
     hs__mb_box(b, bx - 1.8, H + 3, -1.8, bx + 1.8, H + 10, 1.8);
     for (int k = 0; k < 4; k++)
-        hs__column(b, bx + ((k & 1) ? 1.45 : -1.45), (k & 2) ? 1.45 : -1.45, H + 10, H + 13.5,
-                   0.25, 16);
+        hs__column(b, bx + ((k & 1) ? 1.45 : -1.45), (k & 2) ? 1.45 : -1.45, H + 10, H + 13.5, 0.25,
+                   16);
     hs__mb_box(b, bx - 1.9, H + 13.5, -1.9, bx + 1.9, H + 14.1, 1.9);
     hs__mb_cone(b, bx, 0, H + 14.1, H + 21, 1.9, 0, 24, 1);
     part(g, b, t.node, "chapel/belfry", &t.tris);
@@ -234,10 +262,12 @@ hs_status hs__gen_courtyard(hs__gen *g) {
     tree_t[0] = b.nt;
     tree[0] = hs__mb_commit(g, &b, "tree/lime");
     hs__mb_cyl(&b, 0, 0, 0, 2.0, 0.2, 8, 0);
-    for (int k = 0; k < 4; k++) hs__mb_cone(&b, 0, 0, 1.6 + 1.3 * k, 4.2 + 1.3 * k, 1.9 - 0.4 * k, 0, 16, 1);
+    for (int k = 0; k < 4; k++)
+        hs__mb_cone(&b, 0, 0, 1.6 + 1.3 * k, 4.2 + 1.3 * k, 1.9 - 0.4 * k, 0, 16, 1);
     tree_t[1] = b.nt;
     tree[1] = hs__mb_commit(g, &b, "tree/yew");
-    for (int i = 0; i < 6; i++) hs__mb_box(&b, -5 + 2 * i - 0.08, 0, -0.08, -5 + 2 * i + 0.08, 1.4, 0.08);
+    for (int i = 0; i < 6; i++)
+        hs__mb_box(&b, -5 + 2 * i - 0.08, 0, -0.08, -5 + 2 * i + 0.08, 1.4, 0.08);
     hs__mb_box(&b, -5, 0.4, -0.03, 5, 0.5, 0.03);
     hs__mb_box(&b, -5, 1.1, -0.03, 5, 1.2, 0.03);
     uint32_t fence_t = b.nt, fence = hs__mb_commit(g, &b, "fence");

@@ -16,9 +16,9 @@
 #endif
 
 typedef struct terrain {
-    uint32_t G;    /* cells per side */
-    double S;      /* side in metres */
-    double *h;     /* (G+1)^2 heights, row j (z) major */
+    uint32_t G; /* cells per side */
+    double S;   /* side in metres */
+    double *h;  /* (G+1)^2 heights, row j (z) major */
 } terrain;
 
 /* Height of the terrain mesh (not of the smooth function) at (x, z), on
@@ -35,8 +35,8 @@ static double terrain_at(const terrain *t, double x, double z) {
     if (s > 1) s = 1;
     if (u > 1) u = 1;
     uint32_t W = t->G + 1;
-    double h00 = t->h[j * W + i], h10 = t->h[j * W + i + 1],
-           h01 = t->h[(j + 1) * W + i], h11 = t->h[(j + 1) * W + i + 1];
+    double h00 = t->h[j * W + i], h10 = t->h[j * W + i + 1], h01 = t->h[(j + 1) * W + i],
+           h11 = t->h[(j + 1) * W + i + 1];
     if (s >= u) return h00 + s * (h10 - h00) + u * (h11 - h10);
     return h00 + u * (h01 - h00) + s * (h11 - h01);
 }

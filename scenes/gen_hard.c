@@ -117,7 +117,11 @@ static void slivers_part(hs__gen *g, uint64_t budget) {
                 e[1] = d[0];
                 e[2] = 0;
                 l = sqrt(e[0] * e[0] + e[1] * e[1]);
-                if (l < 1e-9) { e[0] = 1; e[1] = 0; l = 1; }
+                if (l < 1e-9) {
+                    e[0] = 1;
+                    e[1] = 0;
+                    l = 1;
+                }
             }
             for (int k = 0; k < 3; k++) e[k] /= l;
         }
@@ -125,8 +129,7 @@ static void slivers_part(hs__gen *g, uint64_t budget) {
         uint32_t a = hs__mb_v(&b, p[0], p[1], p[2]);
         uint32_t c = hs__mb_v(&b, p[0] + L * d[0], p[1] + L * d[1], p[2] + L * d[2]);
         uint32_t m = hs__mb_v(&b, p[0] + 0.5 * L * d[0] + h * e[0],
-                              p[1] + 0.5 * L * d[1] + h * e[1],
-                              p[2] + 0.5 * L * d[2] + h * e[2]);
+                              p[1] + 0.5 * L * d[1] + h * e[1], p[2] + 0.5 * L * d[2] + h * e[2]);
         hs__mb_t(&b, a, c, m);
     }
     flush(g, &b, nd, "slivers", 1);
@@ -144,7 +147,8 @@ static void zero_area_part(hs__gen *g, uint64_t budget) {
         p[0] = hs_rng_below(&g->rng, 300) / 8.0 + 1;
         p[1] = hs_rng_below(&g->rng, 60) / 8.0 + 0.5;
         p[2] = hs_rng_below(&g->rng, 300) / 8.0 + 1;
-        double s1 = (1 + hs_rng_below(&g->rng, 16)) / 8.0, s2 = (1 + hs_rng_below(&g->rng, 16)) / 8.0;
+        double s1 = (1 + hs_rng_below(&g->rng, 16)) / 8.0,
+               s2 = (1 + hs_rng_below(&g->rng, 16)) / 8.0;
         uint32_t a, c, d;
         switch (i % 5) {
         case 0: /* collinear along an axis */
@@ -258,7 +262,9 @@ static void fans_part(hs__gen *g, uint64_t budget) {
         /* Fan plane: horizontal (exactly y = const), vertical, or tilted. */
         double e1[3] = {1, 0, 0}, e2[3] = {0, 0, 1};
         if (f % 3 == 1) {
-            e2[0] = 0; e2[1] = 1; e2[2] = 0;
+            e2[0] = 0;
+            e2[1] = 1;
+            e2[2] = 0;
         } else if (f % 3 == 2) {
             unit_dir(&g->rng, e1);
             double t[3];
@@ -267,7 +273,12 @@ static void fans_part(hs__gen *g, uint64_t budget) {
             e2[1] = e1[2] * t[0] - e1[0] * t[2];
             e2[2] = e1[0] * t[1] - e1[1] * t[0];
             double l = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
-            if (l < 1e-6) { e2[0] = 0; e2[1] = 1; e2[2] = 0; l = 1; }
+            if (l < 1e-6) {
+                e2[0] = 0;
+                e2[1] = 1;
+                e2[2] = 0;
+                l = 1;
+            }
             for (int q = 0; q < 3; q++) e2[q] /= l;
         }
         uint32_t centre = hs__mb_v(&b, c[0], c[1], c[2]);
@@ -320,8 +331,8 @@ static void offsets_part(hs__gen *g, uint64_t budget) {
             unit_dir(&g->rng, dir);
         }
         double m[16];
-        hs__mat_try(m, mag * dir[0], mag * dir[1], mag * dir[2],
-                    hs_rng_range(&g->rng, 0, 2 * M_PI), 1);
+        hs__mat_try(m, mag * dir[0], mag * dir[1], mag * dir[2], hs_rng_range(&g->rng, 0, 2 * M_PI),
+                    1);
         hs__gen_node(g, grp, NULL, m, ms[k]);
         left -= mt[k];
         i++;
@@ -334,8 +345,7 @@ static void offsets_part(hs__gen *g, uint64_t budget) {
 hs_status hs__gen_hard(hs__gen *g) {
     uint64_t n = g->n;
     hs__gen_root(g, "hard");
-    uint64_t fl = n / 5, wa = n / 10, sl = n / 10, za = n / 10, du = n / 10,
-             fa = n * 3 / 20;
+    uint64_t fl = n / 5, wa = n / 10, sl = n / 10, za = n / 10, du = n / 10, fa = n * 3 / 20;
     uint64_t of = n - fl - wa - sl - za - du - fa;
     floor_part(g, fl);
     walls_part(g, wa);

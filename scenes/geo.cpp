@@ -19,15 +19,14 @@ hs_status check_pos(const hs_geo_pos &p, const char *what, hs_err *err) {
     if (!std::isfinite(p.lat) || !std::isfinite(p.lon) || !std::isfinite(p.h))
         return hs_fail(err, HS_ERR_INPUT, "%s: geodetic position is not finite", what);
     if (p.lat < -90.0 || p.lat > 90.0)
-        return hs_fail(err, HS_ERR_INPUT,
-                       "%s: latitude %g is outside [-90, 90] degrees", what, p.lat);
+        return hs_fail(err, HS_ERR_INPUT, "%s: latitude %g is outside [-90, 90] degrees", what,
+                       p.lat);
     return HS_OK;
 }
 
-}  // namespace
+} // namespace
 
-extern "C" hs_status hs_geo_to_ecef(hs_geo_pos p, double ecef[3], double rot[9],
-                                    hs_err *err) {
+extern "C" hs_status hs_geo_to_ecef(hs_geo_pos p, double ecef[3], double rot[9], hs_err *err) {
     hs_status st = check_pos(p, "geocentric conversion", err);
     if (st != HS_OK) return st;
     try {
@@ -46,8 +45,8 @@ extern "C" hs_status hs_geo_to_ecef(hs_geo_pos p, double ecef[3], double rot[9],
     }
 }
 
-extern "C" hs_status hs_geo_to_enu(hs_geo_pos origin, size_t n, const hs_geo_pos *p,
-                                   double *enu, double *rot, hs_err *err) {
+extern "C" hs_status hs_geo_to_enu(hs_geo_pos origin, size_t n, const hs_geo_pos *p, double *enu,
+                                   double *rot, hs_err *err) {
     hs_status st = check_pos(origin, "local cartesian origin", err);
     if (st != HS_OK) return st;
     for (size_t i = 0; i < n; i++) {
@@ -77,8 +76,8 @@ extern "C" hs_status hs_geo_to_enu(hs_geo_pos origin, size_t n, const hs_geo_pos
     }
 }
 
-extern "C" hs_status hs_geo_metres_per_degree(hs_geo_pos p, double *per_lat,
-                                              double *per_lon, hs_err *err) {
+extern "C" hs_status hs_geo_metres_per_degree(hs_geo_pos p, double *per_lat, double *per_lon,
+                                              hs_err *err) {
     hs_status st = check_pos(p, "metres per degree", err);
     if (st != HS_OK) return st;
     try {

@@ -33,19 +33,17 @@ typedef struct hs_geo_pos {
 
 /* ECEF position of p; rot (may be NULL) receives the ENU-at-p -> ECEF
  * rotation. */
-hs_status hs_geo_to_ecef(hs_geo_pos p, double ecef[3], double rot[9],
-                         hs_err *err);
+hs_status hs_geo_to_ecef(hs_geo_pos p, double ecef[3], double rot[9], hs_err *err);
 
 /* Local ENU coordinates of the n points p[] relative to origin (metres,
  * x east, y north, z up at the origin), into enu[3 * n]; rot (may be NULL)
  * receives n row-major rotations, ENU-at-p[i] -> origin ENU, 9 doubles each. */
-hs_status hs_geo_to_enu(hs_geo_pos origin, size_t n, const hs_geo_pos *p,
-                        double *enu, double *rot, hs_err *err);
+hs_status hs_geo_to_enu(hs_geo_pos origin, size_t n, const hs_geo_pos *p, double *enu, double *rot,
+                        hs_err *err);
 
 /* Metres per degree of latitude and of longitude at p (the radii of
  * curvature of the ellipsoid), to lay out a grid in degrees. */
-hs_status hs_geo_metres_per_degree(hs_geo_pos p, double *per_lat,
-                                   double *per_lon, hs_err *err);
+hs_status hs_geo_metres_per_degree(hs_geo_pos p, double *per_lat, double *per_lon, hs_err *err);
 
 #ifdef __cplusplus
 }

@@ -110,8 +110,7 @@ void hs_gltf_opts_default(hs_gltf_opts *o);
 hs_status hs_gltf_load_opts(const char *path, const hs_gltf_opts *opts, hs_scene **out,
                             hs_gltf_report *rep, hs_err *err);
 /* hs_gltf_load_opts with the defaults. */
-hs_status hs_gltf_load(const char *path, hs_scene **out, hs_gltf_report *rep,
-                       hs_err *err);
+hs_status hs_gltf_load(const char *path, hs_scene **out, hs_gltf_report *rep, hs_err *err);
 
 /* Saves s (which must pass hs_scene_validate) to path; binary .glb when
  * path ends in ".glb" (any case), else .gltf with the buffer embedded as a

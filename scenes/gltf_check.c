@@ -39,9 +39,11 @@ const char *hs__gl_comp_name(int ct) {
 }
 
 int hs__gl_type_comps(const char *t, int *cols) {
-    static const struct { const char *n; int c, cols; } T[] = {
-        {"SCALAR", 1, 1}, {"VEC2", 2, 1}, {"VEC3", 3, 1}, {"VEC4", 4, 1},
-        {"MAT2", 4, 2},   {"MAT3", 9, 3}, {"MAT4", 16, 4}};
+    static const struct {
+        const char *n;
+        int c, cols;
+    } T[] = {{"SCALAR", 1, 1}, {"VEC2", 2, 1}, {"VEC3", 3, 1}, {"VEC4", 4, 1},
+             {"MAT2", 4, 2},   {"MAT3", 9, 3}, {"MAT4", 16, 4}};
     for (size_t i = 0; i < sizeof T / sizeof T[0]; i++)
         if (strcmp(t, T[i].n) == 0) {
             *cols = T[i].cols;
@@ -79,7 +81,8 @@ int hs__span_end(uint64_t off, uint64_t stride, uint64_t count, uint64_t es, uin
         *end = off;
         return 1;
     }
-    if (!hs__mul_u64(stride, count - 1, &m) || !hs__add_u64(off, m, &e) || !hs__add_u64(e, es, end)) {
+    if (!hs__mul_u64(stride, count - 1, &m) || !hs__add_u64(off, m, &e) ||
+        !hs__add_u64(e, es, end)) {
         *end = UINT64_MAX;
         return 0;
     }
@@ -101,43 +104,53 @@ hs_status hs__glb_parse(const unsigned char *d, size_t n, hs__glb *c, hs_err *er
     if (n >= 4 && memcmp(d, "glTF", 4) == 0) {
         c->glb = 1;
         if (n < 12)
-            return hs_fail(err, HS_ERR_INPUT, "truncated .glb: %zu bytes, the header alone needs 12", n);
+            return hs_fail(err, HS_ERR_INPUT,
+                           "truncated .glb: %zu bytes, the header alone needs 12", n);
         uint32_t version = rd32(d + 4), length = rd32(d + 8);
         if (version == 1)
             return hs_fail(err, HS_ERR_INPUT,
                            "binary glTF 1.0 (.glb version 1) is not supported; only glTF 2.0 is");
-        if (version != 2) return hs_fail(err, HS_ERR_INPUT, "unsupported .glb version %u (only 2)", version);
+        if (version != 2)
+            return hs_fail(err, HS_ERR_INPUT, "unsupported .glb version %u (only 2)", version);
         if (length > n)
-            return hs_fail(err, HS_ERR_INPUT, "truncated .glb: the header says %u bytes but the file has %zu",
-                           length, n);
+            return hs_fail(err, HS_ERR_INPUT,
+                           "truncated .glb: the header says %u bytes but the file has %zu", length,
+                           n);
         if (length < n)
-            return hs_fail(err, HS_ERR_INPUT, "the .glb header says %u bytes but the file has %zu", length, n);
+            return hs_fail(err, HS_ERR_INPUT, "the .glb header says %u bytes but the file has %zu",
+                           length, n);
         if (length < 20)
-            return hs_fail(err, HS_ERR_INPUT, "truncated .glb: %u bytes, no room for the JSON chunk header",
-                           length);
+            return hs_fail(err, HS_ERR_INPUT,
+                           "truncated .glb: %u bytes, no room for the JSON chunk header", length);
         uint32_t jlen = rd32(d + 12), jtype = rd32(d + 16);
         if (jtype != HS_GLB_CHUNK_JSON)
-            return hs_fail(err, HS_ERR_INPUT, "the first .glb chunk has type 0x%08x, not JSON", jtype);
+            return hs_fail(err, HS_ERR_INPUT, "the first .glb chunk has type 0x%08x, not JSON",
+                           jtype);
         if (jlen == 0) return hs_fail(err, HS_ERR_INPUT, "the .glb JSON chunk is empty");
         if (20ull + jlen > length)
-            return hs_fail(err, HS_ERR_INPUT,
-                           "truncated .glb: the JSON chunk has %u bytes but only %u follow its header", jlen,
-                           length - 20);
+            return hs_fail(
+                err, HS_ERR_INPUT,
+                "truncated .glb: the JSON chunk has %u bytes but only %u follow its header", jlen,
+                length - 20);
         c->json = (const char *)d + 20;
         c->json_len = jlen;
         uint64_t at = 20ull + jlen;
         if (at < length) {
             if (at + 8 > length)
-                return hs_fail(err, HS_ERR_INPUT, "truncated .glb: the chunk after JSON has no complete header");
+                return hs_fail(err, HS_ERR_INPUT,
+                               "truncated .glb: the chunk after JSON has no complete header");
             uint32_t blen = rd32(d + at), btype = rd32(d + at + 4);
             if (btype != HS_GLB_CHUNK_BIN)
-                return hs_fail(err, HS_ERR_INPUT, "the second .glb chunk has type 0x%08x, not BIN", btype);
+                return hs_fail(err, HS_ERR_INPUT, "the second .glb chunk has type 0x%08x, not BIN",
+                               btype);
             if (at + 8 + blen > length)
-                return hs_fail(err, HS_ERR_INPUT,
-                               "truncated .glb: the BIN chunk has %u bytes but only %llu follow its header",
-                               blen, (unsigned long long)(length - at - 8));
+                return hs_fail(
+                    err, HS_ERR_INPUT,
+                    "truncated .glb: the BIN chunk has %u bytes but only %llu follow its header",
+                    blen, (unsigned long long)(length - at - 8));
             if (blen < 4 || blen % 4)
-                return hs_fail(err, HS_ERR_INPUT, "the .glb BIN chunk length %u is not a positive multiple of 4",
+                return hs_fail(err, HS_ERR_INPUT,
+                               "the .glb BIN chunk length %u is not a positive multiple of 4",
                                blen);
             c->bin = d + at + 8;
             c->bin_len = blen;
@@ -148,7 +161,8 @@ hs_status hs__glb_parse(const unsigned char *d, size_t n, hs__glb *c, hs_err *er
     if (n >= 3 && d[0] == 0xEF && d[1] == 0xBB && d[2] == 0xBF) i = 3; /* BOM */
     while (i < n && (d[i] == ' ' || d[i] == '\t' || d[i] == '\r' || d[i] == '\n')) i++;
     if (i == n || d[i] != '{')
-        return hs_fail(err, HS_ERR_INPUT, "not a glTF file: neither a .glb header nor a JSON object");
+        return hs_fail(err, HS_ERR_INPUT,
+                       "not a glTF file: neither a .glb header nor a JSON object");
     c->json = (const char *)d;
     c->json_len = n;
     return HS_OK;
@@ -157,9 +171,10 @@ hs_status hs__glb_parse(const unsigned char *d, size_t n, hs__glb *c, hs_err *er
 /* ==== uris ============================================================ */
 
 static int hexval(char c) {
-    return c >= '0' && c <= '9' ? c - '0'
+    return c >= '0' && c <= '9'     ? c - '0'
            : (c >= 'a' && c <= 'f') ? c - 'a' + 10
-           : (c >= 'A' && c <= 'F') ? c - 'A' + 10 : 0;
+           : (c >= 'A' && c <= 'F') ? c - 'A' + 10
+                                    : 0;
 }
 
 char *hs__uri_decode(const char *s, size_t n, size_t *len) {
@@ -212,8 +227,8 @@ static int stays_below(const char *p) {
     return 1;
 }
 
-hs_status hs__uri_resolve(const char *scene_path, const char *dec, size_t n, int allow_outside, char **out,
-                          hs_err *err) {
+hs_status hs__uri_resolve(const char *scene_path, const char *dec, size_t n, int allow_outside,
+                          char **out, hs_err *err) {
     *out = NULL;
     if (n == 0) return hs_fail(err, HS_ERR_INPUT, "empty uri");
     if (memchr(dec, 0, n)) return hs_fail(err, HS_ERR_INPUT, "the uri holds a NUL byte");
@@ -222,8 +237,9 @@ hs_status hs__uri_resolve(const char *scene_path, const char *dec, size_t n, int
                        "absolute uri refused: only files inside the scene file's folder are read "
                        "(--allow-uri-outside allows any)");
     if (!allow_outside && !stays_below(dec))
-        return hs_fail(err, HS_ERR_INPUT,
-                       "the uri leads outside the scene file's folder (--allow-uri-outside allows it)");
+        return hs_fail(
+            err, HS_ERR_INPUT,
+            "the uri leads outside the scene file's folder (--allow-uri-outside allows it)");
     char *dir = dir_of(scene_path);
     if (!dir) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
     size_t dl = strlen(dir);
@@ -241,7 +257,8 @@ hs_status hs__uri_resolve(const char *scene_path, const char *dec, size_t n, int
         char *rdir = realpath(dir, NULL);
         char *rfile = rdir ? realpath(joined, NULL) : NULL;
         if (!rdir)
-            st = hs_fail(err, HS_ERR_IO, "cannot resolve the scene file's folder: %s", strerror(errno));
+            st = hs_fail(err, HS_ERR_IO, "cannot resolve the scene file's folder: %s",
+                         strerror(errno));
         else if (!rfile)
             st = hs_fail(err, HS_ERR_IO, "cannot open: %s", strerror(errno));
         else {
@@ -249,9 +266,10 @@ hs_status hs__uri_resolve(const char *scene_path, const char *dec, size_t n, int
             int inside = strncmp(rfile, rdir, rl) == 0 &&
                          (rfile[rl] == '/' || (rl == 1 && rdir[0] == '/'));
             if (!inside)
-                st = hs_fail(err, HS_ERR_INPUT,
-                             "the uri leads outside the scene file's folder through a symbolic link "
-                             "(--allow-uri-outside allows it)");
+                st = hs_fail(
+                    err, HS_ERR_INPUT,
+                    "the uri leads outside the scene file's folder through a symbolic link "
+                    "(--allow-uri-outside allows it)");
             else {
                 hs_free(joined);
                 joined = rfile;
@@ -272,7 +290,8 @@ hs_status hs__uri_resolve(const char *scene_path, const char *dec, size_t n, int
 
 /* ==== reading ========================================================= */
 
-hs_status hs__file_read(const char *path, const char *what, uint64_t max_size, hs__file *out, hs_err *err) {
+hs_status hs__file_read(const char *path, const char *what, uint64_t max_size, hs__file *out,
+                        hs_err *err) {
     out->data = NULL;
     out->size = 0;
     const char *sep = *what ? ": " : "";
@@ -299,7 +318,8 @@ hs_status hs__file_read(const char *path, const char *what, uint64_t max_size, h
     unsigned char *d = hs_trymalloc(n ? n : 1);
     if (!d) {
         close(fd);
-        return hs_fail(err, HS_ERR_NOMEM, "out of memory reading %llu bytes", (unsigned long long)n);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory reading %llu bytes",
+                       (unsigned long long)n);
     }
     size_t got = 0;
     while (got < n) {
@@ -317,7 +337,8 @@ hs_status hs__file_read(const char *path, const char *what, uint64_t max_size, h
     close(fd);
     if (got != n) {
         hs_free(d);
-        return hs_fail(err, HS_ERR_IO, "%s%sfile shrank while reading (%zu of %zu bytes)", what, sep, got, n);
+        return hs_fail(err, HS_ERR_IO, "%s%sfile shrank while reading (%zu of %zu bytes)", what,
+                       sep, got, n);
     }
     out->data = d;
     out->size = n;
@@ -348,7 +369,8 @@ int hs__base64_decode(const char *s, size_t n, unsigned char *out, size_t *len) 
             v[k] = (c == '=' && i + k >= n - pad) ? 0 : T[c];
             if (v[k] < 0) return 0;
         }
-        uint32_t w = (uint32_t)v[0] << 18 | (uint32_t)v[1] << 12 | (uint32_t)v[2] << 6 | (uint32_t)v[3];
+        uint32_t w = (uint32_t)v[0] << 18 | (uint32_t)v[1] << 12 | (uint32_t)v[2] << 6 |
+                     (uint32_t)v[3];
         if (o < total) out[o++] = (unsigned char)(w >> 16);
         if (o < total) out[o++] = (unsigned char)(w >> 8);
         if (o < total) out[o++] = (unsigned char)w;

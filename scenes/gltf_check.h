@@ -53,8 +53,8 @@ int hs__range_in(uint64_t off, uint64_t len, uint64_t size);
 
 /* The .glb container of d[0..n). */
 typedef struct hs__glb {
-    int glb;              /* 1: a .glb; 0: JSON text */
-    const char *json;     /* the JSON text (into d) */
+    int glb;          /* 1: a .glb; 0: JSON text */
+    const char *json; /* the JSON text (into d) */
     size_t json_len;
     const unsigned char *bin; /* the BIN chunk payload, NULL if none */
     size_t bin_len;

@@ -111,10 +111,10 @@ template <class F> hs_status guarded(hs_err *err, F f) {
  * decoder and its string copies took 30 s for 10^7 triangles) and the JSON
  * given to tinygltf names them "\u0001hsmem<k>" instead. */
 struct CutString {
-    size_t len;      /* length (unescaped) */
-    size_t pad;      /* trailing '=' characters */
-    int64_t blob;    /* index in Parsed::blobs, -1 if not decoded here */
-    bool bad;        /* decoded here, but not valid base64 */
+    size_t len;        /* length (unescaped) */
+    size_t pad;        /* trailing '=' characters */
+    int64_t blob;      /* index in Parsed::blobs, -1 if not decoded here */
+    bool bad;          /* decoded here, but not valid base64 */
     size_t start, end; /* raw span of the JSON string, quotes included */
 };
 
@@ -148,8 +148,8 @@ bool str_in(const json &root, const char *list, const char *name);
  * looked up (a missing one is a warning), never opened. Returns the
  * declared byteLength of every buffer. budget: the bytes buffers may take
  * in all (HS_ERR_LIMIT above). */
-std::vector<uint64_t> check_layout(Parsed &p, const hs__glb &c, const char *path, const hs_gltf_opts &o,
-                                   uint64_t budget, Warnings &warn);
+std::vector<uint64_t> check_layout(Parsed &p, const hs__glb &c, const char *path,
+                                   const hs_gltf_opts &o, uint64_t budget, Warnings &warn);
 
 } // namespace hs_gltf
 

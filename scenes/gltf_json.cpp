@@ -49,11 +49,26 @@ struct DomSax {
         *elem = json(std::forward<V>(v));
         return elem;
     }
-    bool null() { put(nullptr); return true; }
-    bool boolean(bool v) { put(v); return true; }
-    bool number_integer(json::number_integer_t v) { put(v); return true; }
-    bool number_unsigned(json::number_unsigned_t v) { put(v); return true; }
-    bool number_float(json::number_float_t v, const std::string &) { put(v); return true; }
+    bool null() {
+        put(nullptr);
+        return true;
+    }
+    bool boolean(bool v) {
+        put(v);
+        return true;
+    }
+    bool number_integer(json::number_integer_t v) {
+        put(v);
+        return true;
+    }
+    bool number_unsigned(json::number_unsigned_t v) {
+        put(v);
+        return true;
+    }
+    bool number_float(json::number_float_t v, const std::string &) {
+        put(v);
+        return true;
+    }
     bool string(std::string &v) {
         size_t k = cut_index(v);
         if (k == SIZE_MAX) {
@@ -67,12 +82,14 @@ struct DomSax {
         std::string unesc;
         if (memchr(str, '\\', n)) { /* escapes (rare): unescape a copy */
             try {
-                unesc = json::parse(std::string(base + c.start, c.end - c.start)).get<std::string>();
+                unesc =
+                    json::parse(std::string(base + c.start, c.end - c.start)).get<std::string>();
             } catch (const json::exception &e) {
                 std::string m = json_msg(e);
                 size_t col = m.find("line 1, column ");
                 if (col != std::string::npos) m = m.substr(m.find(':', col) + 2);
-                error = "JSON syntax error in the string at byte " + std::to_string(c.start) + ": " + m;
+                error = "JSON syntax error in the string at byte " + std::to_string(c.start) +
+                        ": " + m;
                 return false;
             }
             str = unesc.data();
@@ -80,8 +97,10 @@ struct DomSax {
         }
         c.len = n;
         while (c.pad < 2 && c.pad < n && str[n - 1 - c.pad] == '=') c.pad++;
-        const char *b64 = n > 5 && memcmp(str, "data:", 5) == 0 ? strstr_n(str, n, ";base64,") : nullptr;
-        if (decode_uris && b64 && !stack.empty() && stack.back()->is_object() && last_key == "uri") {
+        const char *b64 = n > 5 && memcmp(str, "data:", 5) == 0 ? strstr_n(str, n, ";base64,")
+                                                                : nullptr;
+        if (decode_uris && b64 && !stack.empty() && stack.back()->is_object() &&
+            last_key == "uri") {
             out.blobs.emplace_back();
             c.bad = !base64_decode_strict(b64 + 8, n - (size_t)(b64 + 8 - str), out.blobs.back());
             for (const char *q = str; q < b64; q++) /* the media type: printable ASCII */
@@ -99,7 +118,11 @@ struct DomSax {
     }
     /* The index of a precut() placeholder "\x01cut<k>", or SIZE_MAX. */
     size_t cut_index(const std::string &v) const {
-        if (v.size() < 5 || v.size() > 24 || v.compare(0, 4, "\x01" "cut") != 0) return SIZE_MAX;
+        if (v.size() < 5 || v.size() > 24 ||
+            v.compare(0, 4,
+                      "\x01"
+                      "cut") != 0)
+            return SIZE_MAX;
         char *e = nullptr;
         unsigned long long k = strtoull(v.c_str() + 4, &e, 10);
         return e && !*e && k < out.cut.size() ? (size_t)k : SIZE_MAX;
@@ -139,7 +162,8 @@ struct DomSax {
         return false;
     }
     template <class E> bool parse_error(size_t, const std::string &, const E &ex) {
-        error = std::string(ex.id == 406 ? "JSON number out of range: " : "JSON syntax error: ") + json_msg(ex);
+        error = std::string(ex.id == 406 ? "JSON number out of range: " : "JSON syntax error: ") +
+                json_msg(ex);
         return false;
     }
 };
@@ -264,7 +288,8 @@ bool is_uint(const json &v) {
 void check_version(const json &root) {
     auto a = root.find("asset");
     if (a == root.end())
-        fail(HS_ERR_INPUT, "no 'asset' object: not a glTF 2.0 file (glTF 2.0 requires asset.version)");
+        fail(HS_ERR_INPUT,
+             "no 'asset' object: not a glTF 2.0 file (glTF 2.0 requires asset.version)");
     if (!a->is_object()) mismatch(*a, "an object", "/asset");
     auto v = a->find("version");
     if (v == a->end()) fail(HS_ERR_INPUT, "asset.version is missing: not a glTF 2.0 file");
@@ -281,16 +306,17 @@ void check_version(const json &root) {
     if (sscanf(vs.c_str(), "%u.%u%c", &major, &minor, &tail) != 2)
         fail(HS_ERR_INPUT, "asset.version \"%s\" is not of the form major.minor", vs.c_str());
     if (major < 2)
-        fail(HS_ERR_INPUT, "glTF %s files are not supported (asset.version \"%s\"); only glTF 2.0 is",
-             vs.c_str(), vs.c_str());
-    if (major > 2)
-        fail(HS_ERR_INPUT, "unsupported glTF version \"%s\" (only 2.x)", vs.c_str());
+        fail(HS_ERR_INPUT,
+             "glTF %s files are not supported (asset.version \"%s\"); only glTF 2.0 is", vs.c_str(),
+             vs.c_str());
+    if (major > 2) fail(HS_ERR_INPUT, "unsupported glTF version \"%s\" (only 2.x)", vs.c_str());
     auto mv = a->find("minVersion");
     if (mv != a->end() && mv->is_string()) {
         unsigned M = 0, m = 0;
         if (sscanf(mv->get_ref<const std::string &>().c_str(), "%u.%u", &M, &m) == 2 &&
             (M > 2 || (M == 2 && m > 0)))
-            fail(HS_ERR_INPUT, "the file requires glTF %u.%u (asset.minVersion); only 2.0 is supported", M, m);
+            fail(HS_ERR_INPUT,
+                 "the file requires glTF %u.%u (asset.minVersion); only 2.0 is supported", M, m);
     }
 }
 
@@ -303,30 +329,39 @@ struct Schema;
 struct Field {
     const char *key;
     Kind kind;
-    Kind elem;          /* K_ARR: kind of the elements */
+    Kind elem; /* K_ARR: kind of the elements */
     bool req;
-    const Schema *sub;  /* K_OBJ, or K_ARR of K_OBJ */
-    const char *ref;    /* K_ID, or K_ARR of K_ID: root collection */
-    uint8_t len;        /* K_ARR: exact length, 0 = any */
+    const Schema *sub; /* K_OBJ, or K_ARR of K_OBJ */
+    const char *ref;   /* K_ID, or K_ARR of K_ID: root collection */
+    uint8_t len;       /* K_ARR: exact length, 0 = any */
 };
 struct Schema {
     const Field *f;
     size_t n;
-    Kind wild;          /* kind of every unlisted member (K_ANY: unchecked) */
+    Kind wild; /* kind of every unlisted member (K_ANY: unchecked) */
     const char *wild_ref;
 };
 
-#define F(key, kind) {key, kind, K_ANY, false, nullptr, nullptr, 0}
-#define FR(key, kind) {key, kind, K_ANY, true, nullptr, nullptr, 0}
-#define FID(key, ref) {key, K_ID, K_ANY, false, nullptr, ref, 0}
-#define FIDR(key, ref) {key, K_ID, K_ANY, true, nullptr, ref, 0}
-#define FOBJ(key, sub) {key, K_OBJ, K_ANY, false, &sub, nullptr, 0}
-#define FOBJR(key, sub) {key, K_OBJ, K_ANY, true, &sub, nullptr, 0}
-#define FARR(key, elem, len) {key, K_ARR, elem, false, nullptr, nullptr, len}
-#define FARRID(key, ref) {key, K_ARR, K_ID, false, nullptr, ref, 0}
-#define FARROBJ(key, sub, req) {key, K_ARR, K_OBJ, req, &sub, nullptr, 0}
-#define SCHEMA(name, ...)                                            \
-    const Field name##_f[] = {__VA_ARGS__};                          \
+#define F(key, kind) \
+    { key, kind, K_ANY, false, nullptr, nullptr, 0 }
+#define FR(key, kind) \
+    { key, kind, K_ANY, true, nullptr, nullptr, 0 }
+#define FID(key, ref) \
+    { key, K_ID, K_ANY, false, nullptr, ref, 0 }
+#define FIDR(key, ref) \
+    { key, K_ID, K_ANY, true, nullptr, ref, 0 }
+#define FOBJ(key, sub) \
+    { key, K_OBJ, K_ANY, false, &sub, nullptr, 0 }
+#define FOBJR(key, sub) \
+    { key, K_OBJ, K_ANY, true, &sub, nullptr, 0 }
+#define FARR(key, elem, len) \
+    { key, K_ARR, elem, false, nullptr, nullptr, len }
+#define FARRID(key, ref) \
+    { key, K_ARR, K_ID, false, nullptr, ref, 0 }
+#define FARROBJ(key, sub, req) \
+    { key, K_ARR, K_OBJ, req, &sub, nullptr, 0 }
+#define SCHEMA(name, ...)                   \
+    const Field name##_f[] = {__VA_ARGS__}; \
     const Schema name = {name##_f, sizeof name##_f / sizeof name##_f[0], K_ANY, nullptr}
 
 SCHEMA(S_texinfo, FIDR("index", "textures"), F("texCoord", K_UINT));
@@ -344,9 +379,8 @@ SCHEMA(S_sp_indices, FIDR("bufferView", "bufferViews"), F("byteOffset", K_UINT),
 SCHEMA(S_sp_values, FIDR("bufferView", "bufferViews"), F("byteOffset", K_UINT));
 SCHEMA(S_sparse, FR("count", K_INT), FOBJR("indices", S_sp_indices), FOBJR("values", S_sp_values));
 SCHEMA(S_accessor, FID("bufferView", "bufferViews"), F("byteOffset", K_UINT),
-       FR("componentType", K_INT), F("normalized", K_BOOL), FR("count", K_INT),
-       FR("type", K_STR), FARR("max", K_NUM, 0), FARR("min", K_NUM, 0),
-       FOBJ("sparse", S_sparse), F("name", K_STR));
+       FR("componentType", K_INT), F("normalized", K_BOOL), FR("count", K_INT), FR("type", K_STR),
+       FARR("max", K_NUM, 0), FARR("min", K_NUM, 0), FOBJ("sparse", S_sparse), F("name", K_STR));
 SCHEMA(S_target, FID("node", "nodes"), FR("path", K_STR));
 SCHEMA(S_channel, FR("sampler", K_UINT), FOBJR("target", S_target));
 SCHEMA(S_asampler, FIDR("input", "accessors"), F("interpolation", K_STR),
@@ -368,7 +402,8 @@ const Field S_attributes_f[] = {F("extensions", K_ANY)};
 const Schema S_attributes = {S_attributes_f, 1, K_ID, "accessors"};
 SCHEMA(S_primitive, FOBJR("attributes", S_attributes), FID("indices", "accessors"),
        FID("material", "materials"), F("mode", K_INT), FARROBJ("targets", S_attributes, false));
-SCHEMA(S_mesh, FARROBJ("primitives", S_primitive, true), FARR("weights", K_NUM, 0), F("name", K_STR));
+SCHEMA(S_mesh, FARROBJ("primitives", S_primitive, true), FARR("weights", K_NUM, 0),
+       F("name", K_STR));
 SCHEMA(S_node, FID("camera", "cameras"), FARRID("children", "nodes"), FID("skin", "skins"),
        FARR("matrix", K_NUM, 16), FID("mesh", "meshes"), FARR("rotation", K_NUM, 4),
        FARR("scale", K_NUM, 3), FARR("translation", K_NUM, 3), FARR("weights", K_NUM, 0),
@@ -458,9 +493,11 @@ struct SchemaWalk {
             if (f.kind == K_ARR) {
                 if (!it->is_array()) mismatch(*it, "an array", p);
                 if (f.len && it->size() != f.len)
-                    fail(HS_ERR_INPUT, "%s: expected %u numbers, got %zu", p.c_str(), f.len, it->size());
+                    fail(HS_ERR_INPUT, "%s: expected %u numbers, got %zu", p.c_str(), f.len,
+                         it->size());
                 size_t k = 0;
-                for (const json &e : *it) value(e, f.elem, f.sub, f.ref, p + "/" + std::to_string(k++));
+                for (const json &e : *it)
+                    value(e, f.elem, f.sub, f.ref, p + "/" + std::to_string(k++));
             } else {
                 value(*it, f.kind, f.sub, f.ref, p);
             }
@@ -496,12 +533,20 @@ bool str_in(const json &root, const char *list, const char *name) {
 namespace {
 
 bool ext_supported(const std::string &e) {
-    static const char *const ok[] = {
-        "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu",
-        "EXT_texture_webp", "EXT_texture_avif", "KHR_lights_punctual",
-        "KHR_materials_variants", "KHR_xmp_json_ld", "EXT_lights_image_based",
-        "MSFT_texture_dds", "KHR_materials_pbrSpecularGlossiness", "KHR_technique_webgl",
-        "KHR_techniques_webgl", "KHR_materials_common"};
+    static const char *const ok[] = {"KHR_mesh_quantization",
+                                     "KHR_texture_transform",
+                                     "KHR_texture_basisu",
+                                     "EXT_texture_webp",
+                                     "EXT_texture_avif",
+                                     "KHR_lights_punctual",
+                                     "KHR_materials_variants",
+                                     "KHR_xmp_json_ld",
+                                     "EXT_lights_image_based",
+                                     "MSFT_texture_dds",
+                                     "KHR_materials_pbrSpecularGlossiness",
+                                     "KHR_technique_webgl",
+                                     "KHR_techniques_webgl",
+                                     "KHR_materials_common"};
     for (const char *k : ok)
         if (e == k) return true;
     return e.compare(0, 14, "KHR_materials_") == 0;
@@ -519,9 +564,8 @@ void check_extensions(const json &root, Warnings &warn) {
                      "required extension KHR_draco_mesh_compression is not supported "
                      "(Draco-compressed meshes cannot be read; re-export without Draco)");
             if (n == "EXT_meshopt_compression")
-                fail(HS_ERR_INPUT,
-                     "required extension EXT_meshopt_compression is not supported "
-                     "(compressed buffers cannot be read)");
+                fail(HS_ERR_INPUT, "required extension EXT_meshopt_compression is not supported "
+                                   "(compressed buffers cannot be read)");
             if (!ext_supported(n))
                 fail(HS_ERR_INPUT, "required extension %s is not supported", n.c_str());
         }
@@ -585,8 +629,8 @@ void read_buffer(Parsed &p, size_t i, const std::string &uri, uint64_t len, cons
  * accessors, meshes, cameras, nodes), each reading the sizes the ones
  * before it recorded; kept together so that every bound a later check
  * relies on is visibly established above it (docs/threat-model.md). */
-std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *path, const hs_gltf_opts &o,
-                                   uint64_t budget, Warnings &warn) {
+std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *path,
+                                   const hs_gltf_opts &o, uint64_t budget, Warnings &warn) {
     const json &root = pj.root;
     const std::vector<CutString> &cut = pj.cut;
     std::vector<uint64_t> buf_len, bv_off, bv_len, bv_stride;
@@ -595,12 +639,15 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
         uint64_t total = 0;
         for (const json &b : root["buffers"]) {
             int64_t len = ji(b, "byteLength");
-            if (len < 1) fail(HS_ERR_INPUT, "/buffers/%zu/byteLength: %lld, must be at least 1", i, (long long)len);
+            if (len < 1)
+                fail(HS_ERR_INPUT, "/buffers/%zu/byteLength: %lld, must be at least 1", i,
+                     (long long)len);
             total = sat_add(total, (uint64_t)len);
             if (total > budget)
                 fail(HS_ERR_LIMIT,
-                     "buffers 0..%zu declare %llu bytes, above the memory budget of %llu bytes (--max-memory)", i,
-                     (unsigned long long)total, (unsigned long long)budget);
+                     "buffers 0..%zu declare %llu bytes, above the memory budget of %llu bytes "
+                     "(--max-memory)",
+                     i, (unsigned long long)total, (unsigned long long)budget);
             buf_len.push_back((uint64_t)len);
             i++;
         }
@@ -610,13 +657,18 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
             auto u = b.find("uri");
             if (u == b.end()) {
                 if (!c.glb)
-                    fail(HS_ERR_INPUT, "buffer %zu has no uri (only a .glb may store a buffer in its BIN chunk)", i);
+                    fail(HS_ERR_INPUT,
+                         "buffer %zu has no uri (only a .glb may store a buffer in its BIN chunk)",
+                         i);
                 if (i != 0)
-                    fail(HS_ERR_INPUT, "buffer %zu has no uri (only buffer 0 may use the .glb BIN chunk)", i);
+                    fail(HS_ERR_INPUT,
+                         "buffer %zu has no uri (only buffer 0 may use the .glb BIN chunk)", i);
                 if (!c.bin)
-                    fail(HS_ERR_INPUT, "buffer 0 refers to the .glb BIN chunk but the file has none");
+                    fail(HS_ERR_INPUT,
+                         "buffer 0 refers to the .glb BIN chunk but the file has none");
                 if (len > c.bin_len)
-                    fail(HS_ERR_INPUT, "buffer 0 has byteLength %llu but the .glb BIN chunk has only %zu bytes",
+                    fail(HS_ERR_INPUT,
+                         "buffer 0 has byteLength %llu but the .glb BIN chunk has only %zu bytes",
                          (unsigned long long)len, c.bin_len);
             } else {
                 const std::string &uri = u->get_ref<const std::string &>();
@@ -633,8 +685,10 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
                     if (dl < 0)
                         fail(HS_ERR_INPUT, "buffer %zu: its data URI is not valid base64", i);
                     if ((uint64_t)dl != len)
-                        fail(HS_ERR_INPUT, "buffer %zu: its data URI decodes to %lld bytes but byteLength is %llu",
-                             i, (long long)dl, (unsigned long long)len);
+                        fail(
+                            HS_ERR_INPUT,
+                            "buffer %zu: its data URI decodes to %lld bytes but byteLength is %llu",
+                            i, (long long)dl, (unsigned long long)len);
                 } else {
                     read_buffer(pj, i, uri, len, path, o);
                 }
@@ -653,7 +707,8 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
                 std::string dec = decode_uri(uri);
                 hs_err e;
                 char *file = nullptr;
-                hs_status st = hs__uri_resolve(path, dec.data(), dec.size(), o.allow_uri_outside, &file, &e);
+                hs_status st = hs__uri_resolve(path, dec.data(), dec.size(), o.allow_uri_outside,
+                                               &file, &e);
                 hs_free(file);
                 if (st == HS_ERR_NOMEM) throw std::bad_alloc();
                 if (st != HS_OK)
@@ -668,13 +723,18 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
         for (const json &v : root["bufferViews"]) {
             uint64_t b = ju(v, "buffer"), off = ju(v, "byteOffset");
             int64_t len = ji(v, "byteLength"), stride = ji(v, "byteStride", 0);
-            if (len < 1) fail(HS_ERR_INPUT, "/bufferViews/%zu/byteLength: %lld, must be at least 1", i, (long long)len);
+            if (len < 1)
+                fail(HS_ERR_INPUT, "/bufferViews/%zu/byteLength: %lld, must be at least 1", i,
+                     (long long)len);
             if (!hs__range_in(off, (uint64_t)len, buf_len[b]))
-                fail(HS_ERR_INPUT, "bufferView %zu (%llu bytes from offset %llu) runs past the end of buffer %llu (%llu bytes)",
+                fail(HS_ERR_INPUT,
+                     "bufferView %zu (%llu bytes from offset %llu) runs past the end of buffer "
+                     "%llu (%llu bytes)",
                      i, (unsigned long long)len, (unsigned long long)off, (unsigned long long)b,
                      (unsigned long long)buf_len[b]);
             if (v.contains("byteStride") && (stride < 4 || stride > 252 || stride % 4))
-                fail(HS_ERR_INPUT, "bufferView %zu: byteStride %lld is not a multiple of 4 in [4, 252]", i,
+                fail(HS_ERR_INPUT,
+                     "bufferView %zu: byteStride %lld is not a multiple of 4 in [4, 252]", i,
                      (long long)stride);
             bv_off.push_back(off);
             bv_len.push_back((uint64_t)len);
@@ -688,28 +748,34 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
             int64_t ct = ji(a, "componentType"), count = ji(a, "count");
             int cs = hs__gl_comp_size((int)ct), cols = 1;
             if (!cs)
-                fail(HS_ERR_INPUT, "accessor %zu: componentType %lld (%s) is not allowed in glTF 2.0", i,
+                fail(HS_ERR_INPUT,
+                     "accessor %zu: componentType %lld (%s) is not allowed in glTF 2.0", i,
                      (long long)ct, hs__gl_comp_name((int)ct));
             const std::string &type = a["type"].get_ref<const std::string &>();
             int comps = hs__gl_type_comps(type.c_str(), &cols);
             if (!comps) fail(HS_ERR_INPUT, "accessor %zu: unknown type \"%s\"", i, type.c_str());
-            if (count < 1) fail(HS_ERR_INPUT, "accessor %zu: count %lld, must be at least 1", i, (long long)count);
+            if (count < 1)
+                fail(HS_ERR_INPUT, "accessor %zu: count %lld, must be at least 1", i,
+                     (long long)count);
             uint64_t es = hs__gl_elem_size(comps, cols, cs);
             uint64_t aoff = ju(a, "byteOffset");
             if (a.contains("bufferView")) {
                 uint64_t bv = ju(a, "bufferView");
                 uint64_t stride = bv_stride[bv] ? bv_stride[bv] : es;
                 if (stride < es)
-                    fail(HS_ERR_INPUT, "accessor %zu: bufferView %llu's byteStride %llu is smaller than one %s %s element (%llu bytes)",
+                    fail(HS_ERR_INPUT,
+                         "accessor %zu: bufferView %llu's byteStride %llu is smaller than one %s "
+                         "%s element (%llu bytes)",
                          i, (unsigned long long)bv, (unsigned long long)stride, type.c_str(),
                          hs__gl_comp_name((int)ct), (unsigned long long)es);
                 uint64_t need;
                 if (!hs__span_end(aoff, stride, (uint64_t)count, es, &need) || need > bv_len[bv])
                     fail(HS_ERR_INPUT,
-                         "accessor %zu: %lld elements of %llu bytes from offset %llu need %s%llu bytes but bufferView %llu has %llu",
+                         "accessor %zu: %lld elements of %llu bytes from offset %llu need %s%llu "
+                         "bytes but bufferView %llu has %llu",
                          i, (long long)count, (unsigned long long)es, (unsigned long long)aoff,
-                         need == UINT64_MAX ? "more than " : "", (unsigned long long)need, (unsigned long long)bv,
-                         (unsigned long long)bv_len[bv]);
+                         need == UINT64_MAX ? "more than " : "", (unsigned long long)need,
+                         (unsigned long long)bv, (unsigned long long)bv_len[bv]);
             } else if (aoff) {
                 fail(HS_ERR_INPUT, "accessor %zu has a byteOffset but no bufferView", i);
             }
@@ -717,24 +783,32 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
             if (sp != a.end()) {
                 int64_t sc = ji(*sp, "count");
                 if (sc < 1 || sc > count)
-                    fail(HS_ERR_INPUT, "accessor %zu: sparse count %lld is not in [1, %lld]", i, (long long)sc,
-                         (long long)count);
+                    fail(HS_ERR_INPUT, "accessor %zu: sparse count %lld is not in [1, %lld]", i,
+                         (long long)sc, (long long)count);
                 const json &ix = (*sp)["indices"], &vx = (*sp)["values"];
                 int ict = (int)ji(ix, "componentType");
-                if (ict != HS_GL_UNSIGNED_BYTE && ict != HS_GL_UNSIGNED_SHORT && ict != HS_GL_UNSIGNED_INT)
-                    fail(HS_ERR_INPUT, "accessor %zu: sparse indices have componentType %d (%s), not an unsigned type",
+                if (ict != HS_GL_UNSIGNED_BYTE && ict != HS_GL_UNSIGNED_SHORT &&
+                    ict != HS_GL_UNSIGNED_INT)
+                    fail(HS_ERR_INPUT,
+                         "accessor %zu: sparse indices have componentType %d (%s), not an unsigned "
+                         "type",
                          i, ict, hs__gl_comp_name(ict));
                 uint64_t ibv = ju(ix, "bufferView"), ioff = ju(ix, "byteOffset");
                 uint64_t vbv = ju(vx, "bufferView"), voff = ju(vx, "byteOffset");
                 if (ioff > 0x7fffffff || voff > 0x7fffffff)
-                    fail(HS_ERR_LIMIT, "accessor %zu: sparse byteOffset above 2^31 is not supported", i);
+                    fail(HS_ERR_LIMIT,
+                         "accessor %zu: sparse byteOffset above 2^31 is not supported", i);
                 uint64_t ics = (uint64_t)hs__gl_comp_size(ict), iend, vend;
                 if (!hs__span_end(ioff, ics, (uint64_t)sc, ics, &iend) || iend > bv_len[ibv])
-                    fail(HS_ERR_INPUT, "accessor %zu: %lld sparse indices from offset %llu run past bufferView %llu (%llu bytes)",
+                    fail(HS_ERR_INPUT,
+                         "accessor %zu: %lld sparse indices from offset %llu run past bufferView "
+                         "%llu (%llu bytes)",
                          i, (long long)sc, (unsigned long long)ioff, (unsigned long long)ibv,
                          (unsigned long long)bv_len[ibv]);
                 if (!hs__span_end(voff, es, (uint64_t)sc, es, &vend) || vend > bv_len[vbv])
-                    fail(HS_ERR_INPUT, "accessor %zu: %lld sparse values from offset %llu run past bufferView %llu (%llu bytes)",
+                    fail(HS_ERR_INPUT,
+                         "accessor %zu: %lld sparse values from offset %llu run past bufferView "
+                         "%llu (%llu bytes)",
                          i, (long long)sc, (unsigned long long)voff, (unsigned long long)vbv,
                          (unsigned long long)bv_len[vbv]);
             }
@@ -750,7 +824,8 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
             for (const json &p : m["primitives"]) {
                 int64_t mode = ji(p, "mode", 4);
                 if (mode < 0 || mode > 6)
-                    fail(HS_ERR_INPUT, "mesh %zu primitive %zu: mode %lld is not a glTF primitive mode", mi, pi,
+                    fail(HS_ERR_INPUT,
+                         "mesh %zu primitive %zu: mode %lld is not a glTF primitive mode", mi, pi,
                          (long long)mode);
                 auto ex = p.find("extensions");
                 if (ex != p.end() && ex->contains("KHR_draco_mesh_compression")) {
@@ -766,7 +841,8 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
                     if (p.contains("indices")) chk(p["indices"].get<uint64_t>());
                     if (!ok)
                         fail(HS_ERR_INPUT,
-                             "mesh %zu primitive %zu is compressed with KHR_draco_mesh_compression (not "
+                             "mesh %zu primitive %zu is compressed with KHR_draco_mesh_compression "
+                             "(not "
                              "supported) and has no uncompressed fallback",
                              mi, pi);
                 }
@@ -780,15 +856,20 @@ std::vector<uint64_t> check_layout(Parsed &pj, const hs__glb &c, const char *pat
         for (const json &cam : root["cameras"]) {
             const std::string &t = cam["type"].get_ref<const std::string &>();
             if (t != "perspective" && t != "orthographic")
-                fail(HS_ERR_INPUT, "camera %zu: type \"%s\" is neither perspective nor orthographic", i, t.c_str());
-            if (!cam.contains(t)) fail(HS_ERR_INPUT, "camera %zu: type is %s but '%s' is missing", i, t.c_str(), t.c_str());
+                fail(HS_ERR_INPUT,
+                     "camera %zu: type \"%s\" is neither perspective nor orthographic", i,
+                     t.c_str());
+            if (!cam.contains(t))
+                fail(HS_ERR_INPUT, "camera %zu: type is %s but '%s' is missing", i, t.c_str(),
+                     t.c_str());
             i++;
         }
     }
     if (root.contains("nodes")) {
         size_t i = 0;
         for (const json &n : root["nodes"]) {
-            if (n.contains("matrix") && (n.contains("translation") || n.contains("rotation") || n.contains("scale")))
+            if (n.contains("matrix") &&
+                (n.contains("translation") || n.contains("rotation") || n.contains("scale")))
                 fail(HS_ERR_INPUT, "node %zu has both a matrix and translation/rotation/scale", i);
             i++;
         }

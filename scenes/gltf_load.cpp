@@ -40,7 +40,9 @@ namespace {
 
 const double kPi = 3.14159265358979323846;
 
-double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double dot3(const double a[3], const double b[3]) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 double norm3(const double a[3]) { return std::sqrt(dot3(a, a)); }
 
 /* ==== tinygltf ======================================================== */
@@ -100,15 +102,17 @@ uint32_t read_uint(const unsigned char *p, int ct) {
  * phase checked the same ranges; this guards what tinygltf parsed). */
 const unsigned char *view_span(const tinygltf::Model &m, int bv, uint64_t off, uint64_t stride,
                                uint64_t count, uint64_t es, const char *what) {
-    if (bv < 0 || (size_t)bv >= m.bufferViews.size()) fail(HS_ERR_INPUT, "%s: no bufferView %d", what, bv);
+    if (bv < 0 || (size_t)bv >= m.bufferViews.size())
+        fail(HS_ERR_INPUT, "%s: no bufferView %d", what, bv);
     const tinygltf::BufferView &v = m.bufferViews[(size_t)bv];
     if (v.buffer < 0 || (size_t)v.buffer >= m.buffers.size())
         fail(HS_ERR_INPUT, "%s: bufferView %d has no buffer", what, bv);
     const std::vector<unsigned char> &d = m.buffers[(size_t)v.buffer].data;
     uint64_t end;
-    if (!hs__range_in(v.byteOffset, v.byteLength, d.size()) || !hs__span_end(off, stride, count, es, &end) ||
-        end > v.byteLength)
-        fail(HS_ERR_INPUT, "%s: bufferView %d: %llu elements from offset %llu run past its %llu bytes", what, bv,
+    if (!hs__range_in(v.byteOffset, v.byteLength, d.size()) ||
+        !hs__span_end(off, stride, count, es, &end) || end > v.byteLength)
+        fail(HS_ERR_INPUT,
+             "%s: bufferView %d: %llu elements from offset %llu run past its %llu bytes", what, bv,
              (unsigned long long)count, (unsigned long long)off, (unsigned long long)v.byteLength);
     return d.data() + v.byteOffset + off;
 }
@@ -122,26 +126,27 @@ void apply_sparse(const tinygltf::Model &m, const tinygltf::Accessor &a, size_t 
     int ics = hs__gl_comp_size(sp.indices.componentType);
     if (sp.count < 1 || (size_t)sp.count > a.count || !ics)
         fail(HS_ERR_INPUT, "%s: sparse count %d is not in [1, %zu]", what, sp.count, a.count);
-    const unsigned char *ip = view_span(m, sp.indices.bufferView, (uint64_t)sp.indices.byteOffset, (uint64_t)ics,
-                                        (uint64_t)sp.count, (uint64_t)ics, what);
-    const unsigned char *vp = view_span(m, sp.values.bufferView, (uint64_t)sp.values.byteOffset, esize,
-                                        (uint64_t)sp.count, esize, what);
+    const unsigned char *ip = view_span(m, sp.indices.bufferView, (uint64_t)sp.indices.byteOffset,
+                                        (uint64_t)ics, (uint64_t)sp.count, (uint64_t)ics, what);
+    const unsigned char *vp = view_span(m, sp.values.bufferView, (uint64_t)sp.values.byteOffset,
+                                        esize, (uint64_t)sp.count, esize, what);
     uint64_t prev = 0;
     for (size_t k = 0; k < (size_t)sp.count; k++) {
         uint32_t e = read_uint(ip + k * ics, sp.indices.componentType);
         if (e >= a.count)
-            fail(HS_ERR_INPUT, "%s: sparse index %zu is %u but the accessor has %zu elements", what, k, e,
-                 a.count);
+            fail(HS_ERR_INPUT, "%s: sparse index %zu is %u but the accessor has %zu elements", what,
+                 k, e, a.count);
         if (k && e <= prev)
-            fail(HS_ERR_INPUT, "%s: sparse indices are not strictly increasing (%u after %llu)", what, e,
-                 (unsigned long long)prev);
+            fail(HS_ERR_INPUT, "%s: sparse indices are not strictly increasing (%u after %llu)",
+                 what, e, (unsigned long long)prev);
         prev = e;
         set((size_t)e, vp + k * esize);
     }
 }
 
 /* Decodes a POSITION accessor to float x y z into out[3 * count]. */
-void decode_positions(const tinygltf::Model &m, int ai, bool quantized, float *out, const char *what) {
+void decode_positions(const tinygltf::Model &m, int ai, bool quantized, float *out,
+                      const char *what) {
     const tinygltf::Accessor &a = m.accessors[(size_t)ai];
     if (a.type != TINYGLTF_TYPE_VEC3)
         fail(HS_ERR_INPUT, "%s: POSITION accessor %d is not VEC3", what, ai);
@@ -153,7 +158,8 @@ void decode_positions(const tinygltf::Model &m, int ai, bool quantized, float *o
                  "(integer positions need KHR_mesh_quantization)",
                  what, ai, hs__gl_comp_name(ct));
         if (ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-            fail(HS_ERR_INPUT, "%s: POSITION accessor %d has componentType UNSIGNED_INT, not allowed", what, ai);
+            fail(HS_ERR_INPUT,
+                 "%s: POSITION accessor %d has componentType UNSIGNED_INT, not allowed", what, ai);
     } else if (a.normalized) {
         fail(HS_ERR_INPUT, "%s: POSITION accessor %d is FLOAT but marked normalized", what, ai);
     }
@@ -168,16 +174,19 @@ void decode_positions(const tinygltf::Model &m, int ai, bool quantized, float *o
             memcpy(out, p, n * 12);
         } else {
             for (size_t i = 0; i < n; i++, p += stride)
-                for (int c = 0; c < 3; c++) out[3 * i + c] = (float)read_comp(p + c * cs, ct, a.normalized);
+                for (int c = 0; c < 3; c++)
+                    out[3 * i + c] = (float)read_comp(p + c * cs, ct, a.normalized);
         }
     }
     if (a.sparse.isSparse)
         apply_sparse(m, a, es, what, [&](size_t e, const unsigned char *v) {
-            for (int c = 0; c < 3; c++) out[3 * e + c] = (float)read_comp(v + c * cs, ct, a.normalized);
+            for (int c = 0; c < 3; c++)
+                out[3 * e + c] = (float)read_comp(v + c * cs, ct, a.normalized);
         });
     for (size_t i = 0; i < 3 * n; i++)
         if (!std::isfinite(out[i]))
-            fail(HS_ERR_INPUT, "%s: POSITION accessor %d: vertex %zu has a non-finite coordinate (%g)", what, ai,
+            fail(HS_ERR_INPUT,
+                 "%s: POSITION accessor %d: vertex %zu has a non-finite coordinate (%g)", what, ai,
                  i / 3, (double)out[i]);
 }
 
@@ -189,8 +198,8 @@ void decode_indices(const tinygltf::Model &m, int ai, uint32_t nverts, uint32_t 
     if (a.type != TINYGLTF_TYPE_SCALAR)
         fail(HS_ERR_INPUT, "%s: indices accessor %d is not SCALAR", what, ai);
     int ct = a.componentType;
-    if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+    if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
         fail(HS_ERR_INPUT,
              "%s: indices accessor %d has componentType %s; indices must be UNSIGNED_BYTE, "
              "UNSIGNED_SHORT or UNSIGNED_INT",
@@ -209,13 +218,16 @@ void decode_indices(const tinygltf::Model &m, int ai, uint32_t nverts, uint32_t 
             for (size_t i = 0; i < n; i++, p += stride) out[i] = read_uint(p, ct);
     }
     if (a.sparse.isSparse)
-        apply_sparse(m, a, cs, what, [&](size_t e, const unsigned char *v) { out[e] = read_uint(v, ct); });
+        apply_sparse(m, a, cs, what,
+                     [&](size_t e, const unsigned char *v) { out[e] = read_uint(v, ct); });
     uint32_t restart = cs == 1 ? 0xFFu : (cs == 2 ? 0xFFFFu : 0xFFFFFFFFu);
     for (size_t i = 0; i < n; i++) {
         if (out[i] >= nverts)
-            fail(HS_ERR_INPUT, "%s: index %zu is %u but POSITION has %u vertices", what, i, out[i], nverts);
+            fail(HS_ERR_INPUT, "%s: index %zu is %u but POSITION has %u vertices", what, i, out[i],
+                 nverts);
         if (out[i] == restart)
-            fail(HS_ERR_INPUT, "%s: index %zu is the primitive-restart value %u, not allowed in glTF", what, i,
+            fail(HS_ERR_INPUT,
+                 "%s: index %zu is the primitive-restart value %u, not allowed in glTF", what, i,
                  out[i]);
         out[i] += base;
     }
@@ -257,7 +269,8 @@ MeshPlan plan_mesh(const tinygltf::Model &model, size_t mi, hs_gltf_report &rep,
         const tinygltf::Accessor &pa = model.accessors[(size_t)it->second];
         uint64_t ni = p.indices >= 0 ? model.accessors[(size_t)p.indices].count : pa.count;
         if (ni % 3)
-            fail(HS_ERR_INPUT, "mesh %zu primitive %zu: TRIANGLES needs a multiple of 3 %s, got %llu", mi, pi,
+            fail(HS_ERR_INPUT,
+                 "mesh %zu primitive %zu: TRIANGLES needs a multiple of 3 %s, got %llu", mi, pi,
                  p.indices >= 0 ? "indices" : "vertices", (unsigned long long)ni);
         if (!pl.pos_at.count(it->second)) {
             pl.pos_at[it->second] = (uint32_t)std::min<uint64_t>(pl.nverts, UINT32_MAX);
@@ -268,19 +281,21 @@ MeshPlan plan_mesh(const tinygltf::Model &model, size_t mi, hs_gltf_report &rep,
         pl.prims.push_back(pi);
     }
     if (pl.nverts >= HS_NONE || pl.nidx / 3 >= HS_NONE)
-        fail(HS_ERR_LIMIT, "mesh %zu has %llu vertices and %llu triangles; the limit is %u each", mi,
-             (unsigned long long)pl.nverts, (unsigned long long)(pl.nidx / 3), HS_NONE - 1);
+        fail(HS_ERR_LIMIT, "mesh %zu has %llu vertices and %llu triangles; the limit is %u each",
+             mi, (unsigned long long)pl.nverts, (unsigned long long)(pl.nidx / 3), HS_NONE - 1);
     return pl;
 }
 
 /* Decodes mesh mi as planned into m (its counts already set). */
-void fill_mesh(const tinygltf::Model &model, size_t mi, const MeshPlan &pl, bool quantized, hs_mesh *m) {
+void fill_mesh(const tinygltf::Model &model, size_t mi, const MeshPlan &pl, bool quantized,
+               hs_mesh *m) {
     const tinygltf::Mesh &gm = model.meshes[mi];
     char what[96];
     hs_ptr<float> pos((float *)hs_trymalloc((size_t)pl.nverts * 3 * sizeof(float)));
     hs_ptr<uint32_t> idx((uint32_t *)hs_trymalloc((size_t)pl.nidx * sizeof(uint32_t)));
     if (!pos || !idx)
-        fail(HS_ERR_NOMEM, "out of memory for mesh %zu (%llu triangles)", mi, (unsigned long long)(pl.nidx / 3));
+        fail(HS_ERR_NOMEM, "out of memory for mesh %zu (%llu triangles)", mi,
+             (unsigned long long)(pl.nidx / 3));
     for (int ai : pl.pos_order) {
         snprintf(what, sizeof what, "mesh %zu", mi);
         decode_positions(model, ai, quantized, pos.get() + 3 * (size_t)pl.pos_at.at(ai), what);
@@ -306,10 +321,12 @@ void node_matrix(const tinygltf::Node &n, size_t i, double m[16], Warnings &warn
     if (!n.matrix.empty()) {
         for (int k = 0; k < 16; k++) {
             m[k] = n.matrix[(size_t)k];
-            if (!std::isfinite(m[k])) fail(HS_ERR_INPUT, "node %zu: matrix element %d is not finite", i, k);
+            if (!std::isfinite(m[k]))
+                fail(HS_ERR_INPUT, "node %zu: matrix element %d is not finite", i, k);
         }
         if (!hs_xform_is_affine(m))
-            fail(HS_ERR_INPUT, "node %zu: matrix is not affine (last row %g %g %g %g)", i, m[3], m[7], m[11], m[15]);
+            fail(HS_ERR_INPUT, "node %zu: matrix is not affine (last row %g %g %g %g)", i, m[3],
+                 m[7], m[11], m[15]);
         m[3] = m[7] = m[11] = 0;
         m[15] = 1;
         return;
@@ -329,7 +346,8 @@ void node_matrix(const tinygltf::Node &n, size_t i, double m[16], Warnings &warn
     ql = std::sqrt(ql);
     if (ql == 0) fail(HS_ERR_INPUT, "node %zu: rotation is the zero quaternion", i);
     if (std::fabs(ql - 1) > 0.00769) /* the validator's tolerance */
-        warn.add("node " + std::to_string(i) + ": rotation quaternion is not unit length; normalized");
+        warn.add("node " + std::to_string(i) +
+                 ": rotation quaternion is not unit length; normalized");
     hs_mat_from_trs(t, q, s, m);
 }
 
@@ -444,7 +462,8 @@ void convert_cameras(const tinygltf::Model &model, const std::vector<uint32_t> &
                 for (int k = 0; k < 3; k++) up[k] -= d * fwd[k];
                 double ul = norm3(up);
                 if (!(ul > 1e-12 * norm3(&w[4])) || !std::isfinite(ul))
-                    fail(HS_ERR_INPUT, "camera node %u: its up axis is parallel to its view direction", f.node);
+                    fail(HS_ERR_INPUT,
+                         "camera node %u: its up axis is parallel to its view direction", f.node);
                 for (int k = 0; k < 3; k++) {
                     v.eye[k] = w[12 + k];
                     v.target[k] = w[12 + k] + fwd[k];
@@ -462,7 +481,8 @@ void convert_cameras(const tinygltf::Model &model, const std::vector<uint32_t> &
                          ci, f.node, clean_msg(name).c_str(), v.eye[0], v.eye[1], v.eye[2]);
                 name = names.take(name);
                 v.name = const_cast<char *>(name.c_str());
-                if (hs_scene_add_view(s, &v) != HS_OK) fail(HS_ERR_NOMEM, "out of memory adding a view");
+                if (hs_scene_add_view(s, &v) != HS_OK)
+                    fail(HS_ERR_NOMEM, "out of memory adding a view");
             }
         }
         for (uint32_t k = sn.nchildren; k-- > 0;) {
@@ -498,8 +518,10 @@ bool fs_write(std::string *err, const std::string &, const std::vector<unsigned 
 }
 
 [[noreturn]] void over_budget(const char *what, uint64_t need, uint64_t budget) {
-    fail(HS_ERR_LIMIT, "%s %llu bytes (%.3g GiB), above the memory budget of %llu bytes (%.3g GiB; --max-memory)",
-         what, (unsigned long long)need, need / 1073741824.0, (unsigned long long)budget, budget / 1073741824.0);
+    fail(HS_ERR_LIMIT,
+         "%s %llu bytes (%.3g GiB), above the memory budget of %llu bytes (%.3g GiB; --max-memory)",
+         what, (unsigned long long)need, need / 1073741824.0, (unsigned long long)budget,
+         budget / 1073741824.0);
 }
 
 /* Long (about 170 lines) on purpose: the load in the order its limits
@@ -540,7 +562,8 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
                     str_in(root, "extensionsRequired", "KHR_mesh_quantization");
         if (root.contains("nodes") && root["nodes"].size() >= HS_NONE)
             fail(HS_ERR_LIMIT, "too many nodes");
-        static const char *const coll[6] = {"nodes", "cameras", "meshes", "accessors", "bufferViews", "materials"};
+        static const char *const coll[6] = {"nodes",     "cameras",     "meshes",
+                                            "accessors", "bufferViews", "materials"};
         for (int k = 0; k < 6; k++) counts[k] = root.contains(coll[k]) ? root[coll[k]].size() : 0;
     }
     pj.root = json(); /* the DOM is not needed any more */
@@ -564,11 +587,12 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
     model.materials.reserve(counts[5]);
     std::string terr, twarn;
     /* basedir "": tinygltf asks the callbacks for the uris as they are. */
-    bool ok = c.glb ? loader.LoadBinaryFromMemory(&model, &terr, &twarn, file.data, (unsigned int)file.size, "")
-                    : text.empty() ? loader.LoadASCIIFromString(&model, &terr, &twarn, c.json,
-                                                                (unsigned int)c.json_len, "")
-                                   : loader.LoadASCIIFromString(&model, &terr, &twarn, text.data(),
-                                                                (unsigned int)text.size(), "");
+    bool ok = c.glb          ? loader.LoadBinaryFromMemory(&model, &terr, &twarn, file.data,
+                                                           (unsigned int)file.size, "")
+              : text.empty() ? loader.LoadASCIIFromString(&model, &terr, &twarn, c.json,
+                                                          (unsigned int)c.json_len, "")
+                             : loader.LoadASCIIFromString(&model, &terr, &twarn, text.data(),
+                                                          (unsigned int)text.size(), "");
     {
         size_t a = 0;
         while (a < twarn.size()) {
@@ -578,12 +602,14 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
             a = b + 1;
         }
     }
-    if (!ok) fail(HS_ERR_INPUT, "%s", terr.empty() ? "tinygltf failed to load the file" : clean_msg(terr).c_str());
+    if (!ok)
+        fail(HS_ERR_INPUT, "%s",
+             terr.empty() ? "tinygltf failed to load the file" : clean_msg(terr).c_str());
     data.reset(); /* buffers are copies */
     std::string().swap(text);
     if (model.buffers.size() != buf_len.size())
-        fail(HS_ERR_INTERNAL, "tinygltf loaded %zu buffers, the file declares %zu", model.buffers.size(),
-             buf_len.size());
+        fail(HS_ERR_INTERNAL, "tinygltf loaded %zu buffers, the file declares %zu",
+             model.buffers.size(), buf_len.size());
     for (size_t i = 0; i < model.buffers.size(); i++)
         if (model.buffers[i].data.size() < buf_len[i])
             fail(HS_ERR_INPUT, "buffer %zu: %zu bytes loaded but byteLength is %llu", i,
@@ -606,8 +632,9 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
             over_budget("the file, its buffers and its decoded meshes need",
                         sat_add(sat_add(file.size, buf_bytes), mesh_bytes), budget);
         const tinygltf::Mesh &gm = model.meshes[mi];
-        if (hs_scene_add_mesh(s.get(), gm.name.empty() ? nullptr : gm.name.c_str(), (uint32_t)pl.nverts, nullptr,
-                              (uint32_t)(pl.nidx / 3), nullptr) == HS_NONE)
+        if (hs_scene_add_mesh(s.get(), gm.name.empty() ? nullptr : gm.name.c_str(),
+                              (uint32_t)pl.nverts, nullptr, (uint32_t)(pl.nidx / 3),
+                              nullptr) == HS_NONE)
             fail(HS_ERR_NOMEM, "out of memory adding mesh %zu", mi);
     }
     for (size_t i = 0; i < model.nodes.size(); i++) {
@@ -630,17 +657,21 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
     if (!model.scenes.empty()) {
         size_t si = model.defaultScene >= 0 ? (size_t)model.defaultScene : 0;
         if (model.defaultScene < 0 && model.scenes.size() > 1)
-            warn.add("no default scene among " + std::to_string(model.scenes.size()) + " scenes: loading scene 0");
-        if (model.scenes[si].nodes.empty()) fail(HS_ERR_INPUT, "scene %zu has no nodes: nothing to load", si);
+            warn.add("no default scene among " + std::to_string(model.scenes.size()) +
+                     " scenes: loading scene 0");
+        if (model.scenes[si].nodes.empty())
+            fail(HS_ERR_INPUT, "scene %zu has no nodes: nothing to load", si);
         for (int r : model.scenes[si].nodes) groots.push_back((uint32_t)r);
     } else {
-        if (model.nodes.empty()) fail(HS_ERR_INPUT, "the file has no scenes and no nodes: nothing to load");
+        if (model.nodes.empty())
+            fail(HS_ERR_INPUT, "the file has no scenes and no nodes: nothing to load");
         std::vector<uint8_t> child(model.nodes.size(), 0);
         for (const auto &n : model.nodes)
             for (int ch : n.children) child[(size_t)ch] = 1;
         for (size_t i = 0; i < model.nodes.size(); i++)
             if (!child[i]) groots.push_back((uint32_t)i);
-        warn.add("the file has no scene: using its " + std::to_string(groots.size()) + " parentless nodes as roots");
+        warn.add("the file has no scene: using its " + std::to_string(groots.size()) +
+                 " parentless nodes as roots");
     }
     for (uint32_t r : groots) {
         const tinygltf::Node &n = model.nodes[r];
@@ -654,7 +685,9 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
         hs_scene_stats ss;
         hs_scene_stats_get(s.get(), &ss);
         if (ss.instances > o.max_instances)
-            fail(HS_ERR_LIMIT, "the node graph expands to %llu mesh instances; the limit is %llu (--max-instances)",
+            fail(HS_ERR_LIMIT,
+                 "the node graph expands to %llu mesh instances; the limit is %llu "
+                 "(--max-instances)",
                  (unsigned long long)ss.instances, (unsigned long long)o.max_instances);
         if (ss.triangles > o.max_triangles)
             fail(HS_ERR_LIMIT, "the scene expands to %llu world-space triangles; the limit is %llu",
@@ -662,11 +695,13 @@ hs_scene *load_impl(const char *path, const hs_gltf_opts &o, hs_gltf_report &rep
         hs_hier_size hz;
         check(hs_hier_size_get(s.get(), nullptr, &hz, &e), e);
         if (sat_add(mesh_bytes, hz.bytes) > budget)
-            over_budget(("its meshes and the hierarchy of its instances (" + std::to_string(ss.triangles) +
-                         " world-space triangles) need").c_str(),
+            over_budget(("its meshes and the hierarchy of its instances (" +
+                         std::to_string(ss.triangles) + " world-space triangles) need")
+                            .c_str(),
                         sat_add(mesh_bytes, hz.bytes), budget);
     }
-    for (size_t mi = 0; mi < model.meshes.size(); mi++) fill_mesh(model, mi, plans[mi], quantized, &s->meshes[mi]);
+    for (size_t mi = 0; mi < model.meshes.size(); mi++)
+        fill_mesh(model, mi, plans[mi], quantized, &s->meshes[mi]);
     convert_cameras(model, groots, s.get(), rep);
 
     hs_status st = hs_scene_validate(s.get(), &e);
@@ -705,6 +740,7 @@ extern "C" hs_status hs_gltf_load_opts(const char *path, const hs_gltf_opts *opt
     return st;
 }
 
-extern "C" hs_status hs_gltf_load(const char *path, hs_scene **out, hs_gltf_report *rep, hs_err *err) {
+extern "C" hs_status hs_gltf_load(const char *path, hs_scene **out, hs_gltf_report *rep,
+                                  hs_err *err) {
     return hs_gltf_load_opts(path, nullptr, out, rep, err);
 }

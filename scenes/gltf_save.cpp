@@ -35,7 +35,9 @@ void cross3(const double a[3], const double b[3], double o[3]) {
     o[1] = a[2] * b[0] - a[0] * b[2];
     o[2] = a[0] * b[1] - a[1] * b[0];
 }
-double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double dot3(const double a[3], const double b[3]) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 double norm3(const double a[3]) { return std::sqrt(dot3(a, a)); }
 
 hs_xform_enc encode_transform(const double m[16], uint32_t node) {
@@ -171,13 +173,15 @@ void put_geometry(Out &o, const hs_scene *s) {
 /* Serializes the model with tinygltf, swaps its placeholder buffer for the
  * real one and writes .gltf (data URI) or .glb (BIN chunk) through an
  * hs_outfile. */
-void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes, bool glb, const char *path) {
+void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes, bool glb,
+                const char *path) {
     std::ostringstream js;
     tinygltf::TinyGLTF w;
     w.WriteGltfSceneToStream(&model, js, false, false);
     std::string text = js.str();
     while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-    const std::string ph = "{\"byteLength\":1,\"uri\":\"data:application/octet-stream;base64,AA==\"}";
+    const std::string ph =
+        "{\"byteLength\":1,\"uri\":\"data:application/octet-stream;base64,AA==\"}";
     size_t at = std::string::npos;
     if (!model.buffers.empty()) {
         at = text.find(ph);
@@ -210,11 +214,13 @@ void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes,
         o.raw("\n", 1);
     } else {
         if (at != std::string::npos)
-            text = text.substr(0, at) + "{\"byteLength\":" + std::to_string(bytes) + "}" + text.substr(at + ph.size());
+            text = text.substr(0, at) + "{\"byteLength\":" + std::to_string(bytes) + "}" +
+                   text.substr(at + ph.size());
         while (text.size() % 4) text += ' ';
         uint64_t total = 12 + 8 + text.size() + (at != std::string::npos ? 8 + bytes : 0);
-        if (total > 0xFFFFFFFFull) fail(HS_ERR_LIMIT, "the .glb would be %llu bytes; the format's limit is 4 GiB",
-                                        (unsigned long long)total);
+        if (total > 0xFFFFFFFFull)
+            fail(HS_ERR_LIMIT, "the .glb would be %llu bytes; the format's limit is 4 GiB",
+                 (unsigned long long)total);
         o.raw("glTF", 4);
         put32(o, 2);
         put32(o, (uint32_t)total);
@@ -226,8 +232,9 @@ void write_file(const tinygltf::Model &model, const hs_scene *s, uint64_t bytes,
             put32(o, HS_GLB_CHUNK_BIN);
             put_geometry(o, s);
         }
-        if (o.written != total) fail(HS_ERR_INTERNAL, "wrote %llu bytes, expected %llu",
-                                     (unsigned long long)o.written, (unsigned long long)total);
+        if (o.written != total)
+            fail(HS_ERR_INTERNAL, "wrote %llu bytes, expected %llu", (unsigned long long)o.written,
+                 (unsigned long long)total);
     }
     of.open = false;
     hs_err e;
@@ -266,7 +273,8 @@ void save_impl(const hs_scene *s, const char *path) {
     for (uint32_t i = 0; i < s->nmeshes; i++)
         if (s->meshes[i].ntris) bytes += 12ull * s->meshes[i].nverts + 12ull * s->meshes[i].ntris;
     if (bytes > 0xFFFFFFFFull - (1u << 20) * 64)
-        fail(HS_ERR_LIMIT, "the scene's geometry is %llu bytes; glTF buffers are limited to 4 GiB here",
+        fail(HS_ERR_LIMIT,
+             "the scene's geometry is %llu bytes; glTF buffers are limited to 4 GiB here",
              (unsigned long long)bytes);
     /* The buffer is a 1-byte placeholder in the model: the geometry is
      * streamed from the scene into the file (write_file), never copied. */
@@ -384,7 +392,9 @@ void save_impl(const hs_scene *s, const char *path) {
             model.nodes[(size_t)attach].mesh = mesh_map[n.mesh];
             const hs_aabb &b = mesh_box[n.mesh];
             for (int k = 0; k < 8; k++) {
-                double p[3] = {k & 1 ? b.hi.x : b.lo.x, k & 2 ? b.hi.y : b.lo.y, k & 4 ? b.hi.z : b.lo.z}, q[3];
+                double p[3] = {k & 1 ? b.hi.x : b.lo.x, k & 2 ? b.hi.y : b.lo.y,
+                               k & 4 ? b.hi.z : b.lo.z},
+                       q[3];
                 hs_mat_apply(w, p, q);
                 hs_vec3 v = {(float)q[0], (float)q[1], (float)q[2]};
                 world = hs_aabb_add(world, v);
@@ -411,7 +421,8 @@ void save_impl(const hs_scene *s, const char *path) {
 
     /* Views: a perspective camera on a root node looking down its -Z. */
     for (uint32_t v = 0; v < s->nviews; v++) {
-        hs_vec3 e = {(float)s->views[v].eye[0], (float)s->views[v].eye[1], (float)s->views[v].eye[2]};
+        hs_vec3 e = {(float)s->views[v].eye[0], (float)s->views[v].eye[1],
+                     (float)s->views[v].eye[2]};
         world = hs_aabb_add(world, e);
     }
     double diag = 1;
@@ -430,7 +441,8 @@ void save_impl(const hs_scene *s, const char *path) {
         }
         double fl = norm3(fwd);
         if (!(fl > 0))
-            fail(HS_ERR_INPUT, "view %u (%s): target equals eye, no view direction", vi, v.name ? v.name : "");
+            fail(HS_ERR_INPUT, "view %u (%s): target equals eye, no view direction", vi,
+                 v.name ? v.name : "");
         for (int k = 0; k < 3; k++) fwd[k] /= fl;
         cross3(fwd, up, right);
         double rl = norm3(right);
@@ -442,7 +454,7 @@ void save_impl(const hs_scene *s, const char *path) {
         }
         for (int k = 0; k < 3; k++) right[k] /= rl;
         cross3(right, fwd, up2);
-        double m[16] = {right[0], right[1], right[2], 0, up2[0], up2[1], up2[2], 0,
+        double m[16] = {right[0], right[1], right[2], 0, up2[0],   up2[1],   up2[2],   0,
                         -fwd[0],  -fwd[1],  -fwd[2],  0, v.eye[0], v.eye[1], v.eye[2], 1};
         tinygltf::Camera cam;
         cam.type = "perspective";

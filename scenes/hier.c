@@ -111,18 +111,18 @@ static uint32_t lay_out(const hs_scene *s, uint32_t K, const uint32_t *prims, hs
         o->child_first = qt;
         uint32_t cursor = o->prim_first;
         uint32_t depth = o->depth < 65535 ? o->depth + 1u : 65535u;
-#define HS_HIER_CHILD(KIND, SRC, NPRIMS)                                      \
-    do {                                                                      \
-        HS_CHECK(qt < h->nnodes); /* pass 1 counted every node */          \
-        hs_hnode *c_ = &nd[qt++];                                             \
-        c_->kind = (KIND);                                                    \
-        c_->src = (SRC);                                                      \
-        c_->nprims = (NPRIMS);                                                \
-        c_->prim_first = cursor;                                              \
-        c_->parent = oi;                                                      \
-        c_->depth = (uint16_t)depth;                                          \
-        cursor += c_->nprims;                                                 \
-        o->nchildren++;                                                       \
+#define HS_HIER_CHILD(KIND, SRC, NPRIMS)                          \
+    do {                                                          \
+        HS_CHECK(qt < h->nnodes); /* pass 1 counted every node */ \
+        hs_hnode *c_ = &nd[qt++];                                 \
+        c_->kind = (KIND);                                        \
+        c_->src = (SRC);                                          \
+        c_->nprims = (NPRIMS);                                    \
+        c_->prim_first = cursor;                                  \
+        c_->parent = oi;                                          \
+        c_->depth = (uint16_t)depth;                              \
+        cursor += c_->nprims;                                     \
+        o->nchildren++;                                           \
     } while (0)
         if (o->kind == HS_HNODE_SCENE) {
             const uint32_t *ch;
@@ -178,7 +178,7 @@ typedef struct gframe {
 static hs_status fill(const hs_scene *s, hs_hier *h, hs_err *err) {
     size_t cap = 64, sp = 0;
     gframe *fr = hs_trymalloc(cap * sizeof *fr);
-    double (*mats)[16] = hs_trymalloc(cap * sizeof *mats);
+    double(*mats)[16] = hs_trymalloc(cap * sizeof *mats);
     hs_status st = HS_OK;
     if (!fr || !mats) {
         st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
@@ -192,7 +192,7 @@ static hs_status fill(const hs_scene *s, hs_hier *h, hs_err *err) {
             if (sp == cap) {
                 gframe *p = hs_tryrealloc(fr, 2 * cap * sizeof *fr);
                 if (p) fr = p;
-                double (*q)[16] = p ? hs_tryrealloc(mats, 2 * cap * sizeof *mats) : NULL;
+                double(*q)[16] = p ? hs_tryrealloc(mats, 2 * cap * sizeof *mats) : NULL;
                 if (!q) {
                     st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
                     goto out;
@@ -276,7 +276,8 @@ static hs_status counts_new(const hs_scene *s, uint32_t K, uint32_t **prims, uin
     return count_dag(s, K, *prims, *visits, *kept, err);
 }
 
-hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out, hs_err *err) {
+hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out,
+                           hs_err *err) {
     memset(out, 0, sizeof *out);
     uint32_t K = opts ? opts->mesh_group : 0;
     uint32_t *prims, *visits, *kept;
@@ -298,8 +299,8 @@ hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_
     return st;
 }
 
-hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
-                             hs_hier **out, hs_err *err) {
+hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts, hs_hier **out,
+                             hs_err *err) {
     *out = NULL;
     uint32_t K = opts ? opts->mesh_group : 0;
     uint32_t *prims, *visits, *kept;
@@ -324,8 +325,7 @@ hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
                          "scene expands to %llu world-space triangles; the limit is %u",
                          (unsigned long long)ss.triangles, HS_HIER_MAX_PRIMS);
         else
-            st = hs_fail(err, HS_ERR_LIMIT,
-                         "scene expands to %llu node instances; the limit is %u",
+            st = hs_fail(err, HS_ERR_LIMIT, "scene expands to %llu node instances; the limit is %u",
                          (unsigned long long)ss.node_visits, HS_HIER_MAX_PRIMS);
     } else if (st == HS_OK && nkept > HS_HIER_MAX_PRIMS) {
         st = hs_fail(err, HS_ERR_LIMIT, "scene expands to more than %u hierarchy nodes",
@@ -418,9 +418,8 @@ void hs_hier_stats_free(hs_hier_stats *st) {
 }
 
 static int box_contains(hs_aabb outer, hs_aabb inner) {
-    return outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
-           outer.lo.z <= inner.lo.z && outer.hi.x >= inner.hi.x &&
-           outer.hi.y >= inner.hi.y && outer.hi.z >= inner.hi.z;
+    return outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y && outer.lo.z <= inner.lo.z &&
+           outer.hi.x >= inner.hi.x && outer.hi.y >= inner.hi.y && outer.hi.z >= inner.hi.z;
 }
 
 hs_status hs_hier_validate(const hs_hier *h, hs_err *err) {
@@ -434,8 +433,8 @@ hs_status hs_hier_validate(const hs_hier *h, hs_err *err) {
         uint64_t sum = n->ndirect;
         if ((uint64_t)n->prim_first + n->nprims > h->ntris || n->ndirect > n->nprims)
             return hs_fail(err, HS_ERR_INTERNAL, "node %u primitive range out of bounds", i);
-        if (n->nchildren && ((uint64_t)n->child_first + n->nchildren > h->nnodes ||
-                             n->child_first <= i))
+        if (n->nchildren &&
+            ((uint64_t)n->child_first + n->nchildren > h->nnodes || n->child_first <= i))
             return hs_fail(err, HS_ERR_INTERNAL, "node %u children out of range", i);
         uint32_t cursor = n->prim_first + n->ndirect;
         for (uint32_t c = 0; c < n->nchildren; c++) {
@@ -457,8 +456,9 @@ hs_status hs_hier_validate(const hs_hier *h, hs_err *err) {
             sum += k->nprims;
         }
         if (sum != n->nprims)
-            return hs_fail(err, HS_ERR_INTERNAL, "node %u counts %u primitives, children sum to %llu",
-                           i, n->nprims, (unsigned long long)sum);
+            return hs_fail(err, HS_ERR_INTERNAL,
+                           "node %u counts %u primitives, children sum to %llu", i, n->nprims,
+                           (unsigned long long)sum);
         for (uint32_t p = 0; p < n->ndirect; p++) {
             hs_aabb tb = hs_tri_bounds(&h->tris[n->prim_first + p]);
             if (!box_contains(n->box, tb))

@@ -64,7 +64,7 @@ static inline hs_href hs_href_prim(uint32_t p) { return p | HS_HREF_PRIM; }
 #define HS_HIER_MAX_PRIMS 0x7fffffffu
 
 typedef struct hs_hier {
-    hs_tri *tris;   /* ntris world-space triangles, depth-first order */
+    hs_tri *tris; /* ntris world-space triangles, depth-first order */
     uint32_t ntris;
     hs_hnode *nodes;
     uint32_t nnodes;
@@ -84,8 +84,8 @@ typedef struct hs_hier_opts {
  * whose world-space coordinates overflow float, HS_ERR_LIMIT above
  * HS_HIER_MAX_PRIMS triangles, node instances or hierarchy nodes. opts may
  * be NULL (defaults). */
-hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
-                             hs_hier **out, hs_err *err);
+hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts, hs_hier **out,
+                             hs_err *err);
 void hs_hier_free(hs_hier *h);
 
 /* What hs_hier_from_scene would allocate for s, without building it:
@@ -96,7 +96,8 @@ void hs_hier_free(hs_hier *h);
 typedef struct hs_hier_size {
     uint64_t tris, nodes, bytes;
 } hs_hier_size;
-hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out, hs_err *err);
+hs_status hs_hier_size_get(const hs_scene *s, const hs_hier_opts *opts, hs_hier_size *out,
+                           hs_err *err);
 
 static inline uint32_t hs_hier_fanout(const hs_hier *h, uint32_t node) {
     return h->nodes[node].nchildren + h->nodes[node].ndirect;

@@ -141,8 +141,7 @@ static hs_status classify(const char *path, hs_outfile_kind *kind, char **target
     struct stat st;
     char *t = NULL;
     if (lstat(path, &st) != 0) {
-        if (errno != ENOENT)
-            return hs_fail(err, HS_ERR_IO, "%s: %s", path, strerror(errno));
+        if (errno != ENOENT) return hs_fail(err, HS_ERR_IO, "%s: %s", path, strerror(errno));
         *kind = HS_OUTFILE_REGULAR;
         t = hs_strdup(path);
         if (!t) return hs_fail(err, HS_ERR_NOMEM, "%s: out of memory", path);
@@ -156,7 +155,8 @@ static hs_status classify(const char *path, hs_outfile_kind *kind, char **target
             if (e == ENOENT)
                 return hs_fail(err, HS_ERR_IO,
                                "%s: is a symbolic link to a missing file (links are followed; "
-                               "a dangling one is refused)", path);
+                               "a dangling one is refused)",
+                               path);
             return hs_fail(err, HS_ERR_IO, "%s: cannot follow the symbolic link: %s", path,
                            strerror(e));
         }
@@ -331,8 +331,7 @@ hs_status hs_outfile_commit(hs_outfile *o, hs_err *err) {
     if (o->kind == HS_OUTFILE_STDOUT) {
         o->fp = NULL;
         release(o);
-        if (e)
-            return hs_fail(err, HS_ERR_IO, "-: write error on standard output: %s", strerror(e));
+        if (e) return hs_fail(err, HS_ERR_IO, "-: write error on standard output: %s", strerror(e));
         return HS_OK;
     }
     if (!e && o->kind == HS_OUTFILE_REGULAR && fsync(fileno(o->fp)) != 0) e = errno;
@@ -355,8 +354,8 @@ hs_status hs_outfile_commit(hs_outfile *o, hs_err *err) {
             if (S_ISCHR(sb.st_mode)) what = "a character device";
             if (S_ISFIFO(sb.st_mode)) what = "a FIFO";
             hs_outfile_abort(o);
-            return hs_fail(err, HS_ERR_IO, "%s: became %s while being written; not replaced",
-                           path, what);
+            return hs_fail(err, HS_ERR_IO, "%s: became %s while being written; not replaced", path,
+                           what);
         }
         if (rename(o->tmp, o->target) != 0) {
             int re = errno;

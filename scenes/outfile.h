@@ -59,13 +59,13 @@ typedef enum hs_outfile_kind {
 } hs_outfile_kind;
 
 typedef struct hs_outfile {
-    FILE *fp;             /* write here; NULL when not open */
+    FILE *fp; /* write here; NULL when not open */
     hs_outfile_kind kind;
-    char *path;           /* the path as given (for messages) */
-    char *target;         /* REGULAR: the name the temporary file replaces
+    char *path;   /* the path as given (for messages) */
+    char *target; /* REGULAR: the name the temporary file replaces
                              (the link target for a symlink) */
-    char *tmp;            /* REGULAR: the temporary file's path */
-    int slot;             /* temporary registry slot, -1 if none */
+    char *tmp;    /* REGULAR: the temporary file's path */
+    int slot;     /* temporary registry slot, -1 if none */
 } hs_outfile;
 
 /* Classifies path without opening or creating anything (to refuse a bad

@@ -40,11 +40,10 @@ static int grow(void **arr, uint32_t *cap, uint32_t need, size_t esz) {
     return 1;
 }
 
-uint32_t hs_scene_add_mesh(hs_scene *s, const char *name, uint32_t nverts,
-                           float *pos, uint32_t ntris, uint32_t *idx) {
+uint32_t hs_scene_add_mesh(hs_scene *s, const char *name, uint32_t nverts, float *pos,
+                           uint32_t ntris, uint32_t *idx) {
     if (s->nmeshes == HS_NONE - 1 ||
-        !grow((void **)&s->meshes, &s->cap_meshes, s->nmeshes + 1,
-              sizeof(hs_mesh))) {
+        !grow((void **)&s->meshes, &s->cap_meshes, s->nmeshes + 1, sizeof(hs_mesh))) {
         hs_free(pos);
         hs_free(idx);
         return HS_NONE;
@@ -58,11 +57,9 @@ uint32_t hs_scene_add_mesh(hs_scene *s, const char *name, uint32_t nverts,
     return s->nmeshes++;
 }
 
-uint32_t hs_scene_add_node(hs_scene *s, const char *name, const double *mat,
-                           uint32_t mesh) {
+uint32_t hs_scene_add_node(hs_scene *s, const char *name, const double *mat, uint32_t mesh) {
     if (s->nnodes == HS_NONE - 1 ||
-        !grow((void **)&s->nodes, &s->cap_nodes, s->nnodes + 1,
-              sizeof(hs_node)))
+        !grow((void **)&s->nodes, &s->cap_nodes, s->nnodes + 1, sizeof(hs_node)))
         return HS_NONE;
     hs_node *n = &s->nodes[s->nnodes];
     memset(n, 0, sizeof *n);
@@ -78,24 +75,21 @@ uint32_t hs_scene_add_node(hs_scene *s, const char *name, const double *mat,
 hs_status hs_scene_add_child(hs_scene *s, uint32_t parent, uint32_t child) {
     if (parent >= s->nnodes) return HS_ERR_INPUT;
     hs_node *p = &s->nodes[parent];
-    if (!grow((void **)&p->children, &p->cap, p->nchildren + 1,
-              sizeof(uint32_t)))
+    if (!grow((void **)&p->children, &p->cap, p->nchildren + 1, sizeof(uint32_t)))
         return HS_ERR_NOMEM;
     p->children[p->nchildren++] = child;
     return HS_OK;
 }
 
 hs_status hs_scene_add_root(hs_scene *s, uint32_t node) {
-    if (!grow((void **)&s->roots, &s->cap_roots, s->nroots + 1,
-              sizeof(uint32_t)))
+    if (!grow((void **)&s->roots, &s->cap_roots, s->nroots + 1, sizeof(uint32_t)))
         return HS_ERR_NOMEM;
     s->roots[s->nroots++] = node;
     return HS_OK;
 }
 
 hs_status hs_scene_add_view(hs_scene *s, const hs_view *v) {
-    if (!grow((void **)&s->views, &s->cap_views, s->nviews + 1,
-              sizeof(hs_view)))
+    if (!grow((void **)&s->views, &s->cap_views, s->nviews + 1, sizeof(hs_view)))
         return HS_ERR_NOMEM;
     hs_view *d = &s->views[s->nviews];
     *d = *v;
@@ -107,8 +101,7 @@ hs_status hs_scene_add_view(hs_scene *s, const hs_view *v) {
 
 const hs_view *hs_scene_find_view(const hs_scene *s, const char *name) {
     for (uint32_t i = 0; i < s->nviews; i++)
-        if (s->views[i].name && strcmp(s->views[i].name, name) == 0)
-            return &s->views[i];
+        if (s->views[i].name && strcmp(s->views[i].name, name) == 0) return &s->views[i];
     return NULL;
 }
 
@@ -140,8 +133,7 @@ static hs_status check_cycles(const hs_scene *s, hs_err *err) {
                     st = hs_fail(err, HS_ERR_INPUT,
                                  "node graph has a cycle: node %u%s%s%s is "
                                  "its own ancestor (via node %u)",
-                                 c, nd->name ? " (" : "",
-                                 s->nodes[c].name ? s->nodes[c].name : "",
+                                 c, nd->name ? " (" : "", s->nodes[c].name ? s->nodes[c].name : "",
                                  nd->name ? ")" : "", node);
                     break;
                 }
@@ -172,48 +164,40 @@ hs_status hs_scene_validate(const hs_scene *s, hs_err *err) {
                 return hs_fail(err, HS_ERR_INPUT,
                                "mesh %u%s%s%s: vertex %llu has a non-finite "
                                "coordinate (%g)",
-                               i, m->name ? " (" : "", m->name ? m->name : "",
-                               m->name ? ")" : "", (unsigned long long)(k / 3),
-                               (double)m->pos[k]);
+                               i, m->name ? " (" : "", m->name ? m->name : "", m->name ? ")" : "",
+                               (unsigned long long)(k / 3), (double)m->pos[k]);
         for (uint64_t k = 0; k < 3ull * m->ntris; k++)
             if (m->idx[k] >= m->nverts)
                 return hs_fail(err, HS_ERR_INPUT,
                                "mesh %u%s%s%s: triangle %llu uses vertex %u "
                                "but the mesh has %u vertices",
-                               i, m->name ? " (" : "", m->name ? m->name : "",
-                               m->name ? ")" : "", (unsigned long long)(k / 3),
-                               m->idx[k], m->nverts);
+                               i, m->name ? " (" : "", m->name ? m->name : "", m->name ? ")" : "",
+                               (unsigned long long)(k / 3), m->idx[k], m->nverts);
     }
     for (uint32_t i = 0; i < s->nnodes; i++) {
         const hs_node *n = &s->nodes[i];
         if (n->mesh != HS_NONE && n->mesh >= s->nmeshes)
-            return hs_fail(err, HS_ERR_INPUT,
-                           "node %u references mesh %u but there are %u", i,
+            return hs_fail(err, HS_ERR_INPUT, "node %u references mesh %u but there are %u", i,
                            n->mesh, s->nmeshes);
         for (int k = 0; k < 16; k++)
             if (!isfinite(n->m[k]))
-                return hs_fail(err, HS_ERR_INPUT,
-                               "node %u has a non-finite transform", i);
+                return hs_fail(err, HS_ERR_INPUT, "node %u has a non-finite transform", i);
         for (uint32_t c = 0; c < n->nchildren; c++)
             if (n->children[c] >= s->nnodes)
-                return hs_fail(err, HS_ERR_INPUT,
-                               "node %u has child %u but there are %u nodes", i,
+                return hs_fail(err, HS_ERR_INPUT, "node %u has child %u but there are %u nodes", i,
                                n->children[c], s->nnodes);
     }
     for (uint32_t r = 0; r < s->nroots; r++)
         if (s->roots[r] >= s->nnodes)
-            return hs_fail(err, HS_ERR_INPUT,
-                           "scene root %u is node %u but there are %u nodes", r,
+            return hs_fail(err, HS_ERR_INPUT, "scene root %u is node %u but there are %u nodes", r,
                            s->roots[r], s->nnodes);
     for (uint32_t v = 0; v < s->nviews; v++) {
         const hs_view *w = &s->views[v];
         for (int k = 0; k < 3; k++)
-            if (!isfinite(w->eye[k]) || !isfinite(w->target[k]) ||
-                !isfinite(w->up[k]))
+            if (!isfinite(w->eye[k]) || !isfinite(w->target[k]) || !isfinite(w->up[k]))
                 return hs_fail(err, HS_ERR_INPUT, "view %u is not finite", v);
         if (!(w->fov_y > 0 && w->fov_y < 180))
-            return hs_fail(err, HS_ERR_INPUT,
-                           "view %u has field of view %g (need 0 < fov < 180)",
+            return hs_fail(err, HS_ERR_INPUT, "view %u has field of view %g (need 0 < fov < 180)",
                            v, w->fov_y);
     }
     return check_cycles(s, err);
@@ -300,11 +284,17 @@ void hs_scene_stats_get(const hs_scene *s, hs_scene_stats *o) {
     /* Mark reachable nodes, then in-degrees among reachable ones. */
     uint32_t qh = 0, qt = 0;
     for (uint32_t r = 0; r < s->nroots; r++)
-        if (!reach[s->roots[r]]) { reach[s->roots[r]] = 1; queue[qt++] = s->roots[r]; }
+        if (!reach[s->roots[r]]) {
+            reach[s->roots[r]] = 1;
+            queue[qt++] = s->roots[r];
+        }
     while (qh < qt) {
         const hs_node *n = &s->nodes[queue[qh++]];
         for (uint32_t c = 0; c < n->nchildren; c++)
-            if (!reach[n->children[c]]) { reach[n->children[c]] = 1; queue[qt++] = n->children[c]; }
+            if (!reach[n->children[c]]) {
+                reach[n->children[c]] = 1;
+                queue[qt++] = n->children[c];
+            }
     }
     for (uint32_t i = 0; i < s->nnodes; i++)
         if (reach[i])

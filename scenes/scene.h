@@ -22,17 +22,17 @@ extern "C" {
 #define HS_NONE UINT32_MAX
 
 typedef struct hs_mesh {
-    char *name;     /* may be NULL */
+    char *name; /* may be NULL */
     uint32_t nverts;
     uint32_t ntris;
-    float *pos;     /* 3 * nverts floats, x y z */
-    uint32_t *idx;  /* 3 * ntris vertex indices, each < nverts */
+    float *pos;    /* 3 * nverts floats, x y z */
+    uint32_t *idx; /* 3 * ntris vertex indices, each < nverts */
 } hs_mesh;
 
 typedef struct hs_node {
-    char *name;        /* may be NULL */
-    double m[16];      /* local-to-parent transform, column-major (glTF) */
-    uint32_t mesh;     /* index into meshes, or HS_NONE */
+    char *name;    /* may be NULL */
+    double m[16];  /* local-to-parent transform, column-major (glTF) */
+    uint32_t mesh; /* index into meshes, or HS_NONE */
     uint32_t nchildren;
     uint32_t cap;
     uint32_t *children; /* indices into nodes */
@@ -67,12 +67,11 @@ void hs_scene_free(hs_scene *s);
 
 /* Adds a mesh and takes ownership of pos and idx (malloc'd, freed with the
  * scene even on failure). Returns the mesh index, or HS_NONE on OOM. */
-uint32_t hs_scene_add_mesh(hs_scene *s, const char *name, uint32_t nverts,
-                           float *pos, uint32_t ntris, uint32_t *idx);
+uint32_t hs_scene_add_mesh(hs_scene *s, const char *name, uint32_t nverts, float *pos,
+                           uint32_t ntris, uint32_t *idx);
 /* Adds a node with local matrix m (NULL = identity) and mesh (HS_NONE for
  * none). Returns its index or HS_NONE on OOM. */
-uint32_t hs_scene_add_node(hs_scene *s, const char *name, const double *m,
-                           uint32_t mesh);
+uint32_t hs_scene_add_node(hs_scene *s, const char *name, const double *m, uint32_t mesh);
 hs_status hs_scene_add_child(hs_scene *s, uint32_t parent, uint32_t child);
 hs_status hs_scene_add_root(hs_scene *s, uint32_t node);
 /* Copies the view (its name too). */
@@ -93,9 +92,9 @@ typedef struct hs_scene_stats {
     uint64_t mesh_triangles; /* triangles stored in meshes (once each) */
     uint64_t vertices;       /* vertices stored in meshes */
     uint32_t meshes, nodes, views;
-    uint64_t instances;      /* mesh references reached from the roots */
-    uint64_t node_visits;    /* nodes reached, counted once per path */
-    uint32_t depth;          /* longest root-to-node path, in nodes */
+    uint64_t instances;   /* mesh references reached from the roots */
+    uint64_t node_visits; /* nodes reached, counted once per path */
+    uint32_t depth;       /* longest root-to-node path, in nodes */
 } hs_scene_stats;
 
 /* Requires a validated scene (no cycles). */

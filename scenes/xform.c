@@ -35,16 +35,18 @@ void hs_mat_mul(const double a[16], const double b[16], double out[16]) {
         }
 }
 
-void hs_mat_from_trs(const double t[3], const double q[4], const double s[3],
-                     double m[16]) {
+void hs_mat_from_trs(const double t[3], const double q[4], const double s[3], double m[16]) {
     double x = q[0], y = q[1], z = q[2], w = q[3];
     double n = sqrt(x * x + y * y + z * z + w * w);
-    if (n > 0) { x /= n; y /= n; z /= n; w /= n; }
-    double r[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),
-                   2 * (x * z - y * w),     2 * (x * y - z * w),
-                   1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
-                   2 * (x * z + y * w),     2 * (y * z - x * w),
-                   1 - 2 * (x * x + y * y)};
+    if (n > 0) {
+        x /= n;
+        y /= n;
+        z /= n;
+        w /= n;
+    }
+    double r[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),
+                   2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
+                   2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y)};
     for (int c = 0; c < 3; c++) {
         for (int rr = 0; rr < 3; rr++) m[c * 4 + rr] = r[c * 3 + rr] * s[c];
         m[c * 4 + 3] = 0;
@@ -68,14 +70,13 @@ int hs_xform_is_identity(const double m[16]) {
 
 int hs_xform_is_affine(const double m[16]) {
     const double tol = 1e-9;
-    return fabs(m[3]) <= tol && fabs(m[7]) <= tol && fabs(m[11]) <= tol &&
-           fabs(m[15] - 1.0) <= tol;
+    return fabs(m[3]) <= tol && fabs(m[7]) <= tol && fabs(m[11]) <= tol && fabs(m[15] - 1.0) <= tol;
 }
 
 /* ==== rotations ======================================================= */
 
 void hs_xform_quat_from_rot(const double R[9], double q[4]) {
-#define M_(r, c) R[(c) * 3 + (r)]
+#define M_(r, c) R[(c)*3 + (r)]
     double tr = M_(0, 0) + M_(1, 1) + M_(2, 2), S;
     if (tr > 0) {
         S = sqrt(tr + 1.0) * 2;
@@ -181,9 +182,9 @@ static void complete_basis(double cols[3][3], int ok[3]) {
 
 /* Determinant as node.dart computes it (its variable reuse kept). */
 static double v_det(const float *s) {
-    double r = s[0], q = s[5], p = s[1], o = s[4], n = r * q - p * o, m = s[6],
-           l = s[2], k = r * m - l * o, j = s[7], i = s[3], h = r * j - i * o,
-           g = p * m - l * q, f = p * j - i * q, e = l * j - i * m;
+    double r = s[0], q = s[5], p = s[1], o = s[4], n = r * q - p * o, m = s[6], l = s[2],
+           k = r * m - l * o, j = s[7], i = s[3], h = r * j - i * o, g = p * m - l * q,
+           f = p * j - i * q, e = l * j - i * m;
     m = s[8];
     i = s[9];
     j = s[10];
@@ -247,13 +248,24 @@ int hs_xform_validator_accepts(const double md[16]) {
     }
     float sc[3] = {(float)o, (float)n, (float)m};
     double a1 = r[0], a2 = r[1], a3 = r[2], a4 = r[3];
-    double a5 = a1 + a1, a6 = a2 + a2, a7 = a3 + a3, a8 = a1 * a5, a9 = a1 * a6,
-           b0 = a1 * a7, b1 = a2 * a6, b2 = a2 * a7, b3 = a3 * a7, b4 = a4 * a5,
-           b5 = a4 * a6, b6 = a4 * a7;
-    float x[16] = {(float)(1 - (b1 + b3)), (float)(a9 + b6), (float)(b0 - b5), 0,
-                   (float)(a9 - b6), (float)(1 - (a8 + b3)), (float)(b2 + b4), 0,
-                   (float)(b0 + b5), (float)(b2 - b4), (float)(1 - (a8 + b1)), 0,
-                   tr[0], tr[1], tr[2], 1};
+    double a5 = a1 + a1, a6 = a2 + a2, a7 = a3 + a3, a8 = a1 * a5, a9 = a1 * a6, b0 = a1 * a7,
+           b1 = a2 * a6, b2 = a2 * a7, b3 = a3 * a7, b4 = a4 * a5, b5 = a4 * a6, b6 = a4 * a7;
+    float x[16] = {(float)(1 - (b1 + b3)),
+                   (float)(a9 + b6),
+                   (float)(b0 - b5),
+                   0,
+                   (float)(a9 - b6),
+                   (float)(1 - (a8 + b3)),
+                   (float)(b2 + b4),
+                   0,
+                   (float)(b0 + b5),
+                   (float)(b2 - b4),
+                   (float)(1 - (a8 + b1)),
+                   0,
+                   tr[0],
+                   tr[1],
+                   tr[2],
+                   1};
     for (int c = 0; c < 3; c++)
         for (int q = 0; q < 4; q++) x[c * 4 + q] = (float)(x[c * 4 + q] * sc[c]);
     return fabs(v_colnorm(x) - v_colnorm(b)) < 0.00005;
@@ -377,8 +389,8 @@ hs_status hs_xform_encode(const double m[16], uint32_t node, hs_xform_enc *e, hs
             errmax = dmax(errmax, fabs(a - col[c][r]));
         }
     if (!(errmax <= 1e-9 * dmax(smax, 1e-300)))
-        return hs_fail(err, HS_ERR_INTERNAL, "node %u: cannot decompose its sheared matrix (error %g)",
-                       node, errmax);
+        return hs_fail(err, HS_ERR_INTERNAL,
+                       "node %u: cannot decompose its sheared matrix (error %g)", node, errmax);
     hs_xform_quat_from_rot(U, e->q);
     hs_xform_quat_from_rot(Vt, e->q2);
     for (int i = 0; i < 3; i++) e->s[i] = sig[i];

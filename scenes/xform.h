@@ -41,8 +41,7 @@ void hs_mat_identity(double m[16]);
 void hs_mat_mul(const double a[16], const double b[16], double out[16]);
 /* glTF TRS: translation t, rotation quaternion q = (x,y,z,w) (normalized
  * here; the zero quaternion is taken as is), scale s: M = T * R * S. */
-void hs_mat_from_trs(const double t[3], const double q[4], const double s[3],
-                     double out[16]);
+void hs_mat_from_trs(const double t[3], const double q[4], const double s[3], double out[16]);
 /* Applies m to point p (w = 1). */
 void hs_mat_apply(const double m[16], const double p[3], double out[3]);
 
@@ -82,13 +81,11 @@ typedef struct hs_xform_enc {
 /* Decomposes m into *out. node only names the node in err's message
  * (HS_NONE: none). Errors: HS_ERR_INPUT (projective), HS_ERR_INTERNAL (the
  * SVD failed its check). */
-hs_status hs_xform_encode(const double m[16], uint32_t node, hs_xform_enc *out,
-                          hs_err *err);
+hs_status hs_xform_encode(const double m[16], uint32_t node, hs_xform_enc *out, hs_err *err);
 
 /* The matrix an encoding stands for (TRS and SPLIT recomposed; MATRIX
  * needs the original and returns m_matrix). */
-void hs_xform_compose(const hs_xform_enc *e, const double m_matrix[16],
-                      double out[16]);
+void hs_xform_compose(const hs_xform_enc *e, const double m_matrix[16], double out[16]);
 
 #ifdef __cplusplus
 }

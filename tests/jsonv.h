@@ -31,9 +31,12 @@ static inline const char *js_string(const char *p) {
 }
 static inline const char *js_number(const char *p) {
     if (*p == '-') p++;
-    if (*p == '0') p++;
-    else if (*p >= '1' && *p <= '9') while (*p >= '0' && *p <= '9') p++;
-    else return NULL;
+    if (*p == '0')
+        p++;
+    else if (*p >= '1' && *p <= '9')
+        while (*p >= '0' && *p <= '9') p++;
+    else
+        return NULL;
     if (*p == '.') {
         p++;
         if (!(*p >= '0' && *p <= '9')) return NULL;
@@ -65,7 +68,10 @@ static inline const char *js_value(const char *p, int depth) {
             p = js_value(p, depth + 1);
             if (!p) return NULL;
             p = js_ws(p);
-            if (*p == ',') { p++; continue; }
+            if (*p == ',') {
+                p++;
+                continue;
+            }
             if (*p == close) return p + 1;
             return NULL;
         }

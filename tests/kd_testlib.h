@@ -67,17 +67,16 @@ static inline uint32_t tl_mesh_add(hs_scene *s, tl_mesh *m, const char *name) {
 
 /* A grid-tessellated quad: corner o, edges u and v, r x r cells, each vertex
  * pushed along the normal n by jitter * random. */
-static inline void tl_quad(tl_mesh *m, const double o[3], const double u[3],
-                    const double v[3], const double n[3], int r, double jitter,
-                    hs_rng *rng) {
+static inline void tl_quad(tl_mesh *m, const double o[3], const double u[3], const double v[3],
+                           const double n[3], int r, double jitter, hs_rng *rng) {
     uint32_t base = m->nv;
     for (int j = 0; j <= r; j++)
         for (int i = 0; i <= r; i++) {
             double a = (double)i / r, b = (double)j / r;
             double d = (jitter > 0 && i > 0 && i < r && j > 0 && j < r)
-                           ? jitter * hs_rng_range(rng, -1, 1) : 0;
-            tl_vert(m, o[0] + a * u[0] + b * v[0] + d * n[0],
-                    o[1] + a * u[1] + b * v[1] + d * n[1],
+                           ? jitter * hs_rng_range(rng, -1, 1)
+                           : 0;
+            tl_vert(m, o[0] + a * u[0] + b * v[0] + d * n[0], o[1] + a * u[1] + b * v[1] + d * n[1],
                     o[2] + a * u[2] + b * v[2] + d * n[2]);
         }
     for (int j = 0; j < r; j++)
@@ -90,21 +89,31 @@ static inline void tl_quad(tl_mesh *m, const double o[3], const double u[3],
 
 /* A box building [0,w]x[0,d]x[0,h], 6 faces of r x r cells (12 r^2
  * triangles), walls jittered by 'jitter' (0: exact axis-aligned walls). */
-static inline void tl_building(tl_mesh *m, double w, double d, double h, int r,
-                        double jitter, hs_rng *rng) {
+static inline void tl_building(tl_mesh *m, double w, double d, double h, int r, double jitter,
+                               hs_rng *rng) {
     double o[3], u[3], v[3], n[3];
-#define TL_Q(ox, oy, oz, ux, uy, uz, vx, vy, vz, nx, ny, nz)                 \
-    do {                                                                     \
-        o[0] = ox; o[1] = oy; o[2] = oz; u[0] = ux; u[1] = uy; u[2] = uz;    \
-        v[0] = vx; v[1] = vy; v[2] = vz; n[0] = nx; n[1] = ny; n[2] = nz;    \
-        tl_quad(m, o, u, v, n, r, jitter, rng);                              \
+#define TL_Q(ox, oy, oz, ux, uy, uz, vx, vy, vz, nx, ny, nz) \
+    do {                                                     \
+        o[0] = ox;                                           \
+        o[1] = oy;                                           \
+        o[2] = oz;                                           \
+        u[0] = ux;                                           \
+        u[1] = uy;                                           \
+        u[2] = uz;                                           \
+        v[0] = vx;                                           \
+        v[1] = vy;                                           \
+        v[2] = vz;                                           \
+        n[0] = nx;                                           \
+        n[1] = ny;                                           \
+        n[2] = nz;                                           \
+        tl_quad(m, o, u, v, n, r, jitter, rng);              \
     } while (0)
-    TL_Q(0, 0, 0, w, 0, 0, 0, d, 0, 0, 0, -1);  /* floor */
-    TL_Q(0, 0, h, w, 0, 0, 0, d, 0, 0, 0, 1);   /* roof */
-    TL_Q(0, 0, 0, w, 0, 0, 0, 0, h, 0, -1, 0);  /* south */
-    TL_Q(0, d, 0, w, 0, 0, 0, 0, h, 0, 1, 0);   /* north */
-    TL_Q(0, 0, 0, 0, d, 0, 0, 0, h, -1, 0, 0);  /* west */
-    TL_Q(w, 0, 0, 0, d, 0, 0, 0, h, 1, 0, 0);   /* east */
+    TL_Q(0, 0, 0, w, 0, 0, 0, d, 0, 0, 0, -1); /* floor */
+    TL_Q(0, 0, h, w, 0, 0, 0, d, 0, 0, 0, 1);  /* roof */
+    TL_Q(0, 0, 0, w, 0, 0, 0, 0, h, 0, -1, 0); /* south */
+    TL_Q(0, d, 0, w, 0, 0, 0, 0, h, 0, 1, 0);  /* north */
+    TL_Q(0, 0, 0, 0, d, 0, 0, 0, h, -1, 0, 0); /* west */
+    TL_Q(w, 0, 0, 0, d, 0, 0, 0, h, 1, 0, 0);  /* east */
 #undef TL_Q
 }
 
@@ -146,14 +155,12 @@ static inline hs_scene *tl_courtyard(int gx, int gy, int r, uint64_t seed) {
 }
 
 /* A closed box of 12 triangles [x0,x1]x[y0,y1]x[z0,z1] appended to m. */
-static inline void tl_box(tl_mesh *m, double x0, double y0, double z0, double x1,
-                   double y1, double z1) {
+static inline void tl_box(tl_mesh *m, double x0, double y0, double z0, double x1, double y1,
+                          double z1) {
     uint32_t b = m->nv;
-    for (int i = 0; i < 8; i++)
-        tl_vert(m, i & 1 ? x1 : x0, i & 2 ? y1 : y0, i & 4 ? z1 : z0);
-    static const int f[12][3] = {{0, 1, 3}, {0, 3, 2}, {4, 6, 7}, {4, 7, 5},
-                                 {0, 4, 5}, {0, 5, 1}, {2, 3, 7}, {2, 7, 6},
-                                 {0, 2, 6}, {0, 6, 4}, {1, 5, 7}, {1, 7, 3}};
+    for (int i = 0; i < 8; i++) tl_vert(m, i & 1 ? x1 : x0, i & 2 ? y1 : y0, i & 4 ? z1 : z0);
+    static const int f[12][3] = {{0, 1, 3}, {0, 3, 2}, {4, 6, 7}, {4, 7, 5}, {0, 4, 5}, {0, 5, 1},
+                                 {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 5, 7}, {1, 7, 3}};
     for (int i = 0; i < 12; i++) tl_tri(m, b + f[i][0], b + f[i][1], b + f[i][2]);
 }
 
@@ -165,15 +172,21 @@ static inline hs_scene *tl_conference(int ntables, int chairs, int res, uint64_t
     hs_rng rng;
     hs_rng_seed(&rng, seed);
     tl_mesh ch = {0};
-    {   /* chair: seat, back, 4 legs, tessellated */
+    { /* chair: seat, back, 4 legs, tessellated */
         double o[3], u[3], v[3], n[3] = {0, 0, 1};
-        o[0] = 0; o[1] = 0; o[2] = 0.45; u[0] = 0.45; u[1] = 0; u[2] = 0;
-        v[0] = 0; v[1] = 0.45; v[2] = 0;
+        o[0] = 0;
+        o[1] = 0;
+        o[2] = 0.45;
+        u[0] = 0.45;
+        u[1] = 0;
+        u[2] = 0;
+        v[0] = 0;
+        v[1] = 0.45;
+        v[2] = 0;
         tl_quad(&ch, o, u, v, n, res, 0.005, &rng);
         o[2] = 0.5;
         tl_quad(&ch, o, u, v, n, res, 0.005, &rng);
-        double o2[3] = {0, 0.45, 0.5}, u2[3] = {0.45, 0, 0}, v2[3] = {0, 0, 0.5},
-               n2[3] = {0, 1, 0};
+        double o2[3] = {0, 0.45, 0.5}, u2[3] = {0.45, 0, 0}, v2[3] = {0, 0, 0.5}, n2[3] = {0, 1, 0};
         tl_quad(&ch, o2, u2, v2, n2, res, 0.005, &rng);
         for (int l = 0; l < 4; l++) {
             double lx = l & 1 ? 0.4 : 0.0, ly = l & 2 ? 0.4 : 0.0;
@@ -197,10 +210,10 @@ static inline hs_scene *tl_conference(int ntables, int chairs, int res, uint64_t
     {
         double o[3] = {0, 0, 0}, n[3] = {0, 0, 1};
         double ux[3] = {W, 0, 0}, vy[3] = {0, W, 0}, vz[3] = {0, 0, H};
-        tl_quad(&room, o, ux, vy, n, 16, 0, &rng);             /* floor */
+        tl_quad(&room, o, ux, vy, n, 16, 0, &rng); /* floor */
         double oc[3] = {0, 0, H};
-        tl_quad(&room, oc, ux, vy, n, 16, 0, &rng);            /* ceiling */
-        tl_quad(&room, o, ux, vz, n, 16, 0, &rng);             /* walls */
+        tl_quad(&room, oc, ux, vy, n, 16, 0, &rng); /* ceiling */
+        tl_quad(&room, o, ux, vz, n, 16, 0, &rng);  /* walls */
         double on[3] = {0, W, 0};
         tl_quad(&room, on, ux, vz, n, 16, 0, &rng);
         tl_quad(&room, o, vy, vz, n, 16, 0, &rng);
@@ -233,8 +246,8 @@ static inline hs_scene *tl_conference(int ntables, int chairs, int res, uint64_t
  * meshes under one root. groups = 1: pure soup (one mesh of fanout n).
  * random_groups = 1: each triangle's mesh is chosen at random, so every
  * mesh spans the whole scene (a deliberately bad hierarchy). */
-static inline hs_scene *tl_soup(uint32_t n, uint32_t groups, int random_groups,
-                         double size, uint64_t seed) {
+static inline hs_scene *tl_soup(uint32_t n, uint32_t groups, int random_groups, double size,
+                                uint64_t seed) {
     hs_scene *s = hs_scene_new();
     hs_rng rng;
     hs_rng_seed(&rng, seed);
@@ -287,7 +300,7 @@ static inline hs_scene *tl_hard(uint64_t seed) {
         double o[3] = {0, 0, layer * 2.5}, u[3] = {10, 0, 0}, v[3] = {0, 10, 0};
         tl_quad(&m, o, u, v, n, 8, 0, &rng); /* z = 0 is the scene boundary */
     }
-    {   /* vertical sheets at x = 5 (shared by many triangles) */
+    { /* vertical sheets at x = 5 (shared by many triangles) */
         double o[3] = {5, 0, 0}, u[3] = {0, 10, 0}, v[3] = {0, 0, 5}, nx[3] = {1, 0, 0};
         tl_quad(&m, o, u, v, nx, 10, 0, &rng);
         tl_quad(&m, o, u, v, nx, 10, 0, &rng); /* coincident duplicate sheet */
@@ -335,14 +348,21 @@ typedef struct tl_stats {
 static inline void tl_child_voxels(hs_aabb v, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
     *lo = v;
     *hi = v;
-    if (axis == 0) { lo->hi.x = pos; hi->lo.x = pos; }
-    else if (axis == 1) { lo->hi.y = pos; hi->lo.y = pos; }
-    else { lo->hi.z = pos; hi->lo.z = pos; }
+    if (axis == 0) {
+        lo->hi.x = pos;
+        hi->lo.x = pos;
+    } else if (axis == 1) {
+        lo->hi.y = pos;
+        hi->lo.y = pos;
+    } else {
+        lo->hi.z = pos;
+        hi->lo.z = pos;
+    }
 }
 
 /* Structure and soundness over the built part of the tree. */
-static inline int tl_walk(const hs_kd_tree *t, const hs_kd_node *n, hs_aabb vox,
-                   unsigned depth, tl_stats *st, char *msg) {
+static inline int tl_walk(const hs_kd_tree *t, const hs_kd_node *n, hs_aabb vox, unsigned depth,
+                          tl_stats *st, char *msg) {
     uint32_t k = hs_kd_kind(n);
     if (depth > st->depth_max) st->depth_max = depth;
     if (k == HS_KD_UNBUILT) {
@@ -379,8 +399,8 @@ static inline int tl_walk(const hs_kd_tree *t, const hs_kd_node *n, hs_aabb vox,
     st->inner++;
     float lo = hs_vget(vox.lo, (int)k), hi = hs_vget(vox.hi, (int)k);
     if (!(n->u.split > lo && n->u.split < hi)) {
-        sprintf(msg, "plane %g on axis %u outside voxel [%g, %g] at depth %u",
-                (double)n->u.split, k, (double)lo, (double)hi, depth);
+        sprintf(msg, "plane %g on axis %u outside voxel [%g, %g] at depth %u", (double)n->u.split,
+                k, (double)lo, (double)hi, depth);
         return 0;
     }
     if (depth >= t->params.max_depth) {
@@ -405,9 +425,16 @@ static inline int tl_covered(const hs_kd_node *n, hs_aabb b, uint32_t p) {
     }
     float s = n->u.split, lo = hs_vget(b.lo, (int)k), hi = hs_vget(b.hi, (int)k);
     hs_aabb bl = b, bh = b;
-    if (k == 0) { bl.hi.x = hs_minf(bl.hi.x, s); bh.lo.x = hs_maxf(bh.lo.x, s); }
-    else if (k == 1) { bl.hi.y = hs_minf(bl.hi.y, s); bh.lo.y = hs_maxf(bh.lo.y, s); }
-    else { bl.hi.z = hs_minf(bl.hi.z, s); bh.lo.z = hs_maxf(bh.lo.z, s); }
+    if (k == 0) {
+        bl.hi.x = hs_minf(bl.hi.x, s);
+        bh.lo.x = hs_maxf(bh.lo.x, s);
+    } else if (k == 1) {
+        bl.hi.y = hs_minf(bl.hi.y, s);
+        bh.lo.y = hs_maxf(bh.lo.y, s);
+    } else {
+        bl.hi.z = hs_minf(bl.hi.z, s);
+        bh.lo.z = hs_maxf(bh.lo.z, s);
+    }
     if (lo == s && hi == s)
         return tl_covered(&n->p.child[0], bl, p) || tl_covered(&n->p.child[1], bh, p);
     if (lo < s && !tl_covered(&n->p.child[0], bl, p)) return 0;
@@ -434,8 +461,9 @@ static inline int tl_validate_own(const hs_kd_tree *t, char *msg) {
     if (!tl_walk(t, t->root, t->bounds, 0, &st, msg)) return 0;
     if (st.inner + st.leaves != t->nodes || st.leaves != t->leaves || st.refs != t->refs ||
         st.unbuilt != t->unbuilt) {
-        sprintf(msg, "counts: walk %llu inner + %llu leaves, %llu refs, %llu unbuilt; tree "
-                     "%llu nodes, %llu leaves, %llu refs, %llu unbuilt",
+        sprintf(msg,
+                "counts: walk %llu inner + %llu leaves, %llu refs, %llu unbuilt; tree "
+                "%llu nodes, %llu leaves, %llu refs, %llu unbuilt",
                 (unsigned long long)st.inner, (unsigned long long)st.leaves,
                 (unsigned long long)st.refs, (unsigned long long)st.unbuilt,
                 (unsigned long long)t->nodes, (unsigned long long)t->leaves,

@@ -52,8 +52,7 @@ static void rb_state_free(void *ctx, void *st) {
     hs_free(s);
 }
 
-static hs_status rb_init(hs_kd_tree *t, hs_counters *c, void **ctxp, void **root,
-                         hs_err *err) {
+static hs_status rb_init(hs_kd_tree *t, hs_counters *c, void **ctxp, void **root, hs_err *err) {
     (void)c;
     (void)err;
     const hs_hier *h = t->hier;
@@ -94,8 +93,8 @@ static hs_status rb_leaf(rb_ctx *x, rb_state *s, hs_kd_decision *out, hs_err *er
     return HS_OK;
 }
 
-static hs_status rb_decide(void *ctx, void *st, hs_aabb vox, unsigned depth,
-                           hs_counters *c, hs_kd_decision *out, hs_err *err) {
+static hs_status rb_decide(void *ctx, void *st, hs_aabb vox, unsigned depth, hs_counters *c,
+                           hs_kd_decision *out, hs_err *err) {
     (void)c;
     rb_ctx *x = ctx;
     rb_state *s = st;
@@ -232,7 +231,8 @@ static inline hs_tri *rb_random_tris(uint32_t n, float size, uint64_t seed) {
     for (uint32_t i = 0; i < n; i++) {
         uint32_t q[3];
         for (int a = 0; a < 3; a++) {
-            float c = (hs_vget(t[i].v[0], a) + hs_vget(t[i].v[1], a) + hs_vget(t[i].v[2], a)) / 3.0f;
+            float c = (hs_vget(t[i].v[0], a) + hs_vget(t[i].v[1], a) + hs_vget(t[i].v[2], a)) /
+                      3.0f;
             float u = (c + 0.5f) / 2.0f * 1024.0f;
             q[a] = u <= 0 ? 0u : (u >= 1023 ? 1023u : (uint32_t)u);
         }

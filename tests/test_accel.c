@@ -45,7 +45,8 @@ static int same_tree(const hs_accel *x, const hs_accel_node *nx, const hs_accel 
                      const hs_accel_node *ny, char *msg, size_t cap) {
     hs_accel_node_info ix, iy;
     hs_err err;
-    if (hs_accel_node_get(x, nx, &ix, &err) != HS_OK || hs_accel_node_get(y, ny, &iy, &err) != HS_OK) {
+    if (hs_accel_node_get(x, nx, &ix, &err) != HS_OK ||
+        hs_accel_node_get(y, ny, &iy, &err) != HS_OK) {
         snprintf(msg, cap, "walk: %.100s", err.msg);
         return 0;
     }
@@ -85,7 +86,8 @@ static unsigned rays_vs_brute(hs_accel *a, const hs_hier *h, unsigned *hits) {
         hs_view v;
         hs_camera cam;
         hs_err err;
-        if (!hs_view_from_bounds(h->bounds, far, &v) || hs_camera_init(&cam, &v, 24, 18, &err) != HS_OK)
+        if (!hs_view_from_bounds(h->bounds, far, &v) ||
+            hs_camera_init(&cam, &v, 24, 18, &err) != HS_OK)
             return 1000;
         for (uint32_t y = 0; y < 18; y++)
             for (uint32_t x = 0; x < 24; x++) {
@@ -227,7 +229,8 @@ static void median_example(void) {
     hs_err err;
     CHECK_MSG(fx_make(&f, "conference", 10000, &err), "%s", err.msg);
     hs_accel *m = NULL, *s = NULL;
-    CHECK_OK(hs_accel_build(hs_accel_builder_find("kd", "median"), f.h, NULL, NULL, &m, &err), &err);
+    CHECK_OK(hs_accel_build(hs_accel_builder_find("kd", "median"), f.h, NULL, NULL, &m, &err),
+             &err);
     CHECK_OK(hs_accel_build(hs_accel_builder_find("kd", "sort"), f.h, NULL, NULL, &s, &err), &err);
     if (m && s) {
         hs_kd_metrics mm, ms;
@@ -262,9 +265,7 @@ static int q_occluded(hs_accel *a, const hs_ray *r, hs_counters *c, hs_ray_cost 
     hs_hit h;
     return q_intersect(a, r, &h, c, cost);
 }
-static hs_accel_node q_root(const hs_accel *a) {
-    return (hs_accel_node){a->impl, a->bounds, 0};
-}
+static hs_accel_node q_root(const hs_accel *a) { return (hs_accel_node){a->impl, a->bounds, 0}; }
 static hs_status q_node(const hs_accel *a, const hs_accel_node *n, hs_accel_node_info *o,
                         hs_err *err) {
     (void)err;
@@ -299,8 +300,8 @@ static void q_stats(const hs_accel *a, hs_accel_stats *s) {
 }
 static uint64_t q_distinct(const hs_accel *a) { return a->hier->ntris; }
 
-static const hs_accel_ops quad_ops = {"bvh", q_intersect, q_occluded, q_root, q_node, NULL,
-                                      q_expand, q_expand_all, q_stats, q_distinct, NULL, NULL};
+static const hs_accel_ops quad_ops = {"bvh",    q_intersect,  q_occluded, q_root,     q_node, NULL,
+                                      q_expand, q_expand_all, q_stats,    q_distinct, NULL,   NULL};
 
 static void neutral_structure(void) {
     scene_fx f;

@@ -270,12 +270,14 @@ static int run(const char *args) {
 }
 
 static void cli_claims(void) {
-    CHECK(run("check --help") == 0 && strstr(out_buf, "check linear") && strstr(out_buf, "check lazy"));
+    CHECK(run("check --help") == 0 && strstr(out_buf, "check linear") &&
+          strstr(out_buf, "check lazy"));
     CHECK(run("check linear --help") == 0 && strstr(out_buf, "Observation 2"));
     CHECK(run("check lazy --help") == 0 && strstr(out_buf, "Observation 3"));
     CHECK(run("check linear --base 10k --max 160k --json") == 0);
     CHECK(json_valid(out_buf));
-    CHECK(strstr(out_buf, "\"schema\":\"hiersah-check/1\"") && strstr(out_buf, "\"verdict\":\"holds\""));
+    CHECK(strstr(out_buf, "\"schema\":\"hiersah-check/1\"") &&
+          strstr(out_buf, "\"verdict\":\"holds\""));
     char junit[128], a[256];
     snprintf(junit, sizeof junit, "/tmp/hs_claims_%ld.xml", (long)getpid());
     snprintf(a, sizeof a, "check linear --kd sort --base 10k --max 160k --junit %s", junit);
@@ -302,5 +304,5 @@ static void cli_claims(void) {
 
 HS_TEST_MAIN(HS_CASE(linear_rules), HS_CASE(linear_undecided), HS_CASE(lazy_rules),
              HS_CASE(from_hierarchy), HS_CASE(linear_hier_scan_holds), HS_CASE(linear_sort_fails),
-             HS_CASE(linear_occluded_holds), HS_CASE(lazy_hier_scan_holds), HS_CASE(lazy_sort_fails),
-             HS_CASE(lazy_scan_fails), HS_CASE(cli_claims))
+             HS_CASE(linear_occluded_holds), HS_CASE(lazy_hier_scan_holds),
+             HS_CASE(lazy_sort_fails), HS_CASE(lazy_scan_fails), HS_CASE(cli_claims))

@@ -23,14 +23,13 @@
 #define CTRL_N 30000
 
 /* CHECK for helpers that return a value: counts the failure and returns v. */
-#define CHECK_OR(cond, v)                                                    \
-    do {                                                                     \
-        if (!(cond)) {                                                       \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, \
-                    #cond);                                                  \
-            hs_test_failures++;                                              \
-            return v;                                                        \
-        }                                                                    \
+#define CHECK_OR(cond, v)                                                            \
+    do {                                                                             \
+        if (!(cond)) {                                                               \
+            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
+            hs_test_failures++;                                                      \
+            return v;                                                                \
+        }                                                                            \
     } while (0)
 
 /* ==== the rule ========================================================= */
@@ -55,7 +54,8 @@ static hs_verdict judge(double q_prime, double Q, double q_full, int given, int 
     CHECK_OR(hs_claim_quality_judge(&x, tol, "synthetic", &r, &err) == HS_OK, (hs_verdict)99);
     hs_verdict v = r.verdict;
     CHECK_OR(r.reason && *r.reason, (hs_verdict)99);
-    if (v == HS_VERDICT_ASSUMPTIONS_NOT_MET) CHECK_OR(strstr(r.reason, "not tested"), (hs_verdict)99);
+    if (v == HS_VERDICT_ASSUMPTIONS_NOT_MET)
+        CHECK_OR(strstr(r.reason, "not tested"), (hs_verdict)99);
     hs_check_free(&r);
     return v;
 }
@@ -93,7 +93,8 @@ static hs_verdict measure(const char *family, double Q, hs_a1_reading reading,
     printf("%s: assumptions %s: %s\n", family, hs_verdict_key(ar.verdict), ar.reason);
     printf("%s: quality %s: %s\n", family, hs_verdict_key(qr.verdict), qr.reason);
     printf("%s: q_I binary %.4f fanout %.4f, q_full %.4f, q' %.4f, collections %llu evaluated "
-           "%llu, q max %.4f\n", family, x->hier.q_binary, x->hier.q, x->q_full, x->q_prime,
+           "%llu, q max %.4f\n",
+           family, x->hier.q_binary, x->hier.q, x->q_full, x->q_prime,
            (unsigned long long)x->collections, (unsigned long long)x->evaluated, x->q2_max);
     CHECK_OR(hs_check_find(&ar, "q_i_binary") && hs_check_find(&ar, "worst_0"), (hs_verdict)99);
     hs_verdict v = ar.verdict;

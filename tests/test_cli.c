@@ -67,7 +67,8 @@ static void usage_errors(void) {
     CHECK(run("gen courtyard --n abc -o x.glb") == 2 && strstr(err_buf, "not a whole number"));
     CHECK(run("build --family courtyard --kd nosuch") == 2 && strstr(err_buf, "unknown builder"));
     CHECK(run("info") == 2 && strstr(err_buf, "no scene"));
-    CHECK(run("trace --family soup --n 2000 --view nosuch") == 2 && strstr(err_buf, "no view named"));
+    CHECK(run("trace --family soup --n 2000 --view nosuch") == 2 &&
+          strstr(err_buf, "no view named"));
 }
 
 static void gen_info_roundtrip(void) {
@@ -90,12 +91,18 @@ static void gen_info_roundtrip(void) {
 
 /* Every malformed file of the corpus: exit 2, one line naming the file. */
 static void bad_corpus(void) {
-    const char *bad[] = {"IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf",
-                         "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "MissingBin/BoxTextured.gltf",
-                         "RecursiveNodes/RecursiveNodes.gltf", "IncorrectVertexArrays/Cube.gltf",
-                         "wrongTypes/badArray.gltf", "wrongTypes/badNumber.gltf",
-                         "SchemaFailures/sceneWrongType.gltf", "TestNoRootNode/NoScene.gltf",
-                         "TestNoRootNode/SceneWithoutNodes.gltf", "draco/2CylinderEngine.gltf"};
+    const char *bad[] = {"IndexOutOfRange/IndexOutOfRange.gltf",
+                         "IndexOutOfRange/AllIndicesOutOfRange.gltf",
+                         "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+                         "MissingBin/BoxTextured.gltf",
+                         "RecursiveNodes/RecursiveNodes.gltf",
+                         "IncorrectVertexArrays/Cube.gltf",
+                         "wrongTypes/badArray.gltf",
+                         "wrongTypes/badNumber.gltf",
+                         "SchemaFailures/sceneWrongType.gltf",
+                         "TestNoRootNode/NoScene.gltf",
+                         "TestNoRootNode/SceneWithoutNodes.gltf",
+                         "draco/2CylinderEngine.gltf"};
     struct stat st;
     CHECK_MSG(stat(HS_ASSIMP_GLTF2, &st) == 0,
               "%s is missing: install the Debian package assimp-testmodels (./test.sh does)",
@@ -105,11 +112,13 @@ static void bad_corpus(void) {
         snprintf(a, sizeof a, "info '%s/%s'", HS_ASSIMP_GLTF2, bad[i]);
         int rc = run(a);
         CHECK_MSG(rc == 2, "%s: exit %d, stderr: %s", bad[i], rc, err_buf);
-        CHECK_MSG(lines(err_buf) == 1 && strstr(err_buf, bad[i]), "%s: stderr: %s", bad[i], err_buf);
+        CHECK_MSG(lines(err_buf) == 1 && strstr(err_buf, bad[i]), "%s: stderr: %s", bad[i],
+                  err_buf);
         CHECK(out_buf[0] == 0);
     }
     char a[1024];
-    snprintf(a, sizeof a, "info '%s/2CylinderEngine-glTF-Binary/2CylinderEngine.glb'", HS_ASSIMP_GLTF2);
+    snprintf(a, sizeof a, "info '%s/2CylinderEngine-glTF-Binary/2CylinderEngine.glb'",
+             HS_ASSIMP_GLTF2);
     CHECK_MSG(run(a) == 0, "%s", err_buf);
 }
 
@@ -124,7 +133,9 @@ static void no_partial_output(void) {
     const char *bad = tmp("bad.gltf"), *png = tmp("bad.png");
     FILE *b = fopen(bad, "w");
     CHECK(b != NULL);
-    fputs("{\"asset\":{\"version\":\"2.0\"},\"nodes\":[{\"children\":[0]}],\"scenes\":[{\"nodes\":[0]}]}", b);
+    fputs("{\"asset\":{\"version\":\"2.0\"},\"nodes\":[{\"children\":[0]}],\"scenes\":[{\"nodes\":["
+          "0]}]}",
+          b);
     fclose(b);
     snprintf(a, sizeof a, "render %s -o %s", bad, png);
     CHECK(run(a) == 2 && !exists(png) && strstr(err_buf, bad));
@@ -164,15 +175,17 @@ static void number_forms(void) {
     CHECK(run("gen soup --n 0X1F -o /dev/null") == 2 && strstr(err_buf, "hexadecimal"));
     CHECK(run("gen soup --n 010 -o /dev/null") == 2 && strstr(err_buf, "octal"));
     /* Other malformed forms. */
-    const char *bad[] = {"1.5", "2.5e-3k", "inf", "nan", "1e", "k", "", "' 5'", "5x", "+5", "1e3.5"};
+    const char *bad[] = {"1.5", "2.5e-3k", "inf", "nan", "1e",   "k",
+                         "",    "' 5'",    "5x",  "+5",  "1e3.5"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         char a[128];
         snprintf(a, sizeof a, "gen soup --n %s -o /dev/null", bad[i][0] ? bad[i] : "''");
         CHECK_MSG(run(a) == 2 && strstr(err_buf, "not a whole number"), "%s: %s", bad[i], err_buf);
     }
     /* Accepted forms give the same scene as the plain number. */
-    const char *good[][2] = {{"1e3", "1000"}, {"2k", "2000"}, {"1.5k", "1500"}, {"0.002M", "2000"},
-                             {"15e2", "1500"}, {"1000.0", "1000"}, {"0.0015e6", "1500"}, {"2.5e-1k", "250"}};
+    const char *good[][2] = {{"1e3", "1000"},      {"2k", "2000"},    {"1.5k", "1500"},
+                             {"0.002M", "2000"},   {"15e2", "1500"},  {"1000.0", "1000"},
+                             {"0.0015e6", "1500"}, {"2.5e-1k", "250"}};
     for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
         char a[256];
         snprintf(a, sizeof a, "gen soup --n %s -o /dev/null --json", good[i][0]);
@@ -194,7 +207,8 @@ static void gen_extensions(void) {
     char a[512];
     snprintf(a, sizeof a, "gen soup --n 100 -o %s", f);
     CHECK(run(a) == 2 && !exists(f));
-    CHECK_MSG(strstr(err_buf, f) && strstr(err_buf, ".glb") && strstr(err_buf, ".gltf"), "%s", err_buf);
+    CHECK_MSG(strstr(err_buf, f) && strstr(err_buf, ".glb") && strstr(err_buf, ".gltf"), "%s",
+              err_buf);
     snprintf(a, sizeof a, "gen soup --n 100 -o %s", tmp("noext"));
     CHECK(run(a) == 2 && !exists(tmp("noext")));
     /* Any case; .glb is binary, .gltf is JSON. */
@@ -225,10 +239,11 @@ static void build_validate_all(void) {
     for (size_t f = 0; f < 3; f++)
         for (size_t i = 0; i < 5; i++) {
             char a[256];
-            snprintf(a, sizeof a, "build --family %s --n 20000 --kd %s --validate --json", fam[f], k[i]);
+            snprintf(a, sizeof a, "build --family %s --n 20000 --kd %s --validate --json", fam[f],
+                     k[i]);
             int rc = run(a);
-            CHECK_MSG(rc == 0 && strstr(out_buf, "\"valid\":true"), "%s %s: exit %d %s", fam[f], k[i], rc,
-                      err_buf);
+            CHECK_MSG(rc == 0 && strstr(out_buf, "\"valid\":true"), "%s %s: exit %d %s", fam[f],
+                      k[i], rc, err_buf);
         }
     const char *d = tmp("dump.json");
     char a[256];
@@ -243,7 +258,8 @@ static void build_validate_all(void) {
 }
 
 static void trace_render(void) {
-    CHECK_MSG(run("trace --family courtyard --n 20000 --kd hier --res 64x48 --view near --view far --json") == 0,
+    CHECK_MSG(run("trace --family courtyard --n 20000 --kd hier --res 64x48 --view near --view far "
+                  "--json") == 0,
               "%s", err_buf);
     CHECK(lines(out_buf) == 2 && strstr(out_buf, "\"view\":\"far\""));
     const char *p1 = tmp("r.png"), *p2 = tmp("h.png");
@@ -261,7 +277,8 @@ static void lazy_expand_all(void) {
     char eager[4096], a[256];
     CHECK(run("build --family courtyard --n 20000 --kd hier-scan --json") == 0);
     snprintf(eager, sizeof eager, "%s", strstr(out_buf, "\"metrics\""));
-    snprintf(a, sizeof a, "build --family courtyard --n 20000 --kd hier-scan --lazy --expand-all --json");
+    snprintf(a, sizeof a,
+             "build --family courtyard --n 20000 --kd hier-scan --lazy --expand-all --json");
     CHECK(run(a) == 0);
     CHECK_MSG(strstr(out_buf, eager) != NULL, "lazy expanded metrics differ from eager");
 }
@@ -310,17 +327,19 @@ static void families_validate(void) {
     snprintf(mod, sizeof mod, "%s/tools/node_modules/gltf-validator/package.json", HS_REPO_ROOT);
     struct stat st;
     if (system("node --version > /dev/null 2>&1") != 0 || stat(mod, &st) != 0) {
-        printf("skipped: node or %s missing (./test.sh installs them: npm install --prefix tools)\n", mod);
+        printf(
+            "skipped: node or %s missing (./test.sh installs them: npm install --prefix tools)\n",
+            mod);
         exit(77);
     }
-    const char *fam[] = {"courtyard", "conference", "city", "forest", "soup", "random",
-                         "chain", "wide", "overlap", "hard"};
+    const char *fam[] = {"courtyard", "conference", "city", "forest",  "soup",
+                         "random",    "chain",      "wide", "overlap", "hard"};
     for (size_t i = 0; i < sizeof fam / sizeof fam[0]; i++) {
         const char *f = tmp("val.glb");
         snprintf(a, sizeof a, "gen %s --n 20000 --occluded 1000 -o %s", fam[i], f);
         CHECK_MSG(run(a) == 0, "%s: %s", fam[i], err_buf);
-        snprintf(a, sizeof a, "node '%s/tools/gltf_validate.js' %s > /tmp/hs_val_%ld.txt 2>&1", HS_REPO_ROOT, f,
-                 (long)getpid());
+        snprintf(a, sizeof a, "node '%s/tools/gltf_validate.js' %s > /tmp/hs_val_%ld.txt 2>&1",
+                 HS_REPO_ROOT, f, (long)getpid());
         int rc = system(a);
         snprintf(a, sizeof a, "/tmp/hs_val_%ld.txt", (long)getpid());
         FILE *r = fopen(a, "r");
@@ -335,7 +354,9 @@ static void families_validate(void) {
         remove(f);
     }
     const char *f = tmp("ecef.glb");
-    snprintf(a, sizeof a, "%s gen city --n 20000 --ecef -o %s >/dev/null && node '%s/tools/gltf_validate.js' %s >/dev/null",
+    snprintf(a, sizeof a,
+             "%s gen city --n 20000 --ecef -o %s >/dev/null && node '%s/tools/gltf_validate.js' %s "
+             ">/dev/null",
              HS_HIERSAH_EXE, f, HS_REPO_ROOT, f);
     CHECK_MSG(system(a) == 0, "city --ecef fails validation");
     remove(f);

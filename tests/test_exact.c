@@ -25,7 +25,6 @@
 #include "proofs_check/kd_exact.h"
 #include "scenes/gen.h"
 
-
 static hs_tri tri3(double ax, double ay, double az, double bx, double by, double bz, double cx,
                    double cy, double cz) {
     hs_tri t = {{{(float)ax, (float)ay, (float)az},
@@ -41,16 +40,15 @@ static hs_aabb box6(double x0, double y0, double z0, double x1, double y1, doubl
 
 /* Expects closed / open results and, where CGAL's code applies, the same
  * answers from it. */
-#define EXPECT_TB(t, b, want_closed, want_open)                                              \
-    do {                                                                                     \
-        hs_tri t_ = (t);                                                                     \
-        hs_aabb b_ = (b);                                                                    \
-        int c_ = hs_exact_tri_box(&t_, b_, 0), o_ = hs_exact_tri_box(&t_, b_, 1);            \
-        CHECK_MSG(c_ == (want_closed) && o_ == (want_open), "%s: closed %d open %d", #t, c_, \
-                  o_);                                                                       \
-        int rc_ = hs_exact_tri_box_cgal(&t_, b_, 0), ro_ = hs_exact_tri_box_cgal(&t_, b_, 1); \
-        CHECK_MSG(rc_ < 0 || rc_ == c_, "%s: CGAL closed %d", #t, rc_);                      \
-        CHECK_MSG(ro_ < 0 || ro_ == o_, "%s: CGAL open %d", #t, ro_);                        \
+#define EXPECT_TB(t, b, want_closed, want_open)                                                   \
+    do {                                                                                          \
+        hs_tri t_ = (t);                                                                          \
+        hs_aabb b_ = (b);                                                                         \
+        int c_ = hs_exact_tri_box(&t_, b_, 0), o_ = hs_exact_tri_box(&t_, b_, 1);                 \
+        CHECK_MSG(c_ == (want_closed) && o_ == (want_open), "%s: closed %d open %d", #t, c_, o_); \
+        int rc_ = hs_exact_tri_box_cgal(&t_, b_, 0), ro_ = hs_exact_tri_box_cgal(&t_, b_, 1);     \
+        CHECK_MSG(rc_ < 0 || rc_ == c_, "%s: CGAL closed %d", #t, rc_);                           \
+        CHECK_MSG(ro_ < 0 || ro_ == o_, "%s: CGAL open %d", #t, ro_);                             \
     } while (0)
 
 /* ==== predicates ======================================================= */
@@ -161,7 +159,8 @@ static void lattice_touching(void) {
     hs_exact_stats_reset();
     for (int k = 0; k < n; k++) {
         double s = 0.125;
-        double p = (1 << 18) + hs_rng_below(&rng, 1 << 18), q = (1 << 18) + hs_rng_below(&rng, 1 << 18),
+        double p = (1 << 18) + hs_rng_below(&rng, 1 << 18),
+               q = (1 << 18) + hs_rng_below(&rng, 1 << 18),
                r = (1 << 18) + hs_rng_below(&rng, 1 << 18);
         double C[3];
         for (int a = 0; a < 3; a++) C[a] = (double)((1u << 23) + hs_rng_below(&rng, 1u << 22)) * s;
@@ -269,23 +268,26 @@ static void clip_bounds(void) {
         double lo[3], hi[3];
         for (int a = 0; a < 3; a++) {
             lo[a] = grid ? (double)hs_rng_below(&rng, 8) / 8.0 : hs_rng_range(&rng, 0, 0.7);
-            hi[a] = lo[a] + (grid ? (1 + hs_rng_below(&rng, 3)) / 8.0 : hs_rng_range(&rng, 0.05, 0.5));
+            hi[a] = lo[a] +
+                    (grid ? (1 + hs_rng_below(&rng, 3)) / 8.0 : hs_rng_range(&rng, 0.05, 0.5));
         }
         if (k % 11 == 5) hi[0] = lo[0]; /* flat voxel */
         hs_aabb b = box6(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
         hs_aabb x;
         CHECK_OK(hs_exact_clip_bounds(&t, b, &x, &err), &err);
         int meets = hs_exact_tri_box(&t, b, 0);
-        CHECK_MSG(meets == !hs_aabb_is_empty(x), "case %d: meets %d, exact bounds empty %d", k, meets,
-                  hs_aabb_is_empty(x));
+        CHECK_MSG(meets == !hs_aabb_is_empty(x), "case %d: meets %d, exact bounds empty %d", k,
+                  meets, hs_aabb_is_empty(x));
         hs_aabb f = hs_clip_tri_bounds(&t, b, b);
         if (!meets) continue;
         nonempty++;
         hs_aabb tb = hs_tri_bounds(&t);
         for (int a = 0; a < 3; a++) {
             float xl = hs_vget(x.lo, a), xh = hs_vget(x.hi, a);
-            CHECK_MSG(xl >= hs_vget(b.lo, a) && xh <= hs_vget(b.hi, a), "case %d: outside the box", k);
-            CHECK_MSG(xl >= hs_vget(tb.lo, a) && xh <= hs_vget(tb.hi, a), "case %d: outside the triangle", k);
+            CHECK_MSG(xl >= hs_vget(b.lo, a) && xh <= hs_vget(b.hi, a), "case %d: outside the box",
+                      k);
+            CHECK_MSG(xl >= hs_vget(tb.lo, a) && xh <= hs_vget(tb.hi, a),
+                      "case %d: outside the triangle", k);
             CHECK_MSG(!hs_aabb_is_empty(f) && hs_vget(f.lo, a) <= xl && hs_vget(f.hi, a) >= xh,
                       "case %d axis %d: clip.h bounds [%.9g, %.9g] miss exact [%.9g, %.9g]", k, a,
                       hs_aabb_is_empty(f) ? 0.0 : hs_vget(f.lo, a),
@@ -299,7 +301,8 @@ static void clip_bounds(void) {
             if (a == 0) slab.hi.x = nx;
             if (a == 1) slab.hi.y = nx;
             if (a == 2) slab.hi.z = nx;
-            CHECK_MSG(hs_exact_tri_box(&t, slab, 0) == 1, "case %d axis %d: bounds not tight", k, a);
+            CHECK_MSG(hs_exact_tri_box(&t, slab, 0) == 1, "case %d axis %d: bounds not tight", k,
+                      a);
         }
     }
     printf("  4000 cases, %d clipped polygons: clip.h bounds contain every one\n", nonempty);
@@ -329,13 +332,13 @@ static hs_ray ray6(double ox, double oy, double oz, double dx, double dy, double
 
 static void ray_oracle_cases(void) {
     hs_tri tr[7] = {
-        tri3(0, 0, 0, 1, 0, 0, 1, 1, 0),          /* 0, 1: a quad split on x = y */
+        tri3(0, 0, 0, 1, 0, 0, 1, 1, 0), /* 0, 1: a quad split on x = y */
         tri3(0, 0, 0, 1, 1, 0, 0, 1, 0),
-        tri3(0, 0, -1, 1, 0, -1, 1, 1, -1),       /* 2 behind, 3 its duplicate */
+        tri3(0, 0, -1, 1, 0, -1, 1, 1, -1), /* 2 behind, 3 its duplicate */
         tri3(0, 0, -1, 1, 0, -1, 1, 1, -1),
         tri3(0.2, 0.2, 0.5, 0.6, 0.6, 0.5, 0.9, 0.9, 0.5), /* 4: degenerate, in front */
-        tri3(5, 0, 0, 6, 0, 0, 5, 1, 0),          /* 5: in z = 0, off to the side */
-        tri3(0, 0, -2, 4, 0, -2, 0, 4, -2),       /* 6: far back */
+        tri3(5, 0, 0, 6, 0, 0, 5, 1, 0),                   /* 5: in z = 0, off to the side */
+        tri3(0, 0, -2, 4, 0, -2, 0, 4, -2),                /* 6: far back */
     };
     hs_hier *h = hier_of(tr, 7);
     hs_exact_oracle *o;
@@ -442,7 +445,8 @@ static void ray_oracle_vs_brute(void) {
         double u = hs_rng_unit(&rng) * 0.8 + 0.1, v = (1 - u) * (hs_rng_unit(&rng) * 0.8 + 0.1);
         double q[3], org[3];
         for (int a = 0; a < 3; a++) {
-            q[a] = (1 - u - v) * hs_vget(t->v[0], a) + u * hs_vget(t->v[1], a) + v * hs_vget(t->v[2], a);
+            q[a] = (1 - u - v) * hs_vget(t->v[0], a) + u * hs_vget(t->v[1], a) +
+                   v * hs_vget(t->v[2], a);
             org[a] = hs_rng_range(&rng, hs_vget(b.lo, a) - 1, hs_vget(b.hi, a) + 1);
         }
         hs_ray r = ray6(org[0], org[1], org[2], q[0] - org[0], q[1] - org[1], q[2] - org[2]);
@@ -453,8 +457,9 @@ static void ray_oracle_vs_brute(void) {
         hs_kdr_judgement j;
         CHECK_OK(hs_proof_ray_judge(o, h, &r, fhit, &fh, 0, &j, &err), &err);
         verdicts[j.verdict]++;
-        CHECK_MSG(j.verdict < HS_KDR_WRONG_PRIM, "ray %d: %s (float %u t %.9g, exact %u t %.17g)", k,
-                  hs_kdr_verdict_name(j.verdict), fhit ? fh.prim : HS_NONE, fh.t, j.exact_prim, j.exact_t);
+        CHECK_MSG(j.verdict < HS_KDR_WRONG_PRIM, "ray %d: %s (float %u t %.9g, exact %u t %.17g)",
+                  k, hs_kdr_verdict_name(j.verdict), fhit ? fh.prim : HS_NONE, fh.t, j.exact_prim,
+                  j.exact_t);
     }
     printf("  600 rays, %d float hits: %d agree, %d near ties, %d boundary\n", hits,
            verdicts[HS_KDR_AGREE], verdicts[HS_KDR_NEAR_TIE], verdicts[HS_KDR_BOUNDARY]);
@@ -472,8 +477,8 @@ typedef struct tree_fx {
     hs_kd_tree *t;
 } tree_fx;
 
-static int fx_build_seed(tree_fx *f, const char *family, uint64_t n, uint64_t seed,
-                         hs_kd_method m, int lazy, hs_err *err) {
+static int fx_build_seed(tree_fx *f, const char *family, uint64_t n, uint64_t seed, hs_kd_method m,
+                         int lazy, hs_err *err) {
     memset(f, 0, sizeof *f);
     hs_gen_params gp = {family, n, seed, 0, 0};
     if (hs_gen(&gp, &f->s, err) != HS_OK) return 0;
@@ -566,7 +571,8 @@ static void clip_bounds_walls(void) {
              * of a clip at the large coordinates of axis a). */
             if (k % 2 == 1) v[i][w] = (float)(i < 2 ? hs_rng_range(&rng, -2e-3, 2e-3) : L);
         }
-        hs_tri t = {{{v[0][0], v[0][1], v[0][2]}, {v[1][0], v[1][1], v[1][2]},
+        hs_tri t = {{{v[0][0], v[0][1], v[0][2]},
+                     {v[1][0], v[1][1], v[1][2]},
                      {v[2][0], v[2][1], v[2][2]}}};
         /* A point on the triangle; a box of 1e-2..1e-7 of L around it. */
         double b1 = hs_rng_unit(&rng), b2 = hs_rng_unit(&rng);
@@ -594,8 +600,10 @@ static void clip_bounds_walls(void) {
                 blo[q] = (float)(v[e][q] - h * hs_rng_range(&rng, -0.2, 1));
                 bhi[q] = (float)(v[e][q] + h * hs_rng_range(&rng, -0.2, 1));
             }
-            if (hs_rng_below(&rng, 2)) blo[a] = v[e][a];
-            else bhi[a] = v[e][a];
+            if (hs_rng_below(&rng, 2))
+                blo[a] = v[e][a];
+            else
+                bhi[a] = v[e][a];
             lattice++;
         }
         if (hs_aabb_is_empty(b)) continue;
@@ -613,8 +621,8 @@ static void clip_bounds_walls(void) {
             float fl = hs_vget(f.lo, q), fh = hs_vget(f.hi, q);
             float xl = hs_vget(x.lo, q), xh = hs_vget(x.hi, q);
             CHECK_MSG(fl <= xl && fh >= xh,
-                      "case %d axis %d (wall axis %d): clip.h [%a, %a] misses exact [%a, %a]", k,
-                      q, a, (double)fl, (double)fh, (double)xl, (double)xh);
+                      "case %d axis %d (wall axis %d): clip.h [%a, %a] misses exact [%a, %a]", k, q,
+                      a, (double)fl, (double)fh, (double)xl, (double)xh);
             int ul = 0;
             for (float y = xl; y > fl && ul < 1000; y = nextafterf(y, -INFINITY)) ul++;
             for (float y = xh; y < fh && ul < 1000; y = nextafterf(y, INFINITY)) ul++;
@@ -699,7 +707,8 @@ static void count_refs(const hs_kd_node *n, uint32_t *cnt) {
     }
 }
 
-static void pick_leaf(hs_kd_node *n, hs_aabb vox, const hs_hier *h, const uint32_t *cnt, leaf_pick *lp) {
+static void pick_leaf(hs_kd_node *n, hs_aabb vox, const hs_hier *h, const uint32_t *cnt,
+                      leaf_pick *lp) {
     if (lp->found) return;
     if (n->kind == HS_KD_LEAF) {
         for (uint32_t i = 0; i < n->u.count && n->u.count >= 2; i++) {
@@ -719,9 +728,16 @@ static void pick_leaf(hs_kd_node *n, hs_aabb vox, const hs_hier *h, const uint32
     if (n->kind > 2) return;
     hs_aabb lo = vox, hi = vox;
     float s = n->u.split;
-    if (n->kind == 0) { lo.hi.x = s; hi.lo.x = s; }
-    else if (n->kind == 1) { lo.hi.y = s; hi.lo.y = s; }
-    else { lo.hi.z = s; hi.lo.z = s; }
+    if (n->kind == 0) {
+        lo.hi.x = s;
+        hi.lo.x = s;
+    } else if (n->kind == 1) {
+        lo.hi.y = s;
+        hi.lo.y = s;
+    } else {
+        lo.hi.z = s;
+        hi.lo.z = s;
+    }
     pick_leaf(&n->p.child[0], lo, h, cnt, lp);
     pick_leaf(&n->p.child[1], hi, h, cnt, lp);
 }
@@ -771,7 +787,8 @@ static void broken_tree(void) {
         e1[a] = (double)hs_vget(tp->v[1], a) - hs_vget(tp->v[0], a);
         e2[a] = (double)hs_vget(tp->v[2], a) - hs_vget(tp->v[0], a);
     }
-    double nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    double nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                     e1[0] * e2[1] - e1[1] * e2[0]};
     double nl = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
     int judged = 0, failed = 0;
     hs_exact_oracle *orc;
@@ -781,7 +798,10 @@ static void broken_tree(void) {
     for (int k = 0; k < 40; k++) {
         /* Random points of the triangle within the leaf voxel. */
         double u = hs_rng_unit(&rng), v = hs_rng_unit(&rng);
-        if (u + v > 1) { u = 1 - u; v = 1 - v; }
+        if (u + v > 1) {
+            u = 1 - u;
+            v = 1 - v;
+        }
         double p[3];
         int inside = 1;
         for (int a = 0; a < 3; a++) {
@@ -789,8 +809,8 @@ static void broken_tree(void) {
             inside &= p[a] > hs_vget(lp.vox.lo, a) && p[a] < hs_vget(lp.vox.hi, a);
         }
         if (!inside) continue;
-        hs_ray r = ray6(p[0] + 1e-3 * nrm[0] / nl, p[1] + 1e-3 * nrm[1] / nl, p[2] + 1e-3 * nrm[2] / nl,
-                        -nrm[0] / nl, -nrm[1] / nl, -nrm[2] / nl);
+        hs_ray r = ray6(p[0] + 1e-3 * nrm[0] / nl, p[1] + 1e-3 * nrm[1] / nl,
+                        p[2] + 1e-3 * nrm[2] / nl, -nrm[0] / nl, -nrm[1] / nl, -nrm[2] / nl);
         hs_hit fh;
         int fhit = hs_kd_intersect(f.t, &r, &fh, NULL);
         hs_kdr_judgement j;
@@ -815,8 +835,10 @@ static void broken_tree(void) {
         if (!ov && far == HS_NONE) far = p;
         hs_aabb g = lp.vox; /* grown by 4 ulps: not a rounding case */
         for (int i = 0; i < 4; i++) {
-            g.lo = (hs_vec3){nextafterf(g.lo.x, -INFINITY), nextafterf(g.lo.y, -INFINITY), nextafterf(g.lo.z, -INFINITY)};
-            g.hi = (hs_vec3){nextafterf(g.hi.x, INFINITY), nextafterf(g.hi.y, INFINITY), nextafterf(g.hi.z, INFINITY)};
+            g.lo = (hs_vec3){nextafterf(g.lo.x, -INFINITY), nextafterf(g.lo.y, -INFINITY),
+                             nextafterf(g.lo.z, -INFINITY)};
+            g.hi = (hs_vec3){nextafterf(g.hi.x, INFINITY), nextafterf(g.hi.y, INFINITY),
+                             nextafterf(g.hi.z, INFINITY)};
         }
         if (ov && loose == HS_NONE && hs_exact_tri_box(t, g, 0) == 0) loose = p;
     }
@@ -827,7 +849,8 @@ static void broken_tree(void) {
     lp.leaf->p.refs = big;
     lp.leaf->u.count = m + 2;
     CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
-    CHECK(!xr.holds && xr.bounds_miss == 1 && xr.viol[0].kind == HS_KDX_BOUNDS && xr.viol[0].prim == far);
+    CHECK(!xr.holds && xr.bounds_miss == 1 && xr.viol[0].kind == HS_KDX_BOUNDS &&
+          xr.viol[0].prim == far);
     if (loose != HS_NONE) {
         big[m + 1] = loose;
         CHECK_OK(hs_proof_kd_exact(TA(f.t), NULL, &xr, &err), &err);
@@ -873,7 +896,8 @@ static void hand_init(hand *f, const hs_tri *tr, uint32_t n) {
     f->h.tris = f->tris;
     f->h.ntris = n;
     f->h.bounds = hs_aabb_empty();
-    for (uint32_t i = 0; i < n; i++) f->h.bounds = hs_aabb_union(f->h.bounds, hs_tri_bounds(&tr[i]));
+    for (uint32_t i = 0; i < n; i++)
+        f->h.bounds = hs_aabb_union(f->h.bounds, hs_tri_bounds(&tr[i]));
     f->t.hier = &f->h;
     f->t.bounds = f->h.bounds;
     f->t.params.method = HS_KD_SORT_CLIP;
@@ -940,7 +964,8 @@ static void hand_planar(void) {
     hs_proof_kd_exact_print(&xr, stdout);
     CHECK(!xr.holds && xr.planar_lost == 1 && xr.viol[0].kind == HS_KDX_PLANAR);
     CHECK(xr.viol[0].prim == 1 && !strcmp(xr.viol[0].path, "root"));
-    CHECK(xr.viol[0].open_mask == (HS_EXACT_OPEN_Y | HS_EXACT_OPEN_Z) && xr.viol[0].pinned[0] == 0.5f);
+    CHECK(xr.viol[0].open_mask == (HS_EXACT_OPEN_Y | HS_EXACT_OPEN_Z) &&
+          xr.viol[0].pinned[0] == 0.5f);
     /* Split by the other side's leaves only in part: below holds the part
      * y < 0.5, above the part y > 0.5 (pointwise covered, but neither side
      * alone covers it: the rule of kd_exact.h calls that lost). */
@@ -963,7 +988,8 @@ static void hand_planar(void) {
     hand_leaf(&f, &c[0], 4, lo);
     hand_leaf(&f, &c[1], 2, hi4);
     CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
-    CHECK(!xr.holds && xr.missing == 1 && xr.viol[0].prim == 2 && !strcmp(xr.viol[0].path, "root.1"));
+    CHECK(!xr.holds && xr.missing == 1 && xr.viol[0].prim == 2 &&
+          !strcmp(xr.viol[0].path, "root.1"));
     CHECK(xr.viol[0].open_mask == HS_EXACT_OPEN_ALL);
     /* The floor (a root face, y = 0) missing above: MISSING in a pinned
      * cell (y = 0), though it meets no voxel's interior. */
@@ -974,7 +1000,8 @@ static void hand_planar(void) {
     hand_leaf(&f, &c[1], 2, hi5);
     CHECK_OK(hs_proof_kd_exact(TA(&f.t), NULL, &xr, &err), &err);
     CHECK(!xr.holds && xr.missing == 1 && xr.viol[0].prim == 0);
-    CHECK(xr.viol[0].open_mask == (HS_EXACT_OPEN_X | HS_EXACT_OPEN_Z) && xr.viol[0].pinned[1] == 0.0f);
+    CHECK(xr.viol[0].open_mask == (HS_EXACT_OPEN_X | HS_EXACT_OPEN_Z) &&
+          xr.viol[0].pinned[1] == 0.0f);
     /* A split plane on the voxel boundary (broken tree) does not crash. */
     hand_scene(&f);
     c = hand_split(&f, f.t.root, 1, 0.0f);
@@ -1043,7 +1070,8 @@ static void wrong_hits(void) {
         }
     printf("  %d hits and %d sky rays made wrong on purpose: all caught\n", tested, sky);
     CHECK(tested > 100);
-    CHECK(hs_proof_ray_judge(NULL, f.h, NULL, 0, NULL, 0, &(hs_kdr_judgement){0}, &err) == HS_ERR_INPUT);
+    CHECK(hs_proof_ray_judge(NULL, f.h, NULL, 0, NULL, 0, &(hs_kdr_judgement){0}, &err) ==
+          HS_ERR_INPUT);
     hs_exact_oracle_free(o);
     fx_free(&f);
 }
@@ -1107,10 +1135,13 @@ static void cli_check(void) {
         exit(77);
     }
     CHECK(st == 0 && strstr(out, "usage: hiersah check kd"));
-    CHECK(run_cli("check kd --family courtyard --n 5000 --kd sort-clip --rays 200", out, sizeof out) == 0);
-    CHECK(strstr(out, "every leaf references exactly the primitives meeting its voxel (exact, CGAL)"));
+    CHECK(run_cli("check kd --family courtyard --n 5000 --kd sort-clip --rays 200", out,
+                  sizeof out) == 0);
+    CHECK(strstr(out,
+                 "every leaf references exactly the primitives meeting its voxel (exact, CGAL)"));
     CHECK(strstr(out, "first hits equal the exact oracle") && strstr(out, "both claims hold"));
-    CHECK(run_cli("check kd --family hard --n 5000 --lazy --rays 100 --json", out, sizeof out) == 0);
+    CHECK(run_cli("check kd --family hard --n 5000 --lazy --rays 100 --json", out, sizeof out) ==
+          0);
     CHECK(out[0] == '{' && strstr(out, "\"holds\":true") && strstr(out, "\"lazy\":1"));
     CHECK(run_cli("check kd --family nope", out, sizeof out) == 2);
     CHECK(run_cli("check kd --family courtyard --rays x", out, sizeof out) == 2);
@@ -1123,6 +1154,6 @@ HS_TEST_MAIN(HS_CASE(tri_box_touching), HS_CASE(degenerate_and_flat), HS_CASE(la
              HS_CASE(random_vs_cgal), HS_CASE(clip_bounds), HS_CASE(ray_oracle_cases),
              HS_CASE(ray_oracle_vs_brute), HS_CASE(courtyard_sort_clip),
              HS_CASE(courtyard_hier_scan), HS_CASE(hard_sort_clip), HS_CASE(hard_hier_scan),
-             HS_CASE(clip_bounds_walls), HS_CASE(city_sort_clip),
-             HS_CASE(lazy_built_part), HS_CASE(broken_tree), HS_CASE(hand_planar),
-             HS_CASE(wrong_hits), HS_CASE(bad_input), HS_CASE(cli_check))
+             HS_CASE(clip_bounds_walls), HS_CASE(city_sort_clip), HS_CASE(lazy_built_part),
+             HS_CASE(broken_tree), HS_CASE(hand_planar), HS_CASE(wrong_hits), HS_CASE(bad_input),
+             HS_CASE(cli_check))

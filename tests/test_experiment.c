@@ -52,7 +52,10 @@ static int jstring(jdoc *d, char *out, size_t cap) {
     return 1;
 }
 static void jadd(jdoc *d, const char *path, const char *val) {
-    if (d->n >= 256) { d->bad = 1; return; }
+    if (d->n >= 256) {
+        d->bad = 1;
+        return;
+    }
     snprintf(d->p[d->n].path, sizeof d->p[d->n].path, "%s", path);
     snprintf(d->p[d->n].val, sizeof d->p[d->n].val, "%s", val);
     d->n++;
@@ -61,7 +64,10 @@ static int jvalue(jdoc *d, const char *path);
 static int jobject(jdoc *d, const char *path) {
     d->s++;
     jws(d);
-    if (*d->s == '}') { d->s++; return 1; }
+    if (*d->s == '}') {
+        d->s++;
+        return 1;
+    }
     for (;;) {
         char key[64], sub[96];
         jws(d);
@@ -71,8 +77,14 @@ static int jobject(jdoc *d, const char *path) {
         snprintf(sub, sizeof sub, "%s%s%s", path, *path ? "." : "", key);
         if (!jvalue(d, sub)) return 0;
         jws(d);
-        if (*d->s == ',') { d->s++; continue; }
-        if (*d->s == '}') { d->s++; return 1; }
+        if (*d->s == ',') {
+            d->s++;
+            continue;
+        }
+        if (*d->s == '}') {
+            d->s++;
+            return 1;
+        }
         return 0;
     }
 }
@@ -127,7 +139,10 @@ static char *capture(void (*write)(const void *, FILE *), const void *ctx) {
     long len = ftell(f);
     rewind(f);
     char *buf = calloc((size_t)len + 1, 1);
-    if (buf && fread(buf, 1, (size_t)len, f) != (size_t)len) { free(buf); buf = NULL; }
+    if (buf && fread(buf, 1, (size_t)len, f) != (size_t)len) {
+        free(buf);
+        buf = NULL;
+    }
     fclose(f);
     return buf;
 }
@@ -138,7 +153,8 @@ static hs_hier *g_hier;
 static int tiny_scene(const char *family, unsigned long long n) {
     hs_err err = {{0}};
     hs_gen_params gp = {family, n, 1, 0, 0};
-    if (hs_gen(&gp, &g_scene, &err) != HS_OK || hs_hier_from_scene(g_scene, NULL, &g_hier, &err) != HS_OK) {
+    if (hs_gen(&gp, &g_scene, &err) != HS_OK ||
+        hs_hier_from_scene(g_scene, NULL, &g_hier, &err) != HS_OK) {
         fprintf(stderr, "%s\n", err.msg);
         return 0;
     }
@@ -152,7 +168,8 @@ static void tiny_free(void) {
 }
 
 static hs_status tiny_table1(hs_table1 *t, hs_err *err) {
-    const hs_view *views[2] = {hs_scene_find_view(g_scene, "near"), hs_scene_find_view(g_scene, "far")};
+    const hs_view *views[2] = {hs_scene_find_view(g_scene, "near"),
+                               hs_scene_find_view(g_scene, "far")};
     if (!views[0] || !views[1]) return hs_fail(err, HS_ERR_INPUT, "no near/far view");
     hs_t1_params p = {32, 24, 1, 50, 32, 2};
     return hs_table1_run(g_hier, views, &p, t, err);
@@ -190,7 +207,8 @@ static void table1_cells(void) {
     for (int c = 0; c < HS_T1_CONFIGS; c++) {
         const hs_t1_config *cf = &hs_t1_configs[c];
         int e = cf->lazy ? c + 4 : c; /* the eager config of the same builder */
-        CHECK(hs_t1_configs[e].scan == cf->scan && hs_t1_configs[e].hier == cf->hier && !hs_t1_configs[e].lazy);
+        CHECK(hs_t1_configs[e].scan == cf->scan && hs_t1_configs[e].hier == cf->hier &&
+              !hs_t1_configs[e].lazy);
         for (int k = 0; k < HS_T1_VIEWS; k++) {
             const hs_t1_cell *cell = &t.cell[c][k], *eager = &t.cell[e][k];
             CHECK(cell->build_s > 0 && cell->trace_s > 0);
@@ -202,7 +220,8 @@ static void table1_cells(void) {
                 CHECK_EQ_U(hs_counters_work(&cell->r.build), w);
                 CHECK_EQ_U(cell->r.nodes_built, nodes);
                 CHECK(cell->r.complete);
-                CHECK_EQ_U(hs_counters_work(&cell->r.build), hs_counters_work(&t.cell[c][1 - k].r.build));
+                CHECK_EQ_U(hs_counters_work(&cell->r.build),
+                           hs_counters_work(&t.cell[c][1 - k].r.build));
                 CHECK_EQ_U(cell->r.v, t.cell[c][1 - k].r.v);
             } else {
                 CHECK(cell->r.nodes_built <= eager->r.nodes_built);
@@ -240,7 +259,10 @@ static void table1_ratios(void) {
         CHECK(fabs(q.reads_pct - 100.0 * (double)q.reads / g_hier->ntris) < 1e-9);
         /* New times: the time ratios follow them, the work ratios do not. */
         double b[HS_T1_CELLS], tr[HS_T1_CELLS];
-        for (int i = 0; i < HS_T1_CELLS; i++) { b[i] = 1 + i; tr[i] = 0.5 + i; }
+        for (int i = 0; i < HS_T1_CELLS; i++) {
+            b[i] = 1 + i;
+            tr[i] = 0.5 + i;
+        }
         static hs_table1 u;
         u = t;
         hs_table1_set_times(&u, b, tr);
@@ -253,7 +275,9 @@ static void table1_ratios(void) {
     tiny_free();
 }
 
-static void write_t1(const void *t, FILE *f) { hs_table1_json((const hs_table1 *)t, "tiny \"yard\"", f); }
+static void write_t1(const void *t, FILE *f) {
+    hs_table1_json((const hs_table1 *)t, "tiny \"yard\"", f);
+}
 static void emit_t1(const void *t, FILE *f) { hs_table1_emit_times((const hs_table1 *)t, f); }
 
 /* The JSON lines parse back to the stored figures; the timing lines too. */
@@ -274,7 +298,8 @@ static void table1_json(void) {
         CHECK(!strcmp(jget(&d, "scene"), "tiny \"yard\""));
         CHECK(!strcmp(jget(&d, "view"), hs_t1_view_names[k]));
         CHECK(!strcmp(jget(&d, "kd"), hs_t1_builder(&hs_t1_configs[c])->name));
-        CHECK(jnum(&d, "lazy") == hs_t1_configs[c].lazy && jnum(&d, "scan") == hs_t1_configs[c].scan &&
+        CHECK(jnum(&d, "lazy") == hs_t1_configs[c].lazy &&
+              jnum(&d, "scan") == hs_t1_configs[c].scan &&
               jnum(&d, "hier") == hs_t1_configs[c].hier);
         CHECK(jnum(&d, "width") == 32 && jnum(&d, "height") == 24 && jnum(&d, "threads") == 1);
         CHECK(fabs(jnum(&d, "lean_build_s") - cell->build_s) < 1e-6);
@@ -438,11 +463,10 @@ static void sweep_bad(void) {
 /* ---- The lean protocol. */
 /* The first 4 lines recorded from `hiersah table1 --n 20k --res 64x48
  * --timing-lines`, reordered (any order is allowed), read as 4 cells. */
-static const char recorded[] =
-    "T 2 0.020520294 0.000593306\n"
-    "T 0 0.010121553 0.000538211\n"
-    "T 3 0.012738570 0.000281534\n"
-    "T 1 0.009130014 0.000269852\n";
+static const char recorded[] = "T 2 0.020520294 0.000593306\n"
+                               "T 0 0.010121553 0.000538211\n"
+                               "T 3 0.012738570 0.000281534\n"
+                               "T 1 0.009130014 0.000269852\n";
 
 static void lean_parse(void) {
     double b[4], t[4];
@@ -459,18 +483,18 @@ static void lean_malformed(void) {
     static const struct {
         const char *out, *why;
     } bad[] = {
-        {"T 0 1.0 2.0\nT 1 1.0 2.0\nT 2 1.0 2.0\n", "3 of 4"},           /* a cell missing */
+        {"T 0 1.0 2.0\nT 1 1.0 2.0\nT 2 1.0 2.0\n", "3 of 4"}, /* a cell missing */
         {"T 0 1 2\nT 1 1 2\nT 1 1 2\nT 3 1 2\n", "line 3: cell 1 given twice"},
         {"T 0 1 2\nT 1 1 2\nT 2 1 2\nT 4 1 2\n", "line 4: cell 4 out of range"},
         {"T 0 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2", "line 4: no end of line"},
-        {"T 0 1 2\n\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 2"},               /* empty line */
-        {"table1: 50%\nT 0 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},    /* other text */
-        {"T 0 1 2\nT 1 -1 2\nT 2 1 2\nT 3 1 2\n", "line 2"},              /* negative */
+        {"T 0 1 2\n\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 2"},            /* empty line */
+        {"table1: 50%\nT 0 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"}, /* other text */
+        {"T 0 1 2\nT 1 -1 2\nT 2 1 2\nT 3 1 2\n", "line 2"},             /* negative */
         {"T 0 1 2\nT 1 nan 2\nT 2 1 2\nT 3 1 2\n", "line 2"},
         {"T 0 1 2\nT 1 1 inf\nT 2 1 2\nT 3 1 2\n", "line 2"},
-        {"T 0 1 2 3\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},             /* extra field */
-        {"T 0 1\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},                 /* missing field */
-        {"T 0 0 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},             /* the old 2-index form */
+        {"T 0 1 2 3\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"}, /* extra field */
+        {"T 0 1\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},     /* missing field */
+        {"T 0 0 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"}, /* the old 2-index form */
         {"T -1 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},
         {"T  0 1 2\nT 1 1 2\nT 2 1 2\nT 3 1 2\n", "line 1"},
     };
@@ -479,7 +503,8 @@ static void lean_malformed(void) {
         hs_err err = {{0}};
         hs_status st = hs_lean_parse(bad[i].out, 4, b, t, &err);
         CHECK_MSG(st == HS_ERR_INPUT, "case %zu accepted", i);
-        CHECK_MSG(strstr(err.msg, bad[i].why) != NULL, "case %zu: '%s' lacks '%s'", i, err.msg, bad[i].why);
+        CHECK_MSG(strstr(err.msg, bad[i].why) != NULL, "case %zu: '%s' lacks '%s'", i, err.msg,
+                  bad[i].why);
     }
 }
 
@@ -487,20 +512,22 @@ static void lean_malformed(void) {
  * that fails or prints the wrong cells is an error. */
 static void lean_child(void) {
     const char *exe = HS_HIERSAH_LEAN_EXE;
-    char *t1[] = {"table1", "--n", "5000", "--res", "16x12", "--repeat", "1", "--timing-lines", NULL};
+    char *t1[] = {"table1",   "--n", "5000",           "--res", "16x12",
+                  "--repeat", "1",   "--timing-lines", NULL};
     double b[HS_T1_CELLS], t[HS_T1_CELLS];
     hs_err err = {{0}};
     CHECK_OK(hs_lean_times(exe, t1, HS_T1_CELLS, b, t, &err), &err);
     for (int i = 0; i < HS_T1_CELLS; i++) CHECK(b[i] > 0 && t[i] > 0);
     CHECK(hs_lean_times(exe, t1, HS_T1_CELLS - 1, b, t, &err) == HS_ERR_INTERNAL);
     CHECK_MSG(strstr(err.msg, "out of range") && strstr(err.msg, "hiersah-lean"), "%s", err.msg);
-    char *sw[] = {"sweep", "n", "--base", "5000", "--max", "20000", "--points", "3",
-                  "--res", "16x12", "--timing-lines", NULL};
+    char *sw[] = {"sweep",    "n", "--base", "5000",  "--max",          "20000",
+                  "--points", "3", "--res",  "16x12", "--timing-lines", NULL};
     CHECK_OK(hs_lean_times(exe, sw, 3, b, t, &err), &err);
     char *bad[] = {"table1", "--bogus", NULL};
     CHECK(hs_lean_times(exe, bad, HS_T1_CELLS, b, t, &err) == HS_ERR_INTERNAL);
     CHECK_MSG(strstr(err.msg, "exit status 2"), "%s", err.msg);
-    CHECK(hs_lean_times("/nonexistent/hiersah-lean", t1, HS_T1_CELLS, b, t, &err) == HS_ERR_INTERNAL);
+    CHECK(hs_lean_times("/nonexistent/hiersah-lean", t1, HS_T1_CELLS, b, t, &err) ==
+          HS_ERR_INTERNAL);
     CHECK_MSG(strstr(err.msg, "/nonexistent/hiersah-lean"), "%s", err.msg);
 }
 

@@ -50,7 +50,10 @@ static void degenerate(void) {
 /* ==== synthetic series ================================================ */
 
 typedef double (*fn1)(double n);
-static double f_const(double n) { (void)n; return 420; }
+static double f_const(double n) {
+    (void)n;
+    return 420;
+}
 static double f_log(double n) { return 12 + 30 * log2(n); }
 static double f_n(double n) { return 5000 + 3 * n; }
 static double f_nlogn(double n) { return 7 * n * log2(n); }
@@ -102,8 +105,8 @@ static int choose_is(const char *label, fn1 f, double lo, double hi, size_t m, d
  * by a wide margin. */
 static void classes_exact(void) {
     fn1 f[6] = {f_const, f_log, f_n, f_nlogn, f_nlog2n, f_n2};
-    const char *lab[6] = {"1 exact", "log n exact", "n exact", "n log n exact",
-                          "n log^2 n exact", "n^2 exact"};
+    const char *lab[6] = {"1 exact",       "log n exact",     "n exact",
+                          "n log n exact", "n log^2 n exact", "n^2 exact"};
     for (int k = 0; k < 6; k++) {
         hs_fit_choice c;
         CHECK_MSG(choose_is(lab[k], f[k], 1e3, 1e6, 8, 0, 1, (hs_fit_class)k, &c), "%s", lab[k]);
@@ -153,7 +156,8 @@ static void nlogn_one_decade(void) {
         undecided += choose_is(lab, f_nlogn, 1e4, 1e5, 8, 0.10, seed, HS_FIT_NCLASSES, &c);
         CHECK(c.growth_evident || c.flat_bound > c.opts.flat_tol);
     }
-    printf("n log n over one decade: decided on %d of 20 seeds at 1%% noise, undecided on %d of 20 at 10%%\n",
+    printf("n log n over one decade: decided on %d of 20 seeds at 1%% noise, undecided on %d of 20 "
+           "at 10%%\n",
            right, undecided);
     CHECK(right >= 15);
     CHECK(undecided == 20);
@@ -256,12 +260,14 @@ static void bad_input(void) {
     hs_fit_exponent e;
     CHECK(hs_fit_exponent_get(n, y, 1, NULL, &e, &err) == HS_ERR_INPUT);
     double same[3] = {5, 5, 5};
-    CHECK(hs_fit_exponent_get(same, y, 3, NULL, &e, &err) == HS_ERR_INPUT && strstr(err.msg, "same n"));
+    CHECK(hs_fit_exponent_get(same, y, 3, NULL, &e, &err) == HS_ERR_INPUT &&
+          strstr(err.msg, "same n"));
     hs_fit_per_n pn;
     CHECK(hs_fit_per_n_log(n, y, 2, NULL, &pn, &err) == HS_ERR_INPUT);
     double v[6] = {1, 2, 3, 4, -5, 6};
     hs_fit_lazy lz;
-    CHECK(hs_fit_lazy_choose(v, n, y, 6, NULL, &lz, &err) == HS_ERR_INPUT && strstr(err.msg, "point 4"));
+    CHECK(hs_fit_lazy_choose(v, n, y, 6, NULL, &lz, &err) == HS_ERR_INPUT &&
+          strstr(err.msg, "point 4"));
 }
 
 /* The exponent's bootstrap interval: contains the true exponent under
@@ -349,8 +355,9 @@ static void per_n(void) {
         CHECK_OK(hs_fit_per_n_log(n, y, 9, NULL, &a, &err), &err);
         flat += a.trend == 0;
     }
-    printf("work per element, 1%% noise, one decade: n log n grows on %d of 10, n flat on %d of 10\n",
-           grows, flat);
+    printf(
+        "work per element, 1%% noise, one decade: n log n grows on %d of 10, n flat on %d of 10\n",
+        grows, flat);
     CHECK(grows == 10);
     CHECK(flat >= 9);
 }
@@ -369,11 +376,13 @@ static void lazy_two_variables(void) {
             n[i] = ns[i / 4];
             double base = 40 + 3 * v[i];
             double f = kind == 0 || kind == 1 ? base + 25 * log2(n[i])
-                     : kind == 2 ? base + 0.002 * n[i] : base;
+                       : kind == 2            ? base + 0.002 * n[i]
+                                              : base;
             y[i] = f * (kind == 1 ? 1 + 0.01 * gauss(&r) : 1);
         }
         CHECK_OK(hs_fit_lazy_choose(v, n, y, 12, NULL, &lz, &err), &err);
-        printf("lazy kind %d: %s%s (runner-up %s, margin %.2f; v + log n ahead by %.2f; n term <= %.3g)\n",
+        printf("lazy kind %d: %s%s (runner-up %s, margin %.2f; v + log n ahead by %.2f; n term <= "
+               "%.3g)\n",
                kind, lz.decided ? "" : "cannot decide; best ", hs_fit_lazy_name(lz.best),
                hs_fit_lazy_name(lz.runner_up), lz.margin, lz.margin_vlogn, lz.nterm_bound);
         if (kind == 0) {
@@ -489,9 +498,11 @@ static void real_sweeps(void) {
 
 /* Student t quantiles against the table (two-sided 95% and 99%). */
 static void t_quantiles(void) {
-    struct { double p, df, t; } tab[] = {{0.975, 1, 12.7062}, {0.975, 2, 4.3027}, {0.975, 3, 3.1824},
-                                         {0.975, 5, 2.5706},  {0.975, 10, 2.2281}, {0.975, 30, 2.0423},
-                                         {0.995, 4, 4.6041},  {0.995, 20, 2.8453}, {0.975, 1e6, 1.95997}};
+    struct {
+        double p, df, t;
+    } tab[] = {{0.975, 1, 12.7062}, {0.975, 2, 4.3027},  {0.975, 3, 3.1824},
+               {0.975, 5, 2.5706},  {0.975, 10, 2.2281}, {0.975, 30, 2.0423},
+               {0.995, 4, 4.6041},  {0.995, 20, 2.8453}, {0.975, 1e6, 1.95997}};
     for (size_t i = 0; i < sizeof tab / sizeof tab[0]; i++) {
         double t = hs_fit_t_quantile(tab[i].p, tab[i].df);
         CHECK_MSG(fabs(t - tab[i].t) < 1e-4, "t(%g, %g) = %.6f want %.4f", tab[i].p, tab[i].df, t,
@@ -529,4 +540,5 @@ HS_TEST_MAIN(HS_CASE(linear_exact), HS_CASE(power_slope), HS_CASE(degenerate),
              HS_CASE(intercept_29n), HS_CASE(const_noise5), HS_CASE(n_vs_nlogn_two_decades),
              HS_CASE(few_points), HS_CASE(bad_input), HS_CASE(exponent_bootstrap),
              HS_CASE(doubling), HS_CASE(per_n), HS_CASE(lazy_two_variables),
-             HS_CASE(determinism_json), HS_CASE(real_sweeps), HS_CASE(t_quantiles), HS_CASE(plot_png))
+             HS_CASE(determinism_json), HS_CASE(real_sweeps), HS_CASE(t_quantiles),
+             HS_CASE(plot_png))

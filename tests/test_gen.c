@@ -29,8 +29,8 @@ static hs_scene *gen(const char *family, uint64_t n, uint64_t seed, uint64_t occ
     hs_scene *s = NULL;
     hs_err err;
     if (hs_gen(&p, &s, &err) != HS_OK) {
-        fprintf(stderr, "hs_gen(%s, n=%llu, occluded=%llu): %s\n", family,
-                (unsigned long long)n, (unsigned long long)occ, err.msg);
+        fprintf(stderr, "hs_gen(%s, n=%llu, occluded=%llu): %s\n", family, (unsigned long long)n,
+                (unsigned long long)occ, err.msg);
         exit(1);
     }
     return s;
@@ -64,8 +64,8 @@ static uint64_t small_n(const char *f, int which) {
 
 static void families_listed(void) {
     const char *const *f = fams();
-    const char *want[] = {"courtyard", "conference", "city", "forest", "soup",
-                          "random", "chain", "wide", "overlap", "hard"};
+    const char *want[] = {"courtyard", "conference", "city", "forest",  "soup",
+                          "random",    "chain",      "wide", "overlap", "hard"};
     size_t k = 0;
     for (; f[k]; k++) {
         CHECK(k < 10);
@@ -87,7 +87,8 @@ static void bad_input(void) {
     hs_gen_params p = {"castle", 1000, 1, 0, 0};
     CHECK(hs_gen(&p, &s, &err) == HS_ERR_INPUT);
     CHECK(s == NULL);
-    CHECK_MSG(strstr(err.msg, "unknown") && strstr(err.msg, "castle") && strstr(err.msg, "courtyard"),
+    CHECK_MSG(strstr(err.msg, "unknown") && strstr(err.msg, "castle") &&
+                  strstr(err.msg, "courtyard"),
               "message: %s", err.msg);
     p.family = NULL;
     CHECK(hs_gen(&p, &s, &err) == HS_ERR_INPUT);
@@ -141,8 +142,8 @@ static void counts_exact(void) {
                 hs_scene *s = gen(*f, ns[k], (uint64_t)k, occ, 0);
                 hs_scene_stats ss;
                 hs_scene_stats_get(s, &ss);
-                CHECK_MSG(ss.triangles == ns[k] + occ, "%s: %llu triangles for n = %llu + %llu",
-                          *f, (unsigned long long)ss.triangles, (unsigned long long)ns[k],
+                CHECK_MSG(ss.triangles == ns[k] + occ, "%s: %llu triangles for n = %llu + %llu", *f,
+                          (unsigned long long)ss.triangles, (unsigned long long)ns[k],
                           (unsigned long long)occ);
                 hs_scene_free(s);
             }
@@ -163,7 +164,8 @@ static void deterministic(void) {
         hs_hier *ha = hier(a), *hb = hier(b), *hc = hier(c);
         CHECK_EQ_U(ha->ntris, hb->ntris);
         CHECK_EQ_U(ha->nnodes, hb->nnodes);
-        CHECK_MSG(tri_hash(ha, ha->ntris) == tri_hash(hb, hb->ntris), "%s differs between runs", *f);
+        CHECK_MSG(tri_hash(ha, ha->ntris) == tri_hash(hb, hb->ntris), "%s differs between runs",
+                  *f);
         CHECK_EQ_U(a->nnodes, b->nnodes);
         CHECK_EQ_U(a->nviews, b->nviews);
         for (uint32_t v = 0; v < a->nviews; v++)
@@ -186,18 +188,14 @@ static void deterministic(void) {
  * unspecified, and gcc and clang once made different courtyard and hard
  * scenes from the same seed). */
 static void pinned(void) {
-    static const struct { const char *f; uint64_t h; } want[] = {
-        {"courtyard", 0xa3dbbd86b039ef5dull},
-        {"conference", 0x39addb1a1182213aull},
-        {"city", 0x1adcfd0a7c9eab74ull},
-        {"forest", 0xe6f3c1965b026a15ull},
-        {"soup", 0x11b416094069c964ull},
-        {"random", 0x72f26f9ef1f0845eull},
-        {"chain", 0x90b94184b2d8977full},
-        {"wide", 0x4e7b832a294291c8ull},
-        {"overlap", 0xe22f6f30b5ed81a3ull},
-        {"hard", 0x3bf3c870504f2e6dull}
-    };
+    static const struct {
+        const char *f;
+        uint64_t h;
+    } want[] = {{"courtyard", 0xa3dbbd86b039ef5dull}, {"conference", 0x39addb1a1182213aull},
+                {"city", 0x1adcfd0a7c9eab74ull},      {"forest", 0xe6f3c1965b026a15ull},
+                {"soup", 0x11b416094069c964ull},      {"random", 0x72f26f9ef1f0845eull},
+                {"chain", 0x90b94184b2d8977full},     {"wide", 0x4e7b832a294291c8ull},
+                {"overlap", 0xe22f6f30b5ed81a3ull},   {"hard", 0x3bf3c870504f2e6dull}};
     enum { NF = sizeof want / sizeof want[0] };
     uint64_t got[NF];
     for (size_t i = 0; i < NF; i++) {
@@ -254,7 +252,8 @@ static void views_see_geometry(void) {
         CHECK_OK(hs_kd_build(h, NULL, NULL, &t, &err), &err);
         for (uint32_t v = 0; v < s->nviews; v++) {
             hs_trace_stats ts;
-            CHECK_OK(hs_view_trace(TA(t), &s->views[v], 128, 96, 1, NULL, NULL, NULL, &ts, &err), &err);
+            CHECK_OK(hs_view_trace(TA(t), &s->views[v], 128, 96, 1, NULL, NULL, NULL, &ts, &err),
+                     &err);
             CHECK_MSG(ts.hits * 10 >= ts.rays, "%s view %s: %llu of %llu rays hit", *f,
                       s->views[v].name, (unsigned long long)ts.hits, (unsigned long long)ts.rays);
         }
@@ -424,7 +423,8 @@ static void hard_numerics(void) {
             e[k][1] = (double)q->y - p->y;
             e[k][2] = (double)q->z - p->z;
         }
-        double cx = e[0][1] * e[1][2] - e[0][2] * e[1][1], cy = e[0][2] * e[1][0] - e[0][0] * e[1][2],
+        double cx = e[0][1] * e[1][2] - e[0][2] * e[1][1],
+               cy = e[0][2] * e[1][0] - e[0][0] * e[1][2],
                cz = e[0][0] * e[1][1] - e[0][1] * e[1][0];
         double area2 = sqrt(cx * cx + cy * cy + cz * cz), lmax = 0;
         for (int k = 0; k < 3; k++)
@@ -512,7 +512,8 @@ static void occluded_family(const char *f, uint64_t n, uint64_t M, int ecef) {
                 hs_ray_pre pre;
                 if (!hs_ray_prepare(&r, &pre)) continue;
                 float t, u, w;
-                for (int k = 0; k < 12; k++) hits += hs_ray_tri(&pre, &box[k], 0, FLT_MAX, &t, &u, &w);
+                for (int k = 0; k < 12; k++)
+                    hits += hs_ray_tri(&pre, &box[k], 0, FLT_MAX, &t, &u, &w);
             }
         CHECK_MSG(hits == 0, "%s view %s: %llu rays meet the occluded box", f, b->views[v].name,
                   (unsigned long long)hits);
@@ -614,7 +615,7 @@ static void city_enu_ecef(void) {
     CHECK_EQ_U(ke, kx);
     /* Centroid of each instance's world-space vertices (float, as stored):
      * it commutes with the rigid ENU <-> ECEF map, unlike box centres. */
-    double (*cen)[2][3] = hs_xcalloc(ke, sizeof *cen);
+    double(*cen)[2][3] = hs_xcalloc(ke, sizeof *cen);
     for (uint32_t a = 0; a < ke; a++)
         for (int q = 0; q < 2; q++) {
             const hs_hier *hh = q ? hx : he;
@@ -752,8 +753,8 @@ static void view_fractions(void) {
         CHECK_OK(hs_kd_build(h, NULL, NULL, &t, &err), &err);
         double vn = (double)visible(t, hs_scene_find_view(s, "near"), h->ntris) / h->ntris;
         double vf = (double)visible(t, hs_scene_find_view(s, "far"), h->ntris) / h->ntris;
-        printf("%s: near %.2f%%, far %.2f%% of %u visible at 1024x768\n", f[k], 100 * vn,
-               100 * vf, h->ntris);
+        printf("%s: near %.2f%%, far %.2f%% of %u visible at 1024x768\n", f[k], 100 * vn, 100 * vf,
+               h->ntris);
         CHECK_MSG(vn >= near_lo[k] && vn <= near_hi[k], "%s near %.4f", f[k], vn);
         CHECK_MSG(vf >= 0.15 && vf <= 0.30, "%s far %.4f", f[k], vf);
         hs_kd_free(t);
@@ -802,10 +803,10 @@ static void memory_lean(void) {
 
 typedef struct ref_tnode {
     uint32_t parent, first_child, last_child, next;
-    uint32_t src, ref_inst; /* mesh instance, or HS_NONE */
+    uint32_t src, ref_inst;   /* mesh instance, or HS_NONE */
     uint32_t tri_lo, tri_cnt; /* direct triangles: mesh triangle range */
-    uint64_t nprims;      /* subtree primitives */
-    uint32_t out;         /* output index, HS_NONE if pruned */
+    uint64_t nprims;          /* subtree primitives */
+    uint32_t out;             /* output index, HS_NONE if pruned */
     uint8_t kind;
 } ref_tnode;
 
@@ -852,8 +853,7 @@ static uint32_t ref_tnew(ref_builder *b, uint32_t parent, uint8_t kind, uint32_t
 
 /* Gives node 'node' the triangles [lo, lo+cnt) of its instance: directly when
  * cnt <= K (or K == 0), else as a tree of groups of at most K children. */
-static int ref_group(ref_builder *b, uint32_t node, uint32_t lo, uint32_t cnt,
-                 uint32_t K) {
+static int ref_group(ref_builder *b, uint32_t node, uint32_t lo, uint32_t cnt, uint32_t K) {
     ref_tnode *n = &b->t[node];
     uint32_t in = n->ref_inst, src = n->src;
     if (K == 0 || cnt <= K) {
@@ -889,7 +889,7 @@ typedef struct ref_mats {
 static size_t ref_mat_push(ref_mats *ms, const double m[16]) {
     if (ms->n == ms->cap) {
         size_t nc = ms->cap ? ms->cap * 2 : 64;
-        double (*p)[16] = hs_tryrealloc(ms->m, nc * sizeof *p);
+        double(*p)[16] = hs_tryrealloc(ms->m, nc * sizeof *p);
         if (!p) return SIZE_MAX;
         ms->m = p;
         ms->cap = nc;
@@ -898,8 +898,8 @@ static size_t ref_mat_push(ref_mats *ms, const double m[16]) {
     return ms->n++;
 }
 
-static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K,
-                        uint32_t troot, hs_err *err) {
+static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K, uint32_t troot,
+                            hs_err *err) {
     size_t cap = 64, sp = 0;
     ref_frame *stk = hs_trymalloc(cap * sizeof(ref_frame));
     ref_mats ms = {NULL, 0, 0};
@@ -913,8 +913,10 @@ static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K,
     hs_status st = HS_OK;
     if (s->nroots > cap) {
         ref_frame *p = hs_tryrealloc(stk, (cap = s->nroots) * sizeof(ref_frame));
-        if (!p) st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
-        else stk = p;
+        if (!p)
+            st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+        else
+            stk = p;
     }
     for (uint32_t r = s->nroots; r-- > 0 && st == HS_OK;) {
         stk[sp].snode = s->roots[r];
@@ -928,14 +930,23 @@ static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K,
         double world[16];
         hs_mat_mul(ms.m[f.mat], sn->m, world);
         uint32_t me = ref_tnew(b, f.tparent, HS_HNODE_SCENE, f.snode);
-        if (me == HS_NONE) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
+        if (me == HS_NONE) {
+            st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+            break;
+        }
         if (sn->mesh != HS_NONE && s->meshes[sn->mesh].ntris) {
             uint32_t mi = ref_tnew(b, me, HS_HNODE_MESH, sn->mesh);
-            if (mi == HS_NONE) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
+            if (mi == HS_NONE) {
+                st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+                break;
+            }
             if (b->nin == b->capin) {
                 size_t nc = b->capin ? b->capin * 2 : 256;
                 ref_inst *p = hs_tryrealloc(b->in, nc * sizeof(ref_inst));
-                if (!p) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
+                if (!p) {
+                    st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+                    break;
+                }
                 b->in = p;
                 b->capin = nc;
             }
@@ -949,12 +960,18 @@ static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K,
         }
         if (!sn->nchildren) continue;
         size_t wm = ref_mat_push(&ms, world);
-        if (wm == SIZE_MAX) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
+        if (wm == SIZE_MAX) {
+            st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+            break;
+        }
         /* Children pushed in reverse so that they come out in order. */
         if (sp + sn->nchildren > cap) {
             while (sp + sn->nchildren > cap) cap *= 2;
             ref_frame *p = hs_tryrealloc(stk, cap * sizeof(ref_frame));
-            if (!p) { st = hs_fail(err, HS_ERR_NOMEM, "out of memory"); break; }
+            if (!p) {
+                st = hs_fail(err, HS_ERR_NOMEM, "out of memory");
+                break;
+            }
             stk = p;
         }
         for (uint32_t c = sn->nchildren; c-- > 0;) {
@@ -973,8 +990,8 @@ static hs_status ref_expand(ref_builder *b, const hs_scene *s, uint32_t K,
  * hs_hier_from_scene written as one straight pass (prune, number
  * breadth-first, primitive ranges, world-space triangles), so that it can be
  * read against the definition in README "Definitions". */
-static hs_status ref_emit(ref_builder *b, const hs_scene *s, uint32_t troot,
-                      hs_hier **out, hs_err *err) {
+static hs_status ref_emit(ref_builder *b, const hs_scene *s, uint32_t troot, hs_hier **out,
+                          hs_err *err) {
     /* Subtree counts: children always have larger temp indices (preorder). */
     for (size_t i = b->nt; i-- > 0;) {
         ref_tnode *n = &b->t[i];
@@ -982,8 +999,7 @@ static hs_status ref_emit(ref_builder *b, const hs_scene *s, uint32_t troot,
         if (n->parent != HS_NONE) b->t[n->parent].nprims += n->nprims;
     }
     if (b->t[troot].nprims > HS_HIER_MAX_PRIMS)
-        return hs_fail(err, HS_ERR_LIMIT,
-                       "scene has %llu world-space triangles; the limit is %u",
+        return hs_fail(err, HS_ERR_LIMIT, "scene has %llu world-space triangles; the limit is %u",
                        (unsigned long long)b->t[troot].nprims, HS_HIER_MAX_PRIMS);
     hs_hier *h = hs_trycalloc(1, sizeof *h);
     if (!h) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
@@ -1018,8 +1034,7 @@ static hs_status ref_emit(ref_builder *b, const hs_scene *s, uint32_t troot,
         o->ndirect = tn->tri_cnt;
         o->nprims = (uint32_t)tn->nprims;
         o->kind = tn->kind;
-        o->src = tn->kind == HS_HNODE_SCENE ? tn->src
-                                            : b->in[tn->ref_inst].mesh;
+        o->src = tn->kind == HS_HNODE_SCENE ? tn->src : b->in[tn->ref_inst].mesh;
         o->parent = tn->parent == HS_NONE ? HS_NONE : b->t[tn->parent].out;
         o->depth = oi == 0 ? 0
                            : (uint16_t)(h->nodes[o->parent].depth < 65535
@@ -1103,8 +1118,8 @@ static hs_status ref_emit(ref_builder *b, const hs_scene *s, uint32_t troot,
     return HS_OK;
 }
 
-static hs_status ref_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts,
-                             hs_hier **out, hs_err *err) {
+static hs_status ref_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts, hs_hier **out,
+                                     hs_err *err) {
     *out = NULL;
     uint32_t K = opts ? opts->mesh_group : 0;
     if (K == 1) return hs_fail(err, HS_ERR_INPUT, "--mesh-ref_group must be 0 (off) or at least 2");
@@ -1115,8 +1130,7 @@ static hs_status ref_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts
                        "scene expands to %llu world-space triangles; the limit is %u",
                        (unsigned long long)ss.triangles, HS_HIER_MAX_PRIMS);
     if (ss.node_visits > HS_HIER_MAX_PRIMS)
-        return hs_fail(err, HS_ERR_LIMIT,
-                       "scene expands to %llu node instances; the limit is %u",
+        return hs_fail(err, HS_ERR_LIMIT, "scene expands to %llu node instances; the limit is %u",
                        (unsigned long long)ss.node_visits, HS_HIER_MAX_PRIMS);
     ref_builder b;
     memset(&b, 0, sizeof b);
@@ -1176,9 +1190,9 @@ static void hier_vs_oracle(void) {
 }
 
 HS_TEST_MAIN(HS_CASE(families_listed), HS_CASE(bad_input), HS_CASE(counts_exact),
-             HS_CASE(deterministic), HS_CASE(pinned), HS_CASE(all_valid), HS_CASE(views_see_geometry),
-             HS_CASE(fanout_bounded), HS_CASE(courtyard_structure), HS_CASE(wide_fanout),
-             HS_CASE(chain_depth), HS_CASE(soup_and_random), HS_CASE(overlap_siblings),
-             HS_CASE(hard_numerics), HS_CASE(occluded), HS_CASE(city_enu_ecef),
-             HS_CASE(geo_adapter), HS_CASE(gltf_roundtrip), HS_CASE(view_fractions),
-             HS_CASE(memory_lean), HS_CASE(hier_vs_oracle))
+             HS_CASE(deterministic), HS_CASE(pinned), HS_CASE(all_valid),
+             HS_CASE(views_see_geometry), HS_CASE(fanout_bounded), HS_CASE(courtyard_structure),
+             HS_CASE(wide_fanout), HS_CASE(chain_depth), HS_CASE(soup_and_random),
+             HS_CASE(overlap_siblings), HS_CASE(hard_numerics), HS_CASE(occluded),
+             HS_CASE(city_enu_ecef), HS_CASE(geo_adapter), HS_CASE(gltf_roundtrip),
+             HS_CASE(view_fractions), HS_CASE(memory_lean), HS_CASE(hier_vs_oracle))

@@ -137,7 +137,8 @@ static const char *QUAD =
 
 /* Writes <name>.gltf (JSON made from base with the substitutions, "BIN"
  * replaced by <name>.bin) and <name>.bin; returns the .gltf path or NULL. */
-static const char *make_asset(const char *name, const char *base, const void *bin, size_t binlen, ...) {
+static const char *make_asset(const char *name, const char *base, const void *bin, size_t binlen,
+                              ...) {
     va_list ap;
     va_start(ap, binlen);
     char *j = subst(base, ap);
@@ -196,8 +197,8 @@ static int expect_fail(const char *path, hs_status st, const char *sub) {
         return 0;
     }
     if (got != st || !err.msg[0] || !contains_ci(err.msg, sub)) {
-        fprintf(stderr, "%s: got %s \"%s\", expected %s containing \"%s\"\n", path, hs_status_str(got),
-                err.msg, hs_status_str(st), sub);
+        fprintf(stderr, "%s: got %s \"%s\", expected %s containing \"%s\"\n", path,
+                hs_status_str(got), err.msg, hs_status_str(st), sub);
         return 0;
     }
     printf("  %s -> %s: %s\n", strrchr(path, '/') + 1, hs_status_str(got), err.msg);
@@ -239,15 +240,17 @@ static uint64_t world_tris(const hs_scene *s) {
 /* ==== the assimp corpus =============================================== */
 
 typedef struct corpus_exp {
-    const char *rel;  /* under HS_ASSIMP_GLTF2; "../glTF/" for the 1.0 files */
+    const char *rel; /* under HS_ASSIMP_GLTF2; "../glTF/" for the 1.0 files */
     hs_status st;
-    const char *msg;  /* st != HS_OK: a substring of the message */
-    uint64_t tris;    /* st == HS_OK: world-space triangles */
+    const char *msg; /* st != HS_OK: a substring of the message */
+    uint64_t tris;   /* st == HS_OK: world-space triangles */
     uint32_t views, skipped_prims, skipped_cams;
 } corpus_exp;
 
-#define OKF(rel, tris, views, sp, sc) {rel, HS_OK, NULL, tris, views, sp, sc}
-#define BAD(rel, st, msg) {rel, st, msg, 0, 0, 0, 0}
+#define OKF(rel, tris, views, sp, sc) \
+    { rel, HS_OK, NULL, tris, views, sp, sc }
+#define BAD(rel, st, msg) \
+    { rel, st, msg, 0, 0, 0, 0 }
 
 /* Expected outcomes. Rejected: malformed per the glTF 2.0 schema or spec
  * in any part, or broken geometry/transforms/node graph. Accepted: problems
@@ -265,12 +268,15 @@ static const corpus_exp k_corpus[] = {
     BAD("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", HS_ERR_INPUT, "non-finite"),
     OKF("ClearCoat-glTF/ClearCoatTest.gltf", 37116, 0, 0, 0),
     BAD("IncorrectVertexArrays/Cube.gltf", HS_ERR_INPUT, "runs past the end of buffer"),
-    BAD("IndexOutOfRange/AllIndicesOutOfRange.gltf", HS_ERR_INPUT, "index 0 is 65535 but POSITION has 24"),
-    BAD("IndexOutOfRange/IndexOutOfRange.gltf", HS_ERR_INPUT, "is 255 but POSITION has 24 vertices"),
+    BAD("IndexOutOfRange/AllIndicesOutOfRange.gltf", HS_ERR_INPUT,
+        "index 0 is 65535 but POSITION has 24"),
+    BAD("IndexOutOfRange/IndexOutOfRange.gltf", HS_ERR_INPUT,
+        "is 255 but POSITION has 24 vertices"),
     BAD("MissingBin/BoxTextured.gltf", HS_ERR_IO, "BoxTextured0.bin"),
     BAD("RecursiveNodes/RecursiveNodes.gltf", HS_ERR_INPUT, "cycle: node 0 -> node 1 -> node 0"),
     BAD("SchemaFailures/sceneWrongType.gltf", HS_ERR_INPUT, "/scene: expected an index"),
-    BAD("TestNoRootNode/NoScene.gltf", HS_ERR_INPUT, "/scene: refers to scenes[0] but the file has 0"),
+    BAD("TestNoRootNode/NoScene.gltf", HS_ERR_INPUT,
+        "/scene: refers to scenes[0] but the file has 0"),
     BAD("TestNoRootNode/SceneWithoutNodes.gltf", HS_ERR_INPUT, "scene 0 has no nodes"),
     OKF("cameras/Cameras.gltf", 2, 1, 0, 1),
     BAD("draco/2CylinderEngine.gltf", HS_ERR_INPUT, "KHR_draco_mesh_compression"),
@@ -297,7 +303,8 @@ static const corpus_exp k_corpus[] = {
     BAD("wrongTypes/badArray.gltf", HS_ERR_INPUT, "/meshes/0/primitives: expected an array"),
     BAD("wrongTypes/badExtension.gltf", HS_ERR_INPUT, "KHR_texture_transform: expected an object"),
     BAD("wrongTypes/badNumber.gltf", HS_ERR_INPUT, "/materials/0/normalTexture"),
-    BAD("wrongTypes/badObject.gltf", HS_ERR_INPUT, "/materials/0/pbrMetallicRoughness: expected an object"),
+    BAD("wrongTypes/badObject.gltf", HS_ERR_INPUT,
+        "/materials/0/pbrMetallicRoughness: expected an object"),
     BAD("wrongTypes/badString.gltf", HS_ERR_INPUT, "/scenes/0/name: expected a string"),
     BAD("wrongTypes/badUint.gltf", HS_ERR_INPUT, "baseColorTexture/index: expected an index"),
     BAD("../glTF/BoxTextured-glTF-Binary/BoxTextured.glb", HS_ERR_INPUT, "glTF 1.0"),
@@ -343,8 +350,8 @@ static int corpus_check(const corpus_exp *e) {
                 e->skipped_cams);
         ok = 0;
     } else {
-        printf("  %s: %llu triangles, %u views, %u skipped\n", e->rel, (unsigned long long)t, s->nviews,
-               rep.skipped_primitives);
+        printf("  %s: %llu triangles, %u views, %u skipped\n", e->rel, (unsigned long long)t,
+               s->nviews, rep.skipped_primitives);
     }
     hs_hier_free(h);
     hs_scene_free(s);
@@ -376,7 +383,8 @@ static int walk_entry(const char *p, const struct stat *sb, int flag, struct FTW
     (void)ftw;
     if (flag != FTW_F) return 0;
     size_t n = strlen(p);
-    if (!(n > 5 && strcmp(p + n - 5, ".gltf") == 0) && !(n > 4 && strcmp(p + n - 4, ".glb") == 0)) return 0;
+    if (!(n > 5 && strcmp(p + n - 5, ".gltf") == 0) && !(n > 4 && strcmp(p + n - 4, ".glb") == 0))
+        return 0;
     g_walk_files++;
     const char *rel = p + strlen(g_walk_root) + 1;
     char key[1024];
@@ -425,9 +433,11 @@ static void corpus_walk(void) {
     g_walk_root = HS_ASSIMP_GLTF2 "/../glTF";
     struct stat st;
     if (stat(g_walk_root, &st) == 0) CHECK(nftw(g_walk_root, walk_entry, 16, FTW_PHYS) == 0);
-    printf("corpus: %d files, %d in the table, %d failed\n", g_walk_files, g_walk_known, g_walk_bad);
+    printf("corpus: %d files, %d in the table, %d failed\n", g_walk_files, g_walk_known,
+           g_walk_bad);
     CHECK_EQ_U(g_walk_bad, 0);
-    for (size_t i = 0; i < NCORPUS; i++) CHECK_MSG(g_seen[i], "table entry %s not found", k_corpus[i].rel);
+    for (size_t i = 0; i < NCORPUS; i++)
+        CHECK_MSG(g_seen[i], "table entry %s not found", k_corpus[i].rel);
     CHECK(g_walk_files >= (int)NCORPUS);
 }
 
@@ -454,7 +464,8 @@ static void corpus_cameras(void) {
     CHECK(s);
     /* The perspective camera: node translation (0.5 0.5 3), yfov 0.7 rad. */
     const hs_view *v = &s->views[0];
-    CHECK(fabs(v->eye[0] - 0.5) < 1e-12 && fabs(v->eye[1] - 0.5) < 1e-12 && fabs(v->eye[2] - 3) < 1e-12);
+    CHECK(fabs(v->eye[0] - 0.5) < 1e-12 && fabs(v->eye[1] - 0.5) < 1e-12 &&
+          fabs(v->eye[2] - 3) < 1e-12);
     CHECK(fabs(v->target[2] - 2) < 1e-12 && fabs(v->target[0] - 0.5) < 1e-12);
     CHECK(fabs(v->up[1] - 1) < 1e-12);
     CHECK(fabs(v->fov_y - 0.7 * 180 / 3.14159265358979323846) < 1e-9);
@@ -518,7 +529,8 @@ static void gen_truncated_glb(void) {
     memcpy(&blen, d + 20 + jlen, 4);
     blen += 4;
     memcpy(c + 20 + jlen, &blen, 4);
-    CHECK(wfile(tp("binlen.glb"), c, n) && expect_fail(tp("binlen.glb"), HS_ERR_INPUT, "BIN chunk"));
+    CHECK(wfile(tp("binlen.glb"), c, n) &&
+          expect_fail(tp("binlen.glb"), HS_ERR_INPUT, "BIN chunk"));
     /* JSON chunk with garbage. */
     memcpy(c, d, n);
     c[20] = '[';
@@ -530,18 +542,24 @@ static void gen_truncated_glb(void) {
 static void gen_not_gltf(void) {
     CHECK(expect_fail(tp("does-not-exist.gltf"), HS_ERR_IO, "cannot open"));
     CHECK(expect_fail(tmpdir(), HS_ERR_IO, "directory"));
-    CHECK(wfile(tp("empty.gltf"), "", 0) && expect_fail(tp("empty.gltf"), HS_ERR_INPUT, "empty file"));
-    CHECK(wfile(tp("text.gltf"), "hello", 5) && expect_fail(tp("text.gltf"), HS_ERR_INPUT, "not a glTF"));
+    CHECK(wfile(tp("empty.gltf"), "", 0) &&
+          expect_fail(tp("empty.gltf"), HS_ERR_INPUT, "empty file"));
+    CHECK(wfile(tp("text.gltf"), "hello", 5) &&
+          expect_fail(tp("text.gltf"), HS_ERR_INPUT, "not a glTF"));
     const char *j = "{\"asset\":{\"version\":\"2.0\"},\"nodes\":[{]}";
-    CHECK(wfile(tp("syntax.gltf"), j, strlen(j)) && expect_fail(tp("syntax.gltf"), HS_ERR_INPUT, "JSON syntax error"));
+    CHECK(wfile(tp("syntax.gltf"), j, strlen(j)) &&
+          expect_fail(tp("syntax.gltf"), HS_ERR_INPUT, "JSON syntax error"));
     j = "{\"asset\":{\"version\":\"1.0\"},\"meshes\":{}}";
-    CHECK(wfile(tp("v1.gltf"), j, strlen(j)) && expect_fail(tp("v1.gltf"), HS_ERR_INPUT, "glTF 1.0"));
+    CHECK(wfile(tp("v1.gltf"), j, strlen(j)) &&
+          expect_fail(tp("v1.gltf"), HS_ERR_INPUT, "glTF 1.0"));
     j = "{\"meshes\":[]}";
-    CHECK(wfile(tp("noasset.gltf"), j, strlen(j)) && expect_fail(tp("noasset.gltf"), HS_ERR_INPUT, "asset"));
+    CHECK(wfile(tp("noasset.gltf"), j, strlen(j)) &&
+          expect_fail(tp("noasset.gltf"), HS_ERR_INPUT, "asset"));
     j = "{\"asset\":{\"version\":\"3.0\"}}";
     CHECK(wfile(tp("v3.gltf"), j, strlen(j)) && expect_fail(tp("v3.gltf"), HS_ERR_INPUT, "3.0"));
     j = "{\"asset\":{\"version\":\"2.0\",\"minVersion\":\"2.1\"}}";
-    CHECK(wfile(tp("minv.gltf"), j, strlen(j)) && expect_fail(tp("minv.gltf"), HS_ERR_INPUT, "minVersion"));
+    CHECK(wfile(tp("minv.gltf"), j, strlen(j)) &&
+          expect_fail(tp("minv.gltf"), HS_ERR_INPUT, "minVersion"));
     /* Deep nesting in extras would recurse inside tinygltf. */
     size_t depth = 100000;
     char *deep = hs_xmalloc(2 * depth + 64);
@@ -550,36 +568,41 @@ static void gen_not_gltf(void) {
     for (size_t k = 0; k < depth; k++) deep[at++] = '[';
     for (size_t k = 0; k < depth; k++) deep[at++] = ']';
     deep[at++] = '}';
-    CHECK(wfile(tp("deep.gltf"), deep, at) && expect_fail(tp("deep.gltf"), HS_ERR_INPUT, "nested deeper"));
+    CHECK(wfile(tp("deep.gltf"), deep, at) &&
+          expect_fail(tp("deep.gltf"), HS_ERR_INPUT, "nested deeper"));
     /* Long strings (cut before parsing) must still be valid JSON strings: a
      * raw control character, a bad escape. */
     strcpy(deep, "{\"asset\":{\"version\":\"2.0\",\"generator\":\"");
     at = strlen(deep);
     for (size_t k = 0; k < 6000; k++) deep[at++] = k == 3000 ? '\t' : 'x';
     strcpy(deep + at, "\"}}");
-    CHECK(wfile(tp("ctl.gltf"), deep, strlen(deep)) && expect_fail(tp("ctl.gltf"), HS_ERR_INPUT, "JSON syntax error"));
+    CHECK(wfile(tp("ctl.gltf"), deep, strlen(deep)) &&
+          expect_fail(tp("ctl.gltf"), HS_ERR_INPUT, "JSON syntax error"));
     deep[at - 3000] = '\\';
     deep[at - 2999] = 'q';
-    CHECK(wfile(tp("esc.gltf"), deep, strlen(deep)) && expect_fail(tp("esc.gltf"), HS_ERR_INPUT, "JSON syntax error"));
+    CHECK(wfile(tp("esc.gltf"), deep, strlen(deep)) &&
+          expect_fail(tp("esc.gltf"), HS_ERR_INPUT, "JSON syntax error"));
     hs_free(deep);
 }
 
 static void gen_cycle(void) {
     unsigned char b[60];
     quad_bin(b);
-    const char *p = make_asset("cycle", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
-                               "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"children\":[2]},{\"children\":[0]}]",
-                               NULL);
+    const char *p = make_asset(
+        "cycle", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+        "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"children\":[2]},{\"children\":[0]}]", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "cycle: node 0 -> node 1 -> node 2 -> node 0"));
     p = make_asset("selfloop", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
                    "\"nodes\":[{\"mesh\":0},{\"children\":[1]}]", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "cycle: node 1 -> node 1"));
-    p = make_asset("badchild", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", "\"nodes\":[{\"mesh\":0,\"children\":[5]}]",
-                   NULL);
+    p = make_asset("badchild", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+                   "\"nodes\":[{\"mesh\":0,\"children\":[5]}]", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "/nodes/0/children/0: refers to nodes[5]"));
-    p = make_asset("badmesh", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", "\"nodes\":[{\"mesh\":1}]", NULL);
+    p = make_asset("badmesh", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", "\"nodes\":[{\"mesh\":1}]",
+                   NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "refers to meshes[1]"));
-    p = make_asset("badroot", QUAD, b, 60, "\"scenes\":[{\"nodes\":[0]}]", "\"scenes\":[{\"nodes\":[3]}]", NULL);
+    p = make_asset("badroot", QUAD, b, 60, "\"scenes\":[{\"nodes\":[0]}]",
+                   "\"scenes\":[{\"nodes\":[3]}]", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "/scenes/0/nodes/0: refers to nodes[3]"));
     p = make_asset("badscene", QUAD, b, 60, "\"scene\":0", "\"scene\":2", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "/scene: refers to scenes[2]"));
@@ -608,8 +631,8 @@ static void gen_accessor_past_buffer(void) {
     p = make_asset("acc_offset", QUAD, b, 60, "\"componentType\":5123,\"count\":6",
                    "\"componentType\":5123,\"byteOffset\":2,\"count\":6", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "need 14 bytes but bufferView 1 has 12"));
-    p = make_asset("bv_past", QUAD, b, 60, "\"byteOffset\":48,\"byteLength\":12", "\"byteOffset\":52,\"byteLength\":12",
-                   NULL);
+    p = make_asset("bv_past", QUAD, b, 60, "\"byteOffset\":48,\"byteLength\":12",
+                   "\"byteOffset\":52,\"byteLength\":12", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "runs past the end of buffer 0"));
     p = make_asset("bv_stride", QUAD, b, 60, "{\"buffer\":0,\"byteLength\":48}",
                    "{\"buffer\":0,\"byteLength\":48,\"byteStride\":8}", NULL);
@@ -621,10 +644,11 @@ static void gen_accessor_past_buffer(void) {
     p = make_asset("short_bin", QUAD, b, 50, NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "has 50 bytes but byteLength is 60"));
     /* Sparse data past its bufferView. */
-    p = make_asset("sparse_past", QUAD, b, 60, "\"count\":4,\"type\":\"VEC3\"}",
-                   "\"count\":4,\"type\":\"VEC3\",\"sparse\":{\"count\":2,\"indices\":{\"bufferView\":1,"
-                   "\"componentType\":5123,\"byteOffset\":10},\"values\":{\"bufferView\":0}}}",
-                   NULL);
+    p = make_asset(
+        "sparse_past", QUAD, b, 60, "\"count\":4,\"type\":\"VEC3\"}",
+        "\"count\":4,\"type\":\"VEC3\",\"sparse\":{\"count\":2,\"indices\":{\"bufferView\":1,"
+        "\"componentType\":5123,\"byteOffset\":10},\"values\":{\"bufferView\":0}}}",
+        NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "sparse indices from offset 10 run past"));
     p = make_asset("zero_count", QUAD, b, 60, "\"count\":4", "\"count\":0", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "count 0"));
@@ -634,34 +658,44 @@ static void gen_wrong_types(void) {
     unsigned char b[60];
     quad_bin(b);
     /* 3 float indices fit the 12-byte view: the type check is reached. */
-    const char *p = make_asset("idx_float", QUAD, b, 60, "\"componentType\":5123,\"count\":6", "\"componentType\":5126,\"count\":3",
+    const char *p = make_asset("idx_float", QUAD, b, 60, "\"componentType\":5123,\"count\":6",
+                               "\"componentType\":5126,\"count\":3", NULL);
+    CHECK(p && expect_fail(p, HS_ERR_INPUT,
+                           "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"));
+    p = make_asset("idx_short", QUAD, b, 60, "\"componentType\":5123", "\"componentType\":5122",
                    NULL);
-    CHECK(p && expect_fail(p, HS_ERR_INPUT, "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"));
-    p = make_asset("idx_short", QUAD, b, 60, "\"componentType\":5123", "\"componentType\":5122", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "has componentType SHORT"));
-    p = make_asset("idx_vec2", QUAD, b, 60, "\"count\":6,\"type\":\"SCALAR\"", "\"count\":3,\"type\":\"VEC2\"", NULL);
+    p = make_asset("idx_vec2", QUAD, b, 60, "\"count\":6,\"type\":\"SCALAR\"",
+                   "\"count\":3,\"type\":\"VEC2\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "not SCALAR"));
-    p = make_asset("pos_u16", QUAD, b, 60, "\"componentType\":5126", "\"componentType\":5123", NULL);
+    p = make_asset("pos_u16", QUAD, b, 60, "\"componentType\":5126", "\"componentType\":5123",
+                   NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "requires FLOAT"));
-    p = make_asset("pos_vec2", QUAD, b, 60, "\"count\":4,\"type\":\"VEC3\"", "\"count\":4,\"type\":\"VEC2\"", NULL);
+    p = make_asset("pos_vec2", QUAD, b, 60, "\"count\":4,\"type\":\"VEC3\"",
+                   "\"count\":4,\"type\":\"VEC2\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "not VEC3"));
-    p = make_asset("pos_int", QUAD, b, 60, "\"componentType\":5126", "\"componentType\":5124", NULL);
+    p = make_asset("pos_int", QUAD, b, 60, "\"componentType\":5126", "\"componentType\":5124",
+                   NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "componentType 5124 (INT) is not allowed"));
     p = make_asset("bad_type", QUAD, b, 60, "\"type\":\"VEC3\"", "\"type\":\"VEC5\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "unknown type"));
     p = make_asset("count_str", QUAD, b, 60, "\"count\":4", "\"count\":\"4\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "/accessors/0/count: expected an integer"));
-    p = make_asset("mesh_float", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", "\"nodes\":[{\"mesh\":0.5}]", NULL);
+    p = make_asset("mesh_float", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+                   "\"nodes\":[{\"mesh\":0.5}]", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "/nodes/0/mesh: expected an index"));
-    p = make_asset("matrix_len", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", "\"nodes\":[{\"mesh\":0,\"matrix\":[1,0,0]}]",
-                   NULL);
+    p = make_asset("matrix_len", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+                   "\"nodes\":[{\"mesh\":0,\"matrix\":[1,0,0]}]", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "expected 16 numbers"));
-    p = make_asset("no_attr", QUAD, b, 60, "{\"attributes\":{\"POSITION\":0},\"indices\":1}", "{\"indices\":1}", NULL);
+    p = make_asset("no_attr", QUAD, b, 60, "{\"attributes\":{\"POSITION\":0},\"indices\":1}",
+                   "{\"indices\":1}", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "required property 'attributes' is missing"));
     p = make_asset("mode9", QUAD, b, 60, "\"indices\":1}", "\"indices\":1,\"mode\":9}", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "mode 9"));
-    p = make_asset("trs_and_matrix", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
-                   "\"nodes\":[{\"mesh\":0,\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1],\"scale\":[2,2,2]}]", NULL);
+    p = make_asset(
+        "trs_and_matrix", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+        "\"nodes\":[{\"mesh\":0,\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1],\"scale\":[2,2,2]}]",
+        NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "both a matrix and"));
     p = make_asset("projective", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
                    "\"nodes\":[{\"mesh\":0,\"matrix\":[1,0,0,0.5,0,1,0,0,0,0,1,0,0,0,0,1]}]", NULL);
@@ -673,35 +707,46 @@ static void gen_wrong_types(void) {
     p = make_asset("idx_oob", QUAD, b, 60, NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "index 4 is 4 but POSITION has 4 vertices"));
     quad_bin(b);
-    p = make_asset("ext_req", QUAD, b, 60, "\"asset\"", "\"extensionsRequired\":[\"EXT_made_up\"],\"asset\"", NULL);
+    p = make_asset("ext_req", QUAD, b, 60, "\"asset\"",
+                   "\"extensionsRequired\":[\"EXT_made_up\"],\"asset\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "required extension EXT_made_up is not supported"));
-    p = make_asset("draco_nofallback", QUAD, b, 60, "\"asset\"", "\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],\"asset\"",
-                   "{\"bufferView\":0,\"componentType\":5126", "{\"componentType\":5126", "\"indices\":1}",
-                   "\"indices\":1,\"extensions\":{\"KHR_draco_mesh_compression\":{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}",
+    p = make_asset("draco_nofallback", QUAD, b, 60, "\"asset\"",
+                   "\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],\"asset\"",
+                   "{\"bufferView\":0,\"componentType\":5126", "{\"componentType\":5126",
+                   "\"indices\":1}",
+                   "\"indices\":1,\"extensions\":{\"KHR_draco_mesh_compression\":{\"bufferView\":0,"
+                   "\"attributes\":{\"POSITION\":0}}}}",
                    NULL);
-    CHECK(p && expect_fail(p, HS_ERR_INPUT, "KHR_draco_mesh_compression (not supported) and has no uncompressed fallback"));
+    CHECK(p && expect_fail(
+                   p, HS_ERR_INPUT,
+                   "KHR_draco_mesh_compression (not supported) and has no uncompressed fallback"));
     p = make_asset("no_uri", QUAD, b, 60, "\"uri\":\"BIN\",", "", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "buffer 0 has no uri"));
-    p = make_asset("bad_data_uri", QUAD, b, 60, "\"uri\":\"BIN\"", "\"uri\":\"data:application/octet-stream,abc\"", NULL);
+    p = make_asset("bad_data_uri", QUAD, b, 60, "\"uri\":\"BIN\"",
+                   "\"uri\":\"data:application/octet-stream,abc\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "base64"));
-    p = make_asset("cam_type", QUAD, b, 60, "\"asset\"", "\"cameras\":[{\"type\":\"fisheye\"}],\"asset\"", NULL);
+    p = make_asset("cam_type", QUAD, b, 60, "\"asset\"",
+                   "\"cameras\":[{\"type\":\"fisheye\"}],\"asset\"", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "neither perspective nor orthographic"));
-    p = make_asset("non_multiple", QUAD, b, 60, "\"componentType\":5123,\"count\":6", "\"componentType\":5123,\"count\":5",
-                   NULL);
+    p = make_asset("non_multiple", QUAD, b, 60, "\"componentType\":5123,\"count\":6",
+                   "\"componentType\":5123,\"count\":5", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "multiple of 3 indices, got 5"));
 }
 
 static void gen_empty_scene(void) {
     const char *j = "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[]}]}";
-    CHECK(wfile(tp("empty_scene.gltf"), j, strlen(j)) && expect_fail(tp("empty_scene.gltf"), HS_ERR_INPUT, "no nodes"));
+    CHECK(wfile(tp("empty_scene.gltf"), j, strlen(j)) &&
+          expect_fail(tp("empty_scene.gltf"), HS_ERR_INPUT, "no nodes"));
     j = "{\"asset\":{\"version\":\"2.0\"}}";
-    CHECK(wfile(tp("nothing.gltf"), j, strlen(j)) && expect_fail(tp("nothing.gltf"), HS_ERR_INPUT, "nothing to load"));
+    CHECK(wfile(tp("nothing.gltf"), j, strlen(j)) &&
+          expect_fail(tp("nothing.gltf"), HS_ERR_INPUT, "nothing to load"));
     j = "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"camera\":0}],"
         "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":1,\"znear\":0.1}}]}";
     CHECK(wfile(tp("only_camera.gltf"), j, strlen(j)) &&
           expect_fail(tp("only_camera.gltf"), HS_ERR_INPUT, "only camera nodes"));
     /* A scene of empty nodes is a scene graph without geometry: it loads. */
-    j = "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"name\":\"x\"}]}";
+    j = "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"name\":\"x\"}]"
+        "}";
     CHECK(wfile(tp("empty_node.gltf"), j, strlen(j)));
     hs_hier *h = NULL;
     hs_scene *s = load_ok(tp("empty_node.gltf"), NULL, &h);
@@ -718,8 +763,8 @@ static int tri_is(const hs_hier *h, uint32_t t, const float *abc, float tol) {
         const hs_vec3 *p = &h->tris[t].v[v];
         if (fabsf(p->x - abc[3 * v]) > tol || fabsf(p->y - abc[3 * v + 1]) > tol ||
             fabsf(p->z - abc[3 * v + 2]) > tol) {
-            fprintf(stderr, "triangle %u vertex %d is (%g %g %g), expected (%g %g %g)\n", t, v, p->x, p->y, p->z,
-                    abc[3 * v], abc[3 * v + 1], abc[3 * v + 2]);
+            fprintf(stderr, "triangle %u vertex %d is (%g %g %g), expected (%g %g %g)\n", t, v,
+                    p->x, p->y, p->z, abc[3 * v], abc[3 * v + 1], abc[3 * v + 2]);
             return 0;
         }
     }
@@ -729,9 +774,11 @@ static int tri_is(const hs_hier *h, uint32_t t, const float *abc, float tol) {
 static void gen_non_indexed(void) {
     float p[18] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1};
     const char *path = make_asset(
-        "nonindexed", QUAD, p, sizeof p, ",\"indices\":1", "", "\"byteLength\":60", "\"byteLength\":72",
+        "nonindexed", QUAD, p, sizeof p, ",\"indices\":1", "", "\"byteLength\":60",
+        "\"byteLength\":72",
         "{\"buffer\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":12}",
-        "{\"buffer\":0,\"byteLength\":72}", "\"count\":4,\"type\":\"VEC3\"},"
+        "{\"buffer\":0,\"byteLength\":72}",
+        "\"count\":4,\"type\":\"VEC3\"},"
         "{\"bufferView\":1,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}",
         "\"count\":6,\"type\":\"VEC3\"}", NULL);
     CHECK(path);
@@ -743,8 +790,9 @@ static void gen_non_indexed(void) {
     hs_hier_free(h);
     hs_scene_free(s);
     path = make_asset("nonindexed5", QUAD, p, sizeof p, ",\"indices\":1", "", "\"byteLength\":60",
-                      "\"byteLength\":72", "{\"buffer\":0,\"byteLength\":48}", "{\"buffer\":0,\"byteLength\":72}",
-                      "\"count\":4,\"type\":\"VEC3\"}", "\"count\":5,\"type\":\"VEC3\"}", NULL);
+                      "\"byteLength\":72", "{\"buffer\":0,\"byteLength\":48}",
+                      "{\"buffer\":0,\"byteLength\":72}", "\"count\":4,\"type\":\"VEC3\"}",
+                      "\"count\":5,\"type\":\"VEC3\"}", NULL);
     CHECK(path && expect_fail(path, HS_ERR_INPUT, "multiple of 3 vertices, got 5"));
 }
 
@@ -754,8 +802,9 @@ static void gen_uint8_indices(void) {
     unsigned char ix[8] = {2, 1, 0, 3, 2, 0, 0, 0}; /* 6 indices + 2 padding bytes */
     memcpy(b + 48, ix, 8);
     const char *path = make_asset("u8", QUAD, b, 56, "\"byteLength\":60", "\"byteLength\":56",
-                                  "\"byteOffset\":48,\"byteLength\":12", "\"byteOffset\":48,\"byteLength\":6",
-                                  "\"componentType\":5123", "\"componentType\":5121", NULL);
+                                  "\"byteOffset\":48,\"byteLength\":12",
+                                  "\"byteOffset\":48,\"byteLength\":6", "\"componentType\":5123",
+                                  "\"componentType\":5121", NULL);
     CHECK(path);
     hs_hier *h = NULL;
     hs_scene *s = load_ok(path, NULL, &h);
@@ -770,8 +819,9 @@ static void gen_uint8_indices(void) {
     unsigned char b2[72];
     quad_bin(b2);
     memcpy(b2 + 48, i32, 24);
-    path = make_asset("u32", QUAD, b2, 72, "\"byteLength\":60", "\"byteLength\":72", "\"byteOffset\":48,\"byteLength\":12",
-                      "\"byteOffset\":48,\"byteLength\":24", "\"componentType\":5123", "\"componentType\":5125", NULL);
+    path = make_asset("u32", QUAD, b2, 72, "\"byteLength\":60", "\"byteLength\":72",
+                      "\"byteOffset\":48,\"byteLength\":12", "\"byteOffset\":48,\"byteLength\":24",
+                      "\"componentType\":5123", "\"componentType\":5125", NULL);
     s = load_ok(path, NULL, &h);
     CHECK(s && h->ntris == 2);
     hs_hier_free(h);
@@ -785,7 +835,8 @@ static void gen_uint8_indices(void) {
                       "{\"buffer\":0,\"byteLength\":48}", "{\"buffer\":0,\"byteLength\":3072}",
                       "\"byteOffset\":48,\"byteLength\":12", "\"byteOffset\":3072,\"byteLength\":3",
                       "\"count\":4,\"type\":\"VEC3\"", "\"count\":256,\"type\":\"VEC3\"",
-                      "\"componentType\":5123,\"count\":6", "\"componentType\":5121,\"count\":3", NULL);
+                      "\"componentType\":5123,\"count\":6", "\"componentType\":5121,\"count\":3",
+                      NULL);
     CHECK(path && expect_fail(path, HS_ERR_INPUT, "primitive-restart"));
 }
 
@@ -793,11 +844,12 @@ static void gen_trs_nodes(void) {
     unsigned char b[60];
     quad_bin(b);
     /* Parent: translation (10, 0, 0); child: rotation 90 deg about z, scale 2. */
-    const char *path = make_asset(
-        "trs", QUAD, b, 60, "\"scenes\":[{\"nodes\":[0]}]", "\"scenes\":[{\"nodes\":[1]}]", "\"nodes\":[{\"mesh\":0}]",
-        "\"nodes\":[{\"mesh\":0,\"rotation\":[0,0,0.7071067811865476,0.7071067811865476],\"scale\":[2,2,2]},"
-        "{\"translation\":[10,0,0],\"children\":[0]}]",
-        NULL);
+    const char *path = make_asset("trs", QUAD, b, 60, "\"scenes\":[{\"nodes\":[0]}]",
+                                  "\"scenes\":[{\"nodes\":[1]}]", "\"nodes\":[{\"mesh\":0}]",
+                                  "\"nodes\":[{\"mesh\":0,\"rotation\":[0,0,0.7071067811865476,0."
+                                  "7071067811865476],\"scale\":[2,2,2]},"
+                                  "{\"translation\":[10,0,0],\"children\":[0]}]",
+                                  NULL);
     CHECK(path);
     hs_hier *h = NULL;
     hs_scene *s = load_ok(path, NULL, &h);
@@ -809,8 +861,8 @@ static void gen_trs_nodes(void) {
     hs_hier_free(h);
     hs_scene_free(s);
     /* The same as a column-major matrix on the child. */
-    path = make_asset("matrix", QUAD, b, 60, "\"scenes\":[{\"nodes\":[0]}]", "\"scenes\":[{\"nodes\":[1]}]",
-                      "\"nodes\":[{\"mesh\":0}]",
+    path = make_asset("matrix", QUAD, b, 60, "\"scenes\":[{\"nodes\":[0]}]",
+                      "\"scenes\":[{\"nodes\":[1]}]", "\"nodes\":[{\"mesh\":0}]",
                       "\"nodes\":[{\"mesh\":0,\"matrix\":[0,2,0,0,-2,0,0,0,0,0,2,0,0,0,0,1]},"
                       "{\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,10,0,0,1],\"children\":[0]}]",
                       NULL);
@@ -835,7 +887,8 @@ static void gen_interleaved(void) {
     memcpy(b + 12 + 96, ix, 12);
     const char *path = make_asset(
         "interleaved", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":120",
-        "{\"buffer\":0,\"byteLength\":48}", "{\"buffer\":0,\"byteOffset\":12,\"byteLength\":96,\"byteStride\":24}",
+        "{\"buffer\":0,\"byteLength\":48}",
+        "{\"buffer\":0,\"byteOffset\":12,\"byteLength\":96,\"byteStride\":24}",
         "\"byteOffset\":48,\"byteLength\":12", "\"byteOffset\":108,\"byteLength\":12",
         "{\"bufferView\":0,\"componentType\":5126,\"count\":4",
         "{\"bufferView\":0,\"byteOffset\":12,\"componentType\":5126,\"count\":4", NULL);
@@ -862,10 +915,12 @@ static void gen_sparse(void) {
     const char *sparse = "\"count\":4,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
                          "\"indices\":{\"bufferView\":2,\"componentType\":5123},"
                          "\"values\":{\"bufferView\":3}}}";
-    const char *path = make_asset("sparse", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":76",
-                                  "\"byteLength\":12}]", "\"byteLength\":12},{\"buffer\":0,\"byteOffset\":60,"
-                                  "\"byteLength\":2},{\"buffer\":0,\"byteOffset\":64,\"byteLength\":12}]",
-                                  "\"count\":4,\"type\":\"VEC3\"}", sparse, NULL);
+    const char *path = make_asset(
+        "sparse", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":76",
+        "\"byteLength\":12}]",
+        "\"byteLength\":12},{\"buffer\":0,\"byteOffset\":60,"
+        "\"byteLength\":2},{\"buffer\":0,\"byteOffset\":64,\"byteLength\":12}]",
+        "\"count\":4,\"type\":\"VEC3\"}", sparse, NULL);
     CHECK(path);
     hs_hier *h = NULL;
     hs_scene *s = load_ok(path, NULL, &h);
@@ -874,13 +929,15 @@ static void gen_sparse(void) {
     CHECK(tri_is(h, 0, t0, 0));
     hs_hier_free(h);
     hs_scene_free(s);
-    path = make_asset("sparse0", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":76", "\"byteLength\":12}]",
-                      "\"byteLength\":12},{\"buffer\":0,\"byteOffset\":60,"
-                      "\"byteLength\":2},{\"buffer\":0,\"byteOffset\":64,\"byteLength\":12}]",
-                      "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
-                      "{\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
-                      "\"indices\":{\"bufferView\":2,\"componentType\":5123},\"values\":{\"bufferView\":3}}}",
-                      NULL);
+    path = make_asset(
+        "sparse0", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":76",
+        "\"byteLength\":12}]",
+        "\"byteLength\":12},{\"buffer\":0,\"byteOffset\":60,"
+        "\"byteLength\":2},{\"buffer\":0,\"byteOffset\":64,\"byteLength\":12}]",
+        "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
+        "{\"componentType\":5126,\"count\":4,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
+        "\"indices\":{\"bufferView\":2,\"componentType\":5123},\"values\":{\"bufferView\":3}}}",
+        NULL);
     CHECK(path);
     s = load_ok(path, NULL, &h);
     CHECK(s);
@@ -891,7 +948,8 @@ static void gen_sparse(void) {
     /* Sparse indices must increase and stay below count. */
     si[0] = 9;
     memcpy(b + 60, si, 4);
-    path = make_asset("sparse_oob", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":76", "\"byteLength\":12}]",
+    path = make_asset("sparse_oob", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":76",
+                      "\"byteLength\":12}]",
                       "\"byteLength\":12},{\"buffer\":0,\"byteOffset\":60,"
                       "\"byteLength\":2},{\"buffer\":0,\"byteOffset\":64,\"byteLength\":12}]",
                       "\"count\":4,\"type\":\"VEC3\"}", sparse, NULL);
@@ -907,7 +965,8 @@ static void gen_quantized(void) {
     uint16_t ix[6] = {0, 1, 2, 0, 2, 3};
     memcpy(b + 32, ix, 12);
     const char *path = make_asset(
-        "quant", QUAD, b, sizeof b, "\"asset\"", "\"extensionsUsed\":[\"KHR_mesh_quantization\"],"
+        "quant", QUAD, b, sizeof b, "\"asset\"",
+        "\"extensionsUsed\":[\"KHR_mesh_quantization\"],"
         "\"extensionsRequired\":[\"KHR_mesh_quantization\"],\"asset\"",
         "\"byteLength\":60", "\"byteLength\":44", "{\"buffer\":0,\"byteLength\":48}",
         "{\"buffer\":0,\"byteLength\":32,\"byteStride\":8}", "\"byteOffset\":48,\"byteLength\":12",
@@ -924,10 +983,11 @@ static void gen_quantized(void) {
     hs_scene_free(s);
     /* Without the extension, integer positions are refused. */
     path = make_asset("quant_noext", QUAD, b, sizeof b, "\"byteLength\":60", "\"byteLength\":44",
-                      "{\"buffer\":0,\"byteLength\":48}", "{\"buffer\":0,\"byteLength\":32,\"byteStride\":8}",
+                      "{\"buffer\":0,\"byteLength\":48}",
+                      "{\"buffer\":0,\"byteLength\":32,\"byteStride\":8}",
                       "\"byteOffset\":48,\"byteLength\":12", "\"byteOffset\":32,\"byteLength\":12",
-                      "\"componentType\":5126,\"count\":4", "\"componentType\":5122,\"normalized\":true,\"count\":4",
-                      NULL);
+                      "\"componentType\":5126,\"count\":4",
+                      "\"componentType\":5122,\"normalized\":true,\"count\":4", NULL);
     CHECK(path && expect_fail(path, HS_ERR_INPUT, "KHR_mesh_quantization"));
 }
 
@@ -935,7 +995,8 @@ static void b64(const unsigned char *d, size_t n, char *out) {
     static const char T[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     size_t o = 0;
     for (size_t i = 0; i < n; i += 3) {
-        uint32_t v = (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0) | (i + 2 < n ? d[i + 2] : 0);
+        uint32_t v = (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0) |
+                     (i + 2 < n ? d[i + 2] : 0);
         out[o++] = T[v >> 18 & 63];
         out[o++] = T[v >> 12 & 63];
         out[o++] = i + 1 < n ? T[v >> 6 & 63] : '=';
@@ -958,15 +1019,17 @@ static void gen_data_uri(void) {
     hs_hier_free(h);
     hs_scene_free(s);
     /* Decoded length differs from byteLength. */
-    path = make_asset("datauri_len", QUAD, NULL, 0, "\"uri\":\"BIN\"", uri, "\"byteLength\":60", "\"byteLength\":64",
-                      NULL);
-    CHECK(path && expect_fail(path, HS_ERR_INPUT, "data URI decodes to 60 bytes but byteLength is 64"));
+    path = make_asset("datauri_len", QUAD, NULL, 0, "\"uri\":\"BIN\"", uri, "\"byteLength\":60",
+                      "\"byteLength\":64", NULL);
+    CHECK(path &&
+          expect_fail(path, HS_ERR_INPUT, "data URI decodes to 60 bytes but byteLength is 64"));
 }
 
 /* Data URIs above 4096 characters are decoded by the loader itself (not by
  * tinygltf): the same checks must hold on that path, and long strings
  * elsewhere (a name) must reach the scene intact. */
-static uint32_t add_random_mesh(hs_scene *s, const char *name, uint32_t nv, uint32_t nt, uint64_t seed);
+static uint32_t add_random_mesh(hs_scene *s, const char *name, uint32_t nv, uint32_t nt,
+                                uint64_t seed);
 static hs_scene *roundtrip_scene(int shear);
 static int same_tris(const hs_hier *a, const hs_hier *b);
 
@@ -1015,7 +1078,8 @@ static void gen_data_uri_large(void) {
     /* A character outside the base64 alphabet. */
     char keep = uri[5000];
     uri[5000] = '*';
-    CHECK(wfile(tp("big-bad.gltf"), text, n) && expect_fail(tp("big-bad.gltf"), HS_ERR_INPUT, "not valid base64"));
+    CHECK(wfile(tp("big-bad.gltf"), text, n) &&
+          expect_fail(tp("big-bad.gltf"), HS_ERR_INPUT, "not valid base64"));
     uri[5000] = keep;
     /* byteLength that the data does not decode to. */
     char *bl = strstr(text, "\"buffers\":[{\"byteLength\":");
@@ -1023,7 +1087,8 @@ static void gen_data_uri_large(void) {
     bl += strlen("\"buffers\":[{\"byteLength\":");
     CHECK(bl[0] >= '1' && bl[0] <= '8');
     bl[0]++;
-    CHECK(wfile(tp("big-len.gltf"), text, n) && expect_fail(tp("big-len.gltf"), HS_ERR_INPUT, "data URI decodes to"));
+    CHECK(wfile(tp("big-len.gltf"), text, n) &&
+          expect_fail(tp("big-len.gltf"), HS_ERR_INPUT, "data URI decodes to"));
     hs_free(text);
     hs_hier_free(h0);
 }
@@ -1042,7 +1107,8 @@ static void gen_missing_image(void) {
     hs_scene *s = load_ok(path, &rep, &h);
     CHECK(s && h->ntris == 2);
     CHECK(rep.warnings >= 1);
-    CHECK_MSG(strstr(rep.first_warning, "no-such-texture.png"), "first warning: %s", rep.first_warning);
+    CHECK_MSG(strstr(rep.first_warning, "no-such-texture.png"), "first warning: %s",
+              rep.first_warning);
     hs_hier_free(h);
     hs_scene_free(s);
 }
@@ -1076,7 +1142,8 @@ static void gen_instancing(void) {
     hs_hier_free(h);
     hs_scene_free(s);
     /* No scene at all: the parentless nodes are the roots. */
-    path = make_asset("noscene", QUAD, b, 60, "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],", "", NULL);
+    path = make_asset("noscene", QUAD, b, 60, "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],", "",
+                      NULL);
     hs_gltf_report rep;
     s = load_ok(path, &rep, &h);
     CHECK(s && h->ntris == 2 && rep.warnings == 1);
@@ -1097,7 +1164,8 @@ static void gen_camera(void) {
         "{\"translation\":[0,0,1],\"children\":[1]},{\"camera\":1}]",
         "\"asset\"",
         "\"cameras\":[{\"type\":\"perspective\",\"name\":\"main\",\"perspective\":{\"yfov\":0.5,"
-        "\"aspectRatio\":1.5,\"znear\":0.1}},{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":1,"
+        "\"aspectRatio\":1.5,\"znear\":0.1}},{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":"
+        "1,"
         "\"ymag\":1,\"zfar\":10,\"znear\":0.1}}],\"asset\"",
         NULL);
     CHECK(path);
@@ -1119,9 +1187,10 @@ static void gen_camera(void) {
     CHECK(fabs(v->fov_y - 0.5 * 180 / 3.14159265358979323846) < 1e-12);
     CHECK(v->aspect == 1.5);
     hs_scene_free(s);
-    path = make_asset("badfov", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", "\"nodes\":[{\"mesh\":0,\"camera\":0}]",
-                      "\"asset\"",
-                      "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":4,\"znear\":0.1}}],\"asset\"",
+    path = make_asset("badfov", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+                      "\"nodes\":[{\"mesh\":0,\"camera\":0}]", "\"asset\"",
+                      "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":4,"
+                      "\"znear\":0.1}}],\"asset\"",
                       NULL);
     CHECK(path && expect_fail(path, HS_ERR_INPUT, "yfov"));
 }
@@ -1163,9 +1232,9 @@ static void gen_mutations(void) {
      * scene with cameras. */
     unsigned char b[60];
     quad_bin(b);
-    const char *quad = make_asset("mq", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
-                                  "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"mesh\":0,\"translation\":[1,2,3]}]",
-                                  NULL);
+    const char *quad = make_asset(
+        "mq", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+        "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"mesh\":0,\"translation\":[1,2,3]}]", NULL);
     CHECK(quad);
     hs_scene *rs = roundtrip_scene(0);
     hs_err err;
@@ -1243,7 +1312,8 @@ static uint32_t add_mesh(hs_scene *s, const char *name, uint32_t nv, const float
 }
 
 /* A deterministic random mesh of nt triangles over nv vertices. */
-static uint32_t add_random_mesh(hs_scene *s, const char *name, uint32_t nv, uint32_t nt, uint64_t seed) {
+static uint32_t add_random_mesh(hs_scene *s, const char *name, uint32_t nv, uint32_t nt,
+                                uint64_t seed) {
     hs_rng r;
     hs_rng_seed(&r, seed);
     float *p = hs_xmalloc(12 * (size_t)nv);
@@ -1267,8 +1337,8 @@ static hs_scene *roundtrip_scene(int shear) {
     /* TRS: translate, rotate about a tilted axis, non-uniform scale. */
     t[0] = 3, t[1] = -1, t[2] = 2;
     double ax[3] = {1, 2, 3}, an = 0.7, al = sqrt(14.0);
-    q[0] = sin(an / 2) * ax[0] / al, q[1] = sin(an / 2) * ax[1] / al, q[2] = sin(an / 2) * ax[2] / al,
-    q[3] = cos(an / 2);
+    q[0] = sin(an / 2) * ax[0] / al, q[1] = sin(an / 2) * ax[1] / al,
+    q[2] = sin(an / 2) * ax[2] / al, q[3] = cos(an / 2);
     sc[0] = 1.5, sc[1] = 0.5, sc[2] = 2;
     hs_mat_from_trs(t, q, sc, m);
     uint32_t a = hs_scene_add_node(s, "trs", m, mq);
@@ -1366,7 +1436,8 @@ static int same_views(const hs_scene *a, const hs_scene *b) {
                 return 0;
             }
         if (fabs(x->fov_y - y->fov_y) > 1e-12 || x->aspect != y->aspect) {
-            fprintf(stderr, "view %s: fov %g/%g aspect %g/%g\n", x->name, x->fov_y, y->fov_y, x->aspect, y->aspect);
+            fprintf(stderr, "view %s: fov %g/%g aspect %g/%g\n", x->name, x->fov_y, y->fov_y,
+                    x->aspect, y->aspect);
             return 0;
         }
     }
@@ -1388,8 +1459,9 @@ static int same_tris(const hs_hier *a, const hs_hier *b) {
         for (int v = 0; v < 3; v++) {
             const hs_vec3 *p = &a->tris[t].v[v], *q = &b->tris[t].v[v];
             if (fabsf(p->x - q->x) > tol || fabsf(p->y - q->y) > tol || fabsf(p->z - q->z) > tol) {
-                fprintf(stderr, "triangle %u vertex %d: (%.9g %.9g %.9g) vs (%.9g %.9g %.9g), tol %g\n", t, v, p->x,
-                        p->y, p->z, q->x, q->y, q->z, tol);
+                fprintf(stderr,
+                        "triangle %u vertex %d: (%.9g %.9g %.9g) vs (%.9g %.9g %.9g), tol %g\n", t,
+                        v, p->x, p->y, p->z, q->x, q->y, q->z, tol);
                 return 0;
             }
         }
@@ -1398,8 +1470,8 @@ static int same_tris(const hs_hier *a, const hs_hier *b) {
 
 static int same_hier(const hs_hier *a, const hs_hier *b) {
     if (a->nnodes != b->nnodes || a->fanout_max != b->fanout_max || a->depth_max != b->depth_max) {
-        fprintf(stderr, "hierarchy: %u/%u nodes, fanout %u/%u, depth %u/%u\n", a->nnodes, b->nnodes, a->fanout_max,
-                b->fanout_max, a->depth_max, b->depth_max);
+        fprintf(stderr, "hierarchy: %u/%u nodes, fanout %u/%u, depth %u/%u\n", a->nnodes, b->nnodes,
+                a->fanout_max, b->fanout_max, a->depth_max, b->depth_max);
         return 0;
     }
     for (uint32_t i = 0; i < a->nnodes; i++) {
@@ -1427,7 +1499,8 @@ static void roundtrip(const char *name, int shear) {
         CHECK(d);
         int glb = n >= 4 && memcmp(d, "glTF", 4) == 0;
         CHECK(glb == (strstr(name, ".glb") != NULL));
-        CHECK(has_bytes(d, n, "\"generator\":\"hiersah ") && has_bytes(d, n, "\"version\":\"2.0\""));
+        CHECK(has_bytes(d, n, "\"generator\":\"hiersah ") &&
+              has_bytes(d, n, "\"version\":\"2.0\""));
         CHECK(glb || has_bytes(d, n, "\"uri\":\"data:application/octet-stream;base64,"));
         hs_free(d);
     }
@@ -1471,10 +1544,10 @@ static void roundtrip_shear(void) { roundtrip("rt-shear.glb", 1); }
 
 /* Real files: load, save, reload; the hierarchy and views survive (their
  * matrices, printed with 6-7 digits, must not turn into extra nodes). */
-static const char *k_rt_corpus[] = {"2CylinderEngine-glTF-Binary/2CylinderEngine.glb", "cameras/Cameras.gltf",
-                                    "ClearCoat-glTF/ClearCoatTest.gltf",
-                                    "textureTransform/TextureTransformTest.gltf",
-                                    "glTF-Asset-Generator/Mesh_PrimitiveMode/Mesh_PrimitiveMode_15.gltf"};
+static const char *k_rt_corpus[] = {
+    "2CylinderEngine-glTF-Binary/2CylinderEngine.glb", "cameras/Cameras.gltf",
+    "ClearCoat-glTF/ClearCoatTest.gltf", "textureTransform/TextureTransformTest.gltf",
+    "glTF-Asset-Generator/Mesh_PrimitiveMode/Mesh_PrimitiveMode_15.gltf"};
 
 static void roundtrip_corpus(void) {
     CHECK(corpus_present());
@@ -1490,8 +1563,8 @@ static void roundtrip_corpus(void) {
         hs_scene *r = load_ok(tp(dst), NULL, &h1);
         CHECK(r);
         CHECK_MSG(same_hier(h0, h1) && same_views(s, r), "%s", k_rt_corpus[k]);
-        printf("  %s: %u triangles, %u hierarchy nodes, %u views survive\n", k_rt_corpus[k], h1->ntris, h1->nnodes,
-               r->nviews);
+        printf("  %s: %u triangles, %u hierarchy nodes, %u views survive\n", k_rt_corpus[k],
+               h1->ntris, h1->nnodes, r->nviews);
         hs_hier_free(h0);
         hs_hier_free(h1);
         hs_scene_free(s);
@@ -1561,14 +1634,15 @@ static void large_instanced(void) {
     hs_rng r;
     hs_rng_seed(&r, 5);
     for (int g = 0; g < 40; g++) {
-        double t[3] = {hs_rng_range(&r, -100, 100), 0, hs_rng_range(&r, -100, 100)}, q[4] = {0, 0, 0, 1},
-               sc[3] = {1, 1, 1}, mm[16];
+        double t[3] = {hs_rng_range(&r, -100, 100), 0, hs_rng_range(&r, -100, 100)},
+               q[4] = {0, 0, 0, 1}, sc[3] = {1, 1, 1}, mm[16];
         hs_mat_from_trs(t, q, sc, mm);
         uint32_t gn = hs_scene_add_node(s, "group", mm, HS_NONE);
         hs_scene_add_child(s, root, gn);
         for (int i = 0; i < 50; i++) {
             double a = hs_rng_range(&r, 0, 6.283185307179586);
-            double t2[3] = {hs_rng_range(&r, -10, 10), hs_rng_range(&r, 0, 5), hs_rng_range(&r, -10, 10)},
+            double t2[3] = {hs_rng_range(&r, -10, 10), hs_rng_range(&r, 0, 5),
+                            hs_rng_range(&r, -10, 10)},
                    q2[4] = {0, sin(a / 2), 0, cos(a / 2)}, s2[3] = {1, 1, 1};
             hs_mat_from_trs(t2, q2, s2, mm);
             hs_scene_add_child(s, gn, hs_scene_add_node(s, NULL, mm, m));
@@ -1587,7 +1661,8 @@ static void large_instanced(void) {
     CHECK(l);
     CHECK_OK(hs_hier_from_scene(l, NULL, &h1, &err), &err);
     CHECK(same_hier(h0, h1));
-    printf("large_instanced: %u world triangles, save %.3f s, load %.3f s\n", h0->ntris, t1 - t0, t2 - t1);
+    printf("large_instanced: %u world triangles, save %.3f s, load %.3f s\n", h0->ntris, t1 - t0,
+           t2 - t1);
     hs_hier_free(h0);
     hs_hier_free(h1);
     hs_scene_free(l);
@@ -1672,8 +1747,9 @@ static int expect_fail_opts(const char *path, const hs_gltf_opts *o, hs_status s
         return 0;
     }
     if (s || got != st || !contains_ci(err.msg, sub) || (nsub && contains_ci(err.msg, nsub))) {
-        fprintf(stderr, "%s: got %s \"%s\", expected %s containing \"%s\"%s%s\n", path, hs_status_str(got),
-                err.msg, hs_status_str(st), sub, nsub ? " and not " : "", nsub ? nsub : "");
+        fprintf(stderr, "%s: got %s \"%s\", expected %s containing \"%s\"%s%s\n", path,
+                hs_status_str(got), err.msg, hs_status_str(st), sub, nsub ? " and not " : "",
+                nsub ? nsub : "");
         return 0;
     }
     printf("  %s -> %s: %s\n", strrchr(path, '/') + 1, hs_status_str(got), err.msg);
@@ -1694,20 +1770,25 @@ static char *quad_uri(const char *uri, unsigned len) {
 static void hostile_offset_wrap(void) {
     unsigned char b[60];
     quad_bin(b);
-    const char *p = make_asset("wrap_acc", QUAD, b, 60, "{\"bufferView\":0,", "{\"bufferView\":0,\"byteOffset\":18446744073709551608,", NULL);
+    const char *p = make_asset("wrap_acc", QUAD, b, 60, "{\"bufferView\":0,",
+                               "{\"bufferView\":0,\"byteOffset\":18446744073709551608,", NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "accessor 0"));
     p = make_asset("wrap_bv", QUAD, b, 60, "{\"buffer\":0,\"byteLength\":48}",
-                   "{\"buffer\":0,\"byteOffset\":18446744004990074880,\"byteLength\":68719476784}", NULL);
+                   "{\"buffer\":0,\"byteOffset\":18446744004990074880,\"byteLength\":68719476784}",
+                   NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "runs past the end of buffer 0"));
     /* count * stride wraps: 12 * (count - 1) + 12 = 2^64 + 8. */
-    p = make_asset("wrap_count", QUAD, b, 60, "\"count\":4,", "\"count\":1537228672809129302,", NULL);
+    p = make_asset("wrap_count", QUAD, b, 60, "\"count\":4,", "\"count\":1537228672809129302,",
+                   NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "accessor 0"));
     /* The same count of sparse values, without a base view. */
-    p = make_asset("wrap_sparse", QUAD, b, 60, "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
-                   "{\"componentType\":5126,\"count\":1537228672809129302,\"type\":\"VEC3\",\"sparse\":{"
-                   "\"count\":1537228672809129302,\"indices\":{\"bufferView\":1,\"componentType\":5123},"
-                   "\"values\":{\"bufferView\":0}}}",
-                   NULL);
+    p = make_asset(
+        "wrap_sparse", QUAD, b, 60,
+        "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
+        "{\"componentType\":5126,\"count\":1537228672809129302,\"type\":\"VEC3\",\"sparse\":{"
+        "\"count\":1537228672809129302,\"indices\":{\"bufferView\":1,\"componentType\":5123},"
+        "\"values\":{\"bufferView\":0}}}",
+        NULL);
     CHECK(p && expect_fail(p, HS_ERR_INPUT, "sparse"));
 }
 
@@ -1723,14 +1804,16 @@ static void hostile_uri_outside(void) {
     /* Outside: 61 bytes, so a size in a message would show it was looked at. */
     CHECK(wfile(tp("secret.bin"), b, 61));
     CHECK(wfile(tp("a/b/q.bin"), b, 60));
-    static const char *const out[] = {"../../secret.bin", "%2e%2e/%2e%2e/secret.bin", "x/../../../secret.bin",
-                                      "..%2f..%2fsecret.bin"};
+    static const char *const out[] = {"../../secret.bin", "%2e%2e/%2e%2e/secret.bin",
+                                      "x/../../../secret.bin", "..%2f..%2fsecret.bin"};
     for (size_t k = 0; k < sizeof out / sizeof out[0]; k++) {
         char *j = quad_uri(out[k], 60);
         CHECK(j);
         const char *p = wtext("a/b/out.gltf", j);
         hs_free(j);
-        CHECK_MSG(p && expect_fail_opts(p, NULL, HS_ERR_INPUT, "outside the scene file's folder", "61"), "%s", out[k]);
+        CHECK_MSG(
+            p && expect_fail_opts(p, NULL, HS_ERR_INPUT, "outside the scene file's folder", "61"),
+            "%s", out[k]);
     }
     char abs[1200];
     snprintf(abs, sizeof abs, "%s", tp("secret.bin"));
@@ -1778,7 +1861,8 @@ static void hostile_uri_outside(void) {
     j = quad_uri("../../secret.bin", 60);
     p = wtext("a/b/allowed2.gltf", j);
     hs_free(j);
-    CHECK(expect_fail_opts(p, &o, HS_ERR_INPUT, "'../../secret.bin' has 61 bytes but byteLength is 60", NULL));
+    CHECK(expect_fail_opts(p, &o, HS_ERR_INPUT,
+                           "'../../secret.bin' has 61 bytes but byteLength is 60", NULL));
 }
 
 /* FIFOs, directories and huge files: the scene file, a buffer or an image
@@ -1811,14 +1895,18 @@ static void hostile_special_files(void) {
         char im[256];
         snprintf(im, sizeof im,
                  "\"images\":[{\"uri\":\"%s\"}],\"textures\":[{\"source\":0}],"
-                 "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],\"asset\"",
+                 "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
+                 "\"asset\"",
                  img[k]);
-        p = make_asset("img", QUAD, b, 60, "\"asset\"", im, "\"indices\":1}", "\"indices\":1,\"material\":0}", NULL);
+        p = make_asset("img", QUAD, b, 60, "\"asset\"", im, "\"indices\":1}",
+                       "\"indices\":1,\"material\":0}", NULL);
         hs_gltf_report rep;
         hs_hier *h = NULL;
         hs_scene *s = p ? load_ok(p, &rep, &h) : NULL;
         CHECK_MSG(s && h->ntris == 2, "image %s", img[k]);
-        if (k == 3) CHECK_MSG(rep.warnings >= 1 && strstr(rep.first_warning, "outside"), "%s", rep.first_warning);
+        if (k == 3)
+            CHECK_MSG(rep.warnings >= 1 && strstr(rep.first_warning, "outside"), "%s",
+                      rep.first_warning);
         hs_hier_free(h);
         hs_scene_free(s);
     }
@@ -1833,7 +1921,8 @@ static void hostile_declared_sizes(void) {
     unsigned char b[60];
     quad_bin(b);
     const char *p = make_asset(
-        "bigsparse", QUAD, b, 60, "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
+        "bigsparse", QUAD, b, 60,
+        "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}",
         "{\"componentType\":5126,\"count\":300000000,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
         "\"indices\":{\"bufferView\":1,\"componentType\":5123},\"values\":{\"bufferView\":0}}}",
         ",\"indices\":1}", "}", NULL);
@@ -1868,7 +1957,8 @@ static const char *dag_asset(const char *name, int n) {
     size_t cap = 64 * (size_t)n + 64;
     char *nodes = hs_xmalloc(cap);
     size_t at = (size_t)snprintf(nodes, cap, "\"nodes\":[");
-    for (int i = 0; i < n; i++) at += (size_t)snprintf(nodes + at, cap - at, "{\"children\":[%d,%d]},", i + 1, i + 1);
+    for (int i = 0; i < n; i++)
+        at += (size_t)snprintf(nodes + at, cap - at, "{\"children\":[%d,%d]},", i + 1, i + 1);
     snprintf(nodes + at, cap - at, "{\"mesh\":0}]");
     unsigned char b[60];
     quad_bin(b);
@@ -1889,7 +1979,8 @@ static void hostile_instances(void) {
     hs_gltf_opts_default(&o);
     o.max_instances = 1000;
     p = dag_asset("dag10", 10);
-    CHECK(p && expect_fail_opts(p, &o, HS_ERR_LIMIT, "1024 mesh instances; the limit is 1000", NULL));
+    CHECK(p &&
+          expect_fail_opts(p, &o, HS_ERR_LIMIT, "1024 mesh instances; the limit is 1000", NULL));
     hs_hier *h = NULL;
     hs_scene *s = load_ok(p, NULL, &h);
     CHECK(s && h->ntris == 2048);
@@ -1905,18 +1996,22 @@ static void hostile_cameras(void) {
     const uint32_t n = 100000;
     size_t cap = 64 * (size_t)n + 1024;
     char *nodes = hs_xmalloc(cap), *roots = hs_xmalloc(12 * (size_t)n + 64);
-    size_t at = (size_t)snprintf(nodes, cap, "\"cameras\":[{\"type\":\"perspective\",\"perspective\":"
-                                             "{\"yfov\":0.8,\"znear\":0.1,\"name\":\"c\"}}],\"nodes\":[{\"mesh\":0}");
+    size_t at = (size_t)snprintf(
+        nodes, cap,
+        "\"cameras\":[{\"type\":\"perspective\",\"perspective\":"
+        "{\"yfov\":0.8,\"znear\":0.1,\"name\":\"c\"}}],\"nodes\":[{\"mesh\":0}");
     size_t rt = (size_t)sprintf(roots, "\"nodes\":[0");
     for (uint32_t i = 0; i < n; i++) {
-        at += (size_t)snprintf(nodes + at, cap - at, ",{\"camera\":0,\"name\":\"c\",\"translation\":[%u,0,5]}", i);
+        at += (size_t)snprintf(nodes + at, cap - at,
+                               ",{\"camera\":0,\"name\":\"c\",\"translation\":[%u,0,5]}", i);
         rt += (size_t)sprintf(roots + rt, ",%u", i + 1);
     }
     snprintf(nodes + at, cap - at, "]");
     strcpy(roots + rt, "]}]");
     unsigned char b[60];
     quad_bin(b);
-    const char *p = make_asset("cams", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", nodes, "\"nodes\":[0]}]", roots, NULL);
+    const char *p = make_asset("cams", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]", nodes,
+                               "\"nodes\":[0]}]", roots, NULL);
     hs_free(nodes);
     hs_free(roots);
     CHECK(p);
@@ -1933,11 +2028,14 @@ static void hostile_cameras(void) {
 static void hostile_camera_overflow(void) {
     unsigned char b[60];
     quad_bin(b);
-    const char *p = make_asset("camfar", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
-                               "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":0.8,\"znear\":0.1}}],"
-                               "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"name\":\"far\",\"translation\":[1e39,0,0]}]",
-                               "\"nodes\":[0]}]", "\"nodes\":[0,1]}]", NULL);
-    CHECK(p && expect_fail(p, HS_ERR_INPUT, "camera 0 (node 1, \"far\"): its position (1e+39, 0, 0) overflows float"));
+    const char *p = make_asset(
+        "camfar", QUAD, b, 60, "\"nodes\":[{\"mesh\":0}]",
+        "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":0.8,\"znear\":0.1}}],"
+        "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"name\":\"far\",\"translation\":[1e39,0,0]}]",
+        "\"nodes\":[0]}]", "\"nodes\":[0,1]}]", NULL);
+    CHECK(p &&
+          expect_fail(p, HS_ERR_INPUT,
+                      "camera 0 (node 1, \"far\"): its position (1e+39, 0, 0) overflows float"));
 }
 
 /* The CLI: exit 2 and the file's name for a uri outside the folder; the
@@ -1958,13 +2056,15 @@ static void hostile_cli(void) {
     unsigned char *out = rfile(tp("cli.out"), &n);
     CHECK(out);
     out[n] = 0;
-    CHECK_MSG(strstr((char *)out, "cli.gltf: buffer 0: '../cli.bin': the uri leads outside"), "%s", (char *)out);
+    CHECK_MSG(strstr((char *)out, "cli.gltf: buffer 0: '../cli.bin': the uri leads outside"), "%s",
+              (char *)out);
     hs_free(out);
-    snprintf(cmd, sizeof cmd, "'%s' info '%s' --allow-uri-outside > '%s' 2>&1", HS_HIERSAH_EXE, p, tp("cli.out"));
+    snprintf(cmd, sizeof cmd, "'%s' info '%s' --allow-uri-outside > '%s' 2>&1", HS_HIERSAH_EXE, p,
+             tp("cli.out"));
     rc = system(cmd);
     CHECK_MSG(WIFEXITED(rc) && WEXITSTATUS(rc) == 0, "exit %d", rc);
-    snprintf(cmd, sizeof cmd, "'%s' info '%s' --allow-uri-outside --max-memory 100 > '%s' 2>&1", HS_HIERSAH_EXE, p,
-             tp("cli.out"));
+    snprintf(cmd, sizeof cmd, "'%s' info '%s' --allow-uri-outside --max-memory 100 > '%s' 2>&1",
+             HS_HIERSAH_EXE, p, tp("cli.out"));
     rc = system(cmd);
     CHECK_MSG(WIFEXITED(rc) && WEXITSTATUS(rc) == 2, "exit %d", rc);
 }
@@ -1975,13 +2075,15 @@ HS_TEST_MAIN(HS_CASE(corpus_walk), HS_CASE(corpus_index_out_of_range), HS_CASE(c
              HS_CASE(corpus_schema_failures), HS_CASE(corpus_no_root_node), HS_CASE(corpus_draco),
              HS_CASE(corpus_gltf1), HS_CASE(corpus_engine), HS_CASE(corpus_box_textured),
              HS_CASE(corpus_cameras), HS_CASE(corpus_primitive_modes), HS_CASE(corpus_issue_3269),
-             HS_CASE(gen_truncated_glb), HS_CASE(gen_not_gltf), HS_CASE(gen_cycle), HS_CASE(gen_nonfinite),
-             HS_CASE(gen_accessor_past_buffer), HS_CASE(gen_wrong_types), HS_CASE(gen_empty_scene),
-             HS_CASE(gen_non_indexed), HS_CASE(gen_uint8_indices), HS_CASE(gen_trs_nodes),
-             HS_CASE(gen_interleaved), HS_CASE(gen_sparse), HS_CASE(gen_quantized), HS_CASE(gen_data_uri), HS_CASE(gen_data_uri_large),
-             HS_CASE(gen_missing_image), HS_CASE(gen_instancing), HS_CASE(gen_camera), HS_CASE(gen_mutations),
-             HS_CASE(roundtrip_glb), HS_CASE(roundtrip_gltf), HS_CASE(roundtrip_shear), HS_CASE(roundtrip_corpus), HS_CASE(save_errors),
-             HS_CASE(large_instanced), HS_CASE(khronos_validator),
-             HS_CASE(hostile_offset_wrap), HS_CASE(hostile_uri_outside), HS_CASE(hostile_special_files),
+             HS_CASE(gen_truncated_glb), HS_CASE(gen_not_gltf), HS_CASE(gen_cycle),
+             HS_CASE(gen_nonfinite), HS_CASE(gen_accessor_past_buffer), HS_CASE(gen_wrong_types),
+             HS_CASE(gen_empty_scene), HS_CASE(gen_non_indexed), HS_CASE(gen_uint8_indices),
+             HS_CASE(gen_trs_nodes), HS_CASE(gen_interleaved), HS_CASE(gen_sparse),
+             HS_CASE(gen_quantized), HS_CASE(gen_data_uri), HS_CASE(gen_data_uri_large),
+             HS_CASE(gen_missing_image), HS_CASE(gen_instancing), HS_CASE(gen_camera),
+             HS_CASE(gen_mutations), HS_CASE(roundtrip_glb), HS_CASE(roundtrip_gltf),
+             HS_CASE(roundtrip_shear), HS_CASE(roundtrip_corpus), HS_CASE(save_errors),
+             HS_CASE(large_instanced), HS_CASE(khronos_validator), HS_CASE(hostile_offset_wrap),
+             HS_CASE(hostile_uri_outside), HS_CASE(hostile_special_files),
              HS_CASE(hostile_declared_sizes), HS_CASE(hostile_instances), HS_CASE(hostile_cameras),
              HS_CASE(hostile_camera_overflow), HS_CASE(hostile_cli))

@@ -37,14 +37,21 @@ static void make_rays(const hs_hier *h, const hs_view *v) {
     for (int i = 0; i < NRAND; i++) {
         const hs_tri *t = &h->tris[hs_rng_below(&g, h->ntris)];
         double u = hs_rng_unit(&g), w = hs_rng_unit(&g);
-        if (u + w > 1) { u = 1 - u; w = 1 - w; }
-        hs_vec3 p = {(float)(t->v[0].x + u * (t->v[1].x - t->v[0].x) + w * (t->v[2].x - t->v[0].x)),
-                     (float)(t->v[0].y + u * (t->v[1].y - t->v[0].y) + w * (t->v[2].y - t->v[0].y)),
-                     (float)(t->v[0].z + u * (t->v[1].z - t->v[0].z) + w * (t->v[2].z - t->v[0].z))};
-        hs_vec3 o = {(float)hs_rng_range(&g, b.lo.x, b.hi.x), (float)hs_rng_range(&g, b.lo.y, b.hi.y),
+        if (u + w > 1) {
+            u = 1 - u;
+            w = 1 - w;
+        }
+        hs_vec3 p = {
+            (float)(t->v[0].x + u * (t->v[1].x - t->v[0].x) + w * (t->v[2].x - t->v[0].x)),
+            (float)(t->v[0].y + u * (t->v[1].y - t->v[0].y) + w * (t->v[2].y - t->v[0].y)),
+            (float)(t->v[0].z + u * (t->v[1].z - t->v[0].z) + w * (t->v[2].z - t->v[0].z))};
+        hs_vec3 o = {(float)hs_rng_range(&g, b.lo.x, b.hi.x),
+                     (float)hs_rng_range(&g, b.lo.y, b.hi.y),
                      (float)hs_rng_range(&g, b.lo.z, b.hi.z)};
         hs_ray r = {o, {p.x - o.x, p.y - o.y, p.z - o.z}, 0.0f, INFINITY};
-        if (i % 7 == 0) { r.dir.y = 0; } /* some axis-parallel components */
+        if (i % 7 == 0) {
+            r.dir.y = 0;
+        } /* some axis-parallel components */
         rs.r[rs.n++] = r;
     }
     hs_camera cam;
@@ -69,8 +76,8 @@ static int check_hits(hs_kd_tree *t, const char *what, hs_counters *c) {
         hs_kd_intersect(t, &rs.r[i], &hit, c);
         if (!same_hit(&hit, &rs.ref[i])) {
             if (bad < 3)
-                fprintf(stderr, "%s ray %d: tree prim %u t %.9g, brute prim %u t %.9g\n", what, i, hit.prim,
-                        (double)hit.t, rs.ref[i].prim, (double)rs.ref[i].t);
+                fprintf(stderr, "%s ray %d: tree prim %u t %.9g, brute prim %u t %.9g\n", what, i,
+                        hit.prim, (double)hit.t, rs.ref[i].prim, (double)rs.ref[i].t);
             bad++;
         }
     }
@@ -119,7 +126,8 @@ static void run_scene(hs_scene *s) {
         hs_trace_stats s1, s2;
         CHECK_OK(hs_view_trace(TA(t1), v, 64, 48, 1, NULL, NULL, &a1, &s1, &err), &err);
         CHECK_OK(hs_view_trace(TA(t2), v, 64, 48, 2, NULL, NULL, &a2, &s2, &err), &err);
-        CHECK_MSG(memcmp(&a1, &a2, sizeof a1) == 0 && s1.hits == s2.hits, "%s: 1 vs 2 threads differ", name);
+        CHECK_MSG(memcmp(&a1, &a2, sizeof a1) == 0 && s1.hits == s2.hits,
+                  "%s: 1 vs 2 threads differ", name);
         /* Lazy: trace (expands what the rays reach), validate the built part,
          * hits agree; then expand all and compare with the eager tree. */
         p.lazy = 1;
@@ -129,15 +137,18 @@ static void run_scene(hs_scene *s) {
         CHECK_OK(hs_kd_build(h, &p, &cl, &tl, &err), &err);
         bad = check_hits(tl, name, &cl); /* expansion work counts */
         CHECK_MSG(bad == 0, "lazy %s: %d rays disagree", name, bad);
-        CHECK_MSG(hs_kd_validate(tl, m == HS_KD_SORT_CLIP, &err) == HS_OK, "lazy %s: %s", name, err.msg);
+        CHECK_MSG(hs_kd_validate(tl, m == HS_KD_SORT_CLIP, &err) == HS_OK, "lazy %s: %s", name,
+                  err.msg);
         CHECK_OK(hs_kd_expand_all(tl, &cl, &err), &err);
         CHECK_MSG(tl->nodes == t1->nodes && tl->refs == t1->refs && tl->leaves == t1->leaves &&
                       tl->unbuilt == 0,
                   "lazy %s expanded: %llu nodes %llu refs vs eager %llu %llu", name,
                   (unsigned long long)tl->nodes, (unsigned long long)tl->refs,
                   (unsigned long long)t1->nodes, (unsigned long long)t1->refs);
-        CHECK_MSG(hs_counters_work(&cl) == hs_counters_work(&c1), "lazy %s: work %llu vs eager %llu", name,
-                  (unsigned long long)hs_counters_work(&cl), (unsigned long long)hs_counters_work(&c1));
+        CHECK_MSG(hs_counters_work(&cl) == hs_counters_work(&c1),
+                  "lazy %s: work %llu vs eager %llu", name,
+                  (unsigned long long)hs_counters_work(&cl),
+                  (unsigned long long)hs_counters_work(&c1));
         printf("  %-9s n=%u nodes=%llu refs=%llu work=%llu rays=%d ok\n", name, h->ntris,
                (unsigned long long)t1->nodes, (unsigned long long)t1->refs,
                (unsigned long long)hs_counters_work(&c1), rs.n);
@@ -170,7 +181,8 @@ static void random(void) { family("random", 5000); }
 
 static void engine(void) {
     char path[512];
-    snprintf(path, sizeof path, "%s/2CylinderEngine-glTF-Binary/2CylinderEngine.glb", HS_ASSIMP_GLTF2);
+    snprintf(path, sizeof path, "%s/2CylinderEngine-glTF-Binary/2CylinderEngine.glb",
+             HS_ASSIMP_GLTF2);
     hs_scene *s;
     hs_err err;
     CHECK_MSG(hs_gltf_load(path, &s, NULL, &err) == HS_OK,

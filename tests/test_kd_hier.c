@@ -23,8 +23,8 @@ static hs_kd_tree *build_p(const hs_hier *h, const hs_kd_params *p, hs_counters 
     return t;
 }
 
-static hs_kd_tree *build(const hs_hier *h, hs_kd_method m, hs_refine_order o,
-                         unsigned dig, int lazy, hs_counters *c) {
+static hs_kd_tree *build(const hs_hier *h, hs_kd_method m, hs_refine_order o, unsigned dig,
+                         int lazy, hs_counters *c) {
     hs_kd_params p;
     hs_kd_params_default(&p, m);
     p.order = o;
@@ -59,8 +59,8 @@ static void check_method_n(hs_hier *h, hs_kd_method m, hs_refine_order o, uint64
     CHECK(tl_same_node(t->root, t2->root, msg));
     uint64_t bound = t->params.a + h->fanout_max;
     CHECK_EQ_U(c1.cut_over, 0);
-    CHECK_MSG(c1.cut_max < bound, "cut_max %llu, a + F_I = %llu",
-              (unsigned long long)c1.cut_max, (unsigned long long)bound);
+    CHECK_MSG(c1.cut_max < bound, "cut_max %llu, a + F_I = %llu", (unsigned long long)c1.cut_max,
+              (unsigned long long)bound);
     CHECK_EQ_U(c1.cut_nodes, t->nodes);
     CHECK_EQ_U(c1.allowance, 0);
     CHECK_EQ_U(c1.fallbacks, 0);
@@ -176,7 +176,7 @@ static void allowance(void) {
     CHECK_EQ_U(c0.fallbacks, 0);
     CHECK(c4.allowance > 0);
     CHECK_EQ_U(c4.fallbacks, 0); /* the allowance found splits first */
-    CHECK_EQ_U(c4.cut_over, 0); /* big cuts only below an allowance */
+    CHECK_EQ_U(c4.cut_over, 0);  /* big cuts only below an allowance */
     CHECK_EQ_U(cn.allowance, 0);
     CHECK_EQ_U(cn.fallbacks, 1);
     CHECK_EQ_U(cn.cut_over, 0); /* big cuts only below the net */
@@ -237,8 +237,7 @@ static void lazy_equals_eager(void) {
 static int audit_ok(const hs_hier *h, const hs_kd_hier_audit *a, char *msg) {
     for (uint32_t i = 1; i < h->nnodes; i++)
         if (a->node_read[i] && !a->node_refined[h->nodes[i].parent]) {
-            sprintf(msg, "node %u read but its parent %u was never refined", i,
-                    h->nodes[i].parent);
+            sprintf(msg, "node %u read but its parent %u was never refined", i, h->nodes[i].parent);
             return 0;
         }
     for (uint32_t i = 0; i < h->nnodes; i++) {
@@ -585,7 +584,6 @@ static void unbounded_cut_is_sort(void) {
     hs_hier_free(h);
 }
 
-
 static void empty_scene(void) {
     hs_scene *s = hs_scene_new();
     hs_scene_add_root(s, hs_scene_add_node(s, "empty", NULL, HS_NONE));
@@ -708,7 +706,8 @@ static void expand_failure(void) {
                            c.z + rad * (float)(rr * sin(th))};
             hs_ray ray = {org, {q.x - org.x, q.y - org.y, q.z - org.z}, 0.0f, INFINITY};
             hs_hit a, want;
-            int ha = hs_kd_intersect(t, &ray, &a, NULL), hw = hs_kd_intersect(ref, &ray, &want, NULL);
+            int ha = hs_kd_intersect(t, &ray, &a, NULL),
+                hw = hs_kd_intersect(ref, &ray, &want, NULL);
             CHECK_MSG(ha == hw && (!ha || a.t == want.t), "%s ray %d: hit %d t %g, eager %d t %g",
                       name, i, ha, (double)a.t, hw, (double)want.t);
             fallbacks += (a.flags & HS_HIT_FALLBACK) != 0;
@@ -725,9 +724,8 @@ static void expand_failure(void) {
 HS_TEST_MAIN(HS_CASE(valid_fifo), HS_CASE(valid_area), HS_CASE(valid_scan_fifo),
              HS_CASE(valid_scan_area), HS_CASE(valid_conference), HS_CASE(valid_grouped),
              HS_CASE(valid_hard), HS_CASE(random_hierarchy), HS_CASE(allowance),
-             HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order),
-             HS_CASE(quality), HS_CASE(generated), HS_CASE(unbounded_cut_is_sort),
-             HS_CASE(empty_scene), HS_CASE(tiny_and_duplicates),
-             HS_CASE(bad_params), HS_CASE(net_random_family), HS_CASE(net_spanning),
-             HS_CASE(net_lazy_equals_eager), HS_CASE(net_unused_on_good_scenes),
-             HS_CASE(expand_failure))
+             HS_CASE(lazy_equals_eager), HS_CASE(locality), HS_CASE(sorted_order), HS_CASE(quality),
+             HS_CASE(generated), HS_CASE(unbounded_cut_is_sort), HS_CASE(empty_scene),
+             HS_CASE(tiny_and_duplicates), HS_CASE(bad_params), HS_CASE(net_random_family),
+             HS_CASE(net_spanning), HS_CASE(net_lazy_equals_eager),
+             HS_CASE(net_unused_on_good_scenes), HS_CASE(expand_failure))

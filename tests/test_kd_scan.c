@@ -167,8 +167,7 @@ static float up_floats(float x, int k) {
  * vox, from its definition (as in brute_best). */
 static int width_rule_holds(const hs_wbox *b, size_t m, hs_aabb vox, int k, float p) {
     double dmax = 0;
-    for (int a = 0; a < 3; a++)
-        dmax = fmax(dmax, (double)hs_vget(vox.hi, a) - hs_vget(vox.lo, a));
+    for (int a = 0; a < 3; a++) dmax = fmax(dmax, (double)hs_vget(vox.hi, a) - hs_vget(vox.lo, a));
     float vl = hs_vget(vox.lo, k), vh = hs_vget(vox.hi, k);
     int tb = tu_floats_between(vl, p) < 16 && (double)p - vl < 0x1p-10 * dmax;
     int ta = tu_floats_between(p, vh) < 16 && (double)vh - p < 0x1p-10 * dmax;
@@ -202,8 +201,10 @@ static void thin_bruteforce(void) {
                 float vh = hs_vget(vox.hi, k);
                 int flat = hs_vget(b[i].box.lo, k) == hs_vget(b[i].box.hi, k);
                 lo[k] = hs_minf(up_floats(hs_vget(b[i].box.lo, k), (int)hs_rng_below(&r, 25)), vh);
-                hi[k] = flat ? lo[k]
-                             : hs_minf(up_floats(hs_vget(b[i].box.hi, k), (int)hs_rng_below(&r, 25)), vh);
+                hi[k] = flat
+                            ? lo[k]
+                            : hs_minf(up_floats(hs_vget(b[i].box.hi, k), (int)hs_rng_below(&r, 25)),
+                                      vh);
                 hi[k] = hs_maxf(hi[k], lo[k]);
             }
             b[i].box = (hs_aabb){{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
@@ -215,8 +216,9 @@ static void thin_bruteforce(void) {
             CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &sp, &err), &err);
             double ref = brute_best(b, m, vox, &sah);
             set_thin(was);
-            CHECK_MSG(fabs(sp.cost - ref) <= 1e-9 * ref, "seed %llu rule %d: sweep %.12g brute %.12g",
-                      (unsigned long long)seed, on, sp.cost, ref);
+            CHECK_MSG(fabs(sp.cost - ref) <= 1e-9 * ref,
+                      "seed %llu rule %d: sweep %.12g brute %.12g", (unsigned long long)seed, on,
+                      sp.cost, ref);
             CHECK(!on || !sp.found || width_rule_holds(b, m, vox, sp.axis, sp.pos));
             cost[on] = sp.cost;
         }
@@ -466,8 +468,7 @@ static void face_candidates(void) {
     /* The same on the ceiling: one float below it, the sheet above. */
     for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 10;
     CHECK_OK(hs_sah_sweep(b, m, vox, RU(&sah), s, NULL, &ex, &err), &err);
-    CHECK(ex.axis == 2 && ex.pos == 10.0f - 10.0f * 0x1p-20f && ex.nr == (double)m &&
-          ex.nl == 0);
+    CHECK(ex.axis == 2 && ex.pos == 10.0f - 10.0f * 0x1p-20f && ex.nr == (double)m && ex.nl == 0);
     /* A box between the floor and that plane: no face candidate (its own
      * bound is the candidate there). */
     for (size_t i = 0; i < m; i++) b[i].box.lo.z = b[i].box.hi.z = 0;
@@ -687,10 +688,9 @@ static void quality_vs_exact(void) {
     hs_hier_free(h);
 }
 
-HS_TEST_MAIN(HS_CASE(sweep_bruteforce), HS_CASE(order_independent),
-             HS_CASE(scan_vs_sweep), HS_CASE(scan_linear), HS_CASE(scan_finds_flat_sheet), HS_CASE(face_candidates),
+HS_TEST_MAIN(HS_CASE(sweep_bruteforce), HS_CASE(order_independent), HS_CASE(scan_vs_sweep),
+             HS_CASE(scan_linear), HS_CASE(scan_finds_flat_sheet), HS_CASE(face_candidates),
              HS_CASE(thin_bruteforce), HS_CASE(thin_slab), HS_CASE(face_nesting),
-             HS_CASE(scan_small_is_sweep), HS_CASE(event_keys),
-             HS_CASE(valid_soup), HS_CASE(valid_courtyard), HS_CASE(valid_hard),
-             HS_CASE(lazy_equals_eager), HS_CASE(empty_scene),
-             HS_CASE(quality_vs_exact))
+             HS_CASE(scan_small_is_sweep), HS_CASE(event_keys), HS_CASE(valid_soup),
+             HS_CASE(valid_courtyard), HS_CASE(valid_hard), HS_CASE(lazy_equals_eager),
+             HS_CASE(empty_scene), HS_CASE(quality_vs_exact))

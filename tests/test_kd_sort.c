@@ -35,8 +35,8 @@ static void tb_add(tribuf *b, hs_tri t) {
     b->t[b->n++] = t;
 }
 
-static hs_tri tri(float ax, float ay, float az, float bx, float by, float bz,
-                  float cx, float cy, float cz) {
+static hs_tri tri(float ax, float ay, float az, float bx, float by, float bz, float cx, float cy,
+                  float cz) {
     hs_tri t = {{{ax, ay, az}, {bx, by, bz}, {cx, cy, cz}}};
     return t;
 }
@@ -112,15 +112,21 @@ static hs_hier *hier_of(const tribuf *b) {
 static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
     *lo = vox;
     *hi = vox;
-    if (axis == 0) { lo->hi.x = pos; hi->lo.x = pos; }
-    else if (axis == 1) { lo->hi.y = pos; hi->lo.y = pos; }
-    else { lo->hi.z = pos; hi->lo.z = pos; }
+    if (axis == 0) {
+        lo->hi.x = pos;
+        hi->lo.x = pos;
+    } else if (axis == 1) {
+        lo->hi.y = pos;
+        hi->lo.y = pos;
+    } else {
+        lo->hi.z = pos;
+        hi->lo.z = pos;
+    }
 }
 
 /* Node-for-node equality: kinds, plane bits, leaf reference lists. With
  * prefix set, an unbuilt node of a (a lazy tree) matches any node of b. */
-static int tree_equal_ex(const hs_kd_node *a, const hs_kd_node *b, unsigned depth,
-                         int prefix) {
+static int tree_equal_ex(const hs_kd_node *a, const hs_kd_node *b, unsigned depth, int prefix) {
     for (;;) {
         if (prefix && a->kind == HS_KD_UNBUILT) return 1;
         if (a->kind != b->kind) {
@@ -131,8 +137,8 @@ static int tree_equal_ex(const hs_kd_node *a, const hs_kd_node *b, unsigned dept
         if (a->kind == HS_KD_LEAF) {
             if (a->u.count != b->u.count ||
                 (a->u.count && memcmp(a->p.refs, b->p.refs, a->u.count * sizeof(uint32_t)))) {
-                fprintf(stderr, "leaves differ at depth %u (%u vs %u refs)\n", depth,
-                        a->u.count, b->u.count);
+                fprintf(stderr, "leaves differ at depth %u (%u vs %u refs)\n", depth, a->u.count,
+                        b->u.count);
                 return 0;
             }
             return 1;
@@ -207,14 +213,14 @@ static int battery_h(const hs_hier *h, hs_kd_method m, unsigned max_depth, resul
     memset(&ce, 0, sizeof ce);
     hs_kd_tree *t1 = NULL, *t2 = NULL, *tl = NULL, *tp = NULL;
     int ok = 0;
-#define FAIL_IF(cond, ...)                                                   \
-    do {                                                                     \
-        if (cond) {                                                          \
+#define FAIL_IF(cond, ...)                                                          \
+    do {                                                                            \
+        if (cond) {                                                                 \
             fprintf(stderr, "%s (%u triangles): ", hs_kd_method_name(m), h->ntris); \
-            fprintf(stderr, __VA_ARGS__);                                    \
-            fputc('\n', stderr);                                             \
-            goto out;                                                        \
-        }                                                                    \
+            fprintf(stderr, __VA_ARGS__);                                           \
+            fputc('\n', stderr);                                                    \
+            goto out;                                                               \
+        }                                                                           \
     } while (0)
     FAIL_IF(tbuild(h, &p, &c1, &t1, &err) != HS_OK, "build: %s", err.msg);
     FAIL_IF(hs_kd_validate(t1, clipped, &err) != HS_OK, "validate: %s", err.msg);
@@ -236,7 +242,8 @@ static int battery_h(const hs_hier *h, hs_kd_method m, unsigned max_depth, resul
     FAIL_IF(cl.candidates != c1.candidates || cl.sorted != c1.sorted ||
                 cl.sort_work != c1.sort_work || cl.sift != c1.sift || cl.clips != c1.clips ||
                 cl.prims_touched != c1.prims_touched || cl.nodes != c1.nodes ||
-                cl.leaf_refs != c1.leaf_refs || cl.expansions != (HS_ENABLE_COUNTERS ? t1->nodes : 0),
+                cl.leaf_refs != c1.leaf_refs ||
+                cl.expansions != (HS_ENABLE_COUNTERS ? t1->nodes : 0),
             "lazy work differs from eager (candidates %llu vs %llu)",
             (unsigned long long)cl.candidates, (unsigned long long)c1.candidates);
 
@@ -247,7 +254,8 @@ static int battery_h(const hs_hier *h, hs_kd_method m, unsigned max_depth, resul
 
 #if HS_ENABLE_COUNTERS
     FAIL_IF(c1.nodes != t1->nodes || c1.leaf_refs != t1->refs, "driver counters");
-    FAIL_IF(c1.prims_touched < h->ntris, "prims_touched %llu < n", (unsigned long long)c1.prims_touched);
+    FAIL_IF(c1.prims_touched < h->ntris, "prims_touched %llu < n",
+            (unsigned long long)c1.prims_touched);
     FAIL_IF(!clipped && (c1.clips || c1.prims_touched != h->ntris), "sort clipped");
     FAIL_IF(c1.node_sift_max > c1.sift || c1.node_candidates_max > c1.candidates,
             "per-node maxima above totals");
@@ -261,8 +269,8 @@ static int battery_h(const hs_hier *h, hs_kd_method m, unsigned max_depth, resul
     res->depth = t1->depth_max;
     printf("  %-9s n=%u nodes=%llu leaves=%llu refs/prim=%.3f depth=%llu C_SAM=%.4f\n",
            hs_kd_method_name(m), h->ntris, (unsigned long long)t1->nodes,
-           (unsigned long long)t1->leaves, res->refs_per_prim,
-           (unsigned long long)t1->depth_max, res->csam);
+           (unsigned long long)t1->leaves, res->refs_per_prim, (unsigned long long)t1->depth_max,
+           res->csam);
     ok = 1;
 out:
 #undef FAIL_IF
@@ -311,8 +319,8 @@ static void grid(void) {
             tb_quad(&b, 2, 0.0f, (float)i / k, (float)(i + 1) / k, (float)j / k,
                     (float)(j + 1) / k);
             if ((i + j) % 3 == 0)
-                tb_box(&b, (float)i / k, (float)j / k, 0.0f, (float)(i + 1) / k,
-                       (float)(j + 1) / k, 0.5f / k * (float)(1 + (i * j) % 5));
+                tb_box(&b, (float)i / k, (float)j / k, 0.0f, (float)(i + 1) / k, (float)(j + 1) / k,
+                       0.5f / k * (float)(1 + (i * j) % 5));
         }
     result rs, rc;
     CHECK(both(&b, &rs, &rc));
@@ -321,11 +329,11 @@ static void grid(void) {
 
 static void flat_planes(void) {
     tribuf b = {0};
-    tb_quad(&b, 2, 0.0f, 0, 1, 0, 1);  /* ground = root voxel face */
-    tb_quad(&b, 0, 0.0f, 0, 1, 0, 1);  /* wall x = 0 */
-    tb_quad(&b, 0, 1.0f, 0, 1, 0, 1);  /* wall x = 1 */
-    tb_quad(&b, 1, 0.0f, 0, 1, 0, 1);  /* wall y = 0 */
-    for (int i = 0; i < 16; i++)       /* a sheet of small quads at z = 0.5 */
+    tb_quad(&b, 2, 0.0f, 0, 1, 0, 1); /* ground = root voxel face */
+    tb_quad(&b, 0, 0.0f, 0, 1, 0, 1); /* wall x = 0 */
+    tb_quad(&b, 0, 1.0f, 0, 1, 0, 1); /* wall x = 1 */
+    tb_quad(&b, 1, 0.0f, 0, 1, 0, 1); /* wall y = 0 */
+    for (int i = 0; i < 16; i++)      /* a sheet of small quads at z = 0.5 */
         for (int j = 0; j < 16; j++)
             tb_quad(&b, 2, 0.5f, i / 16.0f, (i + 1) / 16.0f, j / 16.0f, (j + 1) / 16.0f);
     tb_random(&b, 200, 0.03, 0, 3);
@@ -344,7 +352,8 @@ static void flat_planes(void) {
 
 static void duplicates(void) {
     tribuf b = {0};
-    for (int i = 0; i < 64; i++) tb_add(&b, tri(0.2f, 0.2f, 0.2f, 0.6f, 0.3f, 0.4f, 0.3f, 0.7f, 0.5f));
+    for (int i = 0; i < 64; i++)
+        tb_add(&b, tri(0.2f, 0.2f, 0.2f, 0.6f, 0.3f, 0.4f, 0.3f, 0.7f, 0.5f));
     for (int i = 0; i < 32; i++) tb_quad(&b, 1, 0.5f, 0.1f, 0.9f, 0.1f, 0.9f);
     tb_random(&b, 300, 0.05, 0, 11);
     CHECK(both(&b, NULL, NULL));
@@ -366,9 +375,12 @@ static void slivers(void) {
         float x = (float)hs_rng_unit(&r), y = (float)hs_rng_unit(&r), z = (float)hs_rng_unit(&r);
         float w = 1e-6f * (float)hs_rng_unit(&r);
         int a = i % 3;
-        if (a == 0) tb_add(&b, tri(0, y, z, 1, y + w, z, 0.5f, y, z + w));
-        else if (a == 1) tb_add(&b, tri(x, 0, z, x + w, 1, z, x, 0.5f, z + w));
-        else tb_add(&b, tri(x, y, 0, x + w, y, 1, x, y + w, 0.5f));
+        if (a == 0)
+            tb_add(&b, tri(0, y, z, 1, y + w, z, 0.5f, y, z + w));
+        else if (a == 1)
+            tb_add(&b, tri(x, 0, z, x + w, 1, z, x, 0.5f, z + w));
+        else
+            tb_add(&b, tri(x, y, 0, x + w, y, 1, x, y + w, 0.5f));
     }
     /* Zero-area ones: points and segments. */
     for (int i = 0; i < 50; i++) {
@@ -451,13 +463,14 @@ static uint32_t below_set(const hs_kd_node *n, uint8_t *in, uint32_t *out, uint3
 
 /* Counts of the plane (a, s) over set by O(N) scan: *nl primitives with
  * lo < s, *nr with hi > s, *np flat in the plane (in neither). */
-static void bf_counts(const bf *x, const uint32_t *set, uint32_t N, int a, float s,
-                      uint32_t *nl, uint32_t *nr, uint32_t *np) {
+static void bf_counts(const bf *x, const uint32_t *set, uint32_t N, int a, float s, uint32_t *nl,
+                      uint32_t *nr, uint32_t *np) {
     *nl = *nr = *np = 0;
     for (uint32_t i = 0; i < N; i++) {
         hs_aabb b = hs_aabb_intersect(hs_tri_bounds(&x->h->tris[set[i]]), x->h->bounds);
         float lo = hs_vget(b.lo, a), hi = hs_vget(b.hi, a);
-        if (lo == s && hi == s) ++*np;
+        if (lo == s && hi == s)
+            ++*np;
         else {
             *nl += lo < s;
             *nr += hi > s;
@@ -498,12 +511,10 @@ static int thin_on(void) {
  * from f to the plane s is thin when it is under 16 floats and under 2^-10
  * of the voxel's largest extent wide; a plane leaving a thin child is a
  * candidate only when no primitive reaches into the other child. */
-static int bf_width_ok(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox, int a,
-                       float s) {
+static int bf_width_ok(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox, int a, float s) {
     float vl = hs_vget(vox.lo, a), vh = hs_vget(vox.hi, a);
     double dmax = 0;
-    for (int k = 0; k < 3; k++)
-        dmax = fmax(dmax, (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k));
+    for (int k = 0; k < 3; k++) dmax = fmax(dmax, (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k));
     int tb = tu_floats_between(vl, s) < 16 && (double)s - vl < 0x1p-10 * dmax;
     int ta = tu_floats_between(s, vh) < 16 && (double)vh - s < 0x1p-10 * dmax;
     uint32_t nl, nr, np;
@@ -514,11 +525,9 @@ static int bf_width_ok(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox
 /* The slab rule of builders/sah_eval.h from its definition: in a voxel
  * whose extent on a is under 2^-16 of its largest extent, a plane on a
  * needs primitives reaching into both children. */
-static int bf_slab_ok(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox, int a,
-                      float s) {
+static int bf_slab_ok(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox, int a, float s) {
     double dmax = 0;
-    for (int k = 0; k < 3; k++)
-        dmax = fmax(dmax, (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k));
+    for (int k = 0; k < 3; k++) dmax = fmax(dmax, (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k));
     if (!((double)hs_vget(vox.hi, a) - hs_vget(vox.lo, a) < 0x1p-16 * dmax)) return 1;
     uint32_t nl, nr, np;
     bf_counts(x, set, N, a, s, &nl, &nr, &np);
@@ -544,8 +553,8 @@ static double bf_best(const bf *x, const uint32_t *set, uint32_t N, hs_aabb vox)
             for (int j = 0; j < 2; j++) {
                 float s = cand[j];
                 if (!(s > vl && s < vh)) continue;
-                if (thin && (!bf_width_ok(x, set, N, vox, a, s) ||
-                             !bf_slab_ok(x, set, N, vox, a, s)))
+                if (thin &&
+                    (!bf_width_ok(x, set, N, vox, a, s) || !bf_slab_ok(x, set, N, vox, a, s)))
                     continue;
                 double c = bf_cost(x, set, N, vox, a, s);
                 if (c < best) best = c;
@@ -621,8 +630,14 @@ static void sah_exact(void) {
         hs_kd_tree *t = NULL;
         hs_err err;
         CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
-        bf x = {h, &t->params.sah, t->params.max_depth, hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
-                NULL, hs_xmalloc(h->ntris + 1), NULL, 0};
+        bf x = {h,
+                &t->params.sah,
+                t->params.max_depth,
+                hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
+                NULL,
+                hs_xmalloc(h->ntris + 1),
+                NULL,
+                0};
         bf_walk(&x, t->root, t->bounds, 0);
         printf("  seed %llu: %llu decisions checked, %llu nodes\n", (unsigned long long)seed,
                (unsigned long long)x.checked, (unsigned long long)t->nodes);
@@ -665,8 +680,7 @@ static void courtyard_mini(tribuf *b, int ceiling, uint64_t seed) {
 
 /* Whether some inner node splits axis 1 strictly inside the floor or the
  * ceiling face's 2^-19 band of the root extent (lo, hi). */
-static void face_splits(const hs_kd_node *n, float lo, float hi, int *floor_cut,
-                        int *ceil_cut) {
+static void face_splits(const hs_kd_node *n, float lo, float hi, int *floor_cut, int *ceil_cut) {
     while (n->kind < 3) {
         float s = n->u.split, band = (hi - lo) * 0x1p-19f;
         if (n->kind == 1) {
@@ -695,8 +709,8 @@ static void ground_cut(void) {
             set_opt(&t_opts.faces, was);
             printf("  %s ceiling=%d: C_SAM %.4f with face candidates, %.4f without\n",
                    hs_kd_method_name(meth), ceiling, on.csam, off.csam);
-            CHECK_MSG(on.csam < 0.97 * off.csam, "C_SAM %.4f with faces, %.4f without",
-                      on.csam, off.csam);
+            CHECK_MSG(on.csam < 0.97 * off.csam, "C_SAM %.4f with faces, %.4f without", on.csam,
+                      off.csam);
             hs_hier *h = hier_of(&b);
             hs_kd_params p = params_of(meth);
             hs_kd_tree *t = NULL;
@@ -755,8 +769,14 @@ static void sah_exact_faces(void) {
         hs_kd_tree *t = NULL;
         hs_err err;
         CHECK_OK(tbuild(h, &p, NULL, &t, &err), &err);
-        bf x = {h, &t->params.sah, t->params.max_depth, hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
-                NULL, hs_xmalloc(h->ntris + 1), NULL, 0};
+        bf x = {h,
+                &t->params.sah,
+                t->params.max_depth,
+                hs_xmalloc(h->ntris * sizeof(uint32_t) + 4),
+                NULL,
+                hs_xmalloc(h->ntris + 1),
+                NULL,
+                0};
         bf_walk(&x, t->root, t->bounds, 0);
         uint64_t fp = count_face_planes(h, t->root);
         printf("  seed %llu: %llu decisions checked, %llu nodes, %llu face planes\n",
@@ -838,8 +858,10 @@ static uint64_t thin_violations(const hs_kd_node *n, hs_aabb vox) {
         int hi_empty = hi->kind == HS_KD_LEAF && hi->u.count == 0;
         int face = s == vl + d || s == vh - d;
         int slab = (double)vh - vl < 0x1p-16 * dmax;
-        if (!face && ((tb && !hi_empty) || (ta && !lo_empty))) k++;
-        else if (slab && (lo_empty || hi_empty)) k++;
+        if (!face && ((tb && !hi_empty) || (ta && !lo_empty)))
+            k++;
+        else if (slab && (lo_empty || hi_empty))
+            k++;
         hs_aabb l, r;
         child_voxels(vox, a, s, &l, &r);
         k += thin_violations(lo, l);
@@ -875,7 +897,8 @@ static void thin_wall(void) {
         float c[3] = {(float)hs_rng_range(&r, 0.55, 1.45), (float)hs_rng_range(&r, 0.05, 0.95),
                       (float)hs_rng_range(&r, 0.05, 0.95)};
         if (fabsf(c[0] - 1.0f) < 0.06f) c[0] += 0.1f;
-        tb_add(&b, tri(c[0], c[1], c[2], c[0] + 0.03f, c[1], c[2], c[0], c[1] + 0.03f, c[2] + 0.02f));
+        tb_add(&b,
+               tri(c[0], c[1], c[2], c[0] + 0.03f, c[1], c[2], c[0], c[1] + 0.03f, c[2] + 0.02f));
     }
     hs_hier *h = hier_of(&b);
     for (int m = 0; m < 2; m++) {
@@ -895,9 +918,8 @@ static void thin_wall(void) {
         printf("  %s: thin splits %llu -> %llu, nodes %llu -> %llu, refs %llu -> %llu, "
                "C_SAM %.4f -> %.4f\n",
                hs_kd_method_name(meth), (unsigned long long)before, (unsigned long long)after,
-               (unsigned long long)nodes0, (unsigned long long)t->nodes,
-               (unsigned long long)refs0, (unsigned long long)t->refs, cs0,
-               csam(t->root, t->bounds, &p.sah));
+               (unsigned long long)nodes0, (unsigned long long)t->nodes, (unsigned long long)refs0,
+               (unsigned long long)t->refs, cs0, csam(t->root, t->bounds, &p.sah));
         CHECK_MSG(before >= 1, "%s: no thin split without the rule", hs_kd_method_name(meth));
         CHECK_EQ_U(after, 0);
         CHECK(t->refs < refs0);
@@ -1025,8 +1047,8 @@ static void exact_signs(void) {
         double e1[3] = {(double)b.x - a.x, (double)b.y - a.y, (double)b.z - a.z};
         double e2[3] = {(double)c.x - a.x, (double)c.y - a.y, (double)c.z - a.z};
         double w[3] = {(double)d.x - a.x, (double)d.y - a.y, (double)d.z - a.z};
-        double o3 = w[0] * (e1[1] * e2[2] - e1[2] * e2[1]) + w[1] * (e1[2] * e2[0] - e1[0] * e2[2]) +
-                    w[2] * (e1[0] * e2[1] - e1[1] * e2[0]);
+        double o3 = w[0] * (e1[1] * e2[2] - e1[2] * e2[1]) +
+                    w[1] * (e1[2] * e2[0] - e1[0] * e2[2]) + w[2] * (e1[0] * e2[1] - e1[1] * e2[0]);
         if (fabs(o3) > 1e-6)
             CHECK_EQ_U(hs_orient3d_exact(&a, &b, &c, &d) + 1, (o3 > 0 ? 1 : -1) + 1);
         /* A point of the plane through a, b, c on the lattice of their
@@ -1035,7 +1057,8 @@ static void exact_signs(void) {
         float q[9];
         for (int i = 0; i < 9; i++) q[i] = (float)(int)hs_rng_range(&r, -1000, 1000);
         hs_vec3 qa = {q[0], q[1], q[2]}, qb = {q[3], q[4], q[5]}, qc = {q[6], q[7], q[8]};
-        hs_vec3 qd = {qa.x + 2 * (qb.x - qa.x) - (qc.x - qa.x), qa.y + 2 * (qb.y - qa.y) - (qc.y - qa.y),
+        hs_vec3 qd = {qa.x + 2 * (qb.x - qa.x) - (qc.x - qa.x),
+                      qa.y + 2 * (qb.y - qa.y) - (qc.y - qa.y),
                       qa.z + 2 * (qb.z - qa.z) - (qc.z - qa.z)};
         CHECK_EQ_U(hs_orient3d_exact(&qa, &qb, &qc, &qd), 0);
         CHECK_EQ_U(hs_orient2d_exact(q[0], q[1], q[3], q[4], 2 * q[3] - q[0], 2 * q[4] - q[1]), 0);
@@ -1044,7 +1067,8 @@ static void exact_signs(void) {
     hs_vec3 a = {1e6f, 3, 7}, b = {1e6f + 1, 3, 7}, c = {1e6f, 4, 7};
     hs_vec3 up = {1e6f + 0.5f, 3.5f, nextafterf(7, 8)}, dn = {1e6f + 0.5f, 3.5f, nextafterf(7, 6)};
     CHECK(hs_orient3d_exact(&a, &b, &c, &up) == 1 && hs_orient3d_exact(&a, &b, &c, &dn) == -1);
-    CHECK(hs_orient2d_exact(1e7f, 1e7f, 1e7f + 1, 1e7f + 1, 1e7f + 2, nextafterf(1e7f + 2, 0)) == -1);
+    CHECK(hs_orient2d_exact(1e7f, 1e7f, 1e7f + 1, 1e7f + 1, 1e7f + 2, nextafterf(1e7f + 2, 0)) ==
+          -1);
 }
 
 /* ---- counters compiled out -------------------------------------------- */
@@ -1172,8 +1196,7 @@ static void bad_input(void) {
  * other ray axis-parallel, the rest starting on a plane through a triangle
  * vertex (a likely split plane) and lying in it. Compares eager and lazy
  * (expanded by the rays) trees with brute force: same primitive, same t. */
-static int rays_agree(const tribuf *b, hs_kd_method m, uint32_t nrays, uint64_t seed,
-                      int planes) {
+static int rays_agree(const tribuf *b, hs_kd_method m, uint32_t nrays, uint64_t seed, int planes) {
     hs_hier *h = hier_of(b);
     hs_kd_params p = params_of(m);
     hs_kd_tree *te = NULL, *tl = NULL;
@@ -1218,8 +1241,8 @@ static int rays_agree(const tribuf *b, hs_kd_method m, uint32_t nrays, uint64_t 
         int ke = hs_kd_intersect(te, &ray, &he, NULL);
         int kl = hs_kd_intersect(tl, &ray, &hl, NULL);
         int kb = hs_brute_intersect(h, &ray, &hb);
-        if (ke != kb || kl != kb || (kb && (he.prim != hb.prim || hl.prim != hb.prim ||
-                                            he.t != hb.t || hl.t != hb.t))) {
+        if (ke != kb || kl != kb ||
+            (kb && (he.prim != hb.prim || hl.prim != hb.prim || he.t != hb.t || hl.t != hb.t))) {
             if (bad++ < 3)
                 fprintf(stderr,
                         "%s ray %u (o %a %a %a, d %a %a %a): eager %d prim %u t %.9g, lazy %d "
@@ -1232,8 +1255,10 @@ static int rays_agree(const tribuf *b, hs_kd_method m, uint32_t nrays, uint64_t 
         hits += (uint64_t)kb;
     }
     if (bad) {
-        fprintf(stderr, "%s n=%u: %llu of %u rays disagree (general %llu, axis-parallel %llu, in a "
-                "vertex plane %llu)\n", hs_kd_method_name(m), b->n, (unsigned long long)bad, nrays,
+        fprintf(stderr,
+                "%s n=%u: %llu of %u rays disagree (general %llu, axis-parallel %llu, in a "
+                "vertex plane %llu)\n",
+                hs_kd_method_name(m), b->n, (unsigned long long)bad, nrays,
                 (unsigned long long)badkind[0], (unsigned long long)badkind[1],
                 (unsigned long long)badkind[2]);
         goto out;
@@ -1262,13 +1287,16 @@ static void first_hits(int planes) {
     for (int i = 0; i < 12; i++)
         for (int j = 0; j < 12; j++) {
             tb_quad(&sc[1], 2, 0.0f, i / 12.0f, (i + 1) / 12.0f, j / 12.0f, (j + 1) / 12.0f);
-            if ((i + j) % 2) tb_box(&sc[1], i / 12.0f, j / 12.0f, 0.0f, (i + 0.7f) / 12.0f, (j + 0.5f) / 12.0f, 0.1f);
+            if ((i + j) % 2)
+                tb_box(&sc[1], i / 12.0f, j / 12.0f, 0.0f, (i + 0.7f) / 12.0f, (j + 0.5f) / 12.0f,
+                       0.1f);
         }
     tb_quad(&sc[2], 2, 0.0f, 0, 1, 0, 1);
     tb_quad(&sc[2], 0, 1.0f, 0, 1, 0, 1);
     for (int i = 0; i < 10; i++) tb_quad(&sc[2], 2, 0.5f, i / 10.0f, (i + 1) / 10.0f, 0.2f, 0.8f);
     tb_random(&sc[2], 300, 0.05, 0, 62);
-    for (int i = 0; i < 20; i++) tb_add(&sc[3], tri(0.2f, 0.2f, 0.2f, 0.6f, 0.3f, 0.4f, 0.3f, 0.7f, 0.5f));
+    for (int i = 0; i < 20; i++)
+        tb_add(&sc[3], tri(0.2f, 0.2f, 0.2f, 0.6f, 0.3f, 0.4f, 0.3f, 0.7f, 0.5f));
     tb_random(&sc[3], 400, 0.05, 0, 63);
     tb_random(&sc[4], 1500, 0.05, 1e5, 64);
     tb_add(&sc[5], tri(0, 0, 0, 1, 0, 0, 0, 1, 0.5f));
@@ -1286,11 +1314,9 @@ static void first_hit(void) { first_hits(0); }
  * children of a node with their whole interval). */
 static void first_hit_planes(void) { first_hits(1); }
 
-HS_TEST_MAIN(HS_CASE(random_small), HS_CASE(random_large), HS_CASE(grid),
-             HS_CASE(flat_planes), HS_CASE(duplicates), HS_CASE(slivers),
-             HS_CASE(one_triangle), HS_CASE(empty), HS_CASE(huge_offset),
-             HS_CASE(depth_cap), HS_CASE(sah_exact), HS_CASE(sah_exact_faces), HS_CASE(ground_cut), HS_CASE(clip_better),
-             HS_CASE(lean_identical), HS_CASE(bad_input), HS_CASE(first_hit),
-             HS_CASE(first_hit_planes), HS_CASE(city_walls), HS_CASE(clip_walls),
-             HS_CASE(thin_wall), HS_CASE(city_bounded),
-             HS_CASE(exact_signs))
+HS_TEST_MAIN(HS_CASE(random_small), HS_CASE(random_large), HS_CASE(grid), HS_CASE(flat_planes),
+             HS_CASE(duplicates), HS_CASE(slivers), HS_CASE(one_triangle), HS_CASE(empty),
+             HS_CASE(huge_offset), HS_CASE(depth_cap), HS_CASE(sah_exact), HS_CASE(sah_exact_faces),
+             HS_CASE(ground_cut), HS_CASE(clip_better), HS_CASE(lean_identical), HS_CASE(bad_input),
+             HS_CASE(first_hit), HS_CASE(first_hit_planes), HS_CASE(city_walls),
+             HS_CASE(clip_walls), HS_CASE(thin_wall), HS_CASE(city_bounded), HS_CASE(exact_signs))

@@ -17,24 +17,18 @@
 
 typedef struct tree_kind {
     const char *name;
-    int ref;             /* 1: refbuild median split; 0: hs_kd_build(method) */
+    int ref; /* 1: refbuild median split; 0: hs_kd_build(method) */
     hs_kd_method method;
     int lazy;
 } tree_kind;
 
 static const tree_kind kinds[] = {
-    {"median", 1, HS_KD_SORT, 0},
-    {"median-lazy", 1, HS_KD_SORT, 1},
-    {"sort", 0, HS_KD_SORT, 0},
-    {"sort-lazy", 0, HS_KD_SORT, 1},
-    {"sort-clip", 0, HS_KD_SORT_CLIP, 0},
-    {"sort-clip-lazy", 0, HS_KD_SORT_CLIP, 1},
-    {"scan", 0, HS_KD_SCAN, 0},
-    {"scan-lazy", 0, HS_KD_SCAN, 1},
-    {"hier", 0, HS_KD_HIER, 0},
-    {"hier-lazy", 0, HS_KD_HIER, 1},
-    {"hier-scan", 0, HS_KD_HIER_SCAN, 0},
-    {"hier-scan-lazy", 0, HS_KD_HIER_SCAN, 1},
+    {"median", 1, HS_KD_SORT, 0},         {"median-lazy", 1, HS_KD_SORT, 1},
+    {"sort", 0, HS_KD_SORT, 0},           {"sort-lazy", 0, HS_KD_SORT, 1},
+    {"sort-clip", 0, HS_KD_SORT_CLIP, 0}, {"sort-clip-lazy", 0, HS_KD_SORT_CLIP, 1},
+    {"scan", 0, HS_KD_SCAN, 0},           {"scan-lazy", 0, HS_KD_SCAN, 1},
+    {"hier", 0, HS_KD_HIER, 0},           {"hier-lazy", 0, HS_KD_HIER, 1},
+    {"hier-scan", 0, HS_KD_HIER_SCAN, 0}, {"hier-scan-lazy", 0, HS_KD_HIER_SCAN, 1},
 };
 #define NKINDS (sizeof kinds / sizeof kinds[0])
 
@@ -63,9 +57,7 @@ static hs_kd_tree *make_tree(const hs_hier *h, const tree_kind *k) {
     return t;
 }
 
-static int close_t(float a, float b) {
-    return fabsf(a - b) <= 1e-5f * fmaxf(fabsf(a), fabsf(b));
-}
+static int close_t(float a, float b) { return fabsf(a - b) <= 1e-5f * fmaxf(fabsf(a), fabsf(b)); }
 
 static hs_ray mkray(hs_vec3 o, hs_vec3 d) {
     hs_ray r = {o, d, 0.0f, FLT_MAX};
@@ -80,9 +72,12 @@ static hs_vec3 rand_in(hs_rng *r, float lo, float hi) {
 static hs_vec3 sub(hs_vec3 a, hs_vec3 b) { return rb_v(a.x - b.x, a.y - b.y, a.z - b.z); }
 
 static void set_axis(hs_vec3 *v, int a, float x) {
-    if (a == 0) v->x = x;
-    else if (a == 1) v->y = x;
-    else v->z = x;
+    if (a == 0)
+        v->x = x;
+    else if (a == 1)
+        v->y = x;
+    else
+        v->z = x;
 }
 
 /* ==== split planes ==================================================== */
@@ -131,8 +126,8 @@ static uint32_t pool_planes(const hs_hier *h, plane *out, uint32_t cap, float lo
 
 typedef struct rayset {
     hs_ray *r;
-    hs_hit *bf;     /* brute-force first hits */
-    uint8_t *must;  /* 1: the ray must hit (it starts inside a closed box) */
+    hs_hit *bf;    /* brute-force first hits */
+    uint8_t *must; /* 1: the ray must hit (it starts inside a closed box) */
     uint32_t n, cap;
     uint32_t bf_hits;
 } rayset;
@@ -187,7 +182,8 @@ static void rs_check(const hs_hier *h, rayset *s, const char *what) {
             if (bad++ < 5) print_ray(kinds[k].name, &s->r[i], &a, b);
         }
         hs_kd_free(t);
-        CHECK_MSG(bad == 0, "%s: %s: %u rays differ from the brute force", what, kinds[k].name, bad);
+        CHECK_MSG(bad == 0, "%s: %s: %u rays differ from the brute force", what, kinds[k].name,
+                  bad);
     }
 }
 
@@ -217,7 +213,7 @@ static void tri_basic(void) {
     r.tmax = FLT_MAX;
     CHECK(!hs_intersect_tri(&r, &tr, &h));
     /* Vertices and edges are hit (closed triangle). */
-    hs_vec3 pts[6] = {rb_v(0, 0, 0), rb_v(1, 0, 0), rb_v(0, 1, 0),
+    hs_vec3 pts[6] = {rb_v(0, 0, 0),    rb_v(1, 0, 0),    rb_v(0, 1, 0),
                       rb_v(0.5f, 0, 0), rb_v(0, 0.5f, 0), rb_v(0.5f, 0.5f, 0)};
     for (int i = 0; i < 6; i++) {
         r = mkray(rb_v(pts[i].x, pts[i].y, 1.0f), rb_v(0, 0, -1));
@@ -238,9 +234,9 @@ static void tri_basic(void) {
 /* Degenerate triangles never hit, whatever the ray. */
 static void tri_degenerate(void) {
     hs_tri d[4] = {
-        {{rb_v(0, 0, 0), rb_v(1, 1, 1), rb_v(2, 2, 2)}},       /* collinear */
-        {{rb_v(0, 0, 0), rb_v(0, 0, 0), rb_v(1, 0, 0)}},       /* two equal */
-        {{rb_v(0.3f, 0.3f, 0), rb_v(0.3f, 0.3f, 0), rb_v(0.3f, 0.3f, 0)}}, /* point */
+        {{rb_v(0, 0, 0), rb_v(1, 1, 1), rb_v(2, 2, 2)}},                             /* collinear */
+        {{rb_v(0, 0, 0), rb_v(0, 0, 0), rb_v(1, 0, 0)}},                             /* two equal */
+        {{rb_v(0.3f, 0.3f, 0), rb_v(0.3f, 0.3f, 0), rb_v(0.3f, 0.3f, 0)}},           /* point */
         {{rb_v(0, 0, 0), rb_v(0.125f, 0.75f, 0.375f), rb_v(0.375f, 2.25f, 1.125f)}}, /* collinear */
     };
     hs_rng rng;
@@ -251,8 +247,9 @@ static void tri_degenerate(void) {
             /* Aim at a vertex, or at a point of the segment. */
             float s = (float)hs_rng_unit(&rng);
             hs_vec3 a = d[k].v[i % 3], b = d[k].v[(i + 1) % 3];
-            hs_vec3 tgt = i & 1 ? a : rb_v(a.x + s * (b.x - a.x), a.y + s * (b.y - a.y),
-                                           a.z + s * (b.z - a.z));
+            hs_vec3 tgt = i & 1 ? a
+                                : rb_v(a.x + s * (b.x - a.x), a.y + s * (b.y - a.y),
+                                       a.z + s * (b.z - a.z));
             hs_vec3 o = rand_in(&rng, -3, 3);
             hs_ray r = mkray(o, sub(tgt, o));
             hs_hit h;
@@ -365,7 +362,8 @@ static void tie_across_nodes(void) {
         rd.org.z = 0.9f;
         hs_hit a, b;
         CHECK(hs_kd_intersect(t, &r, &a, NULL) && hs_brute_intersect(h, &r, &b));
-        CHECK_MSG(a.prim == 0 && b.prim == 0 && a.t == b.t, "ray %d: prim %u / %u", i, a.prim, b.prim);
+        CHECK_MSG(a.prim == 0 && b.prim == 0 && a.t == b.t, "ray %d: prim %u / %u", i, a.prim,
+                  b.prim);
         CHECK(hs_kd_intersect(t, &rd, &a, NULL) && a.prim == 0);
     }
     hs_kd_free(t); /* no impl: frees the struct only */
@@ -435,7 +433,8 @@ static void box_watertight(void) {
         float sc = ldexpf(1.0f, -(int)hs_rng_below(&rng, 6) - 1), z = (float)hs_rng_unit(&rng);
         /* p (1/p) rounds to 1 for p = 3, 5, ..., below 1 for 41, 47, ...: the
          * entry then lies past the exit unless the exit is enlarged. */
-        static const float exact[6] = {3, 5, 7, 9, 11, 13}, low[8] = {41, 47, 55, 61, 83, 97, 107, 109};
+        static const float exact[6] = {3, 5, 7, 9, 11, 13},
+                           low[8] = {41, 47, 55, 61, 83, 97, 107, 109};
         float pp = exact[hs_rng_below(&rng, 6)], qq = low[hs_rng_below(&rng, 8)];
         if (i & 1) {
             float sw = pp;
@@ -445,11 +444,18 @@ static void box_watertight(void) {
         int corner = (int)hs_rng_below(&rng, 4), axis = (int)hs_rng_below(&rng, 3);
         float cx = (float)(corner & 1), cy = (float)(corner >> 1);
         float ux = cx ? 1.0f : -1.0f, vy = cy ? 1.0f : -1.0f; /* outward normals */
-        if (i % 4 == 0) z = (float)hs_rng_below(&rng, 2); /* at a corner */
-        hs_vec3 o = rb_v(cx + sc * pp * ux, cy - sc * qq * vy, z), d = rb_v(-pp * ux, qq * vy, 0.0f);
+        if (i % 4 == 0) z = (float)hs_rng_below(&rng, 2);     /* at a corner */
+        hs_vec3 o = rb_v(cx + sc * pp * ux, cy - sc * qq * vy, z),
+                d = rb_v(-pp * ux, qq * vy, 0.0f);
         hs_vec3 oo = o, dd = d;
-        if (axis == 1) { oo = rb_v(o.z, o.x, o.y); dd = rb_v(d.z, d.x, d.y); }
-        if (axis == 2) { oo = rb_v(o.y, o.z, o.x); dd = rb_v(d.y, d.z, d.x); }
+        if (axis == 1) {
+            oo = rb_v(o.z, o.x, o.y);
+            dd = rb_v(d.z, d.x, d.y);
+        }
+        if (axis == 2) {
+            oo = rb_v(o.y, o.z, o.x);
+            dd = rb_v(d.y, d.z, d.x);
+        }
         rs_add(&rs, mkray(oo, dd), 0);
     }
     CHECK(rs.n > 10000);
@@ -472,8 +478,8 @@ static void axis_parallel(void) {
     static plane pl[16384];
     uint32_t np = pool_planes(h, pl, 16384, 0.0f, 1.0f);
     CHECK(np > 1000);
-    hs_vec3 dirs[6] = {rb_v(1, 0, 0), rb_v(-1, 0, 0), rb_v(0, 1, 0),
-                       rb_v(0, -1, 0), rb_v(0, 0, 1), rb_v(0, 0, -1)};
+    hs_vec3 dirs[6] = {rb_v(1, 0, 0),  rb_v(-1, 0, 0), rb_v(0, 1, 0),
+                       rb_v(0, -1, 0), rb_v(0, 0, 1),  rb_v(0, 0, -1)};
     hs_rng rng;
     hs_rng_seed(&rng, 6);
     rayset rs = {0};
@@ -586,7 +592,7 @@ static void flat_scene(void) {
         hs_vec3 tg = rand_in(&rng, 0, 1);
         tg.z = 0.0f;
         hs_vec3 o = rand_in(&rng, -1, 2);
-        if (i % 4 == 1) o.z = 0.0f;                                    /* grazing: in the plane */
+        if (i % 4 == 1) o.z = 0.0f;                                   /* grazing: in the plane */
         if (i % 4 == 2) o.z = (float)hs_rng_range(&rng, -1e-6, 1e-6); /* almost */
         if (i % 8 == 3) o = rb_v(tg.x, tg.y, 1.0f);                   /* straight down */
         hs_vec3 d = sub(tg, o);
@@ -658,8 +664,9 @@ static void hard_geometry(void) {
         uint32_t kind = hs_rng_below(&rng, 3);
         if (kind == 0) { /* sliver: long and 1e-6 wide */
             hs_vec3 d = rand_in(&rng, -0.1f, 0.1f);
-            hard[k++] = (hs_tri){{c, rb_v(c.x + d.x, c.y + d.y, c.z + d.z),
-                                  rb_v(c.x + 0.5f * d.x, c.y + 0.5f * d.y + 1e-6f, c.z + 0.5f * d.z)}};
+            hard[k++] = (hs_tri){
+                {c, rb_v(c.x + d.x, c.y + d.y, c.z + d.z),
+                 rb_v(c.x + 0.5f * d.x, c.y + 0.5f * d.y + 1e-6f, c.z + 0.5f * d.z)}};
         } else if (kind == 1 && k + 2 <= m) { /* a triangle and its exact duplicate */
             hs_tri t = {{c, rb_v(c.x + 0.05f, c.y, c.z), rb_v(c.x, c.y + 0.05f, c.z + 0.02f)}};
             hard[k++] = t;
@@ -675,15 +682,19 @@ static void hard_geometry(void) {
             hard[k++] = (hs_tri){{p0, p1, p2}};
         }
     }
-    struct { hs_tri *t; uint32_t n; float scale, off[3]; } sc[2] = {
-        {far_t, n, 1000.0f, {1e6f, -2e6f, 5e5f}}, {hard, m, 1.0f, {0, 0, 0}}};
+    struct {
+        hs_tri *t;
+        uint32_t n;
+        float scale, off[3];
+    } sc[2] = {{far_t, n, 1000.0f, {1e6f, -2e6f, 5e5f}}, {hard, m, 1.0f, {0, 0, 0}}};
     for (int si = 0; si < 2; si++) {
         hs_hier *h = rb_hier(sc[si].t, sc[si].n);
         static plane pl[16384];
         uint32_t np = pool_planes(h, pl, 16384, -FLT_MAX, FLT_MAX);
         rayset rs = {0};
-#define MAP(v) rb_v(sc[si].off[0] + sc[si].scale * (v).x, sc[si].off[1] + sc[si].scale * (v).y, \
-                    sc[si].off[2] + sc[si].scale * (v).z)
+#define MAP(v)                                                                       \
+    rb_v(sc[si].off[0] + sc[si].scale * (v).x, sc[si].off[1] + sc[si].scale * (v).y, \
+         sc[si].off[2] + sc[si].scale * (v).z)
         for (int i = 0; i < 3000; i++) {
             hs_vec3 o = rand_in(&rng, -0.5f, 1.5f), tg = rand_in(&rng, 0, 1);
             o = MAP(o);
@@ -764,7 +775,9 @@ static void plane_ties(void) {
     for (int i = 0; i < 4000; i++) {
         int a = (int)hs_rng_below(&rng, 2); /* the plane x = g/12 or y = g/12 */
         float g = (float)hs_rng_below(&rng, 13) / 12.0f;
-        if (i % 3 == 0) g = (float)(hs_rng_below(&rng, 12) + 0.5f + (float)hs_rng_below(&rng, 2) * 0.2f) / 12.0f;
+        if (i % 3 == 0)
+            g = (float)(hs_rng_below(&rng, 12) + 0.5f + (float)hs_rng_below(&rng, 2) * 0.2f) /
+                12.0f;
         hs_vec3 o = rand_in(&rng, -0.2f, 1.2f), tg = rand_in(&rng, 0, 1);
         o.z = (float)hs_rng_range(&rng, -0.3, 0.5);
         tg.z = i & 1 ? 0.0f : 0.1f;
@@ -787,8 +800,12 @@ static hs_view test_view(void) {
     hs_view v;
     memset(&v, 0, sizeof v);
     v.name = "test";
-    v.eye[0] = 0.5; v.eye[1] = 0.4; v.eye[2] = -1.5;
-    v.target[0] = 0.5; v.target[1] = 0.5; v.target[2] = 0.5;
+    v.eye[0] = 0.5;
+    v.eye[1] = 0.4;
+    v.eye[2] = -1.5;
+    v.target[0] = 0.5;
+    v.target[1] = 0.5;
+    v.target[2] = 0.5;
     v.up[1] = 1;
     v.fov_y = 45;
     return v;
@@ -821,10 +838,14 @@ static void camera(void) {
     CHECK(c.aspect == 1.0);
     /* Bad views and sizes. */
     hs_view b = test_view();
-    b.target[0] = b.eye[0]; b.target[1] = b.eye[1]; b.target[2] = b.eye[2];
+    b.target[0] = b.eye[0];
+    b.target[1] = b.eye[1];
+    b.target[2] = b.eye[2];
     CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT && strstr(err.msg, "coincide"));
     b = test_view();
-    b.up[0] = 0; b.up[1] = 0; b.up[2] = 2.0;
+    b.up[0] = 0;
+    b.up[1] = 0;
+    b.up[2] = 2.0;
     b.eye[1] = 0.5;
     CHECK(hs_camera_init(&c, &b, 8, 8, &err) == HS_ERR_INPUT && strstr(err.msg, "parallel"));
     b = test_view();
@@ -848,9 +869,8 @@ static void camera(void) {
 
 static int same_counters(const hs_counters *a, const hs_counters *b) {
     return a->rays == b->rays && a->nodes_visited == b->nodes_visited &&
-           a->tris_tested == b->tris_tested && a->hits == b->hits &&
-           a->nodes == b->nodes && a->leaves == b->leaves && a->expansions == b->expansions &&
-           a->leaf_refs == b->leaf_refs;
+           a->tris_tested == b->tris_tested && a->hits == b->hits && a->nodes == b->nodes &&
+           a->leaves == b->leaves && a->expansions == b->expansions && a->leaf_refs == b->leaf_refs;
 }
 
 /* Counters, hits and costs: identical across runs and thread counts, for
@@ -891,13 +911,15 @@ static void view_repeatable(void) {
             }
             memset(&c[run], 0, sizeof c[run]);
             CHECK_OK(hs_view_trace(TA(t), &v, W, H, threads[run], hit[run], cost[run], &c[run],
-                                   &st[run], &err), &err);
+                                   &st[run], &err),
+                     &err);
             CHECK_EQ_U(st[run].threads, threads[run]);
             CHECK_EQ_U(st[run].rays, np);
             CHECK_EQ_U(st[run].fallbacks, 0);
         }
         for (int run = 1; run < 3; run++) {
-            CHECK_MSG(same_counters(&c[0], &c[run]), "%s: run %d counters differ", kinds[k].name, run);
+            CHECK_MSG(same_counters(&c[0], &c[run]), "%s: run %d counters differ", kinds[k].name,
+                      run);
             CHECK(memcmp(hit[0], hit[run], np * sizeof(hs_hit)) == 0);
             CHECK(memcmp(cost[0], cost[run], np * sizeof(uint32_t)) == 0);
             CHECK_EQ_U(st[0].hits, st[run].hits);
@@ -996,9 +1018,8 @@ static void empty_scene(void) {
 }
 
 HS_TEST_MAIN(HS_CASE(tri_basic), HS_CASE(tri_degenerate), HS_CASE(tri_exact_edges),
-             HS_CASE(tie_across_nodes), HS_CASE(random_vs_brute),
-             HS_CASE(box_watertight), HS_CASE(axis_parallel), HS_CASE(negative_zero),
-             HS_CASE(split_planes), HS_CASE(flat_scene), HS_CASE(segments_and_misses),
-             HS_CASE(hard_geometry), HS_CASE(plane_ties),
-             HS_CASE(camera), HS_CASE(view_repeatable), HS_CASE(lazy_equals_eager),
-             HS_CASE(empty_scene))
+             HS_CASE(tie_across_nodes), HS_CASE(random_vs_brute), HS_CASE(box_watertight),
+             HS_CASE(axis_parallel), HS_CASE(negative_zero), HS_CASE(split_planes),
+             HS_CASE(flat_scene), HS_CASE(segments_and_misses), HS_CASE(hard_geometry),
+             HS_CASE(plane_ties), HS_CASE(camera), HS_CASE(view_repeatable),
+             HS_CASE(lazy_equals_eager), HS_CASE(empty_scene))

@@ -7,8 +7,8 @@
 
 /* ==== hand-built fixtures ============================================= */
 
-static hs_tri tri3(float ax, float ay, float az, float bx, float by, float bz,
-                   float cx, float cy, float cz) {
+static hs_tri tri3(float ax, float ay, float az, float bx, float by, float bz, float cx, float cy,
+                   float cz) {
     hs_tri t = {{{ax, ay, az}, {bx, by, bz}, {cx, cy, cz}}};
     return t;
 }
@@ -28,7 +28,8 @@ static void fx_init(fixture *f, const hs_tri *tris, uint32_t n) {
     f->h.tris = f->tris;
     f->h.ntris = n;
     f->h.bounds = hs_aabb_empty();
-    for (uint32_t i = 0; i < n; i++) f->h.bounds = hs_aabb_union(f->h.bounds, hs_tri_bounds(&tris[i]));
+    for (uint32_t i = 0; i < n; i++)
+        f->h.bounds = hs_aabb_union(f->h.bounds, hs_tri_bounds(&tris[i]));
     f->t.hier = &f->h;
     f->t.bounds = f->h.bounds;
     f->t.params.max_depth = 8;
@@ -88,8 +89,8 @@ static void four(fixture *f) {
 }
 
 /* root: x = 0.5; below {0, 2, 3}, above {1, 2}. */
-static void four_tree(fixture *f, const uint32_t *lo, uint32_t nlo,
-                      const uint32_t *hi, uint32_t nhi) {
+static void four_tree(fixture *f, const uint32_t *lo, uint32_t nlo, const uint32_t *hi,
+                      uint32_t nhi) {
     four(f);
     hs_kd_node *c = fx_split(f, f->t.root, 0, 0.5f);
     fx_leaf(f, &c[0], nlo, lo);
@@ -100,15 +101,15 @@ static void four_tree(fixture *f, const uint32_t *lo, uint32_t nlo,
 static const uint32_t LO[3] = {0, 2, 3}, HI[2] = {1, 2};
 
 /* Expects failure with a message containing both needles. */
-#define EXPECT_FAIL(t, clipped, needle1, needle2)                              \
-    do {                                                                       \
-        hs_err e_;                                                             \
-        e_.msg[0] = 0;                                                         \
-        hs_status s_ = hs_kd_validate((t), (clipped), &e_);                    \
-        CHECK_MSG(s_ == HS_ERR_INTERNAL, "status %d, msg '%s'", (int)s_, e_.msg); \
-        CHECK_MSG(strstr(e_.msg, (needle1)) && strstr(e_.msg, (needle2)),      \
+#define EXPECT_FAIL(t, clipped, needle1, needle2)                                  \
+    do {                                                                           \
+        hs_err e_;                                                                 \
+        e_.msg[0] = 0;                                                             \
+        hs_status s_ = hs_kd_validate((t), (clipped), &e_);                        \
+        CHECK_MSG(s_ == HS_ERR_INTERNAL, "status %d, msg '%s'", (int)s_, e_.msg);  \
+        CHECK_MSG(strstr(e_.msg, (needle1)) && strstr(e_.msg, (needle2)),          \
                   "message '%s' lacks '%s' / '%s'", e_.msg, (needle1), (needle2)); \
-        printf("  detected: %s\n", e_.msg);                                    \
+        printf("  detected: %s\n", e_.msg);                                        \
     } while (0)
 
 /* ==== cases ============================================================ */
@@ -262,8 +263,7 @@ static void outside_root(void) {
 static void clipped_mode(void) {
     fixture f;
     hs_err err;
-    hs_tri tr[2] = {tri3(0, 0, 0, 1, 0, 0, 0, 1, 0),
-                    tri3(0.9f, 0.9f, 0, 1, 1, 0, 0.95f, 1, 0.5f)};
+    hs_tri tr[2] = {tri3(0, 0, 0, 1, 0, 0, 0, 1, 0), tri3(0.9f, 0.9f, 0, 1, 1, 0, 0.95f, 1, 0.5f)};
     static const uint32_t both[2] = {0, 1}, zero[1] = {0}, one[1] = {1};
     for (int variant = 0; variant < 2; variant++) {
         fx_init(&f, tr, 2);
@@ -325,8 +325,7 @@ static void touching(void) {
     fixture f;
     hs_err err;
     /* T0 ends exactly at x = 0.5 from below, T1 starts there. */
-    hs_tri tr[2] = {tri3(0, 0, 0, 0.5f, 0, 0, 0.5f, 1, 1),
-                    tri3(0.5f, 0, 0, 1, 1, 1, 0.5f, 1, 0)};
+    hs_tri tr[2] = {tri3(0, 0, 0, 0.5f, 0, 0, 0.5f, 1, 1), tri3(0.5f, 0, 0, 1, 1, 1, 0.5f, 1, 0)};
     static const uint32_t a[1] = {0}, b[1] = {1}, ab[2] = {0, 1};
     fx_init(&f, tr, 2);
     hs_kd_node *c = fx_split(&f, f.t.root, 0, 0.5f);
@@ -368,8 +367,7 @@ static void degenerate(void) {
     fixture f;
     hs_err err;
     hs_tri tr[3] = {tri3(0.25f, 0.5f, 0, 0.25f, 0.5f, 0, 0.25f, 0.5f, 0),
-                    tri3(0, 0, 0, 1, 1, 0, 0.5f, 0.5f, 0),
-                    tri3(0.7f, 0, 0, 1, 0, 0, 1, 0.2f, 0)};
+                    tri3(0, 0, 0, 1, 1, 0, 0.5f, 0.5f, 0), tri3(0.7f, 0, 0, 1, 0, 0, 1, 0.2f, 0)};
     static const uint32_t a[2] = {0, 1}, b[2] = {1, 2};
     fx_init(&f, tr, 3); /* flat in z */
     hs_kd_node *c = fx_split(&f, f.t.root, 0, 0.5f);
@@ -403,23 +401,19 @@ static void degenerate(void) {
 typedef struct pstep {
     int axis;
     float pos;
-    int side;       /* which child the path takes */
+    int side;        /* which child the path takes */
     int meets, open; /* exact: the triangle meets the sibling (closed, open) */
 } pstep;
 
 static const pstep WALL_PATH[24] = {
-    {0, -0x1.acdf78p+2f, 1, 0, 0}, {2, 0x1.6f2cccp+3f, 0, 0, 0},
-    {0, 0x1.44b05ap+5f, 0, 0, 0},  {1, -0x1.20b0eep+5f, 1, 0, 0},
-    {1, 0x0p+0f, 0, 0, 0},         {0, 0x1.2e0062p+4f, 1, 0, 0},
-    {1, -0x1.2e001ep+4f, 1, 0, 0}, {1, -0x1.1012f8p+2f, 1, 0, 0},
-    {0, 0x1.e1fd2ep+4f, 1, 0, 0},  {1, -0x1.f4f144p+1f, 0, 0, 0},
-    {0, 0x1.26fd86p+5f, 1, 1, 0},  {2, 0x1.599204p+2f, 0, 0, 0},
-    {0, 0x1.38fd36p+5f, 0, 0, 0},  {2, 0x1.aff5e2p+1f, 0, 1, 0},
-    {2, 0x1.598e6cp+0f, 1, 0, 0},  {1, -0x1.101204p+2f, 1, 0, 0},
-    {0, 0x1.26fd8ap+5f, 0, 1, 0},  {2, 0x1.598f68p+0f, 0, 1, 1},
-    {1, -0x1.1011e2p+2f, 0, 1, 1}, {1, -0x1.1011eap+2f, 1, 0, 0},
-    {2, 0x1.598eep+0f, 1, 0, 0},   {0, 0x1.26fd88p+5f, 1, 1, 1},
-    {2, 0x1.598ee4p+0f, 0, 1, 1},  {1, -0x1.1011e6p+2f, 1, 1, 1},
+    {0, -0x1.acdf78p+2f, 1, 0, 0}, {2, 0x1.6f2cccp+3f, 0, 0, 0},  {0, 0x1.44b05ap+5f, 0, 0, 0},
+    {1, -0x1.20b0eep+5f, 1, 0, 0}, {1, 0x0p+0f, 0, 0, 0},         {0, 0x1.2e0062p+4f, 1, 0, 0},
+    {1, -0x1.2e001ep+4f, 1, 0, 0}, {1, -0x1.1012f8p+2f, 1, 0, 0}, {0, 0x1.e1fd2ep+4f, 1, 0, 0},
+    {1, -0x1.f4f144p+1f, 0, 0, 0}, {0, 0x1.26fd86p+5f, 1, 1, 0},  {2, 0x1.599204p+2f, 0, 0, 0},
+    {0, 0x1.38fd36p+5f, 0, 0, 0},  {2, 0x1.aff5e2p+1f, 0, 1, 0},  {2, 0x1.598e6cp+0f, 1, 0, 0},
+    {1, -0x1.101204p+2f, 1, 0, 0}, {0, 0x1.26fd8ap+5f, 0, 1, 0},  {2, 0x1.598f68p+0f, 0, 1, 1},
+    {1, -0x1.1011e2p+2f, 0, 1, 1}, {1, -0x1.1011eap+2f, 1, 0, 0}, {2, 0x1.598eep+0f, 1, 0, 0},
+    {0, 0x1.26fd88p+5f, 1, 1, 1},  {2, 0x1.598ee4p+0f, 0, 1, 1},  {1, -0x1.1011e6p+2f, 1, 1, 1},
 };
 
 typedef struct pathfx {
@@ -433,9 +427,8 @@ typedef struct pathfx {
 /* drop: the level whose sibling loses its reference (-1: none). */
 static void wall_tree(pathfx *f, int drop) {
     memset(f, 0, sizeof *f);
-    f->tri = tri3(0x1.26fd88p+5f, -0x1.1011e8p+2f, 0x1.598ee2p+0f, 0x1.26fd8ap+5f,
-                  -0x1.f4f19cp+1f, 0x1.aff5e2p+1f, 0x1.26fd86p+5f, -0x1.f4f166p+1f,
-                  0x1.598ef4p+0f);
+    f->tri = tri3(0x1.26fd88p+5f, -0x1.1011e8p+2f, 0x1.598ee2p+0f, 0x1.26fd8ap+5f, -0x1.f4f19cp+1f,
+                  0x1.aff5e2p+1f, 0x1.26fd86p+5f, -0x1.f4f166p+1f, 0x1.598ef4p+0f);
     hs_aabb root = {{-0x1.2c003cp+7f, -0x1.2cp+7f, -0x1.9cb588p-10f},
                     {0x1.2c003cp+7f, 0x1.9001ep+5f, 0x1.e61a58p+6f}};
     f->h.tris = &f->tri;
@@ -493,8 +486,8 @@ static void near_parallel(void) {
     CHECK_EQ_U(required, 5);
 }
 
-HS_TEST_MAIN(HS_CASE(valid_small), HS_CASE(empty_tree), HS_CASE(missing_ref),
-             HS_CASE(extra_ref), HS_CASE(plane_outside), HS_CASE(bad_counters),
-             HS_CASE(bad_kind), HS_CASE(outside_root), HS_CASE(clipped_mode),
-             HS_CASE(touching), HS_CASE(unbuilt_skipped), HS_CASE(degenerate),
-             HS_CASE(near_parallel), HS_CASE(clipped_exact))
+HS_TEST_MAIN(HS_CASE(valid_small), HS_CASE(empty_tree), HS_CASE(missing_ref), HS_CASE(extra_ref),
+             HS_CASE(plane_outside), HS_CASE(bad_counters), HS_CASE(bad_kind),
+             HS_CASE(outside_root), HS_CASE(clipped_mode), HS_CASE(touching),
+             HS_CASE(unbuilt_skipped), HS_CASE(degenerate), HS_CASE(near_parallel),
+             HS_CASE(clipped_exact))

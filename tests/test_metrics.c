@@ -14,7 +14,6 @@
 #include "refbuild.h"
 #include "scenes/gen.h"
 
-
 /* ==== hand-made trees ================================================= */
 
 /* A tree whose nodes the test lays out itself (no driver): root + leaves. */
@@ -192,9 +191,16 @@ static double rec_cost(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
     if (k == HS_KD_LEAF) return s->k_i * n->u.count;
     if (k == HS_KD_UNBUILT) return 0.0;
     hs_aabb lo = vox, hi = vox;
-    if (k == 0) { lo.hi.x = n->u.split; hi.lo.x = n->u.split; }
-    else if (k == 1) { lo.hi.y = n->u.split; hi.lo.y = n->u.split; }
-    else { lo.hi.z = n->u.split; hi.lo.z = n->u.split; }
+    if (k == 0) {
+        lo.hi.x = n->u.split;
+        hi.lo.x = n->u.split;
+    } else if (k == 1) {
+        lo.hi.y = n->u.split;
+        hi.lo.y = n->u.split;
+    } else {
+        lo.hi.z = n->u.split;
+        hi.lo.z = n->u.split;
+    }
     double a = hs_aabb_area(vox);
     double pl = a > 0 ? hs_aabb_area(lo) / a : 0.5, ph = a > 0 ? hs_aabb_area(hi) / a : 0.5;
     return s->c_i + pl * rec_cost(&n->p.child[0], lo, s) + ph * rec_cost(&n->p.child[1], hi, s);
@@ -210,7 +216,8 @@ static void csam_recursive(void) {
     CHECK_OK(hs_metrics_get(TA(t), &km, &err), &err);
     hs_sah d = hs_sah_default(), p = hs_sah_pbrt();
     double cd = rec_cost(t->root, t->bounds, &d), cp = rec_cost(t->root, t->bounds, &p);
-    CHECK_MSG(fabs(km.cost_default.c_sam - cd) < 1e-9 * cd, "%.17g vs %.17g", km.cost_default.c_sam, cd);
+    CHECK_MSG(fabs(km.cost_default.c_sam - cd) < 1e-9 * cd, "%.17g vs %.17g", km.cost_default.c_sam,
+              cd);
     CHECK(fabs(km.cost_pbrt.c_sam - cp) < 1e-9 * cp);
     /* Shape figures agree with the driver's own counts. */
     CHECK_EQ_U(km.nodes, t->nodes);
@@ -305,9 +312,10 @@ static void q_order_families(void) {
         hs_hier_cost hc;
         hs_sah d = hs_sah_default();
         CHECK_OK(hs_hier_cost_get(h, &d, &hc, &err), &err);
-        printf("%-10s n %6.0f  one leaf q %.4f (C_SAM %.6g)  depth 1 q %.4f (%.6g)  "
-               "median q %.4f (%.6g)  sah q %.4f (%.6g)  hierarchy F_I %.0f q_I %.4f (F = 2: %.4f)\n",
-               fam[nf], n, q0, c0, q1, c1, qm, cm, qs, cs, hc.fanout, hc.q, hc.q_binary);
+        printf(
+            "%-10s n %6.0f  one leaf q %.4f (C_SAM %.6g)  depth 1 q %.4f (%.6g)  "
+            "median q %.4f (%.6g)  sah q %.4f (%.6g)  hierarchy F_I %.0f q_I %.4f (F = 2: %.4f)\n",
+            fam[nf], n, q0, c0, q1, c1, qm, cm, qs, cs, hc.fanout, hc.q, hc.q_binary);
         CHECK_EQ_U(leaf->leaves, 1);
         CHECK_MSG(fabs(q0 - pow(2.0, -1.0 / log2(n))) < 1e-12, "%s: one leaf q %.17g", fam[nf], q0);
         CHECK_MSG(q0 >= q1 && q1 > qm && qm > qs, "%s: q leaf %g, depth 1 %g, median %g, sah %g",
@@ -397,8 +405,9 @@ static void hier_q_balanced_random(void) {
     double qg = pow(cg.c_sam / 1.5 / (16.0 * n), log(16.0) / log((double)n));
     CHECK(fabs(cg.q - qg) < 1e-12 && cg.fanout == 16 && cg.n == n);
     CHECK(fabs(cg.q_binary - hs_quality(cg.c_sam, 1.5, n, 2)) < 1e-15);
-    printf("balanced: C_SAM %.6g q_I %.4f (binary %.4f); random: C_SAM %.6g q_I %.4f (binary %.4f)\n",
-           cg.c_sam, cg.q, cg.q_binary, cb.c_sam, cb.q, cb.q_binary);
+    printf(
+        "balanced: C_SAM %.6g q_I %.4f (binary %.4f); random: C_SAM %.6g q_I %.4f (binary %.4f)\n",
+        cg.c_sam, cg.q, cg.q_binary, cb.c_sam, cb.q, cb.q_binary);
     CHECK(cb.c_sam > 2 * cg.c_sam);
     CHECK(cg.q < cb.q && cg.q > 0 && cb.q < 1);
     /* One node over all n primitives (rb_hier with no grouping). */
@@ -407,7 +416,8 @@ static void hier_q_balanced_random(void) {
     uint32_t *idx = hs_xmalloc(3 * n * sizeof(uint32_t));
     memcpy(pos, good, 9 * n * sizeof(float));
     for (uint32_t k = 0; k < 3 * n; k++) idx[k] = k;
-    hs_scene_add_root(s, hs_scene_add_node(s, "all", NULL, hs_scene_add_mesh(s, "m", 3 * n, pos, n, idx)));
+    hs_scene_add_root(
+        s, hs_scene_add_node(s, "all", NULL, hs_scene_add_mesh(s, "m", 3 * n, pos, n, idx)));
     hs_hier *h1;
     CHECK_OK(hs_hier_from_scene(s, NULL, &h1, &err), &err);
     hs_hier_cost c1;
@@ -429,8 +439,12 @@ static hs_view test_view(void) {
     hs_view v;
     memset(&v, 0, sizeof v);
     v.name = "metrics \"view\"";
-    v.eye[0] = 0.5; v.eye[1] = 0.6; v.eye[2] = -1.6;
-    v.target[0] = 0.5; v.target[1] = 0.5; v.target[2] = 0.5;
+    v.eye[0] = 0.5;
+    v.eye[1] = 0.6;
+    v.eye[2] = -1.6;
+    v.target[0] = 0.5;
+    v.target[1] = 0.5;
+    v.target[2] = 0.5;
     v.up[1] = 1;
     v.fov_y = 40;
     return v;
@@ -530,9 +544,12 @@ static const char *js_string(const char *p) {
 }
 static const char *js_number(const char *p) {
     if (*p == '-') p++;
-    if (*p == '0') p++;
-    else if (*p >= '1' && *p <= '9') while (*p >= '0' && *p <= '9') p++;
-    else return NULL;
+    if (*p == '0')
+        p++;
+    else if (*p >= '1' && *p <= '9')
+        while (*p >= '0' && *p <= '9') p++;
+    else
+        return NULL;
     if (*p == '.') {
         p++;
         if (!(*p >= '0' && *p <= '9')) return NULL;
@@ -564,7 +581,10 @@ static const char *js_value(const char *p, int depth) {
             p = js_value(p, depth + 1);
             if (!p) return NULL;
             p = js_ws(p);
-            if (*p == ',') { p++; continue; }
+            if (*p == ',') {
+                p++;
+                continue;
+            }
             if (*p == close) return p + 1;
             return NULL;
         }
@@ -797,7 +817,7 @@ static void heatmap_constant(void) {
     rmdir(dir);
 }
 
-HS_TEST_MAIN(HS_CASE(csam_one_split), HS_CASE(q_leaf_only), HS_CASE(csam_recursive), HS_CASE(q_order_families),
-             HS_CASE(hier_q_balanced_random),
-             HS_CASE(lazy_partial), HS_CASE(ray_metrics), HS_CASE(json_output),
-             HS_CASE(png_images), HS_CASE(colormap), HS_CASE(heatmap_constant))
+HS_TEST_MAIN(HS_CASE(csam_one_split), HS_CASE(q_leaf_only), HS_CASE(csam_recursive),
+             HS_CASE(q_order_families), HS_CASE(hier_q_balanced_random), HS_CASE(lazy_partial),
+             HS_CASE(ray_metrics), HS_CASE(json_output), HS_CASE(png_images), HS_CASE(colormap),
+             HS_CASE(heatmap_constant))

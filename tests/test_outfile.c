@@ -419,7 +419,8 @@ static void cli_devnull(void) {
     struct stat st;
     CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
     /* --dump to /dev/null too. */
-    snprintf(cmd, sizeof cmd, "%s build --family soup --n 200 --kd sort --dump /dev/null >/dev/null",
+    snprintf(cmd, sizeof cmd,
+             "%s build --family soup --n 200 --kd sort --dump /dev/null >/dev/null",
              HS_HIERSAH_EXE);
     CHECK(sh(cmd) == 0);
     CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
@@ -444,15 +445,19 @@ static void cli_sigterm(void) {
             snprintf(nb, sizeof nb, "%llu", n);
             int devnull = open("/dev/null", O_WRONLY);
             if (devnull >= 0) dup2(devnull, 1);
-            execl(HS_HIERSAH_EXE, HS_HIERSAH_EXE, "gen", "soup", "--n", nb, "-o", out, (char *)NULL);
+            execl(HS_HIERSAH_EXE, HS_HIERSAH_EXE, "gen", "soup", "--n", nb, "-o", out,
+                  (char *)NULL);
             _exit(127);
         }
         int seen = 0, st = 0;
         pid_t done = 0;
         for (int k = 0; k < 600000 && !seen; k++) {
-            if (leftovers() > 0) seen = 1;
-            else if ((done = waitpid(pid, &st, WNOHANG)) == pid) break;
-            else nanosleep(&(struct timespec){0, 50000}, NULL);
+            if (leftovers() > 0)
+                seen = 1;
+            else if ((done = waitpid(pid, &st, WNOHANG)) == pid)
+                break;
+            else
+                nanosleep(&(struct timespec){0, 50000}, NULL);
         }
         if (!seen) {
             CHECK(done == pid && WIFEXITED(st) && WEXITSTATUS(st) == 0);
@@ -483,7 +488,8 @@ static void cli_fifo(void) {
     char cmd[2048];
     /* The reader copies the FIFO into a file, read back by info. */
     snprintf(cmd, sizeof cmd,
-             "cat %s > %s & %s gen soup --n 300 -o %s >/dev/null && wait $! && %s info %s --json >/dev/null",
+             "cat %s > %s & %s gen soup --n 300 -o %s >/dev/null && wait $! && %s info %s --json "
+             ">/dev/null",
              p, tp("copy.glb"), HS_HIERSAH_EXE, p, HS_HIERSAH_EXE, tp("copy.glb"));
     CHECK(sh(cmd) == 0);
     struct stat st;
@@ -511,11 +517,10 @@ static void cli_directory(void) {
     CHECK_MSG(strstr(buf, "outdir") && strstr(buf, "is a directory"), "%s", buf);
 }
 
-
 HS_TEST_MAIN(HS_CASE(regular_replaced), HS_CASE(abort_removes_temp), HS_CASE(readonly_refused),
              HS_CASE(devnull_written_through), HS_CASE(devfull_reports_error),
              HS_CASE(fifo_written_through), HS_CASE(dash_is_stdout), HS_CASE(symlink_followed),
              HS_CASE(directory_refused), HS_CASE(sigterm_removes_temp),
-             HS_CASE(sigint_removes_temp), HS_CASE(ignored_signal_kept),
-             HS_CASE(registry_limits), HS_CASE(cli_devnull), HS_CASE(cli_sigterm), HS_CASE(cli_fifo),
-             HS_CASE(cli_stdout), HS_CASE(cli_directory))
+             HS_CASE(sigint_removes_temp), HS_CASE(ignored_signal_kept), HS_CASE(registry_limits),
+             HS_CASE(cli_devnull), HS_CASE(cli_sigterm), HS_CASE(cli_fifo), HS_CASE(cli_stdout),
+             HS_CASE(cli_directory))

@@ -248,9 +248,12 @@ static void hier_pinned_dag(void) {
     const uint32_t nsel[3] = {4, 1, 1};
     const uint32_t K[4] = {0, 2, 3, 16};
     static const uint64_t want[3][4] = {
-        {0x50c82af5798a7a93ull, 0x65aaf543cc85252bull, 0x13d14b9d70029636ull, 0xc3059bb777ef8092ull},
-        {0x207d2d519387c9adull, 0x5c1bc2a662a47accull, 0x8495ed1c59caab33ull, 0x881e8a9d7e64e977ull},
-        {0x6acfe9b5fe6bbb7cull, 0x6acfe9b5fe6bbb7cull, 0x6acfe9b5fe6bbb7cull, 0x6acfe9b5fe6bbb7cull},
+        {0x50c82af5798a7a93ull, 0x65aaf543cc85252bull, 0x13d14b9d70029636ull,
+         0xc3059bb777ef8092ull},
+        {0x207d2d519387c9adull, 0x5c1bc2a662a47accull, 0x8495ed1c59caab33ull,
+         0x881e8a9d7e64e977ull},
+        {0x6acfe9b5fe6bbb7cull, 0x6acfe9b5fe6bbb7cull, 0x6acfe9b5fe6bbb7cull,
+         0x6acfe9b5fe6bbb7cull},
     };
     hs_err err;
     int bad = 0;
@@ -265,8 +268,10 @@ static void hier_pinned_dag(void) {
             CHECK_OK(hs_hier_validate(h, &err), &err);
             uint64_t got = tu_hier_hash(h);
             if (got != want[k][g]) {
-                fprintf(stderr, "roots %d mesh_group %u: hierarchy hash 0x%016llxull, pinned 0x%016llxull\n",
-                        k, K[g], (unsigned long long)got, (unsigned long long)want[k][g]);
+                fprintf(
+                    stderr,
+                    "roots %d mesh_group %u: hierarchy hash 0x%016llxull, pinned 0x%016llxull\n", k,
+                    K[g], (unsigned long long)got, (unsigned long long)want[k][g]);
                 bad++;
             }
             hs_hier_free(h);
@@ -311,8 +316,7 @@ static void stats_paths(void) {
                 continue;
             }
             CHECK(hs_scene_add_child(s, NEXT() % i, i) == HS_OK);
-            if (kind == 4 && NEXT() % 3 == 0)
-                CHECK(hs_scene_add_child(s, NEXT() % i, i) == HS_OK);
+            if (kind == 4 && NEXT() % 3 == 0) CHECK(hs_scene_add_child(s, NEXT() % i, i) == HS_OK);
         }
         CHECK(hs_scene_add_root(s, 0) == HS_OK);
         if (kind == 2) CHECK(hs_scene_add_root(s, s->roots[NEXT() % s->nroots]) == HS_OK);
@@ -406,7 +410,6 @@ static void hier_limits(void) {
     hs_scene_free(s);
 }
 
-HS_TEST_MAIN(HS_CASE(mat_trs), HS_CASE(cycle_detected), HS_CASE(bad_index),
-             HS_CASE(instancing_dag), HS_CASE(hier_layout), HS_CASE(mesh_group),
-             HS_CASE(multi_root), HS_CASE(prune_empty), HS_CASE(hier_pinned_dag),
-             HS_CASE(stats_paths), HS_CASE(hier_limits))
+HS_TEST_MAIN(HS_CASE(mat_trs), HS_CASE(cycle_detected), HS_CASE(bad_index), HS_CASE(instancing_dag),
+             HS_CASE(hier_layout), HS_CASE(mesh_group), HS_CASE(multi_root), HS_CASE(prune_empty),
+             HS_CASE(hier_pinned_dag), HS_CASE(stats_paths), HS_CASE(hier_limits))

@@ -71,14 +71,16 @@ static void exit_codes(void) {
 static void record_rules(void) {
     hs_check_result r;
     hs_err err;
-    CHECK(hs_check_init(&r, "Linear", "t", "5.2", &err) == HS_ERR_INPUT && strstr(err.msg, "snake_case"));
+    CHECK(hs_check_init(&r, "Linear", "t", "5.2", &err) == HS_ERR_INPUT &&
+          strstr(err.msg, "snake_case"));
     hs_check_free(&r);
     CHECK(hs_check_init(&r, "near-tie", "t", "5.2", &err) == HS_ERR_INPUT);
     CHECK(hs_check_init(&r, "linear", "", "5.2", &err) == HS_ERR_INPUT);
     CHECK(hs_check_init(&r, "_x", "t", "5.2", &err) == HS_ERR_INPUT);
     CHECK_OK(hs_check_init(&r, "linear", "work is O(n)", "section 5.2, Observation 2", &err), &err);
     CHECK_OK(hs_check_add_num(&r, "exponent", 1.01, NULL, &err), &err);
-    CHECK(hs_check_add_num(&r, "exponent", 2, NULL, &err) == HS_ERR_INPUT && strstr(err.msg, "twice"));
+    CHECK(hs_check_add_num(&r, "exponent", 2, NULL, &err) == HS_ERR_INPUT &&
+          strstr(err.msg, "twice"));
     CHECK(hs_check_add_int(&r, "badRefs", 1, NULL, &err) == HS_ERR_INPUT);
     CHECK(hs_check_add_bool(&r, "near-tie", 1, &err) == HS_ERR_INPUT);
     CHECK(hs_check_add_str(&r, "", "x", &err) == HS_ERR_INPUT);
@@ -98,7 +100,8 @@ static void record_rules(void) {
     CHECK(strstr(s, "\"verdict\":\"bad_input\"") && strstr(s, "\"exit_code\":2"));
     CHECK(strstr(s, "no verdict was set"));
     free(s);
-    CHECK_OK(hs_check_set_verdict(&r, HS_VERDICT_HOLDS, &err, "exponent %.2f <= %.2f", 1.01, 1.05), &err);
+    CHECK_OK(hs_check_set_verdict(&r, HS_VERDICT_HOLDS, &err, "exponent %.2f <= %.2f", 1.01, 1.05),
+             &err);
     CHECK(r.verdict == HS_VERDICT_HOLDS && !strcmp(r.reason, "exponent 1.01 <= 1.05"));
     hs_check_free(&r);
     hs_check_free(&r); /* idempotent */
@@ -142,8 +145,8 @@ static int keys_snake(const char *s) {
 
 static void fill(hs_check_result *r, const char *claim, hs_verdict v, const char *reason) {
     hs_err err;
-    if (hs_check_init(r, claim, "from-hierarchy trees are as good: q' <= Q", "section 5.1, Observation 1",
-                      &err) != HS_OK ||
+    if (hs_check_init(r, claim, "from-hierarchy trees are as good: q' <= Q",
+                      "section 5.1, Observation 1", &err) != HS_OK ||
         hs_check_set_input(r, "courtyard n=100000 seed=7 \"quoted\" <a&b>", &err) != HS_OK ||
         hs_check_set_bound(r, 0.8, &err, "q' <= Q = %.2f", 0.8) != HS_OK ||
         hs_check_add_num(r, "q_sah", 0.5741, NULL, &err) != HS_OK ||
@@ -183,12 +186,16 @@ static void json_object(void) {
     /* Untested: holds false, tested false, exit 3; no input and no
      * bound are null. */
     hs_err err;
-    CHECK_OK(hs_check_init(&r, "assumptions", "the hierarchy is a rough sort", "section 5.1", &err), &err);
-    CHECK_OK(hs_check_set_verdict(&r, HS_VERDICT_ASSUMPTIONS_NOT_MET, &err, "assumption 1: q_I 0.95 > Q"), &err);
+    CHECK_OK(hs_check_init(&r, "assumptions", "the hierarchy is a rough sort", "section 5.1", &err),
+             &err);
+    CHECK_OK(hs_check_set_verdict(&r, HS_VERDICT_ASSUMPTIONS_NOT_MET, &err,
+                                  "assumption 1: q_I 0.95 > Q"),
+             &err);
     s = capture_json(&r);
     CHECK_MSG(json_valid(s), "%s", s);
     CHECK(keys_snake(s));
-    CHECK(strstr(s, "\"verdict\":\"assumptions_not_met\",\"holds\":false,\"tested\":false,\"exit_code\":3"));
+    CHECK(strstr(
+        s, "\"verdict\":\"assumptions_not_met\",\"holds\":false,\"tested\":false,\"exit_code\":3"));
     CHECK(strstr(s, "\"input\":null") && strstr(s, "\"bound\":null,\"bound_value\":null"));
     CHECK(strstr(s, "\"measured\":{},\"units\":{},\"seconds\":null}"));
     free(s);
@@ -314,8 +321,9 @@ static void junit_xml(void) {
     CHECK_MSG(xml_well_formed(s, &c), "%s", s);
     CHECK(c.testsuite == 1 && c.testcase == 4 && c.failure == 1 && c.error == 1 && c.skipped == 1 &&
           c.system_out == 4);
-    CHECK(strstr(s, "<testsuite name=\"claims &lt;&amp;&gt;\" tests=\"4\" failures=\"1\" errors=\"1\" "
-                    "skipped=\"1\" time=\"3.000\">"));
+    CHECK(strstr(s,
+                 "<testsuite name=\"claims &lt;&amp;&gt;\" tests=\"4\" failures=\"1\" errors=\"1\" "
+                 "skipped=\"1\" time=\"3.000\">"));
     CHECK(strstr(s, "<testcase classname=\"hiersah.check\" name=\"linear\" time=\"2.500\">"));
     CHECK(strstr(s, "<failure type=\"fails\" message=\"work grows like n: &quot;v + n&quot; "
                     "&lt;beats&gt; v + log n &amp; more\">"));
@@ -368,12 +376,14 @@ static void human_summary(void) {
     capture *c = cap_open();
     hs_check_print(&r, c->f);
     char *buf = cap_close(c);
-    CHECK_MSG(strstr(buf, "claim    quality: from-hierarchy trees are as good: q' <= Q\n"), "%s", buf);
+    CHECK_MSG(strstr(buf, "claim    quality: from-hierarchy trees are as good: q' <= Q\n"), "%s",
+              buf);
     CHECK(strstr(buf, "section  section 5.1, Observation 1\n"));
     CHECK(strstr(buf, "  cut_max                      103 nodes\n"));
     CHECK(strstr(buf, "  lazy                         yes\n"));
     CHECK(strstr(buf, "bound    q' <= Q = 0.80\n"));
-    CHECK(strstr(buf, "verdict  ASSUMPTIONS NOT MET (claim not tested) (exit 3): assumption 2 fails at root/3/1\n"));
+    CHECK(strstr(buf, "verdict  ASSUMPTIONS NOT MET (claim not tested) (exit 3): assumption 2 "
+                      "fails at root/3/1\n"));
     free(buf);
     hs_check_free(&r);
 }

@@ -89,13 +89,14 @@ static void trs_roundtrip(void) {
         if (e.kind != HS_XF_TRS) continue;
         for (int k = 0; k < 3; k++) {
             CHECK_MSG(e.t[k] == t[k], "case %d: translation", it);
-            CHECK_MSG(fabs(e.s[k] - s[k]) <= 1e-12 * s[k], "case %d: scale %d %.17g vs %.17g", it, k, e.s[k], s[k]);
+            CHECK_MSG(fabs(e.s[k] - s[k]) <= 1e-12 * s[k], "case %d: scale %d %.17g vs %.17g", it,
+                      k, e.s[k], s[k]);
         }
         CHECK_MSG(fabs(qdot(e.q, q)) >= 1 - 1e-12, "case %d: rotation", it);
     }
     /* Both paths are exercised: validator-accepted matrices and TRS. */
-    CHECK_MSG(kinds[HS_XF_MATRIX] > 100 && kinds[HS_XF_TRS] > 100, "matrix %d trs %d", kinds[HS_XF_MATRIX],
-              kinds[HS_XF_TRS]);
+    CHECK_MSG(kinds[HS_XF_MATRIX] > 100 && kinds[HS_XF_TRS] > 100, "matrix %d trs %d",
+              kinds[HS_XF_MATRIX], kinds[HS_XF_TRS]);
     printf("  %d matrices, %d TRS\n", kinds[HS_XF_MATRIX], kinds[HS_XF_TRS]);
 }
 
@@ -119,8 +120,8 @@ static void reflections(void) {
         hs_xform_enc e;
         CHECK_MSG(encode_ok(m, 1e-12, &e), "case %d", it);
         if (e.kind != HS_XF_TRS) continue;
-        CHECK_MSG((e.s[0] < 0) == (neg % 2 == 1) && e.s[1] > 0 && e.s[2] > 0, "case %d: scales %g %g %g (%d negative)",
-                  it, e.s[0], e.s[1], e.s[2], neg);
+        CHECK_MSG((e.s[0] < 0) == (neg % 2 == 1) && e.s[1] > 0 && e.s[2] > 0,
+                  "case %d: scales %g %g %g (%d negative)", it, e.s[0], e.s[1], e.s[2], neg);
         for (int k = 0; k < 3; k++) CHECK(fabs(fabs(e.s[k]) - fabs(s[k])) <= 1e-12 * fabs(s[k]));
     }
 }
@@ -143,15 +144,16 @@ static void shears(void) {
         double back[16], cond = smax / smin;
         hs_xform_compose(&e, m, back);
         if (e.kind == HS_XF_SPLIT)
-            CHECK_MSG(mat_diff(back, m) <= smax * (1e-12 + 1e-14 * cond * cond), "case %d: error %g, cond %g", it,
-                      mat_diff(back, m), cond);
+            CHECK_MSG(mat_diff(back, m) <= smax * (1e-12 + 1e-14 * cond * cond),
+                      "case %d: error %g, cond %g", it, mat_diff(back, m), cond);
         if (e.kind == HS_XF_SPLIT) {
             split++;
             /* Singular values: |s| sorted or not, but their product is |det A|. */
             double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[4] * (m[1] * m[10] - m[2] * m[9]) +
                          m[8] * (m[1] * m[6] - m[2] * m[5]);
             double prod = e.s[0] * e.s[1] * e.s[2];
-            CHECK_MSG(fabs(prod - det) <= 1e-9 * fmax(fabs(det), 1) * 1e3, "case %d: det %g, product %g", it, det, prod);
+            CHECK_MSG(fabs(prod - det) <= 1e-9 * fmax(fabs(det), 1) * 1e3,
+                      "case %d: det %g, product %g", it, det, prod);
         }
     }
     CHECK_MSG(split > 19000, "%d of 20000 random matrices split", split);
@@ -167,10 +169,11 @@ static void degenerate(void) {
     for (size_t i = 0; i < sizeof sc / sizeof sc[0]; i++) {
         hs_mat_from_trs(t, q, sc[i], m);
         CHECK_MSG(encode_ok(m, 1e-12, &e), "scale %zu", i);
-        CHECK_MSG(e.kind == HS_XF_TRS || (i == 3 && e.kind == HS_XF_MATRIX), "scale %zu: kind %d", i, e.kind);
+        CHECK_MSG(e.kind == HS_XF_TRS || (i == 3 && e.kind == HS_XF_MATRIX), "scale %zu: kind %d",
+                  i, e.kind);
         for (int k = 0; e.kind == HS_XF_TRS && k < 3; k++)
-            CHECK_MSG(sc[i][k] == 0 ? e.s[k] == 0 : fabs(e.s[k] - sc[i][k]) <= 1e-12 * sc[i][k], "scale %zu axis %d: %g",
-                      i, k, e.s[k]);
+            CHECK_MSG(sc[i][k] == 0 ? e.s[k] == 0 : fabs(e.s[k] - sc[i][k]) <= 1e-12 * sc[i][k],
+                      "scale %zu axis %d: %g", i, k, e.s[k]);
     }
     /* Rank one, columns not orthogonal: A = u v^T. */
     double u[3] = {1, 2, 3}, v[3] = {0.5, -1, 2};
@@ -195,7 +198,8 @@ static void special(void) {
     CHECK(hs_xform_validator_accepts(m));
     m[3] = 0.5;
     CHECK(!hs_xform_is_affine(m));
-    CHECK(hs_xform_encode(m, 4, &e, &err) == HS_ERR_INPUT && strstr(err.msg, "node 4 has a projective"));
+    CHECK(hs_xform_encode(m, 4, &e, &err) == HS_ERR_INPUT &&
+          strstr(err.msg, "node 4 has a projective"));
     CHECK(!hs_xform_validator_accepts(m));
     hs_mat_identity(m);
     m[15] = 1 + 1e-10; /* within the affine tolerance */
@@ -253,9 +257,10 @@ static void sym_eigen(void) {
                 err = fmax(err, fabs(x - a0[i][j]));
                 orth = fmax(orth, fabs(o - (i == j)));
             }
-        CHECK_MSG(err <= 1e-12 * amax && orth <= 1e-12, "case %d: error %g, orthogonality %g", it, err, orth);
+        CHECK_MSG(err <= 1e-12 * amax && orth <= 1e-12, "case %d: error %g, orthogonality %g", it,
+                  err, orth);
     }
 }
 
-HS_TEST_MAIN(HS_CASE(trs_roundtrip), HS_CASE(reflections), HS_CASE(shears), HS_CASE(degenerate), HS_CASE(special),
-             HS_CASE(quat_from_rot), HS_CASE(sym_eigen))
+HS_TEST_MAIN(HS_CASE(trs_roundtrip), HS_CASE(reflections), HS_CASE(shears), HS_CASE(degenerate),
+             HS_CASE(special), HS_CASE(quat_from_rot), HS_CASE(sym_eigen))

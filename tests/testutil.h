@@ -21,14 +21,14 @@ static inline uint64_t tu_fnv(uint64_t h, const void *p, size_t n) {
  * field by field (float boxes as bit patterns) and every triangle. */
 static inline uint64_t tu_hier_hash(const hs_hier *h) {
     uint64_t x = 1469598103934665603ull;
-    uint32_t hd[6] = {h->ntris, h->nnodes, h->fanout_max, h->depth_max, h->degenerate,
-                      h->pruned_empty};
+    uint32_t hd[6] = {h->ntris,     h->nnodes,     h->fanout_max,
+                      h->depth_max, h->degenerate, h->pruned_empty};
     x = tu_fnv(x, hd, sizeof hd);
     x = tu_fnv(x, &h->bounds, sizeof h->bounds);
     for (uint32_t i = 0; i < h->nnodes; i++) {
         const hs_hnode *n = &h->nodes[i];
-        uint32_t f[9] = {n->prim_first, n->nprims,  n->ndirect, n->child_first, n->nchildren,
-                         n->parent,     n->src,     n->depth,   n->kind};
+        uint32_t f[9] = {n->prim_first, n->nprims, n->ndirect, n->child_first, n->nchildren,
+                         n->parent,     n->src,    n->depth,   n->kind};
         x = tu_fnv(x, &n->box, sizeof n->box);
         x = tu_fnv(x, f, sizeof f);
     }

@@ -20,14 +20,13 @@
 
 static void print_table(const hs_kdbench *b) {
     printf("\n%s, n = %u (best of %u, one thread, lean build)\n", b->family, b->ntris, b->repeat);
-    printf("%-10s %9s %8s %9s %10s %9s %11s %10s %9s\n", "builder", "build s", "Mtri/s",
-           "speedup", "C_SAM", "C_SAM/x", "cost/ray", "cost/x", "Mrays/s");
+    printf("%-10s %9s %8s %9s %10s %9s %11s %10s %9s\n", "builder", "build s", "Mtri/s", "speedup",
+           "C_SAM", "C_SAM/x", "cost/ray", "cost/x", "Mrays/s");
     for (unsigned m = 0; m < b->nrows; m++) {
         const hs_kdbench_row *r = &b->row[m], *s = &b->row[0];
-        printf("%-10s %9.3f %8.2f %8.2fx %10.3f %9.3f %11.2f %10.3f %9.2f\n",
-               r->builder->name, r->build_s, b->ntris / r->build_s / 1e6,
-               s->build_s / r->build_s, r->csam, r->csam / s->csam, r->cost_ray,
-               r->cost_ray / s->cost_ray, r->mrays);
+        printf("%-10s %9.3f %8.2f %8.2fx %10.3f %9.3f %11.2f %10.3f %9.2f\n", r->builder->name,
+               r->build_s, b->ntris / r->build_s / 1e6, s->build_s / r->build_s, r->csam,
+               r->csam / s->csam, r->cost_ray, r->cost_ray / s->cost_ray, r->mrays);
     }
     printf("(speedup, C_SAM/x and cost/x are against sort)\n\n");
 }
@@ -39,14 +38,26 @@ int main(int argc, char **argv) {
     const char *fams[8];
     int nf = 0;
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--n") && i + 1 < argc) n = strtoull(argv[++i], NULL, 10);
-        else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
+        if (!strcmp(argv[i], "--n") && i + 1 < argc)
+            n = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(argv[i], "--repeat") && i + 1 < argc)
+            repeat = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--res") && i + 1 < argc) {
-            if (sscanf(argv[++i], "%ux%u", &w, &h) != 2) { fprintf(stderr, "bench_kd: bad --res\n"); return 2; }
-        } else if (!strcmp(argv[i], "--family") && i + 1 < argc && nf < 8) fams[nf++] = argv[++i];
-        else { fprintf(stderr, "usage: bench_kd [--n N] [--repeat R] [--res WxH] [--family F]...\n"); return 2; }
+            if (sscanf(argv[++i], "%ux%u", &w, &h) != 2) {
+                fprintf(stderr, "bench_kd: bad --res\n");
+                return 2;
+            }
+        } else if (!strcmp(argv[i], "--family") && i + 1 < argc && nf < 8)
+            fams[nf++] = argv[++i];
+        else {
+            fprintf(stderr, "usage: bench_kd [--n N] [--repeat R] [--res WxH] [--family F]...\n");
+            return 2;
+        }
     }
-    if (!nf) { fams[nf++] = "courtyard"; fams[nf++] = "conference"; }
+    if (!nf) {
+        fams[nf++] = "courtyard";
+        fams[nf++] = "conference";
+    }
     if (repeat < 1) repeat = 1;
     for (int f = 0; f < nf; f++) {
         hs_kdbench b;

@@ -53,21 +53,34 @@ int main(int argc, char **argv) {
     int nm = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        if (!strcmp(a, "--scene") && i + 1 < argc) scene = argv[++i];
-        else if (!strcmp(a, "--n") && i + 1 < argc) n = strtoull(argv[++i], NULL, 10);
-        else if (!strcmp(a, "--reps") && i + 1 < argc) reps = atoi(argv[++i]);
-        else if (!strcmp(a, "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 10);
-        else if (!strcmp(a, "--mesh-group") && i + 1 < argc) group = (uint32_t)atoi(argv[++i]);
-        else if (!strcmp(a, "--a") && i + 1 < argc) base.a = (unsigned)atoi(argv[++i]);
-        else if (!strcmp(a, "--samples") && i + 1 < argc) base.scan_samples = (unsigned)atoi(argv[++i]);
-        else if (!strcmp(a, "--dig") && i + 1 < argc) base.dig = (unsigned)atoi(argv[++i]);
+        if (!strcmp(a, "--scene") && i + 1 < argc)
+            scene = argv[++i];
+        else if (!strcmp(a, "--n") && i + 1 < argc)
+            n = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(a, "--reps") && i + 1 < argc)
+            reps = atoi(argv[++i]);
+        else if (!strcmp(a, "--seed") && i + 1 < argc)
+            seed = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(a, "--mesh-group") && i + 1 < argc)
+            group = (uint32_t)atoi(argv[++i]);
+        else if (!strcmp(a, "--a") && i + 1 < argc)
+            base.a = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(a, "--samples") && i + 1 < argc)
+            base.scan_samples = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(a, "--dig") && i + 1 < argc)
+            base.dig = (unsigned)atoi(argv[++i]);
         else if (!strcmp(a, "--order") && i + 1 < argc)
             base.order = !strcmp(argv[++i], "area") ? HS_REFINE_AREA : HS_REFINE_FIFO;
-        else if (!strcmp(a, "--resort")) resort = 1;
-        else if (!strcmp(a, "--no-faces")) opts.faces = 0;
-        else if (!strcmp(a, "--lazy-root")) lazy_root = 1;
-        else if (!strcmp(a, "--no-net")) opts.net = 0;
-        else if (a[0] != '-' && nm < 8) methods[nm++] = a;
+        else if (!strcmp(a, "--resort"))
+            resort = 1;
+        else if (!strcmp(a, "--no-faces"))
+            opts.faces = 0;
+        else if (!strcmp(a, "--lazy-root"))
+            lazy_root = 1;
+        else if (!strcmp(a, "--no-net"))
+            opts.net = 0;
+        else if (a[0] != '-' && nm < 8)
+            methods[nm++] = a;
         else {
             fprintf(stderr, "usage: see tests/bench_kd_hier.c\n");
             return 2;
@@ -149,14 +162,14 @@ int main(int argc, char **argv) {
             if (r + 1 == reps) {
                 printf("%-10s n %u time %.3f s (cpu %.3f s)  %.2f Mtri/s  C_SAM %.2f  nodes %llu "
                        "leaves %llu refs/prim %.2f depth %llu",
-                       methods[mi], h->ntris, best[mi], best_cpu[mi],
-                       h->ntris / best_cpu[mi] / 1e6, lazy_root ? 0 : tl_csam(t),
-                       (unsigned long long)t->nodes, (unsigned long long)t->leaves,
-                       (double)t->refs / (h->ntris ? h->ntris : 1),
+                       methods[mi], h->ntris, best[mi], best_cpu[mi], h->ntris / best_cpu[mi] / 1e6,
+                       lazy_root ? 0 : tl_csam(t), (unsigned long long)t->nodes,
+                       (unsigned long long)t->leaves, (double)t->refs / (h->ntris ? h->ntris : 1),
                        (unsigned long long)t->depth_max);
                 if (HS_ENABLE_COUNTERS)
                     printf("  work %llu cand %llu sort_work %llu sift %llu refine %llu touched "
-                           "%llu cut_max %llu cut_mean %.1f allowance %llu fallbacks %llu cut_over %llu",
+                           "%llu cut_max %llu cut_mean %.1f allowance %llu fallbacks %llu cut_over "
+                           "%llu",
                            (unsigned long long)hs_counters_work(&c),
                            (unsigned long long)c.candidates, (unsigned long long)c.sort_work,
                            (unsigned long long)c.sift, (unsigned long long)c.refinements,

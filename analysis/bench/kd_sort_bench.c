@@ -63,9 +63,16 @@ static double csam(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
     if (n->kind == HS_KD_LEAF) return hs_sah_leaf(s, n->u.count);
     hs_aabb l = vox, r = vox;
     float p = n->u.split;
-    if (n->kind == 0) { l.hi.x = p; r.lo.x = p; }
-    else if (n->kind == 1) { l.hi.y = p; r.lo.y = p; }
-    else { l.hi.z = p; r.lo.z = p; }
+    if (n->kind == 0) {
+        l.hi.x = p;
+        r.lo.x = p;
+    } else if (n->kind == 1) {
+        l.hi.y = p;
+        r.lo.y = p;
+    } else {
+        l.hi.z = p;
+        r.lo.z = p;
+    }
     double A = hs_aabb_area(vox);
     double pl = A > 0 ? hs_aabb_area(l) / A : 0.5, pr = A > 0 ? hs_aabb_area(r) / A : 0.5;
     return s->c_i + pl * csam(&n->p.child[0], l, s) + pr * csam(&n->p.child[1], r, s);
@@ -73,8 +80,8 @@ static double csam(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
 
 /* Face planes (see the top); thin: the node is the thin side of a face
  * plane on axis thin_axis. */
-static void face_planes(const hs_kd_node *n, hs_aabb vox, int thin_axis,
-                        unsigned long long *fp, unsigned long long *nested) {
+static void face_planes(const hs_kd_node *n, hs_aabb vox, int thin_axis, unsigned long long *fp,
+                        unsigned long long *nested) {
     while (n->kind < 3) {
         int a = (int)n->kind;
         float lo = hs_vget(vox.lo, a), hi = hs_vget(vox.hi, a), sp = n->u.split;
@@ -85,9 +92,16 @@ static void face_planes(const hs_kd_node *n, hs_aabb vox, int thin_axis,
             if (thin_axis == a) ++*nested;
         }
         hs_aabb l = vox, r = vox;
-        if (a == 0) { l.hi.x = sp; r.lo.x = sp; }
-        else if (a == 1) { l.hi.y = sp; r.lo.y = sp; }
-        else { l.hi.z = sp; r.lo.z = sp; }
+        if (a == 0) {
+            l.hi.x = sp;
+            r.lo.x = sp;
+        } else if (a == 1) {
+            l.hi.y = sp;
+            r.lo.y = sp;
+        } else {
+            l.hi.z = sp;
+            r.lo.z = sp;
+        }
         face_planes(&n->p.child[0], l, below ? a : -1, fp, nested);
         n = &n->p.child[1];
         vox = r;
@@ -131,7 +145,8 @@ static hs_scene *make_scene(const char *kind, uint32_t n, uint64_t seed) {
         double size = 2.0 / cbrt((double)n);
         for (uint32_t i = 0; i < n; i++) {
             double c[3] = {hs_rng_unit(&r), hs_rng_unit(&r), hs_rng_unit(&r)};
-            for (int k = 0; k < 9; k++) pos[9 * (size_t)i + k] = (float)(c[k % 3] + hs_rng_range(&r, -size, size) / 2);
+            for (int k = 0; k < 9; k++)
+                pos[9 * (size_t)i + k] = (float)(c[k % 3] + hs_rng_range(&r, -size, size) / 2);
             for (int k = 0; k < 3; k++) idx[3 * (size_t)i + k] = 3 * i + (uint32_t)k;
         }
         uint32_t m = hs_scene_add_mesh(s, "soup", 3 * n, pos, n, idx);
@@ -157,8 +172,8 @@ static hs_scene *make_scene(const char *kind, uint32_t n, uint64_t seed) {
             uint32_t t = 0;
             for (int i = 0; i < U; i++)
                 for (int j = 0; j < V; j++) {
-                    uint32_t a = (uint32_t)(i * (V + 1) + j), b = a + 1,
-                             cc = a + (uint32_t)(V + 1), d = cc + 1;
+                    uint32_t a = (uint32_t)(i * (V + 1) + j), b = a + 1, cc = a + (uint32_t)(V + 1),
+                             d = cc + 1;
                     uint32_t tri2[6] = {a, cc, b, b, cc, d};
                     memcpy(idx + 3 * t, tri2, sizeof tri2);
                     t += 2;
@@ -179,17 +194,26 @@ int main(int argc, char **argv) {
     hs_kd_opts opts;
     hs__kd_opts_default(&opts);
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
-        else if (!strcmp(argv[i], "--scene") && i + 1 < argc) scene = argv[++i];
-        else if (!strcmp(argv[i], "--n") && i + 1 < argc) n = (uint32_t)strtoul(argv[++i], NULL, 10);
-        else if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 10);
-        else if (!strcmp(argv[i], "--validate")) validate = 1;
-        else if (!strcmp(argv[i], "--counters")) counters = 1;
-        else if (!strcmp(argv[i], "--no-faces")) opts.faces = 0;
-        else if (!strcmp(argv[i], "--no-thin")) opts.thin = 0;
+        if (!strcmp(argv[i], "--method") && i + 1 < argc)
+            method = argv[++i];
+        else if (!strcmp(argv[i], "--scene") && i + 1 < argc)
+            scene = argv[++i];
+        else if (!strcmp(argv[i], "--n") && i + 1 < argc)
+            n = (uint32_t)strtoul(argv[++i], NULL, 10);
+        else if (!strcmp(argv[i], "--seed") && i + 1 < argc)
+            seed = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(argv[i], "--validate"))
+            validate = 1;
+        else if (!strcmp(argv[i], "--counters"))
+            counters = 1;
+        else if (!strcmp(argv[i], "--no-faces"))
+            opts.faces = 0;
+        else if (!strcmp(argv[i], "--no-thin"))
+            opts.thin = 0;
         else {
-            fprintf(stderr, "usage: %s [--method sort|sort-clip] [--scene soup|spheres|FAMILY] [--n N] "
-                            "[--seed S] [--validate] [--counters] [--no-faces] [--no-thin]\n",
+            fprintf(stderr,
+                    "usage: %s [--method sort|sort-clip] [--scene soup|spheres|FAMILY] [--n N] "
+                    "[--seed S] [--validate] [--counters] [--no-faces] [--no-thin]\n",
                     argv[0]);
             return 2;
         }
@@ -221,8 +245,10 @@ int main(int argc, char **argv) {
     }
     double sec = hs_now() - t0;
     getrusage(RUSAGE_SELF, &r1);
-    double usr = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) + 1e-6 * (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec);
-    double sys = (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) + 1e-6 * (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
+    double usr = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) +
+                 1e-6 * (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec);
+    double sys = (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) +
+                 1e-6 * (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
     long faults = r1.ru_minflt - r0.ru_minflt;
     double vsec = 0;
     int vok = 1;
@@ -233,7 +259,8 @@ int main(int argc, char **argv) {
         if (!vok) fprintf(stderr, "validate: %s\n", err.msg);
     }
     printf("kd_sort_bench method=%s scene=%s n=%u counters_compiled=%d seconds=%.3f mtris=%.3f "
-           "user=%.3f sys=%.3f faults=%ld nodes=%llu leaves=%llu refs_per_prim=%.3f depth=%llu csam=%.4f hash=%016llx",
+           "user=%.3f sys=%.3f faults=%ld nodes=%llu leaves=%llu refs_per_prim=%.3f depth=%llu "
+           "csam=%.4f hash=%016llx",
            method, scene, h->ntris, HS_ENABLE_COUNTERS, sec, h->ntris / sec / 1e6, usr, sys, faults,
            (unsigned long long)t->nodes, (unsigned long long)t->leaves,
            h->ntris ? (double)t->refs / h->ntris : 0.0, (unsigned long long)t->depth_max,
@@ -241,8 +268,7 @@ int main(int argc, char **argv) {
            (unsigned long long)tree_hash(t->root, 1469598103934665603ull));
     unsigned long long fp = 0, nested = 0;
     face_planes(t->root, t->bounds, -1, &fp, &nested);
-    printf(" faces=%d face_planes=%llu nested_face_planes=%llu", opts.faces, fp,
-           nested);
+    printf(" faces=%d face_planes=%llu nested_face_planes=%llu", opts.faces, fp, nested);
     unsigned long long cl = cap_leaves(t->root, 0, t->params.max_depth);
     printf(" thin=%d cap_leaves=%llu cap_share=%.4f", opts.thin, cl,
            t->leaves ? (double)cl / (double)t->leaves : 0.0);

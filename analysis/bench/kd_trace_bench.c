@@ -53,8 +53,12 @@ static hs_tri *heightfield(uint64_t want, uint32_t *n_out, hs_view *v) {
             t[k++] = (hs_tri){{a, b, c}};
             t[k++] = (hs_tri){{a, c, d}};
         }
-    v->eye[0] = -0.3; v->eye[1] = -0.2; v->eye[2] = 0.5;
-    v->target[0] = 0.6; v->target[1] = 0.6; v->target[2] = 0.0;
+    v->eye[0] = -0.3;
+    v->eye[1] = -0.2;
+    v->eye[2] = 0.5;
+    v->target[0] = 0.6;
+    v->target[1] = 0.6;
+    v->target[2] = 0.0;
     v->up[2] = 1;
     v->fov_y = 50;
     *n_out = n;
@@ -63,8 +67,12 @@ static hs_tri *heightfield(uint64_t want, uint32_t *n_out, hs_view *v) {
 
 static hs_tri *soup(uint64_t want, uint32_t *n_out, hs_view *v) {
     uint32_t n = (uint32_t)want;
-    v->eye[0] = 0.5; v->eye[1] = 0.5; v->eye[2] = -1.2;
-    v->target[0] = 0.5; v->target[1] = 0.5; v->target[2] = 0.5;
+    v->eye[0] = 0.5;
+    v->eye[1] = 0.5;
+    v->eye[2] = -1.2;
+    v->target[0] = 0.5;
+    v->target[1] = 0.5;
+    v->target[2] = 0.5;
     v->up[1] = 1;
     v->fov_y = 45;
     *n_out = n;
@@ -78,18 +86,36 @@ int main(int argc, char **argv) {
     int lazy = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--lazy")) { lazy = 1; continue; }
-        if (!val) { fprintf(stderr, "kd_trace_bench: %s needs a value\n", a); return 2; }
-        if (!strcmp(a, "--scene")) scene = val;
-        else if (!strcmp(a, "--n")) want = strtoull(val, NULL, 10);
-        else if (!strcmp(a, "--method")) method = val;
-        else if (!strcmp(a, "--w")) w = (uint32_t)strtoul(val, NULL, 10);
-        else if (!strcmp(a, "--h")) h = (uint32_t)strtoul(val, NULL, 10);
-        else if (!strcmp(a, "--threads")) threads_s = val;
-        else { fprintf(stderr, "kd_trace_bench: unknown option %s\n", a); return 2; }
+        if (!strcmp(a, "--lazy")) {
+            lazy = 1;
+            continue;
+        }
+        if (!val) {
+            fprintf(stderr, "kd_trace_bench: %s needs a value\n", a);
+            return 2;
+        }
+        if (!strcmp(a, "--scene"))
+            scene = val;
+        else if (!strcmp(a, "--n"))
+            want = strtoull(val, NULL, 10);
+        else if (!strcmp(a, "--method"))
+            method = val;
+        else if (!strcmp(a, "--w"))
+            w = (uint32_t)strtoul(val, NULL, 10);
+        else if (!strcmp(a, "--h"))
+            h = (uint32_t)strtoul(val, NULL, 10);
+        else if (!strcmp(a, "--threads"))
+            threads_s = val;
+        else {
+            fprintf(stderr, "kd_trace_bench: unknown option %s\n", a);
+            return 2;
+        }
         i++;
     }
-    if (want < 1 || want > 100000000) { fprintf(stderr, "kd_trace_bench: --n out of range\n"); return 2; }
+    if (want < 1 || want > 100000000) {
+        fprintf(stderr, "kd_trace_bench: --n out of range\n");
+        return 2;
+    }
     hs_view v;
     memset(&v, 0, sizeof v);
     v.name = "bench";
@@ -115,7 +141,10 @@ int main(int argc, char **argv) {
         n = hi->ntris;
         views = sc->views;
         nviews = sc->nviews;
-        if (!nviews) { fprintf(stderr, "kd_trace_bench: %s has no view\n", scene); return 1; }
+        if (!nviews) {
+            fprintf(stderr, "kd_trace_bench: %s has no view\n", scene);
+            return 1;
+        }
     } else {
         fprintf(stderr, "kd_trace_bench: unknown scene %s\n", scene);
         return 2;
@@ -126,7 +155,10 @@ int main(int argc, char **argv) {
         t = rb_build(hi, lazy);
     } else {
         hs_kd_method m;
-        if (!hs_kd_method_parse(method, &m)) { fprintf(stderr, "kd_trace_bench: unknown method %s\n", method); return 2; }
+        if (!hs_kd_method_parse(method, &m)) {
+            fprintf(stderr, "kd_trace_bench: unknown method %s\n", method);
+            return 2;
+        }
         hs_kd_params p;
         hs_kd_params_default(&p, m);
         p.lazy = lazy;
@@ -158,8 +190,8 @@ int main(int argc, char **argv) {
                    scene, vw->name ? vw->name : "?", n, method, lazy ? " lazy=1" : "", build_s, w,
                    h, st.threads, (unsigned long long)st.rays, (unsigned long long)st.hits,
                    (double)st.nodes_visited / (double)st.rays,
-                   (double)st.tris_tested / (double)st.rays, st.seconds, cpu,
-                   st.rays_per_s * 1e-6, cpu > 0 ? (double)st.rays / cpu * 1e-6 : 0.0);
+                   (double)st.tris_tested / (double)st.rays, st.seconds, cpu, st.rays_per_s * 1e-6,
+                   cpu > 0 ? (double)st.rays / cpu * 1e-6 : 0.0);
             fflush(stdout);
         }
     }

@@ -104,7 +104,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         st = hs_hier_from_scene(s, NULL, &h, &err);
         if (st == HS_OK) {
             if (hs_hier_validate(h, &err) != HS_OK) fail("hierarchy does not validate", err.msg);
-            if (h->ntris != ss.triangles) fail("hierarchy triangle count", "differs from the stats");
+            if (h->ntris != ss.triangles)
+                fail("hierarchy triangle count", "differs from the stats");
             hs_hier_free(h);
         } else if (st == HS_ERR_INTERNAL) {
             fail("hs_hier_from_scene internal error", err.msg);

@@ -57,8 +57,8 @@ static float coord(rd *r) {
         memcpy(&f, &u, 4);
         return isfinite(f) ? f : 3.0e38f;
     }
-    static const float special[8] = {1e-30f, -1e-30f, 1e30f, -1e30f, 16777216.0f, 16777218.0f,
-                                     1.17549435e-38f, 0.1f};
+    static const float special[8] = {1e-30f,      -1e-30f,     1e30f,           -1e30f,
+                                     16777216.0f, 16777218.0f, 1.17549435e-38f, 0.1f};
     return special[b - 0xF8];
 }
 
@@ -96,9 +96,7 @@ static hs_scene *decode_scene(rd *r) {
         double m[16];
         hs_mat_identity(m);
         switch (u8(r) % 4) {
-        case 1: /* translation */
-            m[12] = coord(r), m[13] = coord(r), m[14] = coord(r);
-            break;
+        case 1: /* translation */ m[12] = coord(r), m[13] = coord(r), m[14] = coord(r); break;
         case 2: /* scale, possibly zero or negative */
             m[0] = coord(r), m[5] = coord(r), m[10] = coord(r);
             break;
@@ -203,9 +201,11 @@ static int same_accel(const hs_accel *x, const hs_accel *y) {
         sp--;
         hs_accel_node a = sx[sp], b = sy[sp];
         hs_accel_node_info ia, ib;
-        if (hs_accel_node_get(x, &a, &ia, &err) != HS_OK || hs_accel_node_get(y, &b, &ib, &err) != HS_OK)
+        if (hs_accel_node_get(x, &a, &ia, &err) != HS_OK ||
+            hs_accel_node_get(y, &b, &ib, &err) != HS_OK)
             return 0;
-        if (ia.kind != ib.kind || memcmp(&a.bounds, &b.bounds, sizeof a.bounds) != 0 || a.depth != b.depth)
+        if (ia.kind != ib.kind || memcmp(&a.bounds, &b.bounds, sizeof a.bounds) != 0 ||
+            a.depth != b.depth)
             return 0;
         if (ia.kind == HS_ACCEL_INNER) {
             int ka, kb;
@@ -213,10 +213,12 @@ static int same_accel(const hs_accel *x, const hs_accel *y) {
             int sa = hs_accel_kd_split(x, &a, &ka, &pa), sb = hs_accel_kd_split(y, &b, &kb, &pb);
             if (sa != sb || (sa && (ka != kb || memcmp(&pa, &pb, sizeof pa) != 0))) return 0;
             if (ia.nchildren != ib.nchildren || sp + (int)ia.nchildren > CAP) return 0;
-            for (uint32_t c = 0; c < ia.nchildren; c++) sx[sp] = ia.child[c], sy[sp] = ib.child[c], sp++;
+            for (uint32_t c = 0; c < ia.nchildren; c++)
+                sx[sp] = ia.child[c], sy[sp] = ib.child[c], sp++;
         } else if (ia.kind == HS_ACCEL_LEAF) {
             if (ia.nprims != ib.nprims) return 0;
-            if (ia.nprims && memcmp(ia.prims, ib.prims, sizeof(uint32_t) * ia.nprims) != 0) return 0;
+            if (ia.nprims && memcmp(ia.prims, ib.prims, sizeof(uint32_t) * ia.nprims) != 0)
+                return 0;
         } else {
             return 0; /* unbuilt after expand_all */
         }
@@ -268,7 +270,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     /* One builder per input (bits 3.. of the first byte), eager then lazy:
      * every builder is reached, and an input costs two builds. */
     {
-        const hs_accel_builder *b = hs_accel_builder_at((size_t)(f0 >> 3) % hs_accel_builder_count());
+        const hs_accel_builder *b = hs_accel_builder_at((size_t)(f0 >> 3) %
+                                                        hs_accel_builder_count());
         const char *name = b->name;
         hs_accel *eager = NULL;
         for (int lazy = 0; lazy < 2; lazy++) {
@@ -288,7 +291,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             if (st == HS_ERR_NOMEM || st == HS_ERR_LIMIT) continue;
             if (st != HS_OK) fail("hs_accel_build", name, lazy, err.msg);
             builds++;
-            if (hs_accel_validate(t, &err) != HS_OK) fail("hs_accel_validate after build", name, lazy, err.msg);
+            if (hs_accel_validate(t, &err) != HS_OK)
+                fail("hs_accel_validate after build", name, lazy, err.msg);
             for (unsigned k = 0; k < nrays; k++) {
                 hs_hit hit;
                 int got = hs_accel_intersect(t, &rays[k], &hit, &c);
@@ -298,13 +302,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                     (want && memcmp(&hit.t, &ref[k].t, sizeof(float)) != 0)) {
                     char msg[300];
                     snprintf(msg, sizeof msg,
-                             "ray %u org (%a %a %a) dir (%a %a %a): tree prim %u t %a, brute prim %u t %a",
+                             "ray %u org (%a %a %a) dir (%a %a %a): tree prim %u t %a, brute prim "
+                             "%u t %a",
                              k, rays[k].org.x, rays[k].org.y, rays[k].org.z, rays[k].dir.x,
                              rays[k].dir.y, rays[k].dir.z, hit.prim, hit.t, ref[k].prim, ref[k].t);
                     if (getenv("HS_FUZZ_VERBOSE")) {
                         uint32_t q = want ? ref[k].prim : (hit.prim < h->ntris ? hit.prim : 0);
                         const hs_tri *tr = &h->tris[q];
-                        fprintf(stderr, "scene bounds (%a %a %a)..(%a %a %a); triangle %u:", h->bounds.lo.x,
+                        fprintf(stderr,
+                                "scene bounds (%a %a %a)..(%a %a %a); triangle %u:", h->bounds.lo.x,
                                 h->bounds.lo.y, h->bounds.lo.z, h->bounds.hi.x, h->bounds.hi.y,
                                 h->bounds.hi.z, q);
                         for (int v = 0; v < 3; v++)
