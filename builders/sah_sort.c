@@ -42,10 +42,19 @@ int hs__sah_grow(hs_sah_event **buf, size_t *cap, size_t n) {
 }
 
 void hs_split_none(hs_split *s) {
-    memset(s, 0, sizeof *s);
-    s->cost = INFINITY;
-    s->rank = INFINITY;
+    /* Field by field: a memset or a compound literal is a string store
+     * (rep stos), a loop run once a node. */
+    s->found = 0;
+    s->axis = 0;
+    s->pos = 0;
     s->planar_below = 1;
+    s->cost = INFINITY;
+    s->nl = s->nr = 0;
+    s->candidates = 0;
+    s->rank = INFINITY;
+    s->hl_ = s->hr_ = s->area_ = 0;
+    s->sah_ = NULL;
+    s->flat_ = s->dirty_ = 0;
 }
 
 void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah) {
