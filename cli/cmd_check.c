@@ -50,6 +50,9 @@ static void help(FILE *f) {
             "                     random mix (scene-to-triangle, axis-parallel, in-plane)\n"
             "  --res WxH          lazy: image traced before the checks (default 320x240);\n"
             "                     --view: the image whose pixels are sampled (640x480)\n"
+            "  --max-excused F    claim 2 fails when more than fraction F of the rays\n"
+            "                     are excused (near ties, boundary hits): unjudged\n"
+            "                     rays are not evidence (default 0.5; 1 = no limit)\n"
             "  --eps E            position tolerance relative to the ray's local scale\n"
             "                     (default 2^-18 = 3.8e-6; float rounding is ~2^-22)\n"
             "  --clipped          hold every tree to the clipped soundness rule\n"
@@ -89,7 +92,7 @@ int cmd_check(int argc, char **argv) {
     unsigned long long rays = 1000, ray_seed = 0;
     int have_ray_seed = 0, json = 0, force_clipped = 0, have_res = 0, strict = 0;
     unsigned threads = 0;
-    double eps = 0x1p-18;
+    double eps = 0x1p-18, max_excused = HS_KD_MAX_EXCUSED_DEFAULT;
     uint32_t w = 0, hh = 0;
     while (a.i < argc) {
         if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
@@ -121,6 +124,10 @@ int cmd_check(int argc, char **argv) {
         if (cli_opt(&a, "--res", &v)) {
             cli_res(&a, v, &w, &hh);
             have_res = 1;
+            continue;
+        }
+        if (cli_opt(&a, "--max-excused", &v)) {
+            max_excused = cli_double("--max-excused", v, 0, 1);
             continue;
         }
         if (cli_opt(&a, "--eps", &v)) {
@@ -179,7 +186,12 @@ int cmd_check(int argc, char **argv) {
     hs_kd_exact_report xr;
     hs_status st = hs_proof_kd_exact(t, &xo, &xr, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "exact leaf check: %s", err.msg);
-    int holds = xr.holds && (!rays || rr.holds);
+    /* Excused rays (near ties, boundary hits) are not judged: above the
+     * limit the ray claim is not shown. */
+    uint64_t excused = rays ? rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY] : 0;
+    double excused_frac = rays && rr.rays ? (double)excused / (double)rr.rays : 0.0;
+    int excused_ok = excused_frac <= max_excused;
+    int holds = xr.holds && (!rays || (rr.holds && excused_ok));
     hs_accel_stats fin;
     hs_accel_stats_get(t, &fin);
     if (json) {
@@ -187,10 +199,11 @@ int cmd_check(int argc, char **argv) {
         hs_json_str(stdout, what);
         printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"a\":%u,\"samples\":%u,\"max_depth\":%u,"
                "\"sah\":\"%s\",\"build_s\":%.6f,\"nodes_before_rays\":%llu,\"nodes\":%llu,"
+               "\"excused\":%llu,\"excused_fraction\":%.6f,\"max_excused\":%.6f,"
                "\"holds\":%s,\"leaves\":",
                h->ntris, cb.b->name, p->lazy, p->a, p->samples, t->params.max_depth, p->sah.name,
                t_build, (unsigned long long)pre_nodes, (unsigned long long)fin.nodes,
-               holds ? "true" : "false");
+               (unsigned long long)excused, excused_frac, max_excused, holds ? "true" : "false");
         hs_proof_kd_exact_json(&xr, stdout);
         printf(",\"rays\":");
         if (rays)
@@ -209,9 +222,12 @@ int cmd_check(int argc, char **argv) {
         printf("\n");
         hs_proof_kd_exact_print(&xr, stdout);
         printf("\n");
-        if (rays)
+        if (rays) {
             hs_proof_kd_rays_print(&rr, stdout);
-        else
+            printf("excused         %llu of %llu rays (%.1f%%; limit %.1f%%, --max-excused): %s\n",
+                   (unsigned long long)excused, (unsigned long long)rr.rays, 100 * excused_frac,
+                   100 * max_excused, excused_ok ? "within" : "OVER: the ray claim is not shown");
+        } else
             printf("claim           first hits equal the exact oracle: skipped (--rays 0)\n");
         printf("\nresult          %s\n", holds ? "both claims hold" : "a claim FAILS");
     }

@@ -519,8 +519,12 @@ static hs_status run_kd(const obs1_args *o, const hs_hier *h, const char *input,
     TRYR(hs_check_add_int(r, "rays_excused",
                           (int64_t)(rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY]), NULL,
                           err));
-    TRYR(hs_check_set_bound(r, 0, err, "0 leaf violations, 0 ray failures"));
-    int holds = xr.holds && (!rays || rr.holds);
+    uint64_t excused = rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY];
+    double frac = rr.rays ? (double)excused / (double)rr.rays : 0.0;
+    TRYR(hs_check_set_bound(r, 0, err,
+                            "0 leaf violations, 0 ray failures, at most %.0f%% of the rays excused",
+                            100 * HS_KD_MAX_EXCUSED_DEFAULT));
+    int holds = xr.holds && (!rays || (rr.holds && frac <= HS_KD_MAX_EXCUSED_DEFAULT));
     return hs_check_set_verdict(
         r, holds ? HS_VERDICT_HOLDS : HS_VERDICT_FAILS, err,
         "%llu leaf violations over %llu leaves, %llu of %llu rays wrong "

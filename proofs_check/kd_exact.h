@@ -223,6 +223,11 @@ typedef struct hs_kd_rays_opts {
     unsigned max_viol; /* 0: HS_KDX_MAX_VIOL */
 } hs_kd_rays_opts;
 
+/* Default limit on the fraction of excused rays (near ties and boundary
+ * hits are not judged): above it the ray claim is not shown (check kd
+ * --max-excused, check all). */
+#define HS_KD_MAX_EXCUSED_DEFAULT 0.5
+
 typedef struct hs_kd_rays_report {
     int from_view;
     uint64_t rays, seed;

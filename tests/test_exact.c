@@ -1143,6 +1143,13 @@ static void cli_check(void) {
     CHECK(run_cli("check kd --family hard --n 5000 --lazy --rays 100 --json", out, sizeof out) ==
           0);
     CHECK(out[0] == '{' && strstr(out, "\"holds\":true") && strstr(out, "\"lazy\":1"));
+    /* The excused-ray limit can fail the check: hard's coincident
+     * duplicates always leave some rays excused. */
+    CHECK(strstr(out, "\"excused_fraction\":") && !strstr(out, "\"excused\":0,"));
+    CHECK(run_cli("check kd --family hard --n 5000 --lazy --rays 100 --max-excused 0", out,
+                  sizeof out) == 1);
+    CHECK(strstr(out, "OVER: the ray claim is not shown") && strstr(out, "a claim FAILS"));
+    CHECK(run_cli("check kd --family hard --max-excused 2", out, sizeof out) == 2);
     CHECK(run_cli("check kd --family nope", out, sizeof out) == 2);
     CHECK(run_cli("check kd --family courtyard --rays x", out, sizeof out) == 2);
     CHECK(run_cli("check bvh --family courtyard", out, sizeof out) == 2);
