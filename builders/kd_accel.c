@@ -48,17 +48,8 @@ static hs_status kd_node(const hs_accel *a, const hs_accel_node *n, hs_accel_nod
                            n->depth);
         /* Child voxels: the parent's, cut at the plane (kdtree.h). */
         const float s = kn->u.split;
-        hs_aabb lo = n->bounds, hi = n->bounds;
-        if (k == 0) {
-            lo.hi.x = s;
-            hi.lo.x = s;
-        } else if (k == 1) {
-            lo.hi.y = s;
-            hi.lo.y = s;
-        } else {
-            lo.hi.z = s;
-            hi.lo.z = s;
-        }
+        hs_aabb lo, hi;
+        hs_aabb_split(n->bounds, (int)k, s, &lo, &hi);
         out->kind = HS_ACCEL_INNER;
         out->nchildren = 2;
         out->child[0] = (hs_accel_node){&kn->p.child[0], lo, n->depth + 1};

@@ -63,21 +63,6 @@ static const char axis_name[3] = {'x', 'y', 'z'};
 
 /* ==== structural walk ================================================= */
 
-static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
-    *lo = vox;
-    *hi = vox;
-    if (axis == 0) {
-        lo->hi.x = pos;
-        hi->lo.x = pos;
-    } else if (axis == 1) {
-        lo->hi.y = pos;
-        hi->lo.y = pos;
-    } else {
-        lo->hi.z = pos;
-        hi->lo.z = pos;
-    }
-}
-
 static int check_leaf(vstate *v, const hs_kd_node *nd, hs_aabb vox, unsigned depth) {
     char pb[PATH_MAX_LEN], b1[128], b2[128];
     uint32_t c = nd->u.count;
@@ -180,7 +165,7 @@ static int walk(vstate *v, const hs_kd_node *nd, hs_aabb vox, unsigned depth) {
         }
         v->inner++;
         hs_aabb lv, hv;
-        child_voxels(vox, (int)k, s, &lv, &hv);
+        hs_aabb_split(vox, (int)k, s, &lv, &hv);
         const hs_kd_node *ch = nd->p.child;
         v->path[depth] = '0';
         if (!walk(v, &ch[0], lv, depth + 1)) return 0;
@@ -260,7 +245,7 @@ static int need_box(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox, hs
         float s = nd->u.split;
         int below = hs_vget(ext.lo, (int)k)<s, above = hs_vget(ext.hi, (int)k)> s;
         hs_aabb lv, hv;
-        child_voxels(vox, (int)k, s, &lv, &hv);
+        hs_aabb_split(vox, (int)k, s, &lv, &hv);
         const hs_kd_node *ch = nd->p.child;
         if (!below && !above) {
             /* In the plane: either side will do. */
@@ -339,7 +324,7 @@ static int need_poly(vstate *v, uint32_t p, const hs_kd_node *nd, hs_aabb vox, c
         }
         fresh = 0;
         hs_aabb lv, hv;
-        child_voxels(vox, (int)k, s, &lv, &hv);
+        hs_aabb_split(vox, (int)k, s, &lv, &hv);
         const hs_kd_node *ch = nd->p.child;
         if (!below && !above) {
             /* Exactly in the plane: either side. (The clip only sets the

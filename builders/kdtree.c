@@ -140,21 +140,6 @@ static void publish_inner(hs_kd_node *n, int axis) {
     __atomic_store_n(&n->kind, (uint32_t)axis, __ATOMIC_RELEASE);
 }
 
-static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
-    *lo = vox;
-    *hi = vox;
-    if (axis == 0) {
-        lo->hi.x = pos;
-        hi->lo.x = pos;
-    } else if (axis == 1) {
-        lo->hi.y = pos;
-        hi->lo.y = pos;
-    } else {
-        lo->hi.z = pos;
-        hi->lo.z = pos;
-    }
-}
-
 static hs_status check_decision(const hs_kd_decision *d, hs_aabb vox, hs_err *err) {
     if (d->leaf) return HS_OK;
     if (d->axis < 0 || d->axis > 2 || !(d->pos > hs_vget(vox.lo, d->axis)) ||
@@ -233,7 +218,7 @@ static hs_status build_eager(hs_kd_tree *t, void *root, hs_counters *c, hs_err *
         }
         publish_inner(w.node, d.axis);
         hs_aabb lo, hi;
-        child_voxels(w.vox, d.axis, d.pos, &lo, &hi);
+        hs_aabb_split(w.vox, d.axis, d.pos, &lo, &hi);
         if (sp + 2 > cap) { /* a split at the depth cap */
             im->ops->free_state(im->ctx, d.below);
             im->ops->free_state(im->ctx, d.above);
@@ -362,7 +347,7 @@ static hs_status expand_locked(hs_kd_tree *t, hs_kd_node *n, hs_counters *c, hs_
     t->unbuilt--;
     if (!d.leaf) {
         hs_aabb lo, hi;
-        child_voxels(p->vox, d.axis, d.pos, &lo, &hi);
+        hs_aabb_split(p->vox, d.axis, d.pos, &lo, &hi);
         (void)make_unbuilt(t, &ch[0], d.below, lo, p->depth + 1); /* records reserved */
         (void)make_unbuilt(t, &ch[1], d.above, hi, p->depth + 1);
         publish_inner(n, d.axis);

@@ -106,6 +106,22 @@ static inline hs_aabb hs_aabb_empty(void) {
 static inline int hs_aabb_is_empty(hs_aabb b) {
     return b.lo.x > b.hi.x || b.lo.y > b.hi.y || b.lo.z > b.hi.z;
 }
+/* The two halves of b cut at pos across axis (0 x, 1 y, 2 z): *lo below,
+ * *hi above (a k-d node's child voxels). */
+static inline void hs_aabb_split(hs_aabb b, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
+    *lo = b;
+    *hi = b;
+    if (axis == 0) {
+        lo->hi.x = pos;
+        hi->lo.x = pos;
+    } else if (axis == 1) {
+        lo->hi.y = pos;
+        hi->lo.y = pos;
+    } else {
+        lo->hi.z = pos;
+        hi->lo.z = pos;
+    }
+}
 static inline hs_aabb hs_aabb_union(hs_aabb a, hs_aabb b) {
     hs_aabb r = {hs_vmin(a.lo, b.lo), hs_vmax(a.hi, b.hi)};
     return r;

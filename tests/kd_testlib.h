@@ -345,21 +345,6 @@ typedef struct tl_stats {
     uint64_t inner, leaves, refs, unbuilt, depth_max, empty_leaves;
 } tl_stats;
 
-static inline void tl_child_voxels(hs_aabb v, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
-    *lo = v;
-    *hi = v;
-    if (axis == 0) {
-        lo->hi.x = pos;
-        hi->lo.x = pos;
-    } else if (axis == 1) {
-        lo->hi.y = pos;
-        hi->lo.y = pos;
-    } else {
-        lo->hi.z = pos;
-        hi->lo.z = pos;
-    }
-}
-
 /* Structure and soundness over the built part of the tree. */
 static inline int tl_walk(const hs_kd_tree *t, const hs_kd_node *n, hs_aabb vox, unsigned depth,
                           tl_stats *st, char *msg) {
@@ -408,7 +393,7 @@ static inline int tl_walk(const hs_kd_tree *t, const hs_kd_node *n, hs_aabb vox,
         return 0;
     }
     hs_aabb a, b;
-    tl_child_voxels(vox, (int)k, n->u.split, &a, &b);
+    hs_aabb_split(vox, (int)k, n->u.split, &a, &b);
     return tl_walk(t, &n->p.child[0], a, depth + 1, st, msg) &&
            tl_walk(t, &n->p.child[1], b, depth + 1, st, msg);
 }
@@ -550,7 +535,7 @@ static inline double tl_csam_node(const hs_kd_node *n, hs_aabb vox, const hs_sah
     if (k == HS_KD_LEAF) return hs_sah_leaf(s, n->u.count);
     if (k > 2) return 0;
     hs_aabb a, b;
-    tl_child_voxels(vox, (int)k, n->u.split, &a, &b);
+    hs_aabb_split(vox, (int)k, n->u.split, &a, &b);
     double A = hs_aabb_area(vox);
     double pa = A > 0 ? hs_aabb_area(a) / A : 0.5, pb = A > 0 ? hs_aabb_area(b) / A : 0.5;
     return s->c_i + pa * tl_csam_node(&n->p.child[0], a, s) +

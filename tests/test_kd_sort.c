@@ -109,21 +109,6 @@ static hs_hier *hier_of(const tribuf *b) {
 
 /* ==== tree helpers ===================================================== */
 
-static void child_voxels(hs_aabb vox, int axis, float pos, hs_aabb *lo, hs_aabb *hi) {
-    *lo = vox;
-    *hi = vox;
-    if (axis == 0) {
-        lo->hi.x = pos;
-        hi->lo.x = pos;
-    } else if (axis == 1) {
-        lo->hi.y = pos;
-        hi->lo.y = pos;
-    } else {
-        lo->hi.z = pos;
-        hi->lo.z = pos;
-    }
-}
-
 /* Node-for-node equality: kinds, plane bits, leaf reference lists. With
  * prefix set, an unbuilt node of a (a lazy tree) matches any node of b. */
 static int tree_equal_ex(const hs_kd_node *a, const hs_kd_node *b, unsigned depth, int prefix) {
@@ -163,7 +148,7 @@ static int tree_equal(const hs_kd_node *a, const hs_kd_node *b, unsigned depth) 
 static double csam(const hs_kd_node *n, hs_aabb vox, const hs_sah *s) {
     if (n->kind == HS_KD_LEAF) return hs_sah_leaf(s, n->u.count);
     hs_aabb l, r;
-    child_voxels(vox, (int)n->kind, n->u.split, &l, &r);
+    hs_aabb_split(vox, (int)n->kind, n->u.split, &l, &r);
     double A = hs_aabb_area(vox), al = hs_aabb_area(l), ar = hs_aabb_area(r);
     double pl = A > 0 ? al / A : 0.5, pr = A > 0 ? ar / A : 0.5;
     return s->c_i + pl * csam(&n->p.child[0], l, s) + pr * csam(&n->p.child[1], r, s);
@@ -611,7 +596,7 @@ static void bf_walk(bf *x, const hs_kd_node *n, hs_aabb vox, unsigned depth) {
         return;
     }
     hs_aabb l, r;
-    child_voxels(vox, (int)n->kind, n->u.split, &l, &r);
+    hs_aabb_split(vox, (int)n->kind, n->u.split, &l, &r);
     bf_walk(x, &n->p.child[0], l, depth + 1);
     bf_walk(x, &n->p.child[1], r, depth + 1);
 }
@@ -863,7 +848,7 @@ static uint64_t thin_violations(const hs_kd_node *n, hs_aabb vox) {
         else if (slab && (lo_empty || hi_empty))
             k++;
         hs_aabb l, r;
-        child_voxels(vox, a, s, &l, &r);
+        hs_aabb_split(vox, a, s, &l, &r);
         k += thin_violations(lo, l);
         n = hi;
         vox = r;
@@ -1122,7 +1107,7 @@ static int lean_node(const hs_kd_ops *ops, void *ctx, void *st, hs_kd_node *n, h
     n->u.split = d.pos;
     n->p.child = ch;
     hs_aabb l, r;
-    child_voxels(vox, d.axis, d.pos, &l, &r);
+    hs_aabb_split(vox, d.axis, d.pos, &l, &r);
     int ok = lean_node(ops, ctx, d.below, &ch[0], l, depth + 1);
     if (ok) return lean_node(ops, ctx, d.above, &ch[1], r, depth + 1);
     ops->free_state(ctx, d.above);
