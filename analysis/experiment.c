@@ -84,17 +84,3 @@ void hs_run_json(const hs_run *r, FILE *f) {
     hs_counters_json(&r->build, f);
     fputc('}', f);
 }
-
-void hs_json_str(FILE *f, const char *s) {
-    fputc('"', f);
-    for (; s && *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            fprintf(f, "\\%c", c);
-        else if (c < 0x20)
-            fprintf(f, "\\u%04x", c);
-        else
-            fputc(c, f);
-    }
-    fputc('"', f);
-}

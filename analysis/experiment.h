@@ -22,6 +22,7 @@
 
 #include "builders/accel.h"
 #include "builders/view_trace.h"
+#include "json_out.h" /* hs_json_str */
 
 #ifdef __cplusplus
 extern "C" {
@@ -52,10 +53,6 @@ uint64_t hs_distinct_hits(const hs_hit *hits, size_t m, uint32_t n);
 
 /* One JSON object (no newline) with every field of r. */
 void hs_run_json(const hs_run *r, FILE *f);
-
-/* A JSON string: s in quotes, with '"', '\\' and control characters
- * escaped (NULL writes ""). */
-void hs_json_str(FILE *f, const char *s);
 
 #ifdef __cplusplus
 }

@@ -1,6 +1,7 @@
 /* analysis/fit.c: weighted least squares, model choice by AICc, power-law
  * bootstrap, doubling ratios and the two-variable lazy model (fit.h). */
 #include "fit.h"
+#include "json_out.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -716,33 +717,9 @@ hs_status hs_fit_lazy_choose(const double *v, const double *n, const double *y, 
 
 /* ==== output ========================================================== */
 
-static void jnum(FILE *f, double x) {
-    if (!isfinite(x)) {
-        fputs("null", f);
-        return;
-    }
-    char b[40];
-    snprintf(b, sizeof b, "%.15g", x);
-    if (strtod(b, NULL) != x) snprintf(b, sizeof b, "%.17g", x);
-    fputs(b, f);
-}
-
-static void jstr(FILE *f, const char *s) {
-    fputc('"', f);
-    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-        if (*p == '"' || *p == '\\')
-            fprintf(f, "\\%c", *p);
-        else if (*p < 0x20)
-            fprintf(f, "\\u%04x", *p);
-        else
-            fputc(*p, f);
-    }
-    fputc('"', f);
-}
-
 static void jkey(FILE *f, const char *k, int first) {
     if (!first) fputc(',', f);
-    jstr(f, k);
+    hs_json_str_or_null(f, k);
     fputc(':', f);
 }
 
@@ -779,31 +756,31 @@ void hs_fit_choice_json(const hs_fit_choice *c, FILE *f) {
     fputs(c->decided ? "true" : "false", f);
     jkey(f, "class", 0);
     if (c->decided)
-        jstr(f, hs_fit_class_key(c->best));
+        hs_json_str_or_null(f, hs_fit_class_key(c->best));
     else
         fputs("null", f);
     jkey(f, "best", 0);
     if (c->best < HS_FIT_NCLASSES)
-        jstr(f, hs_fit_class_key(c->best));
+        hs_json_str_or_null(f, hs_fit_class_key(c->best));
     else
         fputs("null", f);
     jkey(f, "runner_up", 0);
     if (c->runner_up < HS_FIT_NCLASSES)
-        jstr(f, hs_fit_class_key(c->runner_up));
+        hs_json_str_or_null(f, hs_fit_class_key(c->runner_up));
     else
         fputs("null", f);
     jkey(f, "margin", 0);
-    jnum(f, c->margin);
+    hs_json_num(f, c->margin);
     jkey(f, "margin_needed", 0);
-    jnum(f, c->opts.margin);
+    hs_json_num(f, c->opts.margin);
     jkey(f, "growth_evident", 0);
     fputs(c->growth_evident ? "true" : "false", f);
     jkey(f, "flat_bound", 0);
-    jnum(f, c->flat_bound);
+    hs_json_num(f, c->flat_bound);
     jkey(f, "flat_tol", 0);
-    jnum(f, c->opts.flat_tol);
+    hs_json_num(f, c->opts.flat_tol);
     jkey(f, "why", 0);
-    jstr(f, c->why ? c->why : "");
+    hs_json_str_or_null(f, c->why ? c->why : "");
     jkey(f, "models", 0);
     fputc('{', f);
     for (int k = 0; k < HS_FIT_NCLASSES; k++) {
@@ -815,15 +792,15 @@ void hs_fit_choice_json(const hs_fit_choice *c, FILE *f) {
         jkey(f, "candidate", 0);
         fputs(md->candidate ? "true" : "false", f);
         jkey(f, "a", 0);
-        jnum(f, md->ok ? md->a : NAN);
+        hs_json_num(f, md->ok ? md->a : NAN);
         jkey(f, "b", 0);
-        jnum(f, md->ok ? md->b : NAN);
+        hs_json_num(f, md->ok ? md->b : NAN);
         jkey(f, "rel_rms", 0);
-        jnum(f, md->ok ? md->rel_rms : NAN);
+        hs_json_num(f, md->ok ? md->rel_rms : NAN);
         jkey(f, "aicc", 0);
-        jnum(f, md->aicc);
+        hs_json_num(f, md->aicc);
         jkey(f, "weight", 0);
-        jnum(f, md->weight);
+        hs_json_num(f, md->weight);
         fputc('}', f);
     }
     fputs("}}", f);
@@ -866,29 +843,29 @@ void hs_fit_lazy_json(const hs_fit_lazy *c, FILE *f) {
     fputs(c->decided ? "true" : "false", f);
     jkey(f, "model", 0);
     if (c->decided)
-        jstr(f, hs_fit_lazy_key(c->best));
+        hs_json_str_or_null(f, hs_fit_lazy_key(c->best));
     else
         fputs("null", f);
     jkey(f, "best", 0);
     if (c->best < HS_FIT_LAZY_NCLASSES)
-        jstr(f, hs_fit_lazy_key(c->best));
+        hs_json_str_or_null(f, hs_fit_lazy_key(c->best));
     else
         fputs("null", f);
     jkey(f, "runner_up", 0);
     if (c->runner_up < HS_FIT_LAZY_NCLASSES)
-        jstr(f, hs_fit_lazy_key(c->runner_up));
+        hs_json_str_or_null(f, hs_fit_lazy_key(c->runner_up));
     else
         fputs("null", f);
     jkey(f, "margin", 0);
-    jnum(f, c->margin);
+    hs_json_num(f, c->margin);
     jkey(f, "margin_needed", 0);
-    jnum(f, c->opts.margin);
+    hs_json_num(f, c->opts.margin);
     jkey(f, "margin_v_log_n", 0);
-    jnum(f, c->margin_vlogn);
+    hs_json_num(f, c->margin_vlogn);
     jkey(f, "n_term_bound", 0);
-    jnum(f, c->nterm_bound);
+    hs_json_num(f, c->nterm_bound);
     jkey(f, "why", 0);
-    jstr(f, c->why ? c->why : "");
+    hs_json_str_or_null(f, c->why ? c->why : "");
     jkey(f, "models", 0);
     fputc('{', f);
     for (int k = 0; k < HS_FIT_LAZY_NCLASSES; k++) {
@@ -902,14 +879,14 @@ void hs_fit_lazy_json(const hs_fit_lazy *c, FILE *f) {
         const char *names[3] = {"a", "b_v", "c_n"};
         for (int j = 0; j < 3; j++) {
             jkey(f, names[j], 0);
-            jnum(f, md->ok ? md->coef[j] : NAN);
+            hs_json_num(f, md->ok ? md->coef[j] : NAN);
         }
         jkey(f, "rel_rms", 0);
-        jnum(f, md->ok ? md->rel_rms : NAN);
+        hs_json_num(f, md->ok ? md->rel_rms : NAN);
         jkey(f, "aicc", 0);
-        jnum(f, md->aicc);
+        hs_json_num(f, md->aicc);
         jkey(f, "weight", 0);
-        jnum(f, md->weight);
+        hs_json_num(f, md->weight);
         fputc('}', f);
     }
     fputs("}}", f);

@@ -2,6 +2,7 @@
  * acceleration structure (walked through hs_accel); JSON and text output
  * (see metrics.h). */
 #include "metrics.h"
+#include "json_out.h"
 
 #include <inttypes.h>
 #include <math.h>
@@ -202,54 +203,25 @@ hs_status hs_metrics_rays(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
 
 /* ==== output ========================================================== */
 
-/* Shortest of %.15g / %.17g that reads back as x; null if not finite. */
-static void jnum(FILE *f, double x) {
-    if (!isfinite(x)) {
-        fputs("null", f);
-        return;
-    }
-    char b[40];
-    snprintf(b, sizeof b, "%.15g", x);
-    if (strtod(b, NULL) != x) snprintf(b, sizeof b, "%.17g", x);
-    fputs(b, f);
-}
-
-static void jstr(FILE *f, const char *s) {
-    if (!s) {
-        fputs("null", f);
-        return;
-    }
-    fputc('"', f);
-    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-        if (*p == '"' || *p == '\\')
-            fprintf(f, "\\%c", *p);
-        else if (*p < 0x20)
-            fprintf(f, "\\u%04x", *p);
-        else
-            fputc(*p, f);
-    }
-    fputc('"', f);
-}
-
 static void jcost(FILE *f, const hs_kd_cost *c) {
     fputs("{\"sah\":{\"name\":", f);
-    jstr(f, c->sah.name);
+    hs_json_str_or_null(f, c->sah.name);
     fputs(",\"c_i\":", f);
-    jnum(f, c->sah.c_i);
+    hs_json_num(f, c->sah.c_i);
     fputs(",\"k_i\":", f);
-    jnum(f, c->sah.k_i);
+    hs_json_num(f, c->sah.k_i);
     fputs(",\"empty_bonus\":", f);
-    jnum(f, c->sah.empty_bonus);
+    hs_json_num(f, c->sah.empty_bonus);
     fputs("},\"c_sam\":", f);
-    jnum(f, c->c_sam);
+    hs_json_num(f, c->c_sam);
     fputs(",\"c_sam_inner\":", f);
-    jnum(f, c->inner_part);
+    hs_json_num(f, c->inner_part);
     fputs(",\"c_sam_leaves\":", f);
-    jnum(f, c->leaf_part);
+    hs_json_num(f, c->leaf_part);
     fputs(",\"c_leaf\":", f);
-    jnum(f, c->c_leaf);
+    hs_json_num(f, c->c_leaf);
     fputs(",\"q\":", f);
-    jnum(f, c->q);
+    hs_json_num(f, c->q);
     fputc('}', f);
 }
 
@@ -262,15 +234,15 @@ void hs_kd_metrics_json(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f
             m->prims, m->nodes, m->inner, m->leaves, m->empty_leaves, m->unbuilt, m->refs,
             m->distinct, m->leaf_max, m->depth_max);
     fputs(",\"depth_mean\":", f);
-    jnum(f, m->depth_mean);
+    hs_json_num(f, m->depth_mean);
     fputs(",\"depth_mean_sa\":", f);
-    jnum(f, m->depth_mean_sa);
+    hs_json_num(f, m->depth_mean_sa);
     fputs(",\"refs_per_prim\":", f);
-    jnum(f, m->refs_per_prim);
+    hs_json_num(f, m->refs_per_prim);
     fputs(",\"refs_per_leaf\":", f);
-    jnum(f, m->refs_per_leaf);
+    hs_json_num(f, m->refs_per_leaf);
     fputs(",\"unbuilt_prob\":", f);
-    jnum(f, m->unbuilt_prob);
+    hs_json_num(f, m->unbuilt_prob);
     fprintf(f, ",\"complete\":%s", m->complete ? "true" : "false");
     /* Histogram up to the last non-empty bucket. */
     int last = 0;
@@ -290,19 +262,19 @@ void hs_kd_metrics_json(const hs_kd_metrics *m, const hs_ray_metrics *r, FILE *f
         return;
     }
     fputs("{\"view\":", f);
-    jstr(f, r->view);
+    hs_json_str_or_null(f, r->view);
     fprintf(f, ",\"width\":%u,\"height\":%u,\"rays\":%" PRIu64 ",\"hits\":%" PRIu64, r->width,
             r->height, r->rays, r->hits);
     fputs(",\"nodes_per_ray\":", f);
-    jnum(f, r->nodes_per_ray);
+    hs_json_num(f, r->nodes_per_ray);
     fputs(",\"tris_per_ray\":", f);
-    jnum(f, r->tris_per_ray);
+    hs_json_num(f, r->tris_per_ray);
     fputs(",\"cost_per_ray\":", f);
-    jnum(f, r->cost_per_ray);
+    hs_json_num(f, r->cost_per_ray);
     fprintf(f, ",\"cost_max\":%" PRIu64 ",\"expansions\":%" PRIu64 ",\"threads\":%u", r->cost_max,
             r->expansions, r->threads);
     fputs(",\"rays_per_s\":", f);
-    jnum(f, r->rays_per_s);
+    hs_json_num(f, r->rays_per_s);
     fputs("}}", f);
 }
 

@@ -10,7 +10,7 @@
 
 #include <stdio.h>
 
-#include "analysis/experiment.h" /* hs_json_str: JSON strings */
+#include "analysis/json_out.h"
 #include "scenes/hier.h"
 #include "scenes/scene.h"
 

@@ -1,6 +1,7 @@
 /* proofs_check/verdict.c: check result records and their human, JSON and
  * JUnit XML outputs (see verdict.h). */
 #include "verdict.h"
+#include "analysis/json_out.h"
 
 #include <inttypes.h>
 #include <math.h>
@@ -255,72 +256,40 @@ void hs_check_print(const hs_check_result *r, FILE *f) {
 
 /* ==== JSON ============================================================ */
 
-static void jnum(FILE *f, double x) {
-    if (!isfinite(x)) {
-        fputs("null", f);
-        return;
-    }
-    char b[40];
-    snprintf(b, sizeof b, "%.15g", x);
-    if (strtod(b, NULL) != x) snprintf(b, sizeof b, "%.17g", x);
-    fputs(b, f);
-}
-
-static void jstr(FILE *f, const char *s) {
-    if (!s) {
-        fputs("null", f);
-        return;
-    }
-    fputc('"', f);
-    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
-        if (*p == '"' || *p == '\\')
-            fprintf(f, "\\%c", *p);
-        else if (*p == '\n')
-            fputs("\\n", f);
-        else if (*p == '\t')
-            fputs("\\t", f);
-        else if (*p < 0x20 || *p == 0x7f)
-            fprintf(f, "\\u%04x", *p);
-        else
-            fputc(*p, f);
-    }
-    fputc('"', f);
-}
-
 void hs_check_json(const hs_check_result *r, FILE *f) {
     hs_verdict v = verdict_of(r);
     fputs("{\"schema\":", f);
-    jstr(f, HS_CHECK_SCHEMA);
+    hs_json_str_or_null(f, HS_CHECK_SCHEMA);
     fputs(",\"claim\":", f);
-    jstr(f, r->claim);
+    hs_json_str_or_null(f, r->claim);
     fputs(",\"title\":", f);
-    jstr(f, r->title);
+    hs_json_str_or_null(f, r->title);
     fputs(",\"section\":", f);
-    jstr(f, r->section);
+    hs_json_str_or_null(f, r->section);
     fputs(",\"input\":", f);
-    jstr(f, r->input);
+    hs_json_str_or_null(f, r->input);
     fputs(",\"verdict\":", f);
-    jstr(f, hs_verdict_key(v));
+    hs_json_str_or_null(f, hs_verdict_key(v));
     fprintf(f, ",\"holds\":%s,\"tested\":%s,\"exit_code\":%d",
             v == HS_VERDICT_HOLDS ? "true" : "false",
             v == HS_VERDICT_HOLDS || v == HS_VERDICT_FAILS ? "true" : "false", hs_verdict_exit(v));
     fputs(",\"reason\":", f);
-    jstr(f, r->reason ? r->reason : (r->verdict_set ? "" : "no verdict was set"));
+    hs_json_str_or_null(f, r->reason ? r->reason : (r->verdict_set ? "" : "no verdict was set"));
     fputs(",\"bound\":", f);
-    jstr(f, r->bound);
+    hs_json_str_or_null(f, r->bound);
     fputs(",\"bound_value\":", f);
-    jnum(f, r->bound_value);
+    hs_json_num(f, r->bound_value);
     fputs(",\"measured\":{", f);
     for (size_t i = 0; i < r->nvalues; i++) {
         const hs_check_value *x = &r->values[i];
         if (i) fputc(',', f);
-        jstr(f, x->name);
+        hs_json_str_or_null(f, x->name);
         fputc(':', f);
         switch (x->kind) {
-        case HS_VALUE_NUM: jnum(f, x->num); break;
+        case HS_VALUE_NUM: hs_json_num(f, x->num); break;
         case HS_VALUE_INT: fprintf(f, "%" PRId64, x->i); break;
         case HS_VALUE_BOOL: fputs(x->b ? "true" : "false", f); break;
-        case HS_VALUE_STR: jstr(f, x->str); break;
+        case HS_VALUE_STR: hs_json_str_or_null(f, x->str); break;
         }
     }
     fputs("},\"units\":{", f);
@@ -329,12 +298,12 @@ void hs_check_json(const hs_check_result *r, FILE *f) {
         if (!r->values[i].unit) continue;
         if (!first) fputc(',', f);
         first = 0;
-        jstr(f, r->values[i].name);
+        hs_json_str_or_null(f, r->values[i].name);
         fputc(':', f);
-        jstr(f, r->values[i].unit);
+        hs_json_str_or_null(f, r->values[i].unit);
     }
     fputs("},\"seconds\":", f);
-    jnum(f, r->seconds);
+    hs_json_num(f, r->seconds);
     fputs("}\n", f);
 }
 
