@@ -9,13 +9,26 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cf=${CLANG_FORMAT:-clang-format}
-command -v "$cf" >/dev/null || { echo "format.sh: $cf not found (apt-get install clang-format)" >&2; exit 2; }
 check=0
 case "${1:-}" in
     --check) check=1 ;;
     "") ;;
     *) echo "usage: scripts/format.sh [--check]" >&2; exit 2 ;;
 esac
+# --check exits 77 (ctest's skip, tests/style.cmake) where it cannot judge:
+# no clang-format, another major version than the style was tuned for (14:
+# others break lines differently), or no git checkout to list files from.
+skip() { echo "format.sh: $*; not checked" >&2; exit 77; }
+if ! command -v "$cf" >/dev/null; then
+    [ $check = 1 ] && skip "$cf not found (apt-get install clang-format)"
+    echo "format.sh: $cf not found (apt-get install clang-format)" >&2
+    exit 2
+fi
+if [ $check = 1 ]; then
+    ver=$("$cf" --version | grep -o 'version [0-9]*' | head -1 | cut -d' ' -f2)
+    [ "$ver" = 14 ] || skip "clang-format ${ver:-?} found, the style is for clang-format 14"
+    git rev-parse --is-inside-work-tree >/dev/null 2>&1 || skip "not a git checkout"
+fi
 mapfile -d '' files < <(git ls-files -z -- '*.c' '*.h' '*.cpp' '*.hpp')
 [ ${#files[@]} -gt 0 ] || exit 0
 if [ $check = 0 ]; then
