@@ -755,20 +755,12 @@ void hs_fit_choice_json(const hs_fit_choice *c, FILE *f) {
     jkey(f, "decided", 0);
     fputs(c->decided ? "true" : "false", f);
     jkey(f, "class", 0);
-    if (c->decided)
-        hs_json_str_or_null(f, hs_fit_class_key(c->best));
-    else
-        fputs("null", f);
+    hs_json_str_or_null(f, (c->decided) ? hs_fit_class_key(c->best) : NULL);
     jkey(f, "best", 0);
-    if (c->best < HS_FIT_NCLASSES)
-        hs_json_str_or_null(f, hs_fit_class_key(c->best));
-    else
-        fputs("null", f);
+    hs_json_str_or_null(f, (c->best < HS_FIT_NCLASSES) ? hs_fit_class_key(c->best) : NULL);
     jkey(f, "runner_up", 0);
-    if (c->runner_up < HS_FIT_NCLASSES)
-        hs_json_str_or_null(f, hs_fit_class_key(c->runner_up));
-    else
-        fputs("null", f);
+    hs_json_str_or_null(f,
+                        (c->runner_up < HS_FIT_NCLASSES) ? hs_fit_class_key(c->runner_up) : NULL);
     jkey(f, "margin", 0);
     hs_json_num(f, c->margin);
     jkey(f, "margin_needed", 0);
@@ -842,20 +834,12 @@ void hs_fit_lazy_json(const hs_fit_lazy *c, FILE *f) {
     jkey(f, "decided", 0);
     fputs(c->decided ? "true" : "false", f);
     jkey(f, "model", 0);
-    if (c->decided)
-        hs_json_str_or_null(f, hs_fit_lazy_key(c->best));
-    else
-        fputs("null", f);
+    hs_json_str_or_null(f, (c->decided) ? hs_fit_lazy_key(c->best) : NULL);
     jkey(f, "best", 0);
-    if (c->best < HS_FIT_LAZY_NCLASSES)
-        hs_json_str_or_null(f, hs_fit_lazy_key(c->best));
-    else
-        fputs("null", f);
+    hs_json_str_or_null(f, (c->best < HS_FIT_LAZY_NCLASSES) ? hs_fit_lazy_key(c->best) : NULL);
     jkey(f, "runner_up", 0);
-    if (c->runner_up < HS_FIT_LAZY_NCLASSES)
-        hs_json_str_or_null(f, hs_fit_lazy_key(c->runner_up));
-    else
-        fputs("null", f);
+    hs_json_str_or_null(f, (c->runner_up < HS_FIT_LAZY_NCLASSES) ? hs_fit_lazy_key(c->runner_up)
+                                                                 : NULL);
     jkey(f, "margin", 0);
     hs_json_num(f, c->margin);
     jkey(f, "margin_needed", 0);

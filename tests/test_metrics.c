@@ -10,6 +10,7 @@
 #include "analysis/image.h"
 #include "analysis/metrics.h"
 #include "check.h"
+#include "jsonv.h"
 #include "kd_as_accel.h"
 #include "refbuild.h"
 #include "scenes/gen.h"
@@ -517,88 +518,6 @@ static void ray_metrics(void) {
 }
 
 /* ==== JSON ============================================================ */
-
-/* A strict JSON validator (RFC 8259 grammar, no extensions). */
-static const char *js_ws(const char *p) {
-    while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r') p++;
-    return p;
-}
-static const char *js_value(const char *p, int depth);
-static const char *js_string(const char *p) {
-    if (*p++ != '"') return NULL;
-    while (*p != '"') {
-        if ((unsigned char)*p < 0x20) return NULL;
-        if (*p == '\\') {
-            p++;
-            if (*p == 'u') {
-                for (int i = 1; i <= 4; i++)
-                    if (!strchr("0123456789abcdefABCDEF", p[i]) || !p[i]) return NULL;
-                p += 4;
-            } else if (!*p || !strchr("\"\\/bfnrt", *p)) {
-                return NULL;
-            }
-        }
-        p++;
-    }
-    return p + 1;
-}
-static const char *js_number(const char *p) {
-    if (*p == '-') p++;
-    if (*p == '0')
-        p++;
-    else if (*p >= '1' && *p <= '9')
-        while (*p >= '0' && *p <= '9') p++;
-    else
-        return NULL;
-    if (*p == '.') {
-        p++;
-        if (!(*p >= '0' && *p <= '9')) return NULL;
-        while (*p >= '0' && *p <= '9') p++;
-    }
-    if (*p == 'e' || *p == 'E') {
-        p++;
-        if (*p == '+' || *p == '-') p++;
-        if (!(*p >= '0' && *p <= '9')) return NULL;
-        while (*p >= '0' && *p <= '9') p++;
-    }
-    return p;
-}
-static const char *js_value(const char *p, int depth) {
-    if (depth > 64) return NULL;
-    p = js_ws(p);
-    if (*p == '{' || *p == '[') {
-        char close = *p == '{' ? '}' : ']';
-        int obj = *p == '{';
-        p = js_ws(p + 1);
-        if (*p == close) return p + 1;
-        for (;;) {
-            if (obj) {
-                p = js_string(js_ws(p));
-                if (!p) return NULL;
-                p = js_ws(p);
-                if (*p++ != ':') return NULL;
-            }
-            p = js_value(p, depth + 1);
-            if (!p) return NULL;
-            p = js_ws(p);
-            if (*p == ',') {
-                p++;
-                continue;
-            }
-            if (*p == close) return p + 1;
-            return NULL;
-        }
-    }
-    if (*p == '"') return js_string(p);
-    if (!strncmp(p, "true", 4)) return p + 4;
-    if (!strncmp(p, "false", 5)) return p + 5;
-    if (!strncmp(p, "null", 4)) return p + 4;
-    return js_number(p);
-}
-static int json_valid(const char *s) {
-    const char *e = js_value(s, 0);
-    return e && *js_ws(e) == '\0';
-}
 
 static char *json_of(const hs_kd_metrics *m, const hs_ray_metrics *r) {
     char *buf = NULL;
