@@ -71,6 +71,26 @@ void hs_table1_emit_times(const hs_table1 *t, FILE *f) {
                          t->cell[c][k].trace_s);
 }
 
+static double cell_cost(const hs_t1_cell *c, int work) {
+    return work ? (double)hs_counters_work(&c->r.build) : c->build_s;
+}
+
+void hs_table1_model(const hs_table1 *t, int pair, int work, hs_t1_model *m) {
+    m->f = m->b = NAN;
+    for (int k = 0; k < HS_T1_VIEWS; k++) m->pred[k] = m->actual[k] = NAN;
+    if (pair < 0 || pair >= HS_T1_CONFIGS / 2 || !hs_t1_configs[2 * pair].lazy) return;
+    const hs_t1_cell *hier = t->cell[2 * pair], *soup = t->cell[2 * pair + 1];
+    for (int k = 0; k < HS_T1_VIEWS; k++)
+        if (!(cell_cost(&hier[k], work) > 0) || !(cell_cost(&soup[k], work) > 0)) return;
+    for (int k = 0; k < HS_T1_VIEWS; k++)
+        m->actual[k] = cell_cost(&soup[k], work) / cell_cost(&hier[k], work);
+    double v0 = (double)soup[0].r.v, v1 = (double)soup[1].r.v;
+    if (v0 == v1) return;
+    m->b = (cell_cost(&soup[1], work) - cell_cost(&soup[0], work)) / (v1 - v0);
+    m->f = cell_cost(&soup[0], work) - m->b * v0;
+    for (int k = 0; k < HS_T1_VIEWS; k++) m->pred[k] = 1 + m->f / cell_cost(&hier[k], work);
+}
+
 void hs_table1_ratios(const hs_table1 *t, int k, hs_t1_ratios *o) {
     memset(o, 0, sizeof *o);
     const hs_t1_cell *lsh = &t->cell[0][k], *ls = &t->cell[1][k], *sort = &t->cell[7][k];
@@ -81,11 +101,39 @@ void hs_table1_ratios(const hs_table1 *t, int k, hs_t1_ratios *o) {
     o->work_sort = wl > 0 ? hs_counters_work(&sort->r.build) / wl : NAN;
     for (int c = 0; c < HS_T1_CONFIGS; c += 2)
         o->time_hier[c / 2] = t->cell[c + 1][k].build_s / t->cell[c][k].build_s;
+    for (int j = 0; j < HS_T1_CONFIGS / 2; j++) {
+        double w = (double)hs_counters_work(&t->cell[2 * j][k].r.build);
+        o->work_hier[j] = w > 0 ? hs_counters_work(&t->cell[2 * j + 1][k].r.build) / w : NAN;
+        hs_t1_model m;
+        hs_table1_model(t, j, 0, &m);
+        o->model_time_hier[j] = m.pred[k];
+        hs_table1_model(t, j, 1, &m);
+        o->model_work_hier[j] = m.pred[k];
+    }
     for (int c = 0; c < HS_T1_CONFIGS; c++)
         o->trace_vs_sort[c] = 100.0 * (t->cell[c][k].trace_s / sort->trace_s - 1);
     o->reads = lsh->r.build.prims_touched;
     o->reads_pct = 100.0 * (double)o->reads / (t->ntris ? t->ntris : 1);
     o->reads_per_v = lsh->r.v ? (double)o->reads / (double)lsh->r.v : 0;
+}
+
+/* A lazy soup cell's ratio over its hierarchy partner, and the model's. */
+static void model_json(const hs_table1 *t, int pair, int k, FILE *f) {
+    static const char *const key[2] = {"time", "work"};
+    fprintf(f, ",\"vs_hier\":{");
+    for (int work = 0; work < 2; work++) {
+        hs_t1_model m;
+        hs_table1_model(t, pair, work, &m);
+        fprintf(f, "%s\"%s\":", work ? "," : "", key[work]);
+        hs_json_num(f, m.actual[k]);
+        fprintf(f, ",\"model_%s\":", key[work]);
+        hs_json_num(f, m.pred[k]);
+        fprintf(f, ",\"f_%s\":", key[work]);
+        hs_json_num(f, m.f);
+        fprintf(f, ",\"b_%s\":", key[work]);
+        hs_json_num(f, m.b);
+    }
+    fprintf(f, "}");
 }
 
 void hs_table1_json(const hs_table1 *t, const char *scene, FILE *f) {
@@ -102,6 +150,7 @@ void hs_table1_json(const hs_table1 *t, const char *scene, FILE *f) {
                     hs_t1_view_names[k], cf->lazy, cf->scan, cf->hier, hs_t1_builder(cf)->name,
                     t->p.w, t->p.h, t->p.threads, cell->build_s, cell->trace_s);
             hs_run_json(&cell->r, f);
+            if (cf->lazy && !cf->hier) model_json(t, c / 2, k, f);
             fprintf(f, "}\n");
         }
 }

@@ -67,7 +67,29 @@ typedef struct hs_t1_ratios {
     uint64_t reads;                      /* primitive reads of lazy+scan+hier */
     double reads_pct;                    /* 100 reads / n */
     double reads_per_v;                  /* reads / v (0 when v = 0) */
+    /* The model of the lazy speed-ups, for the lazy pairs j = 0 (scan) and
+     * 1 (sort); NaN for the eager pairs 2, 3 (hs_table1_model). */
+    double work_hier[HS_T1_CONFIGS / 2];       /* work: config 2j+1 over 2j */
+    double model_time_hier[HS_T1_CONFIGS / 2]; /* 1 + F / T of build times */
+    double model_work_hier[HS_T1_CONFIGS / 2]; /* 1 + F / T of counted work */
 } hs_t1_ratios;
+
+/* The model that explains a lazy pair's ratio (README "Table 1"): the lazy
+ * soup build (config 2j+1) costs F + b v on a view, F its O(n) top levels
+ * and b per primitive it sees, fitted exactly through its near and far
+ * cells (v = the cell's v); the lazy hierarchy build (config 2j) costs T
+ * for what the rays see, so soup over hierarchy should be 1 + F / T. A
+ * user sees whether the model explains their scene by putting pred beside
+ * the measured ratio. All NaN when the pair is eager (j >= 2), when both
+ * views have the same v (no fit), or when a cost is zero (lean work). */
+typedef struct hs_t1_model {
+    double f, b;                /* soup cost = f + b v */
+    double pred[HS_T1_VIEWS];   /* 1 + f / T_k */
+    double actual[HS_T1_VIEWS]; /* measured soup_k / T_k */
+} hs_t1_model;
+
+/* work 0: build times; 1: counted work (hs_counters_work). */
+void hs_table1_model(const hs_table1 *t, int pair, int work, hs_t1_model *out);
 
 /* Measures the 16 cells on h with views[0] (near) and views[1] (far).
  * Shows progress on stderr (base.h hs_progress). */

@@ -199,6 +199,16 @@ static void print_work(const hs_table1 *t) {
         }
 }
 
+/* The model 1 + F / T beside a lazy pair's measured ratios (table1.h). */
+static void print_model(const hs_table1 *t, int pair, int k) {
+    hs_t1_model mt, mw;
+    hs_table1_model(t, pair, 0, &mt);
+    hs_table1_model(t, pair, 1, &mw);
+    printf("        model 1 + F/T (F fitted from the lazy %s near and far cells):\n"
+           "        time %.2fx (F %.4g s, %.3g s per v), work %.2fx (F %.4g, %.3g per v)\n",
+           pair ? "sort" : "scan", mt.pred[k], mt.f, mt.b, mw.pred[k], mw.f, mw.b);
+}
+
 /* The ratios the paper quotes, per view. */
 static void print_ratios(const hs_hier *h, const hs_table1 *t, int lean) {
     printf("\nRatios (time from %s; work counted)\n", lean ? "lean" : "this build");
@@ -208,11 +218,15 @@ static void print_ratios(const hs_hier *h, const hs_table1 *t, int lean) {
         hs_table1_ratios(t, k, &q);
         printf("  %s: lazy+scan+hier vs lazy+scan: time %.2fx, work %.2fx\n", vn, q.time_ls,
                q.work_ls);
+        print_model(t, 0, k);
         printf("  %s: lazy+scan+hier vs sort (non-lazy): time %.2fx, work %.2fx\n", vn, q.time_sort,
                q.work_sort);
-        for (int c = 0; c < HS_T1_CONFIGS; c += 2)
-            printf("  %s: hier vs no hier (lazy %c, scan %c): time %.2fx\n", vn,
-                   sign(hs_t1_configs[c].lazy), sign(hs_t1_configs[c].scan), q.time_hier[c / 2]);
+        for (int c = 0; c < HS_T1_CONFIGS; c += 2) {
+            printf("  %s: hier vs no hier (lazy %c, scan %c): time %.2fx, work %.2fx\n", vn,
+                   sign(hs_t1_configs[c].lazy), sign(hs_t1_configs[c].scan), q.time_hier[c / 2],
+                   q.work_hier[c / 2]);
+            if (c == 2) print_model(t, 1, k);
+        }
         if (HS_ENABLE_COUNTERS && t->cell[0][k].r.v)
             printf("  %s: lazy+scan+hier made %llu primitive reads (%.1f%% of n = %u), %.1f per v\n"
                    "        (a hierarchy leaf that rays enter is read whole; F_I = %u)\n",

@@ -271,7 +271,52 @@ static void table1_ratios(void) {
         CHECK(q2.time_ls == (double)(1 + 2 + k) / (1 + k));
         CHECK(q2.time_sort == (double)(1 + 14 + k) / (1 + k));
         CHECK(q2.work_ls == q.work_ls && q2.work_sort == q.work_sort);
+        for (int j = 0; j < HS_T1_CONFIGS / 2; j++) {
+            double w = (double)hs_counters_work(&t.cell[2 * j][k].r.build);
+            CHECK(q.work_hier[j] == hs_counters_work(&t.cell[2 * j + 1][k].r.build) / w);
+            CHECK(j < 2 ? !isnan(q.model_work_hier[j]) : isnan(q.model_work_hier[j]));
+            CHECK(j < 2 || isnan(q.model_time_hier[j]));
+        }
     }
+    /* The model 1 + F / T: a soup build that costs exactly F + b v on each
+     * view, against a hierarchy build that costs b v, is predicted exactly;
+     * the fit goes through both cells. */
+    for (int pair = 0; pair < 2; pair++) {
+        static hs_table1 u;
+        u = t;
+        double F = 0.25, bb = 1e-4;
+        double v[2] = {(double)u.cell[2 * pair + 1][0].r.v, (double)u.cell[2 * pair + 1][1].r.v};
+        CHECK(v[0] != v[1]);
+        for (int k = 0; k < HS_T1_VIEWS; k++) {
+            u.cell[2 * pair + 1][k].build_s = F + bb * v[k];
+            u.cell[2 * pair][k].build_s = bb * v[k];
+        }
+        hs_t1_model m;
+        hs_table1_model(&u, pair, 0, &m);
+        CHECK(fabs(m.f - F) < 1e-9 && fabs(m.b - bb) < 1e-12);
+        for (int k = 0; k < HS_T1_VIEWS; k++) {
+            CHECK(fabs(m.pred[k] - m.actual[k]) < 1e-9 * m.actual[k]);
+            CHECK(fabs(m.actual[k] - (F + bb * v[k]) / (bb * v[k])) < 1e-9 * m.actual[k]);
+            hs_t1_ratios q3;
+            hs_table1_ratios(&u, k, &q3);
+            CHECK(q3.model_time_hier[pair] == m.pred[k]);
+        }
+        /* A hierarchy build twice as dear: the model says so (ratio smaller). */
+        for (int k = 0; k < HS_T1_VIEWS; k++) u.cell[2 * pair][k].build_s *= 2;
+        hs_t1_model m2;
+        hs_table1_model(&u, pair, 0, &m2);
+        for (int k = 0; k < HS_T1_VIEWS; k++) CHECK(m2.pred[k] < m.pred[k]);
+        /* Work: the fit is made from the counted work of the same cells. */
+        hs_table1_model(&t, pair, 1, &m2);
+        for (int k = 0; k < HS_T1_VIEWS; k++)
+            CHECK(fabs(m2.f + m2.b * v[k] -
+                       (double)hs_counters_work(&t.cell[2 * pair + 1][k].r.build)) <
+                  1e-6 * (double)hs_counters_work(&t.cell[2 * pair + 1][k].r.build));
+    }
+    /* Eager pairs have no model. */
+    hs_t1_model me;
+    hs_table1_model(&t, 2, 0, &me);
+    CHECK(isnan(me.f) && isnan(me.pred[0]) && isnan(me.pred[1]));
     tiny_free();
 }
 
@@ -309,6 +354,16 @@ static void table1_json(void) {
         CHECK(jnum(&d, "run.nodes_built") == (double)cell->r.nodes_built);
         CHECK(jnum(&d, "run.build.prims_touched") == (double)cell->r.build.prims_touched);
         CHECK(!strcmp(jget(&d, "run.complete"), cell->r.complete ? "true" : "false"));
+        const hs_t1_config *cf = &hs_t1_configs[c];
+        if (cf->lazy && !cf->hier) {
+            hs_t1_model m;
+            hs_table1_model(&t, c / 2, 1, &m);
+            CHECK(fabs(jnum(&d, "vs_hier.model_work") - m.pred[k]) < 1e-9 * m.pred[k]);
+            CHECK(fabs(jnum(&d, "vs_hier.work") - m.actual[k]) < 1e-9 * m.actual[k]);
+            CHECK(fabs(jnum(&d, "vs_hier.f_work") - m.f) <= 1e-9 * fabs(m.f));
+        } else {
+            CHECK(!jget(&d, "vs_hier.work"));
+        }
     }
     CHECK_EQ_U(line, HS_T1_CELLS);
     free(text);
