@@ -74,6 +74,10 @@ typedef struct hs_accel_params {
     unsigned samples;   /* scan: samples per axis */
     unsigned dig;       /* from-hierarchy: section-9 allowance factor */
     int lazy;           /* 1: build nodes only when traversal asks */
+    /* from-hierarchy: NULL, or a record of the cut and of every element
+     * read, node by node (build_record.h), for `check cut`. Borrowed; a
+     * lazy structure keeps calling it while it expands. */
+    const struct hs_build_record *record;
 } hs_accel_params;
 
 /* ==== nodes ============================================================ */

@@ -150,8 +150,10 @@ hs_status hs__kd_accel_build(const hs_accel_builder *b, const hs_hier *h, const 
     hs_accel *a = calloc(1, sizeof *a);
     if (!a) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
     hs_kd_tree *t = NULL;
-    hs_status st = im->ops ? hs__kd_build_opts(h, &kp, NULL, im->ops, c, &t, err)
-                           : hs_kd_build(h, &kp, c, &t, err);
+    hs_kd_opts o;
+    hs__kd_opts_default(&o);
+    o.record = p->record;
+    hs_status st = hs__kd_build_opts(h, &kp, &o, im->ops, c, &t, err);
     if (st != HS_OK) {
         free(a);
         return st;

@@ -56,13 +56,17 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
  *  net           hier*: 1: the safety net of kd_hier.c (default)
  *  audit         hier*: NULL, or the locality audit of kd_hier.h (the
  *                caller owns it; it must outlive the tree)
+ *  record        hier*: NULL, or the build record of build_record.h
+ *                (hs_accel_params.record; the caller owns it)
  *  state_budget  test: the number of per-node build states the method may
  *                allocate (hs_pool budget); later ones fail as out of
  *                memory would. 0: no limit (default). */
 struct hs_kd_hier_audit;
+struct hs_build_record;
 typedef struct hs_kd_opts {
     int thin, faces, net;
     struct hs_kd_hier_audit *audit;
+    const struct hs_build_record *record;
     uint64_t state_budget;
 } hs_kd_opts;
 

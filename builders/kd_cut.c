@@ -218,6 +218,12 @@ hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_spl
     L->dug = (uint8_t)(dug && el >= x->a + x->fi);
     R->dug = (uint8_t)(dug && er >= x->a + x->fi);
     L->net = R->net = (uint8_t)(net != 0);
+    if (x->rec) {
+        L->rec = ++x->rec_next;
+        R->rec = ++x->rec_next;
+        x->rec->child(x->rec->ctx, L->rec);
+        x->rec->child(x->rec->ctx, R->rec);
+    }
     uint32_t *ln = st_nodes(L), *rn = st_nodes(R), a = 0, b = 0;
     for (uint32_t i = 0; i < cv->nnode; i++) {
         uint32_t ni = cv->nodes[i];

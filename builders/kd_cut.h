@@ -16,6 +16,7 @@
 
 #include <stdlib.h>
 
+#include "build_record.h"
 #include "kd_build.h"
 #include "kd_hier.h"
 #include "pool.h"
@@ -32,6 +33,7 @@ typedef struct hstate {
     uint8_t dug;     /* deep cut inherited from a section-9 allowance */
     uint8_t net;     /* below a safety-net split: a cut of primitives only */
     uint32_t cls;    /* hs_pool class */
+    uint32_t rec;    /* the build record's key of this node (build_record.h) */
     /* then: uint32_t nodes[node_slots(nnode)];
      *       hs_sah_event ev[cnt[0] + 1], [cnt[1] + 1], [cnt[2] + 1]
      * (one slack slot per list for the branch-free splice) */
@@ -131,6 +133,8 @@ typedef struct hctx {
     slot sl[3];
     vbuf work, heap, evnew[3], evtmp, refs, stk;
     hs_kd_hier_audit *audit;
+    const hs_build_record *rec; /* NULL, or the build record */
+    uint32_t rec_next;          /* its last key given out */
     int resort;
     hs_pool pool;
     /* pack[side][cls]: events per axis (16 bits each) and the element
@@ -148,6 +152,7 @@ static inline hs_sah_weights weights(const hctx *x, const cutv *cv) {
 /* ==== reads of the hierarchy (the only ones the method makes) ========== */
 
 static inline const hs_hnode *rd_node(hctx *x, uint32_t i) {
+    if (x->rec) x->rec->read_node(x->rec->ctx, i);
     if (x->audit) {
         x->audit->nodes_read++;
         if (x->audit->node_read) x->audit->node_read[i] = 1;
@@ -157,6 +162,7 @@ static inline const hs_hnode *rd_node(hctx *x, uint32_t i) {
 
 static inline hs_aabb rd_tri(hctx *x, uint32_t p, hs_counters *c) {
     HS_COUNT(c, prims_touched, 1);
+    if (x->rec) x->rec->read_prim(x->rec->ctx, p);
     if (x->audit) {
         x->audit->prims_read++;
         if (x->audit->prim_read) x->audit->prim_read[p] = 1;
@@ -166,6 +172,7 @@ static inline hs_aabb rd_tri(hctx *x, uint32_t p, hs_counters *c) {
 
 static inline void mark_refined(hctx *x, uint32_t i, hs_counters *c) {
     HS_COUNT(c, refinements, 1);
+    if (x->rec) x->rec->refine(x->rec->ctx, i);
     if (x->audit && x->audit->node_refined) x->audit->node_refined[i] = 1;
 }
 

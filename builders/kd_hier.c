@@ -308,6 +308,7 @@ static hs_status init_common(hs_kd_tree *t, void **ctx, void **root, int scan, h
     x->allow = (size_t)p->dig * (x->a + x->fi);
     x->net_min = o->net ? net_bound(x->a) : 0;
     x->audit = o->audit;
+    x->rec = o->record;
     x->resort = x->audit ? x->audit->resort : 0;
 
     const hs_hnode *r = rd_node(x, 0);
@@ -348,7 +349,9 @@ static hs_status init_hier_scan(hs_kd_tree *t, hs_counters *c, void **ctx, void 
 /* Cut figures of one node; cut_over flags a cut at or above a + F_I that
  * neither an allowance nor the safety net explains (Observation 2's bound
  * broken: a bug). */
-static void record_cut(hctx *x, size_t n, const hstate *s, hs_counters *c) {
+static void record_cut(hctx *x, const cutv *w, const hstate *s, hs_counters *c) {
+    size_t n = w->nel;
+    if (x->rec) x->rec->cut(x->rec->ctx, HS_REC_CUT_PLAIN, w->nel, w->nodes, w->nnode);
     HS_COUNT_MAX(c, cut_max, n);
     HS_COUNT(c, cut_sum, n);
     HS_COUNT(c, cut_nodes, 1);
@@ -370,6 +373,7 @@ static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs
     if (st != HS_OK) return st;
     HS_COUNT(c, fallbacks, 1);
     HS_COUNT_MAX(c, cut_max, w.nel);
+    if (x->rec) x->rec->cut(x->rec->ctx, HS_REC_CUT_NET, w.nel, w.nodes, w.nnode);
     if (w.nel == 0) return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
     hs_split sp;
     st = hs__cut_evaluate(x, &w, vox, c, &sp, err);
@@ -380,19 +384,20 @@ static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs
     return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
 }
 
-static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
-                        hs_kd_decision *out, hs_err *err) {
-    hctx *x = vctx;
-    hstate *s = vst;
+static hs_status decide_cut(hctx *x, hstate *s, hs_aabb vox, unsigned depth, hs_counters *c,
+                            hs_kd_decision *out, hs_err *err) {
     cutv w = view_of(s);
     if (w.nel == 0 || depth >= x->t->params.max_depth) {
-        record_cut(x, w.nel, s, c);
+        record_cut(x, &w, s, c);
         return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
     }
     uint64_t nref;
-    hs_status st = refine(x, &w, x->a, vox, 0, c, &nref, err);
+    /* The record's test-only overshoot refines past the bound (a negative
+     * control for `check cut`). */
+    size_t target = x->rec && x->rec->overshoot ? x->a + x->fi + x->rec->overshoot : x->a;
+    hs_status st = refine(x, &w, target, vox, 0, c, &nref, err);
     if (st != HS_OK) return st;
-    record_cut(x, w.nel, s, c);
+    record_cut(x, &w, s, c);
     if (w.nel == 0) return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
 
     hs_split sp;
@@ -410,6 +415,7 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_c
         if (nref) {
             HS_COUNT(c, allowance, 1);
             HS_COUNT_MAX(c, cut_max, w2.nel);
+            if (x->rec) x->rec->cut(x->rec->ctx, HS_REC_CUT_ALLOWANCE, w2.nel, w2.nodes, w2.nnode);
             if (w2.nel == 0) return hs__cut_make_leaf(x, s, &w2, vox, c, out, err);
             hs_split sp2;
             st = hs__cut_evaluate(x, &w2, vox, c, &sp2, err);
@@ -421,6 +427,18 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_c
         }
     }
     return leaf_or_net(x, s, &w, vox, c, out, err);
+}
+
+/* decide_cut between the record's begin and end (build_record.h). */
+static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
+                        hs_kd_decision *out, hs_err *err) {
+    hctx *x = vctx;
+    hstate *s = vst;
+    if (!x->rec) return decide_cut(x, s, vox, depth, c, out, err);
+    x->rec->begin(x->rec->ctx, s->rec, st_nodes(s), s->nnode, s->nel);
+    hs_status st = decide_cut(x, s, vox, depth, c, out, err);
+    x->rec->end(x->rec->ctx, st == HS_OK && out->leaf);
+    return st;
 }
 
 const hs_kd_ops hs__kd_hier_ops = {init_hier, decide, hs__cut_free_state, hs__cut_fini};

@@ -3,7 +3,8 @@
  * (proofs_check/kd_exact.h): leaf contents against exact triangle/voxel
  * intersection, and first hits against the exact ray oracle.
  * `check linear`, `check lazy` (complexity claims), `check assumptions`,
- * `check quality` (Observation 1) and `check all` are in cli/cmd_claims.c. */
+ * `check quality` (Observation 1), `check cut` and `check all` are in
+ * cli/cmd_claims.c. */
 #include <string.h>
 
 #include "kdopts.h"
@@ -23,6 +24,8 @@ static void help(FILE *f) {
             "       hiersah check assumptions [...] assumptions 1 and 2 of Observation 1\n"
             "       hiersah check quality [...]     Observation 1: q' <= Q (exit 3 when\n"
             "                                       the assumptions do not hold)\n"
+            "       hiersah check cut [...]         the cut: x < a + F_I and no read\n"
+            "                                       below it, from a build record\n"
             "       hiersah check all [...]         every check, one verdict table\n"
             "\ncheck kd:"
             "\nBuilds a k-d tree and checks two claims exactly (CGAL, exact rational\n"
@@ -74,13 +77,14 @@ int cmd_check(int argc, char **argv) {
     }
     if (argc < 2 || argv[1][0] == '-')
         cli_die(&a, CLI_USAGE,
-                "which check? (kd, linear, lazy, assumptions, quality, all; see --help)");
+                "which check? (kd, linear, lazy, assumptions, quality, cut, all; see --help)");
     if (!strcmp(argv[1], "linear") || !strcmp(argv[1], "lazy") || !strcmp(argv[1], "assumptions") ||
-        !strcmp(argv[1], "quality") || !strcmp(argv[1], "all"))
+        !strcmp(argv[1], "quality") || !strcmp(argv[1], "cut") || !strcmp(argv[1], "all"))
         return cmd_check_claim(argc, argv);
     if (strcmp(argv[1], "kd") != 0)
         cli_die(&a, CLI_USAGE,
-                "unknown check '%s' (kd, linear, lazy, assumptions, quality, all; see --help)",
+                "unknown check '%s' (kd, linear, lazy, assumptions, quality, cut, all; see "
+                "--help)",
                 argv[1]);
     a.i = 2;
     cli_scene_src src;

@@ -3,7 +3,8 @@
  * scene families and judged by proofs_check/claim_linear.h and
  * proofs_check/claim_lazy.h; `check assumptions` and `check quality`
  * (Observation 1 and its assumptions, claim_assumptions.h,
- * claim_quality.h) on a family or FILE; `check all`, every check with its
+ * claim_quality.h) on a family or FILE; `check cut` (the cut bound and
+ * locality, claim_cut.h) on a family or FILE; `check all`, every check with its
  * defaults and one verdict table. cmd_check dispatches here.
  * Output: the points table, the fits and the verdict summary
  * (proofs_check/verdict.h); --json one hiersah-check/1 object instead;
@@ -13,6 +14,7 @@
 #include <string.h>
 
 #include "kdopts.h"
+#include "proofs_check/claim_cut.h"
 #include "proofs_check/claim_lazy.h"
 #include "proofs_check/claim_linear.h"
 #include "proofs_check/claim_quality.h"
@@ -453,6 +455,99 @@ static int check_obs1(cli_args *a, int quality) {
     return code;
 }
 
+/* ==== check cut ========================================================= */
+
+static void help_cut(FILE *f) {
+    fprintf(f,
+            "usage: hiersah check cut [FILE|--family F] [--kd M] [--a A] [--dig D] [--lazy]\n"
+            "                         [--json] [--junit FILE]\n"
+            "\nThe cut of the from-hierarchy build (section 5): every split is chosen from\n"
+            "a cut of x < a + F_I elements (or fewer when everything is refined), and the\n"
+            "builder never reads below the cut. The --kd tree (a from-hierarchy builder,\n"
+            "default hier-scan) is built with a record of every output node's starting\n"
+            "cut, the node and primitive records it reads, the nodes it refines and the\n"
+            "cut it splits (builders/build_record.h); the record is replayed against the\n"
+            "hierarchy alone (proofs_check/claim_cut.h): a node read only inside the cut\n"
+            "or below a node refined there, a primitive only when its node was refined\n"
+            "there, refinements only of cut nodes, children's cuts inside their parent's,\n"
+            "and x < a + F_I (section-9 allowance cuts: x < dig (a + F_I) + F_I; cuts\n"
+            "below a safety-net split hold primitives only). --lazy expands the whole\n"
+            "tree, node by node, as traversal would. Exit status: 0 holds, 1 fails, 2\n"
+            "bad input (e.g. a soup builder, which records nothing).\n\n"
+            "  FILE | --family F  scene (default --family courtyard --n 100k)\n"
+            "  --json             one hiersah-check/1 JSON object on stdout\n"
+            "  --junit FILE       also write JUnit XML to FILE\n\n%s\n%s",
+            cli_scene_help, cli_kd_help);
+}
+
+/* check cut on scene h as a result record (x as measured). */
+static hs_status run_cut(const cli_builder *cb, const hs_hier *h, const char *input,
+                         hs_claim_cut *x, hs_check_result *r, hs_err *err) {
+    hs_claim_cut_opts co;
+    hs_claim_cut_opts_default(&co);
+    co.builder = cb->b;
+    co.accel = cb->p;
+    double t0 = hs_now();
+    hs_status st = hs_claim_cut_run(&co, h, input, x, r, err);
+    if (st == HS_OK) r->seconds = hs_now() - t0;
+    return st;
+}
+
+static int check_cut(cli_args *a) {
+    cli_scene_src src;
+    memset(&src, 0, sizeof src);
+    cli_builder cb;
+    cli_builder_defaults(&cb);
+    int json = 0;
+    const char *junit = NULL;
+    while (a->i < a->argc) {
+        if (cli_flag(a, "--help") || cli_flag(a, "-h")) {
+            help_cut(stdout);
+            return CLI_OK;
+        }
+        if (cli_flag(a, "--json")) {
+            json = 1;
+            continue;
+        }
+        if (cli_opt(a, "--junit", &junit)) continue;
+        if (cli_scene_opt(a, &src) || cli_builder_opt(a, &cb)) continue;
+        if (a->argv[a->i][0] != '-') {
+            if (src.file) cli_die(a, CLI_USAGE, "more than one FILE given ('%s')", a->argv[a->i]);
+            src.file = a->argv[a->i++];
+            continue;
+        }
+        cli_die(a, CLI_USAGE, "unknown argument '%s' (see check cut --help)", a->argv[a->i]);
+    }
+    if (!src.file && !src.family) src.family = "courtyard";
+    if (src.family && !src.n) src.n = 100000;
+    hs_hier *h = NULL;
+    hs_scene *s = cli_scene_load(a, &src, &h);
+    char input[512];
+    if (src.file)
+        snprintf(input, sizeof input, "%s (%u triangles)", src.file, h->ntris);
+    else
+        snprintf(input, sizeof input, "%s seed %llu, %u triangles", src.family,
+                 src.seed ? src.seed : 1, h->ntris);
+    hs_claim_cut x;
+    hs_check_result r;
+    hs_err err = {{0}};
+    hs_status st = run_cut(&cb, h, input, &x, &r, &err);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    if (st != HS_OK)
+        return run_failed(a, st, &err, &r, "cut", HS_CLAIM_CUT_TITLE, HS_CLAIM_CUT_SECTION, json,
+                          junit);
+    if (!json) {
+        printf("check cut: %s, %s%s (a %u, F_I %u, dig %u)\n", input, cb.b->name,
+               cb.p.lazy ? " lazy, expanded whole" : "", x.a, x.f_i, x.dig);
+        for (unsigned i = 0; i < x.nexamples; i++) printf("  violation: %s\n", x.example[i]);
+        printf("\n");
+    }
+    int code = finish(a, &r, json, junit);
+    hs_check_free(&r);
+    return code;
+}
+
 /* ==== check all ========================================================= */
 
 static void help_all(FILE *f) {
@@ -465,7 +560,8 @@ static void help_all(FILE *f) {
             "  lazy         Observation 3 (check lazy; generated family only)\n"
             "  assumptions  assumptions 1 and 2 of Observation 1 (check assumptions)\n"
             "  quality      Observation 1 (check quality)\n"
-            "kd, assumptions and quality run on the scene (default --family courtyard\n"
+            "  cut          the cut bound and locality (check cut; from-hierarchy --kd)\n"
+            "kd, assumptions, quality and cut run on the scene (default --family courtyard\n"
             "--n 100k); linear and lazy grow the family themselves and are left out for\n"
             "a FILE. --quick shrinks linear (10k..160k) and lazy (n sweep 100k..800k)\n"
             "for smoke tests. Exit status: the worst verdict (bad input > fails >\n"
@@ -560,6 +656,10 @@ static void key_figure(const hs_check_result *r, char *out, size_t cap) {
     else if (!strcmp(r->claim, "assumptions") && (v1 = hs_check_find(r, "q_i")) &&
              (v2 = hs_check_find(r, "a2_q_max")) && (v3 = hs_check_find(r, "big_q")))
         snprintf(out, cap, "q_I %.4f, worst collection %.4f, Q %.4f", v1->num, v2->num, v3->num);
+    else if (!strcmp(r->claim, "cut") && (v1 = hs_check_find(r, "x_max_plain")) &&
+             (v2 = hs_check_find(r, "reads_below_cut")) && (v3 = hs_check_find(r, "f_i")))
+        snprintf(out, cap, "largest cut %lld (a + F_I = %lld), %lld reads below it",
+                 (long long)v1->i, (long long)(v3->i + hs_check_find(r, "a")->i), (long long)v2->i);
     else if (!strcmp(r->claim, "quality") && (v1 = hs_check_find(r, "q_prime")) &&
              (v2 = hs_check_find(r, "big_q")))
         snprintf(out, cap, "q' %.4f, Q %.4f", v1->num, v2->num);
@@ -596,8 +696,8 @@ static int check_all(cli_args *a) {
     hs_hier *h = NULL;
     char input[512];
     hs_scene *s = obs1_load(a, &o, &h, input, sizeof input);
-    hs_check_result res[5];
-    hs_check_result *rs[5];
+    hs_check_result res[6];
+    hs_check_result *rs[6];
     size_t n = 0;
     memset(res, 0, sizeof res);
     hs_err err = {{0}};
@@ -675,13 +775,27 @@ static int check_all(cli_args *a) {
     rs[n] = &res[n];
     rs[n + 1] = &res[n + 1];
     n += 2;
+    if (o.cb.b->options & HS_AOPT_A) {
+        if (!json) fprintf(stderr, "check all: cut\n");
+        hs_claim_cut cx;
+        if ((st = run_cut(&o.cb, h, input, &cx, &res[n], &err)) != HS_OK) {
+            if (st != HS_ERR_INPUT && st != HS_ERR_LIMIT)
+                cli_die(a, cli_code(st), "cut: %s", err.msg);
+            as_bad(&res[n], "cut", HS_CLAIM_CUT_TITLE, HS_CLAIM_CUT_SECTION, &err);
+        }
+        rs[n] = &res[n];
+        n++;
+    } else if (!json) {
+        fprintf(stderr, "check all: cut applies to from-hierarchy builders; not run for %s\n",
+                o.cb.b->name);
+    }
     hs_hier_free(h);
     hs_scene_free(s);
     int code;
     if (json) {
         code = finish_all(a, rs, n, 1, junit);
     } else {
-        hs_verdict vs[5];
+        hs_verdict vs[6];
         printf("check all: %s, %s\n\n", input, o.cb.b->name);
         printf("%-12s %-20s %8s  %s\n", "claim", "verdict", "seconds", "key figure");
         for (size_t i = 0; i < n; i++) {
@@ -719,6 +833,10 @@ int cmd_check_claim(int argc, char **argv) {
     if (!strcmp(argv[1], "quality")) {
         a.verb = "check quality";
         return check_obs1(&a, 1);
+    }
+    if (!strcmp(argv[1], "cut")) {
+        a.verb = "check cut";
+        return check_cut(&a);
     }
     if (!strcmp(argv[1], "all")) {
         a.verb = "check all";

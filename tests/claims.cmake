@@ -14,3 +14,9 @@ hs_test(claims2 ${CMAKE_CURRENT_LIST_DIR}/test_claims2.c
   CASES quality_rules courtyard_holds random_fails cli_obs1
   LABELS claims)
 add_dependencies(claims2 hiersah)
+# The cut of the from-hierarchy build (check cut): proofs_check/claim_cut.h
+# replaying the build record of builders/build_record.h.
+hs_test(claim_cut ${CMAKE_CURRENT_LIST_DIR}/test_claim_cut.c
+  CASES replay_rules record_complete holds_families overshoot_fails cli_cut
+  LABELS claims)
+add_dependencies(claim_cut hiersah)

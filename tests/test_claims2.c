@@ -198,7 +198,7 @@ static void cli_obs1(void) {
              "check all --quick --family courtyard --n 20k --Q 0.85 --rays 100 --json --junit %s",
              junit);
     int code = run(a);
-    CHECK(json_lines(&worst) == 5 && worst == code);
+    CHECK(json_lines(&worst) == 6 && worst == code);
     f = fopen(junit, "r");
     CHECK(f);
     n = fread(out_buf, 1, sizeof out_buf - 1, f);
@@ -207,10 +207,10 @@ static void cli_obs1(void) {
     remove(junit);
     int cases = 0;
     for (const char *p = out_buf; (p = strstr(p, "<testcase")); p++) cases++;
-    CHECK(cases == 5);
+    CHECK(cases == 6);
     CHECK(run("check all --quick --family courtyard --n 20k --Q 0.85 --rays 100") == code);
     CHECK(strstr(out_buf, "key figure") && strstr(out_buf, "assumptions") &&
-          strstr(out_buf, "quality") && strstr(out_buf, "worst"));
+          strstr(out_buf, "quality") && strstr(out_buf, "cut ") && strstr(out_buf, "worst"));
     /* a FILE: the same scene written as glTF; linear and lazy are left out */
     char glb[128];
     snprintf(glb, sizeof glb, "/tmp/hs_claims2_%ld.glb", (long)getpid());
@@ -221,7 +221,7 @@ static void cli_obs1(void) {
     snprintf(a, sizeof a, "check all %s --Q 0.85 --rays 50 --json", glb);
     code = run(a);
     remove(glb);
-    CHECK(json_lines(&worst) == 3 && worst == code && code == 0);
+    CHECK(json_lines(&worst) == 4 && worst == code && code == 0);
     /* bad input */
     CHECK(run("check assumptions --kd sort --family courtyard --n 20k --json") == 2);
     CHECK(strstr(out_buf, "\"verdict\":\"bad_input\""));
