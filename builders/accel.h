@@ -61,7 +61,9 @@ enum {
     HS_AOPT_ORDER = 1u << 3,     /* order: cut refinement order */
     HS_AOPT_SAMPLES = 1u << 4,   /* samples: scan samples per axis */
     HS_AOPT_DIG = 1u << 5,       /* dig: section-9 allowance */
-    HS_AOPT_LAZY = 1u << 6       /* lazy: build on demand */
+    HS_AOPT_LAZY = 1u << 6,      /* lazy: build on demand */
+    HS_AOPT_PREV = 1u << 7       /* prev: built from the previous frame's
+                                    structure (refit, temporal) */
 };
 
 /* One parameter block for every builder; a builder reads the fields its
@@ -78,6 +80,11 @@ typedef struct hs_accel_params {
      * read, node by node (build_record.h), for `check cut`. Borrowed; a
      * lazy structure keeps calling it while it expands. */
     const struct hs_build_record *record;
+    /* HS_AOPT_PREV builders: the previous frame's structure, over a
+     * hierarchy with the same triangles in the same order (its positions
+     * may differ: scenes/gen.h hs_gen_frame). Borrowed for the build only;
+     * NULL builds from scratch. */
+    const struct hs_accel *prev;
 } hs_accel_params;
 
 /* ==== nodes ============================================================ */

@@ -48,13 +48,14 @@ typedef struct cli_scene_src {
     const char *family;
     unsigned long long n, seed, occluded;
     int ecef;
+    unsigned frame; /* --frame (anim family) */
     unsigned mesh_group;
     int allow_uri_outside;                        /* --allow-uri-outside */
     unsigned long long max_memory, max_instances; /* 0: the loader's default */
 } cli_scene_src;
 
 /* Consumes a scene-source option if argv[i] is one (--family, --n, --seed,
- * --occluded, --ecef, --mesh-group, --allow-uri-outside, --max-memory,
+ * --occluded, --ecef, --frame, --mesh-group, --allow-uri-outside, --max-memory,
  * --max-instances); returns 1 if it did. */
 int cli_scene_opt(cli_args *a, cli_scene_src *src);
 /* Loads or generates the scene (exits 2 with "FILE: problem" on bad
@@ -72,6 +73,7 @@ int cmd_render(int argc, char **argv);
 int cmd_table1(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
 int cmd_check(int argc, char **argv);
+int cmd_anim(int argc, char **argv);
 /* `check linear`, `lazy`, `assumptions`, `quality`, `all` (cli/cmd_claims.c); argv[0] is "check",
  * argv[1] the claim. */
 int cmd_check_claim(int argc, char **argv);

@@ -20,7 +20,7 @@ static int ends_with_ci(const char *s, const char *suf) {
 static int kind_is_stdout(const char *out) { return strcmp(out, "-") == 0; }
 
 static void help(FILE *f) {
-    fprintf(f, "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef]\n"
+    fprintf(f, "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef] [--frame T]\n"
                "                   -o FILE.glb|FILE.gltf|- [--json]\n"
                "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
                "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
@@ -29,6 +29,7 @@ static void help(FILE *f) {
                "  --occluded M   add M triangles sealed inside a closed box that no view\n"
                "                 sees: n grows, the visible set stays the same\n"
                "  --ecef         city: raw Earth-centred coordinates instead of local ENU\n"
+               "  --frame T      anim: frame T of the animation (time T / 30 s)\n"
                "  -o FILE        output file (required): a name ending in .glb (binary\n"
                "                 glTF) or .gltf (JSON glTF), any case; '-' (standard\n"
                "                 output), a character device or a FIFO take any name and\n"

@@ -165,6 +165,7 @@ const char cli_scene_help[] =
     "  --seed S           generator seed (default 1)\n"
     "  --occluded M       add M triangles sealed out of every view\n"
     "  --ecef             city family: raw Earth-centred coordinates\n"
+    "  --frame T          anim family: frame T (time T / 30 s; default 0)\n"
     "  --mesh-group K     group each mesh's triangles in index order into\n"
     "                     hierarchy nodes of at most K (default 0: off)\n"
     "  --allow-uri-outside  let FILE's buffer uris name files outside its folder\n"
@@ -194,6 +195,10 @@ int cli_scene_opt(cli_args *a, cli_scene_src *src) {
     }
     if (cli_flag(a, "--ecef")) {
         src->ecef = 1;
+        return 1;
+    }
+    if (cli_opt(a, "--frame", &v)) {
+        src->frame = (unsigned)cli_uint("--frame", v, 0, 1u << 30);
         return 1;
     }
     if (cli_flag(a, "--allow-uri-outside")) {
@@ -244,7 +249,7 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
         what = src->family;
         hs_gen_params gp = {src->family, src->n, src->seed ? src->seed : 1, src->occluded,
                             src->ecef};
-        st = hs_gen(&gp, &s, &err);
+        st = hs_gen_frame(&gp, src->frame, &s, &err);
     } else {
         cli_die(a, CLI_USAGE, "no scene: give a FILE or --family F (see --help)");
     }

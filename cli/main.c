@@ -21,6 +21,7 @@ static const verb verbs[] = {
     {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
     {"check", cmd_check,
      "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
+    {"anim", cmd_anim, "an animation's frames: scratch, refit and temporal builds side by side"},
 };
 
 static void usage(FILE *f) {

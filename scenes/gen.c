@@ -685,6 +685,10 @@ static const family families[] = {
      "adversarial numerics: offsets of 1e6-1e7, slivers, zero-area, "
      "coplanar axis-aligned and duplicate triangles, fans",
      100000, 1000, hs__gen_hard, 40},
+    {"anim",
+     "frames of an animated scene (--frame T, time T/30 s): carousels of movers "
+     "(rigid motion through node transforms) and a waving flag (a deforming mesh)",
+     100000, 2000, hs__gen_anim, 2},
 };
 #define NFAM (sizeof families / sizeof families[0])
 
@@ -698,7 +702,7 @@ static const family *find_family(const char *name) {
 /* The same order as families[] (tests/test_gen.c checks both). */
 static const char *const family_names[] = {"courtyard", "conference", "city",  "forest",
                                            "soup",      "random",     "chain", "wide",
-                                           "overlap",   "hard",       NULL};
+                                           "overlap",   "hard",       "anim",  NULL};
 
 const char *const *hs_gen_families(void) { return family_names; }
 
@@ -725,6 +729,10 @@ static uint64_t name_hash(const char *s) {
 }
 
 hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
+    return hs_gen_frame(p, 0, out, err);
+}
+
+hs_status hs_gen_frame(const hs_gen_params *p, uint32_t frame, hs_scene **out, hs_err *err) {
     if (out) *out = NULL;
     if (!p || !out) return hs_fail(err, HS_ERR_INPUT, "hs_gen: no parameters");
     const family *f = find_family(p->family);
@@ -771,12 +779,16 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err) {
     if (p->ecef && strcmp(f->name, "city") != 0)
         return hs_fail(err, HS_ERR_INPUT, "%s: the ecef option applies to the city family only",
                        f->name);
+    if (frame && strcmp(f->name, "anim") != 0)
+        return hs_fail(err, HS_ERR_INPUT, "%s: the frame option applies to the anim family only",
+                       f->name);
 
     hs__gen g;
     memset(&g, 0, sizeof g);
     g.s = hs_scene_new();
     g.p = p;
     g.n = n;
+    g.frame = frame;
     g.err = err;
     g.root = HS_NONE;
     g.up[1] = 1;

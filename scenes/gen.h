@@ -28,6 +28,9 @@
  *   overlap     adversarial: siblings whose bounds overlap heavily
  *   hard        adversarial numerics: huge offsets, slivers, zero-area and
  *               axis-aligned planar triangles, coincident duplicates
+ *   anim        frames of an animated scene (rigid motion through node
+ *               transforms, one deforming mesh): frame t of (seed, n) has
+ *               the same triangles in the same order as frame t-1
  * Views were designed at 1024 x 768 pixels (the tracer's default): in
  * courtyard and conference "near" sees about 2% and "far" 15-30% of the
  * primitives at the default n, like the paper's Figures 3 and 4 (each
@@ -74,6 +77,9 @@ uint64_t hs_gen_min_n(const char *family);
 /* Generates the scene. HS_ERR_INPUT for an unknown family or an n the
  * family cannot make (the message says the range). */
 hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err);
+/* Frame `frame` of an animated family (anim: time frame / 30 s); hs_gen
+ * is frame 0. HS_ERR_INPUT for a non-zero frame of any other family. */
+hs_status hs_gen_frame(const hs_gen_params *p, uint32_t frame, hs_scene **out, hs_err *err);
 
 #ifdef __cplusplus
 }

@@ -28,9 +28,10 @@
 typedef struct hs__gen {
     hs_scene *s;
     const hs_gen_params *p;
-    uint64_t n;   /* triangles the family must make (resolved default) */
-    hs_rng rng;   /* the family's stream (never used for --occluded) */
-    hs_status st; /* first failure, HS_OK while all is well */
+    uint64_t n;     /* triangles the family must make (resolved default) */
+    uint32_t frame; /* animated families: the frame (hs_gen_frame) */
+    hs_rng rng;     /* the family's stream (never used for --occluded) */
+    hs_status st;   /* first failure, HS_OK while all is well */
     hs_err *err;
     uint32_t root; /* the single root node (made by hs__gen_root) */
     double up[3];  /* world up: where "below the ground" is */
@@ -155,5 +156,6 @@ hs_status hs__gen_chain(hs__gen *g);
 hs_status hs__gen_wide(hs__gen *g);
 hs_status hs__gen_overlap(hs__gen *g);
 hs_status hs__gen_hard(hs__gen *g);
+hs_status hs__gen_anim(hs__gen *g);
 
 #endif

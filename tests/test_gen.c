@@ -64,17 +64,17 @@ static uint64_t small_n(const char *f, int which) {
 
 static void families_listed(void) {
     const char *const *f = fams();
-    const char *want[] = {"courtyard", "conference", "city", "forest",  "soup",
-                          "random",    "chain",      "wide", "overlap", "hard"};
+    const char *want[] = {"courtyard", "conference", "city",    "forest", "soup", "random",
+                          "chain",     "wide",       "overlap", "hard",   "anim"};
     size_t k = 0;
     for (; f[k]; k++) {
-        CHECK(k < 10);
+        CHECK(k < 11);
         CHECK_MSG(strcmp(f[k], want[k]) == 0, "family %zu is %s", k, f[k]);
         CHECK(hs_gen_family_help(f[k]) != NULL && strlen(hs_gen_family_help(f[k])) > 10);
         CHECK(hs_gen_min_n(f[k]) >= 1);
         CHECK(hs_gen_default_n(f[k]) >= hs_gen_min_n(f[k]));
     }
-    CHECK_EQ_U(k, 10);
+    CHECK_EQ_U(k, 11);
     CHECK_EQ_U(hs_gen_default_n("courtyard"), 500000);
     CHECK_EQ_U(hs_gen_default_n("conference"), 500000);
     CHECK(hs_gen_family_help("nope") == NULL);
@@ -195,7 +195,8 @@ static void pinned(void) {
                 {"city", 0x1adcfd0a7c9eab74ull},      {"forest", 0xe6f3c1965b026a15ull},
                 {"soup", 0x11b416094069c964ull},      {"random", 0x72f26f9ef1f0845eull},
                 {"chain", 0x90b94184b2d8977full},     {"wide", 0x4e7b832a294291c8ull},
-                {"overlap", 0xe22f6f30b5ed81a3ull},   {"hard", 0x3bf3c870504f2e6dull}};
+                {"overlap", 0xe22f6f30b5ed81a3ull},   {"hard", 0x3bf3c870504f2e6dull},
+                {"anim", 0x7e3eb811e954a666ull}};
     enum { NF = sizeof want / sizeof want[0] };
     uint64_t got[NF];
     for (size_t i = 0; i < NF; i++) {
@@ -1163,6 +1164,65 @@ static hs_status ref_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts
  * bit for bit. (Hashes of generated scenes are not pinned here: they vary
  * with the compiler, gcc and clang differ on courtyard and hard; the
  * hand-made DAG of test_scene.hier_pinned_dag is pinned.) */
+/* anim: frames of one (seed, n) have the same triangles in the same order,
+ * moved a little from frame to frame (rigid movers and the flag move, the
+ * ground does not); frame 0 is hs_gen's scene; other families refuse a
+ * frame. */
+static void anim_frames(void) {
+    hs_gen_params p = {"anim", 30011, 3, 0, 0};
+    hs_err err;
+    hs_scene *s[3] = {NULL, NULL, NULL};
+    CHECK_OK(hs_gen(&p, &s[0], &err), &err);
+    CHECK_OK(hs_gen_frame(&p, 1, &s[1], &err), &err);
+    CHECK_OK(hs_gen_frame(&p, 2, &s[2], &err), &err);
+    hs_hier *h[3];
+    for (int k = 0; k < 3; k++) h[k] = hier(s[k]);
+    hs_scene *z = NULL;
+    CHECK_OK(hs_gen_frame(&p, 0, &z, &err), &err);
+    hs_hier *hz = hier(z);
+    CHECK(tri_hash(hz, hz->ntris) == tri_hash(h[0], h[0]->ntris));
+    double diag = 0;
+    for (int a = 0; a < 3; a++) {
+        double d = hs_vget(h[0]->bounds.hi, a) - hs_vget(h[0]->bounds.lo, a);
+        diag += d * d;
+    }
+    diag = sqrt(diag);
+    for (int k = 1; k < 3; k++) {
+        CHECK_EQ_U(h[k]->ntris, h[0]->ntris);
+        CHECK_EQ_U(h[k]->nnodes, h[0]->nnodes);
+        CHECK_EQ_U(s[k]->nmeshes, s[0]->nmeshes);
+        CHECK(tri_hash(h[k], h[k]->ntris) != tri_hash(h[k - 1], h[k - 1]->ntris));
+        uint32_t moved = 0;
+        double dmax = 0;
+        for (uint32_t i = 0; i < h[k]->ntris; i++) {
+            for (int v = 0; v < 3; v++)
+                for (int a = 0; a < 3; a++) {
+                    double d = fabs((double)hs_vget(h[k]->tris[i].v[v], a) -
+                                    hs_vget(h[k - 1]->tris[i].v[v], a));
+                    if (d > dmax) dmax = d;
+                }
+            moved += memcmp(&h[k]->tris[i], &h[k - 1]->tris[i], sizeof(hs_tri)) != 0;
+        }
+        /* the ground stays, most of the rest moves, and only a little */
+        CHECK_MSG(moved > h[k]->ntris / 2 && moved < h[k]->ntris, "frame %d: %u of %u moved", k,
+                  moved, h[k]->ntris);
+        CHECK_MSG(dmax < 0.02 * diag, "frame %d: a vertex moved %g (diagonal %g)", k, dmax, diag);
+        /* the hierarchy's shape is the same: only boxes move */
+        for (uint32_t i = 0; i < h[k]->nnodes; i++)
+            CHECK(h[k]->nodes[i].nprims == h[0]->nodes[i].nprims &&
+                  h[k]->nodes[i].nchildren == h[0]->nodes[i].nchildren);
+    }
+    hs_gen_params q = {"courtyard", 5000, 1, 0, 0};
+    hs_scene *c = NULL;
+    CHECK(hs_gen_frame(&q, 1, &c, &err) == HS_ERR_INPUT && strstr(err.msg, "anim"));
+    hs_hier_free(hz);
+    hs_scene_free(z);
+    for (int k = 0; k < 3; k++) {
+        hs_hier_free(h[k]);
+        hs_scene_free(s[k]);
+    }
+}
+
 static void hier_vs_oracle(void) {
     int bad = 0;
     for (const char *const *f = fams(); *f; f++) {
@@ -1195,4 +1255,5 @@ HS_TEST_MAIN(HS_CASE(families_listed), HS_CASE(bad_input), HS_CASE(counts_exact)
              HS_CASE(wide_fanout), HS_CASE(chain_depth), HS_CASE(soup_and_random),
              HS_CASE(overlap_siblings), HS_CASE(hard_numerics), HS_CASE(occluded),
              HS_CASE(city_enu_ecef), HS_CASE(geo_adapter), HS_CASE(gltf_roundtrip),
-             HS_CASE(view_fractions), HS_CASE(memory_lean), HS_CASE(hier_vs_oracle))
+             HS_CASE(view_fractions), HS_CASE(memory_lean), HS_CASE(hier_vs_oracle),
+             HS_CASE(anim_frames))

@@ -330,7 +330,7 @@ static void q_order_families(void) {
         hs_kd_free(d1);
         hs_hier_free(h);
     }
-    CHECK(nf == 10);
+    CHECK(nf == 11); /* every family of scenes/gen.h, anim included */
 }
 
 /* ==== the input hierarchy's own quality (assumption 1) =============== */
