@@ -198,7 +198,8 @@ void hs_anim_json(const hs_anim *a, const hs_anim_params *p, FILE *f) {
 hs_status hs_anim_plot(const hs_anim *a, const char *path, hs_err *err) {
     double *x = calloc(3 * (size_t)a->frames * HS_ANIM_MODES + 1, sizeof *x);
     if (!x) return hs_fail(err, HS_ERR_NOMEM, "out of memory");
-    double *yw = x + (size_t)a->frames * HS_ANIM_MODES, *yc = yw + (size_t)a->frames * HS_ANIM_MODES;
+    double *yw = x + (size_t)a->frames * HS_ANIM_MODES,
+           *yc = yw + (size_t)a->frames * HS_ANIM_MODES;
     hs_plot_series sw[HS_ANIM_MODES], sc[HS_ANIM_MODES];
     size_t ns = 0;
     for (int m = 0; m < HS_ANIM_MODES; m++) {

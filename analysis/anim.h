@@ -33,12 +33,12 @@ extern const char *const hs_anim_mode_names[HS_ANIM_MODES]; /* "scratch", ... */
 typedef struct hs_anim_params {
     const char *family; /* scenes/gen.h (default anim) */
     uint64_t n, seed;
-    uint32_t frames;                              /* >= 1 */
-    const hs_accel_builder *b[HS_ANIM_MODES];     /* NULL: mode left out */
-    hs_accel_params p[HS_ANIM_MODES];             /* prev is set by the run */
-    const char *view;                             /* ray cost view (default near) */
-    uint32_t w, h;                                /* its image size */
-    int progress;                                 /* frames done on stderr (terminal) */
+    uint32_t frames;                          /* >= 1 */
+    const hs_accel_builder *b[HS_ANIM_MODES]; /* NULL: mode left out */
+    hs_accel_params p[HS_ANIM_MODES];         /* prev is set by the run */
+    const char *view;                         /* ray cost view (default near) */
+    uint32_t w, h;                            /* its image size */
+    int progress;                             /* frames done on stderr (terminal) */
 } hs_anim_params;
 
 typedef struct hs_anim_row {
@@ -46,7 +46,7 @@ typedef struct hs_anim_row {
     int mode;            /* HS_ANIM_* */
     const char *builder; /* the registry entry's name (static) */
     double build_s;
-    uint64_t work;       /* hs_counters_work of the build */
+    uint64_t work; /* hs_counters_work of the build */
     uint64_t nodes;
     double c_sam, q;
     double cost_per_ray; /* nodes visited + triangles tested, per ray */

@@ -13,41 +13,39 @@
 #include "scenes/gen.h"
 
 static void help(FILE *f) {
-    fprintf(f,
-            "usage: hiersah anim [FAMILY] [--n N] [--seed S] [--frames K] [--bvh M]\n"
-            "                    [--refit M|none] [--temporal M|none] [--a A]\n"
-            "                    [--view V] [--res WxH] [--plot FILE.svg] [--json] [--quiet]\n"
-            "\nBuilds a structure for every frame of an animated family (default anim:\n"
-            "`hiersah gen --help`) three ways and measures each frame: counted build\n"
-            "work (exact), build time (this counting build), C_SAM and q, and the ray\n"
-            "cost (nodes visited + triangles tested per ray) on a view:\n"
-            "  scratch   --bvh M from the frame's own hierarchy (default bvh-binned)\n"
-            "  refit     the previous frame's structure with its boxes refitted\n"
-            "            (--refit M, default bvh-refit)\n"
-            "  temporal  built with the previous frame's structure, refitted, as the\n"
-            "            input hierarchy (--temporal M, default bvh-temporal; paper\n"
-            "            section 9)\n"
-            "Frame 0 of every mode is the scratch build. The summary gives, over frames\n"
-            "1..K-1, scratch work / mode work and mode C_SAM / scratch C_SAM.\n\n"
-            "  FAMILY             scene family (default anim)\n"
-            "  --n N              triangles (default 100k)\n"
-            "  --seed S           generator seed (default 1)\n"
-            "  --frames K         frames (default 100)\n"
-            "  --bvh M            the scratch builder (any registered builder)\n"
-            "  --refit M|none     the refit builder, or none to leave the mode out\n"
-            "  --temporal M|none  the temporal builder, or none\n"
-            "  --a A              the temporal builder's cut size (default: its own)\n"
-            "  --view V           view for the ray cost (default near)\n"
-            "  --res WxH          its image size (default 256x192)\n"
-            "  --plot FILE        write work and C_SAM per frame (FILE and FILE-csam,\n"
-            "                     .svg or .png; needs gnuplot)\n"
-            "  --json             one JSON object per frame and mode instead of the table\n"
-            "  --quiet            no progress on stderr\n");
+    fprintf(f, "usage: hiersah anim [FAMILY] [--n N] [--seed S] [--frames K] [--bvh M]\n"
+               "                    [--refit M|none] [--temporal M|none] [--a A]\n"
+               "                    [--view V] [--res WxH] [--plot FILE.svg] [--json] [--quiet]\n"
+               "\nBuilds a structure for every frame of an animated family (default anim:\n"
+               "`hiersah gen --help`) three ways and measures each frame: counted build\n"
+               "work (exact), build time (this counting build), C_SAM and q, and the ray\n"
+               "cost (nodes visited + triangles tested per ray) on a view:\n"
+               "  scratch   --bvh M from the frame's own hierarchy (default bvh-binned)\n"
+               "  refit     the previous frame's structure with its boxes refitted\n"
+               "            (--refit M, default bvh-refit)\n"
+               "  temporal  built with the previous frame's structure, refitted, as the\n"
+               "            input hierarchy (--temporal M, default bvh-temporal; paper\n"
+               "            section 9)\n"
+               "Frame 0 of every mode is the scratch build. The summary gives, over frames\n"
+               "1..K-1, scratch work / mode work and mode C_SAM / scratch C_SAM.\n\n"
+               "  FAMILY             scene family (default anim)\n"
+               "  --n N              triangles (default 100k)\n"
+               "  --seed S           generator seed (default 1)\n"
+               "  --frames K         frames (default 100)\n"
+               "  --bvh M            the scratch builder (any registered builder)\n"
+               "  --refit M|none     the refit builder, or none to leave the mode out\n"
+               "  --temporal M|none  the temporal builder, or none\n"
+               "  --a A              the temporal builder's cut size (default: its own)\n"
+               "  --view V           view for the ray cost (default near)\n"
+               "  --res WxH          its image size (default 256x192)\n"
+               "  --plot FILE        write work and C_SAM per frame (FILE and FILE-csam,\n"
+               "                     .svg or .png; needs gnuplot)\n"
+               "  --json             one JSON object per frame and mode instead of the table\n"
+               "  --quiet            no progress on stderr\n");
 }
 
 /* A builder by name, or NULL for "none"; exits 2 for an unknown one. */
-static const hs_accel_builder *builder_arg(cli_args *a, const char *opt, const char *v,
-                                           int prev) {
+static const hs_accel_builder *builder_arg(cli_args *a, const char *opt, const char *v, int prev) {
     if (!strcmp(v, "none")) return NULL;
     const hs_accel_builder *b = hs_accel_builder_find(NULL, v);
     if (!b) {
@@ -131,7 +129,8 @@ int cmd_anim(int argc, char **argv) {
                     hs_anim_mode_names[m]);
             continue;
         }
-        p.b[m] = builder_arg(&a, m == HS_ANIM_SCRATCH ? "--bvh" : (m == 1 ? "--refit" : "--temporal"),
+        p.b[m] = builder_arg(&a,
+                             m == HS_ANIM_SCRATCH ? "--bvh" : (m == 1 ? "--refit" : "--temporal"),
                              name, m != HS_ANIM_SCRATCH);
         if (p.b[m]) hs_accel_params_default(p.b[m], &p.p[m]);
     }
@@ -160,8 +159,8 @@ int cmd_anim(int argc, char **argv) {
         for (size_t i = 0; i < r.nrows; i++) {
             const hs_anim_row *x = &r.rows[i];
             printf("%6u  %-9s %-13s %12llu %9.4f %10.4f %8.4f %9.2f\n", x->frame,
-                   hs_anim_mode_names[x->mode], x->builder, (unsigned long long)x->work,
-                   x->build_s, x->c_sam, x->q, x->cost_per_ray);
+                   hs_anim_mode_names[x->mode], x->builder, (unsigned long long)x->work, x->build_s,
+                   x->c_sam, x->q, x->cost_per_ray);
         }
         if (p.b[HS_ANIM_SCRATCH] && r.frames > 1) {
             printf("\nover frames 1..%u, against scratch (%s):\n", r.frames - 1,

@@ -58,7 +58,8 @@ static void touch(hs_cut_replay *rp, uint32_t i) {
 }
 
 static void clear_node(hs_cut_replay *rp) {
-    for (size_t i = 0; i < rp->ntouched; i++) rp->in_cut[rp->touched[i]] = rp->refined[rp->touched[i]] = 0;
+    for (size_t i = 0; i < rp->ntouched; i++)
+        rp->in_cut[rp->touched[i]] = rp->refined[rp->touched[i]] = 0;
     rp->ntouched = 0;
 }
 
@@ -112,8 +113,8 @@ static void rec_begin(void *ctx, uint32_t key, const uint32_t *nodes, uint32_t n
         uint32_t n = nodes[i];
         if (n >= h->nnodes || (key != 0 && par && !in_sorted(par->nodes, par->n, n))) {
             rp->x.bad_inherit++;
-            example(rp, "output node %u starts with hierarchy node %u, not in its parent's cut", key,
-                    n);
+            example(rp, "output node %u starts with hierarchy node %u, not in its parent's cut",
+                    key, n);
             continue;
         }
         if (key != 0 && !par) continue;
@@ -215,8 +216,8 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
         /* Below a safety-net split: primitives only, no bound (claim_cut.h). */
         if (nnode) {
             x->net_with_nodes++;
-            example(rp, "output node %u below a safety-net split lists %u hierarchy nodes",
-                    rp->key, nnode);
+            example(rp, "output node %u below a safety-net split lists %u hierarchy nodes", rp->key,
+                    nnode);
         }
     } else if (kind == HS_REC_CUT_PLAIN) {
         /* Unrefined since an allowance cut above: the allowance bound. */
@@ -367,8 +368,8 @@ hs_status hs_claim_cut_judge(const hs_claim_cut *x, const char *builder, const c
                              hs_check_result *r, hs_err *err) {
     hs_status st = hs_check_init(r, "cut", HS_CLAIM_CUT_TITLE, HS_CLAIM_CUT_SECTION, err);
     if (st != HS_OK) return st;
-#define TRY(e)                         \
-    do {                               \
+#define TRY(e)                              \
+    do {                                    \
         if ((st = (e)) != HS_OK) return st; \
     } while (0)
     TRY(hs_check_set_input(r, input, err));

@@ -79,7 +79,7 @@ typedef struct hs_claim_cut {
     uint64_t violations; /* their sum */
     char example[HS_CLAIM_CUT_EXAMPLES][160];
     unsigned nexamples;
-    hs_counters build;   /* the build's counters (reported beside) */
+    hs_counters build; /* the build's counters (reported beside) */
 } hs_claim_cut;
 
 /* Builds and checks; fills x and r (claim "cut"). Errors: HS_ERR_INPUT for

@@ -37,7 +37,8 @@ typedef struct carousel {
 /* The flag's surface at grid point (u, v) in [0,1]^2 at time s. */
 static void flag_at(double u, double v, double s, double W, double H, double y0, double out[3]) {
     double amp = 0.08 * W * u; /* fixed at the pole, free at the far edge */
-    double z = amp * (sin(2 * M_PI * (1.7 * u - 0.9 * s)) + 0.35 * sin(2 * M_PI * (3.1 * u + 1.3 * v - 1.6 * s)));
+    double z = amp * (sin(2 * M_PI * (1.7 * u - 0.9 * s)) +
+                      0.35 * sin(2 * M_PI * (3.1 * u + 1.3 * v - 1.6 * s)));
     double y = y0 + H * v - 0.04 * H * u * u * (1 + sin(2 * M_PI * (0.5 * s + u)));
     out[0] = W * u;
     out[1] = y;
@@ -111,8 +112,8 @@ hs_status hs__gen_anim(hs__gen *g) {
     uint32_t gn = hs__gen_node(g, g->root, "ground", NULL, HS_NONE);
     uint32_t ntile = (G + TILE - 1) / TILE;
     for (uint32_t tj = 0; tj < ntile && HS__GEN_OK(g); tj++) {
-        uint32_t row =
-            hs__gen_node(g, gn, hs__name(name, sizeof name, "ground/row", tj), NULL, HS_NONE);
+        uint32_t row = hs__gen_node(g, gn, hs__name(name, sizeof name, "ground/row", tj), NULL,
+                                    HS_NONE);
         for (uint32_t ti = 0; ti < ntile && HS__GEN_OK(g); ti++) {
             uint32_t i0 = ti * TILE, j0 = tj * TILE;
             uint32_t ni = G - i0 < TILE ? G - i0 : TILE, nj = G - j0 < TILE ? G - j0 : TILE;
@@ -142,8 +143,8 @@ hs_status hs__gen_anim(hs__gen *g) {
     uint32_t cn = hs__gen_node(g, g->root, "carousels", NULL, HS_NONE), crow = HS_NONE;
     for (uint32_t k = 0; k < ncar && left >= tmin && HS__GEN_OK(g); k++) {
         if (k % side == 0)
-            crow = hs__gen_node(g, cn, hs__name(name, sizeof name, "carousels/row", k / side),
-                                NULL, HS_NONE);
+            crow = hs__gen_node(g, cn, hs__name(name, sizeof name, "carousels/row", k / side), NULL,
+                                HS_NONE);
         carousel c;
         c.cx = cell * (k % side + 0.5);
         c.cz = cell * (k / side + 0.5);
@@ -153,11 +154,12 @@ hs_status hs__gen_anim(hs__gen *g) {
         c.ph = hs_rng_range(&g->rng, 0, 2 * M_PI);
         double m[16];
         hs__mat_try(m, c.cx, c.bob * (1 + sin(2 * M_PI * 0.3 * s + c.ph)), c.cz, c.w * s, 1);
-        uint32_t node =
-            hs__gen_node(g, crow, hs__name(name, sizeof name, "carousel", k), m, HS_NONE);
+        uint32_t node = hs__gen_node(g, crow, hs__name(name, sizeof name, "carousel", k), m,
+                                     HS_NONE);
         for (uint32_t j = 0; j < 32 && HS__GEN_OK(g); j++) {
             uint32_t kind = hs_rng_below(&g->rng, 4);
-            double rr = hs_rng_range(&g->rng, 0.2, 1.0) * c.r, a0 = hs_rng_range(&g->rng, 0, 2 * M_PI);
+            double rr = hs_rng_range(&g->rng, 0.2, 1.0) * c.r,
+                   a0 = hs_rng_range(&g->rng, 0, 2 * M_PI);
             double wo = hs_rng_range(&g->rng, -1.2, 1.2), spin = hs_rng_range(&g->rng, -2, 2);
             double sc = hs_rng_range(&g->rng, 0.6, 1.4);
             if (mt[kind] > left) continue;
@@ -180,8 +182,8 @@ hs_status hs__gen_anim(hs__gen *g) {
     uint32_t fn = hs__gen_node(g, g->root, "flag", pm, HS_NONE);
     uint32_t fnt = (FU + TILE - 1) / TILE;
     for (uint32_t tj = 0; tj < fnt && HS__GEN_OK(g); tj++) {
-        uint32_t frow =
-            hs__gen_node(g, fn, hs__name(name, sizeof name, "flag/row", tj), NULL, HS_NONE);
+        uint32_t frow = hs__gen_node(g, fn, hs__name(name, sizeof name, "flag/row", tj), NULL,
+                                     HS_NONE);
         for (uint32_t ti = 0; ti < fnt && HS__GEN_OK(g); ti++) {
             uint32_t i0 = ti * TILE, j0 = tj * TILE;
             uint32_t ni = FU - i0 < TILE ? FU - i0 : TILE, nj = FU - j0 < TILE ? FU - j0 : TILE;

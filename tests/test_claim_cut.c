@@ -191,8 +191,7 @@ static void replay_rules(void) {
 
 /* ==== measured controls ================================================ */
 
-static hs_claim_cut measure(const char *builder, int lazy, uint32_t overshoot,
-                            hs_check_result *r) {
+static hs_claim_cut measure(const char *builder, int lazy, uint32_t overshoot, hs_check_result *r) {
     hs_claim_cut_opts o;
     hs_claim_cut_opts_default(&o);
     o.builder = hs_accel_builder_find("kd", builder);
@@ -318,8 +317,7 @@ static void cli_cut(void) {
     CHECK(run("check cut --family conference --n 10k --kd hier --lazy --json") == 0);
     CHECK(json_valid(out_buf) && strstr(out_buf, "\"claim\":\"cut\"") &&
           strstr(out_buf, "\"verdict\":\"holds\""));
-    CHECK(run("check cut --family courtyard --n 10k --kd sort") == 2 &&
-          strstr(out_buf, "soup"));
+    CHECK(run("check cut --family courtyard --n 10k --kd sort") == 2 && strstr(out_buf, "soup"));
     CHECK(run("check cut --family nope") == 2);
     CHECK(run("check cut /nonexistent.glb") == 2);
     CHECK(run("check cut --bogus") == 2);
