@@ -267,35 +267,40 @@ static void help_obs1(FILE *f, int quality) {
                 "                             [--tol T] [--reading binary|fanout] [--samples K]\n"
                 "                             [--json] [--junit FILE]\n"
                 "\nObservation 1 (section 5.1): if the full SAH tree has q <= Q and assumptions\n"
-                "1 and 2 hold, the tree built from the hierarchy has q' <= Q. Measures Q (q of\n"
-                "the full SAH tree, `sort`, unless --Q) and q' (the --kd tree, default\n"
-                "hier-scan), both q = (C_SAM / K_I / (2 n))^(1 / log2 n) (docs/definitions.md),\n"
+                "1 and 2 hold, the tree built from the hierarchy has q' <= Q. Q is 0.85 unless\n"
+                "--Q (--Q sort: q of the full SAH tree); measures q of the full SAH tree\n"
+                "(`sort`) and q' (the --kd tree, default hier-scan), both q = (C_SAM / K_I / (2 "
+                "n))^(1 / log2 n) (docs/definitions.md),\n"
                 "after running the assumption checks of `check assumptions`. When an\n"
                 "assumption fails the claim is not tested: exit 3. Else holds when\n"
                 "q' <= Q + T, fails otherwise.\n"
                 "Exit status: 0 holds, 1 fails, 2 bad input, 3 assumptions not met.\n\n");
     else
-        fprintf(f,
-                "usage: hiersah check assumptions [FILE|--family F] [--kd M] [--a A] [--Q Q]\n"
-                "                                 [--reading binary|fanout] [--samples K]\n"
-                "                                 [--json] [--junit FILE]\n"
-                "\nThe assumptions of Observation 1 (section 5.1), against Q (default: q of the\n"
-                "full SAH tree, `sort`, on the same scene):\n"
-                "  1. the input hierarchy's own quality q_I <= Q. Reading used by default:\n"
-                "     binary, q_I with F = 2 (the output tree's own measure). The literal\n"
-                "     reading F = F_I (--reading fanout) divides by log_F_I n with F_I the\n"
-                "     largest fanout (a mesh of thousands of triangles) and gives q_I near 0\n"
-                "     on every family, good or random: it cannot fail. Both are printed.\n"
-                "  2. an SAH tree over each refined collection of x < a + F_I cut nodes has\n"
-                "     q <= Q: the --kd tree (from-hierarchy) is walked, each node's cut is\n"
-                "     reproduced (parent's cut in the node's region, refined FIFO to >= a),\n"
-                "     up to K collections holding a hierarchy node are sampled, and `sort`\n"
-                "     builds an SAH tree over their boxes (clipped to the node); q with n = x.\n"
-                "     The worst collections are named (output node path, hierarchy path).\n"
-                "Exit status: 0 both hold, 1 one fails, 2 bad input.\n\n");
+        fprintf(f, "usage: hiersah check assumptions [FILE|--family F] [--kd M] [--a A] [--Q Q]\n"
+                   "                                 [--reading binary|fanout] [--samples K]\n"
+                   "                                 [--json] [--junit FILE]\n"
+                   "\nThe assumptions of Observation 1 (section 5.1), against Q (default 0.85;\n"
+                   "--Q sort: q of the full SAH tree, `sort`, on the same scene):\n"
+                   "  1. the input hierarchy's own quality q_I <= Q. Reading used by default:\n"
+                   "     binary, q_I with F = 2 (the output tree's own measure). The literal\n"
+                   "     reading F = F_I (--reading fanout) divides by log_F_I n with F_I the\n"
+                   "     largest fanout (a mesh of thousands of triangles) and gives q_I near 0\n"
+                   "     on every family, good or random: it cannot fail. Both are printed.\n"
+                   "  2. an SAH tree over each refined collection of x < a + F_I cut nodes has\n"
+                   "     q <= Q: the --kd tree (from-hierarchy) is walked, each node's cut is\n"
+                   "     reproduced (parent's cut in the node's region, refined FIFO to >= a),\n"
+                   "     up to K collections holding a hierarchy node are sampled, and `sort`\n"
+                   "     builds an SAH tree over their boxes (clipped to the node); q with n = x.\n"
+                   "     It holds when at most --a2-tolerance (default 1%%) of them exceed Q.\n"
+                   "     The worst collections are named (output node path, hierarchy path).\n"
+                   "Exit status: 0 both hold, 1 one fails, 2 bad input.\n\n");
     fprintf(f,
             "  FILE | --family F  scene (default --family courtyard --n 100k)\n"
-            "  --Q Q              quality bound in (0, 1] (default: q of the full SAH tree)\n"
+            "  --Q Q|sort         quality bound in (0, 1] (default 0.85: above every full\n"
+            "                     SAH tree measured, below a one-leaf tree over more than 71\n"
+            "                     elements); sort: q of the full SAH tree (the strictest)\n"
+            "  --a2-tolerance F   fraction of sampled collections that may exceed Q\n"
+            "                     (default 0.01; 0: every one must meet it)\n"
             "  --reading R        assumption 1: binary (default) or fanout\n"
             "  --samples K        collections evaluated at most (default 1000)\n"
             "%s"
@@ -322,7 +327,11 @@ static void obs1_defaults(obs1_args *o) {
 static int obs1_opt(cli_args *a, obs1_args *o, int quality) {
     const char *v;
     if (cli_opt(a, "--Q", &v)) {
-        o->q.as.Q = cli_double("--Q", v, 1e-9, 1.0);
+        o->q.as.Q = !strcmp(v, "sort") ? NAN : cli_double("--Q", v, 1e-9, 1.0);
+        return 1;
+    }
+    if (cli_opt(a, "--a2-tolerance", &v)) {
+        o->q.as.a2_tolerance = cli_double("--a2-tolerance", v, 0, 0.5);
         return 1;
     }
     if (quality && cli_opt(a, "--tol", &v)) {

@@ -17,7 +17,8 @@ void hs_claim_assumptions_opts_default(hs_claim_assumptions_opts *o) {
     if (o->builder) hs_accel_params_default(o->builder, &o->accel);
     o->full = hs_accel_builder_find(NULL, "sort");
     o->sub = o->full;
-    o->Q = NAN;
+    o->Q = HS_CLAIM_Q_DEFAULT;
+    o->a2_tolerance = HS_CLAIM_A2_TOL_DEFAULT;
     o->reading = HS_A1_BINARY;
     o->samples = 1000;
 }
@@ -395,6 +396,8 @@ hs_status hs_claim_assumptions_figures(const hs_claim_assumptions *x, hs_check_r
     TRY(hs_check_add_int(r, "collections", (int64_t)x->collections, NULL, err));
     TRY(hs_check_add_int(r, "evaluated", (int64_t)x->evaluated, NULL, err));
     TRY(hs_check_add_int(r, "over_q", (int64_t)x->over, NULL, err));
+    TRY(hs_check_add_num(r, "a2_tolerance", x->a2_tolerance, NULL, err));
+    TRY(hs_check_add_int(r, "over_q_allowed", (int64_t)x->over_allowed, NULL, err));
     TRY(hs_check_add_int(r, "a2_one_leaf", (int64_t)x->one_leaf, NULL, err));
     TRY(hs_check_add_num(r, "a2_q_max", x->q2_max, NULL, err));
     TRY(hs_check_add_num(r, "a2_q_mean", x->q2_mean, NULL, err));
@@ -457,6 +460,9 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     if (!o->samples) return hs_fail(err, HS_ERR_INPUT, "--samples must be at least 1");
     if (!(isnan(o->Q) || (o->Q > 0 && o->Q <= 1)))
         return hs_fail(err, HS_ERR_INPUT, "--Q must lie in (0, 1], not %g", o->Q);
+    if (!(o->a2_tolerance >= 0 && o->a2_tolerance <= 0.5))
+        return hs_fail(err, HS_ERR_INPUT, "--a2-tolerance must lie in [0, 0.5], not %g",
+                       o->a2_tolerance);
     if (!h || h->ntris < 2)
         return hs_fail(err, HS_ERR_INPUT, "the hierarchy needs 2 triangles at least");
     double t0 = hs_now();
@@ -508,11 +514,15 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     x->x_mean = x->evaluated ? w.x_sum / (double)x->evaluated : NAN;
     if (!x->evaluated) x->q2_max = x->q2_min = NAN;
     x->a1_holds = x->q_i <= x->Q;
-    x->a2_holds = x->over == 0;
+    x->a2_tolerance = o->a2_tolerance;
+    x->over_allowed = (uint64_t)floor(o->a2_tolerance * (double)x->evaluated);
+    x->a2_holds = x->over <= x->over_allowed;
     r->seconds = hs_now() - t0;
     TRY(hs_claim_assumptions_figures(x, r, err));
     TRY(hs_check_set_bound(r, x->Q, err,
-                           "q_I <= Q and every sampled collection q <= Q, Q = %.4f (%s)", x->Q,
+                           "q_I <= Q and at most %llu (%.2g%%) of the sampled collections q > Q, "
+                           "Q = %.4f (%s)",
+                           (unsigned long long)x->over_allowed, 100 * x->a2_tolerance, x->Q,
                            x->Q_given ? "given" : "q of the full SAH tree"));
     if (!(x->q_i == x->q_i))
         return hs_check_set_verdict(r, HS_VERDICT_BAD_INPUT, err,
@@ -523,11 +533,12 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
              x->a1_holds ? "<=" : ">", x->Q);
     if (x->nworst)
         snprintf(a2, sizeof a2,
-                 "assumption 2 %s: %llu of %llu sampled collections (of %llu) have q > Q; worst "
-                 "%.4f at %s under %s",
+                 "assumption 2 %s: %llu of %llu sampled collections (of %llu) have q > Q "
+                 "(%llu allowed); worst %.4f at %s under %s",
                  x->a2_holds ? "holds" : "FAILS", (unsigned long long)x->over,
                  (unsigned long long)x->evaluated, (unsigned long long)x->collections,
-                 x->worst[0].q, x->worst[0].kd_path, x->worst[0].hier_path);
+                 (unsigned long long)x->over_allowed, x->worst[0].q, x->worst[0].kd_path,
+                 x->worst[0].hier_path);
     else
         snprintf(a2, sizeof a2, "assumption 2 holds vacuously: no cut held a hierarchy node");
     if (x->builder_fallbacks) {

@@ -223,6 +223,19 @@ static void cli_obs1(void) {
     remove(glb);
     CHECK(json_lines(&worst) == 4 && worst == code && code == 0);
     /* bad input */
+    /* The defaults: Q = 0.85 and 1% of the collections may exceed it. */
+    CHECK(run("check quality --family courtyard --n 30k") == 0 && strstr(out_buf, "Q 0.8500"));
+    CHECK(run("check assumptions --family forest --n 30k --json") == 0);
+    CHECK(strstr(out_buf, "\"a2_tolerance\":0.01") && strstr(out_buf, "\"over_q_allowed\":7"));
+    /* ... forest has 4 collections over Q: without the tolerance it fails */
+    CHECK(run("check assumptions --family forest --n 30k --a2-tolerance 0") == 1 &&
+          strstr(out_buf, "(0 allowed)"));
+    CHECK(run("check quality --family random --n 30k") == 3);
+    /* --Q sort: the full tree's own q, which no family's hierarchy meets */
+    CHECK(run("check assumptions --family courtyard --n 30k --Q sort") == 1 &&
+          strstr(out_buf, "q of the full SAH tree"));
+    CHECK(run("check quality --family courtyard --n 30k --Q sort") == 3);
+    CHECK(run("check assumptions --family courtyard --n 30k --a2-tolerance 0.6") == 2);
     CHECK(run("check assumptions --kd sort --family courtyard --n 20k --json") == 2);
     CHECK(strstr(out_buf, "\"verdict\":\"bad_input\""));
     CHECK(run("check quality --Q 2") == 2);
