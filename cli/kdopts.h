@@ -1,7 +1,10 @@
 /* cli/kdopts.h: the builder options shared by build, trace, render, check,
  * table1 and sweep. Builders come from the registry (builders/accel.h):
- * `--kd M` takes the name of any registered k-d builder, and the help text
- * lists what is registered. */
+ * `--kd M` takes the name of any registered k-d builder, `--bvh M` that of
+ * any registered BVH builder (with or without its "bvh-" prefix), and the
+ * help text lists what is registered per structure. The last of --kd /
+ * --bvh wins; the builder's own defaults apply to every option not given
+ * on the command line. */
 #ifndef HS_CLI_KDOPTS_H
 #define HS_CLI_KDOPTS_H
 
@@ -11,13 +14,14 @@
 
 /* A verb's builder choice: the registry entry and its parameter block. */
 typedef struct cli_builder {
-    const hs_accel_builder *b; /* --kd M; default hier-scan */
+    const hs_accel_builder *b; /* --kd M or --bvh M; default hier-scan */
     hs_accel_params p;
+    unsigned set; /* HS_AOPT_* given on the command line */
 } cli_builder;
 
 /* Defaults: hier-scan with its registry defaults. */
 void cli_builder_defaults(cli_builder *c);
-/* Consumes a builder option if argv[i] is one (--kd, --a, --order,
+/* Consumes a builder option if argv[i] is one (--kd, --bvh, --a, --order,
  * --samples, --dig, --max-depth, --sah, --lazy); returns 1 if it did.
  * Exits 2 on a bad value or an unknown builder. */
 int cli_builder_opt(cli_args *a, cli_builder *c);

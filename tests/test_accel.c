@@ -175,6 +175,10 @@ static void family_all_builders(const char *family) {
         CHECK_MSG(bad == 0 && hits > 20, "%s %s eager: %u of the rays disagree (%u hits)", family,
                   b->name, bad, hits);
 
+        if (!(b->options & HS_AOPT_LAZY)) { /* no lazy variant (bvh-sweep) */
+            hs_accel_free(e);
+            continue;
+        }
         p.lazy = 1;
         CHECK_OK(hs_accel_build(b, f.h, &p, &cl, &l, &err), &err);
         if (!l) {

@@ -1,0 +1,697 @@
+/* builders/bvh_cut.c: the `bvh-binned` and `bvh-hier` BVH builders, eager
+ * and lazy (see bvh.h for the structure).
+ *
+ * Both work on a cut: a set of weighted elements, each a primitive
+ * (weight 1) or an input-hierarchy node (weight: the primitives below it),
+ * stored as its box. `bvh-binned` starts from every primitive (a soup
+ * build, the analogue of Embree's medium-quality binned SAH builder);
+ * `bvh-hier` from the hierarchy's root (Hunt, Mark & Fussell 2007, applied
+ * to a BVH as its section 2.2 proposes).
+ *
+ * One node's decision:
+ *  1. bvh-hier: refine the cut to at least a elements, FIFO (the node of
+ *     smallest index first: the hierarchy is numbered breadth first), as
+ *     the k-d hier builder does; x < a + F_I follows. A cut whose weight is
+ *     at most HS_BVH_MAX_LEAF (or at the depth cap) is refined down to its
+ *     primitives: a leaf lists primitives.
+ *  2. choose the split: each element goes to one side by its centroid (no
+ *     duplication). Over at most SMALL elements the exact sweep (elements
+ *     sorted by centroid per axis, every boundary costed); above, binning
+ *     over the centroid bounds with `bins` bins per axis (samples
+ *     parameter, default 32), the SAH of each bin boundary from the bins'
+ *     boxes and weights. Cost: C_I + K_I (A_L W_L + A_R W_R) / A, A the
+ *     node's box, A_L, A_R the boxes of the elements on each side.
+ *  3. bvh-hier, straddlers: a cut node whose box crosses the chosen
+ *     plane (on the split axis) by more than HS_BVH_STRADDLE (1/8) of the
+ *     node's extent on that axis on both sides (min(s - lo, hi - s) > extent/8)
+ *     is refined (replaced by its children), and the split is chosen again;
+ *     at most STRADDLE_ROUNDS (2) rounds per node. Such a node would
+ *     stretch its side's box far across the other side's; a node that
+ *     pokes only a little over the plane stays whole. Refinements count
+ *     in `refinements`, the cut in cut_max / cut_sum / cut_nodes.
+ *  4. leaf when the cut is all primitives, at most HS_BVH_MAX_LEAF of them,
+ *     and K_I * N is no more than the split's cost; else partition the
+ *     elements in place (Hoare) and recurse. No split (all centroids equal):
+ *     refine every cut node; primitives are halved in order.
+ * Neither builder reads below the cut: a hierarchy node's record is read
+ * when its parent is refined, a triangle when it enters a cut.
+ *
+ * The eager build recurses on one buffer: a node's elements are the
+ * range [lo, top) at the buffer's end, refinement appends at top, the right
+ * child is built first (it is then at the end), then the left. A lazy node
+ * keeps its elements in its own state and is decided by the same code on a
+ * copy at the buffer's start, so expanding every node gives the eager tree
+ * node for node. Capacity n + nnodes elements (a cut never holds a node and
+ * its descendants).
+ * Counters: prims_touched (triangle bounds read), events (element-axis
+ * binnings and sweep reads), candidates, sorted / sort_work (small sweeps),
+ * sift (elements partitioned), refinements, cut figures, nodes, leaves,
+ * leaf_refs, depth_max.
+ * Complexity: bvh-binned O(n log n) (O(m) per node); bvh-hier O(x) per node
+ * above the mesh level, then what bvh-binned does inside the refined
+ * meshes; lazy: the expanded nodes' share.
+ * Needs SSE2 (x86-64). */
+#include <emmintrin.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "accel_registry.h"
+#include "bvh.h"
+
+#define SMALL 16 /* exact sweep up to this many elements */
+#define HS_BVH_STRADDLE 0.125
+#define STRADDLE_ROUNDS 2
+#define MAX_BINS 256
+
+typedef struct belem {
+    _Alignas(16) float lo[3];
+    uint32_t ref; /* href: node index, or primitive | HS_HREF_PRIM */
+    float hi[3];
+    uint32_t w; /* primitives represented */
+} belem;
+_Static_assert(sizeof(belem) == 32, "belem is two SSE words");
+
+typedef struct lstate {
+    _Alignas(16) uint64_t m;
+    belem e[];
+} lstate;
+
+typedef struct cctx {
+    hs_bvh *t;
+    const hs_hier *h;
+    int hier;
+    unsigned a, bins;
+    hs_sah sah;
+    belem *buf;
+    size_t cap;
+    uint32_t *refs; /* leaf list scratch */
+    size_t refs_cap;
+} cctx;
+
+typedef struct cdec {
+    int leaf, axis;
+    size_t mid, top;
+    hs_aabb lbox, rbox;
+} cdec;
+
+typedef struct csplit {
+    int axis;
+    double cost;
+    float plane; /* world coordinate on axis */
+    /* binned: bin boundary; exact: rank */
+    unsigned bin;
+    size_t rank;
+    int exact;
+    __m128 cmin, scale;
+    hs_aabb lbox, rbox;
+} csplit;
+
+/* ==== elements ========================================================== */
+
+static inline void el_prim(cctx *x, belem *e, uint32_t p, hs_counters *c) {
+    hs_aabb b = hs_tri_bounds(&x->h->tris[p]);
+    HS_COUNT(c, prims_touched, 1);
+    e->lo[0] = b.lo.x;
+    e->lo[1] = b.lo.y;
+    e->lo[2] = b.lo.z;
+    e->hi[0] = b.hi.x;
+    e->hi[1] = b.hi.y;
+    e->hi[2] = b.hi.z;
+    e->ref = hs_href_prim(p);
+    e->w = 1;
+}
+
+static inline void el_node(cctx *x, belem *e, uint32_t i) {
+    const hs_hnode *nd = &x->h->nodes[i];
+    e->lo[0] = nd->box.lo.x;
+    e->lo[1] = nd->box.lo.y;
+    e->lo[2] = nd->box.lo.z;
+    e->hi[0] = nd->box.hi.x;
+    e->hi[1] = nd->box.hi.y;
+    e->hi[2] = nd->box.hi.z;
+    e->ref = i;
+    e->w = nd->nprims;
+}
+
+static inline int is_node(const belem *e) { return !hs_href_is_prim(e->ref); }
+
+static inline hs_aabb el_box(const belem *e) {
+    hs_aabb b = {{e->lo[0], e->lo[1], e->lo[2]}, {e->hi[0], e->hi[1], e->hi[2]}};
+    return b;
+}
+
+/* Replaces node element buf[i] by its children (the first in place, the
+ * others at *top); returns how many node elements that adds (may be < 0). */
+static long refine(cctx *x, size_t i, size_t *top, hs_counters *c) {
+    const hs_hnode *nd = &x->h->nodes[x->buf[i].ref];
+    HS_COUNT(c, refinements, 1);
+    size_t slot = i;
+    int first = 1;
+    for (uint32_t k = 0; k < nd->ndirect; k++) {
+        belem *e = first ? &x->buf[slot] : &x->buf[(*top)++];
+        el_prim(x, e, nd->prim_first + k, c);
+        first = 0;
+    }
+    for (uint32_t k = 0; k < nd->nchildren; k++) {
+        belem *e = first ? &x->buf[slot] : &x->buf[(*top)++];
+        el_node(x, e, nd->child_first + k);
+        first = 0;
+    }
+    return (long)nd->nchildren - 1;
+}
+
+/* Refines node elements of [lo, top) until none is left. */
+static void refine_all(cctx *x, size_t lo, size_t *top, hs_counters *c) {
+    for (size_t i = lo; i < *top; i++)
+        while (is_node(&x->buf[i])) refine(x, i, top, c);
+}
+
+/* ==== split choice ====================================================== */
+
+static inline float area4(__m128 lo, __m128 hi) {
+    float d[4];
+    _mm_storeu_ps(d, _mm_sub_ps(hi, lo));
+    return 2.0f * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0]);
+}
+
+static inline hs_aabb box4(__m128 lo, __m128 hi) {
+    float l[4], h[4];
+    _mm_storeu_ps(l, lo);
+    _mm_storeu_ps(h, hi);
+    hs_aabb b = {{l[0], l[1], l[2]}, {h[0], h[1], h[2]}};
+    return b;
+}
+
+static inline __m128 bin_of(const belem *e, __m128 cmin, __m128 scale, __m128 top) {
+    __m128 cc = _mm_add_ps(_mm_load_ps(e->lo), _mm_load_ps(e->hi));
+    __m128 f = _mm_mul_ps(_mm_sub_ps(cc, cmin), scale);
+    return _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top);
+}
+
+/* Binned SAH over [lo, top); 0 if every axis has one centroid only. */
+static int choose_binned(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
+    const belem *e = x->buf;
+    __m128 cmin = _mm_set1_ps(HUGE_VALF), cmax = _mm_set1_ps(-HUGE_VALF);
+    for (size_t i = lo; i < top; i++) {
+        __m128 cc = _mm_add_ps(_mm_load_ps(e[i].lo), _mm_load_ps(e[i].hi));
+        cmin = _mm_min_ps(cmin, cc);
+        cmax = _mm_max_ps(cmax, cc);
+    }
+    const unsigned B = x->bins;
+    float mn[4], mx[4], sc[4];
+    _mm_storeu_ps(mn, cmin);
+    _mm_storeu_ps(mx, cmax);
+    int any = 0;
+    for (int k = 0; k < 3; k++) {
+        float ext = mx[k] - mn[k];
+        sc[k] = ext > 0 ? (float)B * (1.0f - 0x1p-12f) / ext : 0.0f;
+        if (!(sc[k] > 0) || !isfinite(sc[k])) sc[k] = 0.0f;
+        any |= sc[k] > 0;
+    }
+    sc[3] = 0.0f;
+    if (!any) return 0;
+    __m128 scale = _mm_loadu_ps(sc), btop = _mm_set1_ps((float)(B - 1));
+    __m128 blo[3][MAX_BINS], bhi[3][MAX_BINS];
+    uint32_t bw[3][MAX_BINS];
+    const __m128 inf = _mm_set1_ps(HUGE_VALF), ninf = _mm_set1_ps(-HUGE_VALF);
+    for (int k = 0; k < 3; k++)
+        for (unsigned b = 0; b < B; b++) {
+            blo[k][b] = inf;
+            bhi[k][b] = ninf;
+            bw[k][b] = 0;
+        }
+    for (size_t i = lo; i < top; i++) {
+        __m128 l = _mm_load_ps(e[i].lo), h = _mm_load_ps(e[i].hi);
+        __m128i bi = _mm_cvttps_epi32(bin_of(&e[i], cmin, scale, btop));
+        int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_extract_epi16(bi, 2),
+            b2 = _mm_extract_epi16(bi, 4);
+        blo[0][b0] = _mm_min_ps(blo[0][b0], l);
+        bhi[0][b0] = _mm_max_ps(bhi[0][b0], h);
+        bw[0][b0] += e[i].w;
+        blo[1][b1] = _mm_min_ps(blo[1][b1], l);
+        bhi[1][b1] = _mm_max_ps(bhi[1][b1], h);
+        bw[1][b1] += e[i].w;
+        blo[2][b2] = _mm_min_ps(blo[2][b2], l);
+        bhi[2][b2] = _mm_max_ps(bhi[2][b2], h);
+        bw[2][b2] += e[i].w;
+    }
+    HS_COUNT(c, events, 3 * (top - lo));
+    int found = 0;
+    float ra[MAX_BINS];
+    uint32_t rw[MAX_BINS];
+    for (int k = 0; k < 3; k++) {
+        if (!(sc[k] > 0)) continue;
+        __m128 l = inf, h = ninf;
+        uint32_t w = 0;
+        for (unsigned b = B - 1; b >= 1; b--) {
+            l = _mm_min_ps(l, blo[k][b]);
+            h = _mm_max_ps(h, bhi[k][b]);
+            w += bw[k][b];
+            rw[b] = w;
+            ra[b] = w ? area4(l, h) : 0.0f;
+        }
+        l = inf;
+        h = ninf;
+        w = 0;
+        for (unsigned b = 1; b < B; b++) {
+            l = _mm_min_ps(l, blo[k][b - 1]);
+            h = _mm_max_ps(h, bhi[k][b - 1]);
+            w += bw[k][b - 1];
+            if (!w || !rw[b]) continue;
+            HS_COUNT(c, candidates, 1);
+            double cost = hs_sah_split(&x->sah, area, area4(l, h), ra[b], w, rw[b], 0);
+            if (!found || cost < sp->cost) {
+                found = 1;
+                sp->cost = cost;
+                sp->axis = k;
+                sp->bin = b;
+                sp->lbox = box4(l, h);
+            }
+        }
+    }
+    if (!found) return 0;
+    int k = sp->axis;
+    __m128 l = inf, h = ninf;
+    for (unsigned b = sp->bin; b < B; b++) {
+        l = _mm_min_ps(l, blo[k][b]);
+        h = _mm_max_ps(h, bhi[k][b]);
+    }
+    sp->rbox = box4(l, h);
+    sp->exact = 0;
+    sp->cmin = cmin;
+    sp->scale = scale;
+    sp->plane = 0.5f * (mn[k] + (float)sp->bin / sc[k]);
+    return 1;
+}
+
+static inline float cen2(const belem *e, int k) { return e->lo[k] + e->hi[k]; }
+
+/* Elements ids[0..m) of buf sorted by (centroid on k, ref). */
+static void sort_small(const belem *e, uint32_t *ids, size_t m, int k) {
+    for (size_t i = 1; i < m; i++) {
+        uint32_t v = ids[i];
+        float cv = cen2(&e[v], k);
+        size_t j = i;
+        while (j > 0) {
+            const belem *p = &e[ids[j - 1]];
+            float cp = cen2(p, k);
+            if (cp < cv || (cp == cv && p->ref < e[v].ref)) break;
+            ids[j] = ids[j - 1];
+            j--;
+        }
+        ids[j] = v;
+    }
+}
+
+/* Exact sweep over [lo, top), m = top - lo in 2..SMALL. */
+static int choose_exact(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
+    const belem *e = x->buf;
+    size_t m = top - lo;
+    uint32_t ids[SMALL];
+    double ra[SMALL];
+    uint64_t rw[SMALL];
+    int found = 0;
+    for (int k = 0; k < 3; k++) {
+        for (size_t i = 0; i < m; i++) ids[i] = (uint32_t)(lo + i);
+        sort_small(e, ids, m, k);
+        HS_COUNT(c, sorted, m);
+        HS_COUNT(c, sort_work, hs_sort_cost(m));
+        hs_aabb b = hs_aabb_empty();
+        uint64_t w = 0;
+        for (size_t i = m - 1; i >= 1; i--) {
+            b = hs_aabb_union(b, el_box(&e[ids[i]]));
+            w += e[ids[i]].w;
+            ra[i] = hs_aabb_area(b);
+            rw[i] = w;
+        }
+        b = hs_aabb_empty();
+        w = 0;
+        for (size_t i = 1; i < m; i++) {
+            b = hs_aabb_union(b, el_box(&e[ids[i - 1]]));
+            w += e[ids[i - 1]].w;
+            HS_COUNT(c, candidates, 1);
+            double cost = hs_sah_split(&x->sah, area, hs_aabb_area(b), ra[i], w, rw[i], 0);
+            if (!found || cost < sp->cost) {
+                found = 1;
+                sp->cost = cost;
+                sp->axis = k;
+                sp->rank = i;
+                sp->plane = 0.25f * (cen2(&e[ids[i - 1]], k) + cen2(&e[ids[i]], k));
+            }
+        }
+        HS_COUNT(c, events, 2 * m);
+    }
+    sp->exact = 1;
+    return found;
+}
+
+static int choose(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
+    return top - lo <= SMALL ? choose_exact(x, lo, top, area, sp, c)
+                             : choose_binned(x, lo, top, area, sp, c);
+}
+
+/* Refines the node elements of [lo, top) that straddle the plane by more
+ * than HS_BVH_STRADDLE of the node's extent on both sides; returns how
+ * many it refined. */
+static size_t refine_straddlers(cctx *x, size_t lo, size_t *top, const csplit *sp, hs_aabb box,
+                                hs_counters *c) {
+    int k = sp->axis;
+    float ext = hs_vget(box.hi, k) - hs_vget(box.lo, k), s = sp->plane;
+    double lim = HS_BVH_STRADDLE * ext;
+    size_t end = *top, done = 0;
+    for (size_t i = lo; i < end; i++) {
+        belem *e = &x->buf[i];
+        if (!is_node(e)) continue;
+        if ((double)s - e->lo[k] > lim && (double)e->hi[k] - s > lim) {
+            refine(x, i, top, c);
+            done++;
+        }
+    }
+    return done;
+}
+
+/* ==== partition ========================================================= */
+
+static size_t partition_binned(cctx *x, size_t lo, size_t top, const csplit *sp) {
+    belem *e = x->buf;
+    __m128 btop = _mm_set1_ps((float)(x->bins - 1));
+    float fb = (float)sp->bin;
+    int k = sp->axis;
+    size_t i = lo, j = top;
+    for (;;) {
+        for (;;) {
+            if (i == j) return i;
+            float f[4];
+            _mm_storeu_ps(f, bin_of(&e[i], sp->cmin, sp->scale, btop));
+            if ((float)(int)f[k] >= fb) break;
+            i++;
+        }
+        for (;;) {
+            if (i == j) return i;
+            float f[4];
+            _mm_storeu_ps(f, bin_of(&e[j - 1], sp->cmin, sp->scale, btop));
+            if ((float)(int)f[k] < fb) break;
+            j--;
+        }
+        belem tmp = e[i];
+        e[i] = e[j - 1];
+        e[j - 1] = tmp;
+        i++;
+        j--;
+    }
+}
+
+static void bounds_of(const belem *e, size_t lo, size_t top, hs_aabb *out) {
+    __m128 l = _mm_set1_ps(HUGE_VALF), h = _mm_set1_ps(-HUGE_VALF);
+    for (size_t i = lo; i < top; i++) {
+        l = _mm_min_ps(l, _mm_load_ps(e[i].lo));
+        h = _mm_max_ps(h, _mm_load_ps(e[i].hi));
+    }
+    *out = box4(l, h);
+}
+
+/* Puts [lo, top) in the exact sweep's order on its axis. */
+static void order_exact(cctx *x, size_t lo, size_t top, int k) {
+    size_t m = top - lo;
+    uint32_t ids[SMALL];
+    belem tmp[SMALL];
+    for (size_t i = 0; i < m; i++) ids[i] = (uint32_t)(lo + i);
+    sort_small(x->buf, ids, m, k);
+    for (size_t i = 0; i < m; i++) tmp[i] = x->buf[ids[i]];
+    memcpy(&x->buf[lo], tmp, m * sizeof *tmp);
+}
+
+/* ==== one node ========================================================== */
+
+static void count_cut(const cctx *x, size_t lo, size_t top, uint64_t *wsum, size_t *nnode) {
+    uint64_t w = 0;
+    size_t nn = 0;
+    for (size_t i = lo; i < top; i++) {
+        w += x->buf[i].w;
+        nn += is_node(&x->buf[i]);
+    }
+    *wsum = w;
+    *nnode = nn;
+}
+
+static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned depth, hs_counters *c,
+                        cdec *d) {
+    uint64_t wsum;
+    size_t nnode;
+    count_cut(x, lo, top, &wsum, &nnode);
+    d->leaf = 0;
+    if (x->hier) {
+        while (top - lo < x->a && nnode) {
+            size_t best = SIZE_MAX;
+            for (size_t i = lo; i < top; i++)
+                if (is_node(&x->buf[i]) && (best == SIZE_MAX || x->buf[i].ref < x->buf[best].ref))
+                    best = i;
+            nnode = (size_t)((long)nnode + refine(x, best, &top, c));
+        }
+        if (nnode && (wsum <= HS_BVH_MAX_LEAF || depth >= x->t->max_depth)) {
+            refine_all(x, lo, &top, c);
+            nnode = 0;
+        }
+        HS_COUNT_MAX(c, cut_max, top - lo);
+        HS_COUNT(c, cut_sum, top - lo);
+        HS_COUNT(c, cut_nodes, 1);
+    }
+    d->top = top;
+    if (top - lo <= 1 || depth >= x->t->max_depth) {
+        if (nnode) refine_all(x, lo, &top, c);
+        d->top = top;
+        d->leaf = 1;
+        return HS_OK;
+    }
+    double area = hs_aabb_area(box);
+    csplit sp;
+    memset(&sp, 0, sizeof sp);
+    for (int round = 0;; round++) {
+        if (!choose(x, lo, top, area, &sp, c)) {
+            if (nnode) {
+                refine_all(x, lo, &top, c);
+                nnode = 0;
+                continue;
+            }
+            d->top = top;
+            if (top - lo <= HS_BVH_MAX_LEAF) {
+                d->leaf = 1;
+                return HS_OK;
+            }
+            /* Every centroid equal: halves, in order. */
+            d->axis = 0;
+            d->mid = lo + (top - lo) / 2;
+            HS_COUNT(c, sift, top - lo);
+            bounds_of(x->buf, lo, d->mid, &d->lbox);
+            bounds_of(x->buf, d->mid, top, &d->rbox);
+            return HS_OK;
+        }
+        if (nnode && round < STRADDLE_ROUNDS) {
+            size_t r = refine_straddlers(x, lo, &top, &sp, box, c);
+            if (r) {
+                count_cut(x, lo, top, &wsum, &nnode);
+                continue;
+            }
+        }
+        break;
+    }
+    d->top = top;
+    if (!nnode && top - lo <= HS_BVH_MAX_LEAF && hs_sah_leaf(&x->sah, (double)wsum) <= sp.cost) {
+        d->leaf = 1;
+        return HS_OK;
+    }
+    d->axis = sp.axis;
+    HS_COUNT(c, sift, top - lo);
+    if (sp.exact) {
+        order_exact(x, lo, top, sp.axis);
+        d->mid = lo + sp.rank;
+        bounds_of(x->buf, lo, d->mid, &d->lbox);
+        bounds_of(x->buf, d->mid, top, &d->rbox);
+    } else {
+        d->mid = partition_binned(x, lo, top, &sp);
+        d->lbox = sp.lbox;
+        d->rbox = sp.rbox;
+    }
+    return HS_OK;
+}
+
+static hs_status make_leaf(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsigned depth,
+                           hs_counters *c, hs_err *err) {
+    size_t m = top - lo;
+    if (m > x->refs_cap) {
+        uint32_t *r = hs_tryrealloc(x->refs, m * sizeof *r);
+        if (!r) return hs_fail(err, HS_ERR_NOMEM, "out of memory (BVH leaf)");
+        x->refs = r;
+        x->refs_cap = m;
+    }
+    for (size_t i = 0; i < m; i++) x->refs[i] = hs_href_index(x->buf[lo + i].ref);
+    return hs__bvh_leaf(x->t, n, x->refs, (uint32_t)m, depth, c, err);
+}
+
+/* ==== eager ============================================================= */
+
+static hs_status build_rec(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsigned depth,
+                           hs_counters *c, hs_err *err) {
+    cdec d;
+    hs_status st = decide(x, lo, top, n->box, depth, c, &d);
+    if (st != HS_OK) return st;
+    if (d.leaf) return make_leaf(x, n, lo, d.top, depth, c, err);
+    hs_bvh_node *ch = hs__bvh_pair(x->t);
+    if (!ch) return hs_fail(err, HS_ERR_NOMEM, "out of memory (BVH nodes)");
+    memset(ch, 0, 2 * sizeof *ch);
+    ch[0].box = d.lbox;
+    ch[1].box = d.rbox;
+    ch[0].kind = ch[1].kind = HS_BVH_LEAF;
+    hs__bvh_inner(x->t, n, d.axis, ch, depth, c);
+    st = build_rec(x, &ch[1], d.mid, d.top, depth + 1, c, err);
+    if (st != HS_OK) return st;
+    return build_rec(x, &ch[0], lo, d.mid, depth + 1, c, err);
+}
+
+/* ==== lazy ============================================================== */
+
+static lstate *state_new(const belem *e, size_t m) {
+    lstate *s = hs_trymalloc(sizeof *s + m * sizeof *e);
+    if (!s) return NULL;
+    s->m = m;
+    memcpy(s->e, e, m * sizeof *e);
+    return s;
+}
+
+static void lazy_free_state(void *ctx, void *state) {
+    (void)ctx;
+    free(state);
+}
+
+static void ctx_free(cctx *x) {
+    if (!x) return;
+    free(x->buf);
+    free(x->refs);
+    free(x);
+}
+
+static void lazy_fini(void *ctx) { ctx_free(ctx); }
+
+static hs_status lazy_expand(void *ctx, hs_bvh_node *n, hs_counters *c, hs_err *err) {
+    cctx *x = ctx;
+    const lstate *s = n->p.state;
+    unsigned depth = n->count;
+    memcpy(x->buf, s->e, s->m * sizeof *s->e);
+    cdec d;
+    hs_status st = decide(x, 0, s->m, n->box, depth, c, &d);
+    if (st != HS_OK) return st;
+    if (d.leaf) return make_leaf(x, n, 0, d.top, depth, c, err);
+    hs_bvh_node *ch = hs__bvh_pair(x->t);
+    lstate *ls = ch ? state_new(x->buf, d.mid) : NULL;
+    lstate *rs = ls ? state_new(x->buf + d.mid, d.top - d.mid) : NULL;
+    if (!rs) {
+        free(ls);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (expanding a BVH node)");
+    }
+    memset(ch, 0, 2 * sizeof *ch);
+    ch[0].box = d.lbox;
+    ch[1].box = d.rbox;
+    hs__bvh_unbuilt(x->t, &ch[0], ls, depth + 1);
+    hs__bvh_unbuilt(x->t, &ch[1], rs, depth + 1);
+    hs__bvh_inner(x->t, n, d.axis, ch, depth, c);
+    return HS_OK;
+}
+
+static const hs_bvh_lazy_ops lazy_ops = {lazy_expand, lazy_free_state, lazy_fini};
+
+/* ==== the builders ====================================================== */
+
+typedef struct cut_impl {
+    int hier;
+} cut_impl;
+
+static void cut_defaults(const hs_accel_builder *b, hs_accel_params *p) {
+    const cut_impl *im = b->impl;
+    p->max_depth = 0;
+    p->samples = 32;
+    p->a = im->hier ? 16 : 0;
+    p->order = HS_ACCEL_ORDER_FIFO;
+}
+
+static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs_accel_params *pin,
+                           hs_counters *c, hs_accel **out, hs_err *err) {
+    const cut_impl *im = b->impl;
+    hs_accel_params p = *pin;
+    *out = NULL;
+    hs_status st = hs__bvh_check_params(b, h, &p, err);
+    if (st != HS_OK) return st;
+    if (p.samples < 2 || p.samples > MAX_BINS)
+        return hs_fail(err, HS_ERR_INPUT, "%s: %u bins (--samples): 2..%d", b->name, p.samples,
+                       MAX_BINS);
+    if (im->hier && p.a < 1) return hs_fail(err, HS_ERR_INPUT, "%s: a must be >= 1", b->name);
+    if (im->hier && p.order != HS_ACCEL_ORDER_FIFO)
+        return hs_fail(err, HS_ERR_INPUT, "%s: only the fifo refinement order is implemented",
+                       b->name);
+    double t0 = hs_now();
+    hs_bvh *t = hs__bvh_new(h, p.max_depth);
+    cctx *x = calloc(1, sizeof *x);
+    size_t cap = (size_t)h->ntris + h->nnodes + 2;
+    if (x) x->buf = hs_trymalloc(cap * sizeof *x->buf);
+    if (!t || !x || !x->buf) {
+        hs__bvh_free(t);
+        ctx_free(x);
+        return hs_fail(err, HS_ERR_NOMEM, "out of memory (%s)", b->name);
+    }
+    x->t = t;
+    x->h = h;
+    x->hier = im->hier;
+    x->a = p.a;
+    x->bins = p.samples;
+    x->sah = p.sah;
+    x->cap = cap;
+    size_t m0;
+    if (im->hier && h->nnodes) {
+        el_node(x, &x->buf[0], 0);
+        m0 = 1;
+    } else {
+        for (uint32_t i = 0; i < h->ntris; i++) el_prim(x, &x->buf[i], i, c);
+        m0 = h->ntris;
+    }
+    if (p.lazy) {
+        lstate *s = state_new(x->buf, m0);
+        if (!s) {
+            hs__bvh_free(t);
+            ctx_free(x);
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory (%s)", b->name);
+        }
+        t->lazy = &lazy_ops;
+        t->ctx = x;
+        hs__bvh_unbuilt(t, &t->root, s, 0);
+    } else {
+        st = build_rec(x, &t->root, 0, m0, 0, c, err);
+        ctx_free(x);
+        if (st != HS_OK) {
+            hs__bvh_free(t);
+            return st;
+        }
+    }
+    t->build_seconds = hs_now() - t0;
+    return hs__bvh_accel(t, b, &p, out, err);
+}
+
+static const cut_impl binned_impl = {0}, hier_impl = {1};
+
+const hs_accel_builder hs__bvh_binned_builder = {
+    "bvh-binned",
+    "bvh",
+    "binned SAH over centroid bounds (--samples = bins, default 32)",
+    HS__BVH_OPTS_COMMON | HS_AOPT_SAMPLES | HS_AOPT_LAZY,
+    0,
+    cut_defaults,
+    cut_build,
+    &binned_impl};
+
+const hs_accel_builder hs__bvh_hier_builder = {
+    "bvh-hier",
+    "bvh",
+    "from the input hierarchy: a cut of >= a nodes, one side by centroid",
+    HS__BVH_OPTS_COMMON | HS_AOPT_A | HS_AOPT_SAMPLES | HS_AOPT_LAZY,
+    0,
+    cut_defaults,
+    cut_build,
+    &hier_impl};
