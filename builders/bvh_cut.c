@@ -62,6 +62,7 @@
 #define HS_BVH_STRADDLE 0.125
 #define STRADDLE_ROUNDS 2
 #define MAX_BINS 256
+#define BIN_FILL 4 /* elements per bin below which a node gets fewer bins */
 
 typedef struct belem {
     _Alignas(16) float lo[3];
@@ -70,11 +71,6 @@ typedef struct belem {
     uint32_t w; /* primitives represented */
 } belem;
 _Static_assert(sizeof(belem) == 32, "belem is two SSE words");
-
-typedef struct lstate {
-    _Alignas(16) uint64_t m;
-    belem e[];
-} lstate;
 
 typedef struct cctx {
     hs_bvh *t;
@@ -88,20 +84,15 @@ typedef struct cctx {
     size_t refs_cap;
 } cctx;
 
-typedef struct cdec {
-    int leaf, axis;
-    size_t mid, top;
-    hs_aabb lbox, rbox;
-} cdec;
-
 typedef struct csplit {
     int axis;
     double cost;
     float plane; /* world coordinate on axis */
     /* binned: bin boundary; exact: rank */
-    unsigned bin;
+    unsigned bin, nbins;
     size_t rank;
     int exact;
+    uint64_t wl, wr; /* binned: the sides' weights */
     __m128 cmin, scale;
     hs_aabb lbox, rbox;
 } csplit;
@@ -166,7 +157,23 @@ static void refine_all(cctx *x, size_t lo, size_t *top, hs_counters *c) {
         while (is_node(&x->buf[i])) refine(x, i, top, c);
 }
 
-/* ==== split choice ====================================================== */
+/* ==== summaries ========================================================= */
+
+/* What a node's decision needs of its elements, computed by the parent's
+ * partition (no extra pass over the elements): doubled-centroid bounds,
+ * total weight, node elements. */
+typedef struct cinfo {
+    __m128 cmin, cmax;
+    uint64_t wsum;
+    uint64_t nnode;
+} cinfo;
+
+typedef struct cdec {
+    int leaf, axis;
+    size_t mid, top;
+    hs_aabb lbox, rbox;
+    cinfo ci[2]; /* the children's summaries */
+} cdec;
 
 static inline float area4(__m128 lo, __m128 hi) {
     float d[4];
@@ -182,25 +189,77 @@ static inline hs_aabb box4(__m128 lo, __m128 hi) {
     return b;
 }
 
+/* Summary and box of [lo, top). */
+static void summarize(const cctx *x, size_t lo, size_t top, cinfo *ci, hs_aabb *box) {
+    const belem *e = x->buf;
+    __m128 cmin = _mm_set1_ps(HUGE_VALF), cmax = _mm_set1_ps(-HUGE_VALF);
+    __m128 bl = cmin, bh = cmax;
+    uint64_t w = 0, nn = 0;
+    for (size_t i = lo; i < top; i++) {
+        __m128 l = _mm_load_ps(e[i].lo), h = _mm_load_ps(e[i].hi), cc = _mm_add_ps(l, h);
+        cmin = _mm_min_ps(cmin, cc);
+        cmax = _mm_max_ps(cmax, cc);
+        bl = _mm_min_ps(bl, l);
+        bh = _mm_max_ps(bh, h);
+        w += e[i].w;
+        nn += is_node(&e[i]);
+    }
+    ci->cmin = cmin;
+    ci->cmax = cmax;
+    ci->wsum = w;
+    ci->nnode = nn;
+    if (box) *box = box4(bl, bh);
+}
+
+/* ==== split choice ====================================================== */
+
 static inline __m128 bin_of(const belem *e, __m128 cmin, __m128 scale, __m128 top) {
     __m128 cc = _mm_add_ps(_mm_load_ps(e->lo), _mm_load_ps(e->hi));
     __m128 f = _mm_mul_ps(_mm_sub_ps(cc, cmin), scale);
     return _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top);
 }
 
-/* Binned SAH over [lo, top); 0 if every axis has one centroid only. */
-static int choose_binned(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
+/* Bins for m elements: the bins parameter, fewer below 4 per bin on
+ * average (at least 8): a node's fixed cost (clearing and sweeping 3 B
+ * bins) then stays in proportion to its elements. */
+static inline unsigned bins_for(const cctx *x, size_t m) {
+    size_t b = m / BIN_FILL;
+    if (b < 8) b = 8;
+    return b < x->bins ? (unsigned)b : x->bins;
+}
+
+/* Areas of three boxes (lo k, hi k, k = 0..2) in lanes 0..2: the sweeps
+ * cost the three axes at once. */
+static inline __m128 area3(__m128 l0, __m128 l1, __m128 l2, __m128 h0, __m128 h1, __m128 h2) {
+    __m128 d0 = _mm_sub_ps(h0, l0), d1 = _mm_sub_ps(h1, l1), d2 = _mm_sub_ps(h2, l2);
+    __m128 d3 = _mm_setzero_ps();
+    _MM_TRANSPOSE4_PS(d0, d1, d2, d3); /* d0: the boxes' x extents, d1: y, d2: z */
+    __m128 s = _mm_add_ps(_mm_add_ps(_mm_mul_ps(d0, d1), _mm_mul_ps(d1, d2)), _mm_mul_ps(d2, d0));
+    return _mm_add_ps(s, s);
+}
+
+/* Costs C_I + K_I (A_L W_L + A_R W_R) / A per axis lane (hs_sah_split's,
+ * both sides non-empty: no bonus; A = 0: halves). */
+static inline __m128 cost3(const cctx *x, float inv, __m128 al, __m128i wl, __m128 ar, __m128i wr) {
+    __m128 fl = _mm_cvtepi32_ps(wl), fr = _mm_cvtepi32_ps(wr);
+    __m128 t;
+    if (inv > 0)
+        t = _mm_mul_ps(_mm_add_ps(_mm_mul_ps(al, fl), _mm_mul_ps(ar, fr)), _mm_set1_ps(inv));
+    else
+        t = _mm_mul_ps(_mm_add_ps(fl, fr), _mm_set1_ps(0.5f));
+    return _mm_add_ps(_mm_set1_ps((float)x->sah.c_i),
+                      _mm_mul_ps(_mm_set1_ps((float)x->sah.k_i), t));
+}
+
+/* Binned SAH over [lo, top) (summary ci); 0 if every axis has one
+ * centroid only. */
+static int choose_binned(cctx *x, size_t lo, size_t top, const cinfo *ci, double area, csplit *sp,
+                         hs_counters *c) {
     const belem *e = x->buf;
-    __m128 cmin = _mm_set1_ps(HUGE_VALF), cmax = _mm_set1_ps(-HUGE_VALF);
-    for (size_t i = lo; i < top; i++) {
-        __m128 cc = _mm_add_ps(_mm_load_ps(e[i].lo), _mm_load_ps(e[i].hi));
-        cmin = _mm_min_ps(cmin, cc);
-        cmax = _mm_max_ps(cmax, cc);
-    }
-    const unsigned B = x->bins;
+    const unsigned B = bins_for(x, top - lo);
     float mn[4], mx[4], sc[4];
-    _mm_storeu_ps(mn, cmin);
-    _mm_storeu_ps(mx, cmax);
+    _mm_storeu_ps(mn, ci->cmin);
+    _mm_storeu_ps(mx, ci->cmax);
     int any = 0;
     for (int k = 0; k < 3; k++) {
         float ext = mx[k] - mn[k];
@@ -210,144 +269,201 @@ static int choose_binned(cctx *x, size_t lo, size_t top, double area, csplit *sp
     }
     sc[3] = 0.0f;
     if (!any) return 0;
-    __m128 scale = _mm_loadu_ps(sc), btop = _mm_set1_ps((float)(B - 1));
+    __m128 cmin = ci->cmin, scale = _mm_loadu_ps(sc), btop = _mm_set1_ps((float)(B - 1));
     __m128 blo[3][MAX_BINS], bhi[3][MAX_BINS];
-    uint32_t bw[3][MAX_BINS];
+    _Alignas(16) uint32_t bw[MAX_BINS][4];
     const __m128 inf = _mm_set1_ps(HUGE_VALF), ninf = _mm_set1_ps(-HUGE_VALF);
-    for (int k = 0; k < 3; k++)
-        for (unsigned b = 0; b < B; b++) {
+    for (unsigned b = 0; b < B; b++) {
+        for (int k = 0; k < 3; k++) {
             blo[k][b] = inf;
             bhi[k][b] = ninf;
-            bw[k][b] = 0;
         }
+        _mm_store_si128((__m128i *)bw[b], _mm_setzero_si128());
+    }
     for (size_t i = lo; i < top; i++) {
         __m128 l = _mm_load_ps(e[i].lo), h = _mm_load_ps(e[i].hi);
         __m128i bi = _mm_cvttps_epi32(bin_of(&e[i], cmin, scale, btop));
         int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_extract_epi16(bi, 2),
             b2 = _mm_extract_epi16(bi, 4);
+        uint32_t w = e[i].w;
         blo[0][b0] = _mm_min_ps(blo[0][b0], l);
         bhi[0][b0] = _mm_max_ps(bhi[0][b0], h);
-        bw[0][b0] += e[i].w;
+        bw[b0][0] += w;
         blo[1][b1] = _mm_min_ps(blo[1][b1], l);
         bhi[1][b1] = _mm_max_ps(bhi[1][b1], h);
-        bw[1][b1] += e[i].w;
+        bw[b1][1] += w;
         blo[2][b2] = _mm_min_ps(blo[2][b2], l);
         bhi[2][b2] = _mm_max_ps(bhi[2][b2], h);
-        bw[2][b2] += e[i].w;
+        bw[b2][2] += w;
     }
     HS_COUNT(c, events, 3 * (top - lo));
-    int found = 0;
-    float ra[MAX_BINS];
-    uint32_t rw[MAX_BINS];
-    for (int k = 0; k < 3; k++) {
-        if (!(sc[k] > 0)) continue;
-        __m128 l = inf, h = ninf;
-        uint32_t w = 0;
+    __m128 ra[MAX_BINS];
+    __m128i rw[MAX_BINS];
+    {
+        __m128 l0 = inf, l1 = inf, l2 = inf, h0 = ninf, h1 = ninf, h2 = ninf;
+        __m128i w = _mm_setzero_si128();
         for (unsigned b = B - 1; b >= 1; b--) {
-            l = _mm_min_ps(l, blo[k][b]);
-            h = _mm_max_ps(h, bhi[k][b]);
-            w += bw[k][b];
+            l0 = _mm_min_ps(l0, blo[0][b]);
+            l1 = _mm_min_ps(l1, blo[1][b]);
+            l2 = _mm_min_ps(l2, blo[2][b]);
+            h0 = _mm_max_ps(h0, bhi[0][b]);
+            h1 = _mm_max_ps(h1, bhi[1][b]);
+            h2 = _mm_max_ps(h2, bhi[2][b]);
+            w = _mm_add_epi32(w, _mm_load_si128((const __m128i *)bw[b]));
             rw[b] = w;
-            ra[b] = w ? area4(l, h) : 0.0f;
+            ra[b] = area3(l0, l1, l2, h0, h1, h2);
         }
-        l = inf;
-        h = ninf;
-        w = 0;
+    }
+    const float inv = area > 0 ? (float)(1.0 / area) : 0.0f;
+    int found = 0;
+    float bestc = 0;
+    {
+        __m128 l0 = inf, l1 = inf, l2 = inf, h0 = ninf, h1 = ninf, h2 = ninf;
+        __m128i w = _mm_setzero_si128();
         for (unsigned b = 1; b < B; b++) {
-            l = _mm_min_ps(l, blo[k][b - 1]);
-            h = _mm_max_ps(h, bhi[k][b - 1]);
-            w += bw[k][b - 1];
-            if (!w || !rw[b]) continue;
-            HS_COUNT(c, candidates, 1);
-            double cost = hs_sah_split(&x->sah, area, area4(l, h), ra[b], w, rw[b], 0);
-            if (!found || cost < sp->cost) {
-                found = 1;
-                sp->cost = cost;
-                sp->axis = k;
-                sp->bin = b;
-                sp->lbox = box4(l, h);
+            l0 = _mm_min_ps(l0, blo[0][b - 1]);
+            l1 = _mm_min_ps(l1, blo[1][b - 1]);
+            l2 = _mm_min_ps(l2, blo[2][b - 1]);
+            h0 = _mm_max_ps(h0, bhi[0][b - 1]);
+            h1 = _mm_max_ps(h1, bhi[1][b - 1]);
+            h2 = _mm_max_ps(h2, bhi[2][b - 1]);
+            w = _mm_add_epi32(w, _mm_load_si128((const __m128i *)bw[b - 1]));
+            __m128 cost = cost3(x, inv, area3(l0, l1, l2, h0, h1, h2), w, ra[b], rw[b]);
+            _Alignas(16) float cs[4];
+            _Alignas(16) uint32_t wl[4], wr[4];
+            _mm_store_ps(cs, cost);
+            _mm_store_si128((__m128i *)wl, w);
+            _mm_store_si128((__m128i *)wr, rw[b]);
+            for (int k = 0; k < 3; k++) {
+                if (!(sc[k] > 0) || !wl[k] || !wr[k]) continue;
+                HS_COUNT(c, candidates, 1);
+                if (!found || cs[k] < bestc) {
+                    found = 1;
+                    bestc = cs[k];
+                    sp->axis = k;
+                    sp->bin = b;
+                    sp->wl = wl[k];
+                    sp->wr = wr[k];
+                }
             }
         }
     }
     if (!found) return 0;
+    sp->cost = bestc;
     int k = sp->axis;
     __m128 l = inf, h = ninf;
+    for (unsigned b = 0; b < sp->bin; b++) {
+        l = _mm_min_ps(l, blo[k][b]);
+        h = _mm_max_ps(h, bhi[k][b]);
+    }
+    sp->lbox = box4(l, h);
+    l = inf;
+    h = ninf;
     for (unsigned b = sp->bin; b < B; b++) {
         l = _mm_min_ps(l, blo[k][b]);
         h = _mm_max_ps(h, bhi[k][b]);
     }
     sp->rbox = box4(l, h);
     sp->exact = 0;
+    sp->nbins = B;
     sp->cmin = cmin;
     sp->scale = scale;
     sp->plane = 0.5f * (mn[k] + (float)sp->bin / sc[k]);
     return 1;
 }
 
-static inline float cen2(const belem *e, int k) { return e->lo[k] + e->hi[k]; }
-
-/* Elements ids[0..m) of buf sorted by (centroid on k, ref). */
-static void sort_small(const belem *e, uint32_t *ids, size_t m, int k) {
-    for (size_t i = 1; i < m; i++) {
-        uint32_t v = ids[i];
-        float cv = cen2(&e[v], k);
-        size_t j = i;
-        while (j > 0) {
-            const belem *p = &e[ids[j - 1]];
-            float cp = cen2(p, k);
-            if (cp < cv || (cp == cv && p->ref < e[v].ref)) break;
-            ids[j] = ids[j - 1];
-            j--;
-        }
-        ids[j] = v;
-    }
+/* Order-preserving integer key of a float (-0 as +0). */
+static inline uint32_t fkey(float f) {
+    uint32_t u;
+    if (f == 0.0f) f = 0.0f;
+    memcpy(&u, &f, 4);
+    return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
 }
 
-/* Exact sweep over [lo, top), m = top - lo in 2..SMALL. */
-static int choose_exact(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
-    const belem *e = x->buf;
-    size_t m = top - lo;
-    uint32_t ids[SMALL];
-    double ra[SMALL];
-    uint64_t rw[SMALL];
-    int found = 0;
-    for (int k = 0; k < 3; k++) {
-        for (size_t i = 0; i < m; i++) ids[i] = (uint32_t)(lo + i);
-        sort_small(e, ids, m, k);
-        HS_COUNT(c, sorted, m);
-        HS_COUNT(c, sort_work, hs_sort_cost(m));
-        hs_aabb b = hs_aabb_empty();
-        uint64_t w = 0;
-        for (size_t i = m - 1; i >= 1; i--) {
-            b = hs_aabb_union(b, el_box(&e[ids[i]]));
-            w += e[ids[i]].w;
-            ra[i] = hs_aabb_area(b);
-            rw[i] = w;
+/* ids[0..m) = 0..m-1 sorted by (centroid on axis k, position): one
+ * insertion sort of 64-bit words (ties keep the elements' order, which
+ * eager and lazy builds share). */
+static void sort_small(const belem *e, uint32_t *ids, size_t m, int k) {
+    uint64_t w[SMALL];
+    for (size_t i = 0; i < m; i++) {
+        uint64_t v = (uint64_t)fkey(e[i].lo[k] + e[i].hi[k]) << 32 | i;
+        size_t j = i;
+        while (j > 0 && w[j - 1] > v) {
+            w[j] = w[j - 1];
+            j--;
         }
-        b = hs_aabb_empty();
-        w = 0;
-        for (size_t i = 1; i < m; i++) {
-            b = hs_aabb_union(b, el_box(&e[ids[i - 1]]));
-            w += e[ids[i - 1]].w;
-            HS_COUNT(c, candidates, 1);
-            double cost = hs_sah_split(&x->sah, area, hs_aabb_area(b), ra[i], w, rw[i], 0);
-            if (!found || cost < sp->cost) {
+        w[j] = v;
+    }
+    for (size_t i = 0; i < m; i++) ids[i] = (uint32_t)w[i];
+}
+
+/* Exact sweep over [lo, top), m = top - lo in 2..SMALL: the three axes'
+ * orders swept in lockstep. */
+static int choose_exact(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
+    const belem *e = x->buf + lo;
+    size_t m = top - lo;
+    uint32_t ids[3][SMALL];
+    __m128 ra[SMALL];
+    __m128i rw[SMALL];
+    for (int k = 0; k < 3; k++) sort_small(e, ids[k], m, k);
+    HS_COUNT(c, sorted, 3 * m);
+    HS_COUNT(c, sort_work, 3 * hs_sort_cost(m));
+    const __m128 inf = _mm_set1_ps(HUGE_VALF), ninf = _mm_set1_ps(-HUGE_VALF);
+    {
+        __m128 l0 = inf, l1 = inf, l2 = inf, h0 = ninf, h1 = ninf, h2 = ninf;
+        __m128i w = _mm_setzero_si128();
+        for (size_t i = m - 1; i >= 1; i--) {
+            const belem *a = &e[ids[0][i]], *b = &e[ids[1][i]], *d = &e[ids[2][i]];
+            l0 = _mm_min_ps(l0, _mm_load_ps(a->lo));
+            l1 = _mm_min_ps(l1, _mm_load_ps(b->lo));
+            l2 = _mm_min_ps(l2, _mm_load_ps(d->lo));
+            h0 = _mm_max_ps(h0, _mm_load_ps(a->hi));
+            h1 = _mm_max_ps(h1, _mm_load_ps(b->hi));
+            h2 = _mm_max_ps(h2, _mm_load_ps(d->hi));
+            w = _mm_add_epi32(w, _mm_set_epi32(0, (int)d->w, (int)b->w, (int)a->w));
+            rw[i] = w;
+            ra[i] = area3(l0, l1, l2, h0, h1, h2);
+        }
+    }
+    const float inv = area > 0 ? (float)(1.0 / area) : 0.0f;
+    int found = 0;
+    float bestc = 0;
+    __m128 l0 = inf, l1 = inf, l2 = inf, h0 = ninf, h1 = ninf, h2 = ninf;
+    __m128i w = _mm_setzero_si128();
+    for (size_t i = 1; i < m; i++) {
+        const belem *a = &e[ids[0][i - 1]], *b = &e[ids[1][i - 1]], *d = &e[ids[2][i - 1]];
+        l0 = _mm_min_ps(l0, _mm_load_ps(a->lo));
+        l1 = _mm_min_ps(l1, _mm_load_ps(b->lo));
+        l2 = _mm_min_ps(l2, _mm_load_ps(d->lo));
+        h0 = _mm_max_ps(h0, _mm_load_ps(a->hi));
+        h1 = _mm_max_ps(h1, _mm_load_ps(b->hi));
+        h2 = _mm_max_ps(h2, _mm_load_ps(d->hi));
+        w = _mm_add_epi32(w, _mm_set_epi32(0, (int)d->w, (int)b->w, (int)a->w));
+        _Alignas(16) float cs[4];
+        _mm_store_ps(cs, cost3(x, inv, area3(l0, l1, l2, h0, h1, h2), w, ra[i], rw[i]));
+        for (int k = 0; k < 3; k++) {
+            if (!found || cs[k] < bestc) {
                 found = 1;
-                sp->cost = cost;
+                bestc = cs[k];
                 sp->axis = k;
                 sp->rank = i;
-                sp->plane = 0.25f * (cen2(&e[ids[i - 1]], k) + cen2(&e[ids[i]], k));
             }
         }
-        HS_COUNT(c, events, 2 * m);
     }
+    HS_COUNT(c, candidates, 3 * (m - 1));
+    HS_COUNT(c, events, 6 * m);
+    int k = sp->axis;
+    sp->cost = bestc;
+    sp->plane = 0.25f * (e[ids[k][sp->rank - 1]].lo[k] + e[ids[k][sp->rank - 1]].hi[k] +
+                         e[ids[k][sp->rank]].lo[k] + e[ids[k][sp->rank]].hi[k]);
     sp->exact = 1;
     return found;
 }
 
-static int choose(cctx *x, size_t lo, size_t top, double area, csplit *sp, hs_counters *c) {
+static int choose(cctx *x, size_t lo, size_t top, const cinfo *ci, double area, csplit *sp,
+                  hs_counters *c) {
     return top - lo <= SMALL ? choose_exact(x, lo, top, area, sp, c)
-                             : choose_binned(x, lo, top, area, sp, c);
+                             : choose_binned(x, lo, top, ci, area, sp, c);
 }
 
 /* Refines the node elements of [lo, top) that straddle the plane by more
@@ -372,93 +488,107 @@ static size_t refine_straddlers(cctx *x, size_t lo, size_t *top, const csplit *s
 
 /* ==== partition ========================================================= */
 
-static size_t partition_binned(cctx *x, size_t lo, size_t top, const csplit *sp) {
+/* Hoare partition by bin on the split axis; the children's summaries on
+ * the way (every element is classified once). Returns the boundary. */
+static size_t partition_binned(cctx *x, size_t lo, size_t top, const csplit *sp, cinfo *cl,
+                               cinfo *cr) {
     belem *e = x->buf;
-    __m128 btop = _mm_set1_ps((float)(x->bins - 1));
-    float fb = (float)sp->bin;
-    int k = sp->axis;
+    __m128 btop = _mm_set1_ps((float)(sp->nbins - 1));
+    const float fb = (float)sp->bin;
+    const int k = sp->axis;
+    __m128 lmin = _mm_set1_ps(HUGE_VALF), lmax = _mm_set1_ps(-HUGE_VALF), rmin = lmin, rmax = lmax;
+    uint64_t ln = 0, rn = 0;
     size_t i = lo, j = top;
     for (;;) {
         for (;;) {
-            if (i == j) return i;
+            if (i == j) goto out;
             float f[4];
             _mm_storeu_ps(f, bin_of(&e[i], sp->cmin, sp->scale, btop));
             if ((float)(int)f[k] >= fb) break;
+            __m128 cc = _mm_add_ps(_mm_load_ps(e[i].lo), _mm_load_ps(e[i].hi));
+            lmin = _mm_min_ps(lmin, cc);
+            lmax = _mm_max_ps(lmax, cc);
+            ln += is_node(&e[i]);
             i++;
         }
         for (;;) {
-            if (i == j) return i;
+            if (i == j) goto out;
             float f[4];
             _mm_storeu_ps(f, bin_of(&e[j - 1], sp->cmin, sp->scale, btop));
             if ((float)(int)f[k] < fb) break;
+            __m128 cc = _mm_add_ps(_mm_load_ps(e[j - 1].lo), _mm_load_ps(e[j - 1].hi));
+            rmin = _mm_min_ps(rmin, cc);
+            rmax = _mm_max_ps(rmax, cc);
+            rn += is_node(&e[j - 1]);
             j--;
         }
         belem tmp = e[i];
         e[i] = e[j - 1];
         e[j - 1] = tmp;
+        /* now e[i] is left, e[j - 1] right */
+        __m128 cl4 = _mm_add_ps(_mm_load_ps(e[i].lo), _mm_load_ps(e[i].hi));
+        __m128 cr4 = _mm_add_ps(_mm_load_ps(e[j - 1].lo), _mm_load_ps(e[j - 1].hi));
+        lmin = _mm_min_ps(lmin, cl4);
+        lmax = _mm_max_ps(lmax, cl4);
+        rmin = _mm_min_ps(rmin, cr4);
+        rmax = _mm_max_ps(rmax, cr4);
+        ln += is_node(&e[i]);
+        rn += is_node(&e[j - 1]);
         i++;
         j--;
     }
+out:
+    cl->cmin = lmin;
+    cl->cmax = lmax;
+    cl->wsum = sp->wl;
+    cl->nnode = ln;
+    cr->cmin = rmin;
+    cr->cmax = rmax;
+    cr->wsum = sp->wr;
+    cr->nnode = rn;
+    return i;
 }
 
-static void bounds_of(const belem *e, size_t lo, size_t top, hs_aabb *out) {
-    __m128 l = _mm_set1_ps(HUGE_VALF), h = _mm_set1_ps(-HUGE_VALF);
-    for (size_t i = lo; i < top; i++) {
-        l = _mm_min_ps(l, _mm_load_ps(e[i].lo));
-        h = _mm_max_ps(h, _mm_load_ps(e[i].hi));
-    }
-    *out = box4(l, h);
-}
-
-/* Puts [lo, top) in the exact sweep's order on its axis. */
+/* Puts [lo, top) in the exact sweep's order on axis k. */
 static void order_exact(cctx *x, size_t lo, size_t top, int k) {
     size_t m = top - lo;
     uint32_t ids[SMALL];
     belem tmp[SMALL];
-    for (size_t i = 0; i < m; i++) ids[i] = (uint32_t)(lo + i);
-    sort_small(x->buf, ids, m, k);
-    for (size_t i = 0; i < m; i++) tmp[i] = x->buf[ids[i]];
+    const belem *e = x->buf + lo;
+    sort_small(e, ids, m, k);
+    for (size_t i = 0; i < m; i++) tmp[i] = e[ids[i]];
     memcpy(&x->buf[lo], tmp, m * sizeof *tmp);
 }
 
 /* ==== one node ========================================================== */
 
-static void count_cut(const cctx *x, size_t lo, size_t top, uint64_t *wsum, size_t *nnode) {
-    uint64_t w = 0;
-    size_t nn = 0;
-    for (size_t i = lo; i < top; i++) {
-        w += x->buf[i].w;
-        nn += is_node(&x->buf[i]);
-    }
-    *wsum = w;
-    *nnode = nn;
-}
-
-static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned depth, hs_counters *c,
-                        cdec *d) {
-    uint64_t wsum;
-    size_t nnode;
-    count_cut(x, lo, top, &wsum, &nnode);
+/* ci: the summary of [lo, top) (updated here when refinement changes
+ * the cut); d gets the children's. */
+static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned depth, cinfo *ci,
+                        hs_counters *c, cdec *d) {
     d->leaf = 0;
     if (x->hier) {
-        while (top - lo < x->a && nnode) {
+        int changed = 0;
+        while (top - lo < x->a && ci->nnode) {
             size_t best = SIZE_MAX;
             for (size_t i = lo; i < top; i++)
                 if (is_node(&x->buf[i]) && (best == SIZE_MAX || x->buf[i].ref < x->buf[best].ref))
                     best = i;
-            nnode = (size_t)((long)nnode + refine(x, best, &top, c));
+            ci->nnode = (uint64_t)((long)ci->nnode + refine(x, best, &top, c));
+            changed = 1;
         }
-        if (nnode && (wsum <= HS_BVH_MAX_LEAF || depth >= x->t->max_depth)) {
+        if (ci->nnode && (ci->wsum <= HS_BVH_MAX_LEAF || depth >= x->t->max_depth)) {
             refine_all(x, lo, &top, c);
-            nnode = 0;
+            changed = 1;
         }
+        if (changed) summarize(x, lo, top, ci, NULL);
         HS_COUNT_MAX(c, cut_max, top - lo);
         HS_COUNT(c, cut_sum, top - lo);
         HS_COUNT(c, cut_nodes, 1);
     }
     d->top = top;
     if (top - lo <= 1 || depth >= x->t->max_depth) {
-        if (nnode) refine_all(x, lo, &top, c);
+        if (ci->nnode) refine_all(x, lo, &top, c);
         d->top = top;
         d->leaf = 1;
         return HS_OK;
@@ -467,10 +597,10 @@ static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned de
     csplit sp;
     memset(&sp, 0, sizeof sp);
     for (int round = 0;; round++) {
-        if (!choose(x, lo, top, area, &sp, c)) {
-            if (nnode) {
+        if (!choose(x, lo, top, ci, area, &sp, c)) {
+            if (ci->nnode) {
                 refine_all(x, lo, &top, c);
-                nnode = 0;
+                summarize(x, lo, top, ci, NULL);
                 continue;
             }
             d->top = top;
@@ -482,21 +612,22 @@ static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned de
             d->axis = 0;
             d->mid = lo + (top - lo) / 2;
             HS_COUNT(c, sift, top - lo);
-            bounds_of(x->buf, lo, d->mid, &d->lbox);
-            bounds_of(x->buf, d->mid, top, &d->rbox);
+            summarize(x, lo, d->mid, &d->ci[0], &d->lbox);
+            summarize(x, d->mid, top, &d->ci[1], &d->rbox);
             return HS_OK;
         }
-        if (nnode && round < STRADDLE_ROUNDS) {
+        if (ci->nnode && round < STRADDLE_ROUNDS) {
             size_t r = refine_straddlers(x, lo, &top, &sp, box, c);
             if (r) {
-                count_cut(x, lo, top, &wsum, &nnode);
+                summarize(x, lo, top, ci, NULL);
                 continue;
             }
         }
         break;
     }
     d->top = top;
-    if (!nnode && top - lo <= HS_BVH_MAX_LEAF && hs_sah_leaf(&x->sah, (double)wsum) <= sp.cost) {
+    if (!ci->nnode && top - lo <= HS_BVH_MAX_LEAF &&
+        hs_sah_leaf(&x->sah, (double)ci->wsum) <= sp.cost) {
         d->leaf = 1;
         return HS_OK;
     }
@@ -505,10 +636,10 @@ static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned de
     if (sp.exact) {
         order_exact(x, lo, top, sp.axis);
         d->mid = lo + sp.rank;
-        bounds_of(x->buf, lo, d->mid, &d->lbox);
-        bounds_of(x->buf, d->mid, top, &d->rbox);
+        summarize(x, lo, d->mid, &d->ci[0], &d->lbox);
+        summarize(x, d->mid, top, &d->ci[1], &d->rbox);
     } else {
-        d->mid = partition_binned(x, lo, top, &sp);
+        d->mid = partition_binned(x, lo, top, &sp, &d->ci[0], &d->ci[1]);
         d->lbox = sp.lbox;
         d->rbox = sp.rbox;
     }
@@ -528,12 +659,19 @@ static hs_status make_leaf(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsig
     return hs__bvh_leaf(x->t, n, x->refs, (uint32_t)m, depth, c, err);
 }
 
+/* A lazy node's state: its elements and their summary. */
+typedef struct lstate {
+    cinfo ci;
+    uint64_t m, pad;
+    belem e[];
+} lstate;
+
 /* ==== eager ============================================================= */
 
 static hs_status build_rec(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsigned depth,
-                           hs_counters *c, hs_err *err) {
+                           cinfo *ci, hs_counters *c, hs_err *err) {
     cdec d;
-    hs_status st = decide(x, lo, top, n->box, depth, c, &d);
+    hs_status st = decide(x, lo, top, n->box, depth, ci, c, &d);
     if (st != HS_OK) return st;
     if (d.leaf) return make_leaf(x, n, lo, d.top, depth, c, err);
     hs_bvh_node *ch = hs__bvh_pair(x->t);
@@ -543,16 +681,17 @@ static hs_status build_rec(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsig
     ch[1].box = d.rbox;
     ch[0].kind = ch[1].kind = HS_BVH_LEAF;
     hs__bvh_inner(x->t, n, d.axis, ch, depth, c);
-    st = build_rec(x, &ch[1], d.mid, d.top, depth + 1, c, err);
+    st = build_rec(x, &ch[1], d.mid, d.top, depth + 1, &d.ci[1], c, err);
     if (st != HS_OK) return st;
-    return build_rec(x, &ch[0], lo, d.mid, depth + 1, c, err);
+    return build_rec(x, &ch[0], lo, d.mid, depth + 1, &d.ci[0], c, err);
 }
 
 /* ==== lazy ============================================================== */
 
-static lstate *state_new(const belem *e, size_t m) {
+static lstate *state_new(const belem *e, size_t m, const cinfo *ci) {
     lstate *s = hs_trymalloc(sizeof *s + m * sizeof *e);
     if (!s) return NULL;
+    s->ci = *ci;
     s->m = m;
     memcpy(s->e, e, m * sizeof *e);
     return s;
@@ -578,12 +717,13 @@ static hs_status lazy_expand(void *ctx, hs_bvh_node *n, hs_counters *c, hs_err *
     unsigned depth = n->count;
     memcpy(x->buf, s->e, s->m * sizeof *s->e);
     cdec d;
-    hs_status st = decide(x, 0, s->m, n->box, depth, c, &d);
+    cinfo ci = s->ci;
+    hs_status st = decide(x, 0, s->m, n->box, depth, &ci, c, &d);
     if (st != HS_OK) return st;
     if (d.leaf) return make_leaf(x, n, 0, d.top, depth, c, err);
     hs_bvh_node *ch = hs__bvh_pair(x->t);
-    lstate *ls = ch ? state_new(x->buf, d.mid) : NULL;
-    lstate *rs = ls ? state_new(x->buf + d.mid, d.top - d.mid) : NULL;
+    lstate *ls = ch ? state_new(x->buf, d.mid, &d.ci[0]) : NULL;
+    lstate *rs = ls ? state_new(x->buf + d.mid, d.top - d.mid, &d.ci[1]) : NULL;
     if (!rs) {
         free(ls);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (expanding a BVH node)");
@@ -652,8 +792,10 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
         for (uint32_t i = 0; i < h->ntris; i++) el_prim(x, &x->buf[i], i, c);
         m0 = h->ntris;
     }
+    cinfo ci;
+    summarize(x, 0, m0, &ci, NULL);
     if (p.lazy) {
-        lstate *s = state_new(x->buf, m0);
+        lstate *s = state_new(x->buf, m0, &ci);
         if (!s) {
             hs__bvh_free(t);
             ctx_free(x);
@@ -663,7 +805,7 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
         t->ctx = x;
         hs__bvh_unbuilt(t, &t->root, s, 0);
     } else {
-        st = build_rec(x, &t->root, 0, m0, 0, c, err);
+        st = build_rec(x, &t->root, 0, m0, 0, &ci, c, err);
         ctx_free(x);
         if (st != HS_OK) {
             hs__bvh_free(t);
