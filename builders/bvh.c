@@ -2,6 +2,7 @@
  * expansion, traversal, the hs_accel ops and the BVH's own validation. */
 #include "bvh.h"
 
+#include <emmintrin.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
@@ -162,30 +163,39 @@ static const float far_up = 1.0f + 2.0f * GAMMA3, near_down = 1.0f - 2.0f * GAMM
 
 typedef struct tray {
     hs_ray_pre pre;
-    int ni[3], fi[3]; /* per axis: index of the near / far face in box floats */
+    __m128 org, inv, neg; /* neg: all-ones lanes where the direction's sign bit is set */
     float tmin;
 } tray;
 
+/* The slab test of one box (SSE2): near faces by the direction's sign,
+ * (face - org) * inv rounded by near_down / far_up as in the scalar
+ * form, lanes 0..2 reduced with max_ss / min_ss, which keep the running
+ * bound when a lane is NaN (0 * inf: the ray lies in that face plane).
+ * Both loads stay inside the box (lo.x..hi.x and lo.z..hi.z); lane 3
+ * holds a copy of a coordinate and is never used. */
 static inline int box_hit(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
-    const float *b = &bx->lo.x;
-    float t0 = r->tmin, t1 = tmax;
-    for (int k = 0; k < 3; k++) {
-        float a = (b[r->ni[k]] - r->pre.org[k]) * r->pre.inv[k] * near_down;
-        float f = (b[r->fi[k]] - r->pre.org[k]) * r->pre.inv[k] * far_up;
-        /* NaN (0 * inf: the ray lies in the face plane) leaves the bound. */
-        if (a > t0) t0 = a;
-        if (f < t1) t1 = f;
-    }
-    *tnear = t0;
-    return t0 <= t1;
+    __m128 lo = _mm_loadu_ps(&bx->lo.x), hz = _mm_loadu_ps(&bx->lo.z);
+    __m128 hi = _mm_shuffle_ps(hz, hz, _MM_SHUFFLE(3, 3, 2, 1));
+    __m128 nr = _mm_or_ps(_mm_and_ps(r->neg, hi), _mm_andnot_ps(r->neg, lo));
+    __m128 fr = _mm_or_ps(_mm_and_ps(r->neg, lo), _mm_andnot_ps(r->neg, hi));
+    __m128 a = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(nr, r->org), r->inv), _mm_set1_ps(near_down));
+    __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(fr, r->org), r->inv), _mm_set1_ps(far_up));
+    __m128 t0 = _mm_max_ss(_mm_shuffle_ps(a, a, 2), _mm_set_ss(r->tmin));
+    t0 = _mm_max_ss(_mm_shuffle_ps(a, a, 1), t0);
+    t0 = _mm_max_ss(a, t0);
+    __m128 t1 = _mm_min_ss(_mm_shuffle_ps(f, f, 2), _mm_set_ss(tmax));
+    t1 = _mm_min_ss(_mm_shuffle_ps(f, f, 1), t1);
+    t1 = _mm_min_ss(f, t1);
+    *tnear = _mm_cvtss_f32(t0);
+    return _mm_comile_ss(t0, t1);
 }
 
 static int tray_init(const hs_ray *ray, tray *r) {
     if (!hs_ray_prepare(ray, &r->pre)) return 0;
-    for (int k = 0; k < 3; k++) {
-        r->ni[k] = r->pre.neg[k] ? 3 + k : k;
-        r->fi[k] = r->pre.neg[k] ? k : 3 + k;
-    }
+    r->org = _mm_setr_ps(r->pre.org[0], r->pre.org[1], r->pre.org[2], 0.0f);
+    r->inv = _mm_setr_ps(r->pre.inv[0], r->pre.inv[1], r->pre.inv[2], 0.0f);
+    r->neg = _mm_castsi128_ps(
+        _mm_setr_epi32(-r->pre.neg[0], -r->pre.neg[1], -r->pre.neg[2], 0));
     r->tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
     return 1;
 }

@@ -62,7 +62,10 @@
 #define HS_BVH_STRADDLE 0.125
 #define STRADDLE_ROUNDS 2
 #define MAX_BINS 256
-#define BIN_FILL 4 /* elements per bin below which a node gets fewer bins */
+#ifndef HS_BVH_BIN_FILL
+#define HS_BVH_BIN_FILL 4 /* elements per bin below which a node gets fewer bins */
+#endif
+#define BIN_FILL HS_BVH_BIN_FILL
 
 typedef struct belem {
     _Alignas(16) float lo[3];

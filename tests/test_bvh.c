@@ -271,6 +271,85 @@ static void quality(void) {
     quality_one("conference", 0.03, 0.05);
 }
 
+/* ==== metrics =========================================================== */
+
+/* C_SAM by hand from the BVH's own nodes: an inner node costs C_I plus
+ * its children's costs weighted by their box areas over its own; a leaf
+ * K_I * N. */
+static double csam_rec(const hs_bvh_node *n, const hs_sah *s) {
+    if (n->kind == HS_BVH_LEAF) return s->k_i * n->count;
+    double a = hs_aabb_area(n->box), c = s->c_i;
+    for (int k = 0; k < 2; k++) {
+        double p = a > 0 ? hs_aabb_area(n->p.child[k].box) / a : 0.5;
+        c += p * csam_rec(&n->p.child[k], s);
+    }
+    return c;
+}
+
+/* analysis/metrics walks a BVH through hs_accel: its C_SAM is the SAH of
+ * the BVH's own boxes, q uses F = 2 and is below 1, better than a one-leaf
+ * tree's, for both SAH sets. */
+static void metrics(void) {
+    scene_fx f;
+    hs_err err;
+    CHECK_MSG(fx_make(&f, "conference", 20000, &err), "%s", err.msg);
+    for (size_t i = 0; i < sizeof bvh_names / sizeof *bvh_names; i++) {
+        hs_accel *a = NULL;
+        CHECK_OK(hs_accel_build(hs_accel_builder_find("bvh", bvh_names[i]), f.h, NULL, NULL, &a,
+                                &err),
+                 &err);
+        hs_kd_metrics m;
+        CHECK_OK(hs_metrics_get(a, &m, &err), &err);
+        const hs_bvh *t = a->impl;
+        hs_sah sd = hs_sah_default(), sp = hs_sah_pbrt();
+        double want = csam_rec(&t->root, &sd), wantp = csam_rec(&t->root, &sp);
+        CHECK_MSG(fabs(m.cost_default.c_sam - want) <= 1e-9 * want, "%s: C_SAM %.12g, by hand %.12g",
+                  bvh_names[i], m.cost_default.c_sam, want);
+        CHECK(fabs(m.cost_pbrt.c_sam - wantp) <= 1e-9 * wantp);
+        double n = f.h->ntris;
+        double q = exp(log(want / sd.k_i / (2 * n)) / log2(n));
+        CHECK_MSG(fabs(m.cost_default.q - q) <= 1e-12 && q > 0 && q < 1, "%s: q %g, by hand %g",
+                  bvh_names[i], m.cost_default.q, q);
+        CHECK(q < pow(2.0, -1.0 / log2(n))); /* a one-leaf tree's q */
+        CHECK(m.refs == f.h->ntris && m.distinct == f.h->ntris && m.nodes == 2 * m.leaves - 1);
+        hs_accel_free(a);
+    }
+    fx_free(&f);
+}
+
+/* A lazy BVH traced on two threads at once (expansion under the tree's
+ * lock), then expanded: the eager tree, node for node; the rays saw what
+ * brute force sees. */
+static void threads(void) {
+    scene_fx f;
+    hs_err err;
+    CHECK_MSG(fx_make(&f, "courtyard", 20000, &err), "%s", err.msg);
+    for (int i = 1; i < 3; i++) {
+        const hs_accel_builder *b = hs_accel_builder_find("bvh", bvh_names[i]);
+        hs_accel_params p;
+        hs_accel_params_default(b, &p);
+        hs_accel *e = NULL, *l = NULL;
+        CHECK_OK(hs_accel_build(b, f.h, &p, NULL, &e, &err), &err);
+        p.lazy = 1;
+        CHECK_OK(hs_accel_build(b, f.h, &p, NULL, &l, &err), &err);
+        hs_view v;
+        CHECK(hs_view_from_bounds(f.h->bounds, 0, &v));
+        hs_ray_metrics re, rl;
+        CHECK_OK(hs_metrics_rays(e, &v, 96, 72, 2, &re, NULL, &err), &err);
+        CHECK_OK(hs_metrics_rays(l, &v, 96, 72, 2, &rl, NULL, &err), &err);
+        CHECK(re.hits == rl.hits && re.rays == rl.rays && rl.expansions > 0);
+        CHECK(re.nodes_per_ray == rl.nodes_per_ray && re.tris_per_ray == rl.tris_per_ray);
+        CHECK_MSG(hs_accel_validate(l, &err) == HS_OK, "%s", err.msg);
+        CHECK_OK(hs_accel_expand_all(l, NULL, &err), &err);
+        char msg[160] = "";
+        hs_accel_node r1 = hs_accel_root(e), r2 = hs_accel_root(l);
+        CHECK_MSG(same_tree(e, &r1, l, &r2, msg, sizeof msg), "%s: %s", b->name, msg);
+        hs_accel_free(e);
+        hs_accel_free(l);
+    }
+    fx_free(&f);
+}
+
 /* ==== negative tests ==================================================== */
 
 /* A child box that no longer contains a primitive, and a primitive taken
@@ -365,4 +444,4 @@ static void bad_params(void) {
 HS_TEST_MAIN({"courtyard", courtyard}, {"conference", conference}, {"city", city},
              {"forest", forest}, {"soup", soup}, {"random", random_family}, {"chain", chain},
              {"wide", wide}, {"overlap", overlap}, {"hard", hard}, {"quality", quality},
-             {"corrupt", corrupt}, {"hier_cut", hier_cut}, {"bad_params", bad_params})
+             {"corrupt", corrupt}, {"metrics", metrics}, {"threads", threads}, {"hier_cut", hier_cut}, {"bad_params", bad_params})
