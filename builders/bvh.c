@@ -194,8 +194,7 @@ static int tray_init(const hs_ray *ray, tray *r) {
     if (!hs_ray_prepare(ray, &r->pre)) return 0;
     r->org = _mm_setr_ps(r->pre.org[0], r->pre.org[1], r->pre.org[2], 0.0f);
     r->inv = _mm_setr_ps(r->pre.inv[0], r->pre.inv[1], r->pre.inv[2], 0.0f);
-    r->neg = _mm_castsi128_ps(
-        _mm_setr_epi32(-r->pre.neg[0], -r->pre.neg[1], -r->pre.neg[2], 0));
+    r->neg = _mm_castsi128_ps(_mm_setr_epi32(-r->pre.neg[0], -r->pre.neg[1], -r->pre.neg[2], 0));
     r->tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
     return 1;
 }

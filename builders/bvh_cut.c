@@ -20,7 +20,9 @@
  *     over the centroid bounds with `bins` bins per axis (samples
  *     parameter, default 32), the SAH of each bin boundary from the bins'
  *     boxes and weights. Cost: C_I + K_I (A_L W_L + A_R W_R) / A, A the
- *     node's box, A_L, A_R the boxes of the elements on each side.
+ *     node's box, A_L, A_R the boxes of the elements on each side. Nodes of
+ *     at least REFINE_MIN (4096) elements get a second binning pass over
+ *     the two bins beside the chosen boundary (refine_split).
  *  3. bvh-hier, straddlers: a cut node whose box crosses the chosen
  *     plane (on the split axis) by more than HS_BVH_STRADDLE (1/8) of the
  *     node's extent on that axis on both sides (min(s - lo, hi - s) > extent/8)
@@ -66,6 +68,10 @@
 #define HS_BVH_BIN_FILL 4 /* elements per bin below which a node gets fewer bins */
 #endif
 #define BIN_FILL HS_BVH_BIN_FILL
+#ifndef HS_BVH_REFINE_MIN
+#define HS_BVH_REFINE_MIN 4096 /* nodes this large get refine_split's second pass */
+#endif
+#define REFINE_MIN HS_BVH_REFINE_MIN
 
 typedef struct belem {
     _Alignas(16) float lo[3];
@@ -97,6 +103,10 @@ typedef struct csplit {
     int exact;
     uint64_t wl, wr; /* binned: the sides' weights */
     __m128 cmin, scale;
+    /* refined (fine != 0): fine bins over [fr0, ...) on axis, boundary fj */
+    int fine;
+    unsigned nfine, fj;
+    float fr0, fscale;
     hs_aabb lbox, rbox;
 } csplit;
 
@@ -128,11 +138,6 @@ static inline void el_node(cctx *x, belem *e, uint32_t i) {
 }
 
 static inline int is_node(const belem *e) { return !hs_href_is_prim(e->ref); }
-
-static inline hs_aabb el_box(const belem *e) {
-    hs_aabb b = {{e->lo[0], e->lo[1], e->lo[2]}, {e->hi[0], e->hi[1], e->hi[2]}};
-    return b;
-}
 
 /* Replaces node element buf[i] by its children (the first in place, the
  * others at *top); returns how many node elements that adds (may be < 0). */
@@ -254,6 +259,101 @@ static inline __m128 cost3(const cctx *x, float inv, __m128 al, __m128i wl, __m1
                       _mm_mul_ps(_mm_set1_ps((float)x->sah.k_i), t));
 }
 
+/* Refined binning: 0 below the fine range, 1 + fine bin inside it,
+ * nfine + 1 above (doubled centroids, as the coarse bins). */
+static inline unsigned fine_idx(const belem *e, int k, float r0, float fscale, unsigned nf) {
+    float t = (e->lo[k] + e->hi[k] - r0) * fscale;
+    if (!(t >= 0.0f)) return 0;
+    if (t >= (float)nf) return nf + 1;
+    return 1 + (unsigned)t;
+}
+
+/* Second pass for large nodes: nfine bins over the two coarse bins
+ * beside the chosen boundary; takes the best fine boundary when it is
+ * cheaper than the coarse one (the plane then need not lie on a coarse
+ * bin boundary: 32 bins over a conference room's 10^6 centroids missed
+ * splits the full sweep finds, C_SAM +6%). */
+static void refine_split(cctx *x, size_t lo, size_t top, float r0, float r1, float inv, float bestc,
+                         csplit *sp, hs_counters *c) {
+    const belem *e = x->buf;
+    const unsigned nf = x->bins;
+    const int k = sp->axis;
+    float fscale = (float)nf * (1.0f - 0x1p-12f) / (r1 - r0);
+    if (!(fscale > 0) || !isfinite(fscale)) return;
+    __m128 fl[MAX_BINS + 2], fh[MAX_BINS + 2];
+    uint64_t fw[MAX_BINS + 2];
+    const __m128 inf = _mm_set1_ps(HUGE_VALF), ninf = _mm_set1_ps(-HUGE_VALF);
+    for (unsigned b = 0; b < nf + 2; b++) {
+        fl[b] = inf;
+        fh[b] = ninf;
+        fw[b] = 0;
+    }
+    for (size_t i = lo; i < top; i++) {
+        unsigned b = fine_idx(&e[i], k, r0, fscale, nf);
+        fl[b] = _mm_min_ps(fl[b], _mm_load_ps(e[i].lo));
+        fh[b] = _mm_max_ps(fh[b], _mm_load_ps(e[i].hi));
+        fw[b] += e[i].w;
+    }
+    HS_COUNT(c, events, top - lo);
+    float ra[MAX_BINS + 2];
+    uint64_t rw[MAX_BINS + 2];
+    __m128 l = inf, h = ninf;
+    uint64_t w = 0;
+    for (unsigned j = nf + 1; j >= 1; j--) {
+        l = _mm_min_ps(l, fl[j]);
+        h = _mm_max_ps(h, fh[j]);
+        w += fw[j];
+        rw[j] = w;
+        ra[j] = w ? area4(l, h) : 0.0f;
+    }
+    l = inf;
+    h = ninf;
+    w = 0;
+    int got = 0;
+    unsigned bj = 0;
+    uint64_t bwl = 0;
+    for (unsigned j = 1; j <= nf + 1; j++) {
+        l = _mm_min_ps(l, fl[j - 1]);
+        h = _mm_max_ps(h, fh[j - 1]);
+        w += fw[j - 1];
+        if (!w || !rw[j]) continue;
+        HS_COUNT(c, candidates, 1);
+        float fwl = (float)w, fwr = (float)rw[j];
+        float t = inv > 0 ? (area4(l, h) * fwl + ra[j] * fwr) * inv : (fwl + fwr) * 0.5f;
+        float cost = (float)x->sah.c_i + (float)x->sah.k_i * t;
+        if (cost < bestc) {
+            got = 1;
+            bestc = cost;
+            bj = j;
+            bwl = w;
+        }
+    }
+    if (!got) return;
+    l = inf;
+    h = ninf;
+    for (unsigned j = 0; j < bj; j++) {
+        l = _mm_min_ps(l, fl[j]);
+        h = _mm_max_ps(h, fh[j]);
+    }
+    sp->lbox = box4(l, h);
+    l = inf;
+    h = ninf;
+    for (unsigned j = bj; j <= nf + 1; j++) {
+        l = _mm_min_ps(l, fl[j]);
+        h = _mm_max_ps(h, fh[j]);
+    }
+    sp->rbox = box4(l, h);
+    sp->fine = 1;
+    sp->nfine = nf;
+    sp->fj = bj;
+    sp->fr0 = r0;
+    sp->fscale = fscale;
+    sp->wl = bwl;
+    sp->wr = rw[bj];
+    sp->cost = bestc;
+    sp->plane = 0.5f * (r0 + (float)(bj - 1) / fscale);
+}
+
 /* Binned SAH over [lo, top) (summary ci); 0 if every axis has one
  * centroid only. */
 static int choose_binned(cctx *x, size_t lo, size_t top, const cinfo *ci, double area, csplit *sp,
@@ -368,10 +468,15 @@ static int choose_binned(cctx *x, size_t lo, size_t top, const cinfo *ci, double
     }
     sp->rbox = box4(l, h);
     sp->exact = 0;
+    sp->fine = 0;
     sp->nbins = B;
     sp->cmin = cmin;
     sp->scale = scale;
     sp->plane = 0.5f * (mn[k] + (float)sp->bin / sc[k]);
+    if (top - lo >= REFINE_MIN) {
+        float r0 = mn[k] + (float)(sp->bin - 1) / sc[k], r1 = mn[k] + (float)(sp->bin + 1) / sc[k];
+        if (r1 > r0) refine_split(x, lo, top, r0, r1, inv, bestc, sp, c);
+    }
     return 1;
 }
 
@@ -493,21 +598,26 @@ static size_t refine_straddlers(cctx *x, size_t lo, size_t *top, const csplit *s
 
 /* Hoare partition by bin on the split axis; the children's summaries on
  * the way (every element is classified once). Returns the boundary. */
+/* The side an element goes to: the rule its bins were counted by. */
+static inline int left_of(const belem *e, const csplit *sp, __m128 btop, float fb) {
+    if (sp->fine) return fine_idx(e, sp->axis, sp->fr0, sp->fscale, sp->nfine) < sp->fj;
+    float f[4];
+    _mm_storeu_ps(f, bin_of(e, sp->cmin, sp->scale, btop));
+    return (float)(int)f[sp->axis] < fb;
+}
+
 static size_t partition_binned(cctx *x, size_t lo, size_t top, const csplit *sp, cinfo *cl,
                                cinfo *cr) {
     belem *e = x->buf;
     __m128 btop = _mm_set1_ps((float)(sp->nbins - 1));
     const float fb = (float)sp->bin;
-    const int k = sp->axis;
     __m128 lmin = _mm_set1_ps(HUGE_VALF), lmax = _mm_set1_ps(-HUGE_VALF), rmin = lmin, rmax = lmax;
     uint64_t ln = 0, rn = 0;
     size_t i = lo, j = top;
     for (;;) {
         for (;;) {
             if (i == j) goto out;
-            float f[4];
-            _mm_storeu_ps(f, bin_of(&e[i], sp->cmin, sp->scale, btop));
-            if ((float)(int)f[k] >= fb) break;
+            if (!left_of(&e[i], sp, btop, fb)) break;
             __m128 cc = _mm_add_ps(_mm_load_ps(e[i].lo), _mm_load_ps(e[i].hi));
             lmin = _mm_min_ps(lmin, cc);
             lmax = _mm_max_ps(lmax, cc);
@@ -516,9 +626,7 @@ static size_t partition_binned(cctx *x, size_t lo, size_t top, const csplit *sp,
         }
         for (;;) {
             if (i == j) goto out;
-            float f[4];
-            _mm_storeu_ps(f, bin_of(&e[j - 1], sp->cmin, sp->scale, btop));
-            if ((float)(int)f[k] < fb) break;
+            if (left_of(&e[j - 1], sp, btop, fb)) break;
             __m128 cc = _mm_add_ps(_mm_load_ps(e[j - 1].lo), _mm_load_ps(e[j - 1].hi));
             rmin = _mm_min_ps(rmin, cc);
             rmax = _mm_max_ps(rmax, cc);

@@ -295,16 +295,16 @@ static void metrics(void) {
     CHECK_MSG(fx_make(&f, "conference", 20000, &err), "%s", err.msg);
     for (size_t i = 0; i < sizeof bvh_names / sizeof *bvh_names; i++) {
         hs_accel *a = NULL;
-        CHECK_OK(hs_accel_build(hs_accel_builder_find("bvh", bvh_names[i]), f.h, NULL, NULL, &a,
-                                &err),
-                 &err);
+        CHECK_OK(
+            hs_accel_build(hs_accel_builder_find("bvh", bvh_names[i]), f.h, NULL, NULL, &a, &err),
+            &err);
         hs_kd_metrics m;
         CHECK_OK(hs_metrics_get(a, &m, &err), &err);
         const hs_bvh *t = a->impl;
         hs_sah sd = hs_sah_default(), sp = hs_sah_pbrt();
         double want = csam_rec(&t->root, &sd), wantp = csam_rec(&t->root, &sp);
-        CHECK_MSG(fabs(m.cost_default.c_sam - want) <= 1e-9 * want, "%s: C_SAM %.12g, by hand %.12g",
-                  bvh_names[i], m.cost_default.c_sam, want);
+        CHECK_MSG(fabs(m.cost_default.c_sam - want) <= 1e-9 * want,
+                  "%s: C_SAM %.12g, by hand %.12g", bvh_names[i], m.cost_default.c_sam, want);
         CHECK(fabs(m.cost_pbrt.c_sam - wantp) <= 1e-9 * wantp);
         double n = f.h->ntris;
         double q = exp(log(want / sd.k_i / (2 * n)) / log2(n));
@@ -444,4 +444,5 @@ static void bad_params(void) {
 HS_TEST_MAIN({"courtyard", courtyard}, {"conference", conference}, {"city", city},
              {"forest", forest}, {"soup", soup}, {"random", random_family}, {"chain", chain},
              {"wide", wide}, {"overlap", overlap}, {"hard", hard}, {"quality", quality},
-             {"corrupt", corrupt}, {"metrics", metrics}, {"threads", threads}, {"hier_cut", hier_cut}, {"bad_params", bad_params})
+             {"corrupt", corrupt}, {"metrics", metrics}, {"threads", threads},
+             {"hier_cut", hier_cut}, {"bad_params", bad_params})
