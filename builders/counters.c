@@ -19,6 +19,7 @@
     X(prims_touched) \
     X(leaf_refs) \
     X(expansions) \
+    X(refits) \
     X(cut_sum) \
     X(cut_nodes) \
     X(cut_over) \

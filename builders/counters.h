@@ -15,6 +15,9 @@
  *  prims_touched primitive records read by a builder (bounds or vertices)
  *  leaf_refs    primitive references stored in leaves
  *  expansions   lazy nodes expanded by traversal
+ *  refits       nodes whose box was recomputed from its children or
+ *               primitives without a split decision (bvh-refit, and the
+ *               refit of the previous frame's BVH in bvh-temporal)
  * Per-node maxima: cut_max (largest cut x at one node), cut_over (nodes whose
  * cut reached a + F_I or more outside the section-9 allowance and the
  * safety net), allowance (nodes that used that allowance), fallbacks
@@ -41,7 +44,7 @@ extern "C" {
 
 typedef struct hs_counters {
     uint64_t nodes, leaves, candidates, events, sorted, sort_work, sift, refinements, clips,
-        prims_touched, leaf_refs, expansions;
+        prims_touched, leaf_refs, expansions, refits;
     uint64_t cut_max, cut_sum, cut_nodes, cut_over, allowance, fallbacks, depth_max,
         node_candidates_max, node_sift_max;
     uint64_t rays, nodes_visited, tris_tested, hits;
@@ -73,10 +76,11 @@ static inline uint64_t hs_sort_cost(uint64_t m) {
 }
 
 /* Total build work in one unit: candidates + events + sort_work + sift +
- * refinements + clips + prims_touched. Complexity checks fit this figure. */
+ * refinements + clips + prims_touched + refits. Complexity checks fit this
+ * figure. */
 static inline uint64_t hs_counters_work(const hs_counters *c) {
     return c->candidates + c->events + c->sort_work + c->sift + c->refinements + c->clips +
-           c->prims_touched;
+           c->prims_touched + c->refits;
 }
 
 /* a += b (sums add, maxima take the max). */

@@ -135,8 +135,7 @@ int cmd_anim(int argc, char **argv) {
         if (p.b[m]) hs_accel_params_default(p.b[m], &p.p[m]);
     }
     if (a_cut) {
-        if (!p.b[HS_ANIM_TEMPORAL] || !(p.b[HS_ANIM_TEMPORAL]->options & HS_AOPT_A))
-            cli_die(&a, CLI_USAGE, "--a: the temporal builder does not take a cut size");
+        if (!p.b[HS_ANIM_TEMPORAL]) cli_die(&a, CLI_USAGE, "--a: no temporal mode to give it to");
         p.p[HS_ANIM_TEMPORAL].a = a_cut;
     }
     if (!p.b[0] && !p.b[1] && !p.b[2]) cli_die(&a, CLI_USAGE, "no mode left to run");
