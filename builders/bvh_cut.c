@@ -227,12 +227,11 @@ static inline __m128 bin_of(const belem *e, __m128 cmin, __m128 scale, __m128 to
     return _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top);
 }
 
-/* Bins for m elements: the bins parameter, fewer below 4 per bin on
- * average (at least 8): a node's fixed cost (clearing and sweeping 3 B
- * bins) then stays in proportion to its elements. */
+/* Bins for m elements: 4 + m / BIN_FILL, at most the bins parameter (as
+ * Embree's BinMapping: 4 + 0.05 m): a node's fixed cost (clearing and
+ * sweeping 3 B bins) stays in proportion to its elements. */
 static inline unsigned bins_for(const cctx *x, size_t m) {
-    size_t b = m / BIN_FILL;
-    if (b < 8) b = 8;
+    size_t b = 4 + m / BIN_FILL;
     return b < x->bins ? (unsigned)b : x->bins;
 }
 

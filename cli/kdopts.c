@@ -34,7 +34,7 @@ const char *cli_builder_help(void) {
     if (text[0]) return text;
     size_t n = help_structure(text, 0, sizeof text, "kd", "k-d builder", "--kd M",
                               "                     (default " DEFAULT_BUILDER "):\n");
-    n = help_structure(text, n, sizeof text, "bvh", "BVH builder (instead of --kd)", "--bvh M",
+    n = help_structure(text, n, sizeof text, "bvh", "\nBVH builder (instead of --kd)", "--bvh M",
                        "                     (the bvh- prefix may be left out):\n");
     if (n < sizeof text)
         snprintf(text + n, sizeof text - n, "%s",

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # scripts/bvh_table.sh: the README's BVH table: build time (lean build,
 # best of 3), C_SAM (default SAH) and first-hit rays/s on the near view
-# (one thread, 1024x768) of bvh-sweep, bvh-binned, bvh-hier and the k-d
+# (one thread, 1024x768; and nodes + triangles per ray, exact) of bvh-sweep, bvh-binned, bvh-hier and the k-d
 # hier and sort builders, over the glTF files given.
 #   scripts/bvh_table.sh [BUILD_DIR] FILE...
 # e.g.  hiersah gen courtyard --n 1000000 -o /tmp/cy1m.glb
@@ -15,8 +15,8 @@ if [ $# -gt 0 ] && [ -d "$1" ]; then dir=$1; shift; fi
 exe=$dir/hiersah-lean
 [ -x "$exe" ] || { echo "bvh_table.sh: no $exe (build first)" >&2; exit 2; }
 [ $# -gt 0 ] || { echo "usage: scripts/bvh_table.sh [BUILD_DIR] FILE..." >&2; exit 2; }
-echo "| scene | builder | build s (best of 3) | C_SAM | M rays/s (near, 1 thread) |"
-echo "|---|---|---|---|---|"
+echo "| scene | builder | build s (best of 3) | C_SAM | nodes + tris per ray | M rays/s (near, 1 thread) |"
+echo "|---|---|---|---|---|---|"
 for f in "$@"; do
     for b in "--bvh bvh-sweep" "--bvh bvh-binned" "--bvh bvh-hier" "--kd hier" "--kd sort"; do
         best=
@@ -27,8 +27,9 @@ for f in "$@"; do
             csam=$(echo "$out" | awk '/cost \(default\)/ {print $4}')
             if [ -z "$best" ] || awk "BEGIN{exit !($t < $best)}"; then best=$t; fi
         done
-        rays=$($exe trace "$f" $b --threads 1 --view near --res 1024x768 2>&1 |
-            awk '/^trace/ {print $4}')
-        echo "| $(basename "$f") | ${b#--* } | $best | $csam | $rays |"
+        tr=$($exe trace "$f" $b --threads 1 --view near --res 1024x768 2>&1)
+        rays=$(echo "$tr" | awk '/^trace/ {print $4}')
+        cost=$(echo "$tr" | awk '/^per ray/ {printf "%.2f", $3 + $5}')
+        echo "| $(basename "$f") | ${b#--* } | $best | $csam | $cost | $rays |"
     done
 done
