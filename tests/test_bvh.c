@@ -14,6 +14,7 @@
 #include "builders/accel.h"
 #include "builders/bvh.h"
 #include "check.h"
+#include "proofs_check/claim_fit.h"
 #include "scenes/gen.h"
 #include "scenes/views.h"
 
@@ -418,6 +419,10 @@ static void hier_cut(void) {
     CHECK_MSG(hs_counters_work(&ch) < hs_counters_work(&cb), "hier work %llu, binned %llu",
               (unsigned long long)hs_counters_work(&ch), (unsigned long long)hs_counters_work(&cb));
     CHECK(ch.prims_touched == f.h->ntris && cb.prims_touched == f.h->ntris);
+    /* The claims checks judge bvh-hier as a from-hierarchy builder. */
+    CHECK(hs_claim_from_hierarchy(hs_accel_builder_find("bvh", "bvh-hier")));
+    CHECK(!hs_claim_from_hierarchy(hs_accel_builder_find("bvh", "bvh-binned")));
+    CHECK(!hs_claim_from_hierarchy(hs_accel_builder_find("bvh", "bvh-sweep")));
     hs_accel_free(a);
     hs_accel_free(b);
     fx_free(&f);
