@@ -32,7 +32,8 @@
  * kind (readers load it with acquire). Walking and validating must not
  * overlap expansion.
  * Complexity: a trace visits O(depth) nodes per hit candidate; the builders
- * say theirs. */
+ * say theirs. The slab test and the binned builders use SSE2 (x86-64's
+ * baseline). */
 #ifndef HS_BVH_H
 #define HS_BVH_H
 
@@ -49,7 +50,7 @@ enum { HS_BVH_LEAF = 3, HS_BVH_UNBUILT = 4 }; /* kinds 0..2: inner, split axis *
 #define HS_BVH_STACK 256      /* traversal stack (> HS_BVH_DEPTH_MAX) */
 
 typedef struct hs_bvh_node {
-    hs_aabb box;
+    hs_aabb box;    /* first: the slab test loads it as two unaligned SSE words */
     uint32_t kind;  /* atomic: 0..2 inner (axis), HS_BVH_LEAF, HS_BVH_UNBUILT */
     uint32_t count; /* leaf: references; unbuilt: depth */
     union {

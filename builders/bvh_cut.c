@@ -11,7 +11,8 @@
  * One node's decision:
  *  1. bvh-hier: refine the cut to at least a elements, FIFO (the node of
  *     smallest index first: the hierarchy is numbered breadth first), as
- *     the k-d hier builder does; x < a + F_I follows. A cut whose weight is
+ *     the k-d hier builder does; x < a + F_I follows (step 3 may grow the
+ *     cut past that: cut_max reports it). A cut whose weight is
  *     at most HS_BVH_MAX_LEAF (or at the depth cap) is refined down to its
  *     primitives: a leaf lists primitives.
  *  2. choose the split: each element goes to one side by its centroid (no
@@ -895,7 +896,7 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
     x->sah = p.sah;
     x->cap = cap;
     size_t m0;
-    if (im->hier && h->nnodes) {
+    if (im->hier && h->nnodes && h->ntris) { /* (empty scene: no element, one empty leaf) */
         el_node(x, &x->buf[0], 0);
         m0 = 1;
     } else {

@@ -351,6 +351,59 @@ static void threads(void) {
     fx_free(&f);
 }
 
+/* Lazy bvh-hier traced through the scene's near view reads only what the
+ * rays reach, as the lazy k-d hier builder does: triangle bounds read
+ * (prims_touched) are at least v, well under n, and no more than the
+ * k-d builder's on the same rays (both refine whole meshes: courtyard's
+ * are flat lists of up to 3,200 triangles); lazy bvh-binned reads every
+ * triangle at set-up (a soup build) and none while tracing. */
+static uint64_t lazy_touched(const scene_fx *f, const hs_view *v, const char *st, const char *name,
+                             hs_counters *cb, uint64_t *vv) {
+    const hs_accel_builder *b = hs_accel_builder_find(st, name);
+    hs_accel_params p;
+    hs_accel_params_default(b, &p);
+    p.lazy = 1;
+    hs_counters ct;
+    memset(cb, 0, sizeof *cb);
+    memset(&ct, 0, sizeof ct);
+    hs_accel *l = NULL;
+    hs_err err;
+    hs_ray_metrics rm;
+    if (hs_accel_build(b, f->h, &p, cb, &l, &err) != HS_OK ||
+        hs_metrics_rays(l, v, 64, 48, 1, &rm, &ct, &err) != HS_OK || !ct.expansions) {
+        hs_accel_free(l);
+        return UINT64_MAX;
+    }
+    *vv = hs_accel_distinct_refs(l);
+    hs_accel_free(l);
+    return ct.prims_touched;
+}
+
+static void lazy_work(void) {
+    scene_fx f;
+    hs_err err;
+    CHECK_MSG(fx_make(&f, "courtyard", 100000, &err), "%s", err.msg);
+    const hs_view *v = hs_scene_find_view(f.s, "near");
+    CHECK(v != NULL);
+    hs_counters cb;
+    uint64_t vh = 0, vk = 0, vb = 0;
+    uint64_t th = lazy_touched(&f, v, "bvh", "bvh-hier", &cb, &vh);
+    CHECK_EQ_U(cb.prims_touched, 0);
+    uint64_t tk = lazy_touched(&f, v, "kd", "hier", &cb, &vk);
+    uint64_t tb = lazy_touched(&f, v, "bvh", "bvh-binned", &cb, &vb);
+    CHECK_EQ_U(cb.prims_touched, f.h->ntris);
+    CHECK_EQ_U(tb, 0);
+    fprintf(stderr,
+            "lazy near view: bvh-hier read %llu triangles (v %llu), k-d hier %llu (v %llu)\n",
+            (unsigned long long)th, (unsigned long long)vh, (unsigned long long)tk,
+            (unsigned long long)vk);
+    CHECK_MSG(th != UINT64_MAX && tk != UINT64_MAX && th >= vh && vh > 0 && th < f.h->ntris * 0.7 &&
+                  th <= tk,
+              "bvh-hier lazy read %llu triangles (v %llu), k-d hier %llu, n %u",
+              (unsigned long long)th, (unsigned long long)vh, (unsigned long long)tk, f.h->ntris);
+    fx_free(&f);
+}
+
 /* ==== negative tests ==================================================== */
 
 /* A child box that no longer contains a primitive, and a primitive taken
@@ -450,4 +503,4 @@ HS_TEST_MAIN({"courtyard", courtyard}, {"conference", conference}, {"city", city
              {"forest", forest}, {"soup", soup}, {"random", random_family}, {"chain", chain},
              {"wide", wide}, {"overlap", overlap}, {"hard", hard}, {"quality", quality},
              {"corrupt", corrupt}, {"metrics", metrics}, {"threads", threads},
-             {"hier_cut", hier_cut}, {"bad_params", bad_params})
+             {"lazy_work", lazy_work}, {"hier_cut", hier_cut}, {"bad_params", bad_params})
