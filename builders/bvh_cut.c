@@ -11,7 +11,8 @@
  * One node's decision:
  *  1. bvh-hier: refine the cut to at least a elements, FIFO (the node of
  *     smallest index first: the hierarchy is numbered breadth first), as
- *     the k-d hier builder does; x < a + F_I follows. A cut whose weight is
+ *     the k-d hier builder does; x < a + F_I follows (step 3 may grow the
+ *     cut past that: cut_max reports it). A cut whose weight is
  *     at most HS_BVH_MAX_LEAF (or at the depth cap) is refined down to its
  *     primitives: a leaf lists primitives.
  *  2. choose the split: each element goes to one side by its centroid (no
@@ -227,12 +228,11 @@ static inline __m128 bin_of(const belem *e, __m128 cmin, __m128 scale, __m128 to
     return _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top);
 }
 
-/* Bins for m elements: the bins parameter, fewer below 4 per bin on
- * average (at least 8): a node's fixed cost (clearing and sweeping 3 B
- * bins) then stays in proportion to its elements. */
+/* Bins for m elements: 4 + m / BIN_FILL, at most the bins parameter (as
+ * Embree's BinMapping: 4 + 0.05 m): a node's fixed cost (clearing and
+ * sweeping 3 B bins) stays in proportion to its elements. */
 static inline unsigned bins_for(const cctx *x, size_t m) {
-    size_t b = m / BIN_FILL;
-    if (b < 8) b = 8;
+    size_t b = 4 + m / BIN_FILL;
     return b < x->bins ? (unsigned)b : x->bins;
 }
 
@@ -896,7 +896,7 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
     x->sah = p.sah;
     x->cap = cap;
     size_t m0;
-    if (im->hier && h->nnodes) {
+    if (im->hier && h->nnodes && h->ntris) { /* (empty scene: no element, one empty leaf) */
         el_node(x, &x->buf[0], 0);
         m0 = 1;
     } else {
