@@ -5,6 +5,8 @@
 #include "builders/accel.h"
 #include "cli.h"
 
+int cmd_audit(int argc, char **argv); /* cli/cmd_audit.c */
+
 typedef struct verb {
     const char *name;
     int (*fn)(int argc, char **argv);
@@ -19,6 +21,7 @@ static const verb verbs[] = {
     {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
     {"table1", cmd_table1, "the paper's Table 1: lazy x scan x hier on near and far views"},
     {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
+    {"audit", cmd_audit, "the input scene graph's quality report and verdict (exit 1: bad)"},
     {"check", cmd_check,
      "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
 };

@@ -1,0 +1,724 @@
+/* analysis/audit.c: the input scene graph's quality report (audit.h,
+ * docs/audit.md). Sections: figures of the hierarchy, the duplicate
+ * search, the sample and the measured build, verdict and fixes, output. */
+#include "audit.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "analysis/json_out.h"
+#include "analysis/metrics.h"
+
+void hs_audit_opts_default(hs_audit_opts *o) {
+    memset(o, 0, sizeof *o);
+    o->hier = hs_accel_builder_find("kd", "hier-scan");
+    o->soup = hs_accel_builder_find("kd", "scan");
+    if (o->hier) hs_accel_params_default(o->hier, &o->params);
+    o->build_n = 250000;
+    o->worst = 5;
+    o->dq_max = 0.01;
+    o->work_max = 0.95;
+    o->q_margin = 0.02;
+    o->flat_max = 0.5;
+    o->mesh_group = 64;
+}
+
+/* ==== worst lists ======================================================= */
+
+/* Inserts node i with value v into list l (descending, at most k). */
+static void rank(hs_audit_node *l, unsigned *len, unsigned k, uint32_t i, double v) {
+    if (!(v > 0)) return;
+    if (*len == k && !(v > l[k - 1].value)) return;
+    unsigned p = *len < k ? (*len)++ : k - 1;
+    while (p > 0 && l[p - 1].value < v) {
+        l[p] = l[p - 1];
+        p--;
+    }
+    memset(&l[p], 0, sizeof l[p]);
+    l[p].node = i;
+    l[p].value = v;
+}
+
+/* ==== duplicates ======================================================== */
+
+typedef struct tkey {
+    uint64_t h;
+    uint32_t t;
+} tkey;
+
+static int vless(hs_vec3 a, hs_vec3 b) {
+    if (a.x != b.x) return a.x < b.x;
+    if (a.y != b.y) return a.y < b.y;
+    return a.z < b.z;
+}
+
+/* The triangle's vertices in lexicographic order (so that a rotated or
+ * mirrored copy of the same three points compares equal). */
+static void canon(const hs_tri *t, hs_vec3 v[3]) {
+    v[0] = t->v[0];
+    v[1] = t->v[1];
+    v[2] = t->v[2];
+    hs_vec3 x;
+    if (vless(v[1], v[0])) x = v[0], v[0] = v[1], v[1] = x;
+    if (vless(v[2], v[1])) x = v[1], v[1] = v[2], v[2] = x;
+    if (vless(v[1], v[0])) x = v[0], v[0] = v[1], v[1] = x;
+}
+
+static uint64_t mix(uint64_t h, float f) {
+    uint32_t b;
+    if (f == 0) f = 0; /* -0 and +0 are the same point */
+    memcpy(&b, &f, sizeof b);
+    h ^= b;
+    h *= 0x100000001b3ull;
+    return h ^ (h >> 29);
+}
+
+static int tkey_cmp(const void *a, const void *b) {
+    const tkey *x = a, *y = b;
+    if (x->h != y->h) return x->h < y->h ? -1 : 1;
+    return x->t < y->t ? -1 : x->t > y->t;
+}
+
+static int same_tri(const hs_tri *a, const hs_tri *b) {
+    hs_vec3 u[3], v[3];
+    canon(a, u);
+    canon(b, v);
+    for (int k = 0; k < 3; k++)
+        if (u[k].x != v[k].x || u[k].y != v[k].y || u[k].z != v[k].z) return 0;
+    return 1;
+}
+
+/* Counts triangles equal to an earlier one into *dups and per owner node
+ * into cnt[]. */
+static hs_status find_duplicates(const hs_hier *h, const uint32_t *owner, uint32_t *cnt,
+                                 uint64_t *dups, hs_err *err) {
+    tkey *k = hs_trymalloc((size_t)h->ntris * sizeof *k);
+    if (!k) return hs_fail(err, HS_ERR_NOMEM, "out of memory (duplicate search)");
+    for (uint32_t t = 0; t < h->ntris; t++) {
+        hs_vec3 v[3];
+        canon(&h->tris[t], v);
+        uint64_t x = 0xcbf29ce484222325ull;
+        for (int j = 0; j < 3; j++) x = mix(mix(mix(x, v[j].x), v[j].y), v[j].z);
+        k[t].h = x;
+        k[t].t = t;
+    }
+    qsort(k, h->ntris, sizeof *k, tkey_cmp);
+    *dups = 0;
+    for (uint32_t i = 0, j; i < h->ntris; i = j) {
+        for (j = i + 1; j < h->ntris && k[j].h == k[i].h; j++) {
+            /* equal hashes of different triangles are counted only when the
+             * triangles are equal: compare with the run's first */
+            if (same_tri(&h->tris[k[i].t], &h->tris[k[j].t])) {
+                (*dups)++;
+                cnt[owner[k[j].t]]++;
+            }
+        }
+    }
+    hs_free(k);
+    return HS_OK;
+}
+
+/* ==== the sample ======================================================== */
+
+/* Multiples of k in [a, b). */
+static uint32_t kept(uint64_t a, uint64_t b, uint32_t k) {
+    return (uint32_t)((b + k - 1) / k - (a + k - 1) / k);
+}
+
+hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_err *err) {
+    *out = NULL;
+    if (!stride) stride = 1;
+    hs_hier *s = hs_trycalloc(1, sizeof *s);
+    uint32_t *map = hs_trymalloc(((size_t)h->nnodes + 1) * sizeof *map);
+    if (!s || !map) goto nomem;
+    uint32_t nn = 0;
+    for (uint32_t i = 0; i < h->nnodes; i++) {
+        const hs_hnode *nd = &h->nodes[i];
+        map[i] = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride) ? nn++
+                                                                                     : HS_NONE;
+    }
+    s->ntris = kept(0, h->ntris, stride);
+    s->nnodes = nn;
+    s->tris = hs_trymalloc((size_t)s->ntris * sizeof *s->tris);
+    s->nodes = hs_trycalloc(nn, sizeof *s->nodes);
+    if (!s->tris || !s->nodes) goto nomem;
+    for (uint32_t t = 0, j = 0; t < h->ntris; t += stride) s->tris[j++] = h->tris[t];
+    for (uint32_t i = 0; i < h->nnodes; i++) {
+        if (map[i] == HS_NONE) continue;
+        const hs_hnode *nd = &h->nodes[i];
+        hs_hnode *m = &s->nodes[map[i]];
+        *m = *nd;
+        m->prim_first = kept(0, nd->prim_first, stride);
+        m->nprims = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride);
+        m->ndirect = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->ndirect, stride);
+        m->parent = nd->parent == HS_NONE ? HS_NONE : map[nd->parent];
+        m->nchildren = 0;
+        m->child_first = 0;
+        for (uint32_t c = 0; c < nd->nchildren; c++) {
+            uint32_t mc = map[nd->child_first + c];
+            if (mc == HS_NONE) continue;
+            if (!m->nchildren) m->child_first = mc;
+            m->nchildren++;
+        }
+    }
+    /* boxes bottom-up: children follow their parents */
+    for (uint32_t i = nn; i-- > 0;) {
+        hs_hnode *m = &s->nodes[i];
+        hs_aabb b = hs_aabb_empty();
+        for (uint32_t t = 0; t < m->ndirect; t++)
+            b = hs_aabb_union(b, hs_tri_bounds(&s->tris[m->prim_first + t]));
+        for (uint32_t c = 0; c < m->nchildren; c++)
+            b = hs_aabb_union(b, s->nodes[m->child_first + c].box);
+        m->box = b;
+        uint32_t f = m->nchildren + m->ndirect;
+        if (f > s->fanout_max) s->fanout_max = f;
+        if (m->depth > s->depth_max) s->depth_max = m->depth;
+    }
+    for (uint32_t t = 0; t < s->ntris; t++)
+        s->degenerate += (uint32_t)hs_tri_degenerate(&s->tris[t]);
+    s->bounds = nn ? s->nodes[0].box : hs_aabb_empty();
+    hs_free(map);
+    *out = s;
+    return HS_OK;
+nomem:
+    hs_free(map);
+    hs_hier_free(s);
+    return hs_fail(err, HS_ERR_NOMEM, "out of memory (audit sample)");
+}
+
+/* ==== the measured build ================================================ */
+
+static hs_status build_one(const hs_accel_builder *b, const hs_accel_params *p0, const hs_hier *h,
+                           hs_audit_build *r, hs_err *err) {
+    hs_accel_params p;
+    hs_accel_params_default(b, &p);
+    p.sah = p0->sah;
+    if (b->options & HS_AOPT_A) p.a = p0->a;
+    if (b->options & HS_AOPT_ORDER) p.order = p0->order;
+    if (b->options & HS_AOPT_SAMPLES) p.samples = p0->samples;
+    if (b->options & HS_AOPT_DIG) p.dig = p0->dig;
+    p.max_depth = p0->max_depth;
+    p.lazy = 0;
+    hs_counters c;
+    memset(&c, 0, sizeof c);
+    hs_accel *t = NULL;
+    double t0 = hs_now();
+    hs_status st = hs_accel_build(b, h, &p, &c, &t, err);
+    r->seconds = hs_now() - t0;
+    if (st != HS_OK) return st;
+    hs_kd_cost k;
+    st = hs_metrics_cost(t, &p.sah, &k, err);
+    hs_accel_free(t);
+    if (st != HS_OK) return st;
+    r->builder = b->name;
+    r->c_sam = k.c_sam;
+    r->q = k.q;
+    r->work = hs_counters_work(&c);
+    r->nodes = c.nodes;
+    r->fallbacks = c.fallbacks;
+    r->cut_max = c.cut_max;
+    return HS_OK;
+}
+
+/* ==== figures =========================================================== */
+
+/* C_SAM / P(node) of mesh node i with its direct triangles grouped by K in
+ * index order, over its cost as it is (K_I ndirect): < 1 when the groups
+ * are compact (--mesh-group helps), about 1 or more when the file's
+ * triangle order is not spatial. */
+static double group_gain(const hs_hier *h, const hs_sah *s, uint32_t i, unsigned K) {
+    const hs_hnode *nd = &h->nodes[i];
+    double a = hs_aabb_area(nd->box);
+    if (!(a > 0) || nd->ndirect <= K) return NAN;
+    double c = s->c_i;
+    for (uint32_t g = 0; g < nd->ndirect; g += K) {
+        uint32_t e = g + K < nd->ndirect ? g + K : nd->ndirect;
+        hs_aabb b = hs_aabb_empty();
+        for (uint32_t t = g; t < e; t++)
+            b = hs_aabb_union(b, hs_tri_bounds(&h->tris[nd->prim_first + t]));
+        double r = hs_aabb_area(b) / a;
+        c += (r < 1 ? r : 1) * s->k_i * (e - g);
+    }
+    return c / (s->k_i * nd->ndirect);
+}
+
+static double overlap_of(const hs_hier *h, uint32_t i, uint32_t *big, double *big_r) {
+    const hs_hnode *nd = &h->nodes[i];
+    double a = hs_aabb_area(nd->box), sum = 0;
+    *big = HS_NONE;
+    *big_r = 0;
+    if (nd->nchildren < 2 || !(a > 0)) return 0;
+    for (uint32_t c = 0; c < nd->nchildren; c++) {
+        double r = hs_aabb_area(h->nodes[nd->child_first + c].box) / a;
+        sum += r;
+        if (r > *big_r) *big_r = r, *big = nd->child_first + c;
+    }
+    return sum;
+}
+
+static void fill(hs_audit_node *e, const hs_hier *h, const hs_scene *s, const double *self,
+                 const double *sub, double csam) {
+    const hs_hnode *nd = &h->nodes[e->node];
+    e->fanout = nd->nchildren + nd->ndirect;
+    e->nchildren = nd->nchildren;
+    e->ndirect = nd->ndirect;
+    e->nprims = nd->nprims;
+    e->depth = nd->depth;
+    e->kind = nd->kind;
+    e->self_share = self[e->node] / csam;
+    e->sub_share = sub[e->node] / csam;
+    uint32_t big;
+    double br;
+    e->overlap = overlap_of(h, e->node, &big, &br);
+    hs_hier_node_name(h, s, e->node, e->name, sizeof e->name);
+    hs_hier_node_path(h, s, e->node, e->path, sizeof e->path);
+    if (big != HS_NONE && e->overlap > 1) {
+        char nm[96];
+        hs_hier_node_name(h, s, big, nm, sizeof nm);
+        snprintf(e->note, sizeof e->note, "largest child %s spans %.0f%% of its area", nm,
+                 100 * br);
+    }
+}
+
+static const char *kind_name(unsigned k) {
+    return k == HS_HNODE_MESH ? "mesh" : k == HS_HNODE_GROUP ? "group" : "node";
+}
+
+static void add_fix(hs_audit *a, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static void add_fix(hs_audit *a, const char *fmt, ...) {
+    if (a->nfix >= HS_AUDIT_FIXES) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(a->fix[a->nfix++], sizeof a->fix[0], fmt, ap);
+    va_end(ap);
+}
+
+#define TRY(e)                              \
+    do {                                    \
+        if ((st = (e)) != HS_OK) goto done; \
+    } while (0)
+
+hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene *s, hs_audit *a,
+                       hs_err *err) {
+    memset(a, 0, sizeof *a);
+    if (!o->hier || !o->soup) return hs_fail(err, HS_ERR_INPUT, "no builder given");
+    if (!(o->hier->options & HS_AOPT_A))
+        return hs_fail(err, HS_ERR_INPUT, "builder '%s' does not build from the hierarchy",
+                       o->hier->name);
+    if (!o->worst || o->worst > HS_AUDIT_WORST)
+        return hs_fail(err, HS_ERR_INPUT, "--worst must lie in [1, %d]", HS_AUDIT_WORST);
+    if (!h || h->ntris < 2 || !h->nnodes)
+        return hs_fail(err, HS_ERR_INPUT, "the hierarchy needs 2 triangles at least");
+    a->opts = *o;
+    double t0 = hs_now();
+    hs_status st = HS_OK;
+    const hs_sah *sah = &o->params.sah;
+    size_t nn = h->nnodes;
+    double *prob = hs_trymalloc(nn * sizeof *prob), *self = hs_trymalloc(nn * sizeof *self),
+           *sub = hs_trymalloc(nn * sizeof *sub);
+    uint32_t *run = hs_trymalloc(nn * sizeof *run), *cnt = hs_trycalloc(nn, sizeof *cnt),
+             *owner = hs_trymalloc((size_t)h->ntris * sizeof *owner);
+    hs_hier *sample = NULL;
+    if (!prob || !self || !sub || !run || !cnt || !owner) {
+        st = hs_fail(err, HS_ERR_NOMEM, "out of memory (audit)");
+        goto done;
+    }
+    if (o->progress) hs_progress("audit (hierarchy)", 0.0);
+    TRY(hs_hier_cost_get(h, sah, &a->cost, err));
+    TRY(hs_hier_cost_terms(h, sah, prob, self, sub, err));
+    a->n = h->ntris;
+    a->nodes = h->nnodes;
+    a->depth_max = h->depth_max;
+    a->fanout_max = h->fanout_max;
+    a->q_one_leaf = hs_hier_q_one_leaf(a->n);
+    a->nworst = o->worst;
+    unsigned lc = 0, lf = 0, lo = 0;
+    double fsum = 0, osum = 0, owsum = 0, owp = 0;
+    a->chain_node = a->dup_node = a->degen_node = HS_NONE;
+    for (uint32_t i = 0; i < h->nnodes; i++) {
+        const hs_hnode *nd = &h->nodes[i];
+        uint32_t f = nd->nchildren + nd->ndirect;
+        for (uint32_t t = 0; t < nd->ndirect; t++) owner[nd->prim_first + t] = i;
+        if (f) {
+            a->inner++;
+            fsum += f;
+            int k = 0;
+            while (k + 1 < HS_HIER_HIST && (f >> (k + 1))) k++;
+            a->fanout_hist[k]++;
+        }
+        double share = (double)f / h->ntris;
+        if (share > a->flat_share) a->flat_share = share, a->flat_node = i;
+        int one = nd->nchildren == 1 && nd->ndirect == 0;
+        run[i] = one ? (nd->parent != HS_NONE ? run[nd->parent] : 0) + 1 : 0;
+        a->chain_nodes += (uint32_t)one;
+        if (run[i] > a->chain_max) a->chain_max = run[i], a->chain_node = i;
+        uint32_t big;
+        double br, ov = overlap_of(h, i, &big, &br);
+        if (nd->nchildren >= 2) {
+            a->overlap_nodes++;
+            osum += ov;
+            owsum += prob[i] * ov;
+            owp += prob[i];
+            if (ov > a->overlap_max) a->overlap_max = ov;
+        }
+        rank(a->by_cost, &lc, o->worst, i, self[i]);
+        rank(a->by_fanout, &lf, o->worst, i, f);
+        rank(a->by_overlap, &lo, o->worst, i, ov);
+    }
+    a->fanout_mean = a->inner ? fsum / a->inner : 0;
+    a->overlap_mean = a->overlap_nodes ? osum / a->overlap_nodes : 0;
+    a->overlap_weighted = owp > 0 ? owsum / owp : 0;
+    double csam = a->cost.c_sam > 0 ? a->cost.c_sam : 1;
+    for (unsigned j = 0; j < lc; j++) {
+        fill(&a->by_cost[j], h, s, self, sub, csam);
+        a->by_cost[j].value = a->by_cost[j].self_share;
+    }
+    for (unsigned j = 0; j < lf; j++) fill(&a->by_fanout[j], h, s, self, sub, csam);
+    for (unsigned j = 0; j < lo; j++) fill(&a->by_overlap[j], h, s, self, sub, csam);
+    for (unsigned j = 0; j < lc; j++) {
+        hs_audit_node *e = &a->by_cost[j];
+        double g = group_gain(h, sah, e->node, o->mesh_group);
+        if (g == g)
+            snprintf(e->note, sizeof e->note,
+                     "its %u direct triangles in groups of %u (index order) would cost %.0f%% of "
+                     "what they do",
+                     e->ndirect, o->mesh_group, 100 * g);
+    }
+    /* triangles: degenerate, non-finite, duplicates */
+    if (o->progress) hs_progress("audit (triangles)", 0.2);
+    for (uint32_t t = 0; t < h->ntris; t++) {
+        const hs_tri *tr = &h->tris[t];
+        int fin = 1;
+        for (int v = 0; v < 3; v++)
+            fin &= isfinite(tr->v[v].x) && isfinite(tr->v[v].y) && isfinite(tr->v[v].z);
+        a->non_finite += (uint32_t)!fin;
+        if (hs_tri_degenerate(tr)) {
+            a->degenerate++;
+            cnt[owner[t]]++;
+        }
+    }
+    for (uint32_t i = 0; i < h->nnodes; i++)
+        if (cnt[i] > a->degen_node_count) a->degen_node_count = cnt[i], a->degen_node = i;
+    memset(cnt, 0, nn * sizeof *cnt);
+    if (o->progress) hs_progress("audit (duplicates)", 0.3);
+    TRY(find_duplicates(h, owner, cnt, &a->duplicates, err));
+    for (uint32_t i = 0; i < h->nnodes; i++)
+        if (cnt[i] > a->dup_node_count) a->dup_node_count = cnt[i], a->dup_node = i;
+    /* the measured build */
+    if (o->build_n) {
+        a->build_stride = (uint32_t)((h->ntris + o->build_n - 1) / o->build_n);
+        if (a->build_stride < 1) a->build_stride = 1;
+        const hs_hier *bh = h;
+        if (a->build_stride > 1) {
+            TRY(hs_audit_sample(h, a->build_stride, &sample, err));
+            bh = sample;
+        }
+        a->build_tris = bh->ntris;
+        double tb = hs_now();
+        if (o->progress) hs_progress("audit (from-hierarchy build)", 0.45);
+        TRY(build_one(o->hier, &o->params, bh, &a->hier, err));
+        if (o->progress) hs_progress("audit (soup build)", 0.65);
+        TRY(build_one(o->soup, &o->params, bh, &a->soup, err));
+        a->seconds_build = hs_now() - tb;
+        a->built = 1;
+        a->work_ratio = a->soup.work ? (double)a->hier.work / (double)a->soup.work : NAN;
+        a->c_sam_ratio = a->soup.c_sam > 0 ? a->hier.c_sam / a->soup.c_sam : NAN;
+        a->dq = a->hier.q - a->soup.q;
+    }
+    /* verdict */
+    int q_ok = a->cost.q_binary <= a->q_one_leaf - o->q_margin;
+    int flat_ok = a->flat_share <= o->flat_max;
+    a->predicted_good = q_ok && flat_ok;
+    if (a->built)
+        a->measured_good = a->hier.fallbacks == 0 && a->dq <= o->dq_max &&
+                           a->work_ratio <= o->work_max;
+    a->good = a->built ? a->measured_good : a->predicted_good;
+    a->agree = !a->built || a->predicted_good == a->measured_good;
+    {
+        char pr[200], ms[240];
+        if (a->predicted_good)
+            snprintf(pr, sizeof pr,
+                     "the figures predict a good build (q_binary %.4f < %.4f, "
+                     "flattest node %.0f%% of n)",
+                     a->cost.q_binary, a->q_one_leaf - o->q_margin, 100 * a->flat_share);
+        else
+            snprintf(pr, sizeof pr, "the figures predict a poor build (%s)",
+                     !q_ok ? "q_binary at the one-leaf value: the grouping spares a ray nothing"
+                           : "one node holds most of the triangles below one fanout");
+        if (a->built)
+            snprintf(ms, sizeof ms,
+                     "measured on %u triangles: %s q' %.4f vs %s %.4f, work %.2fx, safety net %llu",
+                     a->build_tris, a->hier.builder, a->hier.q, a->soup.builder, a->soup.q,
+                     a->work_ratio, (unsigned long long)a->hier.fallbacks);
+        else
+            snprintf(ms, sizeof ms, "not measured (--build-n 0)");
+        snprintf(a->reason, sizeof a->reason, "%s; %s%s", pr, ms,
+                 a->agree ? "" : "; the prediction and the measurement DISAGREE");
+    }
+    /* fixes */
+    char nm[96], path[320];
+    if (!flat_ok) {
+        hs_hier_node_path(h, s, a->flat_node, path, sizeof path);
+        const hs_hnode *nd = &h->nodes[a->flat_node];
+        if (nd->ndirect >= nd->nchildren)
+            add_fix(a,
+                    "%s holds %u of the %u triangles directly in one %s: split it spatially or "
+                    "use --mesh-group %u",
+                    path, nd->ndirect, a->n, kind_name(nd->kind), o->mesh_group);
+        else
+            add_fix(a, "%s has %u child nodes (%.0f%% of n): group them spatially", path,
+                    nd->nchildren, 100 * a->flat_share);
+    }
+    for (unsigned j = 0; j < lc && a->nfix < HS_AUDIT_FIXES; j++) {
+        const hs_audit_node *e = &a->by_cost[j];
+        if (e->self_share < 0.1) break;
+        if (e->ndirect > 4 * o->params.a) {
+            double g = group_gain(h, sah, e->node, o->mesh_group);
+            if (g < 0.5)
+                add_fix(a,
+                        "%s holds %u triangles directly in one %s (%.0f%% of the hierarchy's "
+                        "C_SAM): split it or use --mesh-group %u (its cost would drop to "
+                        "%.0f%%)",
+                        e->path, e->ndirect, kind_name(e->kind), 100 * e->self_share, o->mesh_group,
+                        100 * g);
+            else
+                add_fix(a,
+                        "%s holds %u triangles directly in one %s (%.0f%% of the hierarchy's "
+                        "C_SAM) and their file order is not spatial (--mesh-group %u would "
+                        "keep %.0f%%): split it spatially",
+                        e->path, e->ndirect, kind_name(e->kind), 100 * e->self_share, o->mesh_group,
+                        100 * g);
+        } else if (e->nchildren) {
+            add_fix(a,
+                    "%s costs %.0f%% of the hierarchy's C_SAM by itself: its children "
+                    "overlap (sum of areas %.1fx its own)",
+                    e->path, 100 * e->self_share, e->overlap);
+        }
+    }
+    if (!q_ok)
+        add_fix(a,
+                "the hierarchy is no better than one leaf over its %u triangles (q_binary "
+                "%.4f, one leaf %.4f; sibling overlap %.1f weighted): its nodes group "
+                "triangles that lie far apart: regroup them spatially (e.g. one node per "
+                "object, or a BVH over the meshes)",
+                a->n, a->cost.q_binary, a->q_one_leaf, a->overlap_weighted);
+    if (a->by_overlap[0].value > 2 * cbrt((double)a->by_overlap[0].nchildren) + 1 && lo) {
+        const hs_audit_node *e = &a->by_overlap[0];
+        add_fix(a,
+                "the children of %s overlap: their areas sum to %.1fx its own (%s): regroup "
+                "them spatially",
+                e->path, e->overlap, e->note[0] ? e->note : "");
+    }
+    if (a->chain_max >= 8) {
+        hs_hier_node_path(h, s, a->chain_node, path, sizeof path);
+        add_fix(a, "%u nodes of fanout 1 (longest chain %u, ending at %s): collapse them",
+                a->chain_nodes, a->chain_max, path);
+    }
+    if (a->duplicates) {
+        hs_hier_node_path(h, s, a->dup_node, path, sizeof path);
+        add_fix(a, "%llu triangles duplicate others (%llu of them under %s): remove the copies",
+                (unsigned long long)a->duplicates, (unsigned long long)a->dup_node_count, path);
+    }
+    if (a->degenerate) {
+        hs_hier_node_path(h, s, a->degen_node, path, sizeof path);
+        add_fix(a, "%u zero-area triangles (%llu of them under %s): remove them", a->degenerate,
+                (unsigned long long)a->degen_node_count, path);
+    }
+    (void)nm;
+    a->seconds = hs_now() - t0;
+done:
+    if (o->progress) hs_progress_done();
+    hs_hier_free(sample);
+    hs_free(prob);
+    hs_free(self);
+    hs_free(sub);
+    hs_free(run);
+    hs_free(cnt);
+    hs_free(owner);
+    return st;
+}
+
+/* ==== output ============================================================ */
+
+static void print_list(const char *title, const hs_audit_node *l, unsigned n, FILE *f) {
+    fprintf(f, "\n%s\n  %-8s %8s %8s %9s %7s %7s %7s  %s\n", title, "value", "fanout", "children",
+            "triangles", "self%", "sub%", "overlap", "node (path)");
+    for (unsigned i = 0; i < n && l[i].value > 0; i++) {
+        const hs_audit_node *e = &l[i];
+        fprintf(f, "  %-8.4g %8u %8u %9u %7.2f %7.2f %7.2f  %s\n", e->value, e->fanout,
+                e->nchildren, e->nprims, 100 * e->self_share, 100 * e->sub_share, e->overlap,
+                e->path);
+        if (e->note[0]) fprintf(f, "  %8s %s\n", "", e->note);
+    }
+}
+
+void hs_audit_print(const hs_audit *a, const char *input, FILE *f) {
+    fprintf(f, "audit of %s: %s\n", input ? input : "(scene)", a->good ? "GOOD" : "BAD");
+    fprintf(f, "  %s\n", a->reason);
+    fprintf(f, "\nhierarchy\n");
+    fprintf(f,
+            "  triangles           %u\n  nodes               %u (%u with children or "
+            "triangles)\n",
+            a->n, a->nodes, a->inner);
+    fprintf(f, "  depth               %u\n  F_I                 %u (mean fanout %.2f)\n",
+            a->depth_max, a->fanout_max, a->fanout_mean);
+    fprintf(f, "  C_SAM               %.2f primitive tests (%s set)\n",
+            a->cost.c_sam / a->cost.sah.k_i, a->cost.sah.name);
+    fprintf(f, "  q (F = F_I)         %.4f   (assumption 1 as the paper states it)\n", a->cost.q);
+    fprintf(f, "  q_binary (F = 2)    %.4f   (one leaf over n: %.4f)\n", a->cost.q_binary,
+            a->q_one_leaf);
+    fprintf(f, "  flattest node       %.1f%% of the triangles below one fanout\n",
+            100 * a->flat_share);
+    fprintf(f, "  fanout              ");
+    for (int k = 0; k < HS_HIER_HIST; k++)
+        if (a->fanout_hist[k]) {
+            if (k == 0)
+                fprintf(f, " 1:%llu", (unsigned long long)a->fanout_hist[k]);
+            else
+                fprintf(f, " %u-%u:%llu", 1u << k, (2u << k) - 1,
+                        (unsigned long long)a->fanout_hist[k]);
+        }
+    fprintf(f, "\n  fanout-1 chains     %u nodes, longest %u\n", a->chain_nodes, a->chain_max);
+    fprintf(f,
+            "  sibling overlap     %u nodes with 2+ child nodes: mean %.2f, weighted %.2f, "
+            "max %.2f\n",
+            a->overlap_nodes, a->overlap_mean, a->overlap_weighted, a->overlap_max);
+    fprintf(f, "  degenerate          %u zero-area, %u non-finite\n", a->degenerate, a->non_finite);
+    fprintf(f, "  duplicates          %llu triangles equal to another\n",
+            (unsigned long long)a->duplicates);
+    print_list("worst subtrees by own share of C_SAM (value = share)", a->by_cost, a->nworst, f);
+    print_list("largest fanout (value = fanout)", a->by_fanout, a->nworst, f);
+    print_list("most sibling overlap (value = sum child SA / SA)", a->by_overlap, a->nworst, f);
+    if (a->built) {
+        fprintf(f, "\nmeasured build (%u triangles%s)\n", a->build_tris,
+                a->build_stride > 1 ? ", a sample" : "");
+        fprintf(f, "  %-10s %8s %12s %14s %9s %6s\n", "builder", "q", "C_SAM", "work", "seconds",
+                "net");
+        const hs_audit_build *b[2] = {&a->hier, &a->soup};
+        for (int i = 0; i < 2; i++)
+            fprintf(f, "  %-10s %8.4f %12.2f %14llu %9.3f %6llu\n", b[i]->builder, b[i]->q,
+                    b[i]->c_sam, (unsigned long long)b[i]->work, b[i]->seconds,
+                    (unsigned long long)b[i]->fallbacks);
+        fprintf(f,
+                "  q' - q_soup %+.4f (limit %+.4f), C_SAM ratio %.3f, work ratio %.3f (limit "
+                "%.2f)\n",
+                a->dq, a->opts.dq_max, a->c_sam_ratio, a->work_ratio, a->opts.work_max);
+    }
+    fprintf(f, "\nwhat would fix it\n");
+    if (!a->nfix) fprintf(f, "  nothing found\n");
+    for (unsigned i = 0; i < a->nfix; i++) fprintf(f, "  - %s\n", a->fix[i]);
+    fprintf(f, "\ntime %.2f s (builds %.2f s)\n", a->seconds, a->seconds_build);
+}
+
+static void json_list(const char *key, const hs_audit_node *l, unsigned n, FILE *f) {
+    fprintf(f, ",\"%s\":[", key);
+    for (unsigned i = 0, k = 0; i < n && l[i].value > 0; i++, k++) {
+        const hs_audit_node *e = &l[i];
+        fprintf(f, "%s{\"node\":%u,\"name\":", k ? "," : "", e->node);
+        hs_json_str(f, e->name);
+        fprintf(f, ",\"path\":");
+        hs_json_str(f, e->path);
+        fprintf(f, ",\"kind\":\"%s\",\"value\":", kind_name(e->kind));
+        hs_json_num(f, e->value);
+        fprintf(f,
+                ",\"fanout\":%u,\"children\":%u,\"direct\":%u,\"triangles\":%u,\"depth\":%u,"
+                "\"self_share\":",
+                e->fanout, e->nchildren, e->ndirect, e->nprims, e->depth);
+        hs_json_num(f, e->self_share);
+        fprintf(f, ",\"sub_share\":");
+        hs_json_num(f, e->sub_share);
+        fprintf(f, ",\"overlap\":");
+        hs_json_num(f, e->overlap);
+        fprintf(f, ",\"note\":");
+        hs_json_str_or_null(f, e->note[0] ? e->note : NULL);
+        fputc('}', f);
+    }
+    fputc(']', f);
+}
+
+static void json_build(const char *key, const hs_audit_build *b, FILE *f) {
+    fprintf(f, ",\"%s\":{\"builder\":", key);
+    hs_json_str(f, b->builder);
+    fprintf(f, ",\"q\":");
+    hs_json_num(f, b->q);
+    fprintf(f, ",\"c_sam\":");
+    hs_json_num(f, b->c_sam);
+    fprintf(f, ",\"work\":%llu,\"nodes\":%llu,\"fallbacks\":%llu,\"cut_max\":%llu,\"seconds\":",
+            (unsigned long long)b->work, (unsigned long long)b->nodes,
+            (unsigned long long)b->fallbacks, (unsigned long long)b->cut_max);
+    hs_json_num(f, b->seconds);
+    fputc('}', f);
+}
+
+#define JNUM(k, v)                 \
+    do {                           \
+        fprintf(f, ",\"" k "\":"); \
+        hs_json_num(f, (v));       \
+    } while (0)
+
+void hs_audit_json(const hs_audit *a, const char *input, FILE *f) {
+    fprintf(f, "{\"audit\":");
+    hs_json_str(f, input);
+    fprintf(f, ",\"verdict\":\"%s\",\"good\":%s,\"predicted_good\":%s,\"measured_good\":",
+            a->good ? "good" : "bad", a->good ? "true" : "false",
+            a->predicted_good ? "true" : "false");
+    fprintf(f, "%s,\"agree\":%s,\"reason\":",
+            a->built ? (a->measured_good ? "true" : "false") : "null", a->agree ? "true" : "false");
+    hs_json_str(f, a->reason);
+    fprintf(f, ",\"n\":%u,\"nodes\":%u,\"inner\":%u,\"depth\":%u,\"f_i\":%u,\"sah\":", a->n,
+            a->nodes, a->inner, a->depth_max, a->fanout_max);
+    hs_json_str(f, a->cost.sah.name);
+    JNUM("c_sam", a->cost.c_sam / a->cost.sah.k_i);
+    JNUM("q", a->cost.q);
+    JNUM("q_binary", a->cost.q_binary);
+    JNUM("q_one_leaf", a->q_one_leaf);
+    JNUM("fanout_mean", a->fanout_mean);
+    JNUM("flat_share", a->flat_share);
+    fprintf(f, ",\"fanout_hist\":[");
+    int last = 0;
+    for (int k = 0; k < HS_HIER_HIST; k++)
+        if (a->fanout_hist[k]) last = k;
+    for (int k = 0; k <= last; k++)
+        fprintf(f, "%s%llu", k ? "," : "", (unsigned long long)a->fanout_hist[k]);
+    fprintf(f, "],\"chain_nodes\":%u,\"chain_max\":%u,\"overlap_nodes\":%u", a->chain_nodes,
+            a->chain_max, a->overlap_nodes);
+    JNUM("overlap_mean", a->overlap_mean);
+    JNUM("overlap_weighted", a->overlap_weighted);
+    JNUM("overlap_max", a->overlap_max);
+    fprintf(f, ",\"degenerate\":%u,\"non_finite\":%u,\"duplicates\":%llu", a->degenerate,
+            a->non_finite, (unsigned long long)a->duplicates);
+    json_list("worst_cost", a->by_cost, a->nworst, f);
+    json_list("worst_fanout", a->by_fanout, a->nworst, f);
+    json_list("worst_overlap", a->by_overlap, a->nworst, f);
+    if (a->built) {
+        fprintf(f, ",\"build\":{\"triangles\":%u,\"stride\":%u", a->build_tris, a->build_stride);
+        json_build("hier", &a->hier, f);
+        json_build("soup", &a->soup, f);
+        JNUM("dq", a->dq);
+        JNUM("c_sam_ratio", a->c_sam_ratio);
+        JNUM("work_ratio", a->work_ratio);
+        fputc('}', f);
+    } else {
+        fprintf(f, ",\"build\":null");
+    }
+    fprintf(f, ",\"limits\":{\"dq_max\":");
+    hs_json_num(f, a->opts.dq_max);
+    JNUM("work_max", a->opts.work_max);
+    JNUM("q_margin", a->opts.q_margin);
+    JNUM("flat_max", a->opts.flat_max);
+    fprintf(f, "},\"fixes\":[");
+    for (unsigned i = 0; i < a->nfix; i++) {
+        if (i) fputc(',', f);
+        hs_json_str(f, a->fix[i]);
+    }
+    fprintf(f, "]");
+    JNUM("seconds", a->seconds);
+    JNUM("seconds_build", a->seconds_build);
+    fputc('}', f);
+}
