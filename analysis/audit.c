@@ -132,13 +132,19 @@ hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_e
     if (!stride) stride = 1;
     hs_hier *s = hs_trycalloc(1, sizeof *s);
     uint32_t *map = hs_trymalloc(((size_t)h->nnodes + 1) * sizeof *map);
-    if (!s || !map) goto nomem;
+    uint32_t *before = hs_trymalloc(((size_t)h->nnodes + 1) * sizeof *before);
+    if (!s || !map || !before) goto nomem;
     uint32_t nn = 0;
     for (uint32_t i = 0; i < h->nnodes; i++) {
         const hs_hnode *nd = &h->nodes[i];
-        map[i] = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride) ? nn++
-                                                                                     : HS_NONE;
+        before[i] = nn;
+        if (kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride))
+            map[i] = nn++;
+        else
+            map[i] = HS_NONE;
     }
+    before[h->nnodes] = nn;
+    s->pruned_empty = h->pruned_empty;
     s->ntris = kept(0, h->ntris, stride);
     s->nnodes = nn;
     s->tris = hs_trymalloc((size_t)s->ntris * sizeof *s->tris);
@@ -154,14 +160,12 @@ hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_e
         m->nprims = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride);
         m->ndirect = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->ndirect, stride);
         m->parent = nd->parent == HS_NONE ? HS_NONE : map[nd->parent];
+        /* where its children start (for a node without any: where they
+         * would, as hs_hier_from_scene numbers them) */
+        m->child_first = nd->child_first <= h->nnodes ? before[nd->child_first] : nn;
         m->nchildren = 0;
-        m->child_first = 0;
-        for (uint32_t c = 0; c < nd->nchildren; c++) {
-            uint32_t mc = map[nd->child_first + c];
-            if (mc == HS_NONE) continue;
-            if (!m->nchildren) m->child_first = mc;
-            m->nchildren++;
-        }
+        for (uint32_t c = 0; c < nd->nchildren; c++)
+            m->nchildren += map[nd->child_first + c] != HS_NONE;
     }
     /* boxes bottom-up: children follow their parents */
     for (uint32_t i = nn; i-- > 0;) {
@@ -180,10 +184,12 @@ hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_e
         s->degenerate += (uint32_t)hs_tri_degenerate(&s->tris[t]);
     s->bounds = nn ? s->nodes[0].box : hs_aabb_empty();
     hs_free(map);
+    hs_free(before);
     *out = s;
     return HS_OK;
 nomem:
     hs_free(map);
+    hs_free(before);
     hs_hier_free(s);
     return hs_fail(err, HS_ERR_NOMEM, "out of memory (audit sample)");
 }
@@ -475,7 +481,7 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
             add_fix(a, "%s has %u child nodes (%.0f%% of n): group them spatially", path,
                     nd->nchildren, 100 * a->flat_share);
     }
-    for (unsigned j = 0; j < lc && a->nfix < HS_AUDIT_FIXES; j++) {
+    for (unsigned j = 0; j < lc && j < 3; j++) {
         const hs_audit_node *e = &a->by_cost[j];
         if (e->self_share < 0.1) break;
         if (e->ndirect > 4 * o->params.a) {
@@ -500,6 +506,13 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
                     "overlap (sum of areas %.1fx its own)",
                     e->path, 100 * e->self_share, e->overlap);
         }
+    }
+    if (flat_ok && lf && a->by_fanout[0].nchildren > 4 * o->params.a) {
+        const hs_audit_node *e = &a->by_fanout[0];
+        add_fix(a,
+                "%s has %u child nodes: group them spatially (a from-hierarchy build's cut "
+                "at the top is then about a = %u elements, not %u)",
+                e->path, e->nchildren, o->params.a, e->nchildren);
     }
     if (!q_ok)
         add_fix(a,

@@ -58,7 +58,7 @@ extern "C" {
 #endif
 
 #define HS_AUDIT_WORST 10 /* longest worst list */
-#define HS_AUDIT_FIXES 8
+#define HS_AUDIT_FIXES 10
 
 typedef struct hs_audit_opts {
     const hs_accel_builder *hier; /* from-hierarchy builder; default hier-scan */

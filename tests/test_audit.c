@@ -1,0 +1,371 @@
+/* tests/test_audit.c: the scene-graph audit (analysis/audit.h,
+ * `hiersah audit`): good hierarchies pass, a random and a flattened one
+ * fail, a node made bad on purpose is named, the figures' prediction
+ * agrees with the measured build on every generated family, duplicates and
+ * degenerate triangles are counted exactly, the build sample is a valid
+ * hierarchy, and the command's exit codes and JSON. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdlib.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "analysis/audit.h"
+#include "check.h"
+#include "jsonv.h"
+#include "scenes/gen.h"
+#include "scenes/gltf.h"
+#include "testutil.h"
+
+#define N 20000
+
+static hs_scene *family(const char *f, uint64_t n) {
+    hs_gen_params p = {f, n, 1, 0, 0};
+    hs_scene *s = NULL;
+    hs_err err = {{0}};
+    if (hs_gen(&p, &s, &err) != HS_OK) fprintf(stderr, "gen %s: %s\n", f, err.msg);
+    return s;
+}
+
+/* Audits s with the defaults; 0 on failure. */
+static int audit(const hs_scene *s, hs_audit *a) {
+    hs_hier *h = NULL;
+    hs_err err = {{0}};
+    if (hs_hier_from_scene(s, NULL, &h, &err) != HS_OK) {
+        fprintf(stderr, "hier: %s\n", err.msg);
+        return 0;
+    }
+    hs_audit_opts o;
+    hs_audit_opts_default(&o);
+    hs_status st = hs_audit_run(&o, h, s, a, &err);
+    if (st != HS_OK) fprintf(stderr, "audit: %s\n", err.msg);
+    hs_hier_free(h);
+    return st == HS_OK;
+}
+
+static int audit_family(const char *f, uint64_t n, hs_audit *a) {
+    hs_scene *s = family(f, n);
+    int ok = s && audit(s, a);
+    hs_scene_free(s);
+    return ok;
+}
+
+static hs_audit A; /* large: static */
+
+/* ==== scene surgery ===================================================== */
+
+static uint32_t copy_mesh(hs_scene *d, const hs_mesh *m, const char *name) {
+    float *pos = malloc((size_t)m->nverts * 3 * sizeof *pos);
+    uint32_t *idx = malloc((size_t)m->ntris * 3 * sizeof *idx);
+    if (!pos || !idx) return HS_NONE;
+    memcpy(pos, m->pos, (size_t)m->nverts * 3 * sizeof *pos);
+    memcpy(idx, m->idx, (size_t)m->ntris * 3 * sizeof *idx);
+    return hs_scene_add_mesh(d, name ? name : m->name, m->nverts, pos, m->ntris, idx);
+}
+
+static int flatten_rec(const hs_scene *s, hs_scene *d, uint32_t root, uint32_t n,
+                       const double *pm) {
+    const hs_node *nd = &s->nodes[n];
+    double w[16];
+    hs_mat_mul(pm, nd->m, w);
+    if (nd->mesh != HS_NONE) {
+        uint32_t k = hs_scene_add_node(d, nd->name, w, nd->mesh);
+        if (k == HS_NONE || hs_scene_add_child(d, root, k) != HS_OK) return 0;
+    }
+    for (uint32_t c = 0; c < nd->nchildren; c++)
+        if (!flatten_rec(s, d, root, nd->children[c], w)) return 0;
+    return 1;
+}
+
+/* The same geometry with every mesh instance directly under one root. */
+static hs_scene *flatten(const hs_scene *s) {
+    hs_scene *d = hs_scene_new();
+    if (!d) return NULL;
+    for (uint32_t m = 0; m < s->nmeshes; m++)
+        if (copy_mesh(d, &s->meshes[m], NULL) == HS_NONE) goto fail;
+    uint32_t root = hs_scene_add_node(d, "flat-root", NULL, HS_NONE);
+    if (root == HS_NONE || hs_scene_add_root(d, root) != HS_OK) goto fail;
+    double id[16];
+    hs_mat_identity(id);
+    for (uint32_t r = 0; r < s->nroots; r++)
+        if (!flatten_rec(s, d, root, s->roots[r], id)) goto fail;
+    return d;
+fail:
+    hs_scene_free(d);
+    return NULL;
+}
+
+/* Adds, under the scene's first root, a node `name` holding a mesh of m
+ * triangles scattered at random over the scene's bounds b. */
+static int add_scattered(hs_scene *s, const char *name, uint32_t m, hs_aabb b) {
+    float *pos = malloc((size_t)m * 9 * sizeof *pos);
+    uint32_t *idx = malloc((size_t)m * 3 * sizeof *idx);
+    if (!pos || !idx) return 0;
+    hs_rng r;
+    hs_rng_seed(&r, 99);
+    for (uint32_t t = 0; t < m; t++) {
+        double c[3] = {hs_rng_range(&r, b.lo.x, b.hi.x), hs_rng_range(&r, b.lo.y, b.hi.y),
+                       hs_rng_range(&r, b.lo.z, b.hi.z)};
+        for (int v = 0; v < 3; v++) {
+            for (int k = 0; k < 3; k++) pos[9 * t + 3 * v + k] = (float)(c[k] + hs_rng_unit(&r));
+            idx[3 * t + v] = 3 * t + (uint32_t)v;
+        }
+    }
+    uint32_t me = hs_scene_add_mesh(s, name, 3 * m, pos, m, idx);
+    uint32_t nd = me == HS_NONE ? HS_NONE : hs_scene_add_node(s, name, NULL, me);
+    return nd != HS_NONE && hs_scene_add_child(s, s->roots[0], nd) == HS_OK;
+}
+
+/* Adds a node `name` with k children of one small triangle each, spread
+ * over b (one node of huge fanout). */
+static int add_wide(hs_scene *s, const char *name, uint32_t k, hs_aabb b) {
+    float *pos = malloc(9 * sizeof *pos);
+    uint32_t *idx = malloc(3 * sizeof *idx);
+    if (!pos || !idx) return 0;
+    const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    memcpy(pos, tri, sizeof tri);
+    for (int i = 0; i < 3; i++) idx[i] = (uint32_t)i;
+    uint32_t me = hs_scene_add_mesh(s, "speck", 3, pos, 1, idx);
+    uint32_t w = me == HS_NONE ? HS_NONE : hs_scene_add_node(s, name, NULL, HS_NONE);
+    if (w == HS_NONE || hs_scene_add_child(s, s->roots[0], w) != HS_OK) return 0;
+    hs_rng r;
+    hs_rng_seed(&r, 5);
+    for (uint32_t i = 0; i < k; i++) {
+        double m[16];
+        hs_mat_identity(m);
+        m[12] = hs_rng_range(&r, b.lo.x, b.hi.x);
+        m[13] = hs_rng_range(&r, b.lo.y, b.hi.y);
+        m[14] = hs_rng_range(&r, b.lo.z, b.hi.z);
+        uint32_t c = hs_scene_add_node(s, NULL, m, me);
+        if (c == HS_NONE || hs_scene_add_child(s, w, c) != HS_OK) return 0;
+    }
+    return 1;
+}
+
+static hs_aabb bounds_of(const hs_scene *s) {
+    hs_hier *h = NULL;
+    hs_err err = {{0}};
+    hs_aabb b = hs_aabb_empty();
+    if (hs_hier_from_scene(s, NULL, &h, &err) == HS_OK) b = h->bounds;
+    hs_hier_free(h);
+    return b;
+}
+
+/* ==== cases ============================================================= */
+
+static void good_families(void) {
+    const char *f[] = {"courtyard", "conference", "forest"};
+    for (int i = 0; i < 3; i++) {
+        CHECK(audit_family(f[i], N, &A));
+        CHECK_MSG(A.good && A.predicted_good && A.measured_good && A.agree, "%s: %s", f[i],
+                  A.reason);
+        CHECK_MSG(A.work_ratio < 0.95 && A.hier.fallbacks == 0, "%s: work %.3f", f[i],
+                  A.work_ratio);
+        CHECK(A.build_stride == 1 && A.build_tris == N);
+        CHECK(A.cost.q_binary < A.q_one_leaf - 0.1);
+    }
+}
+
+static void random_fails(void) {
+    CHECK(audit_family("random", N, &A));
+    CHECK_MSG(!A.good && !A.predicted_good && !A.measured_good, "%s", A.reason);
+    CHECK(A.cost.q_binary > A.q_one_leaf - 0.02);
+    CHECK(A.overlap_weighted > 3);
+    CHECK(A.nfix >= 1 && strstr(A.fix[0], "no better than one leaf"));
+}
+
+/* Every mesh instance directly under one root. The hierarchy's C_SAM
+ * barely moves (a mesh's P is SA_mesh / SA_root however deep it sits), and
+ * the measured from-hierarchy build is as good as on the grouped scene at
+ * this size: the flattened root's few hundred children are a cut the
+ * builder splits cheaply. The audit must say so (good, in agreement with
+ * the build) and report the root's fanout; see docs/audit.md. */
+static void flattened_measured(void) {
+    const char *f[] = {"courtyard", "forest"};
+    for (int i = 0; i < 2; i++) {
+        hs_scene *s = family(f[i], 100000), *fl = s ? flatten(s) : NULL;
+        CHECK(fl);
+        hs_scene_stats st;
+        hs_scene_stats_get(s, &st);
+        int ok = audit(s, &A);
+        double wr = A.work_ratio, qb = A.cost.q_binary;
+        ok = ok && audit(fl, &A);
+        hs_scene_free(s);
+        hs_scene_free(fl);
+        CHECK(ok);
+        printf("  %s: grouped work %.3f q_binary %.4f; flattened work %.3f q_binary %.4f, root "
+               "fanout %llu\n",
+               f[i], wr, qb, A.work_ratio, A.cost.q_binary, (unsigned long long)st.instances);
+        CHECK_MSG(A.agree && A.good && A.measured_good, "%s flattened: %s", f[i], A.reason);
+        CHECK(fabs(A.cost.q_binary - qb) < 0.01);
+        int root_listed = 0;
+        for (unsigned k = 0; k < A.nworst; k++)
+            root_listed |= A.by_fanout[k].node == 0 && A.by_fanout[k].nchildren == st.instances;
+        CHECK_MSG(root_listed || A.by_fanout[A.nworst - 1].fanout >= st.instances,
+                  "%s: root fanout %llu not reported", f[i], (unsigned long long)st.instances);
+    }
+}
+
+static void bad_node_named(void) {
+    hs_scene *s = family("courtyard", N);
+    CHECK(s);
+    hs_aabb b = bounds_of(s);
+    CHECK(add_scattered(s, "bad-terrain", 3000, b));
+    CHECK(audit(s, &A));
+    hs_scene_free(s);
+    CHECK_MSG(strstr(A.by_cost[0].path, "bad-terrain"), "worst: %s", A.by_cost[0].path);
+    CHECK(A.by_cost[0].self_share > 0.3);
+    int fixed = 0;
+    for (unsigned i = 0; i < A.nfix; i++) fixed |= strstr(A.fix[i], "bad-terrain") != NULL;
+    CHECK(fixed);
+    /* one node of huge fanout */
+    s = family("courtyard", N);
+    CHECK(s);
+    CHECK(add_wide(s, "wide-node", 60000, b));
+    CHECK(audit(s, &A));
+    hs_scene_free(s);
+    CHECK_MSG(strstr(A.by_fanout[0].path, "wide-node"), "widest: %s", A.by_fanout[0].path);
+    CHECK_EQ_U(A.by_fanout[0].nchildren, 60000);
+    CHECK_MSG(!A.good && !A.predicted_good && A.agree, "%s", A.reason);
+    int fixed2 = 0;
+    for (unsigned i = 0; i < A.nfix; i++) fixed2 |= strstr(A.fix[i], "wide-node") != NULL;
+    CHECK(fixed2);
+}
+
+static void verdict_agrees_families(void) {
+    for (const char *const *f = hs_gen_families(); *f; f++) {
+        uint64_t n = hs_gen_min_n(*f) > N ? hs_gen_min_n(*f) : N;
+        CHECK(audit_family(*f, n, &A));
+        printf("  %-10s %s (work %.3f, dq %+.4f, net %llu; q_binary %.4f / %.4f, flat %.3f)\n", *f,
+               A.good ? "good" : "bad", A.work_ratio, A.dq, (unsigned long long)A.hier.fallbacks,
+               A.cost.q_binary, A.q_one_leaf, A.flat_share);
+        CHECK_MSG(A.agree, "%s: %s", *f, A.reason);
+    }
+}
+
+static void duplicates_exact(void) {
+    hs_scene *s = family("courtyard", N);
+    CHECK(s);
+    CHECK(audit(s, &A));
+    CHECK_EQ_U(A.duplicates, 0);
+    /* a scene node's own mesh instanced a second time by an identity child */
+    hs_hier *h = NULL;
+    hs_err err = {{0}};
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    uint32_t m = HS_NONE, parent = HS_NONE;
+    for (uint32_t i = 1; i < h->nnodes && m == HS_NONE; i++) {
+        const hs_hnode *k = &h->nodes[i], *p = &h->nodes[k->parent];
+        if (k->kind == HS_HNODE_MESH && p->kind == HS_HNODE_SCENE &&
+            s->nodes[p->src].mesh == k->src)
+            m = k->src, parent = p->src;
+    }
+    hs_hier_free(h);
+    CHECK(m != HS_NONE);
+    hs_scene_stats before, after;
+    hs_scene_stats_get(s, &before);
+    uint32_t twin = hs_scene_add_node(s, "twin", NULL, m);
+    CHECK(twin != HS_NONE && hs_scene_add_child(s, parent, twin) == HS_OK);
+    hs_scene_stats_get(s, &after);
+    uint64_t inst = after.instances - before.instances; /* one per instance of parent */
+    CHECK(inst >= 1);
+    CHECK(audit(s, &A));
+    CHECK_EQ_U(A.duplicates, inst * s->meshes[m].ntris);
+    int named = 0;
+    for (unsigned i = 0; i < A.nfix; i++) named |= strstr(A.fix[i], "duplicate") != NULL;
+    CHECK_MSG(named, "%u fixes, first: %s", A.nfix, A.nfix ? A.fix[0] : "");
+    hs_scene_free(s);
+    /* hard: zero-area triangles counted as the hierarchy counts them */
+    s = family("hard", N);
+    CHECK(s);
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    uint32_t deg = h->degenerate;
+    hs_hier_free(h);
+    CHECK(audit(s, &A));
+    hs_scene_free(s);
+    CHECK(deg > 0 && A.degenerate == deg && A.duplicates > 0 && A.non_finite == 0);
+}
+
+static void sample_valid(void) {
+    hs_scene *s = family("conference", N);
+    hs_hier *h = NULL, *x = NULL;
+    hs_err err = {{0}};
+    CHECK(s);
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    hs_scene_free(s);
+    CHECK_OK(hs_audit_sample(h, 1, &x, &err), &err);
+    CHECK(tu_hier_hash(x) == tu_hier_hash(h));
+    hs_hier_free(x);
+    CHECK_OK(hs_audit_sample(h, 7, &x, &err), &err);
+    CHECK_OK(hs_hier_validate(x, &err), &err);
+    CHECK_EQ_U(x->ntris, (h->ntris + 6) / 7);
+    CHECK(x->nnodes <= h->nnodes && x->nnodes > 0);
+    for (uint32_t t = 0; t < x->ntris; t++)
+        CHECK(!memcmp(&x->tris[t], &h->tris[7 * (size_t)t], sizeof x->tris[t]));
+    hs_hier_free(x);
+    /* the audit builds over a sample when n exceeds build_n */
+    hs_audit_opts o;
+    hs_audit_opts_default(&o);
+    o.build_n = 5000;
+    CHECK_OK(hs_audit_run(&o, h, NULL, &A, &err), &err);
+    CHECK(A.build_stride == 4 && A.build_tris == 5000 && A.built);
+    o.build_n = 0;
+    CHECK_OK(hs_audit_run(&o, h, NULL, &A, &err), &err);
+    CHECK(!A.built && A.good == A.predicted_good);
+    o.worst = 0;
+    CHECK(hs_audit_run(&o, h, NULL, &A, &err) == HS_ERR_INPUT);
+    hs_hier_free(h);
+}
+
+/* ==== the command ======================================================= */
+
+static char out_buf[1 << 20];
+
+static int run(const char *args) {
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "%s audit %s 2>/dev/null", HS_HIERSAH_EXE, args);
+    FILE *p = popen(cmd, "r");
+    if (!p) return -1;
+    size_t n = fread(out_buf, 1, sizeof out_buf - 1, p);
+    out_buf[n] = 0;
+    int st = pclose(p);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static void command(void) {
+    CHECK(run("--family courtyard --n 20k --json") == 0);
+    CHECK(json_valid(out_buf) && strstr(out_buf, "\"verdict\":\"good\""));
+    CHECK(run("--family random --n 20k --json") == 1);
+    CHECK(json_valid(out_buf) && strstr(out_buf, "\"verdict\":\"bad\""));
+    CHECK(run("--family random --n 20k") == 1 && strstr(out_buf, "audit of random: BAD"));
+    CHECK(run("--family courtyard --n 20k --build-n 0 --json") == 0 &&
+          strstr(out_buf, "\"build\":null"));
+    /* a file made bad in one node is named in the JSON */
+    char path[128];
+    snprintf(path, sizeof path, "/tmp/hs_audit_%ld.glb", (long)getpid());
+    hs_scene *s = family("courtyard", N);
+    CHECK(s && add_scattered(s, "bad-terrain", 3000, bounds_of(s)));
+    hs_err err = {{0}};
+    CHECK_OK(hs_gltf_save(s, path, &err), &err);
+    hs_scene_free(s);
+    char a[256];
+    snprintf(a, sizeof a, "%s --json", path);
+    int rc = run(a);
+    remove(path);
+    CHECK(rc == 0 || rc == 1);
+    CHECK(json_valid(out_buf));
+    CHECK_MSG(strstr(out_buf, "\"worst_cost\":[{\"node\":") &&
+                  strstr(out_buf, "\"name\":\"bad-terrain\""),
+              "%.300s", out_buf);
+    /* bad input and usage */
+    CHECK(run("/nonexistent/x.glb") == 2 && !out_buf[0]);
+    CHECK(run("--family courtyard --n 20k --worst 0") == 2 && !out_buf[0]);
+    CHECK(run("--family courtyard --n 20k --kd scan") == 2 && !out_buf[0]);
+    CHECK(run("") == 2);
+    CHECK(run("--help") == 0 && strstr(out_buf, "usage: hiersah audit"));
+}
+
+HS_TEST_MAIN({"good_families", good_families}, {"random_fails", random_fails},
+             {"flattened_measured", flattened_measured}, {"bad_node_named", bad_node_named},
+             {"verdict_agrees_families", verdict_agrees_families},
+             {"duplicates_exact", duplicates_exact}, {"sample_valid", sample_valid},
+             {"command", command})
