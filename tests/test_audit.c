@@ -285,6 +285,30 @@ static void duplicates_exact(void) {
     CHECK(deg > 0 && A.degenerate == deg && A.duplicates > 0 && A.non_finite == 0);
 }
 
+/* The fix the audit suggests for courtyard's big mesh leaves (--mesh-group)
+ * lowers the hierarchy's cost and the measured work. */
+static void mesh_group_fix(void) {
+    hs_scene *s = family("courtyard", N);
+    CHECK(s);
+    CHECK(audit(s, &A));
+    int says = 0;
+    for (unsigned i = 0; i < A.nfix; i++) says |= strstr(A.fix[i], "--mesh-group 64") != NULL;
+    double wr = A.work_ratio, qb = A.cost.q_binary;
+    hs_hier *h = NULL;
+    hs_err err = {{0}};
+    hs_hier_opts ho = {64};
+    hs_status st = hs_hier_from_scene(s, &ho, &h, &err);
+    hs_audit_opts o;
+    hs_audit_opts_default(&o);
+    if (st == HS_OK) st = hs_audit_run(&o, h, s, &A, &err);
+    hs_hier_free(h);
+    hs_scene_free(s);
+    CHECK_OK(st, &err);
+    CHECK(says);
+    CHECK_MSG(A.good && A.work_ratio < wr - 0.05 && A.cost.q_binary < qb - 0.05,
+              "work %.3f -> %.3f, q_binary %.4f -> %.4f", wr, A.work_ratio, qb, A.cost.q_binary);
+}
+
 static void sample_valid(void) {
     hs_scene *s = family("conference", N);
     hs_hier *h = NULL, *x = NULL;
@@ -367,5 +391,5 @@ static void command(void) {
 HS_TEST_MAIN({"good_families", good_families}, {"random_fails", random_fails},
              {"flattened_measured", flattened_measured}, {"bad_node_named", bad_node_named},
              {"verdict_agrees_families", verdict_agrees_families},
-             {"duplicates_exact", duplicates_exact}, {"sample_valid", sample_valid},
-             {"command", command})
+             {"duplicates_exact", duplicates_exact}, {"mesh_group_fix", mesh_group_fix},
+             {"sample_valid", sample_valid}, {"command", command})
