@@ -122,43 +122,59 @@ static hs_status find_duplicates(const hs_hier *h, const uint32_t *owner, uint32
 
 /* ==== the sample ======================================================== */
 
-/* Multiples of k in [a, b). */
-static uint32_t kept(uint64_t a, uint64_t b, uint32_t k) {
-    return (uint32_t)((b + k - 1) / k - (a + k - 1) / k);
-}
-
-hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_err *err) {
+hs_status hs_audit_sample(const hs_hier *h, uint32_t node_stride, uint32_t tri_stride,
+                          hs_hier **out, hs_err *err) {
     *out = NULL;
-    if (!stride) stride = 1;
+    if (!node_stride) node_stride = 1;
+    if (!tri_stride) tri_stride = 1;
     hs_hier *s = hs_trycalloc(1, sizeof *s);
     uint32_t *map = hs_trymalloc(((size_t)h->nnodes + 1) * sizeof *map);
     uint32_t *before = hs_trymalloc(((size_t)h->nnodes + 1) * sizeof *before);
-    if (!s || !map || !before) goto nomem;
+    uint32_t *pre = hs_trymalloc(((size_t)h->ntris + 1) * sizeof *pre);
+    if (!s || !map || !before || !pre) goto nomem;
+    /* pre[t]: triangles kept before t */
+    uint32_t owners = 0;
+    for (uint32_t i = 0; i < h->nnodes; i++) {
+        const hs_hnode *nd = &h->nodes[i];
+        if (!nd->ndirect) continue;
+        int keep_node = owners++ % node_stride == 0;
+        for (uint32_t t = 0; t < nd->ndirect; t++)
+            pre[nd->prim_first + t] = (uint32_t)(keep_node && t % tri_stride == 0);
+    }
+    uint32_t acc = 0;
+    for (uint32_t t = 0; t < h->ntris; t++) {
+        uint32_t k = pre[t];
+        pre[t] = acc;
+        acc += k;
+    }
+    pre[h->ntris] = acc;
+#define kept(a, b) (pre[(b)] - pre[(a)])
     uint32_t nn = 0;
     for (uint32_t i = 0; i < h->nnodes; i++) {
         const hs_hnode *nd = &h->nodes[i];
         before[i] = nn;
-        if (kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride))
+        if (kept(nd->prim_first, nd->prim_first + nd->nprims))
             map[i] = nn++;
         else
             map[i] = HS_NONE;
     }
     before[h->nnodes] = nn;
     s->pruned_empty = h->pruned_empty;
-    s->ntris = kept(0, h->ntris, stride);
+    s->ntris = acc;
     s->nnodes = nn;
     s->tris = hs_trymalloc((size_t)s->ntris * sizeof *s->tris);
     s->nodes = hs_trycalloc(nn, sizeof *s->nodes);
     if (!s->tris || !s->nodes) goto nomem;
-    for (uint32_t t = 0, j = 0; t < h->ntris; t += stride) s->tris[j++] = h->tris[t];
+    for (uint32_t t = 0; t < h->ntris; t++)
+        if (pre[t + 1] > pre[t]) s->tris[pre[t]] = h->tris[t];
     for (uint32_t i = 0; i < h->nnodes; i++) {
         if (map[i] == HS_NONE) continue;
         const hs_hnode *nd = &h->nodes[i];
         hs_hnode *m = &s->nodes[map[i]];
         *m = *nd;
-        m->prim_first = kept(0, nd->prim_first, stride);
-        m->nprims = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->nprims, stride);
-        m->ndirect = kept(nd->prim_first, (uint64_t)nd->prim_first + nd->ndirect, stride);
+        m->prim_first = pre[nd->prim_first];
+        m->nprims = kept(nd->prim_first, nd->prim_first + nd->nprims);
+        m->ndirect = kept(nd->prim_first, nd->prim_first + nd->ndirect);
         m->parent = nd->parent == HS_NONE ? HS_NONE : map[nd->parent];
         /* where its children start (for a node without any: where they
          * would, as hs_hier_from_scene numbers them) */
@@ -183,13 +199,16 @@ hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_e
     for (uint32_t t = 0; t < s->ntris; t++)
         s->degenerate += (uint32_t)hs_tri_degenerate(&s->tris[t]);
     s->bounds = nn ? s->nodes[0].box : hs_aabb_empty();
+#undef kept
     hs_free(map);
     hs_free(before);
+    hs_free(pre);
     *out = s;
     return HS_OK;
 nomem:
     hs_free(map);
     hs_free(before);
+    hs_free(pre);
     hs_hier_free(s);
     return hs_fail(err, HS_ERR_NOMEM, "out of memory (audit sample)");
 }
@@ -418,11 +437,25 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
         if (cnt[i] > a->dup_node_count) a->dup_node_count = cnt[i], a->dup_node = i;
     /* the measured build */
     if (o->build_n) {
-        a->build_stride = (uint32_t)((h->ntris + o->build_n - 1) / o->build_n);
-        if (a->build_stride < 1) a->build_stride = 1;
+        /* thin by k = n / build_n: every k1-th node holding triangles and
+         * every k2-th of its triangles, k1 k2 >= k, k1 about sqrt(k) (see
+         * docs/audit.md: thinning only the triangles shrinks the mesh leaves
+         * against n and flatters the hierarchy; thinning only the nodes
+         * does the opposite) */
+        uint64_t k = (h->ntris + o->build_n - 1) / o->build_n;
+        uint32_t owners = 0;
+        for (uint32_t i = 0; i < h->nnodes; i++) owners += h->nodes[i].ndirect > 0;
+        uint32_t k1 = 1, k2 = 1;
+        if (k > 1) {
+            k1 = (uint32_t)floor(sqrt((double)k));
+            if (k1 > owners / 2) k1 = owners / 2 ? owners / 2 : 1;
+            k2 = (uint32_t)((k + k1 - 1) / k1);
+        }
+        a->build_node_stride = k1;
+        a->build_stride = k2;
         const hs_hier *bh = h;
-        if (a->build_stride > 1) {
-            TRY(hs_audit_sample(h, a->build_stride, &sample, err));
+        if (k > 1) {
+            TRY(hs_audit_sample(h, k1, k2, &sample, err));
             bh = sample;
         }
         a->build_tris = bh->ntris;
@@ -610,7 +643,7 @@ void hs_audit_print(const hs_audit *a, const char *input, FILE *f) {
     print_list("most sibling overlap (value = sum child SA / SA)", a->by_overlap, a->nworst, f);
     if (a->built) {
         fprintf(f, "\nmeasured build (%u triangles%s)\n", a->build_tris,
-                a->build_stride > 1 ? ", a sample" : "");
+                a->build_tris < a->n ? ", a sample" : "");
         fprintf(f, "  %-10s %8s %12s %14s %9s %6s\n", "builder", "q", "C_SAM", "work", "seconds",
                 "net");
         const hs_audit_build *b[2] = {&a->hier, &a->soup};
@@ -710,7 +743,8 @@ void hs_audit_json(const hs_audit *a, const char *input, FILE *f) {
     json_list("worst_fanout", a->by_fanout, a->nworst, f);
     json_list("worst_overlap", a->by_overlap, a->nworst, f);
     if (a->built) {
-        fprintf(f, ",\"build\":{\"triangles\":%u,\"stride\":%u", a->build_tris, a->build_stride);
+        fprintf(f, ",\"build\":{\"triangles\":%u,\"node_stride\":%u,\"tri_stride\":%u",
+                a->build_tris, a->build_node_stride, a->build_stride);
         json_build("hier", &a->hier, f);
         json_build("soup", &a->soup, f);
         JNUM("dq", a->dq);

@@ -21,8 +21,9 @@
  *    triangles in index order (--mesh-group K) would make of its cost.
  * Measured build: the from-hierarchy builder (default hier-scan) and its
  * soup counterpart (default scan) built eagerly through hs_accel over the
- * same hierarchy, or over a sample of it when n exceeds build_n (every k-th
- * triangle in file order; every node that keeps a triangle is kept, boxes
+ * same hierarchy, or over a sample of it when n exceeds build_n (every
+ * k1-th node holding triangles and every k2-th of their triangles, k1
+ * about sqrt(n / build_n); every node that keeps a triangle is kept, boxes
  * recomputed: hs_audit_sample). Reported: q' and q_soup, C_SAM ratio,
  * counted work ratio (hs_counters_work), the builder's safety-net uses.
  * Verdict (the rule in docs/audit.md):
@@ -41,8 +42,8 @@
  * Ownership: hs_audit is a plain value (fixed-size lists); h and s are
  * borrowed for the call. Thread-safety: reentrant. Complexity: O(n log n)
  * for the duplicate search (a sort of 16-byte keys), O(nodes + n)
- * otherwise, plus the two builds over at most build_n triangles; memory
- * 24 bytes per triangle and 40 per node while it runs, plus the sample. */
+ * otherwise, plus the two builds over about build_n triangles; memory
+ * 20 bytes per triangle and 32 per node while it runs, plus the sample. */
 #ifndef HS_AUDIT_H
 #define HS_AUDIT_H
 
@@ -64,8 +65,8 @@ typedef struct hs_audit_opts {
     const hs_accel_builder *hier; /* from-hierarchy builder; default hier-scan */
     const hs_accel_builder *soup; /* soup builder; default scan */
     hs_accel_params params;       /* both builders' parameters (each reads its own) */
-    uint64_t build_n;             /* build over a sample of at most this many triangles
-                           (default 250000); 0: no build (predicted verdict) */
+    uint64_t build_n;             /* above this many triangles, build over a sample of
+                                     about as many (default 250000); 0: no build */
     unsigned worst;               /* entries per worst list, <= HS_AUDIT_WORST (default 5) */
     double dq_max;                /* default 0.01 */
     double work_max;              /* default 0.95 */
@@ -119,7 +120,9 @@ typedef struct hs_audit {
     hs_audit_node by_cost[HS_AUDIT_WORST], by_fanout[HS_AUDIT_WORST], by_overlap[HS_AUDIT_WORST];
     /* measured build */
     int built;
-    uint32_t build_tris, build_stride; /* triangles built over; 1: all */
+    uint32_t build_tris;        /* triangles built over */
+    uint32_t build_node_stride; /* the sample's strides (1, 1: all) */
+    uint32_t build_stride;
     hs_audit_build hier, soup;
     double work_ratio, c_sam_ratio, dq;
     /* verdict */
@@ -137,11 +140,14 @@ typedef struct hs_audit {
 hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene *s, hs_audit *out,
                        hs_err *err);
 
-/* The hierarchy of every stride-th triangle of h (indices 0, k, 2k, ...):
- * nodes that keep a triangle are kept in order, boxes recomputed; a valid
- * hs_hier (hs_hier_validate) that the caller frees with hs_hier_free.
- * stride 1 copies h. HS_ERR_NOMEM. O(n / stride + nodes). */
-hs_status hs_audit_sample(const hs_hier *h, uint32_t stride, hs_hier **out, hs_err *err);
+/* A thinned copy of h: of the nodes holding triangles directly, every
+ * node_stride-th in index order (the first included), and of each such
+ * node's direct triangles every tri_stride-th (its first included). Nodes
+ * that keep a triangle are kept in order, boxes recomputed: a valid hs_hier
+ * (hs_hier_validate) that the caller frees with hs_hier_free. Strides
+ * 1, 1 copy h. HS_ERR_NOMEM. O(n + nodes) time, 4 bytes per triangle. */
+hs_status hs_audit_sample(const hs_hier *h, uint32_t node_stride, uint32_t tri_stride,
+                          hs_hier **out, hs_err *err);
 
 /* The report for people (a table per section), and one JSON object on one
  * line (no trailing newline; "input" names the scene). */

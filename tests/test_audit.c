@@ -161,7 +161,7 @@ static void good_families(void) {
                   A.reason);
         CHECK_MSG(A.work_ratio < 0.95 && A.hier.fallbacks == 0, "%s: work %.3f", f[i],
                   A.work_ratio);
-        CHECK(A.build_stride == 1 && A.build_tris == N);
+        CHECK(A.build_stride == 1 && A.build_node_stride == 1 && A.build_tris == N);
         CHECK(A.cost.q_binary < A.q_one_leaf - 0.1);
     }
 }
@@ -316,22 +316,38 @@ static void sample_valid(void) {
     CHECK(s);
     CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
     hs_scene_free(s);
-    CHECK_OK(hs_audit_sample(h, 1, &x, &err), &err);
+    CHECK_OK(hs_audit_sample(h, 1, 1, &x, &err), &err);
     CHECK(tu_hier_hash(x) == tu_hier_hash(h));
     hs_hier_free(x);
-    CHECK_OK(hs_audit_sample(h, 7, &x, &err), &err);
+    /* every 3rd node holding triangles, every 7th of their triangles */
+    uint32_t owners = 0, expect = 0;
+    for (uint32_t i = 0; i < h->nnodes; i++)
+        if (h->nodes[i].ndirect && owners++ % 3 == 0) expect += (h->nodes[i].ndirect + 6) / 7;
+    CHECK_OK(hs_audit_sample(h, 3, 7, &x, &err), &err);
     CHECK_OK(hs_hier_validate(x, &err), &err);
-    CHECK_EQ_U(x->ntris, (h->ntris + 6) / 7);
-    CHECK(x->nnodes <= h->nnodes && x->nnodes > 0);
-    for (uint32_t t = 0; t < x->ntris; t++)
-        CHECK(!memcmp(&x->tris[t], &h->tris[7 * (size_t)t], sizeof x->tris[t]));
+    CHECK_EQ_U(x->ntris, expect);
+    CHECK(x->nnodes < h->nnodes && x->nnodes > 0);
+    /* the first node holding triangles (kept): its triangles 0, 7, 14 come
+     * after the kept triangles of the kept nodes stored before it */
+    uint32_t first = 0, at = 0;
+    while (!h->nodes[first].ndirect) first++;
+    owners = 0;
+    for (uint32_t i = 0; i < h->nnodes; i++)
+        if (h->nodes[i].ndirect && owners++ % 3 == 0 &&
+            h->nodes[i].prim_first < h->nodes[first].prim_first)
+            at += (h->nodes[i].ndirect + 6) / 7;
+    for (uint32_t t = 0; t < 3 && 7 * t < h->nodes[first].ndirect; t++)
+        CHECK(!memcmp(&x->tris[at + t], &h->tris[h->nodes[first].prim_first + 7 * t],
+                      sizeof x->tris[0]));
     hs_hier_free(x);
     /* the audit builds over a sample when n exceeds build_n */
     hs_audit_opts o;
     hs_audit_opts_default(&o);
     o.build_n = 5000;
     CHECK_OK(hs_audit_run(&o, h, NULL, &A, &err), &err);
-    CHECK(A.build_stride == 4 && A.build_tris == 5000 && A.built);
+    CHECK_MSG(A.built && A.build_node_stride == 2 && A.build_stride == 2 && A.build_tris < N / 2 &&
+                  A.build_tris > N / 8,
+              "strides %u %u, %u triangles", A.build_node_stride, A.build_stride, A.build_tris);
     o.build_n = 0;
     CHECK_OK(hs_audit_run(&o, h, NULL, &A, &err), &err);
     CHECK(!A.built && A.good == A.predicted_good);
