@@ -13,7 +13,7 @@ static void print_list(const char *title, const hs_audit_node *l, unsigned n, FI
             "triangles", "self%", "sub%", "overlap", "node (path)");
     for (unsigned i = 0; i < n && l[i].value > 0; i++) {
         const hs_audit_node *e = &l[i];
-        fprintf(f, "  %-8.4g %8u %8u %9u %7.2f %7.2f %7.2f  %s\n", e->value, e->fanout,
+        fprintf(f, "  %-8.6g %8u %8u %9u %7.2f %7.2f %7.2f  %s\n", e->value, e->fanout,
                 e->nchildren, e->nprims, 100 * e->self_share, 100 * e->sub_share, e->overlap,
                 e->path);
         if (e->note[0]) fprintf(f, "  %8s %s\n", "", e->note);
