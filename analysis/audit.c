@@ -22,6 +22,8 @@ void hs_audit_opts_default(hs_audit_opts *o) {
     o->work_max = 0.95;
     o->q_margin = 0.02;
     o->flat_max = 0.5;
+    o->border_work = 0.03;
+    o->border_dq = 0.002;
     o->mesh_group = 64;
 }
 
@@ -385,7 +387,12 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
         a->measured_good = a->hier.fallbacks == 0 && a->dq <= o->dq_max &&
                            a->work_ratio <= o->work_max;
     a->good = a->built ? a->measured_good : a->predicted_good;
-    a->agree = !a->built || a->predicted_good == a->measured_good;
+    /* near a limit the figures cannot tell (docs/audit.md: city sits at
+     * work 0.91-0.95); the measurement decides there */
+    a->borderline = a->built && a->hier.fallbacks == 0 &&
+                    (fabs(a->work_ratio - o->work_max) <= o->border_work ||
+                     fabs(a->dq - o->dq_max) <= o->border_dq);
+    a->agree = !a->built || a->borderline || a->predicted_good == a->measured_good;
     {
         char pr[200], ms[240];
         if (a->predicted_good)
@@ -405,7 +412,11 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
         else
             snprintf(ms, sizeof ms, "not measured (--build-n 0)");
         snprintf(a->reason, sizeof a->reason, "%s; %s%s", pr, ms,
-                 a->agree ? "" : "; the prediction and the measurement DISAGREE");
+                 !a->agree ? "; the prediction and the measurement DISAGREE"
+                 : a->borderline && a->predicted_good != a->measured_good
+                     ? "; borderline: the measurement, near a limit, decides"
+                 : a->borderline ? "; borderline (near a limit)"
+                                 : "");
     }
     /* fixes */
     char nm[96], path[320];

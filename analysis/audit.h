@@ -34,7 +34,9 @@
  *                    flat_max of the triangles below one fanout (as child
  *                    nodes or direct triangles: a flat scene);
  *   verdict        = measured when built, else predicted; `agree` says
- *                    whether the two agree.
+ *                    whether the two agree, or the measurement lies within
+ *                    border_work of work_max or border_dq of dq_max
+ *                    (`borderline`: the figures cannot resolve it).
  * Fixes: one line per finding, naming the node ("node X holds 72,590
  * triangles directly in one mesh (41% of C_SAM): split it or use
  * --mesh-group 64").
@@ -72,6 +74,8 @@ typedef struct hs_audit_opts {
     double work_max;              /* default 0.95 */
     double q_margin;              /* default 0.02 */
     double flat_max;              /* default 0.5 */
+    double border_work;           /* default 0.03 */
+    double border_dq;             /* default 0.002 */
     unsigned mesh_group;          /* K suggested in fixes (default 64) */
     int progress;                 /* hs_progress on stderr (a terminal only) */
 } hs_audit_opts;
@@ -127,6 +131,7 @@ typedef struct hs_audit {
     double work_ratio, c_sam_ratio, dq;
     /* verdict */
     int predicted_good, measured_good, good, agree;
+    int borderline; /* measured within border_work / border_dq of a limit */
     char reason[512];
     unsigned nfix;
     char fix[HS_AUDIT_FIXES][600];

@@ -21,7 +21,8 @@ static void print_list(const char *title, const hs_audit_node *l, unsigned n, FI
 }
 
 void hs_audit_print(const hs_audit *a, const char *input, FILE *f) {
-    fprintf(f, "audit of %s: %s\n", input ? input : "(scene)", a->good ? "GOOD" : "BAD");
+    fprintf(f, "audit of %s: %s%s\n", input ? input : "(scene)", a->good ? "GOOD" : "BAD",
+            a->borderline ? " (borderline)" : "");
     fprintf(f, "  %s\n", a->reason);
     fprintf(f, "\nhierarchy\n");
     fprintf(f,
@@ -130,8 +131,9 @@ void hs_audit_json(const hs_audit *a, const char *input, FILE *f) {
     fprintf(f, ",\"verdict\":\"%s\",\"good\":%s,\"predicted_good\":%s,\"measured_good\":",
             a->good ? "good" : "bad", a->good ? "true" : "false",
             a->predicted_good ? "true" : "false");
-    fprintf(f, "%s,\"agree\":%s,\"reason\":",
-            a->built ? (a->measured_good ? "true" : "false") : "null", a->agree ? "true" : "false");
+    fprintf(f, "%s,\"agree\":%s,\"borderline\":%s,\"reason\":",
+            a->built ? (a->measured_good ? "true" : "false") : "null", a->agree ? "true" : "false",
+            a->borderline ? "true" : "false");
     hs_json_str(f, a->reason);
     fprintf(f, ",\"n\":%u,\"nodes\":%u,\"inner\":%u,\"depth\":%u,\"f_i\":%u,\"sah\":", a->n,
             a->nodes, a->inner, a->depth_max, a->fanout_max);

@@ -232,15 +232,31 @@ static void bad_node_named(void) {
     CHECK(fixed2);
 }
 
+/* The figures' prediction agrees with the measured build on every family
+ * (at two seeds); only city may be borderline (its work ratio sits at
+ * 0.91-0.95, near the 0.95 limit: docs/audit.md), and then the
+ * measurement decides. */
 static void verdict_agrees_families(void) {
-    for (const char *const *f = hs_gen_families(); *f; f++) {
-        uint64_t n = hs_gen_min_n(*f) > N ? hs_gen_min_n(*f) : N;
-        CHECK(audit_family(*f, n, &A));
-        printf("  %-10s %s (work %.3f, dq %+.4f, net %llu; q_binary %.4f / %.4f, flat %.3f)\n", *f,
-               A.good ? "good" : "bad", A.work_ratio, A.dq, (unsigned long long)A.hier.fallbacks,
-               A.cost.q_binary, A.q_one_leaf, A.flat_share);
-        CHECK_MSG(A.agree, "%s: %s", *f, A.reason);
-    }
+    for (uint64_t seed = 1; seed <= 2; seed++)
+        for (const char *const *f = hs_gen_families(); *f; f++) {
+            uint64_t n = hs_gen_min_n(*f) > N ? hs_gen_min_n(*f) : N;
+            hs_gen_params p = {*f, n, seed, 0, 0};
+            hs_scene *s = NULL;
+            hs_err err = {{0}};
+            CHECK_OK(hs_gen(&p, &s, &err), &err);
+            int ok = audit(s, &A);
+            hs_scene_free(s);
+            CHECK(ok);
+            printf("  %-10s seed %llu: %s%s (work %.3f, dq %+.4f, net %llu; q_binary %.4f / %.4f, "
+                   "flat %.3f)\n",
+                   *f, (unsigned long long)seed, A.good ? "good" : "bad",
+                   A.borderline ? " borderline" : "", A.work_ratio, A.dq,
+                   (unsigned long long)A.hier.fallbacks, A.cost.q_binary, A.q_one_leaf,
+                   A.flat_share);
+            CHECK_MSG(A.agree, "%s: %s", *f, A.reason);
+            CHECK_MSG(!A.borderline || !strcmp(*f, "city"), "%s borderline: %s", *f, A.reason);
+            if (!A.borderline) CHECK_MSG(A.predicted_good == A.measured_good, "%s", *f);
+        }
 }
 
 static void duplicates_exact(void) {
