@@ -105,6 +105,66 @@ hs_status hs_sweep_plot(const hs_sweep *s, const char *path, hs_err *err);
 
 void hs_sweep_free(hs_sweep *s);
 
+/* ==== generic sweeps: a grid of independent configurations ============
+ *
+ * `hiersah sweep` without n or v: the cross product of scenes (files, or
+ * families at several n), views, builders (any registered structure), the
+ * cut size a (builders that read it), scan samples (builders that read
+ * them) and repeats, run eagerly or lazily. Each cell is one hs_run and
+ * one JSON record (schema hiersah-sweep/1) keyed by its configuration, so
+ * a sweep can be resumed (cells whose key is already in the output are
+ * skipped), split into independent jobs (one cell each: --cell K) and its
+ * outputs merged by key. Cell K is the K-th of the cross product in the
+ * order scene, view, builder, a, samples, repeat (the last fastest); a
+ * builder that does not read a (or samples) has one value there, "-".
+ * A grid's strings and arrays are borrowed from the caller. */
+
+typedef struct hs_grid {
+    size_t nscenes;
+    const char *const *scene_label;    /* [nscenes]: "courtyard" or a file path */
+    const int *scene_is_file;          /* [nscenes] */
+    const unsigned long long *scene_n; /* [nscenes]: family n (0: its default; files 0) */
+    unsigned long long seed;           /* family seed */
+    size_t nviews;
+    const char *const *views; /* [nviews] */
+    size_t nbuilders;
+    const hs_accel_builder *const *builders; /* [nbuilders] */
+    size_t na;
+    const unsigned *a; /* [na]: cut sizes (0 entries: the builder default) */
+    size_t nsamples;
+    const unsigned *samples; /* [nsamples] (0 entries: default) */
+    unsigned repeats;        /* >= 1 */
+    int lazy;
+    uint32_t w, h;    /* rays per cell */
+    unsigned threads; /* tracing threads */
+} hs_grid;
+
+typedef struct hs_grid_cell {
+    size_t index; /* K */
+    size_t scene, view, builder;
+    unsigned a, samples; /* 0: the builder does not read it */
+    unsigned repeat;
+} hs_grid_cell;
+
+/* Number of cells. */
+size_t hs_grid_count(const hs_grid *g);
+/* Cell k (k < hs_grid_count). */
+void hs_grid_cell_at(const hs_grid *g, size_t k, hs_grid_cell *out);
+/* The cell's builder parameters: the builder's defaults, then lazy, a and
+ * samples. */
+void hs_grid_params(const hs_grid *g, const hs_grid_cell *c, hs_accel_params *out);
+/* The configuration key, e.g. "family=courtyard;n=100000;seed=1;view=near;
+ * builder=hier-scan;lazy=0;a=50;samples=32;res=512x384;repeat=0". */
+void hs_grid_key(const hs_grid *g, const hs_grid_cell *c, char *buf, size_t cap);
+/* One record (one line, newline included): schema, key, cell, the
+ * configuration's fields, x (n, or v for lazy runs), lean_build_s,
+ * lean_trace_s (the times used: the lean program's when it ran) and run
+ * (hs_run_json). */
+void hs_grid_record(const hs_grid *g, const hs_grid_cell *c, const hs_run *r, double build_s,
+                    double trace_s, FILE *f);
+
+#define HS_SWEEP_SCHEMA "hiersah-sweep/1"
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,42 +1,51 @@
-/* cli/cmd_sweep.c: `hiersah sweep n` (the paper's Figure 5) and
- * `hiersah sweep v` (Figure 6). The measurement is analysis/sweep.h; this
- * file parses, runs and prints. */
+/* cli/cmd_sweep.c: `hiersah sweep n` (the paper's Figure 5),
+ * `hiersah sweep v` (Figure 6), and the generic sweep (a grid of
+ * configurations written as resumable JSON lines, or emitted as
+ * independent jobs; cli/cmd_sweep_grid.c). The measurement is
+ * analysis/sweep.h; this file parses, runs and prints. */
+#define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "analysis/leanrun.h"
 #include "analysis/sweep.h"
+#include "gridopts.h"
 #include "kdopts.h"
 #include "scenes/gen.h"
 
 static void help(FILE *f) {
-    fprintf(f,
-            "usage: hiersah sweep n [--family F] [--base N] [--max N] [--points K] [--lazy]\n"
-            "                       [--view V] [options] [-o PREFIX]\n"
-            "       hiersah sweep v [--family F] [--n N] [--points K] [options] [-o PREFIX]\n"
-            "\nsweep n (Figure 5): grows n by adding occluded geometry (sealed out of\n"
-            "every view) to a base scene and builds with --kd (default hier-scan) at\n"
-            "each size: counted work, work per triangle, time, and a fit work = a + b n.\n"
-            "With --lazy the tree is built lazily by tracing --view (default near):\n"
-            "v stays fixed while n grows, so the work should stay flat (Observation 3).\n"
-            "\nsweep v (Figure 6): lazy build (default hier-scan) as v grows by moving\n"
-            "the camera from the near view to the far view in K steps: v, hits, work,\n"
-            "time, and a fit work = a + b v.\n"
-            "\nBoth write PREFIX.jsonl (one record per point) and PREFIX.png (or .svg\n"
-            "with --svg) plotting work and time, and print a table and the fit.\n"
-            "Times come from hiersah-lean when it is next to this program.\n\n"
-            "  --family F         base scene family (default courtyard)\n"
-            "  --seed S           seed (default 1)\n"
-            "  --base N           sweep n: base scene triangles (default 100k)\n"
-            "  --max N            sweep n: largest total n (default 10M)\n"
-            "  --n N              sweep v: scene triangles (default 500k)\n"
-            "  --points K         number of points (default 7 for n, 10 for v)\n"
-            "  --view V           sweep n --lazy: view to trace (default near)\n"
-            "  --res WxH          rays per point (default 512x384)\n"
-            "  --threads T        tracing threads (default 1)\n"
-            "  -o PREFIX          output prefix (default out/sweep-n or out/sweep-v)\n"
-            "  --svg              write an SVG plot instead of PNG\n\n%s",
-            cli_kd_help);
+    fprintf(
+        f,
+        "usage: hiersah sweep n [--family F] [--base N] [--max N] [--points K] [--lazy]\n"
+        "                       [--view V] [options] [-o PREFIX]\n"
+        "       hiersah sweep v [--family F] [--n N] [--points K] [options] [-o PREFIX]\n"
+        "\nsweep n (Figure 5): grows n by adding occluded geometry (sealed out of\n"
+        "every view) to a base scene and builds with --kd (default hier-scan) at\n"
+        "each size: counted work, work per triangle, time, and a fit work = a + b n.\n"
+        "With --lazy the tree is built lazily by tracing --view (default near):\n"
+        "v stays fixed while n grows, so the work should stay flat (Observation 3).\n"
+        "\nsweep v (Figure 6): lazy build (default hier-scan) as v grows by moving\n"
+        "the camera from the near view to the far view in K steps: v, hits, work,\n"
+        "time, and a fit work = a + b v.\n"
+        "\nBoth write PREFIX.jsonl (one record per point) and PREFIX.png (or .svg\n"
+        "with --svg) plotting work and time, and print a table and the fit.\n"
+        "Times come from hiersah-lean when it is next to this program.\n"
+        "\nThe generic form (a grid of configurations, resumable, or as jobs):\n"
+        "       hiersah sweep [FILE...] [--family LIST] [--n LIST] [--builders LIST] ... -o OUT\n"
+        "(see `hiersah sweep --grid-help`).\n\n"
+        "  --family F         base scene family (default courtyard)\n"
+        "  --seed S           seed (default 1)\n"
+        "  --base N           sweep n: base scene triangles (default 100k)\n"
+        "  --max N            sweep n: largest total n (default 10M)\n"
+        "  --n N              sweep v: scene triangles (default 500k)\n"
+        "  --points K         number of points (default 7 for n, 10 for v)\n"
+        "  --view V           sweep n --lazy: view to trace (default near)\n"
+        "  --res WxH          rays per point (default 512x384)\n"
+        "  --threads T        tracing threads (default 1)\n"
+        "  -o PREFIX          output prefix (default out/sweep-n or out/sweep-v)\n"
+        "  --svg              write an SVG plot instead of PNG\n\n%s",
+        cli_kd_help);
 }
 
 typedef struct sweep_opts {
@@ -170,8 +179,12 @@ int cmd_sweep(int argc, char **argv) {
         return argc < 2 ? CLI_USAGE : 0;
     }
     int over_v = !strcmp(argv[1], "v");
-    if (!over_v && strcmp(argv[1], "n"))
-        cli_die(&a, CLI_USAGE, "sweep what? 'n' or 'v', not '%s'", argv[1]);
+    if (!over_v && strcmp(argv[1], "n")) {
+        struct stat sb;
+        if (argv[1][0] == '-' || stat(argv[1], &sb) == 0) return cmd_sweep_grid(argc, argv);
+        cli_die(&a, CLI_USAGE,
+                "sweep what? 'n', 'v', or a grid (FILE... or --family ...), not '%s'", argv[1]);
+    }
     a.i = 2;
     sweep_opts o;
     memset(&o, 0, sizeof o);

@@ -4,6 +4,7 @@
 
 #include "builders/accel.h"
 #include "cli.h"
+#include "gridopts.h"
 
 typedef struct verb {
     const char *name;
@@ -18,7 +19,11 @@ static const verb verbs[] = {
     {"trace", cmd_trace, "build and trace a view: rays/s, hits, cost per ray, v"},
     {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
     {"table1", cmd_table1, "the paper's Table 1: lazy x scan x hier on near and far views"},
-    {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
+    {"sweep", cmd_sweep,
+     "Figure 5 (sweep n), Figure 6 (sweep v), or a resumable grid of configurations"},
+    {"pareto", cmd_pareto, "build time and work against C_SAM and ray-cost error; Pareto fronts"},
+    {"merge", cmd_merge, "join sweep/pareto record files (JSON lines) by configuration key"},
+    {"report", cmd_report, "one self-contained HTML page (and Markdown) of a results folder"},
     {"check", cmd_check,
      "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
 };

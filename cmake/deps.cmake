@@ -52,3 +52,13 @@ if(EMBREE_LIB AND EMBREE_HEADER)
 else()
   set(HS_HAVE_EMBREE OFF)
 endif()
+
+# JSON parsing of record files (analysis/jsonl_in.c, analysis/report.c):
+# a well-kept parser instead of hand-written parsing.
+pkg_check_modules(JANSSON QUIET jansson)
+if(NOT JANSSON_FOUND)
+  message(FATAL_ERROR "jansson not found: install the Debian package libjansson-dev")
+endif()
+add_library(hs_dep_jansson INTERFACE)
+target_include_directories(hs_dep_jansson INTERFACE ${JANSSON_INCLUDE_DIRS})
+target_link_libraries(hs_dep_jansson INTERFACE ${JANSSON_LINK_LIBRARIES})

@@ -17,7 +17,7 @@ set -euo pipefail
 HS_DEBS_COMMON=(cmake make pkg-config
                 libtinygltf-dev nlohmann-json3-dev libgeographiclib-dev
                 libcgal-dev libgmp-dev libmpfr-dev libpng-dev libstb-dev
-                gnuplot-nox assimp-testmodels)
+                gnuplot-nox assimp-testmodels libjansson-dev parallel)
 HS_DEBS_GCC=(gcc g++)
 # clang's sanitizer runtimes (libclang_rt.asan, .ubsan) are in
 # libclang-rt-14-dev, only a Recommends of clang; llvm-14 brings
