@@ -148,8 +148,8 @@ void hs_pareto_finish(hs_pareto *p) {
         const hs_pareto_cfg *best = NULL;
         for (size_t i = 0; i < p->m; i++) {
             hs_pareto_cfg *c = &p->c[i];
-            c->is_reference = 0;
             if (strcmp(c->b->structure, stn)) continue;
+            c->is_reference = 0;
             if (!strcmp(c->b->name, ref_name(stn)) && !p->ref[k]) p->ref[k] = c;
             if (isfinite(c->c_sam) && (!best || c->c_sam < best->c_sam)) best = c;
         }
