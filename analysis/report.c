@@ -397,7 +397,7 @@ static void sweep_series(out *o, spoint *sp, size_t m) {
                                {"build time", x, rt, k, HS_SVG_POINTS | HS_SVG_LINE, NULL, 3}};
         hs_svg_plot pr = {
             "residuals of the linear fits", xn, "(y - fit) / fit (%)", 0, 0, 480, 300, 0, 0, sr, 2};
-        plot(o, &pr);
+        if (k >= 3) plot(o, &pr); /* two points fit exactly: nothing to show */
         fprintf(o->m,
                 "(plots: work and build time against %s with the fits, residuals: in the "
                 "HTML page)\n\n",

@@ -10,8 +10,8 @@
  *     (x, work, work per x, time: the fastest repeat), the fits
  *     work = a + b x and time = a + b x (analysis/fit.h, with r^2), the
  *     complexity class of work (hs_fit_choose, 5 points or more), and
- *     plots of work and time against x with the fit and of the relative
- *     residuals;
+ *     plots of work and time against x with the fit and (3 points or
+ *     more) of the relative residuals;
  *   hiersah-pareto/1: per scene, the table and the two fronts (build time
  *     and counted work against C_SAM error), the default configuration
  *     marked;

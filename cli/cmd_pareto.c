@@ -18,7 +18,7 @@
 #include "scenes/gen.h"
 #include "scenes/outfile.h"
 
-#define DEFAULT_A "4,8,16,32,50,100,200,500,1000"
+#define DEFAULT_A "4,16,50,200,1000"
 #define DEFAULT_SAMPLES "4,8,16,32,64"
 
 static void help(FILE *f) {
