@@ -13,7 +13,9 @@
 # The README's set-up section lists the same packages and why.
 set -euo pipefail
 
-# Build tools and the libraries of the modules (every configuration).
+# Build tools and the libraries of the modules (every configuration);
+# libjansson-dev parses record files (analysis/jsonl_in.c, report.c);
+# parallel (GNU parallel) runs `sweep --emit-jobs` in test_sweep_grid.
 HS_DEBS_COMMON=(cmake make pkg-config
                 libtinygltf-dev nlohmann-json3-dev libgeographiclib-dev
                 libcgal-dev libgmp-dev libmpfr-dev libpng-dev libstb-dev
