@@ -103,9 +103,11 @@ void hs_svg_write(const hs_svg_plot *p, int standalone, FILE *f) {
         double tick[64];
         size_t nt = 0;
         if (a->log && a->hi - a->lo < 1.5) {
-            static const double mant[] = {1, 2, 5};
+            static const double m125[] = {1, 2, 5}, m19[] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+            int few = a->hi - a->lo < 0.8; /* under a factor 6: every digit */
+            const double *mant = few ? m19 : m125;
             for (double d = floor(a->lo); d <= ceil(a->hi) && nt < 60; d++)
-                for (int q = 0; q < 3; q++) {
+                for (int q = 0; q < (few ? 9 : 3) && nt < 60; q++) {
                     double v = d + log10(mant[q]);
                     if (v >= a->lo && v <= a->hi) tick[nt++] = v;
                 }
@@ -115,10 +117,15 @@ void hs_svg_write(const hs_svg_plot *p, int standalone, FILE *f) {
                  v += step)
                 tick[nt++] = v;
         }
+        double last = -1e9; /* pixel position of the last label */
         for (size_t ti = 0; ti < nt; ti++) {
-            double v = tick[ti];
-            char lab[32];
-            fmt_tick(v, a->log, lab, sizeof lab);
+            double v = tick[ti], at = k ? -PY(v) : PX(v);
+            char lab[32] = "";
+            /* labels closer than their width (x) or height (y) are left out */
+            if (at - last >= (k ? 14 : 52)) {
+                fmt_tick(v, a->log, lab, sizeof lab);
+                last = at;
+            }
             if (!k)
                 fprintf(f,
                         "<line x1=\"%.1f\" y1=\"%.0f\" x2=\"%.1f\" y2=\"%.0f\" stroke=\"#ddd\"/>"

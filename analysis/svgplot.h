@@ -9,7 +9,8 @@
  * A plot has axes with ticks (linear: 1-2-5 steps; log: decades), labels,
  * a title, a legend, and series drawn as points (circles), lines through
  * the points in the given order, or both. A log axis over less than 1.5
- * decades gets ticks at 1, 2, 5 times powers of ten. Points with a non-finite
+ * decades gets ticks at 1, 2, 5 times powers of ten (under 0.8 decades
+ * at every digit). Points with a non-finite
  * coordinate, or <= 0 on a log axis, are skipped. Text is escaped.
  * Ownership: borrows everything for the call. Thread-safety: reentrant.
  * Complexity: O(points). */

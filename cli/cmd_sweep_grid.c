@@ -157,6 +157,10 @@ static void parse(cli_args *a, gopts *o) {
     if (!o->nfiles && !o->nfam) cli_die(a, CLI_USAGE, "no scene: give FILE... or --family LIST");
     if (o->nn && !o->nfam) cli_die(a, CLI_USAGE, "--n needs --family (files have their own n)");
     if (!o->out && !o->timing_lines) cli_die(a, CLI_USAGE, "-o OUT.jsonl is required");
+    if (o->out && !strcmp(o->out, "-"))
+        cli_die(a, CLI_USAGE,
+                "-o -: the record file must be a file (it is read to resume); "
+                "use --json for the records on stdout");
     if (o->slurm && !o->emit) cli_die(a, CLI_USAGE, "--slurm goes with --emit-jobs");
     if (o->emit && o->cell >= 0) cli_die(a, CLI_USAGE, "--emit-jobs and --cell do not go together");
     cli_res(a, o->res, &g->w, &g->h);

@@ -231,6 +231,7 @@ static void bad_options(void) {
                {"sweep --family courtyard --slurm -o /tmp/x.jsonl", "--slurm goes with"},
                {"sweep --family courtyard --bogus -o /tmp/x.jsonl", "unknown option '--bogus'"},
                {"merge -o /tmp/x.jsonl", "no input files"},
+               {"sweep --family courtyard -o -", "must be a file"},
                {"sweep nosuchfile.glb", "sweep what?"}};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         char cmd[512];
