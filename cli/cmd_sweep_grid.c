@@ -72,7 +72,7 @@ typedef struct gopts {
 static void parse(cli_args *a, gopts *o) {
     hs_grid *g = &o->g;
     const char *v;
-    o->files = hs_xcalloc((size_t)a->argc, sizeof *o->files);
+    o->files = cli_keep(hs_xcalloc((size_t)a->argc, sizeof *o->files));
     while (a->i < a->argc) {
         if (cli_flag(a, "--help") || cli_flag(a, "-h") || cli_flag(a, "--grid-help")) {
             grid_help(stdout);
@@ -166,9 +166,9 @@ static void parse(cli_args *a, gopts *o) {
     cli_res(a, o->res, &g->w, &g->h);
     /* Scenes: files first, then families x n. */
     size_t nn = o->nn ? o->nn : 1, ns = o->nfiles + o->nfam * nn;
-    const char **label = hs_xcalloc(ns, sizeof *label);
-    int *isf = hs_xcalloc(ns, sizeof *isf);
-    unsigned long long *sn = hs_xcalloc(ns, sizeof *sn);
+    const char **label = cli_keep(hs_xcalloc(ns, sizeof *label));
+    int *isf = cli_keep(hs_xcalloc(ns, sizeof *isf));
+    unsigned long long *sn = cli_keep(hs_xcalloc(ns, sizeof *sn));
     size_t k = 0;
     for (size_t i = 0; i < o->nfiles; i++, k++) label[k] = o->files[i], isf[k] = 1;
     for (size_t f = 0; f < o->nfam; f++)
@@ -301,7 +301,6 @@ static int timing_child(const cli_args *a, const gopts *o) {
         hs_lean_emit(stdout, (unsigned)i, runs[i].build_s, runs[i].trace_s);
     hs_free(runs);
     hs_free(cells);
-    hs_free(cl);
     return 0;
 }
 

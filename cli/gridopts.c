@@ -7,6 +7,15 @@
 #include <string.h>
 #include <unistd.h>
 
+static void **kept;
+static size_t nkept, capkept;
+
+void *cli_keep(void *p) {
+    if (nkept == capkept) kept = hs_xrealloc(kept, (capkept = capkept * 2 + 16) * sizeof *kept);
+    kept[nkept++] = p;
+    return p;
+}
+
 /* Splits s at commas into fresh strings; empty items are refused. */
 static char **split(const cli_args *a, const char *opt, const char *s, size_t *n) {
     size_t m = 1;
@@ -30,8 +39,9 @@ static int cmp_ull(const void *x, const void *y) {
     return a < b ? -1 : a > b;
 }
 
-unsigned long long *cli_ulist(const cli_args *a, const char *opt, const char *s,
-                              unsigned long long lo, unsigned long long hi, size_t *n) {
+/* cli_ulist without keeping: the caller frees. */
+static unsigned long long *ulist(const cli_args *a, const char *opt, const char *s,
+                                 unsigned long long lo, unsigned long long hi, size_t *n) {
     size_t m;
     char **it = split(a, opt, s, &m);
     size_t cap = 0, k = 0;
@@ -68,10 +78,15 @@ unsigned long long *cli_ulist(const cli_args *a, const char *opt, const char *s,
     return v;
 }
 
+unsigned long long *cli_ulist(const cli_args *a, const char *opt, const char *s,
+                              unsigned long long lo, unsigned long long hi, size_t *n) {
+    return cli_keep(ulist(a, opt, s, lo, hi, n));
+}
+
 unsigned *cli_ulist32(const cli_args *a, const char *opt, const char *s, unsigned lo, unsigned hi,
                       size_t *n) {
-    unsigned long long *v = cli_ulist(a, opt, s, lo, hi, n);
-    unsigned *o = hs_xcalloc(*n ? *n : 1, sizeof *o);
+    unsigned long long *v = ulist(a, opt, s, lo, hi, n);
+    unsigned *o = cli_keep(hs_xcalloc(*n ? *n : 1, sizeof *o));
     for (size_t i = 0; i < *n; i++) o[i] = (unsigned)v[i];
     hs_free(v);
     return o;
@@ -81,7 +96,8 @@ const hs_accel_builder **cli_builder_list(const cli_args *a, const char *opt, co
                                           size_t *n) {
     size_t m;
     char **it = split(a, opt, s, &m);
-    const hs_accel_builder **out = hs_xcalloc(hs_accel_builder_count() * m + 1, sizeof *out);
+    const hs_accel_builder **out = cli_keep(
+        hs_xcalloc(hs_accel_builder_count() * m + 1, sizeof *out));
     size_t k = 0;
     for (size_t i = 0; i < m; i++) {
         const char *st = NULL;
@@ -120,7 +136,9 @@ const hs_accel_builder **cli_builder_list(const cli_args *a, const char *opt, co
 }
 
 const char **cli_str_list(const cli_args *a, const char *opt, const char *s, size_t *n) {
-    return (const char **)split(a, opt, s, n);
+    char **v = split(a, opt, s, n);
+    for (size_t i = 0; i < *n; i++) cli_keep(v[i]);
+    return (const char **)cli_keep(v);
 }
 
 const char *cli_self_path(void) {

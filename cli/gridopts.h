@@ -4,7 +4,8 @@
  * path, shell quoting for emitted job lines; and those verbs' entry
  * points (cli/cmd_pareto.c, cmd_merge.c, cmd_report.c).
  * Every parser exits 2 naming the option and the bad item. Lists live
- * until the program ends (allocated once per option). */
+ * until the program ends (allocated once per option and kept reachable
+ * through cli_keep, so leak checkers do not count them). */
 #ifndef HS_CLI_GRIDOPTS_H
 #define HS_CLI_GRIDOPTS_H
 
@@ -13,6 +14,8 @@
 #include "builders/accel.h"
 #include "cli.h"
 
+/* Records p (returned) as living until the program ends. */
+void *cli_keep(void *p);
 /* "4,8,16" or "4..1000:7" (7 values, geometric, ends included, rounded and
  * deduplicated) of whole numbers in [lo, hi]; *n gets the count. */
 unsigned long long *cli_ulist(const cli_args *a, const char *opt, const char *s,
