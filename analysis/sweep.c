@@ -6,6 +6,7 @@
 
 #include "leanrun.h"
 #include "plot.h"
+#include "progress.h"
 #include "scenes/outfile.h"
 #include "scenes/gen.h"
 
@@ -106,6 +107,8 @@ hs_status hs_sweep_run(const hs_sweep_params *p, hs_sweep *out, hs_err *err) {
     hs_view v0, v1;
     memset(&v0, 0, sizeof v0);
     memset(&v1, 0, sizeof v1);
+    hs_prog pr;
+    hs_prog_init(&pr, over_v ? "sweep v" : "sweep n", p->points, p->quiet);
     for (unsigned i = 0; i < p->points && st == HS_OK; i++) {
         if (!s || !over_v) {
             hs_hier_free(h);
@@ -120,9 +123,9 @@ hs_status hs_sweep_run(const hs_sweep_params *p, hs_sweep *out, hs_err *err) {
         st = hs_run_config(h, p->builder, &p->accel, &cam, p->w, p->h, p->threads, &pt->r, err);
         pt->build_s = pt->r.build_s;
         pt->trace_s = pt->r.trace_s;
-        hs_progress("sweep", (double)(i + 1) / p->points);
+        hs_prog_step(&pr);
     }
-    hs_progress_done();
+    hs_prog_end(&pr);
     hs_hier_free(h);
     hs_scene_free(s);
     if (st != HS_OK) {

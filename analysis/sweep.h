@@ -52,6 +52,7 @@ typedef struct hs_sweep_params {
     hs_accel_params accel;           /* its parameters (and lazy or not) */
     hs_sweep_view_fn view_fn;        /* NULL: the scene's own views only */
     void *view_ctx;
+    int quiet; /* 1: no progress meter (analysis/progress.h) */
 } hs_sweep_params;
 
 typedef struct hs_sweep_point {
@@ -80,7 +81,8 @@ void hs_sweep_n_size(const hs_sweep_params *p, unsigned i, unsigned long long *b
 /* Runs the sweep. HS_ERR_INPUT on bad parameters (m < 2, max_n <= base,
  * unknown family, missing view, no builder); the generator's and
  * builders' errors.
- * On failure *out is freed. Shows progress on stderr. */
+ * On failure *out is freed. Shows progress on stderr when it is a
+ * terminal, unless p->quiet (analysis/progress.h). */
 hs_status hs_sweep_run(const hs_sweep_params *p, hs_sweep *out, hs_err *err);
 
 /* Replaces the point times by build_s[i], trace_s[i] and refits. */

@@ -44,7 +44,9 @@ static void help(FILE *f) {
         "  --res WxH          rays per point (default 512x384)\n"
         "  --threads T        tracing threads (default 1)\n"
         "  -o PREFIX          output prefix (default out/sweep-n or out/sweep-v)\n"
-        "  --svg              write an SVG plot instead of PNG\n\n%s",
+        "  --svg              write an SVG plot instead of PNG\n"
+        "  --json             print the records (as in PREFIX.jsonl) instead of the table\n"
+        "  --quiet            no progress meter\n\n%s",
         cli_kd_help);
 }
 
@@ -52,7 +54,7 @@ typedef struct sweep_opts {
     hs_sweep_params p;
     cli_builder kd;
     const char *prefix, *res;
-    int svg, timing_lines;
+    int svg, timing_lines, json;
 } sweep_opts;
 
 static void parse(cli_args *a, sweep_opts *o) {
@@ -65,6 +67,14 @@ static void parse(cli_args *a, sweep_opts *o) {
         }
         if (cli_flag(a, "--svg")) {
             o->svg = 1;
+            continue;
+        }
+        if (cli_flag(a, "--json")) {
+            o->json = 1;
+            continue;
+        }
+        if (cli_flag(a, "--quiet")) {
+            p->quiet = 1;
             continue;
         }
         if (cli_flag(a, "--timing-lines")) {
@@ -221,11 +231,14 @@ int cmd_sweep(int argc, char **argv) {
     char path[4096];
     snprintf(path, sizeof path, "%s.jsonl", o.prefix);
     if (hs_sweep_write_jsonl(&sw, path, &err) != HS_OK) cli_die(&a, CLI_USAGE, "%s", err.msg);
-    print_sweep(&sw, timing);
+    if (o.json)
+        hs_sweep_jsonl(&sw, stdout);
+    else
+        print_sweep(&sw, timing);
     snprintf(path, sizeof path, "%s.%s", o.prefix, o.svg ? "svg" : "png");
     if (hs_sweep_plot(&sw, path, &err) != HS_OK)
         fprintf(stderr, "hiersah sweep: warning: no plot: %s\n", err.msg);
-    else
+    else if (!o.json)
         printf("wrote %s.jsonl and %s\n", o.prefix, path);
     hs_sweep_free(&sw);
     return 0;

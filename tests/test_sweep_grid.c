@@ -240,5 +240,27 @@ static void bad_options(void) {
     }
 }
 
-HS_TEST_MAIN(HS_CASE(cells_keys), HS_CASE(progress_format), HS_CASE(resume), HS_CASE(parallel_jobs),
-             HS_CASE(slurm_script), HS_CASE(merge_errors), HS_CASE(bad_options))
+/* sweep n keeps its behaviour and gains --json: the records of
+ * PREFIX.jsonl on stdout instead of the table. */
+static void legacy_json(void) {
+    const char *d = rc_tmpdir("f5");
+    char cmd[1024], f[300];
+    snprintf(cmd, sizeof cmd, "$H sweep n --base 5000 --max 20000 --points 2 --res 16x12 -o %s/f5",
+             d);
+    CHECK_MSG(rc_sh(cmd) == 0 && strstr(rc_out, "fit work") && strstr(rc_out, "work/n"), "%s",
+              rc_err);
+    snprintf(cmd, sizeof cmd,
+             "$H sweep n --base 5000 --max 20000 --points 2 --res 16x12 --json --quiet -o %s/f5",
+             d);
+    CHECK_MSG(rc_sh(cmd) == 0, "%s", rc_err);
+    snprintf(f, sizeof f, "%s/f5.jsonl", d);
+    char *j = rc_slurp(f);
+    CHECK_MSG(j && !strcmp(j, rc_out) && rc_lines(j) == 2 && !strncmp(j, "{\"sweep\":\"n\"", 12),
+              "%s", rc_out);
+    free(j);
+    rc_rmdir(d);
+}
+
+HS_TEST_MAIN(HS_CASE(legacy_json), HS_CASE(cells_keys), HS_CASE(progress_format), HS_CASE(resume),
+             HS_CASE(parallel_jobs), HS_CASE(slurm_script), HS_CASE(merge_errors),
+             HS_CASE(bad_options))
