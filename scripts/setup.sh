@@ -13,11 +13,13 @@
 # The README's set-up section lists the same packages and why.
 set -euo pipefail
 
-# Build tools and the libraries of the modules (every configuration).
+# Build tools and the libraries of the modules (every configuration);
+# libjansson-dev parses record files (analysis/jsonl_in.c, report.c);
+# parallel (GNU parallel) runs `sweep --emit-jobs` in test_sweep_grid.
 HS_DEBS_COMMON=(cmake make pkg-config
                 libtinygltf-dev nlohmann-json3-dev libgeographiclib-dev
                 libcgal-dev libgmp-dev libmpfr-dev libpng-dev libstb-dev
-                gnuplot-nox assimp-testmodels)
+                gnuplot-nox assimp-testmodels libjansson-dev parallel)
 HS_DEBS_GCC=(gcc g++)
 # clang's sanitizer runtimes (libclang_rt.asan, .ubsan) are in
 # libclang-rt-14-dev, only a Recommends of clang; llvm-14 brings
