@@ -74,6 +74,7 @@ int cmd_table1(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
 int cmd_check(int argc, char **argv);
 int cmd_anim(int argc, char **argv);
+int cmd_audit(int argc, char **argv);
 /* `check linear`, `lazy`, `assumptions`, `quality`, `all` (cli/cmd_claims.c); argv[0] is "check",
  * argv[1] the claim. */
 int cmd_check_claim(int argc, char **argv);

@@ -7,8 +7,6 @@
 #include "cli.h"
 #include "kdopts.h"
 
-int cmd_audit(int argc, char **argv); /* declared here and in cli/main.c */
-
 static void help(FILE *f) {
     fprintf(f,
             "usage: hiersah audit FILE|--family F [options] [--json]\n"

@@ -6,8 +6,6 @@
 #include "cli.h"
 #include "gridopts.h"
 
-int cmd_audit(int argc, char **argv); /* cli/cmd_audit.c */
-
 typedef struct verb {
     const char *name;
     int (*fn)(int argc, char **argv);
