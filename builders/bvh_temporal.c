@@ -162,8 +162,8 @@ static hs_status refit_build(const hs_accel_builder *b, const hs_hier *h,
  * beats it. Work: the refit (O(n)) plus the SAH build over the elements,
  * whose number is about n / a where little changed and grows where the
  * motion spoiled the previous tree. */
-#define TMP_REUSE_DEFAULT 256
-#define TMP_DRIFT 0.1f /* allowed growth of a kept node's split ratio */
+#define TMP_REUSE_DEFAULT 64
+#define TMP_DRIFT 0.1f /* allowed growth of a kept node's area */
 
 typedef struct rtree {
     hs_bvh_node *n; /* n[0] the root, then child pairs */
@@ -557,7 +557,7 @@ const hs_accel_builder hs__bvh_temporal_builder = {
     "bvh-temporal",
     "bvh",
     "the previous frame's BVH refitted to this frame as the input hierarchy: its sound "
-    "subtrees of <= a (default 256) primitives kept, a full SAH over them (paper section "
+    "subtrees of <= a (default 64) primitives kept, a full SAH over them (paper section "
     "9); bvh-binned without one",
     PREV_OPTS,
     0,
