@@ -54,6 +54,8 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
  *  thin          1: the thin-slab and slab rules of sah_eval.h (default)
  *  faces         1: the face candidates of sah_eval.h (default)
  *  net           hier*: 1: the safety net of kd_hier.c (default)
+ *  flat_off      1: the flat rule of sah_eval.h is off (0, the zero
+ *                value, is the default: on)
  *  audit         hier*: NULL, or the locality audit of kd_hier.h (the
  *                caller owns it; it must outlive the tree)
  *  state_budget  test: the number of per-node build states the method may
@@ -61,7 +63,7 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
  *                memory would. 0: no limit (default). */
 struct hs_kd_hier_audit;
 typedef struct hs_kd_opts {
-    int thin, faces, net;
+    int thin, faces, net, flat_off;
     struct hs_kd_hier_audit *audit;
     uint64_t state_budget;
 } hs_kd_opts;

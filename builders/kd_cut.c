@@ -49,9 +49,14 @@ static void verify_events(hctx *x, const cutv *cv) {
 hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_split *sp,
                            hs_err *err) {
     hs_sah_weights wt = weights(x, cv);
+    /* The flat rule (sah_eval.h): its second pass weighs straddlers, and a
+     * cut node straddling a thin voxel is refined further down, so that
+     * part applies to cuts of primitives only. */
+    hs_sah_rules ru = x->rules;
+    if (ru.flat && cv->nnode) ru.flat = 1;
     if (!cv->sorted || x->resort) {
         if (x->scan && cv->nel > x->samples2)
-            return hs_sah_scan_events(cv->ev, cv->cnt, wt, cv->wsum, vox, &x->rules,
+            return hs_sah_scan_events(cv->ev, cv->cnt, wt, cv->wsum, vox, &ru,
                                       x->t->params.scan_samples, x->scr, c, sp, err);
         for (int k = 0; k < 3; k++) {
             hs_status st = hs_sah_sort(cv->ev[k], cv->cnt[k], 0, x->scr, c, err);
@@ -62,7 +67,7 @@ hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_sp
         verify_events(x, cv);
     }
     hs_split_none(sp);
-    hs_sah_sweep3(cv->ev, wt, cv->wsum, vox, &x->rules, c, sp);
+    hs_sah_sweep3(cv->ev, wt, cv->wsum, vox, &ru, c, sp);
     return HS_OK;
 }
 
@@ -136,6 +141,17 @@ oom:
 }
 
 /* ==== split ============================================================= */
+
+/* A child's stall count (kd_hier.c, the stall rule): one more than its
+ * parent's when the parent's cut held hierarchy nodes and the split only
+ * peeled the other side off (this side keeps at least 63/64 of the weight,
+ * the other has some); the parent's when the other side is empty (a cut of
+ * empty space neither peels nor divides); else 0. */
+static uint8_t stall_next(uint8_t up, const cutv *cv, uint64_t w, uint64_t other) {
+    if (!cv->nnode || !other) return other ? 0 : up;
+    if (64 * w < 63 * cv->wsum) return 0;
+    return up < UINT8_MAX ? (uint8_t)(up + 1) : up;
+}
 
 hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_split *sp, int dug,
                                 int net, hs_counters *c, hs_kd_decision *out, hs_err *err) {
@@ -218,6 +234,8 @@ hs_status hs__cut_make_children(hctx *x, hstate *s, const cutv *cv, const hs_spl
     L->dug = (uint8_t)(dug && el >= x->a + x->fi);
     R->dug = (uint8_t)(dug && er >= x->a + x->fi);
     L->net = R->net = (uint8_t)(net != 0);
+    L->stall = stall_next(s->stall, cv, wl, wr);
+    R->stall = stall_next(s->stall, cv, wr, wl);
     uint32_t *ln = st_nodes(L), *rn = st_nodes(R), a = 0, b = 0;
     for (uint32_t i = 0; i < cv->nnode; i++) {
         uint32_t ni = cv->nodes[i];
@@ -293,6 +311,7 @@ hctx *hs__cut_ctx_new(hs_kd_tree *t, size_t ncls, size_t nw, int scan) {
     x->sah = p->sah;
     hs_sah_rules_default(&x->rules, &x->sah);
     x->rules.thin = o->thin;
+    x->rules.flat = o->flat_off ? 0 : 2;
     x->rules.faces = o->faces;
     x->pool.budget = o->state_budget;
     init_pack(x);

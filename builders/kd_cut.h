@@ -31,6 +31,7 @@ typedef struct hstate {
     uint16_t sorted; /* events sorted by position */
     uint8_t dug;     /* deep cut inherited from a section-9 allowance */
     uint8_t net;     /* below a safety-net split: a cut of primitives only */
+    uint8_t stall;   /* peeling splits in a row above (kd_hier.c's stall rule) */
     uint32_t cls;    /* hs_pool class */
     /* then: uint32_t nodes[node_slots(nnode)];
      *       hs_sah_event ev[cnt[0] + 1], [cnt[1] + 1], [cnt[2] + 1]

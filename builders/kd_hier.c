@@ -54,6 +54,19 @@
  *     On courtyard and conference (1M) it never fires (fallbacks = 0).
  *     Cuts below a net split count in cut_max but not in cut_over.
  *     The build option `net` (kd_build.h) turns it off.
+ *  4b. stall rule: the net also fires before a leaf is due, at a node whose
+ *     last STALL_MAX (8) ancestors' splits were peels: each kept at least
+ *     63/64 of the weight on this side and put a little on the other, with
+ *     hierarchy nodes in the cut (kd_cut.c, stall_next; cuts of empty space
+ *     are not counted either way). That is a chain (a mesh at every level
+ *     of a fanout-1 path, each level's node box holding all the levels
+ *     below): refinement reaches only the next a levels, the best plane
+ *     peels them off, and the tree grows one peel per level down to the
+ *     depth cap, where one leaf takes the rest (a 10^5-level chain: 99,510
+ *     triangles in one leaf, C_SAM 147,843 against the soup build's 7.1).
+ *     Assumption 2 fails there in the paper's sense (the collection's tree
+ *     is a path, not a q <= Q tree), and it counts in `fallbacks` like the
+ *     net. On courtyard, conference and city it never fires (README).
  *  5. leaf: the cut's nodes are expanded down to the primitives that reach
  *     into the voxel (belongs(); every such primitive is found, so the leaf
  *     is complete). Split: each element goes below, above, or
@@ -81,6 +94,8 @@
 
 /* Safety net: the smallest weight bound (see the header comment). */
 #define NET_FLOOR 64
+/* The stall rule: peeling splits in a row before the net fires (4b). */
+#define STALL_MAX 8
 
 /* ==== refinement ======================================================== */
 
@@ -360,10 +375,8 @@ static void record_cut(hctx *x, size_t n, const hstate *s, hs_counters *c) {
  * primitives (slot 2) and decide again with the same evaluator; a split
  * found there is a soup build of this node (the children hold primitives
  * only and are marked `net`). */
-static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs_counters *c,
-                             hs_kd_decision *out, hs_err *err) {
-    if (!x->net_min || !cv->nnode || cv->wsum <= x->net_min)
-        return hs__cut_make_leaf(x, s, cv, vox, c, out, err);
+static hs_status net_decide(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs_counters *c,
+                            hs_kd_decision *out, hs_err *err) {
     cutv w = *cv;
     uint64_t nref;
     hs_status st = refine(x, &w, SIZE_MAX, vox, 2, c, &nref, err);
@@ -380,6 +393,13 @@ static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs
     return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
 }
 
+static hs_status leaf_or_net(hctx *x, hstate *s, const cutv *cv, hs_aabb vox, hs_counters *c,
+                             hs_kd_decision *out, hs_err *err) {
+    if (!x->net_min || !cv->nnode || cv->wsum <= x->net_min)
+        return hs__cut_make_leaf(x, s, cv, vox, c, out, err);
+    return net_decide(x, s, cv, vox, c, out, err);
+}
+
 static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
                         hs_kd_decision *out, hs_err *err) {
     hctx *x = vctx;
@@ -394,6 +414,10 @@ static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_c
     if (st != HS_OK) return st;
     record_cut(x, w.nel, s, c);
     if (w.nel == 0) return hs__cut_make_leaf(x, s, &w, vox, c, out, err);
+    /* The stall rule (header comment, 4b): a chain is peeling the tree. */
+    if (s->stall >= STALL_MAX && x->net_min && !s->net && w.nnode && w.wsum > x->net_min) {
+        return net_decide(x, s, &w, vox, c, out, err);
+    }
 
     hs_split sp;
     st = hs__cut_evaluate(x, &w, vox, c, &sp, err);

@@ -227,6 +227,7 @@ static hs_status init_common(hs_kd_tree *t, hs_counters *c, void **ctxp, void **
     const hs_kd_opts *o = hs__kd_opts(t);
     hs_sah_rules_default(&x->rules, &x->sah);
     x->rules.thin = o->thin;
+    x->rules.flat = o->flat_off ? 0 : 2;
     x->rules.faces = o->faces;
     x->rules.stop_at_face = 1; /* the lists hold straddlers' far events */
     x->pool.budget = o->state_budget;
@@ -329,7 +330,7 @@ static int sweep(sctx *x, const sstate *s, hs_aabb vox, hs_counters *c, sweep_be
     hs_sah_sweep3(ev, unit, s->nprims, vox, &x->rules, c, &sp);
     HS_COUNT_MAX(c, node_candidates_max, sp.candidates);
     if (!sp.found) return 0;
-    double area = hs_aabb_area(vox);
+    double area = sp.area_; /* the voxel's area, or the flat rule's (sah_eval.h) */
     b->cost = area > 0 ? 2 * sp.rank / area : sp.rank;
     b->axis = sp.axis;
     b->pos = sp.pos;

@@ -102,10 +102,47 @@ typedef enum hs_sah_part { HS_SAH_PART_VOXEL = 0 } hs_sah_part;
 typedef struct hs_sah_rules {
     const hs_sah *sah;
     int thin, faces, stop_at_face;
+    int flat; /* the flat rule (below): 0 off, 1 flat voxels, 2 thin ones too */
     hs_sah_part part;
 } hs_sah_rules;
 
-/* sah, thin = faces = 1, stop_at_face = 0, HS_SAH_PART_VOXEL. */
+/* The flat rule (hs_sah_rules.flat): straddlers must cost something in
+ * flat and thin voxels.
+ *  flat >= 1: in a voxel of zero extent on some axis (and nonzero area),
+ *     planes are costed as if that extent were HS_SAH_FLAT_EXT (1/4) of
+ *     the voxel's largest extent dmax: the children's areas and the
+ *     voxel's come from the raised extents; the planes themselves and
+ *     every other rule see the real voxel.
+ *  flat == 2, also: in a voxel whose extent on some axis is nonzero but
+ *     under HS_SAH_FLAT_REL (1/16) of dmax, holding a weight of at least
+ *     HS_SAH_FLAT_MIN (64), when the cheapest plane makes more than
+ *     HS_SAH_FLAT_STRADDLE (1/2) of the weight straddle it
+ *     (nl + nr - w > w / 2), the planes are costed again with every such
+ *     extent raised the same way, and the cheapest of that second pass is
+ *     the answer (then compared with the leaf as usual).
+ * Why: the SAH charges a straddler on both sides by the children's areas,
+ * SA_L/SA + SA_R/SA = 1 + (the new face's area) / SA. In a flat voxel that
+ * sum is exactly 1 and in a thin one next to 1, so straddlers cost nothing
+ * and any plane that separates a few elements pays: over overlapping
+ * coplanar triangles every builder grew the tree complete to the depth
+ * cap (5,000 triangles at depth 16: 129k nodes and 71.8 M references; at
+ * the default cap out of memory; 1e-3 thick, 153 M). With the raised
+ * extent a straddler costs about what it costs in a cube-like voxel.
+ * No generated family has a flat voxel (planes are strictly inside, so a
+ * child is flat only where the root is), and their thin voxels (floors,
+ * walls, the slabs the face candidates cut off sheets on a face) have few
+ * straddlers at their best plane or small weights, so their trees do not
+ * change but for a few nodes (README "Hard cases: coplanar"). The cost is
+ * a second evaluation where the second pass applies. The from-hierarchy
+ * methods use flat == 2 on cuts of primitives only (a cut node straddling
+ * a thin voxel is refined further down; weighing it here changed
+ * conference's trees by 3%). */
+#define HS_SAH_FLAT_REL 0x1p-4
+#define HS_SAH_FLAT_EXT 0.25
+#define HS_SAH_FLAT_STRADDLE 0.5
+#define HS_SAH_FLAT_MIN 64
+
+/* sah, thin = faces = 1, flat = 2, stop_at_face = 0, HS_SAH_PART_VOXEL. */
 void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah);
 
 /* Sets *s to "no candidate" (cost +inf). */

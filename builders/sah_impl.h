@@ -36,7 +36,10 @@ typedef struct axis_geom {
     const hs_sah *sah;
     double lo, hi, s12, p12; /* other axes' extents: sum and product */
     double area, cih, ki, keep;
-    double dmax; /* the voxel's largest extent */
+    double dmax;     /* the voxel's largest extent */
+    double ext[3];   /* the extents planes are costed with (sah_eval.h, the flat rule) */
+    double scale[3]; /* ext / the real extent on axes the flat rule raised, else 1 */
+    int raised;      /* the flat rule raised some extent */
     int flat, zero;
     int thin;          /* the thin-slab rules are on (hs_sah_rules.thin) */
     int slab;          /* the voxel is a slab across the axis (and thin) */
@@ -46,10 +49,30 @@ typedef struct axis_geom {
     uint32_t wlo, whi; /* planes in there pass the rules (hs_sah_wide_window) */
 } axis_geom;
 
-/* The parts of the geometry shared by the three axes (once per node). */
-static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru) {
+/* The parts of the geometry shared by the three axes (once per node):
+ * the costing extents and area under the flat rule (sah_eval.h): zero
+ * extents are raised (ru->flat >= 1), and with raise = 1 (the second
+ * pass) every thin one. */
+static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru, int raise) {
     g->sah = ru->sah;
     g->area = hs_aabb_area(vox);
+    double e[3], dm = 0;
+    for (int k = 0; k < 3; k++) {
+        e[k] = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
+        dm = e[k] > dm ? e[k] : dm;
+    }
+    g->raised = 0;
+    for (int k = 0; k < 3; k++) {
+        g->ext[k] = e[k];
+        g->scale[k] = 1.0;
+        if (ru->flat && g->area > 0 && (raise ? !(e[k] >= HS_SAH_FLAT_REL * dm) : e[k] == 0)) {
+            g->ext[k] = HS_SAH_FLAT_EXT * dm;
+            g->scale[k] = e[k] > 0 ? g->ext[k] / e[k] : 1.0;
+            g->raised = 1;
+        }
+    }
+    if (g->raised)
+        g->area = 2.0 * (g->ext[0] * g->ext[1] + g->ext[1] * g->ext[2] + g->ext[2] * g->ext[0]);
     g->flat = hs_aabb_flat(vox);
     g->zero = !(g->area > 0);
     g->cih = ru->sah->c_i * (g->zero ? 1.0 : g->area / 2);
@@ -65,9 +88,14 @@ static inline void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis, const 
     int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
     double d1 = (double)hs_vget(vox.hi, a1) - hs_vget(vox.lo, a1);
     double d2 = (double)hs_vget(vox.hi, a2) - hs_vget(vox.lo, a2);
+    g->dmax = hs_sah_max3(d1, d2, g->hi - g->lo);
+    if (g->raised) { /* the flat rule: cost with the raised extents */
+        d1 = g->ext[a1];
+        d2 = g->ext[a2];
+    }
     g->s12 = d1 + d2;
     g->p12 = d1 * d2;
-    g->dmax = hs_sah_max3(d1, d2, g->hi - g->lo);
+    if (g->raised) g->s12 *= g->scale[axis];
     g->slab = g->thin && hs_sah_slab(g->hi - g->lo, g->dmax);
     g->klo = hs_sah_fkey((float)g->lo);
     g->khi = hs_sah_fkey((float)g->hi);
@@ -80,11 +108,27 @@ static inline void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis, const 
     if (g->faces) hs_sah_face_keys((float)g->lo, (float)g->hi, &g->kin, &g->kdn);
 }
 
-static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *ru) {
+static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *ru, int raise) {
     axis_geom g;
-    hs__sah_geom_node(&g, vox, ru);
+    hs__sah_geom_node(&g, vox, ru, raise);
     hs__sah_geom_axis(&g, vox, axis, ru);
     return g;
+}
+
+/* The flat rule's test (sah_eval.h): 1 when the plane *b, found by the
+ * first pass over a voxel with a thin extent, is to be costed again with
+ * the extents raised. */
+static inline int hs__sah_flat_again(const hs_sah_rules *ru, hs_aabb vox, uint64_t wsum,
+                                     const hs_split *b) {
+    if (ru->flat < 2 || !b->found || wsum < HS_SAH_FLAT_MIN) return 0;
+    double e[3], dm = 0, lo = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        e[k] = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
+        dm = e[k] > dm ? e[k] : dm;
+        lo = e[k] < lo ? e[k] : lo;
+    }
+    if (!(lo < HS_SAH_FLAT_REL * dm) || !(lo > 0) || !(hs_aabb_area(vox) > 0)) return 0;
+    return b->nl + b->nr - (double)wsum > HS_SAH_FLAT_STRADDLE * (double)wsum;
 }
 
 static inline void hs__sah_take(const axis_geom *g, int axis, float p, int below, double nl,

@@ -141,9 +141,11 @@ static hs_status refine_axis(const hs_sah_event *e, size_t n, hs_sah_weights wt,
     }
 }
 
-hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3], hs_sah_weights wt,
-                             uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, unsigned samples,
-                             hs_sah_scratch *s, hs_counters *c, hs_split *out, hs_err *err) {
+/* One pass of the scan (raise: the flat rule's second, sah_eval.h). */
+static hs_status scan_pass(hs_sah_event *const ev[3], const size_t nev[3], hs_sah_weights wt,
+                           uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, unsigned samples,
+                           int raise, hs_sah_scratch *s, hs_counters *c, hs_split *out,
+                           hs_err *err) {
     hs_split_none(out);
     if (samples < 2 || samples > 4096)
         return hs_fail(err, HS_ERR_INPUT, "scan samples must be in 2..4096 (got %u)", samples);
@@ -158,7 +160,7 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3], hs_
     }
     uint64_t cands = 0, evs = 0;
     for (int k = 0; k < 3; k++) {
-        axis_geom g = hs__sah_geom(vox, k, ru);
+        axis_geom g = hs__sah_geom(vox, k, ru, raise);
         if (!(g.lo < g.hi)) continue;
         /* Samples strictly inside the voxel, strictly increasing (a tiny
          * voxel may hold fewer distinct floats than samples), and their
@@ -232,6 +234,17 @@ hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3], hs_
     HS_COUNT(c, candidates, cands);
     HS_COUNT(c, events, evs);
     return HS_OK;
+}
+
+hs_status hs_sah_scan_events(hs_sah_event *const ev[3], const size_t nev[3], hs_sah_weights wt,
+                             uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, unsigned samples,
+                             hs_sah_scratch *s, hs_counters *c, hs_split *out, hs_err *err) {
+    hs_status st = scan_pass(ev, nev, wt, wsum, vox, ru, samples, 0, s, c, out, err);
+    if (st != HS_OK || !hs__sah_flat_again(ru, vox, wsum, out)) return st;
+    uint64_t cands = out->candidates;
+    st = scan_pass(ev, nev, wt, wsum, vox, ru, samples, 1, s, c, out, err);
+    out->candidates += cands;
+    return st;
 }
 
 hs_status hs_sah_scan(const hs_wbox *b, size_t m, hs_aabb vox, const hs_sah_rules *ru,

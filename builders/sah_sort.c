@@ -62,6 +62,7 @@ void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah) {
     r->sah = sah;
     r->thin = 1;
     r->faces = 1;
+    r->flat = 2;
     r->part = HS_SAH_PART_VOXEL;
 }
 

@@ -120,11 +120,18 @@ void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum, 
                    const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
     uint64_t cands = 0, evs = 0;
     axis_geom g;
-    hs__sah_geom_node(&g, vox, ru);
-    for (int k = 0; k < 3; k++) {
-        if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
-        hs__sah_geom_axis(&g, vox, k, ru);
-        cands += hs__sah_sweep_axis(ev[k], wt, 0, wsum, &g, k, ru->stop_at_face, best, &evs);
+    hs_split in = *best;
+    for (int raise = 0; raise < 2; raise++) {
+        if (raise) { /* the flat rule's second pass (sah_eval.h) */
+            if (!hs__sah_flat_again(ru, vox, wsum, best)) break;
+            *best = in;
+        }
+        hs__sah_geom_node(&g, vox, ru, raise);
+        for (int k = 0; k < 3; k++) {
+            if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
+            hs__sah_geom_axis(&g, vox, k, ru);
+            cands += hs__sah_sweep_axis(ev[k], wt, 0, wsum, &g, k, ru->stop_at_face, best, &evs);
+        }
     }
     hs__sah_finish(best);
     best->candidates += cands;
