@@ -49,23 +49,19 @@ typedef struct axis_geom {
     uint32_t wlo, whi; /* planes in there pass the rules (hs_sah_wide_window) */
 } axis_geom;
 
-/* The parts of the geometry shared by the three axes (once per node):
- * the costing extents and area under the flat rule (sah_eval.h): zero
- * extents are raised (ru->flat >= 1), and with raise = 1 (the second
- * pass) every thin one. */
-static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru, int raise) {
-    g->sah = ru->sah;
-    g->area = hs_aabb_area(vox);
+/* The flat rule's raised extents (sah_eval.h) into g: the zero extents,
+ * and with raise = 1 every thin one; sets g->raised and g->area when one
+ * was raised. */
+static inline void hs__sah_raise(axis_geom *g, hs_aabb vox, int raise) {
     double e[3], dm = 0;
     for (int k = 0; k < 3; k++) {
         e[k] = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
         dm = e[k] > dm ? e[k] : dm;
     }
-    g->raised = 0;
     for (int k = 0; k < 3; k++) {
         g->ext[k] = e[k];
         g->scale[k] = 1.0;
-        if (ru->flat && g->area > 0 && (raise ? !(e[k] >= HS_SAH_FLAT_REL * dm) : e[k] == 0)) {
+        if (raise ? !(e[k] >= HS_SAH_FLAT_REL * dm) : e[k] == 0) {
             g->ext[k] = HS_SAH_FLAT_EXT * dm;
             g->scale[k] = e[k] > 0 ? g->ext[k] / e[k] : 1.0;
             g->raised = 1;
@@ -73,7 +69,18 @@ static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rul
     }
     if (g->raised)
         g->area = 2.0 * (g->ext[0] * g->ext[1] + g->ext[1] * g->ext[2] + g->ext[2] * g->ext[0]);
+}
+
+/* The parts of the geometry shared by the three axes (once per node):
+ * the costing area under the flat rule (sah_eval.h): zero extents are
+ * raised (ru->flat >= 1), and with raise = 1 (the second pass) every thin
+ * one. */
+static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru, int raise) {
+    g->sah = ru->sah;
+    g->area = hs_aabb_area(vox);
     g->flat = hs_aabb_flat(vox);
+    g->raised = 0;
+    if (ru->flat && (raise || g->flat) && g->area > 0) hs__sah_raise(g, vox, raise);
     g->zero = !(g->area > 0);
     g->cih = ru->sah->c_i * (g->zero ? 1.0 : g->area / 2);
     g->ki = ru->sah->k_i;
@@ -120,15 +127,18 @@ static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *
  * the extents raised. */
 static inline int hs__sah_flat_again(const hs_sah_rules *ru, hs_aabb vox, uint64_t wsum,
                                      const hs_split *b) {
-    if (ru->flat < 2 || !b->found || wsum < HS_SAH_FLAT_MIN) return 0;
-    double e[3], dm = 0, lo = INFINITY;
+    /* The test that is false at nearly every node of ordinary scenes
+     * first (a well-predicted branch). */
+    if (ru->flat < 2 || !b->found) return 0;
+    if (!(b->nl + b->nr - (double)wsum > HS_SAH_FLAT_STRADDLE * (double)wsum)) return 0;
+    if (wsum < HS_SAH_FLAT_MIN || !(hs_aabb_area(vox) > 0)) return 0;
+    double dm = 0, lo = INFINITY;
     for (int k = 0; k < 3; k++) {
-        e[k] = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
-        dm = e[k] > dm ? e[k] : dm;
-        lo = e[k] < lo ? e[k] : lo;
+        double e = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
+        dm = e > dm ? e : dm;
+        lo = e < lo ? e : lo;
     }
-    if (!(lo < HS_SAH_FLAT_REL * dm) || !(lo > 0) || !(hs_aabb_area(vox) > 0)) return 0;
-    return b->nl + b->nr - (double)wsum > HS_SAH_FLAT_STRADDLE * (double)wsum;
+    return lo < HS_SAH_FLAT_REL * dm && lo > 0;
 }
 
 static inline void hs__sah_take(const axis_geom *g, int axis, float p, int below, double nl,

@@ -28,7 +28,8 @@ static hs_scene *coplanar(uint32_t n, double thick, uint32_t meshes, uint64_t se
     uint32_t root = hs_scene_add_node(s, "coplanar", NULL, HS_NONE);
     for (uint32_t g = 0; g < meshes; g++) {
         tl_mesh m = {0};
-        uint32_t lo = (uint32_t)((uint64_t)n * g / meshes), hi = (uint32_t)((uint64_t)n * (g + 1) / meshes);
+        uint32_t lo = (uint32_t)((uint64_t)n * g / meshes),
+                 hi = (uint32_t)((uint64_t)n * (g + 1) / meshes);
         for (uint32_t i = lo; i < hi; i++) {
             uint32_t v[3];
             for (int k = 0; k < 3; k++) {
@@ -176,8 +177,8 @@ static void coplanar_case(uint32_t n, double thick, unsigned depth, double refs_
         printf("%s n=%u thick=%g: %llu nodes, %llu refs (%.1f per triangle), depth %llu of %u, "
                "C_SAM/K_I %.1f\n",
                hs_kd_method_name(all_methods[mi]), n, thick, (unsigned long long)t->nodes,
-               (unsigned long long)t->refs, (double)t->refs / n,
-               (unsigned long long)t->depth_max, t->params.max_depth, k);
+               (unsigned long long)t->refs, (double)t->refs / n, (unsigned long long)t->depth_max,
+               t->params.max_depth, k);
         CHECK_MSG((double)t->refs <= refs_per_tri * n, "%s: %llu refs for %u triangles",
                   hs_kd_method_name(all_methods[mi]), (unsigned long long)t->refs, n);
         /* A tree that helps: cheaper than one leaf of everything. */
@@ -245,8 +246,8 @@ static void chain_case(uint32_t levels, int net) {
         uint32_t l = max_leaf(t->root);
         printf("chain %u %s: C_SAM/K_I %.2f (sort %.2f), largest leaf %u (sort %u), "
                "fallbacks %llu, depth %llu\n",
-               levels, hs_kd_method_name(ms[mi]), k, kref, l, lref,
-               (unsigned long long)c.fallbacks, (unsigned long long)t->depth_max);
+               levels, hs_kd_method_name(ms[mi]), k, kref, l, lref, (unsigned long long)c.fallbacks,
+               (unsigned long long)t->depth_max);
         CHECK(net ? c.fallbacks > 0 : c.fallbacks == 0);
         CHECK_MSG(l <= 2 * lref + 32, "largest leaf %u vs sort's %u", l, lref);
         CHECK_MSG(k <= 2 * kref, "C_SAM/K_I %.2f vs sort's %.2f", k, kref);
@@ -298,8 +299,8 @@ static int write_scene(int argc, char **argv) {
 
 int main(int argc, char **argv) {
     static const hs_test_case cases[] = {
-        HS_CASE(coplanar_flat),    HS_CASE(coplanar_thick), HS_CASE(coplanar_default_cap),
-        HS_CASE(coplanar_rule_off), HS_CASE(chain_1k),      HS_CASE(chain_20k)};
+        HS_CASE(coplanar_flat),     HS_CASE(coplanar_thick), HS_CASE(coplanar_default_cap),
+        HS_CASE(coplanar_rule_off), HS_CASE(chain_1k),       HS_CASE(chain_20k)};
     if (argc >= 2 && strcmp(argv[1], "write") == 0) return write_scene(argc, argv);
     return hs_test_main(argc, argv, cases, sizeof cases / sizeof cases[0]);
 }
