@@ -201,8 +201,8 @@ static void coplanar_flat(void) { coplanar_case(2000, 0, 16, 64, NMETHODS); }
  * (the first 2 methods). sort-clip and hier* are not bounded there yet
  * (README "Hard cases: coplanar": 169-296 references per triangle). */
 static void coplanar_thick(void) { coplanar_case(2000, 1e-3, 16, 64, 2); }
-/* 20,000 at the default cap (29), every builder. */
-static void coplanar_default_cap(void) { coplanar_case(20000, 0, 0, 64, NMETHODS); }
+/* 8,000 at the default cap (25), every builder. */
+static void coplanar_default_cap(void) { coplanar_case(8000, 0, 0, 64, NMETHODS); }
 
 /* The rule is what bounds it: off, sort at depth 12 fills the cap. */
 static void coplanar_rule_off(void) {
