@@ -54,6 +54,8 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
  *  thin          1: the thin-slab and slab rules of sah_eval.h (default)
  *  faces         1: the face candidates of sah_eval.h (default)
  *  net           hier*: 1: the safety net of kd_hier.c (default)
+ *  flat_off      1: the flat rule of sah_eval.h is off (0, the zero
+ *                value, is the default: on)
  *  audit         hier*: NULL, or the locality audit of kd_hier.h (the
  *                caller owns it; it must outlive the tree)
  *  record        hier*: NULL, or the build record of build_record.h
@@ -64,7 +66,7 @@ uint32_t *hs__kd_refs(hs_kd_tree *t, uint32_t n);
 struct hs_kd_hier_audit;
 struct hs_build_record;
 typedef struct hs_kd_opts {
-    int thin, faces, net;
+    int thin, faces, net, flat_off;
     struct hs_kd_hier_audit *audit;
     const struct hs_build_record *record;
     uint64_t state_budget;
