@@ -543,24 +543,11 @@ static hs_status temporal_build(const hs_accel_builder *b, const hs_hier *h,
 #define PREV_OPTS (HS__BVH_OPTS_COMMON | HS_AOPT_PREV)
 
 const hs_accel_builder hs__bvh_refit_builder = {
-    "bvh-refit",
-    "bvh",
-    "the previous frame's BVH (prev) with every box refitted to this frame; bvh-binned "
-    "without one",
-    PREV_OPTS,
-    0,
-    refit_defaults,
-    refit_build,
-    NULL};
+    "bvh-refit", "bvh", "the previous frame's BVH, boxes refitted (anim; scratch without one)",
+    PREV_OPTS,   0,     refit_defaults,
+    refit_build, NULL};
 
 const hs_accel_builder hs__bvh_temporal_builder = {
-    "bvh-temporal",
-    "bvh",
-    "the previous frame's BVH refitted to this frame as the input hierarchy: its sound "
-    "subtrees of <= a (default 64) primitives kept, a full SAH over them (paper section "
-    "9); bvh-binned without one",
-    PREV_OPTS,
-    0,
-    temporal_defaults,
-    temporal_build,
-    NULL};
+    "bvh-temporal", "bvh", "rebuilt over the previous frame's refitted BVH (sec. 9; anim)",
+    PREV_OPTS,      0,     temporal_defaults,
+    temporal_build, NULL};

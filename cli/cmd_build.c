@@ -7,10 +7,10 @@
 
 static void help(FILE *f) {
     fprintf(f,
-            "usage: hiersah build FILE|--family F [--kd M] [options] [--json]\n"
+            "usage: hiersah build FILE|--family F [--kd M|--bvh M] [options] [--json]\n"
             "                     [--validate] [--dump tree.json [--dump-triangles]]\n"
-            "\nBuilds a k-d tree and prints build time, the work counters, C_SAM and\n"
-            "q (for the tree's SAH set and for the default and pbrt sets), depth,\n"
+            "\nBuilds a k-d tree or a BVH and prints build time, the work counters,\n"
+            "C_SAM and q (for the tree's SAH set and for the default and pbrt sets), depth,\n"
             "leaf sizes and references per primitive. A --lazy tree is left with\n"
             "its root unbuilt unless --expand-all is given.\n\n%s\n%s"
             "  --expand-all       lazy: expand every node after the build\n"

@@ -12,7 +12,7 @@ static void help_trace(FILE *f) {
     fprintf(f,
             "usage: hiersah trace FILE|--family F [--kd M] [options] [--view V]...\n"
             "                     [--res WxH] [--threads T] [--json]\n"
-            "\nBuilds a k-d tree and traces the primary rays of one or more views.\n"
+            "\nBuilds a k-d tree or BVH and traces the primary rays of one or more views.\n"
             "Prints rays/s, hits, nodes and triangles per ray; for a --lazy tree\n"
             "also the nodes the rays built, n, v (distinct primitives referenced by\n"
             "built leaves) and the distinct primitives hit.\n\n%s\n%s"
@@ -155,7 +155,7 @@ static void help_render(FILE *f) {
     fprintf(f,
             "usage: hiersah render FILE|--family F [--kd M] [options] -o IMAGE.png\n"
             "                      [--heatmap] [--view V] [--res WxH]\n"
-            "\nBuilds a k-d tree and writes a shaded image of a view, or with\n"
+            "\nBuilds a k-d tree or BVH and writes a shaded image of a view, or with\n"
             "--heatmap the per-pixel traversal cost (nodes visited + triangles\n"
             "tested) with a colour scale.\n\n%s\n%s"
             "  --view V           near (default) | far | a view name\n"

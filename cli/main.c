@@ -15,7 +15,7 @@ typedef struct verb {
 static const verb verbs[] = {
     {"gen", cmd_gen, "generate a scene family and write it as glTF"},
     {"info", cmd_info, "print a scene's statistics and its input hierarchy"},
-    {"build", cmd_build, "build a k-d tree: time, work counters, C_SAM, q"},
+    {"build", cmd_build, "build a k-d tree or BVH: time, work counters, C_SAM, q"},
     {"trace", cmd_trace, "build and trace a view: rays/s, hits, cost per ray, v"},
     {"render", cmd_render, "write a shaded image or a traversal-cost heatmap"},
     {"table1", cmd_table1, "the paper's Table 1: lazy x scan x hier on near and far views"},
@@ -33,16 +33,19 @@ static const verb verbs[] = {
 static void usage(FILE *f) {
     fprintf(f, "usage: hiersah VERB [options]   (hiersah VERB --help for a verb)\n"
                "\n"
-               "hiersah builds SAH k-d trees from scene hierarchies, eagerly\n"
-               "and lazily, counts the work of every build, and checks the\n"
+               "hiersah builds SAH k-d trees and BVHs from scene hierarchies,\n"
+               "eagerly and lazily, counts the work of every build, and checks the\n"
                "claims of Hunt, Mark & Fussell 2007 on real and generated\n"
                "scenes.\n\nverbs:\n");
     for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
         fprintf(f, "  %-10s %s\n", verbs[i].name, verbs[i].summary);
-    fprintf(f, "\nbuilders (--kd M):\n");
-    for (size_t i = 0; i < hs_accel_builder_count(); i++) {
-        const hs_accel_builder *b = hs_accel_builder_at(i);
-        fprintf(f, "  %-10s %s\n", b->name, b->help);
+    static const char *const st[2][2] = {{"kd", "--kd M"}, {"bvh", "--bvh M"}};
+    for (int k = 0; k < 2; k++) {
+        fprintf(f, "\n%s builders (%s):\n", st[k][0], st[k][1]);
+        for (size_t i = 0; i < hs_accel_builder_count(); i++) {
+            const hs_accel_builder *b = hs_accel_builder_at(i);
+            if (!strcmp(b->structure, st[k][0])) fprintf(f, "  %-12s %s\n", b->name, b->help);
+        }
     }
     fprintf(f, "\n  --help     this text\n  --version  print the version\n"
                "\nexit status: 0 ok, 1 a checked claim failed, 2 bad input or "
