@@ -111,7 +111,11 @@ const hs_accel_builder **cli_builder_list(const cli_args *a, const char *opt, co
         if (group) {
             for (size_t j = 0; j < hs_accel_builder_count() && nf < 64; j++) {
                 const hs_accel_builder *b = hs_accel_builder_at(j);
-                if (!st || !strcmp(b->structure, st)) found[nf++] = b;
+                /* Groups leave out the builders that need a previous frame
+                 * (HS_AOPT_PREV: hiersah anim measures them): alone they
+                 * would repeat a scratch build under another name. */
+                if ((!st || !strcmp(b->structure, st)) && !(b->options & HS_AOPT_PREV))
+                    found[nf++] = b;
             }
             if (!nf) cli_die(a, CLI_USAGE, "%s: no %s builder is registered", opt, it[i]);
         } else {
