@@ -52,7 +52,8 @@ enum { HS_BVH_LEAF = 3, HS_BVH_UNBUILT = 4 }; /* kinds 0..2: inner, split axis *
 typedef struct hs_bvh_node {
     hs_aabb box;    /* first: the slab test loads it as two unaligned SSE words */
     uint32_t kind;  /* atomic: 0..2 inner (axis), HS_BVH_LEAF, HS_BVH_UNBUILT */
-    uint32_t count; /* leaf: references; unbuilt: depth */
+    uint32_t count; /* leaf: references; unbuilt: depth; inner: 0, or (bvh-temporal)
+                       the float bits of its area when made */
     union {
         struct hs_bvh_node *child; /* inner: child[0], child[1] */
         uint32_t *refs;            /* leaf */

@@ -9,24 +9,25 @@
  *                recomputes every box from this frame's triangles, bottom
  *                up: O(n) with no split decision. Its quality drifts as
  *                things move (measured by `hiersah anim`).
- *  bvh-temporal  refits the previous BVH the same way, reads it as the
- *                input hierarchy (a binary tree whose leaves hold the
- *                leaf triangles, numbered breadth first with each
- *                subtree's triangles contiguous, as scenes/hier.h lays a
- *                hierarchy out) and builds over it with bvh-hier and a
- *                small cut (a, default 4): the refitted tree is a good
- *                hierarchy of this frame, so the build is O(n) with small
- *                constants and repairs what the motion spoiled. The
- *                result's leaves are mapped back to this frame's triangle
- *                ids.
+ *  bvh-temporal  refits the previous BVH the same way and rebuilds over it
+ *                as the input hierarchy: the refitted subtrees that are
+ *                still sound and small (at most a primitives, default 64)
+ *                are kept whole, everything else is regrouped by a full
+ *                SAH over that frontier (see "bvh-temporal" below): O(n)
+ *                for the refit plus an SAH build over about n / a
+ *                elements where little changed. 100 frames of anim at
+ *                100k: 7.5x less work than bvh-binned, C_SAM within 4.5%
+ *                (README "anim").
  * Without a previous structure (prev NULL) both build from scratch with
  * bvh-binned (its defaults for bins), so that every registered builder can
  * build any scene; the figures say which happened (refits = 0).
  * Counters: refits (one per node whose box is recomputed) and
- * prims_touched (one per triangle read) for the refit; bvh-hier's own
- * counters for the rebuild.
- * Ownership and thread-safety as bvh.h; the temporary hierarchy lives
- * only during the build. */
+ * prims_touched (one per triangle read) for the refit; candidates, events,
+ * sorted, sort_work, sift and refinements for the rebuild, as the other
+ * builders count them; nodes, leaves and leaf_refs for every node of the
+ * result, kept ones included.
+ * Ownership and thread-safety as bvh.h; the refitted copy lives only
+ * during the build. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
