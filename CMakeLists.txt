@@ -83,6 +83,9 @@ target_link_libraries(hs_scenes PRIVATE hs_dep_tinygltf hs_dep_geographiclib PUB
 
 file(GLOB HS_BUILDERS_SRC CONFIGURE_DEPENDS builders/*.c)
 file(GLOB HS_ANALYSIS_SRC CONFIGURE_DEPENDS analysis/*.c)
+if(NOT HS_HAVE_EMBREE)
+  list(FILTER HS_ANALYSIS_SRC EXCLUDE REGEX "/peer_embree\\.c$")
+endif()
 file(GLOB HS_PROOFS_SRC CONFIGURE_DEPENDS proofs_check/*.c proofs_check/*.cpp)
 file(GLOB HS_CLI_SRC CONFIGURE_DEPENDS cli/*.c)
 
@@ -109,7 +112,15 @@ function(hs_module_set sfx counters exe)
     set(private INTERFACE)
   endif()
   hs_module_include(hs_analysis${sfx} analysis ${scope})
-  target_link_libraries(hs_analysis${sfx} ${scope} hs_builders${sfx} m ${private} hs_dep_png)
+  target_link_libraries(hs_analysis${sfx} ${scope} hs_builders${sfx} m ${private} hs_dep_png
+                        hs_dep_embree)
+  # HS_HAVE_EMBREE: 1 when the optional Embree peer is compiled in
+  # (cmake/deps.cmake, analysis/peer_embree.h).
+  if(HS_HAVE_EMBREE)
+    target_compile_definitions(hs_analysis${sfx} ${scope} HS_HAVE_EMBREE=1)
+  else()
+    target_compile_definitions(hs_analysis${sfx} ${scope} HS_HAVE_EMBREE=0)
+  endif()
   set(top hs_analysis${sfx})
   if(HS_PROOFS_SRC)
     add_library(hs_proofs${sfx} STATIC ${HS_PROOFS_SRC})

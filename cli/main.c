@@ -21,6 +21,8 @@ static const verb verbs[] = {
     {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
     {"check", cmd_check,
      "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
+    {"bench", cmd_bench,
+     "every builder side by side: lean build time, work, C_SAM, rays/s; Embree"},
 };
 
 static void usage(FILE *f) {

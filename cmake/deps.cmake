@@ -43,12 +43,34 @@ endif()
 add_library(hs_dep_png INTERFACE)
 target_link_libraries(hs_dep_png INTERFACE PNG::PNG)
 
-# Optional peer for side-by-side benchmarks only.
-find_library(EMBREE_LIB embree3)
-find_path(EMBREE_HEADER embree3/rtcore.h)
-if(EMBREE_LIB AND EMBREE_HEADER)
-  set(HS_HAVE_EMBREE ON)
-  message(STATUS "Embree 3 found: benchmarks will compare against it")
-else()
+# Optional peer for side-by-side benchmarks only (`hiersah bench --peer
+# embree`, analysis/peer_embree.c): Embree 3 (libembree-dev), found by its
+# CMake package or, failing that, by library and header. Nothing needs it:
+# without it analysis/peer_embree.c is left out and HS_HAVE_EMBREE is 0.
+# -DHS_WITH_EMBREE=OFF leaves it out even when it is installed.
+option(HS_WITH_EMBREE "Compile in the optional Embree peer when it is installed" ON)
+add_library(hs_dep_embree INTERFACE)
+if(HS_WITH_EMBREE)
+  find_package(embree 3 QUIET)
+endif()
+if(NOT HS_WITH_EMBREE)
   set(HS_HAVE_EMBREE OFF)
+  message(STATUS "Embree peer left out (HS_WITH_EMBREE=OFF)")
+elseif(embree_FOUND AND TARGET embree)
+  set(HS_HAVE_EMBREE ON)
+  target_link_libraries(hs_dep_embree INTERFACE embree)
+  message(STATUS "Embree ${embree_VERSION} found: `hiersah bench --peer embree` compares against it")
+else()
+  find_library(EMBREE_LIB embree3)
+  find_path(EMBREE_HEADER embree3/rtcore.h)
+  if(EMBREE_LIB AND EMBREE_HEADER)
+    set(HS_HAVE_EMBREE ON)
+    target_include_directories(hs_dep_embree INTERFACE ${EMBREE_HEADER})
+    target_link_libraries(hs_dep_embree INTERFACE ${EMBREE_LIB})
+    message(STATUS "Embree 3 found (${EMBREE_LIB}): `hiersah bench --peer embree` compares against it")
+  else()
+    set(HS_HAVE_EMBREE OFF)
+    message(STATUS "Embree 3 not found: `hiersah bench --peer embree` is off "
+                   "(apt-get install libembree-dev, then reconfigure)")
+  endif()
 endif()
