@@ -183,7 +183,7 @@ static void print_ratio_matrix(const hs_bench *b, int which, const char *title) 
                        : which == 1 ? hs_bench_mrays(b, i) / hs_bench_mrays(b, k)
                                     : r->c_sam / p->c_sam;
             if (isfinite(x))
-                printf(" %*.2fx", which == 0 ? 10 : 11, x);
+                printf(" %*.3gx", which == 0 ? 10 : 11, x);
             else
                 printf(" %*s", which == 0 ? 11 : 12, "-");
         }

@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 source scripts/setup.sh
 hs_setup
 cmake -S . -B build-release -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build-release -j "$(nproc)" --target hiersah hiersah-lean bench_kd >/dev/null
+cmake --build build-release -j "$(nproc)" --target hiersah hiersah-lean >/dev/null
 hs=build-release/hiersah
 lean=build-release/hiersah-lean
 o=out/measure
@@ -24,7 +24,10 @@ if [ -z "$ARGS" ] || want scale; then
     run wide10m.txt $hs info --family wide --n 10M
 fi
 if [ -z "$ARGS" ] || want bench; then
-    run bench_kd.txt build-release/analysis/bench/bench_kd --n 1000000 --repeat 3
+    # The Embree rows only when libembree-dev is installed (an optional peer).
+    peer=(); [ -e /usr/include/embree3/rtcore.h ] && peer=(--peer embree)
+    run bench-courtyard.txt $hs bench courtyard --n 1000000 --repeat 3 "${peer[@]}"
+    run bench-conference.txt $hs bench conference --n 1000000 --repeat 3 "${peer[@]}"
     run trace1m.txt $lean trace --family courtyard --n 1M --kd sort --view near --view far --threads 1
 fi
 if [ -z "$ARGS" ] || want table1; then

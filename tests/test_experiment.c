@@ -1,12 +1,11 @@
 /* tests/test_experiment.c: the experiment modules (analysis/table1.h,
- * analysis/sweep.h, analysis/kdbench.h) on tiny generated scenes, and the
+ * analysis/sweep.h) on tiny generated scenes, and the
  * lean-child timing protocol (analysis/leanrun.h). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis/kdbench.h"
 #include "analysis/leanrun.h"
 #include "analysis/metrics.h"
 #include "analysis/sweep.h"
@@ -531,40 +530,6 @@ static void lean_child(void) {
     CHECK_MSG(strstr(err.msg, "/nonexistent/hiersah-lean"), "%s", err.msg);
 }
 
-/* ---- The k-d bench on a tiny scene: its rows are the builders' trees. */
-static void kdbench_small(void) {
-    hs_kdbench b;
-    hs_err err = {{0}};
-    CHECK_OK(hs_kdbench_run("courtyard", 5000, 2, 24, 16, &b, &err), &err);
-    CHECK(tiny_scene("courtyard", 5000));
-    CHECK_EQ_U(b.ntris, g_hier->ntris);
-    /* The rows: every registered k-d builder but the example "median",
-     * sort first. */
-    const hs_accel_builder *bs[HS_KDBENCH_MAX];
-    size_t nb = hs_kdbench_builders(bs, HS_KDBENCH_MAX);
-    static const char *const want[] = {"sort", "sort-clip", "scan", "hier", "hier-scan"};
-    CHECK_EQ_U(nb, 5);
-    CHECK_EQ_U(b.nrows, nb);
-    for (size_t m = 0; m < nb && m < 5; m++) CHECK(!strcmp(bs[m]->name, want[m]));
-    for (unsigned m = 0; m < b.nrows; m++) {
-        const hs_kdbench_row *r = &b.row[m];
-        CHECK(r->builder == bs[m]);
-        CHECK(r->build_s > 0 && r->mrays > 0 && r->cost_ray > 0);
-        hs_accel *t;
-        CHECK_OK(hs_accel_build(bs[m], g_hier, NULL, NULL, &t, &err), &err);
-        hs_kd_cost c;
-        hs_status st = hs_metrics_cost(t, &t->params.sah, &c, &err);
-        hs_accel_stats as;
-        hs_accel_stats_get(t, &as);
-        hs_accel_free(t);
-        CHECK_OK(st, &err);
-        CHECK_EQ_U(r->nodes, as.nodes);
-        CHECK(r->csam == c.c_sam);
-    }
-    tiny_free();
-    CHECK(hs_kdbench_run("nosuch", 3000, 1, 8, 8, &b, &err) != HS_OK && strstr(err.msg, "nosuch"));
-}
-
 HS_TEST_MAIN(HS_CASE(table1_cells), HS_CASE(table1_ratios), HS_CASE(table1_json), HS_CASE(sweep_n),
              HS_CASE(sweep_n_lazy), HS_CASE(sweep_v), HS_CASE(sweep_bad), HS_CASE(lean_parse),
-             HS_CASE(lean_malformed), HS_CASE(lean_child), HS_CASE(kdbench_small))
+             HS_CASE(lean_malformed), HS_CASE(lean_child))
