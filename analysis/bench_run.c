@@ -205,13 +205,16 @@ static hs_status time_ours(hs_bench *b, hs_bench_row *r, const hs_hier *h, const
     hs_accel *keep = NULL;
     hs_status st = HS_OK;
     for (unsigned k = 0; k < b->repeat && st == HS_OK; k++) {
+        /* The previous tree goes first, as for the peers (time_peer): no
+         * build runs with another 10^6-triangle structure alive. */
+        hs_accel_free(keep);
+        keep = NULL;
         hs_accel *t = NULL;
         double t0 = hs_now();
         st = hs_accel_build(r->builder, h, &p, NULL, &t, err);
         double dt = hs_now() - t0;
         if (st != HS_OK) break;
         if (!(dt >= r->build_s)) r->build_s = dt;
-        hs_accel_free(keep);
         keep = t;
     }
     for (unsigned k = 0; k < b->repeat && st == HS_OK; k++) {
