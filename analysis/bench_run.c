@@ -199,84 +199,80 @@ hs_status hs_bench_count(hs_bench *b, const hs_scene *s, const hs_hier *h, const
 
 /* ==== times ============================================================= */
 
-static hs_status time_ours(hs_bench *b, hs_bench_row *r, const hs_hier *h, const hs_view *view,
+/* One pass of row r: one build, then one trace of what it built; the
+ * fastest of the passes is kept. */
+static hs_status pass_ours(hs_bench *b, hs_bench_row *r, const hs_hier *h, const hs_view *view,
                            hs_err *err) {
     hs_accel_params p = eager_params(r->builder);
-    hs_accel *keep = NULL;
-    hs_status st = HS_OK;
-    for (unsigned k = 0; k < b->repeat && st == HS_OK; k++) {
-        /* The previous tree goes first, as for the peers (time_peer): no
-         * build runs with another 10^6-triangle structure alive. */
-        hs_accel_free(keep);
-        keep = NULL;
-        hs_accel *t = NULL;
-        double t0 = hs_now();
-        st = hs_accel_build(r->builder, h, &p, NULL, &t, err);
-        double dt = hs_now() - t0;
-        if (st != HS_OK) break;
+    hs_accel *t = NULL;
+    double t0 = hs_now();
+    hs_status st = hs_accel_build(r->builder, h, &p, NULL, &t, err);
+    double dt = hs_now() - t0;
+    if (st == HS_OK) {
         if (!(dt >= r->build_s)) r->build_s = dt;
-        keep = t;
-    }
-    for (unsigned k = 0; k < b->repeat && st == HS_OK; k++) {
         hs_trace_stats ts;
-        st = hs_view_trace(keep, view, b->w, b->h, 1, NULL, NULL, NULL, &ts, err);
+        st = hs_view_trace(t, view, b->w, b->h, 1, NULL, NULL, NULL, &ts, err);
         if (st == HS_OK && !(ts.seconds >= r->trace_s)) r->trace_s = ts.seconds;
     }
     if (st != HS_OK) hs_err_prefix(err, r->name);
-    hs_accel_free(keep);
+    hs_accel_free(t);
     return st;
 }
 
 #if HS_HAVE_EMBREE
-static hs_status time_peer(hs_bench *b, hs_embree *e, unsigned k, const hs_scene *s,
+static hs_status pass_peer(hs_bench *b, hs_embree *e, unsigned k, const hs_scene *s,
                            const hs_hier *h, const hs_camera *cam, hs_err *err) {
     hs_bench_row *r = &b->row[b->nours + k];
-    hs_embree_accel *keep = NULL;
-    hs_status st = HS_OK;
-    for (unsigned i = 0; i < b->repeat && st == HS_OK; i++) {
-        hs_embree_accel *a = NULL;
-        double dt;
-        /* Free the previous one first: two copies of a 10^6-triangle
-         * structure would change what malloc does for the second. */
-        hs_embree_free(keep);
-        keep = NULL;
-        st = hs_embree_build(e, k, s, h, &b->sah, &a, &dt, err);
-        if (st != HS_OK) break;
+    hs_embree_accel *a = NULL;
+    double dt;
+    hs_status st = hs_embree_build(e, k, s, h, &b->sah, &a, &dt, err);
+    if (st == HS_OK) {
         if (!(dt >= r->build_s)) r->build_s = dt;
-        keep = a;
+        if (r->traced) {
+            double ts;
+            uint64_t hits;
+            st = hs_embree_trace(a, cam, &ts, &hits, err);
+            if (st == HS_OK && !(ts >= r->trace_s)) r->trace_s = ts;
+        }
     }
-    for (unsigned i = 0; i < b->repeat && st == HS_OK && r->traced; i++) {
-        double ts;
-        uint64_t hits;
-        st = hs_embree_trace(keep, cam, &ts, &hits, err);
-        if (st == HS_OK && !(ts >= r->trace_s)) r->trace_s = ts;
-    }
-    hs_embree_free(keep);
+    hs_embree_free(a);
     return st;
 }
 #endif
 
+/* `repeat` passes over all rows, each row built and traced once per pass
+ * with nothing else alive: a change of machine load during the run then
+ * falls on every row alike instead of on the rows timed at that moment,
+ * and the fastest of a row's passes is kept. */
 hs_status hs_bench_time(hs_bench *b, const hs_scene *s, const hs_hier *h, const hs_view *view,
                         FILE *progress, hs_err *err) {
     b->ntris = h->ntris;
     hs_status st = HS_OK;
-    for (unsigned i = 0; i < b->nours && st == HS_OK; i++) {
-        progress_line(progress, "timing", b, i);
-        st = time_ours(b, &b->row[i], h, view, err);
-    }
 #if HS_HAVE_EMBREE
-    if (st != HS_OK || b->nrows == b->nours) return st;
     hs_camera cam;
-    st = hs_camera_init(&cam, view, b->w, b->h, err);
     hs_embree *e = NULL;
-    if (st == HS_OK) st = hs_embree_open(&e, err);
-    for (unsigned i = b->nours; i < b->nrows && st == HS_OK; i++) {
-        progress_line(progress, "timing", b, i);
-        st = time_peer(b, e, i - b->nours, s, h, &cam, err);
+    if (b->nrows > b->nours) {
+        st = hs_camera_init(&cam, view, b->w, b->h, err);
+        if (st == HS_OK) st = hs_embree_open(&e, err);
     }
-    hs_embree_close(e);
 #else
     (void)s;
+#endif
+    for (unsigned k = 0; k < b->repeat && st == HS_OK; k++)
+        for (unsigned i = 0; i < b->nrows && st == HS_OK; i++) {
+            if (progress) {
+                fprintf(progress, "hiersah bench: timing %s (%u/%u), pass %u/%u\n", b->row[i].name,
+                        i + 1, b->nrows, k + 1, b->repeat);
+                fflush(progress);
+            }
+            if (i < b->nours) st = pass_ours(b, &b->row[i], h, view, err);
+#if HS_HAVE_EMBREE
+            else
+                st = pass_peer(b, e, i - b->nours, s, h, &cam, err);
+#endif
+        }
+#if HS_HAVE_EMBREE
+    hs_embree_close(e);
 #endif
     return st;
 }

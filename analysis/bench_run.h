@@ -9,9 +9,12 @@
  *                   the view (hits, nodes + triangles per ray); each Embree
  *                   row once (C_SAM of the rtcBuildBVH rows by our metric,
  *                   hits of the traced rows);
- *   hs_bench_time   every row `repeat` times: the fastest build and the
- *                   fastest single-threaded trace of the view (rays/s), all
- *                   rows in the same process one after another.
+ *   hs_bench_time   `repeat` passes over all rows in the same process, each
+ *                   row built once and its tree traced once (one thread)
+ *                   per pass with no other structure alive: the fastest
+ *                   build and the fastest trace of the view (rays/s) of
+ *                   its passes. Interleaving puts a change of machine load
+ *                   on every row alike.
  * A lazy builder is built eagerly (params.lazy = 0): the bench compares
  * whole builds.
  *
