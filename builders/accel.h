@@ -193,6 +193,14 @@ const hs_accel_builder *hs_accel_builder_find(const char *st, const char *name);
 char *hs_accel_builder_names(const char *st, const char *sep, char *buf, size_t cap);
 /* p = b's defaults. */
 void hs_accel_params_default(const hs_accel_builder *b, hs_accel_params *p);
+/* 1 if b builds a scene on its own, 0 if it is made to build from a
+ * previous frame's structure (HS_AOPT_PREV: hiersah anim measures it; with
+ * no previous frame it repeats a scratch build under its own name). Lists
+ * of "every builder" (bench, pareto and sweep groups, robust) take the
+ * standalone ones; they are registered before the others. */
+static inline int hs_accel_builder_standalone(const hs_accel_builder *b) {
+    return b && !(b->options & HS_AOPT_PREV);
+}
 
 /* ==== using a structure ================================================ */
 

@@ -114,7 +114,7 @@ const hs_accel_builder **cli_builder_list(const cli_args *a, const char *opt, co
                 /* Groups leave out the builders that need a previous frame
                  * (HS_AOPT_PREV: hiersah anim measures them): alone they
                  * would repeat a scratch build under another name. */
-                if ((!st || !strcmp(b->structure, st)) && !(b->options & HS_AOPT_PREV))
+                if ((!st || !strcmp(b->structure, st)) && hs_accel_builder_standalone(b))
                     found[nf++] = b;
             }
             if (!nf) cli_die(a, CLI_USAGE, "%s: no %s builder is registered", opt, it[i]);

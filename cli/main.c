@@ -28,6 +28,8 @@ static const verb verbs[] = {
     {"check", cmd_check,
      "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
     {"anim", cmd_anim, "an animation's frames: scratch, refit and temporal builds side by side"},
+    {"bench", cmd_bench,
+     "every builder side by side: lean build time, work, C_SAM, rays/s; Embree"},
 };
 
 static void usage(FILE *f) {
