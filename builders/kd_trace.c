@@ -1,6 +1,7 @@
 /* builders/kd_trace.c: watertight ray/triangle test (ray.h), k-d traversal
  * and brute force (see kd_trace.h). */
 #include "kd_trace.h"
+#include "ray_exact.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -30,6 +31,7 @@
 int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
     float o[3] = {ray->org.x, ray->org.y, ray->org.z};
     float d[3] = {ray->dir.x, ray->dir.y, ray->dir.z};
+    double s = 0.0;
     for (int a = 0; a < 3; a++) {
         if (!isfinite(o[a]) || !isfinite(d[a])) return 0;
         /* A component whose reciprocal overflows (|d| < 2^-128, subnormal)
@@ -37,36 +39,26 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
          * (x - o) * inf = inf for planes the ray does reach (fuzz_kd found
          * a ray with d.x = 1.9e-39 that brute force saw hit a vertex at
          * x = 0 and every tree missed). The ray moves by under 2^-128 t
-         * across that axis, and tree and brute force see the same ray. */
+         * across that axis, and tree and brute force see the same ray. It
+         * also keeps every product in the triangle test normal (ray_exact.h). */
         if (fabsf(d[a]) < 0x1p-128f) d[a] = copysignf(0.0f, d[a]);
         p->org[a] = o[a];
         p->dir[a] = d[a];
         p->inv[a] = 1.0f / d[a]; /* +-inf for +-0: the sign is kept */
         p->neg[a] = signbit(d[a]) ? 1 : 0;
+        p->od[a] = o[a];
+        p->dd[a] = d[a];
+        s += fabs((double)d[a]);
     }
     if (isnan(ray->tmin) || isnan(ray->tmax)) return 0;
-    float ax = fabsf(d[0]), ay = fabsf(d[1]), az = fabsf(d[2]);
-    int kz = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
-    if (d[kz] == 0.0f) return 0;
-    int kx = kz + 1 == 3 ? 0 : kz + 1;
-    int ky = kx + 1 == 3 ? 0 : kx + 1;
-    if (d[kz] < 0.0f) { /* keep the winding: swap x and y */
-        int s = kx;
-        kx = ky;
-        ky = s;
-    }
-    p->kx = kx;
-    p->ky = ky;
-    p->kz = kz;
-    p->sx = d[kx] / d[kz];
-    p->sy = d[ky] / d[kz];
-    p->sz = 1.0f / d[kz];
+    if (!(s > 0.0)) return 0;
+    p->dsum = s;
+    const double ax = fabs(p->dd[0]), ay = fabs(p->dd[1]), az = fabs(p->dd[2]);
+    p->k = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
     return 1;
 }
 
-/* The test proper, inlined into the leaf loops. The vertex components are
- * read through the triangle's float storage (hs_tri is 9 packed floats) so
- * that the permuted axes index memory directly. */
+/* The test proper, inlined into the leaf loops. hs_tri is 9 packed floats. */
 _Static_assert(sizeof(hs_tri) == 9 * sizeof(float), "hs_tri must be 9 packed floats");
 
 #if defined(__GNUC__)
@@ -74,87 +66,102 @@ _Static_assert(sizeof(hs_tri) == 9 * sizeof(float), "hs_tri must be 9 packed flo
 #else
 #define HS_INLINE inline
 #endif
-/* The sign of the hit distance of the ray through triangle f (9 floats),
- * recomputed in double precision in the same sheared frame: 1 if the hit
- * lies ahead of the origin (t > 0). Called only when the float t is within
- * its error bound of zero (tri_test). */
-static int t_ahead_double(const hs_ray_pre *p, const float *f) {
-    const int kx = p->kx, ky = p->ky, kz = p->kz;
-    const double ox = p->org[kx], oy = p->org[ky], oz = p->org[kz];
-    const double sx = p->sx, sy = p->sy, sz = p->sz;
-    const double Az = f[kz] - oz, Bz = f[3 + kz] - oz, Cz = f[6 + kz] - oz;
-    const double ax = (f[kx] - ox) - sx * Az, ay = (f[ky] - oy) - sy * Az;
-    const double bx = (f[3 + kx] - ox) - sx * Bz, by = (f[3 + ky] - oy) - sy * Bz;
-    const double cx = (f[6 + kx] - ox) - sx * Cz, cy = (f[6 + ky] - oy) - sy * Cz;
-    const double U = cx * by - cy * bx, V = ax * cy - ay * cx, W = bx * ay - by * ax;
-    const double det = U + V + W;
-    if (det == 0.0) return 0;
-    const double T = U * (sz * Az) + V * (sz * Bz) + W * (sz * Cz);
-    return det > 0.0 ? T > 0.0 : T < 0.0;
+
+/* Exact sign of one of the four determinants of the test (which = 0, 1, 2:
+ * the edge functions U, V, W; 3: T), with its value rounded. Rare: only
+ * when the double filter leaves the sign open (ray_exact.h). */
+static double exact_det(const hs_ray_pre *p, const float *f, int which) {
+    hs__xvec x[3], d;
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            hs__two_diff(f[3 * i + k], p->od[k], &x[i].c[k][0], &x[i].c[k][1]);
+    for (int k = 0; k < 3; k++) {
+        d.c[k][0] = p->dd[k];
+        d.c[k][1] = 0.0;
+    }
+    double v;
+    if (which == 3)
+        hs__det3_sign(&x[0], &x[1], &x[2], &v);
+    else
+        hs__det3_sign(&d, &x[(which + 1) % 3], &x[(which + 2) % 3], &v);
+    return v;
 }
 
 static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax,
-                              float *tout, float *uout, float *vout) {
+                              double *tout, float *uout, float *vout) {
     const float *f = &tri->v[0].x;
-    const int kx = p->kx, ky = p->ky, kz = p->kz;
-    const float ox = p->org[kx], oy = p->org[ky], oz = p->org[kz];
-    const float Az = f[kz] - oz, Bz = f[3 + kz] - oz, Cz = f[6 + kz] - oz;
-    const float ax = (f[kx] - ox) - p->sx * Az, ay = (f[ky] - oy) - p->sy * Az;
-    const float bx = (f[3 + kx] - ox) - p->sx * Bz, by = (f[3 + ky] - oy) - p->sy * Bz;
-    const float cx = (f[6 + kx] - ox) - p->sx * Cz, cy = (f[6 + ky] - oy) - p->sy * Cz;
-    float U = cx * by - cy * bx;
-    float V = ax * cy - ay * cx;
-    float W = bx * ay - by * ax;
-    /* A nonzero float edge value has the exact sign (rounding is monotonic),
-     * so mixed signs are a miss before any fallback. */
-    if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return 0;
-    if (U == 0.0f || V == 0.0f || W == 0.0f) {
-        /* Products of two floats are exact in double; one rounding left. */
-        U = (float)((double)cx * (double)by - (double)cy * (double)bx);
-        V = (float)((double)ax * (double)cy - (double)ay * (double)cx);
-        W = (float)((double)bx * (double)ay - (double)by * (double)ax);
-        if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return 0;
-    }
-    const float det = U + V + W;
-    if (det == 0.0f) return 0;
-    const float T = U * (p->sz * Az) + V * (p->sz * Bz) + W * (p->sz * Cz);
-    if (det > 0.0f ? T < 0.0f : T > 0.0f) return 0; /* behind the origin */
-    float t = T / det + 0.0f;                       /* -0 becomes +0 */
+    const double ox = p->od[0], oy = p->od[1], oz = p->od[2];
+    const double dx = p->dd[0], dy = p->dd[1], dz = p->dd[2];
+    /* Vertices relative to the origin: A, B, C (each rounded once at most;
+     * exact when the vertex and the origin are within 2^29 of each other
+     * in magnitude, i.e. nearly always). */
+    const double ax = f[0] - ox, ay = f[1] - oy, az = f[2] - oz;
+    const double bx = f[3] - ox, by = f[4] - oy, bz = f[5] - oz;
+    const double cx = f[6] - ox, cy = f[7] - oy, cz = f[8] - oz;
+    /* Edge functions U = d.(B x C), V = d.(C x A), W = d.(A x B): the ray
+     * meets the triangle iff they have no mixed signs and are not all 0
+     * (then U + V + W = d.n != 0), at t = T / (U + V + W), T = A.(B x C),
+     * with barycentrics (U, V, W) / (U + V + W). */
+    const double bc0 = by * cz - bz * cy, bc1 = bz * cx - bx * cz, bc2 = bx * cy - by * cx;
+    const double ca0 = cy * az - cz * ay, ca1 = cz * ax - cx * az, ca2 = cx * ay - cy * ax;
+    const double ab0 = ay * bz - az * by, ab1 = az * bx - ax * bz, ab2 = ax * by - ay * bx;
+    double U = dx * bc0 + dy * bc1 + dz * bc2;
+    double V = dx * ca0 + dy * ca1 + dz * ca2;
+    double W = dx * ab0 + dy * ab1 + dz * ab2;
+    /* Error bound of the three (the differences' rounding included): each
+     * is a sum of products of three inputs, 7 roundings deep, so its error
+     * is below gamma(7) (|d| . (|B| x |C|) summed as absolute values)
+     * <= 14 2^-53 s m^2 (s = sum |d_i|, m = the largest |coordinate| of
+     * A, B, C); 2^-48 s m^2 has a factor of two to spare for the rounding
+     * of the bound itself. No intermediate underflows or overflows
+     * (ray_exact.h), so the bound holds for every finite input. */
+    const double m = fmax(fmax(fmax(fabs(ax), fabs(ay)), fmax(fabs(az), fabs(bx))),
+                          fmax(fmax(fabs(by), fabs(bz)), fmax(fmax(fabs(cx), fabs(cy)), fabs(cz))));
+    const double e = 0x1p-48 * p->dsum * m * m;
+    /* Certain opposite signs: a miss, with no exact arithmetic. */
+    if ((U > e || V > e || W > e) && (U < -e || V < -e || W < -e)) return 0;
+    if (!(fabs(U) > e)) U = exact_det(p, f, 0);
+    if (!(fabs(V) > e)) V = exact_det(p, f, 1);
+    if (!(fabs(W) > e)) W = exact_det(p, f, 2);
+    if ((U < 0.0 || V < 0.0 || W < 0.0) && (U > 0.0 || V > 0.0 || W > 0.0)) return 0;
+    /* All zero: the ray lies in the triangle's plane, or the triangle has
+     * zero area (collinear or coincident vertices; then U + V + W = d.n = 0
+     * exactly, so no-mixed-signs means all zero). Never a hit. */
+    const double det = U + V + W; /* one sign: no cancellation */
+    if (det == 0.0) return 0;
+    double T = ax * bc0 + ay * bc1 + az * bc2;
+    /* Same bound for T = A.(B x C): gamma(7) 6 m^3 < 2^-47 m^3. */
+    if (!(fabs(T) > 0x1p-46 * m * m * m)) T = exact_det(p, f, 3);
+    if (det > 0.0 ? T < 0.0 : T > 0.0) return 0; /* behind the origin */
+    /* t from the barycentric interpolation of the vertices' coordinate
+     * along the ray's dominant axis k, not from T / det: T cancels badly
+     * when the triangle is small against its distance (a 1 cm object at
+     * 5e6 m), while the interpolation is a weighted mean of A_k, B_k, C_k
+     * (the weights have one sign), whose error is a tiny fraction of the
+     * triangle's extent along k. Clamped at 0 when T says it is ahead. */
+    const int k = p->k;
+    const double Ak = k == 0 ? ax : (k == 1 ? ay : az), Bk = k == 0 ? bx : (k == 1 ? by : bz),
+                 Ck = k == 0 ? cx : (k == 1 ? cy : cz);
+    double td = T == 0.0 ? 0.0 : (U * Ak + V * Bk + W * Ck) / (det * p->dd[k]);
+    if (!(td > 0.0)) td = 0.0;
+    const float t = (float)td;
     if (!(t >= tmin && t <= tmax)) return 0;
-    /* t must be above zero for certain (compare Pharr, Jakob and Humphreys,
-     * pbrt 3rd ed., section 3.9.6): T sums three products that cancel when
-     * the triangle's plane passes near the ray origin, and with vertices far
-     * larger than their distance to the ray (a sliver of 10^8 units seen
-     * edge-on) rounding can turn a hit behind the origin into one ahead of
-     * it, far outside the triangle (found by fuzz_kd). dT bounds the error
-     * of t from the errors of the translated and sheared vertices, of the
-     * edge functions and of T. Where t <= dT, the sign of t is decided
-     * again in double precision (errors 2^-29 of the float ones), so that
-     * a ray leaving a closed surface from just inside still hits it
-     * (tests/test_kd_trace.c split_planes) while the false hit goes. Only
-     * hit candidates pay for the bound; very few for the recomputation. */
-    {
-        const float g2 = 2.0f * 0x1p-24f / (1.0f - 2.0f * 0x1p-24f);
-        const float g5 = 5.0f * 0x1p-24f / (1.0f - 5.0f * 0x1p-24f);
-        const float maxZt = fmaxf(fabsf(Az), fmaxf(fabsf(Bz), fabsf(Cz))) * fabsf(p->sz);
-        const float maxXt = fmaxf(fabsf(ax), fmaxf(fabsf(bx), fabsf(cx)));
-        const float maxYt = fmaxf(fabsf(ay), fmaxf(fabsf(by), fabsf(cy)));
-        const float dZ = GAMMA3 * maxZt, dX = g5 * (maxXt + maxZt), dY = g5 * (maxYt + maxZt);
-        const float dE = 2.0f * (g2 * maxXt * maxYt + dY * maxXt + dX * maxYt);
-        const float maxE = fmaxf(fabsf(U), fmaxf(fabsf(V), fabsf(W)));
-        const float dT = 3.0f * (GAMMA3 * maxE * maxZt + dE * maxZt + dZ * maxE) / fabsf(det);
-        if (!(t > dT) && !t_ahead_double(p, f)) return 0;
-    }
-    /* Rounding can give a zero-area triangle a sliver of sheared area. */
-    if (hs_tri_degenerate(tri)) return 0;
-    *tout = t;
-    *uout = V / det;
-    *vout = W / det;
+    *tout = td;
+    *uout = (float)(V / det);
+    *vout = (float)(W / det);
     return 1;
 }
 
 int hs_ray_tri(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax, float *tout,
                float *uout, float *vout) {
+    double t;
+    if (!tri_test(p, tri, tmin, tmax, &t, uout, vout)) return 0;
+    *tout = (float)t;
+    return 1;
+}
+
+int hs_ray_tri_d(const hs_ray_pre *p, const hs_tri *tri, float tmin, float tmax, double *tout,
+                 float *uout, float *vout) {
     return tri_test(p, tri, tmin, tmax, tout, uout, vout);
 }
 
@@ -178,15 +185,19 @@ int hs_intersect_tri(const hs_ray *ray, const hs_tri *tri, hs_hit *hit) {
     return 1;
 }
 
-/* Brute force over tris[0..n) on a prepared ray; ties to the lower index. */
+/* Brute force over tris[0..n) on a prepared ray: the closest hit by the
+ * double t, ties to the lower index. */
 static int brute(const hs_tri *tris, uint32_t n, const hs_ray_pre *p, float tmin, hs_hit *hit) {
     float best = hit->t;
+    double bestd = INFINITY;
     uint32_t bp = HS_NONE;
     for (uint32_t i = 0; i < n; i++) {
-        float t, u, v;
+        double t;
+        float u, v;
         /* Same rule as the traversal: closer, or first at equal t. */
-        if (tri_test(p, &tris[i], tmin, best, &t, &u, &v) && (t < best || bp == HS_NONE)) {
-            best = t;
+        if (tri_test(p, &tris[i], tmin, best, &t, &u, &v) && t < bestd) {
+            bestd = t;
+            best = (float)t;
             bp = i;
             hit->u = u;
             hit->v = v;
@@ -255,7 +266,10 @@ static HS_INLINE int traverse(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_
     if (!ok || !h->ntris || !t->root || !clip_box(&t->bounds, &p, &t0, &t1)) goto done;
     {
         const hs_tri *tris = h->tris;
+        /* Hits are ordered by their double t (bestd), pruned by its float
+         * rounding (best). */
         float best = ray->tmax, bu = 0.0f, bv = 0.0f;
+        double bestd = INFINITY;
         uint32_t bp = HS_NONE;
         entry stk[STACK_MAX];
         unsigned sp = 0;
@@ -294,10 +308,12 @@ static HS_INLINE int traverse(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_
                 nt += cnt;
                 for (uint32_t i = 0; i < cnt; i++) {
                     const uint32_t pr = refs[i];
-                    float th, u, v;
+                    double th;
+                    float u, v;
                     if (tri_test(&p, &tris[pr], tmin, best, &th, &u, &v) &&
-                        (th < best || pr < bp)) {
-                        best = th;
+                        (th < bestd || (th == bestd && pr < bp))) {
+                        bestd = th;
+                        best = (float)th;
                         bp = pr;
                         bu = u;
                         bv = v;

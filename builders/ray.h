@@ -2,23 +2,37 @@
  * every acceleration structure (builders/accel.h) and the brute force
  * reference.
  *
- * Triangle test: Woop, Benthin & Wald 2013, "Watertight ray/triangle
- * intersection" (JCGT 2(1)): the vertices are translated to the ray origin,
- * permuted so that the ray's dominant axis is z (x and y swapped when that
- * component is negative, to keep the winding), sheared and scaled so that
- * the ray becomes the +z axis; the 2D edge functions U, V, W are then
- * recomputed in double when any of them is exactly 0. An edge or vertex
- * shared by two triangles is therefore hit by at least one of them (no
- * ray slips through a closed mesh). Backfaces count (no culling). A
- * degenerate triangle (hs_tri_degenerate: zero area in double) never hits.
- * Hits are accepted for tmin <= t <= tmax. Ties (equal t, e.g. at a shared
- * edge) go to the lower primitive index, so every traversal and the brute
- * force report the same primitive.
+ * Triangle test: exact decisions. With A, B, C the vertices relative to
+ * the ray origin o (in double) and d the direction, the edge functions
+ * U = d.(B x C), V = d.(C x A), W = d.(A x B) and T = A.(B x C) are
+ * evaluated in double with a forward error bound (a static filter in the
+ * manner of Shewchuk 1997); a sign the bound leaves open is recomputed
+ * exactly with floating-point expansions (builders/ray_exact.h). So the
+ * test decides hit or miss exactly as real arithmetic on the float inputs
+ * does (the CGAL oracle of proofs_check/exact.h, checked by tests/
+ * test_robust.c): the ray meets the closed triangle iff U, V, W have no
+ * mixed signs and are not all zero, and the hit is ahead iff T has the
+ * sign of U + V + W (t = 0 counts). Consequences: an edge or vertex shared
+ * by two triangles is hit by both (no ray slips through a closed mesh); a
+ * triangle with zero area (collinear or coincident vertices, exactly) is
+ * never hit, nor is one whose plane contains the ray; slivers are hit
+ * exactly where they are. Only t and the barycentrics are rounded: t is
+ * the barycentric mean of the vertices' coordinate along the ray's
+ * dominant axis (double, then float), within a few float ulps of t plus
+ * a 2^-50 fraction of the triangle's extent. This replaces Woop, Benthin & Wald's sheared float test
+ * (JCGT 2013), whose decisions were exact only for the sheared ray and
+ * gave false hits on slivers and zero-area triangles and lost every hit
+ * past 1e19 (float overflow of its products). Backfaces count (no
+ * culling). Hits are accepted for tmin <= t <= tmax (float t). Hits are
+ * ordered by their double t; ties (equal t, e.g. at a shared edge) go to
+ * the lower primitive index, so every traversal and the brute force report
+ * the same primitive.
  *
  * The functions are implemented in builders/kd_trace.c, beside the k-d
  * traversal that inlines the same test into its leaf loop.
  * Ownership: rays, hits and prepared rays are plain values.
- * Thread-safety: reentrant. Complexity: O(1) per test, brute force O(n). */
+ * Thread-safety: reentrant. Complexity: O(1) per test (about 60 flops in
+ * double; the exact fallback a few thousand, rare), brute force O(n). */
 #ifndef HS_RAY_H
 #define HS_RAY_H
 
@@ -48,12 +62,13 @@ typedef struct hs_ray_cost {
     uint32_t nodes, tris;
 } hs_ray_cost;
 
-/* Per-ray set-up of the watertight test (dominant axis, shear). */
+/* Per-ray set-up of the triangle test and the slab tests. */
 typedef struct hs_ray_pre {
-    int kx, ky, kz;
-    float sx, sy, sz;
     float org[3], dir[3], inv[3];
-    int neg[3]; /* sign bit of dir: the child a ray enters first */
+    int neg[3];          /* sign bit of dir: the child a ray enters first */
+    double od[3], dd[3]; /* org and dir in double (exact copies) */
+    double dsum;         /* |dir.x| + |dir.y| + |dir.z| */
+    int k;               /* dominant axis of dir (t is interpolated along it) */
 } hs_ray_pre;
 
 /* 0 if the ray is unusable (a non-finite component, zero direction, NaN
@@ -65,6 +80,14 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *pre);
  * returns 1 and sets *t, *u, *v; otherwise returns 0. */
 int hs_ray_tri(const hs_ray_pre *pre, const hs_tri *tri, float tmin, float tmax, float *t, float *u,
                float *v);
+
+/* The same with t in double (before its rounding to float; tmin and tmax
+ * are still applied to the float t). Structures should order hits by this
+ * t, then by primitive index, as the k-d traversal and the brute force do:
+ * two surfaces crossing near the hit then come out in their exact order
+ * (float t's would tie and the lower index would win). */
+int hs_ray_tri_d(const hs_ray_pre *pre, const hs_tri *tri, float tmin, float tmax, double *t,
+                 float *u, float *v);
 
 /* Convenience: the same for one ray and one triangle (prim set to 0). */
 int hs_intersect_tri(const hs_ray *ray, const hs_tri *tri, hs_hit *hit);

@@ -248,7 +248,8 @@ struct RayCtx {
     EK::Vector_3 d;
     EK::Ray_3 ray;
     IK::Ray_3 iray;
-    bool use_iray; // the ray starts at o (tmin' = 0): Epick can filter
+    bool use_iray; // the ray starts at o (tmin' = 0) and o + d is exact in
+                   // double: Epick can filter
     bool bounded;
     EK::FT tmax;
     int k;
@@ -267,7 +268,18 @@ void ray_setup(RayCtx &c, const hs_ray *r) {
     c.o = ept(r->org);
     c.d = EK::Vector_3(r->dir.x, r->dir.y, r->dir.z);
     double tmin = r->tmin > 0 ? (double)r->tmin : 0.0;
-    c.use_iray = tmin == 0.0;
+    // Epick's Ray_3(p, v) stores p and the point p + v, rounded to double:
+    // when that sum is not exact (a direction far smaller than the origin,
+    // e.g. d = (0, -1, 0) at 1e30) the filter would test another ray, or a
+    // degenerate one (p + v == p), and report misses the exact ray does
+    // not have. Filter only when every p + v is exact (Two-Sum error 0).
+    bool sum_exact = true;
+    const float oc[3] = {r->org.x, r->org.y, r->org.z}, dc[3] = {r->dir.x, r->dir.y, r->dir.z};
+    for (int k = 0; k < 3; k++) {
+        double a = oc[k], b = dc[k], sm = a + b, bv = sm - a, av = sm - bv;
+        if ((a - av) + (b - bv) != 0.0) sum_exact = false;
+    }
+    c.use_iray = tmin == 0.0 && sum_exact;
     c.ray = c.use_iray ? EK::Ray_3(c.o, c.d) : EK::Ray_3(c.o + c.d * EK::FT(tmin), c.d);
     c.iray = IK::Ray_3(ipt(r->org), IK::Vector_3(r->dir.x, r->dir.y, r->dir.z));
     c.bounded = std::isfinite(r->tmax);

@@ -1143,12 +1143,14 @@ static void cli_check(void) {
     CHECK(run_cli("check kd --family hard --n 5000 --lazy --rays 100 --json", out, sizeof out) ==
           0);
     CHECK(out[0] == '{' && strstr(out, "\"holds\":true") && strstr(out, "\"lazy\":1"));
-    /* The excused-ray limit can fail the check: hard's coincident
-     * duplicates always leave some rays excused. */
-    CHECK(strstr(out, "\"excused_fraction\":") && !strstr(out, "\"excused\":0,"));
+    /* The triangle test decides hit and miss exactly and orders hits by
+     * their double t (builders/ray.h): on hard (slivers, zero-area
+     * triangles, duplicates, 1e7 offsets) no ray is left excused, so even
+     * --max-excused 0 holds (before the exact test: 52% excused). */
+    CHECK(strstr(out, "\"excused_fraction\":") && strstr(out, "\"excused\":0,"));
     CHECK(run_cli("check kd --family hard --n 5000 --lazy --rays 100 --max-excused 0", out,
-                  sizeof out) == 1);
-    CHECK(strstr(out, "OVER: the ray claim is not shown") && strstr(out, "a claim FAILS"));
+                  sizeof out) == 0);
+    CHECK(!strstr(out, "OVER: the ray claim is not shown") && strstr(out, "both claims hold"));
     CHECK(run_cli("check kd --family hard --max-excused 2", out, sizeof out) == 2);
     CHECK(run_cli("check kd --family nope", out, sizeof out) == 2);
     CHECK(run_cli("check kd --family courtyard --rays x", out, sizeof out) == 2);

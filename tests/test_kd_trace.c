@@ -8,6 +8,7 @@
 #include <math.h>
 
 #include "builders/kd_trace.h"
+#include "proofs_check/exact.h"
 #include "builders/kd_validate.h"
 #include "check.h"
 #include "kd_as_accel.h"
@@ -270,14 +271,13 @@ static void tri_degenerate(void) {
     hs_hier_free(h);
 }
 
-/* The double-precision fallback: near an edge, where a float edge function
- * rounds to 0, the test must follow the exact sign of the edge function of
- * the sheared float coordinates (products of floats are exact in double). */
+/* Near an edge the test must decide exactly (ray.h): rays aimed at a point
+ * of an edge, nudged by 0-3 ulps, hit iff the exact (CGAL) test says so. */
 static void tri_exact_edges(void) {
     hs_rng rng;
     hs_rng_seed(&rng, 141);
-    uint32_t zeros = 0, checked = 0;
-    for (int i = 0; i < 200000; i++) {
+    uint32_t hits = 0, misses = 0, checked = 0;
+    for (int i = 0; i < 50000; i++) {
         hs_tri tr;
         for (int j = 0; j < 3; j++) tr.v[j] = rand_in(&rng, -1, 1);
         tr.v[0].z = tr.v[0].z * 0.1f - 3.0f; /* in front of the origin */
@@ -295,29 +295,19 @@ static void tri_exact_edges(void) {
         hs_ray r = mkray(o, sub(q, o));
         hs_ray_pre p;
         CHECK(hs_ray_prepare(&r, &p));
-        /* Reference: the same shear in float, edge functions in double. */
-        const float *f = &tr.v[0].x;
-        float X[3], Y[3];
-        for (int j = 0; j < 3; j++) {
-            float az = f[3 * j + p.kz] - p.org[p.kz];
-            X[j] = (f[3 * j + p.kx] - p.org[p.kx]) - p.sx * az;
-            Y[j] = (f[3 * j + p.ky] - p.org[p.ky]) - p.sy * az;
-        }
-        float Wf = X[1] * Y[0] - Y[1] * X[0]; /* edge v0-v1 */
-        double U = (double)X[2] * Y[1] - (double)Y[2] * X[1];
-        double V = (double)X[0] * Y[2] - (double)Y[0] * X[2];
-        double W = (double)X[1] * Y[0] - (double)Y[1] * X[0];
-        int inside = !((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0)) &&
-                     (U + V + W) != 0.0;
+        hs_exact_rt x;
+        hs_err err;
+        CHECK(hs_exact_ray_tri(&r, &tr, &x, &err) == HS_OK);
         float t, u, v;
         int got = hs_ray_tri(&p, &tr, 0.0f, FLT_MAX, &t, &u, &v);
-        if (Wf == 0.0f && W != 0.0) zeros++;
-        if (!inside) CHECK_MSG(!got, "ray %d: hit outside the exact edges", i);
+        CHECK_MSG(got == x.hit, "ray %d: float %d, exact %d", i, got, x.hit);
+        hits += x.hit;
+        misses += !x.hit;
         checked++;
     }
-    CHECK(checked > 100000);
-    /* Enough float zeros with a nonzero exact value to mean something. */
-    CHECK_MSG(zeros > 20, "only %u rounded-zero edge values", zeros);
+    CHECK(checked > 40000);
+    /* Both outcomes well represented: the rays do straddle the edges. */
+    CHECK_MSG(hits > 5000 && misses > 5000, "%u hits, %u misses", hits, misses);
 }
 
 /* A tie across two leaves: duplicates lying in the split plane, the lower
