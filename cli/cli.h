@@ -72,6 +72,7 @@ int cmd_render(int argc, char **argv);
 int cmd_table1(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
 int cmd_check(int argc, char **argv);
+int cmd_robust(int argc, char **argv);
 /* `check linear`, `lazy`, `assumptions`, `quality`, `all` (cli/cmd_claims.c); argv[0] is "check",
  * argv[1] the claim. */
 int cmd_check_claim(int argc, char **argv);

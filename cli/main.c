@@ -21,6 +21,7 @@ static const verb verbs[] = {
     {"sweep", cmd_sweep, "Figure 5 (sweep n) and Figure 6 (sweep v): work against n or v"},
     {"check", cmd_check,
      "check kd (exact leaf contents, first hits), linear (Obs. 2), lazy (Obs. 3)"},
+    {"robust", cmd_robust, "the hard-case suite: every builder against the exact oracle"},
 };
 
 static void usage(FILE *f) {

@@ -75,6 +75,12 @@ uint64_t hs_gen_min_n(const char *family);
  * family cannot make (the message says the range). */
 hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err);
 
+/* The city's frame: its east-north-up coordinates (ecef = 0) map to its
+ * Earth-centred ones (ecef = 1) by x_ecef = o_ecef + rot x_enu (rot
+ * row-major, columns east, north, up at the centre), in double, before
+ * either is rounded to float. */
+hs_status hs_gen_city_frame(double o_ecef[3], double rot[9], hs_err *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -323,3 +323,8 @@ hs_status hs__gen_city(hs__gen *g) {
     hs__gen_view(g, "far", fe, ft, up, 50);
     return g->st;
 }
+
+hs_status hs_gen_city_frame(double o_ecef[3], double rot[9], hs_err *err) {
+    hs_geo_pos origin = {CITY_LAT, CITY_LON, CITY_H};
+    return hs_geo_to_ecef(origin, o_ecef, rot, err);
+}
