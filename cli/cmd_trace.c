@@ -1,5 +1,9 @@
-/* cli/cmd_trace.c: `hiersah trace ... [--view V] [--res WxH]` and
- * `hiersah render ... -o image.png [--heatmap]` */
+/* cli/cmd_trace.c: `hiersah trace ... [--view V | --camera C] [--res WxH]
+ * [--hits-out FILE]` and `hiersah render ... -o image.png [--heatmap]`.
+ * The per-pixel hits format is in docs/formats.md. */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "analysis/experiment.h" /* hs_distinct_hits */
@@ -7,17 +11,87 @@
 #include "analysis/metrics.h"
 #include "builders/view_trace.h"
 #include "kdopts.h"
+#include "scenes/outfile.h"
+
+/* --camera ex,ey,ez,tx,ty,tz,ux,uy,uz,fov: eye, target, up (world units,
+ * the scene's own axes) and the vertical field of view in degrees; the
+ * aspect is the image's (glTF's perspective camera with aspectRatio left
+ * to the viewport). Exits 2 naming the problem. */
+static void parse_camera(const cli_args *a, const char *str, hs_view *out) {
+    double v[10];
+    const char *p = str;
+    for (int i = 0; i < 10; i++) {
+        char *end;
+        errno = 0;
+        v[i] = strtod(p, &end);
+        if (end == p || errno == ERANGE || !isfinite(v[i]))
+            cli_die(a, CLI_USAGE,
+                    "--camera: value %d of '%s' is not a finite number (want "
+                    "eye,target,up,fov: 10 numbers)",
+                    i + 1, str);
+        p = end;
+        if (i < 9) {
+            if (*p != ',')
+                cli_die(a, CLI_USAGE, "--camera: '%s' has %d values, want 10 (eye,target,up,fov)",
+                        str, i + 1);
+            p++;
+        }
+    }
+    if (*p) cli_die(a, CLI_USAGE, "--camera: '%s' has more than 10 values", str);
+    memset(out, 0, sizeof *out);
+    out->name = "camera";
+    memcpy(out->eye, v, sizeof out->eye);
+    memcpy(out->target, v + 3, sizeof out->target);
+    memcpy(out->up, v + 6, sizeof out->up);
+    out->fov_y = v[9];
+    out->aspect = 0; /* the image's */
+    hs_camera cam;
+    hs_err err = {{0}};
+    if (hs_camera_init(&cam, out, 1, 1, &err) != HS_OK)
+        cli_die(a, CLI_USAGE, "--camera: %s", err.msg);
+}
+
+/* The per-pixel hits file (docs/formats.md "Per-pixel hits"): a header
+ * line, then one line per pixel in row-major order from the top row. */
+static hs_status write_hits(const char *path, const hs_view *v, uint32_t w, uint32_t h,
+                            const hs_hit *hits, const char *builder, hs_err *err) {
+    hs_outfile o;
+    hs_status st = hs_outfile_open(&o, path, err);
+    if (st != HS_OK) return st;
+    fprintf(o.fp,
+            "# hiersah-hits 1 width %u height %u builder %s camera %.17g,%.17g,%.17g,%.17g,"
+            "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+            w, h, builder, v->eye[0], v->eye[1], v->eye[2], v->target[0], v->target[1],
+            v->target[2], v->up[0], v->up[1], v->up[2], v->fov_y);
+    for (uint64_t i = 0; i < (uint64_t)w * h; i++) {
+        if (hits[i].prim == HS_NONE)
+            fprintf(o.fp, "%llu -1 inf\n", (unsigned long long)i);
+        else
+            fprintf(o.fp, "%llu %u %.9g\n", (unsigned long long)i, hits[i].prim, hits[i].t);
+    }
+    if (ferror(o.fp)) {
+        hs_outfile_abort(&o);
+        return hs_fail(err, HS_ERR_IO, "write error");
+    }
+    return hs_outfile_commit(&o, err);
+}
 
 static void help_trace(FILE *f) {
     fprintf(f,
             "usage: hiersah trace FILE|--family F [--kd M] [options] [--view V]...\n"
-            "                     [--res WxH] [--threads T] [--json]\n"
+            "                     [--camera C] [--res WxH] [--hits-out FILE] [--threads T]\n"
+            "                     [--json]\n"
             "\nBuilds a k-d tree and traces the primary rays of one or more views.\n"
             "Prints rays/s, hits, nodes and triangles per ray; for a --lazy tree\n"
             "also the nodes the rays built, n, v (distinct primitives referenced by\n"
             "built leaves) and the distinct primitives hit.\n\n%s\n%s"
             "  --view V           near (default) | far | a view name | all; repeatable\n"
+            "  --camera C         eye,target,up,fov instead of a view: 10 numbers, the\n"
+            "                     vertical field of view in degrees; rays through\n"
+            "                     pixel centres, aspect from --res (glTF conventions)\n"
             "  --res WxH          image size (default 1024x768)\n"
+            "  --hits-out FILE    write every pixel's hit (primitive, t) to FILE, one\n"
+            "                     view (docs/formats.md \"Per-pixel hits\")\n"
             "  --threads T        tracing threads (default: one per processor)\n"
             "  --json             one JSON object per view, one per line\n",
             cli_scene_help, cli_kd_help);
@@ -30,8 +104,9 @@ int cmd_trace(int argc, char **argv) {
     cli_builder cb;
     cli_builder_defaults(&cb);
     const hs_accel_params *p = &cb.p;
-    const char *views[16], *v;
-    int nviews = 0, json = 0;
+    const char *views[16], *v, *hits_out = NULL;
+    int nviews = 0, json = 0, have_cam = 0;
+    hs_view camv;
     uint32_t w = 1024, hh = 768;
     unsigned threads = 0;
     while (a.i < argc) {
@@ -48,6 +123,12 @@ int cmd_trace(int argc, char **argv) {
             views[nviews++] = v;
             continue;
         }
+        if (cli_opt(&a, "--camera", &v)) {
+            parse_camera(&a, v, &camv);
+            have_cam = 1;
+            continue;
+        }
+        if (cli_opt(&a, "--hits-out", &hits_out)) continue;
         if (cli_opt(&a, "--res", &v)) {
             cli_res(&a, v, &w, &hh);
             continue;
@@ -62,7 +143,8 @@ int cmd_trace(int argc, char **argv) {
         if (src.file) cli_die(&a, CLI_USAGE, "more than one FILE given ('%s')", argv[a.i]);
         src.file = argv[a.i++];
     }
-    if (!nviews) views[nviews++] = "near";
+    if (have_cam && nviews) cli_die(&a, CLI_USAGE, "--camera and --view exclude each other");
+    if (!nviews) views[nviews++] = have_cam ? "camera" : "near";
     hs_hier *h = NULL;
     hs_scene *s = cli_scene_load(&a, &src, &h);
     const char *what = src.file ? src.file : src.family;
@@ -77,9 +159,10 @@ int cmd_trace(int argc, char **argv) {
         }
     }
     if (!nl) cli_die(&a, CLI_USAGE, "%s has no views", what);
+    if (hits_out && nl != 1) cli_die(&a, CLI_USAGE, "--hits-out writes one view: %d given", nl);
     hs_hit *hits = hs_xmalloc((size_t)w * hh * sizeof(hs_hit));
     for (int i = 0; i < nl; i++) {
-        const hs_view *view = cli_view(&a, s, h, list[i]);
+        const hs_view *view = have_cam ? &camv : cli_view(&a, s, h, list[i]);
         /* Each view gets a fresh tree so that lazy figures are per view. */
         hs_counters cbc, ct;
         memset(&cbc, 0, sizeof cbc);
@@ -91,6 +174,10 @@ int cmd_trace(int argc, char **argv) {
         hs_err err = {{0}};
         hs_status st = hs_view_trace(t, view, w, hh, threads, hits, NULL, &ct, &ts, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
+        if (hits_out) {
+            st = write_hits(hits_out, view, w, hh, hits, cb.b->name, &err);
+            if (st != HS_OK) cli_die(&a, cli_code(st), "--hits-out %s: %s", hits_out, err.msg);
+        }
         uint64_t dh = hs_distinct_hits(hits, (size_t)w * hh, h->ntris);
         uint64_t vv = hs_accel_distinct_refs(t);
         /* Both counts need a table of n flags: UINT64_MAX (v) or 0 distinct
@@ -154,11 +241,12 @@ int cmd_trace(int argc, char **argv) {
 static void help_render(FILE *f) {
     fprintf(f,
             "usage: hiersah render FILE|--family F [--kd M] [options] -o IMAGE.png\n"
-            "                      [--heatmap] [--view V] [--res WxH]\n"
+            "                      [--heatmap] [--view V | --camera C] [--res WxH]\n"
             "\nBuilds a k-d tree and writes a shaded image of a view, or with\n"
             "--heatmap the per-pixel traversal cost (nodes visited + triangles\n"
             "tested) with a colour scale.\n\n%s\n%s"
             "  --view V           near (default) | far | a view name\n"
+            "  --camera C         eye,target,up,fov instead of a view (see trace --help)\n"
             "  --res WxH          image size (default 800x600)\n"
             "  --heatmap          traversal-cost image instead of shading\n"
             "  -o FILE            output PNG (required)\n",
@@ -172,7 +260,8 @@ int cmd_render(int argc, char **argv) {
     cli_builder cb;
     cli_builder_defaults(&cb);
     const char *view = "near", *out = NULL, *v;
-    int heat = 0;
+    int heat = 0, have_cam = 0, have_view = 0;
+    hs_view camv;
     uint32_t w = 800, hh = 600;
     while (a.i < argc) {
         if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
@@ -183,7 +272,15 @@ int cmd_render(int argc, char **argv) {
             heat = 1;
             continue;
         }
-        if (cli_opt(&a, "--view", &view)) continue;
+        if (cli_opt(&a, "--view", &view)) {
+            have_view = 1;
+            continue;
+        }
+        if (cli_opt(&a, "--camera", &v)) {
+            parse_camera(&a, v, &camv);
+            have_cam = 1;
+            continue;
+        }
         if (cli_opt(&a, "-o", &out) || cli_opt(&a, "--output", &out)) continue;
         if (cli_opt(&a, "--res", &v)) {
             cli_res(&a, v, &w, &hh);
@@ -198,7 +295,8 @@ int cmd_render(int argc, char **argv) {
     if (!out) cli_die(&a, CLI_USAGE, "no output file: give -o IMAGE.png");
     hs_hier *h = NULL;
     hs_scene *s = cli_scene_load(&a, &src, &h);
-    const hs_view *vw = cli_view(&a, s, h, view);
+    if (have_cam && have_view) cli_die(&a, CLI_USAGE, "--camera and --view exclude each other");
+    const hs_view *vw = have_cam ? &camv : cli_view(&a, s, h, view);
     hs_accel *t = cli_builder_build(&a, h, &cb, NULL);
     hs_err err = {{0}};
     hs_status st = heat ? hs_heatmap_png(t, vw, w, hh, out, &err)

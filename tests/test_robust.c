@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "builders/accel.h"
 #include "builders/ray_exact.h"
@@ -355,6 +356,67 @@ static void cli_robust(void) {
     CHECK(run_cli("robust --frob", out, sizeof out) == 2);
 }
 
+/* --camera and --hits-out: the view's camera written in the header, fed
+ * back with --camera, reproduces every pixel; the file has one line per
+ * pixel; bad cameras and several views are refused (exit 2). */
+static void cli_camera_hits(void) {
+    static char out[1 << 16];
+    char path1[64], path2[64], cmd[1024];
+    snprintf(path1, sizeof path1, "/tmp/hs_robust_hits_%d_a.txt", (int)getpid());
+    snprintf(path2, sizeof path2, "/tmp/hs_robust_hits_%d_b.txt", (int)getpid());
+    snprintf(cmd, sizeof cmd, "trace --family courtyard --n 5000 --res 40x30 --hits-out %s", path1);
+    CHECK(run_cli(cmd, out, sizeof out) == 0);
+    FILE *f = fopen(path1, "r");
+    CHECK(f);
+    char head[512];
+    CHECK(fgets(head, sizeof head, f) &&
+          !strncmp(head, "# hiersah-hits 1 width 40 height 30 ", 36));
+    char *cam = strstr(head, " camera ");
+    CHECK(cam);
+    cam += 8;
+    cam[strcspn(cam, "\n")] = 0;
+    unsigned long long lines = 0, hits = 0, pix;
+    int prim;
+    char tbuf[64];
+    while (fscanf(f, "%llu %d %63s", &pix, &prim, tbuf) == 3) {
+        CHECK_EQ_U(pix, lines);
+        if (prim >= 0) {
+            hits++;
+            CHECK(strtod(tbuf, NULL) > 0);
+        } else {
+            CHECK(!strcmp(tbuf, "inf"));
+        }
+        lines++;
+    }
+    fclose(f);
+    CHECK_EQ_U(lines, 1200);
+    CHECK(hits > 100);
+    snprintf(cmd, sizeof cmd,
+             "trace --family courtyard --n 5000 --res 40x30 --camera %s --hits-out %s", cam, path2);
+    CHECK(run_cli(cmd, out, sizeof out) == 0);
+    snprintf(cmd, sizeof cmd, "tail -n +2 %s | cmp -s - <(tail -n +2 %s)", path1, path2);
+    char bash[1200];
+    snprintf(bash, sizeof bash, "bash -c '%s'", cmd);
+    CHECK_MSG(system(bash) == 0, "the --camera rerun differs from the view");
+    remove(path1);
+    remove(path2);
+    CHECK(run_cli("trace --family courtyard --n 5000 --camera 1,2,3", out, sizeof out) == 2 &&
+          strstr(out, "want 10"));
+    CHECK(run_cli("trace --family courtyard --n 5000 --camera 0,0,0,0,0,0,0,1,0,60", out,
+                  sizeof out) == 2 &&
+          strstr(out, "coincide"));
+    CHECK(run_cli("trace --family courtyard --n 5000 --camera 0,0,0,1,0,0,0,1,0,180", out,
+                  sizeof out) == 2);
+    CHECK(run_cli("trace --family courtyard --n 5000 --camera 0,0,0,1,0,0,0,1,0,60 --view far", out,
+                  sizeof out) == 2);
+    CHECK(run_cli("trace --family courtyard --n 5000 --view all --hits-out /dev/null", out,
+                  sizeof out) == 2);
+    CHECK(run_cli("render --family courtyard --n 5000 --res 40x30 --camera "
+                  "-35,12,-35,30,2,30,0,1,0,60 -o /dev/null",
+                  out, sizeof out) == 0 &&
+          strstr(out, "view camera"));
+}
+
 HS_TEST_MAIN(HS_CASE(degenerate_never_hit), HS_CASE(slivers_exact), HS_CASE(far_coordinates),
              HS_CASE(oracle_small_dir), HS_CASE(expansion_signs), HS_CASE(hard_family_excused),
-             HS_CASE(suite_small), HS_CASE(cli_robust))
+             HS_CASE(suite_small), HS_CASE(cli_robust), HS_CASE(cli_camera_hits))
