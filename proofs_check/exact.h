@@ -32,7 +32,7 @@
  * is o + t d for tmin' <= t <= tmax with tmin' = max(tmin, 0) (tmax may be
  * +inf); backfaces count; a triangle whose vertices are exactly collinear
  * (zero area) is never hit, and neither is a triangle whose plane contains
- * the ray (edge-on: the watertight test's determinant is zero there).
+ * the ray (edge-on: the float test decides the same way, builders/ray.h).
  *
  * Errors: every function catches every C++ exception (CGAL failures, GMP or
  * allocation failures) and reports it as an hs_status (HS_ERR_NOMEM for
