@@ -48,6 +48,7 @@ int hs_ray_prepare(const hs_ray *ray, hs_ray_pre *p) {
         p->neg[a] = signbit(d[a]) ? 1 : 0;
         p->od[a] = o[a];
         p->dd[a] = d[a];
+        p->invd[a] = 1.0 / (double)d[a];
         s += fabs((double)d[a]);
     }
     if (isnan(ray->tmin) || isnan(ray->tmax)) return 0;
@@ -142,13 +143,31 @@ static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin
     const int k = p->k;
     const double Ak = k == 0 ? ax : (k == 1 ? ay : az), Bk = k == 0 ? bx : (k == 1 ? by : bz),
                  Ck = k == 0 ? cx : (k == 1 ? cy : cz);
-    double td = T == 0.0 ? 0.0 : (U * Ak + V * Bk + W * Ck) / (det * p->dd[k]);
+    const double num = U * Ak + V * Bk + W * Ck;
+    double td = T == 0.0 ? 0.0 : num / (det * p->dd[k]), dt = det;
+    /* The mean cancels when the hit is near the origin against the
+     * triangle's extent (t ~ 1e-38 on a triangle 30 long: fuzz_kd), and
+     * the weights err by up to e each: relative error about
+     * e (|A_k| + |B_k| + |C_k|) / |num| + 3 e / |det|. Where that bound is
+     * above 2^-30, t = T / (U + V + W) is recomputed from the exact
+     * determinants (each rounded once), good to a few ulps of t itself:
+     * traversal and brute force order hits by this t, and a node is
+     * skipped only if it starts beyond the best t by a relative margin. */
+    if (T != 0.0 && !(fabs(num) * 0x1p-30 > e * (fabs(Ak) + fabs(Bk) + fabs(Ck)) &&
+                      fabs(det) * 0x1p-30 > 3.0 * e)) {
+        const double Ux = exact_det(p, f, 0), Vx = exact_det(p, f, 1), Wx = exact_det(p, f, 2);
+        const double Tx = exact_det(p, f, 3);
+        dt = Ux + Vx + Wx; /* one sign, no cancellation */
+        td = Tx / dt;
+        V = Vx;
+        W = Wx;
+    }
     if (!(td > 0.0)) td = 0.0;
     const float t = (float)td;
     if (!(t >= tmin && t <= tmax)) return 0;
     *tout = td;
-    *uout = (float)(V / det);
-    *vout = (float)(W / det);
+    *uout = (float)(V / dt);
+    *vout = (float)(W / dt);
     return 1;
 }
 
@@ -231,8 +250,10 @@ static HS_INLINE int clip_box(const hs_aabb *b, const hs_ray_pre *p, float *t0, 
             if (p->org[a] < lo[a] || p->org[a] > hi[a]) return 0;
             continue;
         }
-        float tn = (lo[a] - p->org[a]) * p->inv[a];
-        float tf = (hi[a] - p->org[a]) * p->inv[a];
+        /* In double: lo - org overflows float when the two are of opposite
+         * signs near FLT_MAX (a ray from -3e38 to a box at +3e38). */
+        float tn = (float)(((double)lo[a] - p->od[a]) * p->invd[a]);
+        float tf = (float)(((double)hi[a] - p->od[a]) * p->invd[a]);
         if (tn > tf) {
             float s = tn;
             tn = tf;
@@ -288,7 +309,9 @@ static HS_INLINE int traverse(hs_kd_tree *t, const hs_ray *ray, hs_hit *hit, hs_
                  * the ray to the side its origin is on, and an origin in
                  * the plane gives ts = 0 * inf = NaN, which fails both
                  * tests: both children, with the whole interval. */
-                const float ts = (n->u.split - p.org[k]) * p.inv[k];
+                /* In double, for the same reason as the root clip; the
+                 * rounding to float is monotonic and within the margins. */
+                const float ts = (float)(((double)n->u.split - p.od[k]) * p.invd[k]);
                 const int f = p.neg[k]; /* child entered first */
                 if (ts > t1 * NODE_HI) {
                     n = &ch[f];

@@ -18,8 +18,9 @@
  * never hit, nor is one whose plane contains the ray; slivers are hit
  * exactly where they are. Only t and the barycentrics are rounded: t is
  * the barycentric mean of the vertices' coordinate along the ray's
- * dominant axis (double, then float), within a few float ulps of t plus
- * a 2^-50 fraction of the triangle's extent. This replaces Woop, Benthin & Wald's sheared float test
+ * dominant axis in double, or, where its error bound exceeds 2^-30 of t
+ * (a hit near the origin on a long triangle, grazing rays), T / (U + V + W)
+ * from the exact determinants; either way within 2^-30 of t relatively. This replaces Woop, Benthin & Wald's sheared float test
  * (JCGT 2013), whose decisions were exact only for the sheared ray and
  * gave false hits on slivers and zero-area triangles and lost every hit
  * past 1e19 (float overflow of its products). Backfaces count (no
@@ -67,6 +68,7 @@ typedef struct hs_ray_pre {
     float org[3], dir[3], inv[3];
     int neg[3];          /* sign bit of dir: the child a ray enters first */
     double od[3], dd[3]; /* org and dir in double (exact copies) */
+    double invd[3];      /* 1 / dd (+-inf for +-0) */
     double dsum;         /* |dir.x| + |dir.y| + |dir.z| */
     int k;               /* dominant axis of dir (t is interpolated along it) */
 } hs_ray_pre;

@@ -16,6 +16,7 @@ static void help(FILE *f) {
                "                              near-collinear triangles (zero area: never hit)\n"
                "  offset-1e7                  closed 1 cm - 10 m boxes at 1e3 - 1e7 m\n"
                "  far-1e13, far-1e20, far-1e30  closed boxes of 1e-3 of the offset\n"
+               "  span-3e38                   boxes near x = -3.3e38 and +3e38\n"
                "  city-enu, city-ecef         the city in east-north-up and Earth-centred m\n"
                "  city-ecef~enu               the same rays in both: exact first primitives\n"
                "                              that differ (float snapping at 5.5e6 m)\n"

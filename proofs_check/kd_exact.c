@@ -922,9 +922,12 @@ static void sampler_init(sampler *s, const hs_hier *h, uint64_t seed) {
     diag = sqrt(diag);
     if (!(diag > 0)) diag = 1;
     for (int a = 0; a < 3; a++) {
+        /* Clamped to the finite floats: a scene reaching 3e38 would grow
+         * to +-inf, and every ray from there is unusable (the sampler
+         * would retry forever). */
         double g = 0.2 * (ext[a] > 0 ? ext[a] : diag);
-        vset(&s->grown.lo, a, (float)(vget(b.lo, a) - g));
-        vset(&s->grown.hi, a, (float)(vget(b.hi, a) + g));
+        vset(&s->grown.lo, a, (float)fmax((double)vget(b.lo, a) - g, -FLT_MAX));
+        vset(&s->grown.hi, a, (float)fmin((double)vget(b.hi, a) + g, FLT_MAX));
     }
 }
 

@@ -12,10 +12,10 @@
 #include "scenes/gen.h"
 #include "scenes/scene.h"
 
-static const char *const case_names[] = {"sliver",        "zero-area", "offset-1e7", "far-1e13",
-                                         "far-1e20",      "far-1e30",  "city-enu",   "city-ecef",
-                                         "city-ecef~enu", "planar",    "duplicates", "huge",
-                                         "chain",         "closed",    NULL};
+static const char *const case_names[] = {"sliver",    "zero-area",     "offset-1e7", "far-1e13",
+                                         "far-1e20",  "far-1e30",      "span-3e38",  "city-enu",
+                                         "city-ecef", "city-ecef~enu", "planar",     "duplicates",
+                                         "huge",      "chain",         "closed",     NULL};
 
 const char *const *hs_robust_cases(void) { return case_names; }
 
@@ -202,6 +202,33 @@ static hs_status make_case(const char *name, double scale, uint64_t seed, rcase 
                 hi[k] = lo[k] + sz * hs_rng_range(&r, 0.5, 4);
             }
             soup_box(&s, lo, hi, 1);
+        }
+    } else if (!strcmp(name, "span-3e38")) {
+        /* Boxes near both ends of the float range on x: slab and plane
+         * distances (x - o) overflow float across the scene. */
+        uint32_t boxes = scaled(scale, 200, 40);
+        for (uint32_t i = 0; i < boxes; i++) {
+            double lo[3], hi[3], sz = 1e36;
+            lo[0] = (i & 1 ? 3e38 : -3.3e38) + sz * hs_rng_range(&r, 0, 20);
+            for (int k = 1; k < 3; k++) lo[k] = sz * hs_rng_range(&r, -50, 50);
+            for (int k = 0; k < 3; k++) hi[k] = lo[k] + sz * hs_rng_range(&r, 0.5, 4);
+            soup_box(&s, lo, hi, 1);
+        }
+        /* Rays across the whole span: from x = -3.38e38 to points of the
+         * boxes near +3e38, the direction scaled down (in double) so that
+         * it stays finite; x - o overflows float for every plane there. */
+        for (uint32_t i = 0; i < 2 * boxes; i++) {
+            uint32_t tri = (12 * (2 * hs_rng_below(&r, boxes / 2) + 1) + hs_rng_below(&r, 12)) * 9;
+            if (tri + 9 > 9 * s.n) continue;
+            const float *f = s.v + tri;
+            double a = hs_rng_unit(&r), bb = hs_rng_unit(&r) * (1 - a), q[3];
+            for (int k = 0; k < 3; k++)
+                q[k] = f[k] + a * (f[3 + k] - f[k]) + bb * (f[6 + k] - f[k]);
+            hs_vec3 o = {-3.38e38f, (float)(1e36 * hs_rng_range(&r, -60, 60)), 0.0f};
+            add_ray(c, o,
+                    (hs_vec3){(float)((q[0] - o.x) * 1e-30), (float)((q[1] - o.y) * 1e-30),
+                              (float)((q[2] - o.z) * 1e-30)},
+                    0);
         }
     } else if (!strcmp(name, "city-enu") || !strcmp(name, "city-ecef")) {
         return gen_family("city", scaled(scale, 200000, 5000), name[5] == 'e' && name[6] == 'c',

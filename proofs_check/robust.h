@@ -11,6 +11,8 @@
  *   offset-1e7   closed 1 cm to 10 m boxes at offsets of 1e3 to 1e7 m
  *                (float spacing 1 m at 1e7: the small ones snap flat)
  *   far-1e13, far-1e20, far-1e30   closed boxes of size 1e-3 of the offset
+ *   span-3e38    closed boxes near x = -3.3e38 and x = +3e38 (differences
+ *                of coordinates overflow float across the scene)
  *   city-enu, city-ecef, city-ecef~enu   the city family in east-north-up
  *                and Earth-centred metres; the last row traces the same
  *                rays (made in ENU, mapped with hs_gen_city_frame) in both
