@@ -103,12 +103,6 @@ static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin
      * meets the triangle iff they have no mixed signs and are not all 0
      * (then U + V + W = d.n != 0), at t = T / (U + V + W), T = A.(B x C),
      * with barycentrics (U, V, W) / (U + V + W). */
-    const double bc0 = by * cz - bz * cy, bc1 = bz * cx - bx * cz, bc2 = bx * cy - by * cx;
-    const double ca0 = cy * az - cz * ay, ca1 = cz * ax - cx * az, ca2 = cx * ay - cy * ax;
-    const double ab0 = ay * bz - az * by, ab1 = az * bx - ax * bz, ab2 = ax * by - ay * bx;
-    double U = dx * bc0 + dy * bc1 + dz * bc2;
-    double V = dx * ca0 + dy * ca1 + dz * ca2;
-    double W = dx * ab0 + dy * ab1 + dz * ab2;
     /* Error bound of the three (the differences' rounding included): each
      * is a sum of products of three inputs, 7 roundings deep, so its error
      * is below gamma(7) (|d| . (|B| x |C|) summed as absolute values)
@@ -119,6 +113,15 @@ static HS_INLINE int tri_test(const hs_ray_pre *p, const hs_tri *tri, float tmin
     const double m = fmax(fmax(fmax(fabs(ax), fabs(ay)), fmax(fabs(az), fabs(bx))),
                           fmax(fmax(fabs(by), fabs(bz)), fmax(fmax(fabs(cx), fabs(cy)), fabs(cz))));
     const double e = 0x1p-48 * p->dsum * m * m;
+    /* U first, then V: two certain opposite signs are a miss without the
+     * third (most tests are misses). */
+    const double bc0 = by * cz - bz * cy, bc1 = bz * cx - bx * cz, bc2 = bx * cy - by * cx;
+    double U = dx * bc0 + dy * bc1 + dz * bc2;
+    const double ca0 = cy * az - cz * ay, ca1 = cz * ax - cx * az, ca2 = cx * ay - cy * ax;
+    double V = dx * ca0 + dy * ca1 + dz * ca2;
+    if ((U > e && V < -e) || (U < -e && V > e)) return 0;
+    const double ab0 = ay * bz - az * by, ab1 = az * bx - ax * bz, ab2 = ax * by - ay * bx;
+    double W = dx * ab0 + dy * ab1 + dz * ab2;
     /* Certain opposite signs: a miss, with no exact arithmetic. */
     if ((U > e || V > e || W > e) && (U < -e || V < -e || W < -e)) return 0;
     if (!(fabs(U) > e)) U = exact_det(p, f, 0);
