@@ -36,3 +36,8 @@ add_test(NAME bench.build COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} -
 set_tests_properties(bench.build PROPERTIES LABELS bench FIXTURES_SETUP hs_bench_built TIMEOUT 3600)
 add_test(NAME bench.kd COMMAND bench_kd)
 set_tests_properties(bench.kd PROPERTIES LABELS bench TIMEOUT 3600 FIXTURES_REQUIRED hs_bench_built)
+# Per-pixel comparison with Embree 3 robust (docs/formats.md "Per-pixel hits").
+if(HS_HAVE_EMBREE)
+  hs_bench(embree_hits embree_hits.c counted)
+  target_link_libraries(embree_hits PRIVATE ${EMBREE_LIB})
+endif()
