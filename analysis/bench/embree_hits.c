@@ -25,16 +25,22 @@ static int fail(const char *m) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 3) return fail("usage: embree_hits HITS.txt FILE|--family F [--n N] [--seed S] [--ecef]");
+    if (argc < 3)
+        return fail("usage: embree_hits HITS.txt FILE|--family F [--n N] [--seed S] [--ecef]");
     const char *hits_path = argv[1], *file = NULL, *family = NULL;
     uint64_t n = 0, seed = 1;
     int ecef = 0;
     for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--family") && i + 1 < argc) family = argv[++i];
-        else if (!strcmp(argv[i], "--n") && i + 1 < argc) n = strtoull(argv[++i], NULL, 10);
-        else if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 10);
-        else if (!strcmp(argv[i], "--ecef")) ecef = 1;
-        else file = argv[i];
+        if (!strcmp(argv[i], "--family") && i + 1 < argc)
+            family = argv[++i];
+        else if (!strcmp(argv[i], "--n") && i + 1 < argc)
+            n = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(argv[i], "--seed") && i + 1 < argc)
+            seed = strtoull(argv[++i], NULL, 10);
+        else if (!strcmp(argv[i], "--ecef"))
+            ecef = 1;
+        else
+            file = argv[i];
     }
     FILE *hf = fopen(hits_path, "r");
     if (!hf) return fail("cannot open the hits file");
@@ -43,7 +49,9 @@ int main(int argc, char **argv) {
     hs_view v;
     memset(&v, 0, sizeof v);
     v.name = "camera";
-    if (fscanf(hf, "# hiersah-hits 1 width %u height %u builder %63s camera %lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf",
+    if (fscanf(hf,
+               "# hiersah-hits 1 width %u height %u builder %63s camera "
+               "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf",
                &w, &h, builder, &v.eye[0], &v.eye[1], &v.eye[2], &v.target[0], &v.target[1],
                &v.target[2], &v.up[0], &v.up[1], &v.up[2], &v.fov_y) != 13)
         return fail("not a hiersah-hits 1 file");
