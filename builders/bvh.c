@@ -165,6 +165,7 @@ typedef struct tray {
     hs_ray_pre pre;
     __m128 org, inv, neg; /* neg: all-ones lanes where the direction's sign bit is set */
     float tmin;
+    int wide; /* box - org may overflow float: the double slab test */
 } tray;
 
 /* The slab test of one box (SSE2): near faces by the direction's sign,
@@ -190,12 +191,47 @@ static inline int box_hit(const hs_aabb *bx, const tray *r, float tmax, float *t
     return _mm_comile_ss(t0, t1);
 }
 
+/* The same in double (pre.od, pre.invd), for rays in scenes whose
+ * coordinates and origin are so large that face - org overflows float
+ * (a scene spanning +-3e38); NaN lanes (0 * inf) keep the running bound
+ * as in the float form. */
+static int box_hit_d(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
+    double t0 = r->tmin, t1 = tmax;
+    for (int k = 0; k < 3; k++) {
+        double lo = hs_vget(bx->lo, k), hi = hs_vget(bx->hi, k);
+        double nr = r->pre.neg[k] ? hi : lo, fr = r->pre.neg[k] ? lo : hi;
+        double a = (nr - r->pre.od[k]) * r->pre.invd[k] * (1 - 0x1p-50),
+               f = (fr - r->pre.od[k]) * r->pre.invd[k] * (1 + 0x1p-50);
+        if (a > t0) t0 = a;
+        if (f < t1) t1 = f;
+    }
+    *tnear = (float)t0;
+    return t0 <= t1;
+}
+
+static inline int box_test(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
+    return __builtin_expect(r->wide, 0) ? box_hit_d(bx, r, tmax, tnear)
+                                        : box_hit(bx, r, tmax, tnear);
+}
+
+/* Largest |coordinate| of a box. */
+static float box_mag(const hs_aabb *b) {
+    float m = 0;
+    for (int k = 0; k < 3; k++) {
+        float x = fabsf(hs_vget(b->lo, k)), y = fabsf(hs_vget(b->hi, k));
+        if (x > m) m = x;
+        if (y > m) m = y;
+    }
+    return m;
+}
+
 static int tray_init(const hs_ray *ray, tray *r) {
     if (!hs_ray_prepare(ray, &r->pre)) return 0;
     r->org = _mm_setr_ps(r->pre.org[0], r->pre.org[1], r->pre.org[2], 0.0f);
     r->inv = _mm_setr_ps(r->pre.inv[0], r->pre.inv[1], r->pre.inv[2], 0.0f);
     r->neg = _mm_castsi128_ps(_mm_setr_epi32(-r->pre.neg[0], -r->pre.neg[1], -r->pre.neg[2], 0));
     r->tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
+    r->wide = 0;
     return 1;
 }
 
@@ -211,12 +247,16 @@ static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_
     const hs_tri *tris = t->h->tris;
     sentry st[HS_BVH_STACK];
     int sp = 0;
+    /* Hits are ordered by their double t (bestd), then by the lower
+     * primitive, as the k-d traversal and the brute force do (ray.h); best,
+     * its float rounding, prunes. */
     float best = tmax, tn;
+    double bestd = INFINITY;
     uint32_t bp = HS_NONE;
     uint32_t nodes = 0, ntris = 0;
     const hs_bvh_node *n = &t->root;
     int rc = 0;
-    if (!box_hit(&n->box, r, best, &tn)) goto done;
+    if (!box_test(&n->box, r, best, &tn)) goto done;
     for (;;) {
         uint32_t k = hs_bvh_kind(n);
         if (k == HS_BVH_UNBUILT) {
@@ -232,12 +272,14 @@ static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_
         if (k == HS_BVH_LEAF) {
             const uint32_t *ref = n->p.refs;
             for (uint32_t i = 0; i < n->count; i++) {
-                float th, u, v;
+                double th;
+                float u, v;
                 uint32_t p = ref[i];
                 ntris++;
-                if (hs_ray_tri(&r->pre, &tris[p], r->tmin, best, &th, &u, &v) &&
-                    (th < best || p < bp)) {
-                    best = th;
+                if (hs_ray_tri_d(&r->pre, &tris[p], r->tmin, best, &th, &u, &v) &&
+                    (th < bestd || (th == bestd && p < bp))) {
+                    bestd = th;
+                    best = (float)th;
                     bp = p;
                     hit->u = u;
                     hit->v = v;
@@ -249,7 +291,7 @@ static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_
             const hs_bvh_node *nr = ch + r->pre.neg[k], *fr = ch + (1 - r->pre.neg[k]);
             float tnn, tnf;
             float lim = any ? best : best * TIE_SLACK;
-            int hn = box_hit(&nr->box, r, lim, &tnn), hf = box_hit(&fr->box, r, lim, &tnf);
+            int hn = box_test(&nr->box, r, lim, &tnn), hf = box_test(&fr->box, r, lim, &tnf);
             if (hn && hf) {
                 st[sp].n = fr;
                 st[sp].tn = tnf;
@@ -300,6 +342,9 @@ static int bvh_trace(hs_accel *a, const hs_ray *ray, int any, hs_hit *hit, hs_co
     tray r;
     int got = 0;
     if (tray_init(ray, &r)) {
+        /* face - org stays finite in float when |face| + |org| < 2^127. */
+        float om = fmaxf(fmaxf(fabsf(r.pre.org[0]), fabsf(r.pre.org[1])), fabsf(r.pre.org[2]));
+        r.wide = !(box_mag(&t->root.box) + om < 0x1p127f);
         got = trace(t, &r, ray->tmax, any, hit, c, &rc);
         if (got < 0) {
             got = hs_brute_intersect(t->h, ray, hit);

@@ -30,6 +30,7 @@ static const verb verbs[] = {
     {"anim", cmd_anim, "an animation's frames: scratch, refit and temporal builds side by side"},
     {"bench", cmd_bench,
      "every builder side by side: lean build time, work, C_SAM, rays/s; Embree"},
+    {"robust", cmd_robust, "the hard-case suite: every builder against the exact oracle"},
 };
 
 static void usage(FILE *f) {

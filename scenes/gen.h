@@ -81,6 +81,12 @@ hs_status hs_gen(const hs_gen_params *p, hs_scene **out, hs_err *err);
  * is frame 0. HS_ERR_INPUT for a non-zero frame of any other family. */
 hs_status hs_gen_frame(const hs_gen_params *p, uint32_t frame, hs_scene **out, hs_err *err);
 
+/* The city's frame: its east-north-up coordinates (ecef = 0) map to its
+ * Earth-centred ones (ecef = 1) by x_ecef = o_ecef + rot x_enu (rot
+ * row-major, columns east, north, up at the centre), in double, before
+ * either is rounded to float. */
+hs_status hs_gen_city_frame(double o_ecef[3], double rot[9], hs_err *err);
+
 #ifdef __cplusplus
 }
 #endif

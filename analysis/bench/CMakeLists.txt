@@ -44,3 +44,8 @@ foreach(fam courtyard conference)
   set_tests_properties(bench.${fam} PROPERTIES LABELS bench TIMEOUT 3600
                        FIXTURES_REQUIRED hs_bench_built)
 endforeach()
+# Per-pixel comparison with Embree 3 robust (docs/formats.md "Per-pixel hits").
+if(HS_HAVE_EMBREE)
+  hs_bench(embree_hits embree_hits.c counted)
+  target_link_libraries(embree_hits PRIVATE hs_dep_embree)
+endif()
