@@ -34,6 +34,11 @@ struct hs_cut_replay {
     int nomem;
 };
 
+static void example(hs_cut_replay *rp, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
 static void example(hs_cut_replay *rp, const char *fmt, ...) {
     if (rp->x.nexamples >= HS_CLAIM_CUT_EXAMPLES) return;
     va_list ap;
