@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # run.sh: the demo on an embedded default. Installs what is needed, builds
 # hiersah, generates the default scene (courtyard, 500k triangles, seed 1),
-# writes it as glTF, reads it back and prints its statistics, builds the
-# k-d trees from soup and from the hierarchy, traces the near view, renders
-# it, and reproduces the paper's Table 1 on it.
+# writes it as glTF, reads it back and prints its statistics and the audit
+# of its scene graph, builds every registered k-d tree and BVH side by side
+# (hiersah bench), traces the near and far views lazily, renders one,
+# checks the paper's claims (check all), and reproduces its Table 1.
 # Everything it prints can be reproduced with the commands it echoes.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -20,9 +21,10 @@ mkdir -p out
 run() { echo "\$ $*"; "$@"; echo; }
 run $hs gen courtyard --n 500k --seed 1 -o out/courtyard.glb
 run $hs info out/courtyard.glb
-run build-release/hiersah-lean build out/courtyard.glb --kd sort
-run build-release/hiersah-lean build out/courtyard.glb --kd hier-scan
+run $hs audit out/courtyard.glb
+run $hs bench out/courtyard.glb --repeat 1
 run $hs trace out/courtyard.glb --kd hier-scan --lazy --view near --view far
 run $hs render out/courtyard.glb --kd hier-scan --view far -o out/courtyard-far.png
 run $hs render out/courtyard.glb --kd hier-scan --view far --heatmap -o out/courtyard-far-heat.png
+run $hs check all --family courtyard --n 100k --quick
 run $hs table1 --scene courtyard --n 500k
