@@ -81,7 +81,7 @@ static int cmp_u32(const void *a, const void *b) {
 }
 
 static int in_sorted(const uint32_t *v, uint32_t n, uint32_t key) {
-    return bsearch(&key, v, n, sizeof *v, cmp_u32) != NULL;
+    return n && bsearch(&key, v, n, sizeof *v, cmp_u32) != NULL;
 }
 
 static void bad_seq(hs_cut_replay *rp, const char *what) {
@@ -258,7 +258,7 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
         return;
     }
     if (nnode) memcpy(v, nodes, nnode * sizeof *v);
-    qsort(v, nnode, sizeof *v, cmp_u32);
+    if (nnode > 1) qsort(v, nnode, sizeof *v, cmp_u32);
     c->nodes = v;
     c->n = nnode;
     c->allowance = allowance;
