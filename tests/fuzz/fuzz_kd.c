@@ -278,11 +278,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             if (lazy && !(b->options & HS_AOPT_LAZY)) break;
             hs_accel_params p;
             hs_accel_params_default(b, &p);
-            p.a = 2 + fa % 40;
-            p.samples = 2 + fs % 63;
-            p.dig = fd % 6;
-            p.order = (f0 & 1) ? HS_ACCEL_ORDER_AREA : HS_ACCEL_ORDER_FIFO;
-            p.max_depth = (f0 & 4) ? 1 + fm % 30 : 0;
+            /* Only the options the builder reads (its registry entry): the
+             * others keep its defaults, which it accepts. */
+            if (b->options & HS_AOPT_A) p.a = 2 + fa % 40;
+            if (b->options & HS_AOPT_SAMPLES) p.samples = 2 + fs % 63;
+            if (b->options & HS_AOPT_DIG) p.dig = fd % 6;
+            if (b->options & HS_AOPT_ORDER)
+                p.order = (f0 & 1) ? HS_ACCEL_ORDER_AREA : HS_ACCEL_ORDER_FIFO;
+            if (b->options & HS_AOPT_MAX_DEPTH) p.max_depth = (f0 & 4) ? 1 + fm % 30 : 0;
             p.lazy = lazy;
             hs_counters c;
             memset(&c, 0, sizeof c);
