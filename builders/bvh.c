@@ -193,8 +193,9 @@ static inline int box_hit(const hs_aabb *bx, const tray *r, float tmax, float *t
 
 /* The same in double (pre.od, pre.invd), for rays in scenes whose
  * coordinates and origin are so large that face - org overflows float
- * (a scene spanning +-3e38); NaN lanes (0 * inf) keep the running bound
- * as in the float form. */
+ * (a scene spanning +-3e38), and for directions whose float inverse
+ * overflows (a component of 2^-128); NaN lanes (0 * inf) keep the running
+ * bound as in the float form. */
 static int box_hit_d(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
     double t0 = r->tmin, t1 = tmax;
     for (int k = 0; k < 3; k++) {
@@ -345,6 +346,9 @@ static int bvh_trace(hs_accel *a, const hs_ray *ray, int any, hs_hit *hit, hs_co
         /* face - org stays finite in float when |face| + |org| < 2^127. */
         float om = fmaxf(fmaxf(fabsf(r.pre.org[0]), fabsf(r.pre.org[1])), fabsf(r.pre.org[2]));
         r.wide = !(box_mag(&t->root.box) + om < 0x1p127f);
+        /* ... and 1 / dir is finite in float (a component of 2^-128 has an
+         * inverse of 2^128: +-inf in float, finite in double). */
+        for (int k = 0; k < 3; k++) r.wide |= r.pre.dir[k] != 0.0f && isinf(r.pre.inv[k]);
         got = trace(t, &r, ray->tmax, any, hit, c, &rc);
         if (got < 0) {
             got = hs_brute_intersect(t->h, ray, hit);
