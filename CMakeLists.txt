@@ -82,6 +82,13 @@ hs_module_include(hs_scenes scenes PUBLIC)
 target_link_libraries(hs_scenes PRIVATE hs_dep_tinygltf hs_dep_geographiclib PUBLIC m)
 
 file(GLOB HS_BUILDERS_SRC CONFIGURE_DEPENDS builders/*.c)
+if(HS_FUZZ)
+  # The exact-arithmetic expansions (straight-line double arithmetic whose
+  # comparisons carry no input structure) keep edge coverage but not
+  # comparison tracing: traced, they took half of fuzz_kd's time.
+  set_source_files_properties(builders/ray_exact.c PROPERTIES COMPILE_OPTIONS
+                              -fno-sanitize-coverage=trace-cmp)
+endif()
 file(GLOB HS_ANALYSIS_SRC CONFIGURE_DEPENDS analysis/*.c)
 if(NOT HS_HAVE_EMBREE)
   list(FILTER HS_ANALYSIS_SRC EXCLUDE REGEX "/peer_embree\\.c$")
