@@ -80,5 +80,7 @@ int cmd_robust(int argc, char **argv);
 /* `check linear`, `lazy`, `assumptions`, `quality`, `all` (cli/cmd_claims.c); argv[0] is "check",
  * argv[1] the claim. */
 int cmd_check_claim(int argc, char **argv);
+/* cli/cmd_check_hits.c: `check hits`. */
+int cmd_check_hits(int argc, char **argv);
 
 #endif

@@ -26,6 +26,9 @@ static void help(FILE *f) {
             "                                       the assumptions do not hold)\n"
             "       hiersah check cut [...]         the cut: x < a + F_I and no read\n"
             "                                       below it, from a build record\n"
+            "       hiersah check hits [...]        per-pixel hit files (trace --hits-out,\n"
+            "                                       other renderers) against the exact\n"
+            "                                       oracle (check hits --help)\n"
             "       hiersah check all [...]         every check, one verdict table\n"
             "\ncheck kd:"
             "\nBuilds a k-d tree and checks two claims exactly (CGAL, exact rational\n"
@@ -76,14 +79,16 @@ int cmd_check(int argc, char **argv) {
         return CLI_OK;
     }
     if (argc < 2 || argv[1][0] == '-')
-        cli_die(&a, CLI_USAGE,
-                "which check? (kd, linear, lazy, assumptions, quality, cut, all; see --help)");
+        cli_die(
+            &a, CLI_USAGE,
+            "which check? (kd, hits, linear, lazy, assumptions, quality, cut, all; see --help)");
     if (!strcmp(argv[1], "linear") || !strcmp(argv[1], "lazy") || !strcmp(argv[1], "assumptions") ||
         !strcmp(argv[1], "quality") || !strcmp(argv[1], "cut") || !strcmp(argv[1], "all"))
         return cmd_check_claim(argc, argv);
+    if (!strcmp(argv[1], "hits")) return cmd_check_hits(argc, argv);
     if (strcmp(argv[1], "kd") != 0)
         cli_die(&a, CLI_USAGE,
-                "unknown check '%s' (kd, linear, lazy, assumptions, quality, cut, all; see "
+                "unknown check '%s' (kd, hits, linear, lazy, assumptions, quality, cut, all; see "
                 "--help)",
                 argv[1]);
     a.i = 2;

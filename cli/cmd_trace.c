@@ -7,11 +7,11 @@
 #include <string.h>
 
 #include "analysis/experiment.h" /* hs_distinct_hits */
+#include "analysis/hits.h"
 #include "analysis/image.h"
 #include "analysis/metrics.h"
 #include "builders/view_trace.h"
 #include "kdopts.h"
-#include "scenes/outfile.h"
 
 /* --camera ex,ey,ez,tx,ty,tz,ux,uy,uz,fov: eye, target, up (world units,
  * the scene's own axes) and the vertical field of view in degrees; the
@@ -51,29 +51,21 @@ static void parse_camera(const cli_args *a, const char *str, hs_view *out) {
         cli_die(a, CLI_USAGE, "--camera: %s", err.msg);
 }
 
-/* The per-pixel hits file (docs/formats.md "Per-pixel hits"): a header
- * line, then one line per pixel in row-major order from the top row. */
+/* The per-pixel hits file (docs/formats.md "Per-pixel hits";
+ * analysis/hits.h). */
 static hs_status write_hits(const char *path, const hs_view *v, uint32_t w, uint32_t h,
                             const hs_hit *hits, const char *builder, hs_err *err) {
-    hs_outfile o;
-    hs_status st = hs_outfile_open(&o, path, err);
+    hs_hits out;
+    hs_status st = hs_hits_init(&out, w, h, builder, v, err);
     if (st != HS_OK) return st;
-    fprintf(o.fp,
-            "# hiersah-hits 1 width %u height %u builder %s camera %.17g,%.17g,%.17g,%.17g,"
-            "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-            w, h, builder, v->eye[0], v->eye[1], v->eye[2], v->target[0], v->target[1],
-            v->target[2], v->up[0], v->up[1], v->up[2], v->fov_y);
-    for (uint64_t i = 0; i < (uint64_t)w * h; i++) {
-        if (hits[i].prim == HS_NONE)
-            fprintf(o.fp, "%llu -1 inf\n", (unsigned long long)i);
-        else
-            fprintf(o.fp, "%llu %u %.9g\n", (unsigned long long)i, hits[i].prim, hits[i].t);
+    for (size_t i = 0; i < (size_t)w * h; i++) {
+        if (hits[i].prim == HS_NONE) continue;
+        out.prim[i] = (int32_t)hits[i].prim;
+        out.t[i] = hits[i].t;
     }
-    if (ferror(o.fp)) {
-        hs_outfile_abort(&o);
-        return hs_fail(err, HS_ERR_IO, "write error");
-    }
-    return hs_outfile_commit(&o, err);
+    st = hs_hits_write(path, &out, err);
+    hs_hits_free(&out);
+    return st;
 }
 
 static void help_trace(FILE *f) {

@@ -455,6 +455,16 @@ static hs_status cross_city(double scale, const hs_robust_opts *o, hs_robust_row
     hs_rng r;
     hs_rng_seed(&r, o->seed + 5);
     row->n = st == HS_OK ? he->ntris : 0;
+    if (st == HS_OK) {
+        /* Float rounding moves an ECEF coordinate of magnitude < 2^e by at
+         * most half an ulp, 2^(e - 25); a vertex by sqrt(3) of that. */
+        double m = 0;
+        for (int k = 0; k < 3; k++)
+            m = fmax(m, fmax(fabs(vget3(hc->bounds.lo, k)), fabs(vget3(hc->bounds.hi, k))));
+        int e;
+        frexp(m, &e);
+        row->snap = sqrt(3.0) * ldexp(1.0, e - 25);
+    }
     for (uint64_t i = 0; st == HS_OK && i < o->rays; i++) {
         /* From a point above the city to a point of a random triangle, in
          * double ENU, then each frame rounds its own ray to float. */
@@ -498,10 +508,24 @@ static hs_status cross_city(double scale, const hs_robust_opts *o, hs_robust_row
             row->differ++;
             double len = sqrt((q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) +
                               (q[2] - p[2]) * (q[2] - p[2]));
-            if (xe.hit && xc.hit && fabs(xe.t - xc.t) * len <= 1.0) row->differ_near++;
-            if ((xe.prim != HS_NONE && hs_tri_degenerate(&hc->tris[xe.prim])) ||
-                (xc.prim != HS_NONE && hs_tri_degenerate(&he->tris[xc.prim])))
+            /* Each differing ray is put in the first class that explains it. */
+            double edge = fmin(xe.hit ? xe.edge_dist : INFINITY, xc.hit ? xc.edge_dist : INFINITY);
+            if (xe.hit && xc.hit && fabs(xe.t - xc.t) * len <= 1.0)
+                row->differ_near++;
+            else if ((xe.prim != HS_NONE && hs_tri_degenerate(&hc->tris[xe.prim])) ||
+                     (xc.prim != HS_NONE && hs_tri_degenerate(&he->tris[xc.prim])))
                 row->differ_degenerate++;
+            else if (edge <= row->snap)
+                row->differ_edge++;
+            else
+                row->differ_other++;
+            if (getenv("HS_ROBUST_DEBUG"))
+                fprintf(stderr,
+                        "ecef~enu ray %llu: enu prim %d t %.9g edge %.4g; ecef prim %d t %.9g edge "
+                        "%.4g; len %.4g dt*len %.4g\n",
+                        (unsigned long long)i, xe.hit ? (int)xe.prim : -1, xe.t, xe.edge_dist,
+                        xc.hit ? (int)xc.prim : -1, xc.t, xc.edge_dist, len,
+                        xe.hit && xc.hit ? fabs(xe.t - xc.t) * len : -1.0);
         }
     }
     hs_exact_oracle_free(oe);
@@ -582,16 +606,22 @@ static void print_row(const hs_robust_row *w, int json, FILE *f) {
         fprintf(f, ",\"build_s\":");
         hs_json_num(f, w->build_s);
         fprintf(f,
-                ",\"differ\":%llu,\"differ_near\":%llu,\"differ_degenerate\":%llu,\"holds\":%s}\n",
+                ",\"differ\":%llu,\"differ_near\":%llu,\"differ_degenerate\":%llu,"
+                "\"differ_edge\":%llu,\"differ_other\":%llu,\"snap\":",
                 (unsigned long long)w->differ, (unsigned long long)w->differ_near,
-                (unsigned long long)w->differ_degenerate, w->fails ? "false" : "true");
+                (unsigned long long)w->differ_degenerate, (unsigned long long)w->differ_edge,
+                (unsigned long long)w->differ_other);
+        hs_json_num(f, w->snap);
+        fprintf(f, ",\"holds\":%s}\n", w->fails ? "false" : "true");
     } else if (!w->builder[0]) {
         fprintf(f,
                 "%-14s %-14s %8llu %7llu  exact first primitive differs on %llu rays: %llu "
-                "with hit points within 1 m, %llu on a zero-area triangle\n",
+                "with hit points within 1 m, %llu on a zero-area triangle, %llu with a hit within "
+                "%.2f m (ECEF float snapping) of its triangle's edge, %llu unexplained\n",
                 w->name, "(oracle)", (unsigned long long)w->n, (unsigned long long)w->rays,
                 (unsigned long long)w->differ, (unsigned long long)w->differ_near,
-                (unsigned long long)w->differ_degenerate);
+                (unsigned long long)w->differ_degenerate, (unsigned long long)w->differ_edge,
+                w->snap, (unsigned long long)w->differ_other);
     } else {
         fprintf(f,
                 "%-14s %-14s %8llu %7llu %5llu %5llu %5llu %7.2f%% %9.2g %9.2g %3u/%-3u%s %7llu "

@@ -77,7 +77,12 @@ typedef struct hs_robust_row {
     double nodes_per_prim, refs_per_prim, build_s;
     uint64_t differ;            /* city-ecef~enu: rays whose exact first primitive differs */
     uint64_t differ_near;       /* of which the two hit points are within 1 m */
-    uint64_t differ_degenerate; /* of which one side is a zero-area triangle */
+    uint64_t differ_degenerate; /* of the others, one side is a zero-area triangle */
+    uint64_t differ_edge;       /* of the others, a frame's first hit lies within snap of
+                                   its triangle's boundary (snap: the largest distance the
+                                   ECEF float rounding moves a vertex, sqrt(3)/2 ulp) */
+    uint64_t differ_other;      /* the rest: not explained by the three above */
+    double snap;                /* that distance, metres */
     int fails;
 } hs_robust_row;
 

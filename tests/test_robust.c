@@ -353,6 +353,12 @@ static void cli_robust(void) {
     CHECK(strstr(out, "\"false_miss\":0,") && !strstr(out, "\"holds\":false"));
     CHECK(run_cli("robust --cases city-ecef~enu --scale 0.01 --rays 50", out, sizeof out) == 0);
     CHECK(strstr(out, "exact first primitive differs on"));
+    /* Every ray whose exact first primitive differs between the frames is
+     * explained: hit points within 1 m, a zero-area triangle, or a hit
+     * within the ECEF snapping distance of its triangle's edge. */
+    CHECK(run_cli("robust --cases city-ecef~enu --scale 0.05 --rays 300 --json", out, sizeof out) ==
+          0);
+    CHECK_MSG(strstr(out, "\"differ_other\":0,") && !strstr(out, "\"differ\":0,"), "%s", out);
     CHECK(run_cli("robust --builders nope", out, sizeof out) == 2 && strstr(out, "'nope'"));
     CHECK(run_cli("robust --scale 2", out, sizeof out) == 2);
     CHECK(run_cli("robust --rays x", out, sizeof out) == 2);

@@ -2,12 +2,15 @@
  * --hits-out` file with Embree 3 (RTC_SCENE_FLAG_ROBUST, one triangle
  * geometry in hiersah's primitive order) and compares pixel by pixel.
  *
- *   embree_hits HITS.txt FILE|--family F [--n N] [--seed S] [--ecef]
+ *   embree_hits HITS.txt FILE|--family F [--n N] [--seed S] [--ecef] [-o OUT.txt]
  *
  * Rays are hs_camera_ray's (the same float origin and direction as
  * hiersah's), tnear 0, tfar FLT_MAX. Prints how many pixels agree, differ
  * in hit or miss, hit another primitive at the same float t (a tie), or
- * hit another primitive at another t, and lists the first few. Exit 0. */
+ * hit another primitive at another t, and lists the first few. -o writes
+ * Embree's hits in the same format (builder "embree-robust"), for
+ * `hiersah check hits FILE --hits HITS.txt --hits OUT.txt`, which judges
+ * both against the exact oracle. Exit 0 (2 on bad input). */
 #include <embree3/rtcore.h>
 #include <float.h>
 #include <math.h>
@@ -15,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "analysis/hits.h"
 #include "builders/view_trace.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
@@ -26,8 +30,9 @@ static int fail(const char *m) {
 
 int main(int argc, char **argv) {
     if (argc < 3)
-        return fail("usage: embree_hits HITS.txt FILE|--family F [--n N] [--seed S] [--ecef]");
-    const char *hits_path = argv[1], *file = NULL, *family = NULL;
+        return fail(
+            "usage: embree_hits HITS.txt FILE|--family F [--n N] [--seed S] [--ecef] [-o OUT]");
+    const char *hits_path = argv[1], *file = NULL, *family = NULL, *out = NULL;
     uint64_t n = 0, seed = 1;
     int ecef = 0;
     for (int i = 2; i < argc; i++) {
@@ -39,24 +44,17 @@ int main(int argc, char **argv) {
             seed = strtoull(argv[++i], NULL, 10);
         else if (!strcmp(argv[i], "--ecef"))
             ecef = 1;
+        else if (!strcmp(argv[i], "-o") && i + 1 < argc)
+            out = argv[++i];
         else
             file = argv[i];
     }
-    FILE *hf = fopen(hits_path, "r");
-    if (!hf) return fail("cannot open the hits file");
-    unsigned w, h;
-    char builder[64];
-    hs_view v;
-    memset(&v, 0, sizeof v);
-    v.name = "camera";
-    if (fscanf(hf,
-               "# hiersah-hits 1 width %u height %u builder %63s camera "
-               "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf",
-               &w, &h, builder, &v.eye[0], &v.eye[1], &v.eye[2], &v.target[0], &v.target[1],
-               &v.target[2], &v.up[0], &v.up[1], &v.up[2], &v.fov_y) != 13)
-        return fail("not a hiersah-hits 1 file");
-    hs_scene *s = NULL;
+    hs_hits in, eh;
     hs_err err;
+    if (hs_hits_read(hits_path, &in, &err) != HS_OK) return fail(err.msg);
+    unsigned w = in.w, h = in.h;
+    if (hs_hits_init(&eh, w, h, "embree-robust", &in.view, &err) != HS_OK) return fail(err.msg);
+    hs_scene *s = NULL;
     hs_status st;
     if (family) {
         hs_gen_params gp = {family, n, seed, 0, ecef};
@@ -84,14 +82,10 @@ int main(int argc, char **argv) {
     rtcReleaseGeometry(g);
     rtcCommitScene(sc);
     hs_camera cam;
-    if (hs_camera_init(&cam, &v, w, h, &err) != HS_OK) return fail(err.msg);
+    if (hs_camera_init(&cam, &in.view, w, h, &err) != HS_OK) return fail(err.msg);
     uint64_t agree = 0, hitmiss = 0, tie = 0, other = 0, shown = 0;
     for (uint64_t p = 0; p < (uint64_t)w * h; p++) {
-        unsigned long long pix;
-        int prim;
-        char tb[64];
-        if (fscanf(hf, "%llu %d %63s", &pix, &prim, tb) != 3 || pix != p)
-            return fail("hits file: short or out of order");
+        int prim = in.prim[p];
         hs_ray r = hs_camera_ray(&cam, (uint32_t)(p % w), (uint32_t)(p / w));
         struct RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
@@ -109,7 +103,11 @@ int main(int argc, char **argv) {
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(sc, &ctx, &rh);
         int eprim = rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1 : (int)rh.hit.primID;
-        float ht = prim >= 0 ? strtof(tb, NULL) : INFINITY;
+        float ht = in.t[p];
+        if (eprim >= 0) {
+            eh.prim[p] = eprim;
+            eh.t[p] = rh.ray.tfar;
+        }
         const char *what = NULL;
         if (eprim == prim) {
             agree++;
@@ -131,11 +129,13 @@ int main(int argc, char **argv) {
     printf("pixels %llu: agree %llu, hit vs miss %llu, other primitive at the same t %llu, other "
            "primitive at another t %llu (hiersah builder %s)\n",
            (unsigned long long)w * h, (unsigned long long)agree, (unsigned long long)hitmiss,
-           (unsigned long long)tie, (unsigned long long)other, builder);
+           (unsigned long long)tie, (unsigned long long)other, in.builder);
+    if (out && hs_hits_write(out, &eh, &err) != HS_OK) return fail(err.msg);
     rtcReleaseScene(sc);
     rtcReleaseDevice(dev);
     hs_hier_free(hi);
     hs_scene_free(s);
-    fclose(hf);
+    hs_hits_free(&in);
+    hs_hits_free(&eh);
     return 0;
 }
