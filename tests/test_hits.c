@@ -258,7 +258,7 @@ static void verdicts(void) {
         hs_check_free(&r);
     }
     /* a tie_other alone holds */
-    b = (hs_hits){0};
+    hs_hits_free(&b);
     CHECK(traced(h, "sort", 32, 24, &b));
     b.prim[top] = 33;
     hs_claim_hits x;
