@@ -23,6 +23,13 @@ void hs_claim_assumptions_opts_default(hs_claim_assumptions_opts *o) {
     o->samples = 1000;
 }
 
+/* b, when it is of structure st; else st's full SAH reference (k-d: sort,
+ * BVH: bvh-sweep), so that q' and Q compare trees of one structure. */
+static const hs_accel_builder *same_structure(const hs_accel_builder *b, const char *st) {
+    if (b && !strcmp(b->structure, st)) return b;
+    return hs_accel_builder_find(st, !strcmp(st, "bvh") ? "bvh-sweep" : "sort");
+}
+
 /* ==== the cut walk ====================================================== */
 
 /* The builder's rule for an element in a region (builders/kd_cut.h
@@ -69,6 +76,7 @@ typedef struct walker {
     const hs_hier *h;
     const hs_scene *s;
     const hs_accel *a;
+    const hs_accel_builder *sub; /* the SAH builder over collections */
     size_t amin;
     /* pass 2 */
     int evaluate;
@@ -220,11 +228,11 @@ static hs_status collection_q(walker *w, const hs_href *cut, size_t len, const h
     root->ndirect = (uint32_t)len;
     root->parent = HS_NONE;
     hs_accel_params p;
-    hs_accel_params_default(w->o->sub, &p);
+    hs_accel_params_default(w->sub, &p);
     p.sah = w->o->accel.sah;
     p.lazy = 0;
     hs_accel *t = NULL;
-    hs_status st = hs_accel_build(w->o->sub, sub, &p, NULL, &t, err);
+    hs_status st = hs_accel_build(w->sub, sub, &p, NULL, &t, err);
     if (st == HS_OK) {
         hs_kd_cost c;
         st = hs_metrics_cost(t, &p.sah, &c, err);
@@ -448,7 +456,12 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
                                  HS_CLAIM_ASSUMPTIONS_SECTION, err);
     if (st != HS_OK) return st;
     if (input) TRY(hs_check_set_input(r, input, err));
-    if (!o->builder || !o->full || !o->sub) return hs_fail(err, HS_ERR_INPUT, "no builder given");
+    if (!o->builder) return hs_fail(err, HS_ERR_INPUT, "no builder given");
+    const hs_accel_builder *full = same_structure(o->full, o->builder->structure);
+    const hs_accel_builder *sub = same_structure(o->sub, o->builder->structure);
+    if (!full || !sub)
+        return hs_fail(err, HS_ERR_INPUT, "no full SAH builder of structure %s is registered",
+                       o->builder->structure);
     if (!hs_claim_from_hierarchy(o->builder))
         return hs_fail(err, HS_ERR_INPUT,
                        "builder '%s' does not build from the hierarchy: assumption 2 is about "
@@ -467,8 +480,8 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
         return hs_fail(err, HS_ERR_INPUT, "the hierarchy needs 2 triangles at least");
     double t0 = hs_now();
     x->builder = o->builder->name;
-    x->full_builder = o->full->name;
-    x->sub_builder = o->sub->name;
+    x->full_builder = full->name;
+    x->sub_builder = sub->name;
     x->reading = o->reading;
     x->a = o->accel.a;
     x->fi = h->fanout_max;
@@ -477,9 +490,9 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     x->q_i = o->reading == HS_A1_FANOUT ? x->hier.q : x->hier.q_binary;
     if (o->progress) hs_progress("check assumptions (full SAH tree)", 0.05);
     hs_accel_params fp;
-    hs_accel_params_default(o->full, &fp);
+    hs_accel_params_default(full, &fp);
     fp.sah = o->accel.sah;
-    TRY(build_q(o->full, &fp, h, &x->q_full, &x->seconds_full, NULL, NULL, err));
+    TRY(build_q(full, &fp, h, &x->q_full, &x->seconds_full, NULL, NULL, err));
     x->Q_given = !isnan(o->Q);
     x->Q = x->Q_given ? o->Q : x->q_full;
     if (o->progress) hs_progress("check assumptions (from-hierarchy tree)", 0.2);
@@ -499,6 +512,7 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     w.a = t;
     w.amin = o->accel.a ? o->accel.a : 1;
     w.x = x;
+    w.sub = sub;
     st = walk(&w, err); /* pass 1: count */
     if (st == HS_OK) {
         w.evaluate = 1;

@@ -105,8 +105,9 @@ const char *hs_a1_reading_name(hs_a1_reading r); /* "binary", "fanout" */
 typedef struct hs_claim_assumptions_opts {
     const hs_accel_builder *builder; /* from-hierarchy (HS_AOPT_A); default hier-scan */
     hs_accel_params accel;           /* its parameters (lazy cleared; FIFO order) */
-    const hs_accel_builder *full;    /* full SAH builder for Q; default sort */
-    const hs_accel_builder *sub;     /* SAH builder over collections; default sort */
+    const hs_accel_builder *full;    /* full SAH builder for Q; default sort (for a
+                                        BVH builder: bvh-sweep, unless a BVH given) */
+    const hs_accel_builder *sub;     /* SAH builder over collections; default as full */
     double Q;                        /* default HS_CLAIM_Q_DEFAULT; NaN: q of the full
                                         SAH tree */
     double a2_tolerance;             /* fraction of evaluated collections that may

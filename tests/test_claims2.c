@@ -178,6 +178,12 @@ static void cli_obs1(void) {
           strstr(out_buf, "HOLDS"));
     CHECK(run("check quality --family courtyard --n 30k --Q 0.85 --json") == 0);
     CHECK(json_lines(&worst) == 2);
+    /* a BVH builder is compared with the full SAH tree of its own structure */
+    CHECK(run("check quality --family courtyard --n 30k --Q 0.85 --bvh bvh-hier --json") == 0);
+    CHECK(strstr(out_buf, "\"full_builder\":\"bvh-sweep\"") &&
+          strstr(out_buf, "\"builder\":\"bvh-hier\""));
+    CHECK(run("check quality --family courtyard --n 30k --Q 0.85 --json") == 0);
+    CHECK(strstr(out_buf, "\"full_builder\":\"sort\""));
     char junit[128], a[512];
     snprintf(junit, sizeof junit, "/tmp/hs_claims2_%ld.xml", (long)getpid());
     snprintf(a, sizeof a, "check assumptions --family random --n 30k --Q 0.85 --junit %s", junit);
