@@ -31,6 +31,10 @@
  *                         the leaf cost on the plain cut
  *   HS_REC_CUT_NET        the safety net: the cut refined down to its
  *                         primitives (assumption 2 failed at this node)
+ *   HS_REC_CUT_STRADDLE   (BVH, bvh-hier) the plain cut after hierarchy
+ *                         nodes that straddle the chosen plane were
+ *                         refined (at most two rounds; builders/bvh_cut.c):
+ *                         no bound is claimed for it, only locality
  * A structure that builds from soup records nothing.
  *
  * overshoot is a test-only switch that makes the builder refine its plain
@@ -50,7 +54,13 @@
 extern "C" {
 #endif
 
-enum { HS_REC_CUT_PLAIN = 0, HS_REC_CUT_ALLOWANCE = 1, HS_REC_CUT_NET = 2 };
+enum {
+    HS_REC_CUT_PLAIN = 0,
+    HS_REC_CUT_ALLOWANCE = 1,
+    HS_REC_CUT_NET = 2,
+    HS_REC_CUT_STRADDLE = 3,
+    HS_REC_CUT_KINDS = 4
+};
 
 typedef struct hs_build_record {
     void *ctx;

@@ -37,7 +37,10 @@
  *     elements in place (Hoare) and recurse. No split (all centroids equal):
  *     refine every cut node; primitives are halved in order.
  * Neither builder reads below the cut: a hierarchy node's record is read
- * when its parent is refined, a triangle when it enters a cut.
+ * when its parent is refined, a triangle when it enters a cut. bvh-hier
+ * reports every read, refinement and cut to hs_accel_params.record
+ * (build_record.h) for `check cut`: the plain cut of step 1 and, as
+ * HS_REC_CUT_STRADDLE, the cut after each straddle round of step 3.
  *
  * The eager build recurses on one buffer: a node's elements are the
  * range [lo, top) at the buffer's end, refinement appends at top, the right
@@ -59,6 +62,7 @@
 #include <string.h>
 
 #include "accel_registry.h"
+#include "build_record.h"
 #include "bvh.h"
 
 #define SMALL 16 /* exact sweep up to this many elements */
@@ -92,6 +96,13 @@ typedef struct cctx {
     size_t cap;
     uint32_t *refs; /* leaf list scratch */
     size_t refs_cap;
+    /* bvh-hier: the build record (build_record.h) or NULL; the node-id
+     * scratch of its calls (one per hierarchy node); the next output
+     * node's key; a + F_I + overshoot when the record asks for overshoot */
+    const hs_build_record *rec;
+    uint32_t *ids;
+    uint32_t next_key;
+    size_t target;
 } cctx;
 
 typedef struct csplit {
@@ -116,6 +127,7 @@ typedef struct csplit {
 static inline void el_prim(cctx *x, belem *e, uint32_t p, hs_counters *c) {
     hs_aabb b = hs_tri_bounds(&x->h->tris[p]);
     HS_COUNT(c, prims_touched, 1);
+    if (x->rec) x->rec->read_prim(x->rec->ctx, p);
     e->lo[0] = b.lo.x;
     e->lo[1] = b.lo.y;
     e->lo[2] = b.lo.z;
@@ -128,6 +140,7 @@ static inline void el_prim(cctx *x, belem *e, uint32_t p, hs_counters *c) {
 
 static inline void el_node(cctx *x, belem *e, uint32_t i) {
     const hs_hnode *nd = &x->h->nodes[i];
+    if (x->rec) x->rec->read_node(x->rec->ctx, i);
     e->lo[0] = nd->box.lo.x;
     e->lo[1] = nd->box.lo.y;
     e->lo[2] = nd->box.lo.z;
@@ -145,6 +158,7 @@ static inline int is_node(const belem *e) { return !hs_href_is_prim(e->ref); }
 static long refine(cctx *x, size_t i, size_t *top, hs_counters *c) {
     const hs_hnode *nd = &x->h->nodes[x->buf[i].ref];
     HS_COUNT(c, refinements, 1);
+    if (x->rec) x->rec->refine(x->rec->ctx, x->buf[i].ref);
     size_t slot = i;
     int first = 1;
     for (uint32_t k = 0; k < nd->ndirect; k++) {
@@ -164,6 +178,42 @@ static long refine(cctx *x, size_t i, size_t *top, hs_counters *c) {
 static void refine_all(cctx *x, size_t lo, size_t *top, hs_counters *c) {
     for (size_t i = lo; i < *top; i++)
         while (is_node(&x->buf[i])) refine(x, i, top, c);
+}
+
+/* ==== the build record ================================================== */
+
+/* The hierarchy nodes of [lo, top) into x->ids; returns how many. */
+static uint32_t cut_ids(cctx *x, size_t lo, size_t top) {
+    uint32_t n = 0;
+    for (size_t i = lo; i < top; i++)
+        if (is_node(&x->buf[i])) x->ids[n++] = x->buf[i].ref;
+    return n;
+}
+
+static void rec_begin(cctx *x, uint32_t key, size_t lo, size_t top) {
+    if (!x->rec) return;
+    uint32_t n = cut_ids(x, lo, top);
+    x->rec->begin(x->rec->ctx, key, x->ids, n, (uint32_t)(top - lo));
+}
+
+static void rec_cut(cctx *x, int kind, size_t lo, size_t top) {
+    if (!x->rec) return;
+    uint32_t n = cut_ids(x, lo, top);
+    x->rec->cut(x->rec->ctx, kind, (uint32_t)(top - lo), x->ids, n);
+}
+
+/* A decided node's end: leaf, or two children with fresh keys kl, kr. */
+static void rec_end(cctx *x, int leaf, uint32_t *kl, uint32_t *kr) {
+    if (!leaf) {
+        *kl = ++x->next_key;
+        *kr = ++x->next_key;
+    }
+    if (!x->rec) return;
+    if (!leaf) {
+        x->rec->child(x->rec->ctx, *kl);
+        x->rec->child(x->rec->ctx, *kr);
+    }
+    x->rec->end(x->rec->ctx, leaf);
 }
 
 /* ==== summaries ========================================================= */
@@ -680,7 +730,7 @@ static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned de
     d->leaf = 0;
     if (x->hier) {
         int changed = 0;
-        while (top - lo < x->a && ci->nnode) {
+        while (top - lo < x->target && ci->nnode) {
             size_t best = SIZE_MAX;
             for (size_t i = lo; i < top; i++)
                 if (is_node(&x->buf[i]) && (best == SIZE_MAX || x->buf[i].ref < x->buf[best].ref))
@@ -688,6 +738,7 @@ static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned de
             ci->nnode = (uint64_t)((long)ci->nnode + refine(x, best, &top, c));
             changed = 1;
         }
+        rec_cut(x, HS_REC_CUT_PLAIN, lo, top);
         if (ci->nnode && (ci->wsum <= HS_BVH_MAX_LEAF || depth >= x->t->max_depth)) {
             refine_all(x, lo, &top, c);
             changed = 1;
@@ -730,6 +781,7 @@ static hs_status decide(cctx *x, size_t lo, size_t top, hs_aabb box, unsigned de
         if (ci->nnode && round < STRADDLE_ROUNDS) {
             size_t r = refine_straddlers(x, lo, &top, &sp, box, c);
             if (r) {
+                rec_cut(x, HS_REC_CUT_STRADDLE, lo, top);
                 summarize(x, lo, top, ci, NULL);
                 continue;
             }
@@ -773,17 +825,21 @@ static hs_status make_leaf(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsig
 /* A lazy node's state: its elements and their summary. */
 typedef struct lstate {
     cinfo ci;
-    uint64_t m, pad;
+    uint64_t m;
+    uint32_t key, pad; /* the build record's key of the node */
     belem e[];
 } lstate;
 
 /* ==== eager ============================================================= */
 
-static hs_status build_rec(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsigned depth,
-                           cinfo *ci, hs_counters *c, hs_err *err) {
+static hs_status build_rec(cctx *x, hs_bvh_node *n, uint32_t key, size_t lo, size_t top,
+                           unsigned depth, cinfo *ci, hs_counters *c, hs_err *err) {
     cdec d;
+    rec_begin(x, key, lo, top);
     hs_status st = decide(x, lo, top, n->box, depth, ci, c, &d);
     if (st != HS_OK) return st;
+    uint32_t kl = 0, kr = 0;
+    rec_end(x, d.leaf, &kl, &kr);
     if (d.leaf) return make_leaf(x, n, lo, d.top, depth, c, err);
     hs_bvh_node *ch = hs__bvh_pair(x->t);
     if (!ch) return hs_fail(err, HS_ERR_NOMEM, "out of memory (BVH nodes)");
@@ -792,18 +848,20 @@ static hs_status build_rec(cctx *x, hs_bvh_node *n, size_t lo, size_t top, unsig
     ch[1].box = d.rbox;
     ch[0].kind = ch[1].kind = HS_BVH_LEAF;
     hs__bvh_inner(x->t, n, d.axis, ch, depth, c);
-    st = build_rec(x, &ch[1], d.mid, d.top, depth + 1, &d.ci[1], c, err);
+    st = build_rec(x, &ch[1], kr, d.mid, d.top, depth + 1, &d.ci[1], c, err);
     if (st != HS_OK) return st;
-    return build_rec(x, &ch[0], lo, d.mid, depth + 1, &d.ci[0], c, err);
+    return build_rec(x, &ch[0], kl, lo, d.mid, depth + 1, &d.ci[0], c, err);
 }
 
 /* ==== lazy ============================================================== */
 
-static lstate *state_new(const belem *e, size_t m, const cinfo *ci) {
+static lstate *state_new(const belem *e, size_t m, const cinfo *ci, uint32_t key) {
     lstate *s = hs_trymalloc(sizeof *s + m * sizeof *e);
     if (!s) return NULL;
     s->ci = *ci;
     s->m = m;
+    s->key = key;
+    s->pad = 0;
     memcpy(s->e, e, m * sizeof *e);
     return s;
 }
@@ -817,6 +875,7 @@ static void ctx_free(cctx *x) {
     if (!x) return;
     free(x->buf);
     free(x->refs);
+    free(x->ids);
     free(x);
 }
 
@@ -829,12 +888,15 @@ static hs_status lazy_expand(void *ctx, hs_bvh_node *n, hs_counters *c, hs_err *
     memcpy(x->buf, s->e, s->m * sizeof *s->e);
     cdec d;
     cinfo ci = s->ci;
+    rec_begin(x, s->key, 0, s->m);
     hs_status st = decide(x, 0, s->m, n->box, depth, &ci, c, &d);
     if (st != HS_OK) return st;
+    uint32_t kl = 0, kr = 0;
+    rec_end(x, d.leaf, &kl, &kr);
     if (d.leaf) return make_leaf(x, n, 0, d.top, depth, c, err);
     hs_bvh_node *ch = hs__bvh_pair(x->t);
-    lstate *ls = ch ? state_new(x->buf, d.mid, &d.ci[0]) : NULL;
-    lstate *rs = ls ? state_new(x->buf + d.mid, d.top - d.mid, &d.ci[1]) : NULL;
+    lstate *ls = ch ? state_new(x->buf, d.mid, &d.ci[0], kl) : NULL;
+    lstate *rs = ls ? state_new(x->buf + d.mid, d.top - d.mid, &d.ci[1], kr) : NULL;
     if (!rs) {
         free(ls);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (expanding a BVH node)");
@@ -895,6 +957,17 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
     x->bins = p.samples;
     x->sah = p.sah;
     x->cap = cap;
+    x->target = p.a;
+    if (im->hier && p.record) {
+        x->rec = p.record;
+        x->ids = hs_trymalloc(((size_t)h->nnodes + 1) * sizeof *x->ids);
+        if (!x->ids) {
+            hs__bvh_free(t);
+            ctx_free(x);
+            return hs_fail(err, HS_ERR_NOMEM, "out of memory (%s)", b->name);
+        }
+        if (p.record->overshoot) x->target = (size_t)p.a + h->fanout_max + p.record->overshoot;
+    }
     size_t m0;
     if (im->hier && h->nnodes && h->ntris) { /* (empty scene: no element, one empty leaf) */
         el_node(x, &x->buf[0], 0);
@@ -906,7 +979,7 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
     cinfo ci;
     summarize(x, 0, m0, &ci, NULL);
     if (p.lazy) {
-        lstate *s = state_new(x->buf, m0, &ci);
+        lstate *s = state_new(x->buf, m0, &ci, 0);
         if (!s) {
             hs__bvh_free(t);
             ctx_free(x);
@@ -916,7 +989,7 @@ static hs_status cut_build(const hs_accel_builder *b, const hs_hier *h, const hs
         t->ctx = x;
         hs__bvh_unbuilt(t, &t->root, s, 0);
     } else {
-        st = build_rec(x, &t->root, 0, m0, 0, &ci, c, err);
+        st = build_rec(x, &t->root, 0, 0, m0, 0, &ci, c, err);
         ctx_free(x);
         if (st != HS_OK) {
             hs__bvh_free(t);

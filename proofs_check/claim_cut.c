@@ -13,6 +13,7 @@ typedef struct cutset {
     uint32_t n;
     int allowance;  /* chosen from an allowance cut, or inherited from one */
     int net;        /* chosen from a safety-net cut, or below one */
+    int straddle;   /* chosen from a straddle cut (BVH), or inherited from one */
     unsigned users; /* children that have not begun yet */
 } cutset;
 
@@ -25,10 +26,11 @@ struct hs_cut_replay {
     size_t ntouched, tcap;
     cutset **pend; /* by child key: the parent's cut (shared) */
     size_t npend;
-    cutset *last; /* this node's last cut (new, or NULL) */
-    int open;     /* between begin and end */
-    int dug;      /* this node's start is an unrefined allowance cut */
-    int net;      /* this node lies below a safety-net split */
+    cutset *last;  /* this node's last cut (new, or NULL) */
+    int open;      /* between begin and end */
+    int dug;       /* this node's start is an unrefined allowance cut */
+    int straddled; /* this node's start is an unrefined straddle cut (BVH) */
+    int net;       /* this node lies below a safety-net split */
     uint32_t key;
     uint32_t start_x;
     int nomem;
@@ -98,7 +100,7 @@ static void rec_begin(void *ctx, uint32_t key, const uint32_t *nodes, uint32_t n
     rp->key = key;
     rp->start_x = x;
     rp->last = NULL;
-    rp->dug = rp->net = 0;
+    rp->dug = rp->net = rp->straddled = 0;
     rp->x.nodes++;
     cutset *par = NULL;
     if (key == 0) {
@@ -112,6 +114,7 @@ static void rec_begin(void *ctx, uint32_t key, const uint32_t *nodes, uint32_t n
     } else {
         rp->pend[key] = NULL;
         rp->dug = par->allowance;
+        rp->straddled = par->straddle;
         rp->net = par->net;
     }
     for (uint32_t i = 0; i < nnode; i++) {
@@ -195,7 +198,7 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
         bad_seq(rp, "cut outside a node");
         return;
     }
-    if (kind < 0 || kind > HS_REC_CUT_NET) {
+    if (kind < 0 || kind >= HS_REC_CUT_KINDS) {
         bad_seq(rp, "unknown kind of cut");
         return;
     }
@@ -203,6 +206,11 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
      * cut, one inherited unrefined from an allowance cut in x_max_dug. */
     int fig = kind == HS_REC_CUT_PLAIN && rp->net ? HS_REC_CUT_NET : kind;
     int dug_plain = kind == HS_REC_CUT_PLAIN && !rp->net && rp->dug && xs == rp->start_x;
+    /* A plain cut at or over the bound that was inherited unrefined from a
+     * straddle cut counts as one (no bound claimed: claim_cut.h). */
+    int straddle_plain = kind == HS_REC_CUT_PLAIN && !rp->net && rp->straddled &&
+                         xs == rp->start_x && xs >= x->bound_plain;
+    if (straddle_plain) fig = HS_REC_CUT_STRADDLE;
     x->cuts[fig]++;
     if (dug_plain) {
         if (xs > x->x_max_dug) x->x_max_dug = xs;
@@ -233,7 +241,7 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
                 example(rp, "output node %u: inherited allowance cut x = %u >= %llu", rp->key, xs,
                         (unsigned long long)x->bound_allowance);
             }
-        } else if (xs >= x->bound_plain) {
+        } else if (!straddle_plain && xs >= x->bound_plain) {
             x->over_plain++;
             example(rp, "output node %u: cut x = %u >= a + F_I = %llu", rp->key, xs,
                     (unsigned long long)x->bound_plain);
@@ -244,7 +252,7 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
             example(rp, "output node %u: allowance cut x = %u >= dig (a + F_I) + F_I = %llu",
                     rp->key, xs, (unsigned long long)x->bound_allowance);
         }
-    } else if (nnode) {
+    } else if (kind == HS_REC_CUT_NET && nnode) {
         x->net_with_nodes++;
         example(rp, "output node %u: safety-net cut still lists %u hierarchy nodes", rp->key,
                 nnode);
@@ -263,6 +271,7 @@ static void rec_cut(void *ctx, int kind, uint32_t xs, const uint32_t *nodes, uin
     c->n = nnode;
     c->allowance = allowance;
     c->net = rp->net || kind == HS_REC_CUT_NET;
+    c->straddle = kind == HS_REC_CUT_STRADDLE || (rp->straddled && xs == rp->start_x);
     c->users = 1; /* this node's own hold, dropped at end */
     if (rp->last) cutset_release(rp->last);
     rp->last = c;
@@ -393,6 +402,11 @@ hs_status hs_claim_cut_judge(const hs_claim_cut *x, const char *builder, const c
                          err));
     TRY(hs_check_add_int(r, "x_max_inherited_allowance", (int64_t)x->x_max_dug, "elements", err));
     TRY(hs_check_add_int(r, "x_max_net", (int64_t)x->x_max[HS_REC_CUT_NET], "elements", err));
+    if (x->cuts[HS_REC_CUT_STRADDLE]) {
+        TRY(hs_check_add_int(r, "cuts_straddle", (int64_t)x->cuts[HS_REC_CUT_STRADDLE], NULL, err));
+        TRY(hs_check_add_int(r, "x_max_straddle", (int64_t)x->x_max[HS_REC_CUT_STRADDLE],
+                             "elements", err));
+    }
     TRY(hs_check_add_int(r, "reads_below_cut", (int64_t)(x->reads_below + x->prims_below), NULL,
                          err));
     TRY(hs_check_add_int(r, "bad_refinements", (int64_t)x->bad_refines, NULL, err));

@@ -26,7 +26,10 @@
  *    x < dig (a + F_I) + F_I; a safety-net cut, and every cut below a
  *    safety-net split, lists no hierarchy nodes (those cuts are the
  *    documented exception where assumption 2 failed: they hold primitives
- *    only and have no bound; cuts_net counts them).
+ *    only and have no bound; cuts_net counts them); a straddle cut (BVH:
+ *    bvh-hier refines cut nodes that straddle its chosen plane, at most two
+ *    rounds) has no bound either: its locality is checked, its size
+ *    reported (x_max_straddle).
  * Verdict: holds when the record shows no violation; fails otherwise,
  * naming the first few (output node key, hierarchy node, rule);
  * bad_input when the builder does not build from the hierarchy (it
@@ -67,11 +70,12 @@ typedef struct hs_claim_cut {
     uint64_t bound_plain, bound_allowance; /* a + F_I, dig (a + F_I) + F_I */
     uint64_t nodes, leaves;                /* output nodes decided */
     uint64_t node_reads, prim_reads, refinements;
-    uint64_t cuts[3];   /* by kind: plain, allowance, net (net: also every cut
-                           below a safety-net split) */
-    uint64_t x_max[3];  /* largest x by kind (plain: not inherited from an
-                           allowance cut) */
-    uint64_t x_max_dug; /* largest plain cut inherited unrefined from an
+    uint64_t cuts[HS_REC_CUT_KINDS];  /* by kind: plain, allowance, net (net: also
+                                         every cut below a safety-net split),
+                                         straddle (BVH) */
+    uint64_t x_max[HS_REC_CUT_KINDS]; /* largest x by kind (plain: not inherited
+                                         from an allowance cut) */
+    uint64_t x_max_dug;               /* largest plain cut inherited unrefined from an
                            allowance cut */
     /* violations */
     uint64_t reads_below, prims_below, bad_refines, bad_inherit, over_plain, over_allowance,

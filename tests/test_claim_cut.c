@@ -194,7 +194,7 @@ static void replay_rules(void) {
 static hs_claim_cut measure(const char *builder, int lazy, uint32_t overshoot, hs_check_result *r) {
     hs_claim_cut_opts o;
     hs_claim_cut_opts_default(&o);
-    o.builder = hs_accel_builder_find("kd", builder);
+    o.builder = hs_accel_builder_find(NULL, builder);
     CHECK_V(o.builder != NULL);
     hs_accel_params_default(o.builder, &o.accel);
     o.accel.lazy = lazy;
@@ -211,9 +211,9 @@ static hs_claim_cut measure(const char *builder, int lazy, uint32_t overshoot, h
 /* The record sees every node the tree has; it does not change the tree. */
 static void record_complete(void) {
     CHECK(load("courtyard", 20000));
-    const char *names[2] = {"hier", "hier-scan"};
-    for (int i = 0; i < 2; i++) {
-        const hs_accel_builder *b = hs_accel_builder_find("kd", names[i]);
+    const char *names[3] = {"hier", "hier-scan", "bvh-hier"};
+    for (int i = 0; i < 3; i++) {
+        const hs_accel_builder *b = hs_accel_builder_find(NULL, names[i]);
         hs_accel_params p;
         hs_accel_params_default(b, &p);
         hs_counters c0, c1;
@@ -253,8 +253,8 @@ static void holds_families(void) {
     for (size_t f = 0; f < sizeof fam / sizeof fam[0]; f++) {
         CHECK(load(fam[f], 12000));
         for (int lazy = 0; lazy < 2; lazy++) {
-            const char *names[2] = {"hier", "hier-scan"};
-            for (int i = 0; i < 2; i++) {
+            const char *names[3] = {"hier", "hier-scan", "bvh-hier"};
+            for (int i = 0; i < 3; i++) {
                 hs_check_result r;
                 hs_claim_cut x = measure(names[i], lazy, 0, &r);
                 printf("%s %s%s: %s (%s)\n", fam[f], names[i], lazy ? " lazy" : "",
@@ -273,9 +273,9 @@ static void holds_families(void) {
  * records nothing (bad input). */
 static void overshoot_fails(void) {
     CHECK(load("courtyard", 8000));
-    for (int lazy = 0; lazy < 2; lazy++) {
+    for (int lazy = 0; lazy < 4; lazy++) {
         hs_check_result r;
-        hs_claim_cut x = measure("hier", lazy, 5, &r);
+        hs_claim_cut x = measure(lazy < 2 ? "hier" : "bvh-hier", lazy & 1, 5, &r);
         CHECK(r.verdict == HS_VERDICT_FAILS);
         CHECK(x.over_plain > 0 && x.reads_below == 0 && x.prims_below == 0);
         CHECK(strstr(r.reason, "a + F_I"));
