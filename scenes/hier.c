@@ -175,7 +175,7 @@ typedef struct gframe {
     uint32_t meshbase;   /* MESH/GROUP: prim_first of the instance node */
 } gframe;
 
-static hs_status fill(const hs_scene *s, hs_hier *h, hs_err *err) {
+static hs_status fill(const hs_scene *s, hs_hier *h, const uint32_t *mmap, hs_err *err) {
     size_t cap = 64, sp = 0;
     gframe *fr = hs_trymalloc(cap * sizeof *fr);
     double(*mats)[16] = hs_trymalloc(cap * sizeof *mats);
@@ -214,6 +214,12 @@ static hs_status fill(const hs_scene *s, hs_hier *h, hs_err *err) {
             } else {
                 f->mat = up->mat;
                 f->meshbase = o->kind == HS_HNODE_MESH ? o->prim_first : up->meshbase;
+                if (o->kind == HS_HNODE_MESH && mmap) { /* the instance table */
+                    hs_hinst *in = &h->inst[h->ninst++];
+                    memcpy(in->m, mats[f->mat], sizeof in->m);
+                    in->mesh = mmap[o->src];
+                    in->node = enter;
+                }
             }
             hs_aabb box = hs_aabb_empty();
             if (o->ndirect) {
@@ -258,6 +264,64 @@ out:
     hs_free(fr);
     hs_free(mats);
     return st;
+}
+
+/* The instance table's storage (filled by fill): one instance per MESH
+ * node, the distinct meshes reached in scene order with their local
+ * triangles and bounds. *mmap (scene mesh -> distinct mesh, caller frees)
+ * is left NULL when opts ask for no table. */
+static hs_status inst_new(const hs_scene *s, hs_hier *h, uint32_t **mmap, hs_err *err) {
+    uint32_t ninst = 0;
+    *mmap = hs_trymalloc(sizeof(uint32_t) * (s->nmeshes ? s->nmeshes : 1));
+    if (!*mmap) return hs_fail(err, HS_ERR_NOMEM, "out of memory (instance table)");
+    for (uint32_t i = 0; i < s->nmeshes; i++) (*mmap)[i] = HS_NONE;
+    for (uint32_t i = 0; i < h->nnodes; i++)
+        if (h->nodes[i].kind == HS_HNODE_MESH) {
+            ninst++;
+            (*mmap)[h->nodes[i].src] = 0;
+        }
+    uint32_t nm = 0;
+    uint64_t nt = 0;
+    for (uint32_t i = 0; i < s->nmeshes; i++)
+        if ((*mmap)[i] != HS_NONE) {
+            (*mmap)[i] = nm++;
+            nt += s->meshes[i].ntris;
+        }
+    if (nt > HS_HIER_MAX_PRIMS)
+        return hs_fail(err, HS_ERR_LIMIT, "%llu distinct mesh triangles; the limit is %u",
+                       (unsigned long long)nt, HS_HIER_MAX_PRIMS);
+    h->inst = hs_trymalloc(sizeof *h->inst * (ninst ? ninst : 1));
+    h->mesh_first = hs_trymalloc(sizeof *h->mesh_first * (nm + 1));
+    h->mesh_src = hs_trymalloc(sizeof *h->mesh_src * (nm ? nm : 1));
+    h->mesh_box = hs_trymalloc(sizeof *h->mesh_box * (nm ? nm : 1));
+    h->ltris = hs_trymalloc(sizeof *h->ltris * (nt ? nt : 1));
+    if (!h->inst || !h->mesh_first || !h->mesh_src || !h->mesh_box || !h->ltris)
+        return hs_fail(err, HS_ERR_NOMEM,
+                       "out of memory (instance table: %u instances, %llu "
+                       "distinct triangles)",
+                       ninst, (unsigned long long)nt);
+    h->nmeshes = nm;
+    uint32_t off = 0;
+    for (uint32_t i = 0; i < s->nmeshes; i++) {
+        uint32_t d = (*mmap)[i];
+        if (d == HS_NONE) continue;
+        const hs_mesh *m = &s->meshes[i];
+        h->mesh_first[d] = off;
+        h->mesh_src[d] = i;
+        hs_aabb box = hs_aabb_empty();
+        for (uint32_t k = 0; k < m->ntris; k++) {
+            hs_tri *t = &h->ltris[off + k];
+            for (int v = 0; v < 3; v++) {
+                const float *p = &m->pos[3 * (size_t)m->idx[3 * (size_t)k + v]];
+                t->v[v] = (hs_vec3){p[0], p[1], p[2]};
+                box = hs_aabb_add(box, t->v[v]);
+            }
+        }
+        h->mesh_box[d] = box;
+        off += m->ntris;
+    }
+    h->mesh_first[nm] = off;
+    return HS_OK;
 }
 
 /* Validates the mesh grouping K and counts the DAG (count_dag) into three
@@ -354,7 +418,10 @@ hs_status hs_hier_from_scene(const hs_scene *s, const hs_hier_opts *opts, hs_hie
         h->pruned_empty = (uint32_t)(nvisits - lay_out(s, K, prims, h));
     }
     hs_free(prims);
-    if (st == HS_OK) st = fill(s, h, err);
+    uint32_t *mmap = NULL;
+    if (st == HS_OK) st = inst_new(s, h, &mmap, err);
+    if (st == HS_OK) st = fill(s, h, mmap, err);
+    hs_free(mmap);
     if (st != HS_OK) {
         hs_hier_free(h);
         return st;
@@ -372,6 +439,11 @@ void hs_hier_free(hs_hier *h) {
     if (!h) return;
     hs_free(h->tris);
     hs_free(h->nodes);
+    hs_free(h->inst);
+    hs_free(h->mesh_first);
+    hs_free(h->mesh_src);
+    hs_free(h->mesh_box);
+    hs_free(h->ltris);
     hs_free(h);
 }
 
@@ -420,6 +492,66 @@ void hs_hier_stats_free(hs_hier_stats *st) {
 static int box_contains(hs_aabb outer, hs_aabb inner) {
     return outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y && outer.lo.z <= inner.lo.z &&
            outer.hi.x >= inner.hi.x && outer.hi.y >= inner.hi.y && outer.hi.z >= inner.hi.z;
+}
+
+static int same_vec(hs_vec3 a, hs_vec3 b) {
+    return memcmp(&a.x, &b.x, sizeof(float)) == 0 && memcmp(&a.y, &b.y, sizeof(float)) == 0 &&
+           memcmp(&a.z, &b.z, sizeof(float)) == 0;
+}
+
+/* The instance table (hier.h): called when h->inst is set. */
+static hs_status validate_inst(const hs_hier *h, hs_err *err) {
+    if (!h->mesh_first || !h->mesh_box || !h->mesh_src || (h->mesh_first[h->nmeshes] && !h->ltris))
+        return hs_fail(err, HS_ERR_INTERNAL, "instance table without its meshes");
+    if (h->mesh_first[0] != 0)
+        return hs_fail(err, HS_ERR_INTERNAL, "instance table: mesh 0 starts at %u",
+                       h->mesh_first[0]);
+    for (uint32_t d = 0; d < h->nmeshes; d++) {
+        if (h->mesh_first[d + 1] < h->mesh_first[d])
+            return hs_fail(err, HS_ERR_INTERNAL, "instance table: mesh %u offsets decrease", d);
+        hs_aabb b = hs_aabb_empty();
+        for (uint32_t k = h->mesh_first[d]; k < h->mesh_first[d + 1]; k++)
+            b = hs_aabb_union(b, hs_tri_bounds(&h->ltris[k]));
+        const hs_aabb *m = &h->mesh_box[d];
+        if (b.lo.x != m->lo.x || b.lo.y != m->lo.y || b.lo.z != m->lo.z || b.hi.x != m->hi.x ||
+            b.hi.y != m->hi.y || b.hi.z != m->hi.z)
+            return hs_fail(err, HS_ERR_INTERNAL, "instance table: mesh %u local bounds wrong", d);
+    }
+    uint32_t nmesh = 0;
+    for (uint32_t i = 0; i < h->nnodes; i++) nmesh += h->nodes[i].kind == HS_HNODE_MESH;
+    if (nmesh != h->ninst)
+        return hs_fail(err, HS_ERR_INTERNAL, "instance table: %u instances for %u MESH nodes",
+                       h->ninst, nmesh);
+    uint32_t next = 0;
+    for (uint32_t i = 0; i < h->ninst; i++) {
+        const hs_hinst *in = &h->inst[i];
+        if (in->node >= h->nnodes || h->nodes[in->node].kind != HS_HNODE_MESH)
+            return hs_fail(err, HS_ERR_INTERNAL, "instance %u: node %u is not a MESH node", i,
+                           in->node);
+        const hs_hnode *nd = &h->nodes[in->node];
+        if (in->mesh >= h->nmeshes)
+            return hs_fail(err, HS_ERR_INTERNAL, "instance %u: mesh %u out of range", i, in->mesh);
+        uint32_t lo = h->mesh_first[in->mesh], cnt = h->mesh_first[in->mesh + 1] - lo;
+        if (cnt != nd->nprims)
+            return hs_fail(err, HS_ERR_INTERNAL, "instance %u: %u triangles, its mesh has %u", i,
+                           nd->nprims, cnt);
+        if (nd->prim_first < next || (i && nd->prim_first == next && !cnt))
+            return hs_fail(err, HS_ERR_INTERNAL, "instance %u is out of primitive order", i);
+        next = nd->prim_first + nd->nprims;
+        for (uint32_t t = 0; t < cnt; t++)
+            for (int v = 0; v < 3; v++) {
+                const hs_vec3 l = h->ltris[lo + t].v[v];
+                double p[3] = {l.x, l.y, l.z}, w[3];
+                hs_mat_apply(in->m, p, w);
+                hs_vec3 q = {(float)w[0], (float)w[1], (float)w[2]};
+                if (!same_vec(q, h->tris[nd->prim_first + t].v[v]))
+                    return hs_fail(err, HS_ERR_INTERNAL,
+                                   "instance %u: world triangle %u is not its local triangle %u "
+                                   "transformed",
+                                   i, nd->prim_first + t, t);
+            }
+    }
+    return HS_OK;
 }
 
 hs_status hs_hier_validate(const hs_hier *h, hs_err *err) {
@@ -471,5 +603,8 @@ hs_status hs_hier_validate(const hs_hier *h, hs_err *err) {
     if (fmax != h->fanout_max)
         return hs_fail(err, HS_ERR_INTERNAL, "F_I is %u but the largest fanout is %u",
                        h->fanout_max, fmax);
+    if (h->inst) return validate_inst(h, err);
+    if (h->ninst || h->nmeshes)
+        return hs_fail(err, HS_ERR_INTERNAL, "instance counts without an instance table");
     return HS_OK;
 }

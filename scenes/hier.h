@@ -17,12 +17,26 @@
  * A cut element is an hs_href: a node index, or a primitive index tagged with
  * HS_HREF_PRIM (see the helpers below).
  *
+ * Instance table (optional: hs_hier_from_scene always fills it; every
+ * other producer of an hs_hier leaves it NULL / 0): one hs_hinst per MESH node, in primitive order, with the world matrix
+ * that made its world triangles (the same doubles: tris[prim_first + k] is
+ * the float rounding of hs_mat_apply(m, local triangle k) vertex by vertex,
+ * which hs_hier_validate checks bit for bit), and the distinct meshes'
+ * mesh-local triangles (float, as the scene stores them) with per-mesh
+ * offsets and local bounds. With --mesh-group the GROUP nodes sit under
+ * the MESH node; the instance is still the MESH node (its triangles are the
+ * mesh's in index order). Builders that build once per distinct mesh
+ * (bvh-instanced) read it.
+ *
  * Ownership: the hierarchy owns its arrays; it borrows nothing from the
  * scene after hs_hier_from_scene returns. Thread-safety: read-only after
  * construction. Complexity: O(world triangles + scene nodes reached) time;
  * memory: the output (36 bytes per triangle, 56 per node), allocated once
  * at its exact size, plus 12 bytes per scene node (not per instance) while
- * counting and a world matrix per depth while transforming. */
+ * counting and a world matrix per depth while transforming; the instance
+ * table adds 136 bytes per instance and 36 per distinct mesh-local
+ * triangle plus 40 per distinct mesh (hs_hier_size_get does not count
+ * it). */
 #ifndef HS_HIER_H
 #define HS_HIER_H
 
@@ -60,6 +74,14 @@ static inline int hs_href_is_prim(hs_href r) { return (r & HS_HREF_PRIM) != 0; }
 static inline uint32_t hs_href_index(hs_href r) { return r & ~HS_HREF_PRIM; }
 static inline hs_href hs_href_prim(uint32_t p) { return p | HS_HREF_PRIM; }
 
+/* A mesh instance (one per MESH node). */
+typedef struct hs_hinst {
+    double m[16];  /* world matrix, column-major (xform.h), as applied to make
+                      the world triangles */
+    uint32_t mesh; /* distinct mesh: index into mesh_first / mesh_box */
+    uint32_t node; /* its MESH node; its triangles are the node's range */
+} hs_hinst;
+
 /* Largest number of world-space triangles a hierarchy may hold. */
 #define HS_HIER_MAX_PRIMS 0x7fffffffu
 
@@ -73,6 +95,14 @@ typedef struct hs_hier {
     uint32_t degenerate;   /* zero-area triangles (kept) */
     uint32_t pruned_empty; /* empty scene nodes left out */
     hs_aabb bounds;
+    /* Instance table (see the top of this file); all NULL / 0 when absent. */
+    hs_hinst *inst; /* ninst instances, by ascending prim_first */
+    uint32_t ninst;
+    uint32_t nmeshes;     /* distinct meshes with triangles */
+    uint32_t *mesh_first; /* nmeshes + 1 offsets into ltris */
+    uint32_t *mesh_src;   /* each distinct mesh's scene mesh index */
+    hs_aabb *mesh_box;    /* each distinct mesh's local bounds */
+    hs_tri *ltris;        /* mesh_first[nmeshes] mesh-local triangles */
 } hs_hier;
 
 typedef struct hs_hier_opts {
@@ -121,7 +151,11 @@ hs_status hs_hier_stats_get(const hs_hier *h, hs_hier_stats *out, hs_err *err);
 void hs_hier_stats_free(hs_hier_stats *st);
 
 /* Checks every layout invariant above (ranges, consecutive children, boxes
- * containing their triangles and children, counts). O(n). */
+ * containing their triangles and children, counts) and, when present, the
+ * instance table (one instance per MESH node in primitive order, mesh
+ * indices and offsets in range, instance and mesh triangle counts equal,
+ * local bounds, and every world triangle equal bit for bit to its local
+ * triangle transformed by the instance's matrix). O(n). */
 hs_status hs_hier_validate(const hs_hier *h, hs_err *err);
 
 #ifdef __cplusplus
