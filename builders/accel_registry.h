@@ -8,18 +8,19 @@
 
 #include "accel.h"
 
-#define HS_ACCEL_BUILDERS(X)                                  \
-    X(hs__kd_sort_builder)      /* builders/kd_accel.c */     \
-    X(hs__kd_sort_clip_builder) /* builders/kd_accel.c */     \
-    X(hs__kd_scan_builder)      /* builders/kd_accel.c */     \
-    X(hs__kd_hier_builder)      /* builders/kd_accel.c */     \
-    X(hs__kd_hier_scan_builder) /* builders/kd_accel.c */     \
-    X(hs__kd_median_builder)    /* builders/kd_median.c */    \
-    X(hs__bvh_sweep_builder)    /* builders/bvh_sweep.c */    \
-    X(hs__bvh_binned_builder)   /* builders/bvh_cut.c */      \
-    X(hs__bvh_hier_builder)     /* builders/bvh_cut.c */      \
-    X(hs__bvh_refit_builder)    /* builders/bvh_temporal.c */ \
-    X(hs__bvh_temporal_builder) /* builders/bvh_temporal.c */
+#define HS_ACCEL_BUILDERS(X)                                   \
+    X(hs__kd_sort_builder)       /* builders/kd_accel.c */     \
+    X(hs__kd_sort_clip_builder)  /* builders/kd_accel.c */     \
+    X(hs__kd_scan_builder)       /* builders/kd_accel.c */     \
+    X(hs__kd_hier_builder)       /* builders/kd_accel.c */     \
+    X(hs__kd_hier_scan_builder)  /* builders/kd_accel.c */     \
+    X(hs__kd_median_builder)     /* builders/kd_median.c */    \
+    X(hs__bvh_sweep_builder)     /* builders/bvh_sweep.c */    \
+    X(hs__bvh_binned_builder)    /* builders/bvh_cut.c */      \
+    X(hs__bvh_hier_builder)      /* builders/bvh_cut.c */      \
+    X(hs__bvh_instanced_builder) /* builders/bvh_inst.c */     \
+    X(hs__bvh_refit_builder)     /* builders/bvh_temporal.c */ \
+    X(hs__bvh_temporal_builder)  /* builders/bvh_temporal.c */
 
 #define HS__ACCEL_DECLARE(b) extern const hs_accel_builder b;
 HS_ACCEL_BUILDERS(HS__ACCEL_DECLARE)

@@ -1,6 +1,7 @@
 /* builders/bvh.c: the BVH structure (see bvh.h): node storage, lazy
  * expansion, traversal, the hs_accel ops and the BVH's own validation. */
 #include "bvh.h"
+#include "bvh_slab.h"
 
 #include <emmintrin.h>
 #include <inttypes.h>
@@ -150,92 +151,6 @@ static uint32_t expand_node(hs_bvh *t, hs_bvh_node *n, hs_counters *c, hs_err *e
 
 static hs_bvh *tree(const hs_accel *a) { return (hs_bvh *)a->impl; }
 
-/* 1 + 2 gamma_3 (pbrt-v4 / Ize 2013): the slab test's far distances are
- * rounded up by this, so that float rounding never loses a box the ray
- * touches. */
-#define GAMMA3 (3.0f * 0x1p-24f / (1.0f - 3.0f * 0x1p-24f))
-static const float far_up = 1.0f + 2.0f * GAMMA3, near_down = 1.0f - 2.0f * GAMMA3;
-/* Boxes are culled against the best hit so far widened by TIE_SLACK: a
- * triangle at exactly the best t (a tie, which goes to the lower index)
- * must still be tested although its box's entry distance and the
- * triangle's t are rounded differently. */
-#define TIE_SLACK (1.0f + 0x1p-16f)
-
-typedef struct tray {
-    hs_ray_pre pre;
-    __m128 org, inv, neg; /* neg: all-ones lanes where the direction's sign bit is set */
-    float tmin;
-    int wide; /* box - org may overflow float: the double slab test */
-} tray;
-
-/* The slab test of one box (SSE2): near faces by the direction's sign,
- * (face - org) * inv rounded by near_down / far_up as in the scalar
- * form, lanes 0..2 reduced with max_ss / min_ss, which keep the running
- * bound when a lane is NaN (0 * inf: the ray lies in that face plane).
- * Both loads stay inside the box (lo.x..hi.x and lo.z..hi.z); lane 3
- * holds a copy of a coordinate and is never used. */
-static inline int box_hit(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
-    __m128 lo = _mm_loadu_ps(&bx->lo.x), hz = _mm_loadu_ps(&bx->lo.z);
-    __m128 hi = _mm_shuffle_ps(hz, hz, _MM_SHUFFLE(3, 3, 2, 1));
-    __m128 nr = _mm_or_ps(_mm_and_ps(r->neg, hi), _mm_andnot_ps(r->neg, lo));
-    __m128 fr = _mm_or_ps(_mm_and_ps(r->neg, lo), _mm_andnot_ps(r->neg, hi));
-    __m128 a = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(nr, r->org), r->inv), _mm_set1_ps(near_down));
-    __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(fr, r->org), r->inv), _mm_set1_ps(far_up));
-    __m128 t0 = _mm_max_ss(_mm_shuffle_ps(a, a, 2), _mm_set_ss(r->tmin));
-    t0 = _mm_max_ss(_mm_shuffle_ps(a, a, 1), t0);
-    t0 = _mm_max_ss(a, t0);
-    __m128 t1 = _mm_min_ss(_mm_shuffle_ps(f, f, 2), _mm_set_ss(tmax));
-    t1 = _mm_min_ss(_mm_shuffle_ps(f, f, 1), t1);
-    t1 = _mm_min_ss(f, t1);
-    *tnear = _mm_cvtss_f32(t0);
-    return _mm_comile_ss(t0, t1);
-}
-
-/* The same in double (pre.od, pre.invd), for rays in scenes whose
- * coordinates and origin are so large that face - org overflows float
- * (a scene spanning +-3e38), and for directions whose float inverse
- * overflows (a component of 2^-128); NaN lanes (0 * inf) keep the running
- * bound as in the float form. */
-static int box_hit_d(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
-    double t0 = r->tmin, t1 = tmax;
-    for (int k = 0; k < 3; k++) {
-        double lo = hs_vget(bx->lo, k), hi = hs_vget(bx->hi, k);
-        double nr = r->pre.neg[k] ? hi : lo, fr = r->pre.neg[k] ? lo : hi;
-        double a = (nr - r->pre.od[k]) * r->pre.invd[k] * (1 - 0x1p-50),
-               f = (fr - r->pre.od[k]) * r->pre.invd[k] * (1 + 0x1p-50);
-        if (a > t0) t0 = a;
-        if (f < t1) t1 = f;
-    }
-    *tnear = (float)t0;
-    return t0 <= t1;
-}
-
-static inline int box_test(const hs_aabb *bx, const tray *r, float tmax, float *tnear) {
-    return __builtin_expect(r->wide, 0) ? box_hit_d(bx, r, tmax, tnear)
-                                        : box_hit(bx, r, tmax, tnear);
-}
-
-/* Largest |coordinate| of a box. */
-static float box_mag(const hs_aabb *b) {
-    float m = 0;
-    for (int k = 0; k < 3; k++) {
-        float x = fabsf(hs_vget(b->lo, k)), y = fabsf(hs_vget(b->hi, k));
-        if (x > m) m = x;
-        if (y > m) m = y;
-    }
-    return m;
-}
-
-static int tray_init(const hs_ray *ray, tray *r) {
-    if (!hs_ray_prepare(ray, &r->pre)) return 0;
-    r->org = _mm_setr_ps(r->pre.org[0], r->pre.org[1], r->pre.org[2], 0.0f);
-    r->inv = _mm_setr_ps(r->pre.inv[0], r->pre.inv[1], r->pre.inv[2], 0.0f);
-    r->neg = _mm_castsi128_ps(_mm_setr_epi32(-r->pre.neg[0], -r->pre.neg[1], -r->pre.neg[2], 0));
-    r->tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
-    r->wide = 0;
-    return 1;
-}
-
 typedef struct sentry {
     const hs_bvh_node *n;
     float tn;
@@ -243,7 +158,7 @@ typedef struct sentry {
 
 /* any: stop at the first hit. Returns -1 when a node could not be
  * expanded (the caller falls back to brute force). */
-static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_counters *c,
+static int trace(hs_bvh *t, const hs__bvh_tray *r, float tmax, int any, hs_hit *hit, hs_counters *c,
                  hs_ray_cost *cost) {
     const hs_tri *tris = t->h->tris;
     sentry st[HS_BVH_STACK];
@@ -257,7 +172,7 @@ static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_
     uint32_t nodes = 0, ntris = 0;
     const hs_bvh_node *n = &t->root;
     int rc = 0;
-    if (!box_test(&n->box, r, best, &tn)) goto done;
+    if (!hs__bvh_box_test(&n->box, r, best, &tn)) goto done;
     for (;;) {
         uint32_t k = hs_bvh_kind(n);
         if (k == HS_BVH_UNBUILT) {
@@ -291,8 +206,9 @@ static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_
             const hs_bvh_node *ch = n->p.child;
             const hs_bvh_node *nr = ch + r->pre.neg[k], *fr = ch + (1 - r->pre.neg[k]);
             float tnn, tnf;
-            float lim = any ? best : best * TIE_SLACK;
-            int hn = box_test(&nr->box, r, lim, &tnn), hf = box_test(&fr->box, r, lim, &tnf);
+            float lim = any ? best : best * HS__BVH_TIE_SLACK;
+            int hn = hs__bvh_box_test(&nr->box, r, lim, &tnn),
+                hf = hs__bvh_box_test(&fr->box, r, lim, &tnf);
             if (hn && hf) {
                 st[sp].n = fr;
                 st[sp].tn = tnf;
@@ -312,7 +228,7 @@ static int trace(hs_bvh *t, const tray *r, float tmax, int any, hs_hit *hit, hs_
         for (;;) {
             if (sp == 0) goto done;
             sp--;
-            if (st[sp].tn <= best * TIE_SLACK) break;
+            if (st[sp].tn <= best * HS__BVH_TIE_SLACK) break;
         }
         n = st[sp].n;
     }
@@ -340,12 +256,12 @@ static int bvh_trace(hs_accel *a, const hs_ray *ray, int any, hs_hit *hit, hs_co
     hit->prim = HS_NONE;
     hit->flags = 0;
     hs_ray_cost rc = {0, 0};
-    tray r;
+    hs__bvh_tray r;
     int got = 0;
-    if (tray_init(ray, &r)) {
+    if (hs__bvh_tray_init(ray, &r)) {
         /* face - org stays finite in float when |face| + |org| < 2^127. */
         float om = fmaxf(fmaxf(fabsf(r.pre.org[0]), fabsf(r.pre.org[1])), fabsf(r.pre.org[2]));
-        r.wide = !(box_mag(&t->root.box) + om < 0x1p127f);
+        r.wide = !(hs__bvh_box_mag(&t->root.box) + om < 0x1p127f);
         /* ... and 1 / dir is finite in float (a component of 2^-128 has an
          * inverse of 2^128: +-inf in float, finite in double). */
         for (int k = 0; k < 3; k++) r.wide |= r.pre.dir[k] != 0.0f && isinf(r.pre.inv[k]);
