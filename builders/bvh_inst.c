@@ -239,8 +239,8 @@ static hs_status top_hier(const ibvh *x, hs_hier *fh, hs_err *err) {
         fh->nodes = hs_trycalloc(1, sizeof *fh->nodes);
         if (!fh->nodes) return hs_fail(err, HS_ERR_NOMEM, "out of memory (bvh-instanced)");
         fh->nnodes = 1;
-        fh->nodes[0] = (hs_hnode){h->bounds, 0, x->ninst, x->ninst, 0, 0, HS_NONE, HS_NONE,
-                                  0, HS_HNODE_SCENE, 0};
+        fh->nodes[0] = (hs_hnode){h->bounds, 0,       x->ninst, x->ninst,       0, 0,
+                                  HS_NONE,   HS_NONE, 0,        HS_HNODE_SCENE, 0};
         fh->fanout_max = x->ninst;
         return HS_OK;
     }
@@ -521,8 +521,8 @@ static void trace_world(const hs_tri *tris, const hs__bvh_tray *r, const itree *
             leaf_tris(tris, r, x, t->refs, base, b);
             if (any && b->bp != HS_NONE) return;
         } else {
-            uint32_t nr = x->first + (uint32_t)r->pre.neg[x->kind], fr = x->first + 1 -
-                                                                         (uint32_t)r->pre.neg[x->kind];
+            uint32_t nr = x->first + (uint32_t)r->pre.neg[x->kind],
+                     fr = x->first + 1 - (uint32_t)r->pre.neg[x->kind];
             float tnn, tnf, lim = any ? b->best : b->best * HS__BVH_TIE_SLACK;
             int hn = hs__bvh_box_test(&t->n[nr].box, r, lim, &tnn),
                 hf = hs__bvh_box_test(&t->n[fr].box, r, lim, &tnf);
@@ -577,7 +577,8 @@ static void lray_make(const iinst *in, const hs__bvh_tray *r, lray *l) {
 static inline int lbox_hit(const hs_aabb *bx, const lray *l, double tmax, double *tnear) {
     double t0 = l->tmin, t1 = tmax;
     for (int k = 0; k < 3; k++) {
-        double lo = (double)hs_vget(bx->lo, k) - l->delta, hi = (double)hs_vget(bx->hi, k) + l->delta;
+        double lo = (double)hs_vget(bx->lo, k) - l->delta,
+               hi = (double)hs_vget(bx->hi, k) + l->delta;
         double nr = l->neg[k] ? hi : lo, fr = l->neg[k] ? lo : hi;
         double a = (nr - l->o[k]) * l->inv[k] * (1 - 0x1p-50),
                f = (fr - l->o[k]) * l->inv[k] * (1 + 0x1p-50);
@@ -610,9 +611,11 @@ static void trace_local(const hs_tri *tris, const hs__bvh_tray *r, const iinst *
             leaf_tris(tris, r, x, t->refs, in->prim_first, b);
             if (any && b->bp != HS_NONE) return;
         } else {
-            uint32_t nr = x->first + (uint32_t)l.neg[x->kind], fr = x->first + 1 - (uint32_t)l.neg[x->kind];
+            uint32_t nr = x->first + (uint32_t)l.neg[x->kind],
+                     fr = x->first + 1 - (uint32_t)l.neg[x->kind];
             double tnn, tnf, lim = any ? b->best : (double)b->best * HS__BVH_TIE_SLACK;
-            int hn = lbox_hit(&t->n[nr].box, &l, lim, &tnn), hf = lbox_hit(&t->n[fr].box, &l, lim, &tnf);
+            int hn = lbox_hit(&t->n[nr].box, &l, lim, &tnn),
+                hf = lbox_hit(&t->n[fr].box, &l, lim, &tnf);
             if (hn && hf) {
                 st[sp].n = fr;
                 st[sp].tn = tnf;
@@ -936,8 +939,9 @@ static hs_status inst_validate(const hs_accel *a, hs_err *err) {
     for (uint32_t i = 0; i < x->ninst; i++) {
         const iinst *in = &x->inst[i];
         if (in->tree >= x->ntrees || x->trees[in->tree].nrefs != in->ntris)
-            return hs_fail(err, HS_ERR_INTERNAL, "bvh-instanced: instance %u: %u triangles, its "
-                                                 "BVH references %u",
+            return hs_fail(err, HS_ERR_INTERNAL,
+                           "bvh-instanced: instance %u: %u triangles, its "
+                           "BVH references %u",
                            i, in->ntris, in->tree < x->ntrees ? x->trees[in->tree].nrefs : 0);
     }
     size_t cap = 256, sp = 0;

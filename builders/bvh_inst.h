@@ -70,12 +70,12 @@
 extern int hs__bvh_inst_no_inflate;
 
 typedef struct hs_bvh_inst_figures {
-    uint32_t instances, inlined;  /* all instances; inlined ones */
-    uint32_t trees;               /* bottom BVHs stored (distinct meshes + inlined) */
-    uint64_t stored_nodes;        /* top + bottom nodes as stored */
-    uint64_t stored_refs;         /* references in stored bottom leaves */
-    uint64_t top_nodes;           /* of which in the top BVH */
-    uint64_t walked_nodes;        /* = hs_accel_stats.nodes */
+    uint32_t instances, inlined; /* all instances; inlined ones */
+    uint32_t trees;              /* bottom BVHs stored (distinct meshes + inlined) */
+    uint64_t stored_nodes;       /* top + bottom nodes as stored */
+    uint64_t stored_refs;        /* references in stored bottom leaves */
+    uint64_t top_nodes;          /* of which in the top BVH */
+    uint64_t walked_nodes;       /* = hs_accel_stats.nodes */
 } hs_bvh_inst_figures;
 
 /* 1 and *f if a is a bvh-instanced structure, else 0. */

@@ -36,12 +36,14 @@ typedef struct hs__bvh_tray {
  * bound when a lane is NaN (0 * inf: the ray lies in that face plane).
  * Both loads stay inside the box (lo.x..hi.x and lo.z..hi.z); lane 3
  * holds a copy of a coordinate and is never used. */
-static inline int hs__bvh_box_hit_f(const hs_aabb *bx, const hs__bvh_tray *r, float tmax, float *tnear) {
+static inline int hs__bvh_box_hit_f(const hs_aabb *bx, const hs__bvh_tray *r, float tmax,
+                                    float *tnear) {
     __m128 lo = _mm_loadu_ps(&bx->lo.x), hz = _mm_loadu_ps(&bx->lo.z);
     __m128 hi = _mm_shuffle_ps(hz, hz, _MM_SHUFFLE(3, 3, 2, 1));
     __m128 nr = _mm_or_ps(_mm_and_ps(r->neg, hi), _mm_andnot_ps(r->neg, lo));
     __m128 fr = _mm_or_ps(_mm_and_ps(r->neg, lo), _mm_andnot_ps(r->neg, hi));
-    __m128 a = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(nr, r->org), r->inv), _mm_set1_ps(hs__bvh_near_down));
+    __m128 a = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(nr, r->org), r->inv),
+                          _mm_set1_ps(hs__bvh_near_down));
     __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(fr, r->org), r->inv), _mm_set1_ps(hs__bvh_far_up));
     __m128 t0 = _mm_max_ss(_mm_shuffle_ps(a, a, 2), _mm_set_ss(r->tmin));
     t0 = _mm_max_ss(_mm_shuffle_ps(a, a, 1), t0);
@@ -58,7 +60,8 @@ static inline int hs__bvh_box_hit_f(const hs_aabb *bx, const hs__bvh_tray *r, fl
  * (a scene spanning +-3e38), and for directions whose float inverse
  * overflows (a component of 2^-128); NaN lanes (0 * inf) keep the running
  * bound as in the float form. */
-static inline int hs__bvh_box_hit_d(const hs_aabb *bx, const hs__bvh_tray *r, float tmax, float *tnear) {
+static inline int hs__bvh_box_hit_d(const hs_aabb *bx, const hs__bvh_tray *r, float tmax,
+                                    float *tnear) {
     double t0 = r->tmin, t1 = tmax;
     for (int k = 0; k < 3; k++) {
         double lo = hs_vget(bx->lo, k), hi = hs_vget(bx->hi, k);
@@ -72,7 +75,8 @@ static inline int hs__bvh_box_hit_d(const hs_aabb *bx, const hs__bvh_tray *r, fl
     return t0 <= t1;
 }
 
-static inline int hs__bvh_box_test(const hs_aabb *bx, const hs__bvh_tray *r, float tmax, float *tnear) {
+static inline int hs__bvh_box_test(const hs_aabb *bx, const hs__bvh_tray *r, float tmax,
+                                   float *tnear) {
     return __builtin_expect(r->wide, 0) ? hs__bvh_box_hit_d(bx, r, tmax, tnear)
                                         : hs__bvh_box_hit_f(bx, r, tmax, tnear);
 }
