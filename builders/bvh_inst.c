@@ -18,6 +18,7 @@
 _Static_assert(sizeof(uintptr_t) >= 8, "walk handles pack two 31-bit indices");
 
 int hs__bvh_inst_no_inflate = 0;
+int hs__bvh_inst_force_double = 0;
 
 /* Instances of a mesh no other instance uses are inlined (built over their
  * world triangles: the same build work, no transform at trace time). */
@@ -474,6 +475,16 @@ fail:
 
 /* ==== traversal ========================================================= */
 
+/* Float roundings of v towards -inf and +inf. */
+static float down(double v) {
+    float f = (float)v;
+    return (double)f > v ? nextafterf(f, -INFINITY) : f;
+}
+static float up(double v) {
+    float f = (float)v;
+    return (double)f < v ? nextafterf(f, INFINITY) : f;
+}
+
 static ibvh *impl(const hs_accel *a) { return (ibvh *)a->impl; }
 
 typedef struct best_hit {
@@ -549,7 +560,7 @@ static void trace_world(const hs_tri *tris, const hs__bvh_tray *r, const itree *
 
 /* The ray in an instance's local space (double). */
 typedef struct lray {
-    double o[3], inv[3];
+    double o[3], d[3], inv[3];
     int neg[3];
     double delta; /* box inflation */
     double tmin;
@@ -562,6 +573,7 @@ static void lray_make(const iinst *in, const hs__bvh_tray *r, lray *l) {
         const double *I = &in->inv[3 * k];
         l->o[k] = I[0] * w[0] + I[1] * w[1] + I[2] * w[2];
         d[k] = I[0] * r->pre.dd[0] + I[1] * r->pre.dd[1] + I[2] * r->pre.dd[2];
+        l->d[k] = d[k];
         l->inv[k] = 1.0 / d[k];
         l->neg[k] = signbit(d[k]) != 0;
     }
@@ -589,12 +601,95 @@ static inline int lbox_hit(const hs_aabb *bx, const lray *l, double tmax, double
     return t0 <= t1;
 }
 
+/* The float form of the local ray when it is safe: every non-zero
+ * direction component in [2^-100, 2^100] (no overflowing inverse, relative
+ * rounding) and the magnitudes below 2^100 (face - org stays finite). The
+ * float ray o_f + t d_f is within 2^-24 (|o'| + t |d'|) <= 2^-24 (2 |o'| +
+ * |local| + delta) of the double one where the double one meets an
+ * inflated box, so delta grows by 2^-22 of that (twice: the float
+ * inflation's own rounding too). 0: use the double test. */
+static int lray_float(const lray *l, const iinst *in, hs__bvh_tray *f, __m128 *dv) {
+    double om = vmax3(l->o);
+    if (!(om < 0x1p100) || !(in->mag_l < 0x1p100) || !(l->delta < 0x1p100)) return 0;
+    float o[3], iv[3];
+    int ng[3];
+    for (int k = 0; k < 3; k++) {
+        double d = l->d[k], a = fabs(d);
+        if (a != 0 && !(a >= 0x1p-100 && a <= 0x1p100)) return 0;
+        o[k] = (float)l->o[k];
+        iv[k] = 1.0f / (float)d;
+        ng[k] = l->neg[k];
+    }
+    memset(f, 0, sizeof *f);
+    for (int k = 0; k < 3; k++) f->pre.neg[k] = ng[k];
+    f->org = _mm_setr_ps(o[0], o[1], o[2], 0.0f);
+    f->inv = _mm_setr_ps(iv[0], iv[1], iv[2], 0.0f);
+    f->neg = _mm_castsi128_ps(_mm_setr_epi32(-ng[0], -ng[1], -ng[2], 0));
+    f->tmin = (float)l->tmin;
+    double df = l->delta + 0x1p-22 * (2 * om + in->mag_l + l->delta) + 0x1p-140;
+    if (hs__bvh_inst_no_inflate) df = 0;
+    *dv = _mm_set1_ps(up(df));
+    return 1;
+}
+
+/* The local BVH with the float local ray (lray_float) and boxes inflated
+ * by dv; the world triangles with the world ray. */
+static void trace_local_f(const hs_tri *tris, const hs__bvh_tray *r, const hs__bvh_tray *lr,
+                          __m128 dv, const iinst *in, const itree *t, int any, best_hit *b) {
+    struct {
+        uint32_t n;
+        float tn;
+    } st[HS_BVH_STACK];
+    int sp = 0;
+    uint32_t n = 0;
+    float tn;
+    if (!hs__bvh_box_hit_fi(&t->n[0].box, lr, any ? b->best : b->best * HS__BVH_TIE_SLACK, &tn, dv))
+        return;
+    for (;;) {
+        const inode *x = &t->n[n];
+        b->nodes++;
+        if (x->kind == HS_BVH_LEAF) {
+            leaf_tris(tris, r, x, t->refs, in->prim_first, b);
+            if (any && b->bp != HS_NONE) return;
+        } else {
+            uint32_t nr = x->first + (uint32_t)lr->pre.neg[x->kind],
+                     fr = x->first + 1 - (uint32_t)lr->pre.neg[x->kind];
+            float tnn, tnf, lim = any ? b->best : b->best * HS__BVH_TIE_SLACK;
+            int hn = hs__bvh_box_hit_fi(&t->n[nr].box, lr, lim, &tnn, dv),
+                hf = hs__bvh_box_hit_fi(&t->n[fr].box, lr, lim, &tnf, dv);
+            if (hn && hf) {
+                st[sp].n = fr;
+                st[sp].tn = tnf;
+                sp++;
+                n = nr;
+                continue;
+            }
+            if (hn || hf) {
+                n = hn ? nr : fr;
+                continue;
+            }
+        }
+        for (;;) {
+            if (sp == 0) return;
+            sp--;
+            if (st[sp].tn <= b->best * HS__BVH_TIE_SLACK) break;
+        }
+        n = st[sp].n;
+    }
+}
+
 /* A transformed instance: its local BVH with the local ray and inflated
  * boxes, the world triangles with the world ray. */
 static void trace_local(const hs_tri *tris, const hs__bvh_tray *r, const iinst *in, const itree *t,
                         int any, best_hit *b) {
     lray l;
     lray_make(in, r, &l);
+    hs__bvh_tray lf;
+    __m128 dv;
+    if (!hs__bvh_inst_force_double && lray_float(&l, in, &lf, &dv)) {
+        trace_local_f(tris, r, &lf, dv, in, t, any, b);
+        return;
+    }
     struct {
         uint32_t n;
         double tn;
@@ -742,15 +837,6 @@ static void dec(const void *ref, uint32_t *tag, uint32_t *a, uint32_t *b) {
     *tag = (uint32_t)(v & 3);
     *b = (uint32_t)((v >> 2) & 0x7fffffffu);
     *a = (uint32_t)(v >> 33);
-}
-
-static float down(double v) {
-    float f = (float)v;
-    return (double)f > v ? nextafterf(f, -INFINITY) : f;
-}
-static float up(double v) {
-    float f = (float)v;
-    return (double)f < v ? nextafterf(f, INFINITY) : f;
 }
 
 static hs_aabb clip(hs_aabb b, hs_aabb p) {

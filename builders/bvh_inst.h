@@ -19,7 +19,9 @@
  * Traversal: the top level in world space with bvh.c's slab test; an
  * instance's world box is tested, then the ray is taken to local space in
  * double (x_l = A^-1 (x - t)) and the bottom BVH is traversed with a
- * double slab test against each box inflated by a per-ray bound delta on
+ * slab test (bvh_slab.h's float one on the ray rounded to float when its
+ * range allows, with delta grown by that rounding; else a double one)
+ * against each box inflated by a per-ray bound delta on
  * (1) how far the float world triangles lie from the exact image of the
  * local ones (2^-23 of the instance's largest world coordinate plus the
  * double error of the matrix product, taken back through ||A^-1||) and
@@ -68,6 +70,9 @@
  * drops the box inflation of the local-space slab test, so rays that graze
  * an instanced triangle can miss it. Real builds and traces leave it 0. */
 extern int hs__bvh_inst_no_inflate;
+/* Test-only switch: non-zero makes every local-space slab test the double
+ * one (the float one is used when lray_float's range checks pass). */
+extern int hs__bvh_inst_force_double;
 
 typedef struct hs_bvh_inst_figures {
     uint32_t instances, inlined; /* all instances; inlined ones */

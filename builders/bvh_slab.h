@@ -36,10 +36,8 @@ typedef struct hs__bvh_tray {
  * bound when a lane is NaN (0 * inf: the ray lies in that face plane).
  * Both loads stay inside the box (lo.x..hi.x and lo.z..hi.z); lane 3
  * holds a copy of a coordinate and is never used. */
-static inline int hs__bvh_box_hit_f(const hs_aabb *bx, const hs__bvh_tray *r, float tmax,
-                                    float *tnear) {
-    __m128 lo = _mm_loadu_ps(&bx->lo.x), hz = _mm_loadu_ps(&bx->lo.z);
-    __m128 hi = _mm_shuffle_ps(hz, hz, _MM_SHUFFLE(3, 3, 2, 1));
+static inline int hs__bvh_slab_f(__m128 lo, __m128 hi, const hs__bvh_tray *r, float tmax,
+                                 float *tnear) {
     __m128 nr = _mm_or_ps(_mm_and_ps(r->neg, hi), _mm_andnot_ps(r->neg, lo));
     __m128 fr = _mm_or_ps(_mm_and_ps(r->neg, lo), _mm_andnot_ps(r->neg, hi));
     __m128 a = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(nr, r->org), r->inv),
@@ -53,6 +51,22 @@ static inline int hs__bvh_box_hit_f(const hs_aabb *bx, const hs__bvh_tray *r, fl
     t1 = _mm_min_ss(f, t1);
     *tnear = _mm_cvtss_f32(t0);
     return _mm_comile_ss(t0, t1);
+}
+
+/* Box bx (lanes 0..2 of the two loads). */
+static inline int hs__bvh_box_hit_f(const hs_aabb *bx, const hs__bvh_tray *r, float tmax,
+                                    float *tnear) {
+    __m128 lo = _mm_loadu_ps(&bx->lo.x), hz = _mm_loadu_ps(&bx->lo.z);
+    return hs__bvh_slab_f(lo, _mm_shuffle_ps(hz, hz, _MM_SHUFFLE(3, 3, 2, 1)), r, tmax, tnear);
+}
+
+/* Box bx inflated by d on every side (d >= 0; the caller's bound covers
+ * the rounding of the float subtraction and addition). */
+static inline int hs__bvh_box_hit_fi(const hs_aabb *bx, const hs__bvh_tray *r, float tmax,
+                                     float *tnear, __m128 d) {
+    __m128 lo = _mm_loadu_ps(&bx->lo.x), hz = _mm_loadu_ps(&bx->lo.z);
+    __m128 hi = _mm_shuffle_ps(hz, hz, _MM_SHUFFLE(3, 3, 2, 1));
+    return hs__bvh_slab_f(_mm_sub_ps(lo, d), _mm_add_ps(hi, d), r, tmax, tnear);
 }
 
 /* The same in double (pre.od, pre.invd), for rays in scenes whose

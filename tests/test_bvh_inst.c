@@ -67,8 +67,7 @@ static uint32_t mesh_grid(hs_scene *s, uint32_t g) {
 static void xform(double m[16], const double t[3], const double axis[3], double ang,
                   const double sc[3], double sh) {
     double n = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
-    double x = axis[0] / n, y = axis[1] / n, z = axis[2] / n, c = cos(ang), s = sin(ang),
-           C = 1 - c;
+    double x = axis[0] / n, y = axis[1] / n, z = axis[2] / n, c = cos(ang), s = sin(ang), C = 1 - c;
     double R[3][3] = {{c + x * x * C, x * y * C - z * s, x * z * C + y * s},
                       {y * x * C + z * s, c + y * y * C, y * z * C - x * s},
                       {z * x * C - y * s, z * y * C + x * s, c + z * z * C}};
@@ -90,9 +89,9 @@ static void rand_xform(hs_rng *rng, double m[16], double spread, double off, int
     double ax[3] = {hs_rng_range(rng, -1, 1), hs_rng_range(rng, -1, 1), 0.3};
     double sc[3] = {1, 1, 1}, sh = 0;
     switch (kind % 5) {
-    case 1: sc[0] = -1; break;                                  /* reflection */
-    case 2: sc[0] = 3, sc[1] = 0.25, sc[2] = 1.5; break;        /* non-uniform */
-    case 3: sh = 0.7, sc[2] = 2; break;                         /* shear */
+    case 1: sc[0] = -1; break;                           /* reflection */
+    case 2: sc[0] = 3, sc[1] = 0.25, sc[2] = 1.5; break; /* non-uniform */
+    case 3: sh = 0.7, sc[2] = 2; break;                  /* shear */
     case 4: sc[0] = sc[1] = sc[2] = 1e-2 + hs_rng_unit(rng); break;
     default: break;
     }
@@ -154,7 +153,9 @@ static int ray_ok(hs_accel *a, const hs_hier *h, const hs_ray *r, unsigned *hits
     *hits += (unsigned)kb;
     int ok = ka == kb && ha.prim == hb.prim && (!kb || ha.t == hb.t) && ko == kb;
     if (!ok && verbose)
-        fprintf(stderr, "  ray o (%a %a %a) d (%a %a %a): %d prim %u t %.9g, brute %d prim %u t %.9g, occluded %d\n",
+        fprintf(stderr,
+                "  ray o (%a %a %a) d (%a %a %a): %d prim %u t %.9g, brute %d prim %u t %.9g, "
+                "occluded %d\n",
                 r->org.x, r->org.y, r->org.z, r->dir.x, r->dir.y, r->dir.z, ka, ha.prim, ha.t, kb,
                 hb.prim, hb.t, ko);
     return ok;
@@ -272,6 +273,10 @@ static void brute(void) {
         CHECK_EQ_U(hs_accel_distinct_refs(a), h->ntris);
         unsigned hits, bad = rays_vs_brute(a, h, 3000, &hits, 1);
         CHECK_MSG(bad == 0 && hits > 1500, "K %u: %u rays disagree (%u hits)", K, bad, hits);
+        hs__bvh_inst_force_double = 1;
+        bad = rays_vs_brute(a, h, 3000, &hits, 1);
+        hs__bvh_inst_force_double = 0;
+        CHECK_MSG(bad == 0, "K %u, double slab test: %u rays disagree", K, bad);
         hs_kd_metrics m;
         CHECK_OK(hs_metrics_get(a, &m, &err), &err);
         CHECK(m.nodes == st.nodes && m.cost_tree.c_sam > 0 && isfinite(m.cost_tree.c_sam));
@@ -295,12 +300,23 @@ static void far_and_control(void) {
     CHECK(a != NULL);
     unsigned hits, bad = rays_vs_brute(a, h, 4000, &hits, 1);
     CHECK_MSG(bad == 0 && hits > 2000, "%u rays disagree (%u hits)", bad, hits);
-    hs__bvh_inst_no_inflate = 1;
-    unsigned hits2, lost = rays_vs_brute(a, h, 4000, &hits2, 0);
-    hs__bvh_inst_no_inflate = 0;
-    CHECK_MSG(lost > 0, "no ray lost without the inflation (%u hits): the control cannot fail",
-              hits2);
-    printf("  without inflation %u of the rays disagree with brute force\n", lost);
+    /* Both local slab tests: the float one (where its range checks pass)
+     * and the double one. */
+    for (int fd = 0; fd < 2; fd++) {
+        hs__bvh_inst_force_double = fd;
+        bad = rays_vs_brute(a, h, 4000, &hits, 1);
+        hs__bvh_inst_no_inflate = 1;
+        unsigned hits2, lost = rays_vs_brute(a, h, 4000, &hits2, 0);
+        hs__bvh_inst_no_inflate = 0;
+        hs__bvh_inst_force_double = 0;
+        CHECK_MSG(bad == 0, "%s slab test: %u rays disagree", fd ? "double" : "float", bad);
+        CHECK_MSG(lost > 0,
+                  "%s slab test: no ray lost without the inflation (%u hits): the control "
+                  "cannot fail",
+                  fd ? "double" : "float", hits2);
+        printf("  %s slab test without inflation: %u of the rays disagree with brute force\n",
+               fd ? "double" : "float", lost);
+    }
     hs_accel_free(a);
     hs_hier_free(h);
     hs_scene_free(s);
@@ -356,7 +372,8 @@ static void built_once(void) {
     printf("  work for 2, 16, 128 instances: bvh-instanced %llu %llu %llu, bvh-binned %llu %llu "
            "%llu\n",
            (unsigned long long)work[0], (unsigned long long)work[1], (unsigned long long)work[2],
-           (unsigned long long)bwork[0], (unsigned long long)bwork[1], (unsigned long long)bwork[2]);
+           (unsigned long long)bwork[0], (unsigned long long)bwork[1],
+           (unsigned long long)bwork[2]);
     /* 64x the triangles: the instanced build's work grows by the top level
      * only (a few hundred units per instance), bvh-binned's about 64x. */
     CHECK(work[2] < work[0] + 1000 * 128);
