@@ -51,6 +51,8 @@ static int audit_family(const char *f, uint64_t n, hs_audit *a) {
 }
 
 static hs_audit A; /* large: static */
+static char out_buf[1 << 20];
+static int run(const char *args);
 
 /* ==== scene surgery ===================================================== */
 
@@ -89,6 +91,78 @@ static hs_scene *flatten(const hs_scene *s) {
     hs_mat_identity(id);
     for (uint32_t r = 0; r < s->nroots; r++)
         if (!flatten_rec(s, d, root, s->roots[r], id)) goto fail;
+    return d;
+fail:
+    hs_scene_free(d);
+    return NULL;
+}
+
+/* The same geometry flattened to the triangle level, as an exporter that
+ * bakes every transform gives it: all world-space triangles (in the
+ * hierarchy's order, i.e. the scene graph's depth-first order) in one mesh
+ * "flattened" held by the only node, "flat-root". */
+static hs_scene *flatten_tris(const hs_scene *s) {
+    hs_hier *h = NULL;
+    hs_err err = {{0}};
+    if (hs_hier_from_scene(s, NULL, &h, &err) != HS_OK) return NULL;
+    uint32_t n = h->ntris;
+    float *pos = malloc((size_t)n * 9 * sizeof *pos);
+    uint32_t *idx = malloc((size_t)n * 3 * sizeof *idx);
+    hs_scene *d = pos && idx ? hs_scene_new() : NULL;
+    if (!d) {
+        free(pos);
+        free(idx);
+        hs_hier_free(h);
+        return NULL;
+    }
+    for (uint32_t t = 0; t < n; t++)
+        for (int v = 0; v < 3; v++) {
+            pos[9 * t + 3 * v + 0] = h->tris[t].v[v].x;
+            pos[9 * t + 3 * v + 1] = h->tris[t].v[v].y;
+            pos[9 * t + 3 * v + 2] = h->tris[t].v[v].z;
+            idx[3 * t + (uint32_t)v] = 3 * t + (uint32_t)v;
+        }
+    hs_hier_free(h);
+    uint32_t me = hs_scene_add_mesh(d, "flattened", 3 * n, pos, n, idx);
+    uint32_t root = me == HS_NONE ? HS_NONE : hs_scene_add_node(d, "flat-root", NULL, me);
+    if (root == HS_NONE || hs_scene_add_root(d, root) != HS_OK) {
+        hs_scene_free(d);
+        return NULL;
+    }
+    return d;
+}
+
+/* k small cubes (12 triangles each) on a regular grid in one node of k
+ * children: wide (F_I = k, far above any mesh) but spatially coherent. */
+static hs_scene *wide_spatial(uint32_t side) {
+    hs_scene *d = hs_scene_new();
+    if (!d) return NULL;
+    static const float cv[8][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
+                                   {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
+    static const uint32_t ci[36] = {0, 1, 3, 0, 3, 2, 4, 7, 5, 4, 6, 7, 0, 4, 5, 0, 5, 1,
+                                    2, 3, 7, 2, 7, 6, 0, 2, 6, 0, 6, 4, 1, 5, 7, 1, 7, 3};
+    float *pos = malloc(sizeof cv);
+    uint32_t *idx = malloc(sizeof ci);
+    if (!pos || !idx) {
+        free(pos);
+        free(idx);
+        hs_scene_free(d);
+        return NULL;
+    }
+    memcpy(pos, cv, sizeof cv);
+    memcpy(idx, ci, sizeof ci);
+    uint32_t me = hs_scene_add_mesh(d, "cube", 8, pos, 12, idx);
+    uint32_t w = me == HS_NONE ? HS_NONE : hs_scene_add_node(d, "grid", NULL, HS_NONE);
+    if (w == HS_NONE || hs_scene_add_root(d, w) != HS_OK) goto fail;
+    for (uint32_t i = 0; i < side * side; i++) {
+        double m[16];
+        hs_mat_identity(m);
+        m[12] = 3.0 * (i % side);
+        m[13] = 0.5 * ((i * 7) % 3);
+        m[14] = 3.0 * (i / side);
+        uint32_t c = hs_scene_add_node(d, NULL, m, me);
+        if (c == HS_NONE || hs_scene_add_child(d, w, c) != HS_OK) goto fail;
+    }
     return d;
 fail:
     hs_scene_free(d);
@@ -204,6 +278,81 @@ static void flattened_measured(void) {
         CHECK_MSG(root_listed || A.by_fanout[A.nworst - 1].fanout >= st.instances,
                   "%s: root fanout %llu not reported", f[i], (unsigned long long)st.instances);
     }
+}
+
+/* Flattened to the triangle level (all world triangles in one mesh under
+ * one root: what an exporter that "flattens" or bakes a scene writes), the
+ * same geometry as courtyard, conference and forest fails: predicted (the
+ * one node holds all n triangles, q_binary at the one-leaf value) and
+ * measured (the hierarchy has nothing to spare the soup build). The fix
+ * names the node and suggests --mesh-group or a split; the command exits 1
+ * on such a file. See docs/audit.md, "A flattened hierarchy". */
+static void flattened_fails(void) {
+    const char *f[] = {"courtyard", "conference", "forest"};
+    for (int i = 0; i < 3; i++) {
+        hs_scene *s = family(f[i], N), *fl = s ? flatten_tris(s) : NULL;
+        hs_scene_free(s);
+        CHECK(fl);
+        int ok = audit(fl, &A);
+        CHECK(ok);
+        printf("  %s triangle-flattened: %s (work %.3f, dq %+.4f, q_binary %.4f / %.4f, flat "
+               "%.3f, F_I %u)\n",
+               f[i], A.good ? "good" : "bad", A.work_ratio, A.dq, A.cost.q_binary, A.q_one_leaf,
+               A.flat_share, A.fanout_max);
+        CHECK_MSG(!A.good && !A.predicted_good && !A.measured_good && A.agree, "%s: %s", f[i],
+                  A.reason);
+        CHECK(A.flat_share > 0.99 && A.cost.q_binary > A.q_one_leaf - 0.02);
+        CHECK(A.work_ratio > 0.95);
+        CHECK(A.nfix >= 1 && strstr(A.fix[0], "flat-root") && strstr(A.fix[0], "--mesh-group") &&
+              strstr(A.fix[0], "split"));
+        if (i == 0) {
+            char path[128], a[256];
+            snprintf(path, sizeof path, "/tmp/hs_audit_flat_%ld.glb", (long)getpid());
+            hs_err err = {{0}};
+            CHECK_OK(hs_gltf_save(fl, path, &err), &err);
+            snprintf(a, sizeof a, "%s", path);
+            int rc = run(a);
+            CHECK_MSG(rc == 1, "exit %d", rc);
+            CHECK_MSG(strstr(out_buf, "BAD") && strstr(out_buf, "flat-root") &&
+                          strstr(out_buf, "--mesh-group 64"),
+                      "%.600s", out_buf);
+            const char *fx = strstr(out_buf, "what would fix it");
+            printf("  hiersah audit %s: exit %d; %.*s", path, rc,
+                   fx ? (int)(strstr(fx, "\n\n") ? strstr(fx, "\n\n") - fx + 1 : 400) : 0,
+                   fx ? fx : "");
+            snprintf(a, sizeof a, "%s --json", path);
+            rc = run(a);
+            CHECK(rc == 1 && json_valid(out_buf) && strstr(out_buf, "\"verdict\":\"bad\""));
+            /* the suggested fix works: grouped by 64 in file order, it passes */
+            snprintf(a, sizeof a, "%s --mesh-group 64", path);
+            rc = run(a);
+            remove(path);
+            CHECK_MSG(rc == 0, "--mesh-group 64: exit %d: %.600s", rc, out_buf);
+            const char *wk = strstr(out_buf, "measured on");
+            printf("  with --mesh-group 64: exit %d (%.*s)\n", rc, wk ? (int)strcspn(wk, "\n") : 0,
+                   wk ? wk : "");
+        }
+        hs_scene_free(fl);
+    }
+}
+
+/* Wide but spatial: one node of 4,096 child nodes (small cubes on a grid),
+ * F_I 4,096, far above the default a = 4 and any mesh here. Its fanout is
+ * reported, but the verdict is good: the rule is not "F_I large" (the
+ * flat figure is the node's fanout over n, 1/12 here) and the measured
+ * build agrees. */
+static void wide_spatial_passes(void) {
+    hs_scene *s = wide_spatial(64);
+    CHECK(s);
+    int ok = audit(s, &A);
+    hs_scene_free(s);
+    CHECK(ok);
+    printf("  wide spatial: %s (work %.3f, dq %+.4f, q_binary %.4f / %.4f, flat %.3f, F_I %u)\n",
+           A.good ? "good" : "bad", A.work_ratio, A.dq, A.cost.q_binary, A.q_one_leaf, A.flat_share,
+           A.fanout_max);
+    CHECK_EQ_U(A.fanout_max, 4096);
+    CHECK_MSG(A.good && A.predicted_good && A.measured_good && A.agree, "%s", A.reason);
+    CHECK(strstr(A.by_fanout[0].path, "grid") && A.by_fanout[0].nchildren == 4096);
 }
 
 static void bad_node_named(void) {
@@ -374,8 +523,6 @@ static void sample_valid(void) {
 
 /* ==== the command ======================================================= */
 
-static char out_buf[1 << 20];
-
 static int run(const char *args) {
     char cmd[2048];
     snprintf(cmd, sizeof cmd, "%s audit %s 2>/dev/null", HS_HIERSAH_EXE, args);
@@ -421,7 +568,8 @@ static void command(void) {
 }
 
 HS_TEST_MAIN({"good_families", good_families}, {"random_fails", random_fails},
-             {"flattened_measured", flattened_measured}, {"bad_node_named", bad_node_named},
+             {"flattened_measured", flattened_measured}, {"flattened_fails", flattened_fails},
+             {"wide_spatial_passes", wide_spatial_passes}, {"bad_node_named", bad_node_named},
              {"verdict_agrees_families", verdict_agrees_families},
              {"duplicates_exact", duplicates_exact}, {"mesh_group_fix", mesh_group_fix},
              {"sample_valid", sample_valid}, {"command", command})
