@@ -11,6 +11,7 @@
 #include "plot.h"
 #include "scenes/gen.h"
 #include "scenes/hier.h"
+#include "scenes/progress.h"
 
 const char *const hs_anim_mode_names[HS_ANIM_MODES] = {"scratch", "refit", "temporal"};
 
@@ -94,6 +95,8 @@ hs_status hs_anim_run(const hs_anim_params *p, hs_anim *out, hs_err *err) {
     memset(&prevf, 0, sizeof prevf);
     hs_accel *prev[HS_ANIM_MODES] = {NULL, NULL, NULL};
     hs_status st = HS_OK;
+    hs_prog pr;
+    hs_prog_init(&pr, "anim (frames)", p->frames, !p->progress);
     for (uint32_t t = 0; t < p->frames && st == HS_OK; t++) {
         if ((st = frame_make(p, t, &cur, err)) != HS_OK) break;
         if (t == 0) out->ntris = cur.h->ntris;
@@ -125,9 +128,9 @@ hs_status hs_anim_run(const hs_anim_params *p, hs_anim *out, hs_err *err) {
         }
         frame_free(&prevf);
         prevf = cur;
-        if (p->progress) hs_progress("anim", (double)(t + 1) / p->frames);
+        hs_prog_set(&pr, t + 1);
     }
-    if (p->progress) hs_progress_done();
+    hs_prog_end(&pr);
     for (int m = 0; m < HS_ANIM_MODES; m++) hs_accel_free(prev[m]);
     frame_free(&prevf);
     if (st != HS_OK) hs_anim_free(out);

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "analysis/metrics.h"
+#include "scenes/progress.h"
 
 void hs_audit_opts_default(hs_audit_opts *o) {
     memset(o, 0, sizeof *o);
@@ -253,6 +254,8 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
     double t0 = hs_now();
     hs_status st = HS_OK;
     const hs_sah *sah = &o->params.sah;
+    hs_prog meter;
+    hs_prog_init_steps(&meter, "audit", o->build_n ? 5 : 3, !o->progress);
     size_t nn = h->nnodes;
     double *prob = hs_trymalloc(nn * sizeof *prob), *self = hs_trymalloc(nn * sizeof *self),
            *sub = hs_trymalloc(nn * sizeof *sub);
@@ -263,7 +266,7 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
         st = hs_fail(err, HS_ERR_NOMEM, "out of memory (audit)");
         goto done;
     }
-    if (o->progress) hs_progress("audit (hierarchy)", 0.0);
+    hs_prog_phase(&meter, "hierarchy cost");
     TRY(hs_hier_cost_get(h, sah, &a->cost, err));
     TRY(hs_hier_cost_terms(h, sah, prob, self, sub, err));
     a->n = h->ntris;
@@ -325,7 +328,7 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
                      e->ndirect, o->mesh_group, 100 * g);
     }
     /* triangles: degenerate, non-finite, duplicates */
-    if (o->progress) hs_progress("audit (triangles)", 0.2);
+    hs_prog_phase(&meter, "triangles");
     for (uint32_t t = 0; t < h->ntris; t++) {
         const hs_tri *tr = &h->tris[t];
         int fin = 1;
@@ -340,7 +343,7 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
     for (uint32_t i = 0; i < h->nnodes; i++)
         if (cnt[i] > a->degen_node_count) a->degen_node_count = cnt[i], a->degen_node = i;
     memset(cnt, 0, nn * sizeof *cnt);
-    if (o->progress) hs_progress("audit (duplicates)", 0.3);
+    hs_prog_phase(&meter, "duplicates");
     TRY(find_duplicates(h, owner, cnt, &a->duplicates, err));
     for (uint32_t i = 0; i < h->nnodes; i++)
         if (cnt[i] > a->dup_node_count) a->dup_node_count = cnt[i], a->dup_node = i;
@@ -369,9 +372,9 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
         }
         a->build_tris = bh->ntris;
         double tb = hs_now();
-        if (o->progress) hs_progress("audit (from-hierarchy build)", 0.45);
+        hs_prog_phase(&meter, "from-hierarchy build");
         TRY(build_one(o->hier, &o->params, bh, &a->hier, err));
-        if (o->progress) hs_progress("audit (soup build)", 0.65);
+        hs_prog_phase(&meter, "soup build");
         TRY(build_one(o->soup, &o->params, bh, &a->soup, err));
         a->seconds_build = hs_now() - tb;
         a->built = 1;
@@ -497,7 +500,7 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
     (void)nm;
     a->seconds = hs_now() - t0;
 done:
-    if (o->progress) hs_progress_done();
+    hs_prog_end(&meter);
     hs_hier_free(sample);
     hs_free(prob);
     hs_free(self);

@@ -77,7 +77,7 @@ typedef struct hs_audit_opts {
     double border_work;           /* default 0.03 */
     double border_dq;             /* default 0.002 */
     unsigned mesh_group;          /* K suggested in fixes (default 64) */
-    int progress;                 /* hs_progress on stderr (a terminal only) */
+    int progress;                 /* step meter on stderr (scenes/progress.h) */
 } hs_audit_opts;
 
 void hs_audit_opts_default(hs_audit_opts *o);

@@ -168,19 +168,30 @@ hs_status hs_heatmap_write(const char *path, const uint32_t *cost, uint32_t w, u
 
 hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
                          hs_err *err) {
+    return hs_image_png(t, v, w, h, 1, path, NULL, NULL, err);
+}
+
+hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
+                        hs_err *err) {
+    return hs_image_png(t, v, w, h, 0, path, NULL, NULL, err);
+}
+
+static hs_status heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h,
+                             const char *path, hs_counters *ctr, hs_trace_stats *stats,
+                             hs_err *err) {
     hs_camera cam;
     hs_status st = hs_camera_init(&cam, v, w, h, err);
     if (st != HS_OK) return st;
     uint32_t *cost = hs_trymalloc((size_t)w * h * sizeof *cost);
     if (!cost) return hs_fail(err, HS_ERR_NOMEM, "out of memory (%ux%u cost image)", w, h);
-    st = hs_view_trace(t, v, w, h, 0, NULL, cost, NULL, NULL, err);
+    st = hs_view_trace(t, v, w, h, 0, NULL, cost, ctr, stats, err);
     if (st == HS_OK) st = hs_heatmap_write(path, cost, w, h, "nodes + tris per ray", err);
     hs_free(cost);
     return st;
 }
 
-hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
-                        hs_err *err) {
+static hs_status render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
+                            hs_counters *ctr, hs_trace_stats *stats, hs_err *err) {
     hs_camera cam;
     hs_status st = hs_camera_init(&cam, v, w, h, err);
     if (st != HS_OK) return st;
@@ -191,7 +202,7 @@ hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, c
         hs_free(rgb);
         return hs_fail(err, HS_ERR_NOMEM, "out of memory (%ux%u render)", w, h);
     }
-    st = hs_view_trace(t, v, w, h, 0, hits, NULL, NULL, NULL, err);
+    st = hs_view_trace(t, v, w, h, 0, hits, NULL, ctr, stats, err);
     if (st == HS_OK) {
         const hs_tri *tris = t->hier->tris;
         for (uint32_t y = 0; y < h; y++)
@@ -221,4 +232,10 @@ hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, c
     hs_free(hits);
     hs_free(rgb);
     return st;
+}
+
+hs_status hs_image_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, int heatmap,
+                       const char *path, hs_counters *ctr, hs_trace_stats *stats, hs_err *err) {
+    return heatmap ? heatmap_png(t, v, w, h, path, ctr, stats, err)
+                   : render_png(t, v, w, h, path, ctr, stats, err);
 }

@@ -33,6 +33,13 @@ hs_status hs_render_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, c
 hs_status hs_heatmap_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, const char *path,
                          hs_err *err);
 
+/* Either of the two (heatmap = 1: hs_heatmap_png), also counting the
+ * traversal's work into ctr and returning the trace's statistics (rays,
+ * hits, seconds, nodes and triangles per ray; builders/view_trace.h) in
+ * stats; each may be NULL. */
+hs_status hs_image_png(hs_accel *t, const hs_view *v, uint32_t w, uint32_t h, int heatmap,
+                       const char *path, hs_counters *ctr, hs_trace_stats *stats, hs_err *err);
+
 /* Height of the heatmap's legend strip for an image w pixels wide. */
 uint32_t hs_heatmap_legend_height(uint32_t w);
 

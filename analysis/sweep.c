@@ -6,7 +6,7 @@
 
 #include "leanrun.h"
 #include "plot.h"
-#include "progress.h"
+#include "scenes/progress.h"
 #include "scenes/outfile.h"
 #include "scenes/gen.h"
 

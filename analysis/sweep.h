@@ -52,7 +52,7 @@ typedef struct hs_sweep_params {
     hs_accel_params accel;           /* its parameters (and lazy or not) */
     hs_sweep_view_fn view_fn;        /* NULL: the scene's own views only */
     void *view_ctx;
-    int quiet; /* 1: no progress meter (analysis/progress.h) */
+    int quiet; /* 1: no progress meter (scenes/progress.h) */
 } hs_sweep_params;
 
 typedef struct hs_sweep_point {
@@ -82,7 +82,7 @@ void hs_sweep_n_size(const hs_sweep_params *p, unsigned i, unsigned long long *b
  * unknown family, missing view, no builder); the generator's and
  * builders' errors.
  * On failure *out is freed. Shows progress on stderr when it is a
- * terminal, unless p->quiet (analysis/progress.h). */
+ * terminal, unless p->quiet (scenes/progress.h). */
 hs_status hs_sweep_run(const hs_sweep_params *p, hs_sweep *out, hs_err *err);
 
 /* Replaces the point times by build_s[i], trace_s[i] and refits. */

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "leanrun.h"
+#include "scenes/progress.h"
 
 const hs_t1_config hs_t1_configs[HS_T1_CONFIGS] = {{1, 1, 1}, {1, 1, 0}, {1, 0, 1}, {1, 0, 0},
                                                    {0, 1, 1}, {0, 1, 0}, {0, 0, 1}, {0, 0, 0}};
@@ -42,17 +43,18 @@ hs_status hs_table1_run(const hs_hier *h, const hs_view *const views[HS_T1_VIEWS
     memset(out, 0, sizeof *out);
     out->p = *p;
     out->ntris = h->ntris;
-    int done = 0;
+    hs_prog pr;
+    hs_prog_init(&pr, "table1 (cells)", HS_T1_CELLS, 0);
     for (int c = 0; c < HS_T1_CONFIGS; c++)
         for (int k = 0; k < HS_T1_VIEWS; k++) {
             hs_status st = run_cell(h, &hs_t1_configs[c], views[k], p, &out->cell[c][k], err);
             if (st != HS_OK) {
-                hs_progress_done();
+                hs_prog_end(&pr);
                 return st;
             }
-            hs_progress("table1", (double)++done / HS_T1_CELLS);
+            hs_prog_step(&pr);
         }
-    hs_progress_done();
+    hs_prog_end(&pr);
     return HS_OK;
 }
 

@@ -92,7 +92,7 @@ typedef struct hs_t1_model {
 void hs_table1_model(const hs_table1 *t, int pair, int work, hs_t1_model *out);
 
 /* Measures the 16 cells on h with views[0] (near) and views[1] (far).
- * Shows progress on stderr (base.h hs_progress). */
+ * Shows progress on stderr (scenes/progress.h; silenced by hs_prog_quiet_all). */
 hs_status hs_table1_run(const hs_hier *h, const hs_view *const views[HS_T1_VIEWS],
                         const hs_t1_params *p, hs_table1 *out, hs_err *err);
 

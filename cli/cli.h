@@ -42,6 +42,30 @@ void cli_die(const cli_args *a, int code, const char *fmt, ...)
 /* Exit code for an hs_status. */
 int cli_code(int status);
 
+/* Progress (scenes/progress.h): a verb's meter draws on stderr only when
+ * stderr is a terminal. cli_quiet_opt consumes --quiet if argv[i] is it,
+ * sets *quiet (may be NULL) and silences every meter of the process (the
+ * modules' ones too); returns 1 if it did. cli_quiet_help is the line for
+ * a verb's --help. */
+int cli_quiet_opt(cli_args *a, int *quiet);
+extern const char cli_quiet_help[];
+/* The verb's step meter over `steps` phases ("what: 2/4 building, 3s
+ * elapsed"). cli_scene_load counts as 1 step without a hierarchy, 2 with
+ * one (loading or generating; hierarchy). cli_phase starts the next
+ * phase (the name is copied); cli_steps_end clears the line. Both are
+ * no-ops when no meter was begun. */
+void cli_steps_begin(const char *what, unsigned steps);
+void cli_phase(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+void cli_steps_end(void);
+/* Adds k steps to the meter's total (steps known only after loading). */
+void cli_steps_more(unsigned k);
+/* Clears the meter's line before results are printed mid-run. */
+void cli_steps_clear(void);
+
 /* Where a verb's scene comes from: a file, or --family with gen options. */
 typedef struct cli_scene_src {
     const char *file;

@@ -82,10 +82,7 @@ int cmd_anim(int argc, char **argv) {
             json = 1;
             continue;
         }
-        if (cli_flag(&a, "--quiet")) {
-            quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(&a, &quiet)) continue;
         if (cli_opt(&a, "--n", &v)) {
             p.n = cli_uint("--n", v, 1, HS_GEN_MAX_N);
             continue;

@@ -9,7 +9,7 @@
 
 static void help(FILE *f) {
     fprintf(f,
-            "usage: hiersah audit FILE|--family F [options] [--json]\n"
+            "usage: hiersah audit FILE|--family F [options] [--json] [--quiet]\n"
             "\nThe input hierarchy's quality report (docs/audit.md): its C_SAM and q\n"
             "as an F_I-ary tree (assumption 1) and as a binary tree, fanout\n"
             "histogram and the largest-fanout nodes, fanout-1 chains, depth,\n"
@@ -54,10 +54,7 @@ int cmd_audit(int argc, char **argv) {
             json = 1;
             continue;
         }
-        if (cli_flag(&a, "--quiet")) {
-            quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(&a, &quiet)) continue;
         if (cli_opt(&a, "--soup", &v)) {
             o.soup = hs_accel_builder_find("kd", v);
             if (!o.soup) cli_die(&a, CLI_USAGE, "--soup: unknown builder '%s'", v);
@@ -95,9 +92,10 @@ int cmd_audit(int argc, char **argv) {
     o.progress = !quiet;
     const char *what = src.file ? src.file : src.family;
     if (!what) cli_die(&a, CLI_USAGE, "give a FILE or --family F (see --help)");
-    if (!quiet) hs_progress("audit (loading)", 0.0);
     hs_hier *h = NULL;
+    cli_steps_begin("audit", 2);
     hs_scene *s = cli_scene_load(&a, &src, &h);
+    cli_steps_end();
     hs_audit *r = hs_trycalloc(1, sizeof *r);
     if (!r) cli_die(&a, CLI_INTERNAL, "out of memory");
     hs_err err = {{0}};

@@ -63,10 +63,7 @@ static void parse(cli_args *a, bench_opts *o) {
             o->json = 1;
             continue;
         }
-        if (cli_flag(a, "--quiet")) {
-            o->quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(a, &o->quiet)) continue;
         if (cli_flag(a, "--timing-lines")) { /* internal: the lean child */
             o->timing_lines = 1;
             continue;

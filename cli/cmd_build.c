@@ -7,7 +7,7 @@
 
 static void help(FILE *f) {
     fprintf(f,
-            "usage: hiersah build FILE|--family F [--kd M|--bvh M] [options] [--json]\n"
+            "usage: hiersah build FILE|--family F [--kd M|--bvh M] [options] [--json] [--quiet]\n"
             "                     [--validate] [--dump tree.json [--dump-triangles]]\n"
             "\nBuilds a k-d tree or a BVH and prints build time, the work counters,\n"
             "C_SAM and q (for the tree's SAH set and for the default and pbrt sets), depth,\n"
@@ -18,10 +18,10 @@ static void help(FILE *f) {
             "                     (exit 1 if the tree is wrong)\n"
             "  --dump FILE        write the tree as JSON (docs/formats.md)\n"
             "  --dump-triangles   include the world-space triangles in the dump\n"
-            "  --json             one JSON object on one line\n"
+            "  --json             one JSON object on one line\n%s"
             "\nhiersah-lean is the same program with the counters compiled out:\n"
             "use it for timings.\n",
-            cli_scene_help, cli_kd_help);
+            cli_scene_help, cli_kd_help, cli_quiet_help);
 }
 
 int cmd_build(int argc, char **argv) {
@@ -42,6 +42,7 @@ int cmd_build(int argc, char **argv) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_flag(&a, "--validate")) {
             validate = 1;
             continue;
@@ -64,7 +65,9 @@ int cmd_build(int argc, char **argv) {
     if (expand_all && !p->lazy) cli_die(&a, CLI_USAGE, "--expand-all needs --lazy");
     if (dump_tris && !dump) cli_die(&a, CLI_USAGE, "--dump-triangles needs --dump FILE");
     hs_hier *h = NULL;
+    cli_steps_begin("build", 4u + (unsigned)expand_all + (unsigned)validate + (dump != NULL));
     hs_scene *s = cli_scene_load(&a, &src, &h);
+    cli_phase("building (%s%s, %u triangles)", cb.b->name, p->lazy ? ", lazy" : "", h->ntris);
     const char *what = src.file ? src.file : src.family;
     hs_counters c;
     memset(&c, 0, sizeof c);
@@ -73,23 +76,28 @@ int cmd_build(int argc, char **argv) {
     double t1 = hs_now();
     hs_err err = {{0}};
     if (expand_all) {
+        cli_phase("expanding every node");
         hs_status st = hs_accel_expand_all(t, &c, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
     }
     double t2 = hs_now();
     hs_kd_metrics m;
+    cli_phase("metrics");
     hs_status st = hs_metrics_get(t, &m, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
     int valid = -1;
     char vmsg[sizeof err.msg] = "";
     if (validate) {
+        cli_phase("validating");
         valid = hs_accel_validate(t, &err) == HS_OK;
         if (!valid) memcpy(vmsg, err.msg, sizeof vmsg);
     }
     if (dump) {
+        cli_phase("writing %s", dump);
         st = hs_kd_dump_json(t, dump_tris, dump, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
     }
+    cli_steps_end();
     if (json) {
         printf("{\"scene\":");
         hs_json_str(stdout, what);

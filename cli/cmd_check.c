@@ -15,7 +15,7 @@ int cmd_check(int argc, char **argv);
 static void help(FILE *f) {
     fprintf(f,
             "usage: hiersah check kd FILE|--family F [--kd M] [options] [--lazy]\n"
-            "                        [--rays M] [--seed S] [--view V] [--json]\n"
+            "                        [--rays M] [--seed S] [--view V] [--json] [--quiet]\n"
             "       hiersah check linear [options]  Observation 2: from-hierarchy build\n"
             "                                       work is O(n) (check linear --help)\n"
             "       hiersah check lazy [options]    Observation 3: lazy from-hierarchy\n"
@@ -62,8 +62,8 @@ static void help(FILE *f) {
             "  --strict           clipped trees: a triangle missing its voxel by the\n"
             "                     builder's outward rounding (<= 2 ulps) is a violation\n"
             "  --threads T        threads for claim 1 (default: one per processor)\n"
-            "  --json             one JSON object on one line\n",
-            cli_scene_help, cli_kd_help);
+            "  --json             one JSON object on one line\n%s",
+            cli_scene_help, cli_kd_help, cli_quiet_help);
 }
 
 /* Long (about 120 lines) on purpose: options, build, the two claims in
@@ -107,6 +107,7 @@ int cmd_check(int argc, char **argv) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_flag(&a, "--clipped")) {
             force_clipped = 1;
             continue;
@@ -150,6 +151,7 @@ int cmd_check(int argc, char **argv) {
     }
     if (!have_ray_seed) ray_seed = src.seed ? src.seed : 1;
     hs_hier *h = NULL;
+    cli_steps_begin("check kd", 4u + (p->lazy != 0) + (rays != 0));
     hs_scene *s = cli_scene_load(&a, &src, &h);
     const char *what = src.file ? src.file : src.family;
     const hs_view *view = view_name ? cli_view(&a, s, h, view_name) : NULL;
@@ -157,6 +159,7 @@ int cmd_check(int argc, char **argv) {
     if (view) view_copy = *view; /* cli_view's made views live until its next call */
     hs_err err = {{0}};
     double t0 = hs_now();
+    cli_phase("building (%s%s)", cb.b->name, p->lazy ? ", lazy" : "");
     hs_accel *t = cli_builder_build(&a, h, &cb, NULL);
     double t_build = hs_now() - t0;
     uint64_t pre_nodes = 0;
@@ -164,6 +167,7 @@ int cmd_check(int argc, char **argv) {
     if (p->lazy) {
         const hs_view *nv = cli_view(&a, s, h, "near");
         hs_trace_stats ts;
+        cli_phase("tracing the near view (%ux%u)", lw, lh);
         hs_status st = hs_view_trace(t, nv, lw, lh, 0, NULL, NULL, NULL, &ts, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "tracing the near view: %s", err.msg);
         hs_accel_stats as;
@@ -183,13 +187,16 @@ int cmd_check(int argc, char **argv) {
         ro.rays = rays;
         ro.seed = ray_seed;
         ro.eps = eps;
+        cli_phase("%llu rays against the exact oracle", (unsigned long long)rays);
         hs_status st = hs_proof_kd_rays(t, &ro, &rr, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "ray check: %s", err.msg);
     }
     hs_kd_exact_opts xo = {force_clipped ? 1 : -1, threads, 0, strict};
     hs_kd_exact_report xr;
+    cli_phase("exact leaf contents");
     hs_status st = hs_proof_kd_exact(t, &xo, &xr, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "exact leaf check: %s", err.msg);
+    cli_steps_end();
     /* Excused rays (near ties, boundary hits) are not judged: above the
      * limit the ray claim is not shown. */
     uint64_t excused = rays ? rr.count[HS_KDR_NEAR_TIE] + rr.count[HS_KDR_BOUNDARY] : 0;

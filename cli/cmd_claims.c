@@ -22,62 +22,67 @@
 #include "scenes/gen.h"
 
 static void help_linear(FILE *f) {
-    fprintf(f,
-            "usage: hiersah check linear [--family F] [--kd M] [--base N] [--max N]\n"
-            "                            [--points K] [--occluded-growth] [--json] [--junit FILE]\n"
-            "\nObservation 2 (section 5.2): building from the input hierarchy is O(n).\n"
-            "Builds the family eagerly at K sizes from N to MAX (geometric), counts the\n"
-            "build work (exact, not timed) and chooses its class against n by AICc\n"
-            "(analysis/fit.h). The claim holds when the class is n or slower (or every\n"
-            "class above n loses by the margin), fails when it is n log n or faster;\n"
-            "a fit that cannot decide fails too, asking for a wider range.\n"
-            "Builders that read the hierarchy (registry option a: hier, hier-scan) are\n"
-            "expected to hold; soup builders (sort, sort-clip, scan) are expected to be\n"
-            "O(n log n) and fail: `--kd sort` is the negative control.\n"
-            "Exit status: 0 holds, 1 fails, 2 bad input, 3 assumptions not met.\n\n"
-            "  --family F         scene family (default courtyard)\n"
-            "  --seed S           generator seed (default 1)\n"
-            "  --base N           smallest n (default 20k)\n"
-            "  --max N            largest n (default 320k)\n"
-            "  --points K         sizes (default 5; 5 or more can decide)\n"
-            "  --occluded-growth  grow n by occluded triangles at a fixed visible scene\n"
-            "                     of N triangles (the paper's Figure 5) instead of\n"
-            "                     generating the family at each size\n"
-            "  --margin M         AICc margin that decides (default 6)\n"
-            "  --json             one hiersah-check/1 JSON object on stdout\n"
-            "  --junit FILE       also write JUnit XML to FILE\n\n%s",
-            cli_kd_help);
+    fprintf(
+        f,
+        "usage: hiersah check linear [--family F] [--kd M] [--base N] [--max N]\n"
+        "                            [--points K] [--occluded-growth] [--json] [--junit FILE]\n"
+        "                            [--quiet]\n"
+        "\nObservation 2 (section 5.2): building from the input hierarchy is O(n).\n"
+        "Builds the family eagerly at K sizes from N to MAX (geometric), counts the\n"
+        "build work (exact, not timed) and chooses its class against n by AICc\n"
+        "(analysis/fit.h). The claim holds when the class is n or slower (or every\n"
+        "class above n loses by the margin), fails when it is n log n or faster;\n"
+        "a fit that cannot decide fails too, asking for a wider range.\n"
+        "Builders that read the hierarchy (registry option a: hier, hier-scan) are\n"
+        "expected to hold; soup builders (sort, sort-clip, scan) are expected to be\n"
+        "O(n log n) and fail: `--kd sort` is the negative control.\n"
+        "Exit status: 0 holds, 1 fails, 2 bad input, 3 assumptions not met.\n\n"
+        "  --family F         scene family (default courtyard)\n"
+        "  --seed S           generator seed (default 1)\n"
+        "  --base N           smallest n (default 20k)\n"
+        "  --max N            largest n (default 320k)\n"
+        "  --points K         sizes (default 5; 5 or more can decide)\n"
+        "  --occluded-growth  grow n by occluded triangles at a fixed visible scene\n"
+        "                     of N triangles (the paper's Figure 5) instead of\n"
+        "                     generating the family at each size\n"
+        "  --margin M         AICc margin that decides (default 6)\n"
+        "  --json             one hiersah-check/1 JSON object on stdout\n"
+        "  --junit FILE       also write JUnit XML to FILE\n"
+        "  --quiet            no progress on stderr (shown only when stderr is a terminal)\n\n%s",
+        cli_kd_help);
 }
 
 static void help_lazy(FILE *f) {
-    fprintf(f,
-            "usage: hiersah check lazy [--family F] [--kd M] [--n N] [--max N] [--points K]\n"
-            "                          [--view V] [--res WxH] [--json] [--junit FILE]\n"
-            "\nObservation 3 (section 6): a lazy build from the hierarchy is O(v + log n).\n"
-            "Builds lazily by tracing one view and counts the work (exact), in two sweeps:\n"
-            "  (a) n from N to MAX by occluded triangles (sealed out of every view) at\n"
-            "      view V: v stays fixed, so the work must be flat (1 or log n);\n"
-            "  (b) the camera moved from near to far at n = N: work must not grow\n"
-            "      faster than v (undecided is reported: the camera moves v a few times);\n"
-            "  (c) every point pooled: work = a + b v + c h(n) must need no term in n\n"
-            "      beyond log n. The depth descended before the first visible primitive\n"
-            "      (k-d depth of the first built leaf, input-hierarchy depth of the\n"
-            "      referenced primitives) is reported per point as the log n term.\n"
-            "Holds for lazy hier and hier-scan; lazy sort and scan (no hierarchy) must\n"
-            "fail. v not fixed in (a), or v growing less than 2x in (b), is\n"
-            "'assumptions not met' (exit 3). A fit that cannot decide fails.\n"
-            "Exit status: 0 holds, 1 fails, 2 bad input, 3 assumptions not met.\n\n"
-            "  --family F         scene family (default courtyard)\n"
-            "  --seed S           generator seed (default 1)\n"
-            "  --n N              scene triangles (default 100k)\n"
-            "  --max N            (a): largest total n (default 1.6M)\n"
-            "  --points K         points per sweep (default 6, at least 3)\n"
-            "  --view V           (a): traced view (default near)\n"
-            "  --res WxH          rays per point (default 256x192)\n"
-            "  --margin M         AICc margin that decides (default 6)\n"
-            "  --json             one hiersah-check/1 JSON object on stdout\n"
-            "  --junit FILE       also write JUnit XML to FILE\n\n%s",
-            cli_kd_help);
+    fprintf(
+        f,
+        "usage: hiersah check lazy [--family F] [--kd M] [--n N] [--max N] [--points K]\n"
+        "                          [--view V] [--res WxH] [--json] [--junit FILE] [--quiet]\n"
+        "\nObservation 3 (section 6): a lazy build from the hierarchy is O(v + log n).\n"
+        "Builds lazily by tracing one view and counts the work (exact), in two sweeps:\n"
+        "  (a) n from N to MAX by occluded triangles (sealed out of every view) at\n"
+        "      view V: v stays fixed, so the work must be flat (1 or log n);\n"
+        "  (b) the camera moved from near to far at n = N: work must not grow\n"
+        "      faster than v (undecided is reported: the camera moves v a few times);\n"
+        "  (c) every point pooled: work = a + b v + c h(n) must need no term in n\n"
+        "      beyond log n. The depth descended before the first visible primitive\n"
+        "      (k-d depth of the first built leaf, input-hierarchy depth of the\n"
+        "      referenced primitives) is reported per point as the log n term.\n"
+        "Holds for lazy hier and hier-scan; lazy sort and scan (no hierarchy) must\n"
+        "fail. v not fixed in (a), or v growing less than 2x in (b), is\n"
+        "'assumptions not met' (exit 3). A fit that cannot decide fails.\n"
+        "Exit status: 0 holds, 1 fails, 2 bad input, 3 assumptions not met.\n\n"
+        "  --family F         scene family (default courtyard)\n"
+        "  --seed S           generator seed (default 1)\n"
+        "  --n N              scene triangles (default 100k)\n"
+        "  --max N            (a): largest total n (default 1.6M)\n"
+        "  --points K         points per sweep (default 6, at least 3)\n"
+        "  --view V           (a): traced view (default near)\n"
+        "  --res WxH          rays per point (default 256x192)\n"
+        "  --margin M         AICc margin that decides (default 6)\n"
+        "  --json             one hiersah-check/1 JSON object on stdout\n"
+        "  --junit FILE       also write JUnit XML to FILE\n"
+        "  --quiet            no progress on stderr (shown only when stderr is a terminal)\n\n%s",
+        cli_kd_help);
 }
 
 /* Writes the result (summary or JSON, and JUnit) and returns its exit code. */
@@ -129,6 +134,7 @@ static int check_linear(cli_args *a) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(a, NULL)) continue;
         if (cli_flag(a, "--occluded-growth")) {
             o.occluded_growth = 1;
             continue;
@@ -203,6 +209,7 @@ static int check_lazy(cli_args *a) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(a, NULL)) continue;
         if (cli_opt(a, "--junit", &junit)) continue;
         if (cli_opt(a, "--family", &o.family)) continue;
         if (cli_opt(a, "--view", &o.view)) continue;
@@ -265,7 +272,7 @@ static void help_obs1(FILE *f, int quality) {
         fprintf(f,
                 "usage: hiersah check quality [FILE|--family F] [--kd M] [--a A] [--Q Q]\n"
                 "                             [--tol T] [--reading binary|fanout] [--samples K]\n"
-                "                             [--json] [--junit FILE]\n"
+                "                             [--json] [--junit FILE] [--quiet]\n"
                 "\nObservation 1 (section 5.1): if the full SAH tree has q <= Q and assumptions\n"
                 "1 and 2 hold, the tree built from the hierarchy has q' <= Q. Q is 0.85 unless\n"
                 "--Q (--Q sort: q of the full SAH tree); measures q of the full SAH tree\n"
@@ -278,7 +285,7 @@ static void help_obs1(FILE *f, int quality) {
     else
         fprintf(f, "usage: hiersah check assumptions [FILE|--family F] [--kd M] [--a A] [--Q Q]\n"
                    "                                 [--reading binary|fanout] [--samples K]\n"
-                   "                                 [--json] [--junit FILE]\n"
+                   "                                 [--json] [--junit FILE] [--quiet]\n"
                    "\nThe assumptions of Observation 1 (section 5.1), against Q (default 0.85;\n"
                    "--Q sort: q of the full SAH tree, `sort`, on the same scene):\n"
                    "  1. the input hierarchy's own quality q_I <= Q. Reading used by default:\n"
@@ -305,7 +312,9 @@ static void help_obs1(FILE *f, int quality) {
             "  --samples K        collections evaluated at most (default 1000)\n"
             "%s"
             "  --json             one hiersah-check/1 JSON object per check on stdout\n"
-            "  --junit FILE       also write JUnit XML to FILE\n\n%s\n%s",
+            "  --junit FILE       also write JUnit XML to FILE\n"
+            "  --quiet            no progress on stderr (shown only when stderr is a "
+            "terminal)\n\n%s\n%s",
             quality ? "  --tol T            q' <= Q + T (default 0)\n" : "", cli_scene_help,
             cli_kd_help);
 }
@@ -415,6 +424,7 @@ static int check_obs1(cli_args *a, int quality) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(a, NULL)) continue;
         if (cli_opt(a, "--junit", &junit)) continue;
         if (obs1_opt(a, &o, quality)) continue;
         cli_die(a, CLI_USAGE, "unknown argument '%s' (see %s --help)", a->argv[a->i], a->verb);
@@ -469,7 +479,7 @@ static int check_obs1(cli_args *a, int quality) {
 static void help_cut(FILE *f) {
     fprintf(f,
             "usage: hiersah check cut [FILE|--family F] [--kd M] [--a A] [--dig D] [--lazy]\n"
-            "                         [--json] [--junit FILE]\n"
+            "                         [--json] [--junit FILE] [--quiet]\n"
             "\nThe cut of the from-hierarchy build (section 5): every split is chosen from\n"
             "a cut of x < a + F_I elements (or fewer when everything is refined), and the\n"
             "builder never reads below the cut. The --kd tree (a from-hierarchy builder,\n"
@@ -485,7 +495,9 @@ static void help_cut(FILE *f) {
             "bad input (e.g. a soup builder, which records nothing).\n\n"
             "  FILE | --family F  scene (default --family courtyard --n 100k)\n"
             "  --json             one hiersah-check/1 JSON object on stdout\n"
-            "  --junit FILE       also write JUnit XML to FILE\n\n%s\n%s",
+            "  --junit FILE       also write JUnit XML to FILE\n"
+            "  --quiet            no progress on stderr (shown only when stderr is a "
+            "terminal)\n\n%s\n%s",
             cli_scene_help, cli_kd_help);
 }
 
@@ -518,6 +530,7 @@ static int check_cut(cli_args *a) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(a, NULL)) continue;
         if (cli_opt(a, "--junit", &junit)) continue;
         if (cli_scene_opt(a, &src) || cli_builder_opt(a, &cb)) continue;
         if (a->argv[a->i][0] != '-') {
@@ -562,7 +575,7 @@ static int check_cut(cli_args *a) {
 static void help_all(FILE *f) {
     fprintf(f,
             "usage: hiersah check all [FILE|--family F] [--n N] [--kd M] [--rays M] [--quick]\n"
-            "                         [--json] [--junit FILE]\n"
+            "                         [--json] [--junit FILE] [--quiet]\n"
             "\nRuns every claim check with its defaults and prints one verdict table:\n"
             "  kd           exact leaf contents and first hits (check kd, --rays rays)\n"
             "  linear       Observation 2 (check linear; generated family only)\n"
@@ -578,7 +591,9 @@ static void help_all(FILE *f) {
             "  --rays M           kd: sampled rays (default 200)\n"
             "  --quick            small linear and lazy ranges\n"
             "  --json             one hiersah-check/1 JSON object per check (JSON Lines)\n"
-            "  --junit FILE       one JUnit testsuite with every check\n\n%s\n%s",
+            "  --junit FILE       one JUnit testsuite with every check\n"
+            "  --quiet            no progress on stderr (shown only when stderr is a "
+            "terminal)\n\n%s\n%s",
             cli_scene_help, cli_kd_help);
 }
 
@@ -690,6 +705,7 @@ static int check_all(cli_args *a) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(a, NULL)) continue;
         if (cli_flag(a, "--quick")) {
             quick = 1;
             continue;

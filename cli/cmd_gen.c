@@ -21,7 +21,7 @@ static int kind_is_stdout(const char *out) { return strcmp(out, "-") == 0; }
 
 static void help(FILE *f) {
     fprintf(f, "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef] [--frame T]\n"
-               "                   -o FILE.glb|FILE.gltf|- [--json]\n"
+               "                   -o FILE.glb|FILE.gltf|- [--json] [--quiet]\n"
                "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
                "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
                "  --n N          requested triangles (k, M suffixes; default per family)\n"
@@ -36,7 +36,10 @@ static void help(FILE *f) {
                "                 get .gltf unless the name ends in .glb. A regular file\n"
                "                 is replaced whole by rename; devices and FIFOs are\n"
                "                 written through (docs/threat-model.md)\n"
-               "  --json         print the summary as one JSON line\n\nfamilies:\n");
+               "  --json         print the summary as one JSON line\n"
+               "  --quiet        no progress on stderr (it is shown only when stderr is a\n"
+               "                 terminal, never on stdout)\n"
+               "\nfamilies:\n");
     for (const char *const *f2 = hs_gen_families(); *f2; f2++)
         fprintf(f, "  %-11s %s (default n %llu)\n", *f2, hs_gen_family_help(*f2),
                 (unsigned long long)hs_gen_default_n(*f2));
@@ -61,6 +64,7 @@ int cmd_gen(int argc, char **argv) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_scene_opt(&a, &src)) continue;
         if (argv[a.i][0] == '-')
             cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
@@ -91,13 +95,16 @@ int cmd_gen(int argc, char **argv) {
     /* With -o - the scene goes to stdout, so the summary goes to stderr. */
     FILE *info = kind_is_stdout(out) ? stderr : stdout;
     double t0 = hs_now();
+    cli_steps_begin("gen", 2);
     hs_scene *s = cli_scene_load(&a, &src, NULL);
     double t1 = hs_now();
     hs_scene_stats ss;
     hs_scene_stats_get(s, &ss);
     hs_err err = {{0}};
+    cli_phase("writing %s", out);
     hs_status st = hs_gltf_save(s, out, &err);
     double t2 = hs_now();
+    cli_steps_end();
     if (st != HS_OK) {
         hs_scene_free(s);
         /* Output errors already start with the path. */

@@ -6,13 +6,13 @@
 
 static void help(FILE *f) {
     fprintf(f,
-            "usage: hiersah info FILE|--family F [options] [--json]\n"
+            "usage: hiersah info FILE|--family F [options] [--json] [--quiet]\n"
             "\nPrints a scene's statistics and those of its input hierarchy\n"
             "(one node per scene-graph node and per mesh instance): triangles,\n"
             "meshes, nodes, instances, depth, F_I (largest fanout), bounds,\n"
             "degenerate triangles, fanout histogram, per-level fanout, views,\n"
-            "load time and peak memory.\n\n%s  --json             one JSON object on one line\n",
-            cli_scene_help);
+            "load time and peak memory.\n\n%s  --json             one JSON object on one line\n%s",
+            cli_scene_help, cli_quiet_help);
 }
 
 static double peak_mib(void) {
@@ -35,6 +35,7 @@ int cmd_info(int argc, char **argv) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_scene_opt(&a, &src)) continue;
         if (argv[a.i][0] == '-')
             cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
@@ -42,7 +43,9 @@ int cmd_info(int argc, char **argv) {
         src.file = argv[a.i++];
     }
     double t0 = hs_now();
+    cli_steps_begin("info", 3);
     hs_scene *s = cli_scene_load(&a, &src, NULL);
+    cli_phase("hierarchy");
     double t1 = hs_now();
     hs_hier *h = NULL;
     hs_err err = {{0}};
@@ -57,9 +60,11 @@ int cmd_info(int argc, char **argv) {
     hs_scene_stats ss;
     hs_scene_stats_get(s, &ss);
     hs_hier_stats hs;
+    cli_phase("statistics");
     st = hs_hier_stats_get(h, &hs, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
     double peak = peak_mib();
+    cli_steps_end();
     hs_aabb b = h->bounds;
     if (json) {
         printf("{\"scene\":");

@@ -12,7 +12,7 @@
 
 #include "analysis/leanrun.h"
 #include "analysis/pareto.h"
-#include "analysis/progress.h"
+#include "scenes/progress.h"
 #include "gridopts.h"
 #include "kdopts.h"
 #include "scenes/gen.h"
@@ -73,10 +73,7 @@ static void parse(cli_args *a, popts *o) {
             o->json = 1;
             continue;
         }
-        if (cli_flag(a, "--quiet")) {
-            o->quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(a, &o->quiet)) continue;
         if (cli_flag(a, "--timing-lines")) { /* internal: the lean child */
             o->timing_lines = 1;
             continue;

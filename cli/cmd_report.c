@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis/progress.h"
+#include "scenes/progress.h"
 #include "analysis/report.h"
 #include "gridopts.h"
 
@@ -36,10 +36,7 @@ int cmd_report(int argc, char **argv) {
             json = 1;
             continue;
         }
-        if (cli_flag(&a, "--quiet")) {
-            quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(&a, &quiet)) continue;
         if (cli_opt(&a, "-o", &html)) continue;
         if (cli_opt(&a, "--md", &md)) continue;
         const char *s = argv[a.i];

@@ -8,7 +8,7 @@
 
 static void help(FILE *f) {
     fprintf(f, "usage: hiersah robust [--builders a,b] [--cases c,d] [--rays N] [--scale S]\n"
-               "                      [--seed S] [--json]\n"
+               "                      [--seed S] [--json] [--quiet]\n"
                "\n"
                "Traces numerically and structurally hard scenes with every registered\n"
                "builder and judges each ray against the exact (CGAL) oracle. Cases:\n"
@@ -35,6 +35,7 @@ static void help(FILE *f) {
                "  --scale S       multiply every case's n by S in (0, 1] (default 1)\n"
                "  --seed S        ray and scene seed (default 1)\n"
                "  --json          one JSON object per row\n"
+               "  --quiet         no progress on stderr (shown only when stderr is a terminal)\n"
                "\n"
                "Columns: miss = false misses (float misses, the exact ray hits), fhit =\n"
                "false hits (float primitive not hit, or not the first exact hit), terr =\n"
@@ -61,6 +62,7 @@ int cmd_robust(int argc, char **argv) {
         }
         if (cli_flag(&a, "--json")) {
             o.json = 1;
+        } else if (cli_quiet_opt(&a, NULL)) {
         } else if (cli_opt(&a, "--builders", &v)) {
             o.builders = v;
         } else if (cli_opt(&a, "--cases", &v)) {

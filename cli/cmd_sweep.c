@@ -73,10 +73,7 @@ static void parse(cli_args *a, sweep_opts *o) {
             o->json = 1;
             continue;
         }
-        if (cli_flag(a, "--quiet")) {
-            p->quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(a, &p->quiet)) continue;
         if (cli_flag(a, "--timing-lines")) {
             o->timing_lines = 1;
             continue;

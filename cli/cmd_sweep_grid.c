@@ -14,7 +14,7 @@
 
 #include "analysis/jsonl_in.h"
 #include "analysis/leanrun.h"
-#include "analysis/progress.h"
+#include "scenes/progress.h"
 #include "analysis/sweep.h"
 #include "gridopts.h"
 #include "kdopts.h"
@@ -94,10 +94,7 @@ static void parse(cli_args *a, gopts *o) {
             o->json = 1;
             continue;
         }
-        if (cli_flag(a, "--quiet")) {
-            o->quiet = 1;
-            continue;
-        }
+        if (cli_quiet_opt(a, &o->quiet)) continue;
         if (cli_flag(a, "--timing-lines")) { /* internal: the lean child */
             o->timing_lines = 1;
             continue;

@@ -12,7 +12,7 @@
 static void help(FILE *f) {
     fprintf(f, "usage: hiersah table1 [--scene courtyard|conference|FILE] [--n N] [--seed S]\n"
                "                      [--res WxH] [--threads T] [--a N] [--samples S]\n"
-               "                      [--mesh-group K] [--json]\n"
+               "                      [--mesh-group K] [--json] [--quiet]\n"
                "\nReproduces Table 1 of Hunt, Mark & Fussell 2007: build and trace time of\n"
                "the 8 configurations lazy x scan x hier (builders sort, scan, hier,\n"
                "hier-scan, eager and lazy) on the scene's near and far views, with the\n"
@@ -30,14 +30,16 @@ static void help(FILE *f) {
                "                     hierarchy nodes of at most K (default 0: the scene\n"
                "                     graph as it is, mesh leaves of fanout up to F_I)\n"
                "  --repeat R         timings: the fastest of R runs (default 3)\n"
-               "  --json             one JSON object per configuration and view\n");
+               "  --json             one JSON object per configuration and view\n"
+               "  --quiet            no progress on stderr (shown only when stderr is a\n"
+               "                     terminal, never on stdout)\n");
 }
 
 /* Options, and their text as given (for the lean child's argv). */
 typedef struct t1_opts {
     cli_scene_src src;
     const char *scene, *res;
-    int json, timing_lines;
+    int json, timing_lines, quiet;
     unsigned threads, a, samples, repeat;
     char nbuf[32], sbuf[32], mgbuf[32];
 } t1_opts;
@@ -53,6 +55,7 @@ static void parse(cli_args *a, t1_opts *o) {
             o->json = 1;
             continue;
         }
+        if (cli_quiet_opt(a, &o->quiet)) continue;
         if (cli_flag(a, "--timing-lines")) {
             o->timing_lines = 1;
             continue;
@@ -136,8 +139,10 @@ static void lean_times(const cli_args *a, const t1_opts *o, hs_table1 *t) {
         args[na++] = "--mesh-group";
         args[na++] = (char *)o->mgbuf;
     }
+    if (o->quiet) args[na++] = "--quiet";
     args[na] = NULL;
-    fprintf(stderr, "hiersah table1: timing the same runs with %s\n", hs_lean_path());
+    if (!o->quiet)
+        fprintf(stderr, "hiersah table1: timing the same runs with %s\n", hs_lean_path());
     double b[HS_T1_CELLS], tr[HS_T1_CELLS];
     hs_err err = {{0}};
     if (hs_lean_times(hs_lean_path(), args, HS_T1_CELLS, b, tr, &err) != HS_OK)
@@ -256,7 +261,9 @@ int cmd_table1(int argc, char **argv) {
     hs_t1_params p = {0, 0, o.threads, o.a, o.samples, o.repeat};
     cli_res(&a, o.res, &p.w, &p.h);
     hs_hier *h = NULL;
+    cli_steps_begin("table1", 2);
     hs_scene *s = cli_scene_load(&a, &o.src, &h);
+    cli_steps_end();
     hs_view vcopy[HS_T1_VIEWS];
     const hs_view *views[HS_T1_VIEWS];
     for (int k = 0; k < HS_T1_VIEWS; k++) {

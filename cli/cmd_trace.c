@@ -80,7 +80,7 @@ static void help_trace(FILE *f) {
     fprintf(f,
             "usage: hiersah trace FILE|--family F [--kd M] [options] [--view V]...\n"
             "                     [--camera C] [--res WxH] [--hits-out FILE] [--threads T]\n"
-            "                     [--json]\n"
+            "                     [--json] [--quiet]\n"
             "\nBuilds a k-d tree or BVH and traces the primary rays of one or more views.\n"
             "Prints rays/s, hits, nodes and triangles per ray; for a --lazy tree\n"
             "also the nodes the rays built, n, v (distinct primitives referenced by\n"
@@ -93,8 +93,8 @@ static void help_trace(FILE *f) {
             "  --hits-out FILE    write every pixel's hit (primitive, t) to FILE, one\n"
             "                     view (docs/formats.md \"Per-pixel hits\")\n"
             "  --threads T        tracing threads (default: one per processor)\n"
-            "  --json             one JSON object per view, one per line\n",
-            cli_scene_help, cli_kd_help);
+            "  --json             one JSON object per view, one per line\n%s",
+            cli_scene_help, cli_kd_help, cli_quiet_help);
 }
 
 int cmd_trace(int argc, char **argv) {
@@ -118,6 +118,7 @@ int cmd_trace(int argc, char **argv) {
             json = 1;
             continue;
         }
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_opt(&a, "--view", &v)) {
             if (nviews == 16) cli_die(&a, CLI_USAGE, "at most 16 --view options");
             views[nviews++] = v;
@@ -146,6 +147,7 @@ int cmd_trace(int argc, char **argv) {
     if (have_cam && nviews) cli_die(&a, CLI_USAGE, "--camera and --view exclude each other");
     if (!nviews) views[nviews++] = have_cam ? "camera" : "near";
     hs_hier *h = NULL;
+    cli_steps_begin("trace", 2);
     hs_scene *s = cli_scene_load(&a, &src, &h);
     const char *what = src.file ? src.file : src.family;
     /* Expand "all" into the scene's views. */
@@ -161,8 +163,10 @@ int cmd_trace(int argc, char **argv) {
     if (!nl) cli_die(&a, CLI_USAGE, "%s has no views", what);
     if (hits_out && nl != 1) cli_die(&a, CLI_USAGE, "--hits-out writes one view: %d given", nl);
     hs_hit *hits = hs_xmalloc((size_t)w * hh * sizeof(hs_hit));
+    cli_steps_more(2u * (unsigned)nl);
     for (int i = 0; i < nl; i++) {
         const hs_view *view = have_cam ? &camv : cli_view(&a, s, h, list[i]);
+        cli_phase("building (%s, view %s)", cb.b->name, view->name);
         /* Each view gets a fresh tree so that lazy figures are per view. */
         hs_counters cbc, ct;
         memset(&cbc, 0, sizeof cbc);
@@ -172,6 +176,7 @@ int cmd_trace(int argc, char **argv) {
         double t1 = hs_now();
         hs_trace_stats ts;
         hs_err err = {{0}};
+        cli_phase("tracing view %s (%ux%u rays)", view->name, w, hh);
         hs_status st = hs_view_trace(t, view, w, hh, threads, hits, NULL, &ct, &ts, &err);
         if (st != HS_OK) cli_die(&a, cli_code(st), "%s", err.msg);
         if (hits_out) {
@@ -189,6 +194,10 @@ int cmd_trace(int argc, char **argv) {
         hs_accel_stats_get(t, &as);
         double nodes_ray = ts.rays ? (double)ts.nodes_visited / ts.rays : 0;
         double tris_ray = ts.rays ? (double)ts.tris_tested / ts.rays : 0;
+        if (i + 1 == nl)
+            cli_steps_end();
+        else
+            cli_steps_clear();
         if (json) {
             printf("{\"scene\":");
             hs_json_str(stdout, what);
@@ -242,6 +251,7 @@ static void help_render(FILE *f) {
     fprintf(f,
             "usage: hiersah render FILE|--family F [--kd M] [options] -o IMAGE.png\n"
             "                      [--heatmap] [--view V | --camera C] [--res WxH]\n"
+            "                      [--json] [--quiet]\n"
             "\nBuilds a k-d tree and writes a shaded image of a view, or with\n"
             "--heatmap the per-pixel traversal cost (nodes visited + triangles\n"
             "tested) with a colour scale.\n\n%s\n%s"
@@ -249,8 +259,11 @@ static void help_render(FILE *f) {
             "  --camera C         eye,target,up,fov instead of a view (see trace --help)\n"
             "  --res WxH          image size (default 800x600)\n"
             "  --heatmap          traversal-cost image instead of shading\n"
-            "  -o FILE            output PNG (required)\n",
-            cli_scene_help, cli_kd_help);
+            "  -o FILE            output PNG (required)\n"
+            "  --json             one JSON object on one line: the file written, view,\n"
+            "                     size, builder, build and trace time, rays, hits, per-ray\n"
+            "                     cost, build and trace work counters\n%s",
+            cli_scene_help, cli_kd_help, cli_quiet_help);
 }
 
 int cmd_render(int argc, char **argv) {
@@ -260,7 +273,7 @@ int cmd_render(int argc, char **argv) {
     cli_builder cb;
     cli_builder_defaults(&cb);
     const char *view = "near", *out = NULL, *v;
-    int heat = 0, have_cam = 0, have_view = 0;
+    int heat = 0, have_cam = 0, have_view = 0, json = 0;
     hs_view camv;
     uint32_t w = 800, hh = 600;
     while (a.i < argc) {
@@ -272,6 +285,11 @@ int cmd_render(int argc, char **argv) {
             heat = 1;
             continue;
         }
+        if (cli_flag(&a, "--json")) {
+            json = 1;
+            continue;
+        }
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_opt(&a, "--view", &view)) {
             have_view = 1;
             continue;
@@ -293,17 +311,52 @@ int cmd_render(int argc, char **argv) {
         src.file = argv[a.i++];
     }
     if (!out) cli_die(&a, CLI_USAGE, "no output file: give -o IMAGE.png");
-    hs_hier *h = NULL;
-    hs_scene *s = cli_scene_load(&a, &src, &h);
     if (have_cam && have_view) cli_die(&a, CLI_USAGE, "--camera and --view exclude each other");
+    hs_hier *h = NULL;
+    cli_steps_begin("render", 4);
+    hs_scene *s = cli_scene_load(&a, &src, &h);
+    const char *what = src.file ? src.file : src.family;
     const hs_view *vw = have_cam ? &camv : cli_view(&a, s, h, view);
-    hs_accel *t = cli_builder_build(&a, h, &cb, NULL);
+    hs_counters cbc, ct;
+    memset(&cbc, 0, sizeof cbc);
+    memset(&ct, 0, sizeof ct);
+    cli_phase("building (%s)", cb.b->name);
+    double t0 = hs_now();
+    hs_accel *t = cli_builder_build(&a, h, &cb, &cbc);
+    double t1 = hs_now();
     hs_err err = {{0}};
-    hs_status st = heat ? hs_heatmap_png(t, vw, w, hh, out, &err)
-                        : hs_render_png(t, vw, w, hh, out, &err);
+    hs_trace_stats ts;
+    memset(&ts, 0, sizeof ts);
+    cli_phase("tracing and writing %s (%ux%u)", out, w, hh);
+    hs_status st = hs_image_png(t, vw, w, hh, heat, out, &ct, &ts, &err);
     if (st != HS_OK) cli_die(&a, cli_code(st), "%s: %s", out, err.msg);
-    printf("wrote %s (%s of view %s, %ux%u, %s)\n", out,
-           heat ? "traversal-cost heatmap" : "shaded image", vw->name, w, hh, cb.b->name);
+    double t2 = hs_now();
+    cli_steps_end();
+    uint32_t fh = heat ? hh + hs_heatmap_legend_height(w) : hh;
+    if (json) {
+        printf("{\"scene\":");
+        hs_json_str(stdout, what);
+        printf(",\"file\":");
+        hs_json_str(stdout, out);
+        printf(",\"image\":\"%s\",\"view\":", heat ? "heatmap" : "shaded");
+        hs_json_str(stdout, vw->name);
+        printf(",\"n\":%u,\"kd\":\"%s\",\"lazy\":%d,\"width\":%u,\"height\":%u,"
+               "\"file_height\":%u,\"threads\":%u,\"build_s\":%.6f,\"trace_s\":%.6f,"
+               "\"total_s\":%.6f,\"rays\":%llu,\"hits\":%llu,\"rays_per_s\":%.1f,"
+               "\"nodes_per_ray\":%.4f,\"tris_per_ray\":%.4f,\"cost_max\":%u,"
+               "\"build_counters\":",
+               h->ntris, cb.b->name, cb.p.lazy, w, hh, fh, ts.threads, t1 - t0, ts.seconds, t2 - t0,
+               (unsigned long long)ts.rays, (unsigned long long)ts.hits, ts.rays_per_s,
+               ts.rays ? (double)ts.nodes_visited / ts.rays : 0.0,
+               ts.rays ? (double)ts.tris_tested / ts.rays : 0.0, ts.cost_max);
+        hs_counters_json(&cbc, stdout);
+        printf(",\"trace_counters\":");
+        hs_counters_json(&ct, stdout);
+        printf("}\n");
+    } else {
+        printf("wrote %s (%s of view %s, %ux%u, %s)\n", out,
+               heat ? "traversal-cost heatmap" : "shaded image", vw->name, w, hh, cb.b->name);
+    }
     hs_accel_free(t);
     hs_hier_free(h);
     hs_scene_free(s);

@@ -9,8 +9,10 @@
 #include "cli.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
+#include "scenes/progress.h"
 
 void cli_die(const cli_args *a, int code, const char *fmt, ...) {
+    cli_steps_end();
     fprintf(stderr, "hiersah %s: ", a && a->verb ? a->verb : "");
     va_list ap;
     va_start(ap, fmt);
@@ -28,6 +30,46 @@ int cli_code(int st) {
     case HS_ERR_LIMIT: return CLI_USAGE;
     default: return CLI_INTERNAL;
     }
+}
+
+const char cli_quiet_help[] =
+    "  --quiet            no progress on stderr (it is shown only when stderr is a\n"
+    "                     terminal, never on stdout)\n";
+
+int cli_quiet_opt(cli_args *a, int *quiet) {
+    if (!cli_flag(a, "--quiet")) return 0;
+    if (quiet) *quiet = 1;
+    hs_prog_quiet_all(1);
+    return 1;
+}
+
+static hs_prog steps_meter;
+static int steps_on;
+static char steps_phase[160];
+
+void cli_steps_begin(const char *what, unsigned steps) {
+    hs_prog_init_steps(&steps_meter, what, steps, 0);
+    steps_on = 1;
+}
+
+void cli_phase(const char *fmt, ...) {
+    if (!steps_on) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(steps_phase, sizeof steps_phase, fmt, ap);
+    va_end(ap);
+    hs_prog_phase(&steps_meter, steps_phase);
+}
+
+void cli_steps_more(unsigned k) { steps_meter.total += k; }
+
+void cli_steps_clear(void) {
+    if (steps_on) hs_prog_clear(&steps_meter);
+}
+
+void cli_steps_end(void) {
+    if (steps_on) hs_prog_end(&steps_meter);
+    steps_on = 0;
 }
 
 int cli_opt(cli_args *a, const char *name, const char **val) {
@@ -230,6 +272,7 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
     if (src->file && src->family) cli_die(a, CLI_USAGE, "give a FILE or --family, not both");
     if (src->file) {
         what = src->file;
+        cli_phase("loading %s", src->file);
         hs_gltf_report rep;
         memset(&rep, 0, sizeof rep);
         hs_gltf_opts lo;
@@ -247,6 +290,7 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
                     rep.first_warning, rep.warnings > 1 ? " (and more)" : "");
     } else if (src->family) {
         what = src->family;
+        cli_phase("generating %s", src->family);
         hs_gen_params gp = {src->family, src->n, src->seed ? src->seed : 1, src->occluded,
                             src->ecef};
         st = hs_gen_frame(&gp, src->frame, &s, &err);
@@ -260,6 +304,7 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
         cli_die(a, cli_code(st), "%s", err.msg); /* gen messages name the family */
     }
     if (h) {
+        cli_phase("hierarchy");
         hs_hier_opts ho = {src->mesh_group};
         st = hs_hier_from_scene(s, &ho, h, &err);
         if (st == HS_OK && (*h)->ntris == 0) {

@@ -8,6 +8,7 @@
 
 #include "analysis/metrics.h"
 #include "proofs_check/claim_fit.h"
+#include "scenes/progress.h"
 
 const char *hs_a1_reading_name(hs_a1_reading r) { return r == HS_A1_FANOUT ? "fanout" : "binary"; }
 
@@ -75,6 +76,7 @@ typedef struct walker {
     uint64_t stride, seen;
     hs_claim_assumptions *x;
     double q2_sum, x_sum, cut_sum;
+    hs_prog *pr; /* the meter (scenes/progress.h) */
 } walker;
 
 /* Refines the cut cut[0 .. *len) in place (room for growth is reserved by
@@ -323,9 +325,7 @@ static hs_status walk(walker *w, hs_err *err) {
                 w->x_sum += (double)len;
                 if (len > x->x_max) x->x_max = (uint32_t)len;
                 note_worst(w, q, b.p + off, len, nnode, &e);
-                if (w->o->progress && x->evaluated % 64 == 0)
-                    hs_progress("check assumptions (collections)",
-                                (double)x->evaluated / (double)(x->collections / w->stride + 1));
+                if (x->evaluated % 64 == 0) hs_prog_set(w->pr, x->evaluated);
             }
         }
         if (info.kind != HS_ACCEL_INNER) continue;
@@ -475,14 +475,16 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     x->q_full = NAN;
     TRY(hs_hier_cost_get(h, &o->accel.sah, &x->hier, err));
     x->q_i = o->reading == HS_A1_FANOUT ? x->hier.q : x->hier.q_binary;
-    if (o->progress) hs_progress("check assumptions (full SAH tree)", 0.05);
+    hs_prog pr;
+    hs_prog_init_steps(&pr, "check assumptions", 2, !o->progress);
+    hs_prog_phase(&pr, "full SAH tree");
     hs_accel_params fp;
     hs_accel_params_default(o->full, &fp);
     fp.sah = o->accel.sah;
     TRY(build_q(o->full, &fp, h, &x->q_full, &x->seconds_full, NULL, NULL, err));
     x->Q_given = !isnan(o->Q);
     x->Q = x->Q_given ? o->Q : x->q_full;
-    if (o->progress) hs_progress("check assumptions (from-hierarchy tree)", 0.2);
+    hs_prog_phase(&pr, "from-hierarchy tree");
     hs_accel *t = NULL;
     hs_counters bc;
     memset(&bc, 0, sizeof bc);
@@ -504,10 +506,16 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
         w.evaluate = 1;
         w.stride = (x->collections + o->samples - 1) / o->samples;
         if (!w.stride) w.stride = 1;
+        hs_prog_end(&pr);
+        hs_prog cp;
+        hs_prog_init(&cp, "check assumptions (collections)", x->collections / w.stride + 1,
+                     !o->progress);
+        w.pr = &cp;
         st = walk(&w, err);
+        hs_prog_end(&cp);
     }
     hs_accel_free(t);
-    if (o->progress) hs_progress_done();
+    hs_prog_end(&pr);
     if (st != HS_OK) return st;
     x->cut_mean = x->out_nodes ? w.cut_sum / (double)x->out_nodes : NAN;
     x->q2_mean = x->evaluated ? w.q2_sum / (double)x->evaluated : NAN;

@@ -7,6 +7,7 @@
 
 #include "builders/view_trace.h"
 #include "scenes/gen.h"
+#include "scenes/progress.h"
 
 #define LAZY_V_SPREAD 0.10 /* (a): v may vary this much and still count as fixed */
 #define LAZY_V_RANGE 2.0   /* (b): v must grow by this factor */
@@ -336,6 +337,8 @@ hs_status hs_claim_lazy_run(const hs_claim_lazy_opts *o, hs_claim_lazy *x, hs_ch
     hs_status st = HS_OK;
     hs_scene *s = NULL;
     hs_hier *h = NULL;
+    hs_prog pr;
+    hs_prog_init(&pr, "check lazy (n sweep, then v sweep)", 2 * (uint64_t)m, !o->progress);
     /* (a): n sweep by occluded triangles, fixed view. */
     for (unsigned i = 0; i < m && st == HS_OK; i++) {
         double f = (double)i / (double)(m - 1);
@@ -352,7 +355,7 @@ hs_status hs_claim_lazy_run(const hs_claim_lazy_opts *o, hs_claim_lazy *x, hs_ch
         hs_scene_free(s);
         h = NULL;
         s = NULL;
-        if (o->progress) hs_progress("check lazy: n sweep", (double)(i + 1) / m);
+        hs_prog_set(&pr, i + 1);
     }
     /* (b): v sweep, near to far, one scene. */
     if (st == HS_OK) st = hs_claim_scene(o->family, o->n, o->seed, 0, &s, &h, err);
@@ -365,9 +368,9 @@ hs_status hs_claim_lazy_run(const hs_claim_lazy_opts *o, hs_claim_lazy *x, hs_ch
         hs_view cam = lerp_view(&v0, &v1, (double)i / (double)(m - 1));
         st = run_point(o, h, &cam, &pt[m + i], err);
         pt[m + i].sweep = 1;
-        if (o->progress) hs_progress("check lazy: v sweep", (double)(i + 1) / m);
+        hs_prog_set(&pr, (uint64_t)m + i + 1);
     }
-    if (o->progress) hs_progress_done();
+    hs_prog_end(&pr);
     hs_hier_free(h);
     hs_scene_free(s);
     for (unsigned i = 0; i < 2 * m && st == HS_OK; i++)

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "scenes/gen.h"
+#include "scenes/progress.h"
 
 void hs_claim_linear_opts_default(hs_claim_linear_opts *o) {
     memset(o, 0, sizeof *o);
@@ -172,6 +173,8 @@ hs_status hs_claim_linear_run(const hs_claim_linear_opts *o, hs_claim_linear *x,
     hs_accel_params p = o->accel;
     p.lazy = 0;
     double t0 = hs_now();
+    hs_prog pr;
+    hs_prog_init(&pr, "check linear (sizes)", m, !o->progress);
     for (unsigned i = 0; i < m && st == HS_OK; i++) {
         unsigned long long ni = point_n(o, i), fam_n = ni, occ = 0;
         if (o->occluded_growth) {
@@ -194,7 +197,7 @@ hs_status hs_claim_linear_run(const hs_claim_linear_opts *o, hs_claim_linear *x,
         hs_accel_free(a);
         hs_hier_free(h);
         hs_scene_free(s);
-        if (o->progress) hs_progress("check linear", (double)(i + 1) / m);
+        hs_prog_set(&pr, i + 1);
         if (st == HS_OK && i > 0 && !(n[i] > n[i - 1]))
             st = hs_fail(err, HS_ERR_INPUT,
                          "%s: sizes do not grow (%.0f then %.0f triangles); widen "
@@ -203,7 +206,7 @@ hs_status hs_claim_linear_run(const hs_claim_linear_opts *o, hs_claim_linear *x,
         if (st == HS_OK && !(w[i] > 0))
             st = hs_fail(err, HS_ERR_INPUT, "no counted work at n = %.0f (a lean build?)", n[i]);
     }
-    if (o->progress) hs_progress_done();
+    hs_prog_end(&pr);
     if (st == HS_OK)
         st = hs_claim_linear_judge(n, w, sec, m, hs_claim_from_hierarchy(o->builder), &o->fit, x, r,
                                    err);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "analysis/json_out.h"
+#include "scenes/progress.h"
 #include "builders/accel.h"
 #include "kd_exact.h"
 #include "scenes/gen.h"
@@ -623,6 +624,21 @@ hs_status hs_robust_run(const hs_robust_opts *opts, FILE *out, hs_robust_summary
         fprintf(out, "%-14s %-14s %8s %7s %5s %5s %5s %8s %9s %9s %7s %7s %6s %6s\n", "case",
                 "builder", "n", "rays", "miss", "fhit", "terr", "excused", "dt/tol", "dt/t",
                 "depth", "maxleaf", "nod/n", "ref/n");
+    /* the rows to come, for the meter: one per case and selected builder */
+    uint64_t total = 0;
+    for (int ci = 0; case_names[ci]; ci++) {
+        if (!in_list(o.cases, case_names[ci])) continue;
+        if (!strcmp(case_names[ci], "city-ecef~enu")) {
+            total++;
+            continue;
+        }
+        for (size_t bi = 0; hs_accel_builder_at(bi); bi++) {
+            const hs_accel_builder *b = hs_accel_builder_at(bi);
+            total += in_list(o.builders, b->name) && (o.builders || hs_accel_builder_standalone(b));
+        }
+    }
+    hs_prog pr;
+    hs_prog_init(&pr, "robust (case x builder rows)", total, 0);
     for (int ci = 0; case_names[ci] && st == HS_OK; ci++) {
         const char *cn = case_names[ci];
         if (!in_list(o.cases, cn)) continue;
@@ -632,8 +648,10 @@ hs_status hs_robust_run(const hs_robust_opts *opts, FILE *out, hs_robust_summary
             snprintf(row.name, sizeof row.name, "%s", cn);
             st = cross_city(o.scale, &o, &row, err);
             if (st == HS_OK) {
+                hs_prog_clear(&pr);
                 print_row(&row, o.json, out);
                 sum->rows++;
+                hs_prog_step(&pr);
             }
             continue;
         }
@@ -653,8 +671,10 @@ hs_status hs_robust_run(const hs_robust_opts *opts, FILE *out, hs_robust_summary
             snprintf(row.builder, sizeof row.builder, "%s/%s", b->structure, b->name);
             st = run_builder(b, &c, &o, orc, &row, err);
             if (st != HS_OK) break;
+            hs_prog_clear(&pr);
             print_row(&row, o.json, out);
             sum->rows++;
+            hs_prog_step(&pr);
             sum->failed_rows += row.fails != 0;
             sum->false_miss += row.false_miss;
             sum->false_hit += row.false_hit;
@@ -663,5 +683,6 @@ hs_status hs_robust_run(const hs_robust_opts *opts, FILE *out, hs_robust_summary
         hs_exact_oracle_free(orc);
         case_free(&c);
     }
+    hs_prog_end(&pr);
     return st;
 }

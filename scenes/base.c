@@ -1,4 +1,4 @@
-/* scenes/base.c: errors, allocation, rng, clock, progress. */
+/* scenes/base.c: errors, allocation, rng, clock (the progress meter is scenes/progress.h). */
 #define _POSIX_C_SOURCE 200809L
 #include "base.h"
 
@@ -7,7 +7,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
-#include <unistd.h>
 
 hs_status hs_fail(hs_err *err, hs_status st, const char *fmt, ...) {
     if (err) {
@@ -131,17 +130,4 @@ double hs_rng_unit(hs_rng *r) {
 double hs_rng_range(hs_rng *r, double lo, double hi) { return lo + (hi - lo) * hs_rng_unit(r); }
 uint32_t hs_rng_below(hs_rng *r, uint32_t n) {
     return n ? (uint32_t)(((hs_rng_next(r) >> 32) * (uint64_t)n) >> 32) : 0;
-}
-
-static int progress_state = -1; /* -1 unknown, 0 off, 1 on */
-static int progress_shown;
-void hs_progress(const char *what, double fraction) {
-    if (progress_state < 0) progress_state = isatty(2) ? 1 : 0;
-    if (!progress_state) return;
-    fprintf(stderr, "\r%s: %5.1f%%", what, 100.0 * fraction);
-    progress_shown = 1;
-}
-void hs_progress_done(void) {
-    if (progress_shown) fprintf(stderr, "\r\033[K");
-    progress_shown = 0;
 }

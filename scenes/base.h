@@ -167,10 +167,6 @@ double hs_rng_unit(hs_rng *r);                        /* [0,1) */
 double hs_rng_range(hs_rng *r, double lo, double hi); /* [lo,hi) */
 uint32_t hs_rng_below(hs_rng *r, uint32_t n);         /* [0,n) */
 
-/* Progress on stderr, only when stderr is a terminal (no-op otherwise). */
-void hs_progress(const char *what, double fraction);
-void hs_progress_done(void);
-
 #ifdef __cplusplus
 }
 #endif

@@ -4,6 +4,7 @@
  * all cover the scene). Geometry is simple on purpose: what is hard here is
  * the hierarchy. All are Y-up in a box of about 100 m. */
 #include "gen_internal.h"
+#include "progress.h"
 
 #include <math.h>
 #include <string.h>
@@ -45,6 +46,8 @@ hs_status hs__gen_soup(hs__gen *g) {
     hs__mb b;
     hs__mb_init(&b);
     hs__mb_reserve(&b, 3 * n, n);
+    hs_prog pr;
+    hs_prog_init(&pr, "gen soup (triangles)", n, 0);
     for (uint64_t i = 0; i < n && !b.oom; i++) {
         double c[3]; /* one draw per statement: initializers are unsequenced */
         c[0] = hs_rng_range(&g->rng, 0, L);
@@ -64,9 +67,9 @@ hs_status hs__gen_soup(hs__gen *g) {
             v[k] = hs__mb_v(&b, c[0] + r * x * f, c[1] + r * y * f, c[2] + r * (1 - 2 * s));
         }
         hs__mb_t(&b, v[0], v[1], v[2]);
-        if ((i & 0xFFFFF) == 0) hs_progress("soup", (double)i / n);
+        if ((i & 0xFFFF) == 0) hs_prog_set(&pr, i);
     }
-    hs_progress_done();
+    hs_prog_end(&pr);
     uint32_t m = hs__mb_commit(g, &b, "soup");
     g->root = hs__gen_node(g, HS_NONE, "soup", NULL, m);
     if (g->root != HS_NONE && hs_scene_add_root(g->s, g->root) != HS_OK)
@@ -314,6 +317,8 @@ hs_status hs__gen_wide(hs__gen *g) {
     if (!rn->children) return hs__gen_fail(g, HS_ERR_NOMEM, "out of memory");
     rn->cap = (uint32_t)n;
     double size = 1.2 * L / cbrt((double)n);
+    hs_prog pr;
+    hs_prog_init(&pr, "gen wide (nodes)", n, 0);
     for (uint64_t i = 0; i < n && HS__GEN_OK(g); i++) {
         double t[3]; /* one draw per statement: initializers are unsequenced */
         t[0] = hs_rng_range(&g->rng, 0, L);
@@ -322,9 +327,9 @@ hs_status hs__gen_wide(hs__gen *g) {
         double m[16];
         random_rigid(&g->rng, t, size * hs_rng_range(&g->rng, 0.5, 1.5), m);
         hs__gen_node(g, root, NULL, m, tri);
-        if ((i & 0xFFFFF) == 0) hs_progress("wide", (double)i / n);
+        if ((i & 0xFFFF) == 0) hs_prog_set(&pr, i);
     }
-    hs_progress_done();
+    hs_prog_end(&pr);
     cube_views(g, L);
     return g->st;
 }

@@ -6,7 +6,7 @@
 #include <jansson.h>
 
 #include "analysis/jsonl_in.h"
-#include "analysis/progress.h"
+#include "scenes/progress.h"
 #include "analysis/sweep.h"
 #include "check.h"
 
