@@ -9,6 +9,7 @@
 #if HS_HAVE_EMBREE
 #include "analysis/peer_embree.h"
 #endif
+#include "scenes/progress.h"
 
 int hs_bench_have_embree(void) { return HS_HAVE_EMBREE ? 1 : 0; }
 
@@ -102,10 +103,12 @@ hs_status hs_bench_init(hs_bench *b, const char *list, int peer_embree, uint32_t
 #endif
 }
 
-static void progress_line(FILE *f, const char *phase, const hs_bench *b, unsigned i) {
-    if (!f) return;
-    fprintf(f, "hiersah bench: %s %s (%u/%u)\n", phase, b->row[i].name, i + 1, b->nrows);
-    fflush(f);
+/* The meter (scenes/progress.h) names the row being run. */
+static void progress_row(hs_prog *p, char *what, size_t cap, const char *phase, const hs_bench *b,
+                         unsigned i, uint64_t done) {
+    snprintf(what, cap, "bench (%s %s)", phase, b->row[i].name);
+    p->what = what;
+    hs_prog_set(p, done);
 }
 
 static hs_accel_params eager_params(const hs_accel_builder *e) {
@@ -177,24 +180,31 @@ hs_status hs_bench_count(hs_bench *b, const hs_scene *s, const hs_hier *h, const
                          FILE *progress, hs_err *err) {
     b->ntris = h->ntris;
     hs_status st = HS_OK;
+    hs_prog pr;
+    char what[96];
+    hs_prog_init(&pr, "bench (counting)", b->nrows, progress == NULL);
     for (unsigned i = 0; i < b->nours && st == HS_OK; i++) {
-        progress_line(progress, "counting", b, i);
+        progress_row(&pr, what, sizeof what, "counting", b, i, i);
         st = count_ours(b, &b->row[i], h, view, err);
     }
 #if HS_HAVE_EMBREE
-    if (st != HS_OK || b->nrows == b->nours) return st;
+    if (st != HS_OK || b->nrows == b->nours) {
+        hs_prog_end(&pr);
+        return st;
+    }
     hs_camera cam;
     st = hs_camera_init(&cam, view, b->w, b->h, err);
     hs_embree *e = NULL;
     if (st == HS_OK) st = hs_embree_open(&e, err);
     for (unsigned i = b->nours; i < b->nrows && st == HS_OK; i++) {
-        progress_line(progress, "counting", b, i);
+        progress_row(&pr, what, sizeof what, "counting", b, i, i);
         st = count_peer(b, e, i - b->nours, s, h, &cam, err);
     }
     hs_embree_close(e);
 #else
     (void)s;
 #endif
+    hs_prog_end(&pr);
     return st;
 }
 
@@ -259,13 +269,12 @@ hs_status hs_bench_time(hs_bench *b, const hs_scene *s, const hs_hier *h, const 
 #else
     (void)s;
 #endif
+    hs_prog pr;
+    char what[96];
+    hs_prog_init(&pr, "bench (timing)", (uint64_t)b->repeat * b->nrows, progress == NULL);
     for (unsigned k = 0; k < b->repeat && st == HS_OK; k++)
         for (unsigned i = 0; i < b->nrows && st == HS_OK; i++) {
-            if (progress) {
-                fprintf(progress, "hiersah bench: timing %s (%u/%u), pass %u/%u\n", b->row[i].name,
-                        i + 1, b->nrows, k + 1, b->repeat);
-                fflush(progress);
-            }
+            progress_row(&pr, what, sizeof what, "timing", b, i, (uint64_t)k * b->nrows + i);
             if (i < b->nours) st = pass_ours(b, &b->row[i], h, view, err);
 #if HS_HAVE_EMBREE
             else
@@ -275,6 +284,7 @@ hs_status hs_bench_time(hs_bench *b, const hs_scene *s, const hs_hier *h, const 
 #if HS_HAVE_EMBREE
     hs_embree_close(e);
 #endif
+    hs_prog_end(&pr);
     return st;
 }
 

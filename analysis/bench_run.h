@@ -73,7 +73,9 @@ const char *hs_bench_embree_version(void);
 hs_status hs_bench_init(hs_bench *b, const char *list, int peer_embree, uint32_t w, uint32_t h,
                         unsigned repeat, hs_err *err);
 
-/* progress (may be NULL): one line per row as it starts. s is the scene h
+/* progress (may be NULL: none): non-NULL shows the meter of
+ * scenes/progress.h (the row being run, rows done/total, rate, ETA) on
+ * stderr when it is a terminal. s is the scene h
  * was made from (Embree's two-level rows walk its graph). */
 hs_status hs_bench_count(hs_bench *b, const hs_scene *s, const hs_hier *h, const hs_view *view,
                          FILE *progress, hs_err *err);

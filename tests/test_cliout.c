@@ -128,6 +128,8 @@ static const verb_case verbs[] = {
     {"pareto $D/c.glb --builders hier-scan --a 4,50 --samples 8 --json",
      "pareto (counting builds): 4/4", 0},
     {"merge $D/s.jsonl $D/s.jsonl -o $D/m.jsonl --json", "merge (files): 2/2", 0},
+    {"bench $D/c.glb --builders sort,hier --repeat 1 --res 32x24 --json",
+     "bench (counting sort): 0/2", 0},
 };
 #define NVERBS (sizeof verbs / sizeof verbs[0])
 
@@ -153,13 +155,13 @@ static void progress_pty(void) {
                   pty_buf);
         CHECK_MSG(!strchr(rc_out, '\r') && !strchr(rc_out, '\033'),
                   "%s: control characters on stdout", verbs[i].cmd);
-        CHECK_MSG(json_lines(rc_out, verbs[i].cmd) >= 1, "%s: stdout %.200s", verbs[i].cmd,
-                  rc_out);
+        CHECK_MSG(json_lines(rc_out, verbs[i].cmd) >= 1, "%s: stdout %.200s", verbs[i].cmd, rc_out);
         /* the meter's last line is cleared before anything else is written
          * (the terminal turns a newline into \r\n) */
         const char *last = NULL;
         for (const char *q = pty_buf; (q = strstr(q, verbs[i].meter)); q++) last = q;
-        const char *clr = last ? strstr(last, "\r\033[K") : NULL, *nl = last ? strchr(last, '\n') : NULL;
+        const char *clr = last ? strstr(last, "\r\033[K") : NULL,
+                   *nl = last ? strchr(last, '\n') : NULL;
         CHECK_MSG(clr && (!nl || clr < nl), "%s: meter not cleared: %s", verbs[i].cmd,
                   last ? last : "");
     }
@@ -177,7 +179,8 @@ static void quiet_and_redirected(void) {
         CHECK_MSG(rc >= 0 && rc <= verbs[i].rc_max, "%s --quiet: exit %d", verbs[i].cmd, rc);
         CHECK_MSG(!strstr(pty_buf, "\033[K") && !strstr(pty_buf, verbs[i].meter),
                   "%s --quiet: meter drawn: %.300s", verbs[i].cmd, pty_buf);
-        CHECK_MSG(json_lines(rc_out, verbs[i].cmd) >= 1, "%s --quiet: %.200s", verbs[i].cmd, rc_out);
+        CHECK_MSG(json_lines(rc_out, verbs[i].cmd) >= 1, "%s --quiet: %.200s", verbs[i].cmd,
+                  rc_out);
         verb_cmd(c, sizeof c, &verbs[i], "");
         rc = rc_sh(c);
         CHECK_MSG(rc >= 0 && rc <= verbs[i].rc_max, "%s: exit %d", verbs[i].cmd, rc);
@@ -209,13 +212,16 @@ static void json_every_verb(void) {
          0},
         {"check quality $D/c.glb --json", {"\"schema\":\"hiersah-check/1\"", NULL}, 3},
         {"check cut $D/c.glb --json", {"\"claim\":", NULL}, 1},
-        {"check all $D/c.glb --quick --rays 20 --json", {"\"schema\":\"hiersah-check/1\"", NULL}, 3},
+        {"check all $D/c.glb --quick --rays 20 --json",
+         {"\"schema\":\"hiersah-check/1\"", NULL},
+         3},
         {"bench $D/c.glb --repeat 1 --res 32x24 --json", {"\"row\":", "\"work\":", NULL}, 0},
         {"report $D --json", {NULL}, 0},
     };
     char c[1024];
-    snprintf(c, sizeof c, "\"$H\" sweep --family courtyard --n 5000 --builders hier-scan --res "
-                          "16x12 -o $D/s.jsonl --quiet");
+    snprintf(c, sizeof c,
+             "\"$H\" sweep --family courtyard --n 5000 --builders hier-scan --res "
+             "16x12 -o $D/s.jsonl --quiet");
     CHECK_MSG(rc_sh(c) == 0, "%s", rc_err);
     for (size_t i = 0; i < sizeof more / sizeof more[0]; i++) {
         snprintf(c, sizeof c, "\"$H\" %s --quiet", more[i].cmd);
@@ -241,12 +247,13 @@ static void json_every_verb(void) {
 
 /* Every verb's --help lists --json and --quiet. */
 static void help_lists_options(void) {
-    static const char *const v[] = {"gen",          "info",          "build",       "trace",
-                                    "render",       "table1",        "sweep",       "pareto",
-                                    "merge",        "report",        "audit",       "anim",
-                                    "bench",        "robust",        "check kd",    "check linear",
-                                    "check lazy",   "check quality", "check cut",   "check all",
-                                    "check assumptions"};
+    static const char *const v[] = {"gen",          "info",       "build",
+                                    "trace",        "render",     "table1",
+                                    "sweep",        "pareto",     "merge",
+                                    "report",       "audit",      "anim",
+                                    "bench",        "robust",     "check kd",
+                                    "check linear", "check lazy", "check quality",
+                                    "check cut",    "check all",  "check assumptions"};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
         char c[256];
         snprintf(c, sizeof c, "\"$H\" %s --help", v[i]);
