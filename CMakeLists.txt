@@ -79,7 +79,7 @@ hs_module_include(hs_scenes scenes PUBLIC)
 # Third-party libraries are PRIVATE to the module that uses them: the
 # modules to its right link them (static libraries) but do not see their
 # headers or flags.
-target_link_libraries(hs_scenes PRIVATE hs_dep_tinygltf hs_dep_geographiclib PUBLIC m)
+target_link_libraries(hs_scenes PRIVATE hs_dep_tinygltf hs_dep_geographiclib PUBLIC Threads::Threads m)
 
 file(GLOB HS_BUILDERS_SRC CONFIGURE_DEPENDS builders/*.c)
 file(GLOB HS_ANALYSIS_SRC CONFIGURE_DEPENDS analysis/*.c)

@@ -48,6 +48,7 @@ static int steps_on;
 static char steps_phase[160];
 
 void cli_steps_begin(const char *what, unsigned steps) {
+    cli_steps_end();
     hs_prog_init_steps(&steps_meter, what, steps, 0);
     steps_on = 1;
 }
@@ -281,6 +282,7 @@ hs_scene *cli_scene_load(const cli_args *a, const cli_scene_src *src, hs_hier **
         if (src->max_memory) lo.max_bytes = src->max_memory;
         if (src->max_instances) lo.max_instances = src->max_instances;
         st = hs_gltf_load_opts(src->file, &lo, &s, &rep, &err);
+        if (st == HS_OK && (rep.skipped_primitives || rep.warnings)) cli_steps_clear();
         if (st == HS_OK && rep.skipped_primitives)
             fprintf(stderr,
                     "hiersah %s: %s: warning: skipped %u primitives that are not TRIANGLES\n",

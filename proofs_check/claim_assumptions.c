@@ -481,14 +481,22 @@ hs_status hs_claim_assumptions_run(const hs_claim_assumptions_opts *o, const hs_
     hs_accel_params fp;
     hs_accel_params_default(o->full, &fp);
     fp.sah = o->accel.sah;
-    TRY(build_q(o->full, &fp, h, &x->q_full, &x->seconds_full, NULL, NULL, err));
+    st = build_q(o->full, &fp, h, &x->q_full, &x->seconds_full, NULL, NULL, err);
+    if (st != HS_OK) {
+        hs_prog_end(&pr);
+        return st;
+    }
     x->Q_given = !isnan(o->Q);
     x->Q = x->Q_given ? o->Q : x->q_full;
     hs_prog_phase(&pr, "from-hierarchy tree");
     hs_accel *t = NULL;
     hs_counters bc;
     memset(&bc, 0, sizeof bc);
-    TRY(build_q(o->builder, &o->accel, h, &x->q_prime, &x->seconds_hier, &t, &bc, err));
+    st = build_q(o->builder, &o->accel, h, &x->q_prime, &x->seconds_hier, &t, &bc, err);
+    if (st != HS_OK) {
+        hs_prog_end(&pr);
+        return st;
+    }
     x->builder_cut_mean = bc.cut_nodes ? (double)bc.cut_sum / (double)bc.cut_nodes : NAN;
     x->builder_cut_max = bc.cut_max;
     x->builder_fallbacks = bc.fallbacks;

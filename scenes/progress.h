@@ -9,7 +9,12 @@
  *    hs_prog_init, the ETA (total - done) / rate; total 0: unknown, no ETA.
  *  - steps (hs_prog_init_steps): "what: step/steps phase, elapsed" over a
  *    few unlike phases (loading, hierarchy, build, trace); no rate or ETA,
- *    because the phases do not take alike times.
+ *    because the phases do not take alike times. A drawing step meter is
+ *    redrawn twice a second by a ticker thread (started by the first
+ *    drawing step meter, ended by its hs_prog_end), so its elapsed time
+ *    moves during a long phase; another meter drawing on the line pauses
+ *    it for a second. Only when drawing: quiet or not a terminal, no
+ *    thread is started.
  *
  * A meter draws only when stderr is a terminal, the caller did not ask
  * for quiet, and the process is not quiet (hs_prog_quiet_all: a verb's
@@ -18,10 +23,12 @@
  * call is a no-op: results on stdout and logs on redirected stderr never
  * carry it. hs_prog_end clears the line. Meters may nest (an inner one
  * redraws the same line; the outer one redraws at its next step).
- * Ownership: the caller owns the struct; `what` and phase names are
- * borrowed until the next call that replaces them or hs_prog_end.
- * Thread-safety: one meter per thread; hs_prog_quiet_all is process-wide
- * and meant to be set once, while parsing options.
+ * Ownership: the caller owns the struct; `what` is borrowed until
+ * hs_prog_end; phase names are copied.
+ * Thread-safety: a meter is used by one thread (its owner; the ticker
+ * draws a step meter under a lock shared with every draw); hs_prog_quiet_all
+ * is process-wide and meant to be set once, while parsing options. A step
+ * meter must be ended (hs_prog_end) before the struct goes away.
  * Complexity: O(1) per call. */
 #ifndef HS_PROGRESS_H
 #define HS_PROGRESS_H
@@ -36,7 +43,7 @@ extern "C" {
 
 typedef struct hs_prog {
     const char *what;
-    const char *phase; /* steps: the running step's name */
+    char phase[128]; /* steps: the running step's name (a copy) */
     uint64_t total, done;
     double t0, last; /* start and last draw (hs_now seconds) */
     int on;          /* 1: drawing (stderr is a terminal, not quiet) */

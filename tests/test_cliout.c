@@ -283,6 +283,44 @@ static void step_format(void) {
     CHECK(hs_prog_would_draw(0) == isatty(2));
 }
 
+/* A step meter's elapsed time moves during a phase that makes no call:
+ * the ticker redraws it (stderr moved onto a pseudo-terminal in this
+ * process). Waits up to 5 s for three draws (one per 0.5 s is due). */
+static void ticker_redraws(void) {
+    int m, sl;
+    CHECK(openpty(&m, &sl, NULL, NULL, NULL) == 0);
+    fflush(stderr);
+    int saved = dup(2);
+    CHECK(saved >= 0 && dup2(sl, 2) == 2);
+    fcntl(m, F_SETFL, fcntl(m, F_GETFL) | O_NONBLOCK);
+    hs_prog p;
+    hs_prog_init_steps(&p, "tick", 2, 0);
+    int on = p.on;
+    hs_prog_phase(&p, "long phase");
+    size_t n = 0;
+    int draws = 0;
+    for (int i = 0; i < 50 && draws < 3; i++) {
+        usleep(100000);
+        ssize_t k = read(m, pty_buf + n, sizeof pty_buf - 1 - n);
+        if (k > 0) n += (size_t)k;
+        pty_buf[n] = 0;
+        draws = 0;
+        for (const char *q = pty_buf; (q = strstr(q, "tick: 1/2 long phase")); q++) draws++;
+    }
+    hs_prog_end(&p);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    close(sl);
+    close(m);
+    CHECK(on);
+    CHECK_MSG(draws >= 3, "%d draws: %s", draws, pty_buf);
+    /* quiet: no thread, no draw */
+    hs_prog_init_steps(&p, "tick", 2, 1);
+    CHECK(!p.on);
+    hs_prog_end(&p);
+}
+
 HS_TEST_MAIN({"progress_pty", progress_pty}, {"quiet_and_redirected", quiet_and_redirected},
              {"json_every_verb", json_every_verb}, {"help_lists_options", help_lists_options},
-             {"step_format", step_format})
+             {"step_format", step_format}, {"ticker_redraws", ticker_redraws})
