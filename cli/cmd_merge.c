@@ -36,6 +36,7 @@ int cmd_merge(int argc, char **argv) {
     while (a.i < argc) {
         if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
             help(stdout);
+            hs_free(files);
             return 0;
         }
         if (cli_quiet_opt(&a, &quiet)) continue;

@@ -44,7 +44,7 @@ void hs_prog_init(hs_prog *p, const char *what, uint64_t total, int quiet) {
 void hs_prog_init_steps(hs_prog *p, const char *what, unsigned steps, int quiet) {
     hs_prog_init(p, what, steps, quiet);
     p->steps = 1;
-    if (p->on && !ticked) tick_start(p);
+    if (p->on) tick_start(p);
 }
 
 /* "12s", "3m05s", "2h10m". */
@@ -114,9 +114,14 @@ static void *ticker(void *arg) {
     return NULL;
 }
 
-/* Hands p to the ticker (p on). */
+/* Hands p to the ticker (p on) unless it serves another step meter (an
+ * inner one then draws at its phases only). */
 static void tick_start(hs_prog *p) {
     pthread_mutex_lock(&lock);
+    if (ticked) {
+        pthread_mutex_unlock(&lock);
+        return;
+    }
     int start = !ticker_running;
     ticked = p;
     if (start) ticker_running = pthread_create(&ticker_thread, NULL, ticker, NULL) == 0;
