@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "scenes/flatten.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
 #include "scenes/outfile.h"
@@ -21,7 +22,8 @@ static int kind_is_stdout(const char *out) { return strcmp(out, "-") == 0; }
 
 static void help(FILE *f) {
     fprintf(f, "usage: hiersah gen FAMILY [--n N] [--seed S] [--occluded M] [--ecef] [--frame T]\n"
-               "                   -o FILE.glb|FILE.gltf|- [--json] [--quiet]\n"
+               "                   [--flatten instances|triangles] -o FILE.glb|FILE.gltf|-\n"
+               "                   [--json] [--quiet]\n"
                "\nGenerates a deterministic scene from (FAMILY, N, S, M) and writes it as\n"
                "glTF 2.0 (.glb binary or .gltf with an embedded buffer).\n\n"
                "  --n N          requested triangles (k, M suffixes; default per family)\n"
@@ -30,6 +32,10 @@ static void help(FILE *f) {
                "                 sees: n grows, the visible set stays the same\n"
                "  --ecef         city: raw Earth-centred coordinates instead of local ENU\n"
                "  --frame T      anim: frame T of the animation (time T / 30 s)\n"
+               "  --flatten M    write the scene graph flattened as exporters do:\n"
+               "                 instances (every mesh instance directly under one root,\n"
+               "                 world matrices baked in) or triangles (all world\n"
+               "                 triangles in one mesh under one node); see docs/audit.md\n"
                "  -o FILE        output file (required): a name ending in .glb (binary\n"
                "                 glTF) or .gltf (JSON glTF), any case; '-' (standard\n"
                "                 output), a character device or a FIFO take any name and\n"
@@ -49,8 +55,9 @@ int cmd_gen(int argc, char **argv) {
     cli_args a = {argc, 1, argv, "gen"};
     cli_scene_src src;
     memset(&src, 0, sizeof src);
-    const char *out = NULL, *v;
+    const char *out = NULL, *v, *flatten = NULL;
     int json = 0;
+    hs_flatten_mode fmode = HS_FLATTEN_INSTANCES;
     while (a.i < argc) {
         if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
             help(stdout);
@@ -65,6 +72,11 @@ int cmd_gen(int argc, char **argv) {
             continue;
         }
         if (cli_quiet_opt(&a, NULL)) continue;
+        if (cli_opt(&a, "--flatten", &flatten)) {
+            if (!hs_flatten_parse(flatten, &fmode))
+                cli_die(&a, CLI_USAGE, "--flatten: '%s' is not instances or triangles", flatten);
+            continue;
+        }
         if (cli_scene_opt(&a, &src)) continue;
         if (argv[a.i][0] == '-')
             cli_die(&a, CLI_USAGE, "unknown option '%s' (see --help)", argv[a.i]);
@@ -95,8 +107,17 @@ int cmd_gen(int argc, char **argv) {
     /* With -o - the scene goes to stdout, so the summary goes to stderr. */
     FILE *info = kind_is_stdout(out) ? stderr : stdout;
     double t0 = hs_now();
-    cli_steps_begin("gen", 2);
+    cli_steps_begin("gen", flatten ? 3 : 2);
     hs_scene *s = cli_scene_load(&a, &src, NULL);
+    if (flatten) {
+        cli_phase("flattening (%s)", flatten);
+        hs_scene *fl = NULL;
+        hs_err ferr = {{0}};
+        hs_status fst = hs_scene_flatten(s, fmode, &fl, &ferr);
+        hs_scene_free(s);
+        if (fst != HS_OK) cli_die(&a, cli_code(fst), "%s", ferr.msg);
+        s = fl;
+    }
     double t1 = hs_now();
     hs_scene_stats ss;
     hs_scene_stats_get(s, &ss);
@@ -123,6 +144,11 @@ int cmd_gen(int argc, char **argv) {
                 (unsigned long long)s->occluded_tris, ss.meshes, ss.nodes,
                 (unsigned long long)ss.instances, t1 - t0, t2 - t1);
         hs_json_str(info, out);
+        fprintf(info, ",\"flatten\":");
+        if (flatten)
+            hs_json_str(info, flatten);
+        else
+            fprintf(info, "null");
         fprintf(info, "}\n");
     } else {
         fprintf(info, "family      %s (seed %llu)\n", src.family, (unsigned long long)s->seed);
@@ -136,6 +162,7 @@ int cmd_gen(int argc, char **argv) {
         fprintf(info, "meshes      %u, nodes %u, instances %llu, views %u\n", ss.meshes, ss.nodes,
                 (unsigned long long)ss.instances, ss.views);
         fprintf(info, "time        generate %.3f s, write %.3f s\n", t1 - t0, t2 - t1);
+        if (flatten) fprintf(info, "flattened   %s\n", flatten);
         fprintf(info, "wrote       %s\n", out);
     }
     hs_scene_free(s);

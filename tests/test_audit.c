@@ -13,6 +13,7 @@
 #include "analysis/audit.h"
 #include "check.h"
 #include "jsonv.h"
+#include "scenes/flatten.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
 #include "testutil.h"
@@ -56,81 +57,15 @@ static int run(const char *args);
 
 /* ==== scene surgery ===================================================== */
 
-static uint32_t copy_mesh(hs_scene *d, const hs_mesh *m, const char *name) {
-    float *pos = malloc((size_t)m->nverts * 3 * sizeof *pos);
-    uint32_t *idx = malloc((size_t)m->ntris * 3 * sizeof *idx);
-    if (!pos || !idx) return HS_NONE;
-    memcpy(pos, m->pos, (size_t)m->nverts * 3 * sizeof *pos);
-    memcpy(idx, m->idx, (size_t)m->ntris * 3 * sizeof *idx);
-    return hs_scene_add_mesh(d, name ? name : m->name, m->nverts, pos, m->ntris, idx);
-}
-
-static int flatten_rec(const hs_scene *s, hs_scene *d, uint32_t root, uint32_t n,
-                       const double *pm) {
-    const hs_node *nd = &s->nodes[n];
-    double w[16];
-    hs_mat_mul(pm, nd->m, w);
-    if (nd->mesh != HS_NONE) {
-        uint32_t k = hs_scene_add_node(d, nd->name, w, nd->mesh);
-        if (k == HS_NONE || hs_scene_add_child(d, root, k) != HS_OK) return 0;
-    }
-    for (uint32_t c = 0; c < nd->nchildren; c++)
-        if (!flatten_rec(s, d, root, nd->children[c], w)) return 0;
-    return 1;
-}
-
-/* The same geometry with every mesh instance directly under one root. */
-static hs_scene *flatten(const hs_scene *s) {
-    hs_scene *d = hs_scene_new();
-    if (!d) return NULL;
-    for (uint32_t m = 0; m < s->nmeshes; m++)
-        if (copy_mesh(d, &s->meshes[m], NULL) == HS_NONE) goto fail;
-    uint32_t root = hs_scene_add_node(d, "flat-root", NULL, HS_NONE);
-    if (root == HS_NONE || hs_scene_add_root(d, root) != HS_OK) goto fail;
-    double id[16];
-    hs_mat_identity(id);
-    for (uint32_t r = 0; r < s->nroots; r++)
-        if (!flatten_rec(s, d, root, s->roots[r], id)) goto fail;
-    return d;
-fail:
-    hs_scene_free(d);
-    return NULL;
-}
-
-/* The same geometry flattened to the triangle level, as an exporter that
- * bakes every transform gives it: all world-space triangles (in the
- * hierarchy's order, i.e. the scene graph's depth-first order) in one mesh
- * "flattened" held by the only node, "flat-root". */
-static hs_scene *flatten_tris(const hs_scene *s) {
-    hs_hier *h = NULL;
+/* The scene flattened (scenes/flatten.h), or NULL. */
+static hs_scene *flat(const hs_scene *s, hs_flatten_mode mode) {
+    hs_scene *d = NULL;
     hs_err err = {{0}};
-    if (hs_hier_from_scene(s, NULL, &h, &err) != HS_OK) return NULL;
-    uint32_t n = h->ntris;
-    float *pos = malloc((size_t)n * 9 * sizeof *pos);
-    uint32_t *idx = malloc((size_t)n * 3 * sizeof *idx);
-    hs_scene *d = pos && idx ? hs_scene_new() : NULL;
-    if (!d) {
-        free(pos);
-        free(idx);
-        hs_hier_free(h);
-        return NULL;
-    }
-    for (uint32_t t = 0; t < n; t++)
-        for (int v = 0; v < 3; v++) {
-            pos[9 * t + 3 * v + 0] = h->tris[t].v[v].x;
-            pos[9 * t + 3 * v + 1] = h->tris[t].v[v].y;
-            pos[9 * t + 3 * v + 2] = h->tris[t].v[v].z;
-            idx[3 * t + (uint32_t)v] = 3 * t + (uint32_t)v;
-        }
-    hs_hier_free(h);
-    uint32_t me = hs_scene_add_mesh(d, "flattened", 3 * n, pos, n, idx);
-    uint32_t root = me == HS_NONE ? HS_NONE : hs_scene_add_node(d, "flat-root", NULL, me);
-    if (root == HS_NONE || hs_scene_add_root(d, root) != HS_OK) {
-        hs_scene_free(d);
-        return NULL;
-    }
+    if (hs_scene_flatten(s, mode, &d, &err) != HS_OK) fprintf(stderr, "flatten: %s\n", err.msg);
     return d;
 }
+#define flatten(s) flat((s), HS_FLATTEN_INSTANCES)
+#define flatten_tris(s) flat((s), HS_FLATTEN_TRIANGLES)
 
 /* k small cubes (12 triangles each) on a regular grid in one node of k
  * children: wide (F_I = k, far above any mesh) but spatially coherent. */
@@ -355,6 +290,58 @@ static void wide_spatial_passes(void) {
     CHECK(strstr(A.by_fanout[0].path, "grid") && A.by_fanout[0].nchildren == 4096);
 }
 
+/* hs_scene_flatten keeps the geometry: the same world triangles (in the
+ * same order, bit for bit, for triangles; the same count and bounds for
+ * instances), one mesh under one node or every instance under one root;
+ * views kept. `hiersah gen --flatten` writes it. */
+static void flatten_modes(void) {
+    hs_scene *s = family("conference", N);
+    CHECK(s);
+    hs_scene_stats st;
+    hs_scene_stats_get(s, &st);
+    hs_hier *h = NULL, *hf = NULL;
+    hs_err err = {{0}};
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    hs_scene *ft = flatten_tris(s), *fi = flatten(s);
+    CHECK(ft && fi);
+    CHECK(ft->nmeshes == 1 && ft->nnodes == 1 && ft->nroots == 1 && ft->nviews == s->nviews);
+    CHECK_OK(hs_scene_validate(ft, &err), &err);
+    CHECK_OK(hs_hier_from_scene(ft, NULL, &hf, &err), &err);
+    CHECK(hf->ntris == h->ntris && !memcmp(hf->tris, h->tris, (size_t)h->ntris * sizeof *h->tris));
+    hs_hier_free(hf);
+    CHECK_OK(hs_scene_validate(fi, &err), &err);
+    CHECK(fi->nroots == 1 && fi->nodes[fi->roots[0]].nchildren == st.instances &&
+          fi->nmeshes == s->nmeshes && fi->nviews == s->nviews);
+    CHECK_OK(hs_hier_from_scene(fi, NULL, &hf, &err), &err);
+    CHECK(hf->ntris == h->ntris && !memcmp(&hf->bounds, &h->bounds, sizeof h->bounds));
+    hs_hier_free(hf);
+    hs_hier_free(h);
+    hs_scene_free(ft);
+    hs_scene_free(fi);
+    hs_scene_free(s);
+    hs_flatten_mode m;
+    CHECK(hs_flatten_parse("triangles", &m) && m == HS_FLATTEN_TRIANGLES);
+    CHECK(hs_flatten_parse("instances", &m) && m == HS_FLATTEN_INSTANCES);
+    CHECK(!hs_flatten_parse("meshes", &m));
+    /* the command */
+    char cmd[512];
+    snprintf(cmd, sizeof cmd,
+             "%s gen conference --n 20k --flatten triangles -o /tmp/hs_audit_gf_%ld.glb --json "
+             "2>/dev/null",
+             HS_HIERSAH_EXE, (long)getpid());
+    FILE *p = popen(cmd, "r");
+    size_t n = p ? fread(out_buf, 1, sizeof out_buf - 1, p) : 0;
+    out_buf[n] = 0;
+    CHECK(p && pclose(p) == 0);
+    CHECK_MSG(json_valid(out_buf) && strstr(out_buf, "\"flatten\":\"triangles\""), "%s", out_buf);
+    snprintf(cmd, sizeof cmd, "/tmp/hs_audit_gf_%ld.glb", (long)getpid());
+    remove(cmd);
+    snprintf(cmd, sizeof cmd, "%s gen conference --flatten meshes -o /tmp/x.glb 2>/dev/null",
+             HS_HIERSAH_EXE);
+    int rc = system(cmd);
+    CHECK(WIFEXITED(rc) && WEXITSTATUS(rc) == 2);
+}
+
 static void bad_node_named(void) {
     hs_scene *s = family("courtyard", N);
     CHECK(s);
@@ -569,7 +556,8 @@ static void command(void) {
 
 HS_TEST_MAIN({"good_families", good_families}, {"random_fails", random_fails},
              {"flattened_measured", flattened_measured}, {"flattened_fails", flattened_fails},
-             {"wide_spatial_passes", wide_spatial_passes}, {"bad_node_named", bad_node_named},
+             {"flatten_modes", flatten_modes}, {"wide_spatial_passes", wide_spatial_passes},
+             {"bad_node_named", bad_node_named},
              {"verdict_agrees_families", verdict_agrees_families},
              {"duplicates_exact", duplicates_exact}, {"mesh_group_fix", mesh_group_fix},
              {"sample_valid", sample_valid}, {"command", command})
