@@ -20,13 +20,13 @@ static void help(FILE *f) {
                "\n  -o PAGE.html       the page (default DIR/report.html)\n"
                "  --md FILE.md       the Markdown file (default DIR/report.md)\n"
                "  --json             print the summary as one JSON object\n"
-               "  --quiet            no summary line on stderr\n");
+               "  --quiet            no progress on stderr (shown only when it is a terminal)\n");
 }
 
 int cmd_report(int argc, char **argv) {
     cli_args a = {argc, 1, argv, "report"};
     const char *dir = NULL, *html = NULL, *md = NULL;
-    int json = 0, quiet = 0;
+    int json = 0;
     while (a.i < argc) {
         if (cli_flag(&a, "--help") || cli_flag(&a, "-h")) {
             help(stdout);
@@ -36,7 +36,7 @@ int cmd_report(int argc, char **argv) {
             json = 1;
             continue;
         }
-        if (cli_quiet_opt(&a, &quiet)) continue;
+        if (cli_quiet_opt(&a, NULL)) continue;
         if (cli_opt(&a, "-o", &html)) continue;
         if (cli_opt(&a, "--md", &md)) continue;
         const char *s = argv[a.i];
@@ -51,8 +51,11 @@ int cmd_report(int argc, char **argv) {
     double t0 = hs_now();
     hs_report_stats st;
     hs_err err = {{0}};
+    cli_steps_begin("report", 1);
+    cli_phase("reading %s, writing %s", dir, html);
     hs_status s = hs_report_dir(dir, html, md, &st, &err);
     if (s != HS_OK) cli_die(&a, cli_code(s), "%s", err.msg);
+    cli_steps_end();
     double secs = hs_now() - t0;
     if (json) {
         printf("{\"html\":");
@@ -70,6 +73,5 @@ int cmd_report(int argc, char **argv) {
                "pareto, %zu check, %zu other), %zu plots, %zu images, %.2f s\n",
                html, md, st.records, st.files, st.sweep, st.series, st.pareto, st.check, st.other,
                st.plots, st.images, secs);
-    (void)quiet;
     return 0;
 }

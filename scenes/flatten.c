@@ -9,9 +9,12 @@
 #define MAX_TRIANGLES (1ull << 30)
 
 int hs_flatten_parse(const char *name, hs_flatten_mode *mode) {
-    if (!strcmp(name, "instances")) *mode = HS_FLATTEN_INSTANCES;
-    else if (!strcmp(name, "triangles")) *mode = HS_FLATTEN_TRIANGLES;
-    else return 0;
+    if (!strcmp(name, "instances"))
+        *mode = HS_FLATTEN_INSTANCES;
+    else if (!strcmp(name, "triangles"))
+        *mode = HS_FLATTEN_TRIANGLES;
+    else
+        return 0;
     return 1;
 }
 

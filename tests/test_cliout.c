@@ -130,6 +130,7 @@ static const verb_case verbs[] = {
     {"merge $D/s.jsonl $D/s.jsonl -o $D/m.jsonl --json", "merge (files): 2/2", 0},
     {"bench $D/c.glb --builders sort,hier --repeat 1 --res 32x24 --json",
      "bench (counting sort): 0/2", 0},
+    {"report $D --json", "report: 1/1 reading", 0},
 };
 #define NVERBS (sizeof verbs / sizeof verbs[0])
 
