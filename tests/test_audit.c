@@ -13,6 +13,7 @@
 #include "analysis/audit.h"
 #include "check.h"
 #include "jsonv.h"
+#include "scenes/flatten.h"
 #include "scenes/gen.h"
 #include "scenes/gltf.h"
 #include "testutil.h"
@@ -51,44 +52,52 @@ static int audit_family(const char *f, uint64_t n, hs_audit *a) {
 }
 
 static hs_audit A; /* large: static */
+static char out_buf[1 << 20];
+static int run(const char *args);
 
 /* ==== scene surgery ===================================================== */
 
-static uint32_t copy_mesh(hs_scene *d, const hs_mesh *m, const char *name) {
-    float *pos = malloc((size_t)m->nverts * 3 * sizeof *pos);
-    uint32_t *idx = malloc((size_t)m->ntris * 3 * sizeof *idx);
-    if (!pos || !idx) return HS_NONE;
-    memcpy(pos, m->pos, (size_t)m->nverts * 3 * sizeof *pos);
-    memcpy(idx, m->idx, (size_t)m->ntris * 3 * sizeof *idx);
-    return hs_scene_add_mesh(d, name ? name : m->name, m->nverts, pos, m->ntris, idx);
+/* The scene flattened (scenes/flatten.h), or NULL. */
+static hs_scene *flat(const hs_scene *s, hs_flatten_mode mode) {
+    hs_scene *d = NULL;
+    hs_err err = {{0}};
+    if (hs_scene_flatten(s, mode, &d, &err) != HS_OK) fprintf(stderr, "flatten: %s\n", err.msg);
+    return d;
 }
+#define flatten(s) flat((s), HS_FLATTEN_INSTANCES)
+#define flatten_tris(s) flat((s), HS_FLATTEN_TRIANGLES)
 
-static int flatten_rec(const hs_scene *s, hs_scene *d, uint32_t root, uint32_t n,
-                       const double *pm) {
-    const hs_node *nd = &s->nodes[n];
-    double w[16];
-    hs_mat_mul(pm, nd->m, w);
-    if (nd->mesh != HS_NONE) {
-        uint32_t k = hs_scene_add_node(d, nd->name, w, nd->mesh);
-        if (k == HS_NONE || hs_scene_add_child(d, root, k) != HS_OK) return 0;
-    }
-    for (uint32_t c = 0; c < nd->nchildren; c++)
-        if (!flatten_rec(s, d, root, nd->children[c], w)) return 0;
-    return 1;
-}
-
-/* The same geometry with every mesh instance directly under one root. */
-static hs_scene *flatten(const hs_scene *s) {
+/* k small cubes (12 triangles each) on a regular grid in one node of k
+ * children: wide (F_I = k, far above any mesh) but spatially coherent. */
+static hs_scene *wide_spatial(uint32_t side) {
     hs_scene *d = hs_scene_new();
     if (!d) return NULL;
-    for (uint32_t m = 0; m < s->nmeshes; m++)
-        if (copy_mesh(d, &s->meshes[m], NULL) == HS_NONE) goto fail;
-    uint32_t root = hs_scene_add_node(d, "flat-root", NULL, HS_NONE);
-    if (root == HS_NONE || hs_scene_add_root(d, root) != HS_OK) goto fail;
-    double id[16];
-    hs_mat_identity(id);
-    for (uint32_t r = 0; r < s->nroots; r++)
-        if (!flatten_rec(s, d, root, s->roots[r], id)) goto fail;
+    static const float cv[8][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
+                                   {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
+    static const uint32_t ci[36] = {0, 1, 3, 0, 3, 2, 4, 7, 5, 4, 6, 7, 0, 4, 5, 0, 5, 1,
+                                    2, 3, 7, 2, 7, 6, 0, 2, 6, 0, 6, 4, 1, 5, 7, 1, 7, 3};
+    float *pos = malloc(sizeof cv);
+    uint32_t *idx = malloc(sizeof ci);
+    if (!pos || !idx) {
+        free(pos);
+        free(idx);
+        hs_scene_free(d);
+        return NULL;
+    }
+    memcpy(pos, cv, sizeof cv);
+    memcpy(idx, ci, sizeof ci);
+    uint32_t me = hs_scene_add_mesh(d, "cube", 8, pos, 12, idx);
+    uint32_t w = me == HS_NONE ? HS_NONE : hs_scene_add_node(d, "grid", NULL, HS_NONE);
+    if (w == HS_NONE || hs_scene_add_root(d, w) != HS_OK) goto fail;
+    for (uint32_t i = 0; i < side * side; i++) {
+        double m[16];
+        hs_mat_identity(m);
+        m[12] = 3.0 * (i % side);
+        m[13] = 0.5 * ((i * 7) % 3);
+        m[14] = 3.0 * (i / side);
+        uint32_t c = hs_scene_add_node(d, NULL, m, me);
+        if (c == HS_NONE || hs_scene_add_child(d, w, c) != HS_OK) goto fail;
+    }
     return d;
 fail:
     hs_scene_free(d);
@@ -204,6 +213,133 @@ static void flattened_measured(void) {
         CHECK_MSG(root_listed || A.by_fanout[A.nworst - 1].fanout >= st.instances,
                   "%s: root fanout %llu not reported", f[i], (unsigned long long)st.instances);
     }
+}
+
+/* Flattened to the triangle level (all world triangles in one mesh under
+ * one root: what an exporter that "flattens" or bakes a scene writes), the
+ * same geometry as courtyard, conference and forest fails: predicted (the
+ * one node holds all n triangles, q_binary at the one-leaf value) and
+ * measured (the hierarchy has nothing to spare the soup build). The fix
+ * names the node and suggests --mesh-group or a split; the command exits 1
+ * on such a file. See docs/audit.md, "A flattened hierarchy". */
+static void flattened_fails(void) {
+    const char *f[] = {"courtyard", "conference", "forest"};
+    for (int i = 0; i < 3; i++) {
+        hs_scene *s = family(f[i], N), *fl = s ? flatten_tris(s) : NULL;
+        hs_scene_free(s);
+        CHECK(fl);
+        int ok = audit(fl, &A);
+        CHECK(ok);
+        printf("  %s triangle-flattened: %s (work %.3f, dq %+.4f, q_binary %.4f / %.4f, flat "
+               "%.3f, F_I %u)\n",
+               f[i], A.good ? "good" : "bad", A.work_ratio, A.dq, A.cost.q_binary, A.q_one_leaf,
+               A.flat_share, A.fanout_max);
+        CHECK_MSG(!A.good && !A.predicted_good && !A.measured_good && A.agree, "%s: %s", f[i],
+                  A.reason);
+        CHECK(A.flat_share > 0.99 && A.cost.q_binary > A.q_one_leaf - 0.02);
+        CHECK(A.work_ratio > 0.95);
+        CHECK(A.nfix >= 1 && strstr(A.fix[0], "flat-root") && strstr(A.fix[0], "--mesh-group") &&
+              strstr(A.fix[0], "split"));
+        if (i == 0) {
+            char path[128], a[256];
+            snprintf(path, sizeof path, "/tmp/hs_audit_flat_%ld.glb", (long)getpid());
+            hs_err err = {{0}};
+            CHECK_OK(hs_gltf_save(fl, path, &err), &err);
+            snprintf(a, sizeof a, "%s", path);
+            int rc = run(a);
+            CHECK_MSG(rc == 1, "exit %d", rc);
+            CHECK_MSG(strstr(out_buf, "BAD") && strstr(out_buf, "flat-root") &&
+                          strstr(out_buf, "--mesh-group 64"),
+                      "%.600s", out_buf);
+            const char *fx = strstr(out_buf, "what would fix it");
+            printf("  hiersah audit %s: exit %d; %.*s", path, rc,
+                   fx ? (int)(strstr(fx, "\n\n") ? strstr(fx, "\n\n") - fx + 1 : 400) : 0,
+                   fx ? fx : "");
+            snprintf(a, sizeof a, "%s --json", path);
+            rc = run(a);
+            CHECK(rc == 1 && json_valid(out_buf) && strstr(out_buf, "\"verdict\":\"bad\""));
+            /* the suggested fix works: grouped by 64 in file order, it passes */
+            snprintf(a, sizeof a, "%s --mesh-group 64", path);
+            rc = run(a);
+            remove(path);
+            CHECK_MSG(rc == 0, "--mesh-group 64: exit %d: %.600s", rc, out_buf);
+            const char *wk = strstr(out_buf, "measured on");
+            printf("  with --mesh-group 64: exit %d (%.*s)\n", rc, wk ? (int)strcspn(wk, "\n") : 0,
+                   wk ? wk : "");
+        }
+        hs_scene_free(fl);
+    }
+}
+
+/* Wide but spatial: one node of 4,096 child nodes (small cubes on a grid),
+ * F_I 4,096, far above the default a = 4 and any mesh here. Its fanout is
+ * reported, but the verdict is good: the rule is not "F_I large" (the
+ * flat figure is the node's fanout over n, 1/12 here) and the measured
+ * build agrees. */
+static void wide_spatial_passes(void) {
+    hs_scene *s = wide_spatial(64);
+    CHECK(s);
+    int ok = audit(s, &A);
+    hs_scene_free(s);
+    CHECK(ok);
+    printf("  wide spatial: %s (work %.3f, dq %+.4f, q_binary %.4f / %.4f, flat %.3f, F_I %u)\n",
+           A.good ? "good" : "bad", A.work_ratio, A.dq, A.cost.q_binary, A.q_one_leaf, A.flat_share,
+           A.fanout_max);
+    CHECK_EQ_U(A.fanout_max, 4096);
+    CHECK_MSG(A.good && A.predicted_good && A.measured_good && A.agree, "%s", A.reason);
+    CHECK(strstr(A.by_fanout[0].path, "grid") && A.by_fanout[0].nchildren == 4096);
+}
+
+/* hs_scene_flatten keeps the geometry: the same world triangles (in the
+ * same order, bit for bit, for triangles; the same count and bounds for
+ * instances), one mesh under one node or every instance under one root;
+ * views kept. `hiersah gen --flatten` writes it. */
+static void flatten_modes(void) {
+    hs_scene *s = family("conference", N);
+    CHECK(s);
+    hs_scene_stats st;
+    hs_scene_stats_get(s, &st);
+    hs_hier *h = NULL, *hf = NULL;
+    hs_err err = {{0}};
+    CHECK_OK(hs_hier_from_scene(s, NULL, &h, &err), &err);
+    hs_scene *ft = flatten_tris(s), *fi = flatten(s);
+    CHECK(ft && fi);
+    CHECK(ft->nmeshes == 1 && ft->nnodes == 1 && ft->nroots == 1 && ft->nviews == s->nviews);
+    CHECK_OK(hs_scene_validate(ft, &err), &err);
+    CHECK_OK(hs_hier_from_scene(ft, NULL, &hf, &err), &err);
+    CHECK(hf->ntris == h->ntris && !memcmp(hf->tris, h->tris, (size_t)h->ntris * sizeof *h->tris));
+    hs_hier_free(hf);
+    CHECK_OK(hs_scene_validate(fi, &err), &err);
+    CHECK(fi->nroots == 1 && fi->nodes[fi->roots[0]].nchildren == st.instances &&
+          fi->nmeshes == s->nmeshes && fi->nviews == s->nviews);
+    CHECK_OK(hs_hier_from_scene(fi, NULL, &hf, &err), &err);
+    CHECK(hf->ntris == h->ntris && !memcmp(&hf->bounds, &h->bounds, sizeof h->bounds));
+    hs_hier_free(hf);
+    hs_hier_free(h);
+    hs_scene_free(ft);
+    hs_scene_free(fi);
+    hs_scene_free(s);
+    hs_flatten_mode m;
+    CHECK(hs_flatten_parse("triangles", &m) && m == HS_FLATTEN_TRIANGLES);
+    CHECK(hs_flatten_parse("instances", &m) && m == HS_FLATTEN_INSTANCES);
+    CHECK(!hs_flatten_parse("meshes", &m));
+    /* the command */
+    char cmd[512];
+    snprintf(cmd, sizeof cmd,
+             "%s gen conference --n 20k --flatten triangles -o /tmp/hs_audit_gf_%ld.glb --json "
+             "2>/dev/null",
+             HS_HIERSAH_EXE, (long)getpid());
+    FILE *p = popen(cmd, "r");
+    size_t n = p ? fread(out_buf, 1, sizeof out_buf - 1, p) : 0;
+    out_buf[n] = 0;
+    CHECK(p && pclose(p) == 0);
+    CHECK_MSG(json_valid(out_buf) && strstr(out_buf, "\"flatten\":\"triangles\""), "%s", out_buf);
+    snprintf(cmd, sizeof cmd, "/tmp/hs_audit_gf_%ld.glb", (long)getpid());
+    remove(cmd);
+    snprintf(cmd, sizeof cmd, "%s gen conference --flatten meshes -o /tmp/x.glb 2>/dev/null",
+             HS_HIERSAH_EXE);
+    int rc = system(cmd);
+    CHECK(WIFEXITED(rc) && WEXITSTATUS(rc) == 2);
 }
 
 static void bad_node_named(void) {
@@ -374,8 +510,6 @@ static void sample_valid(void) {
 
 /* ==== the command ======================================================= */
 
-static char out_buf[1 << 20];
-
 static int run(const char *args) {
     char cmd[2048];
     snprintf(cmd, sizeof cmd, "%s audit %s 2>/dev/null", HS_HIERSAH_EXE, args);
@@ -421,7 +555,9 @@ static void command(void) {
 }
 
 HS_TEST_MAIN({"good_families", good_families}, {"random_fails", random_fails},
-             {"flattened_measured", flattened_measured}, {"bad_node_named", bad_node_named},
+             {"flattened_measured", flattened_measured}, {"flattened_fails", flattened_fails},
+             {"flatten_modes", flatten_modes}, {"wide_spatial_passes", wide_spatial_passes},
+             {"bad_node_named", bad_node_named},
              {"verdict_agrees_families", verdict_agrees_families},
              {"duplicates_exact", duplicates_exact}, {"mesh_group_fix", mesh_group_fix},
              {"sample_valid", sample_valid}, {"command", command})
