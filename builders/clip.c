@@ -275,24 +275,15 @@ static void cut(hs_poly *out, const hs_poly *in, int ia, int ib, int sa, int sb,
     }
 }
 
-void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s, int keep_above) {
+/* The part of `in` on the side the signs sd[] (+1 outside, 0 on the
+ * plane, -1 inside, exact) and distances d[] (> 0 outside) describe, into
+ * out; the body of hs_poly_clip_half. */
+static void clip_sides(hs_poly *out, const hs_poly *in, int axis, double s, int fs_ok, float fs,
+                       const int *sd, const double *d, int unsure) {
     out->n = 0;
-    out->unsure = in->unsure;
+    out->unsure = unsure;
     out->tri = in->tri;
     int n = in->n;
-    if (n == 0) return;
-    double sg = keep_above ? -1.0 : 1.0;
-    float fs = (float)s;
-    int fs_ok = (double)fs == s;
-    double d[HS_POLY_MAX];
-    int sd[HS_POLY_MAX];
-    for (int i = 0; i < n; i++) {
-        sd[i] = side_of(in, i, axis, s, fs_ok, fs, sg, &d[i]);
-        if (sd[i] == 2) {
-            out->unsure = 1;
-            sd[i] = (d[i] > 0) - (d[i] < 0);
-        }
-    }
     for (int i = 0; i < n; i++) {
         int j = i + 1 == n ? 0 : i + 1;
         if (sd[i] <= 0) {
@@ -319,6 +310,50 @@ void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s, int 
         if ((sd[i] < 0 && sd[j] > 0) || (sd[i] > 0 && sd[j] < 0))
             cut(out, in, i, j, sd[i], sd[j], d[i], d[j], axis, s, fs_ok, fs, sd[i] < 0);
     }
+}
+
+void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s, int keep_above) {
+    if (in->n == 0) {
+        out->n = 0;
+        out->unsure = in->unsure;
+        out->tri = in->tri;
+        return;
+    }
+    double sg = keep_above ? -1.0 : 1.0;
+    float fs = (float)s;
+    int fs_ok = (double)fs == s;
+    double d[HS_POLY_MAX];
+    int sd[HS_POLY_MAX], unsure = in->unsure;
+    for (int i = 0; i < in->n; i++) {
+        sd[i] = side_of(in, i, axis, s, fs_ok, fs, sg, &d[i]);
+        if (sd[i] == 2) {
+            unsure = 1;
+            sd[i] = (d[i] > 0) - (d[i] < 0);
+        }
+    }
+    clip_sides(out, in, axis, s, fs_ok, fs, sd, d, unsure);
+}
+
+void hs_poly_split(const hs_poly *in, int axis, float s, hs_poly *below, hs_poly *above) {
+    if (in->n == 0) {
+        below->n = above->n = 0;
+        below->unsure = above->unsure = in->unsure;
+        below->tri = above->tri = in->tri;
+        return;
+    }
+    double d[HS_POLY_MAX], da[HS_POLY_MAX];
+    int sd[HS_POLY_MAX], sa[HS_POLY_MAX], unsure = in->unsure;
+    for (int i = 0; i < in->n; i++) {
+        sd[i] = side_of(in, i, axis, s, 1, s, 1.0, &d[i]);
+        if (sd[i] == 2) {
+            unsure = 1;
+            sd[i] = (d[i] > 0) - (d[i] < 0);
+        }
+        sa[i] = -sd[i]; /* the same decisions seen from above */
+        da[i] = -d[i];
+    }
+    clip_sides(below, in, axis, s, 1, s, sd, d, unsure);
+    clip_sides(above, in, axis, s, 1, s, sa, da, unsure);
 }
 
 /* 1 if every vertex is certainly inside the half-space or on its plane
@@ -496,6 +531,43 @@ hs_aabb hs_clip_tri_bounds_ex(const hs_tri *t, hs_aabb b, hs_aabb hint, int *uns
     r = hs_aabb_intersect(r, b);
     r = hs_aabb_intersect(r, hint);
     return hs_aabb_is_empty(r) ? hs_aabb_empty() : r;
+}
+
+/* Float bounds of polygon p (n > 0, not unsure), intersected with b and
+ * hint; empty when that is empty. */
+static hs_aabb poly_box(const hs_poly *p, hs_aabb b, hs_aabb hint) {
+    hs_aabb r;
+    for (int a = 0; a < 3; a++) {
+        float lo, hi;
+        hs_poly_bounds(p, a, &lo, &hi);
+        vset(&r.lo, a, lo);
+        vset(&r.hi, a, hi);
+    }
+    r = hs_aabb_intersect(r, b);
+    r = hs_aabb_intersect(r, hint);
+    return hs_aabb_is_empty(r) ? hs_aabb_empty() : r;
+}
+
+void hs_clip_tri_split_bounds(const hs_tri *t, hs_aabb vox, int axis, float pos, hs_aabb hint,
+                              hs_aabb *below, hs_aabb *above) {
+    hs_aabb cb = vox, ca = vox;
+    vset(&cb.hi, axis, pos);
+    vset(&ca.lo, axis, pos);
+    hs_poly p, pb, pa;
+    hs_poly_from_tri(&p, t);
+    hs_poly_clip_box(&p, vox);
+    if (p.unsure) { /* the coarser, safe paths, one child at a time */
+        *below = hs_clip_tri_bounds(t, cb, hint);
+        *above = hs_clip_tri_bounds(t, ca, hint);
+        return;
+    }
+    hs_poly_split(&p, axis, pos, &pb, &pa);
+    *below = pb.unsure ? hs_clip_tri_bounds(t, cb, hint)
+             : pb.n    ? poly_box(&pb, cb, hint)
+                       : hs_aabb_empty();
+    *above = pa.unsure ? hs_clip_tri_bounds(t, ca, hint)
+             : pa.n    ? poly_box(&pa, ca, hint)
+                       : hs_aabb_empty();
 }
 
 hs_aabb hs_clip_tri_bounds(const hs_tri *t, hs_aabb b, hs_aabb hint) {

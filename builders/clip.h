@@ -93,6 +93,11 @@ void hs_poly_from_tri(hs_poly *p, const hs_tri *t);
  * unsure. out and in must not alias; an unsure 'in' gives an unsure 'out'. */
 void hs_poly_clip_half(hs_poly *out, const hs_poly *in, int axis, double s, int keep_above);
 
+/* Both halves of 'in' at the plane s on 'axis' at once (the side of each
+ * vertex decided once): below = the part with coordinate <= s, above = the
+ * part >= s, as two hs_poly_clip_half calls would give them. */
+void hs_poly_split(const hs_poly *in, int axis, float s, hs_poly *below, hs_poly *above);
+
 /* Exact side of vertex i of p (not unsure) with respect to the plane at
  * s (a float) on 'axis': sign of (exact vertex coordinate - s), -1, 0 or
  * 1; 2 when it cannot be decided (a degenerate configuration). */
@@ -126,6 +131,20 @@ double hs_clip_scale(const hs_tri *t, hs_aabb b);
  * test (hs_tri_box_overlap, with a tolerance covering its rounding) shows
  * that the triangle misses b. */
 hs_aabb hs_clip_tri_bounds(const hs_tri *t, hs_aabb b, hs_aabb hint);
+
+/* The bounds of the triangle clipped to the two children of voxel vox
+ * split at pos on axis (below: hi = pos, above: lo = pos), as
+ * hs_clip_tri_bounds gives them for each child, with the same guarantee
+ * (each contains the exact clipped polygon; empty only when the triangle
+ * misses that child), from one clip to vox and one split of the polygon
+ * instead of two clips to the children (the clips of the common planes
+ * are shared: about half the work). The computed vertices may differ
+ * from the two separate clips' in the last double bits (the planes come
+ * in another order), so the float bounds may differ by a float where a
+ * vertex lies within a rounding of a float boundary. Where the polygon
+ * is unsure, each child takes hs_clip_tri_bounds' path. */
+void hs_clip_tri_split_bounds(const hs_tri *t, hs_aabb vox, int axis, float pos, hs_aabb hint,
+                              hs_aabb *below, hs_aabb *above);
 
 /* The same, and *unsure = 1 when the fallback was taken (test hook and
  * statistics; unsure may be NULL). */

@@ -46,17 +46,13 @@ static void verify_events(hctx *x, const cutv *cv) {
     if (bad) x->audit->event_mismatch++;
 }
 
-hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_split *sp,
-                           hs_err *err) {
+/* One evaluation of cut *cv under rules *ru. */
+static hs_status evaluate_once(hctx *x, cutv *cv, hs_aabb vox, const hs_sah_rules *ru,
+                               hs_counters *c, hs_split *sp, hs_err *err) {
     hs_sah_weights wt = weights(x, cv);
-    /* The flat rule (sah_eval.h): its second pass weighs straddlers, and a
-     * cut node straddling a thin voxel is refined further down, so that
-     * part applies to cuts of primitives only. */
-    hs_sah_rules ru = x->rules;
-    if (ru.flat && cv->nnode) ru.flat = 1;
     if (!cv->sorted || x->resort) {
         if (x->scan && cv->nel > x->samples2)
-            return hs_sah_scan_events(cv->ev, cv->cnt, wt, cv->wsum, vox, &ru,
+            return hs_sah_scan_events(cv->ev, cv->cnt, wt, cv->wsum, vox, ru,
                                       x->t->params.scan_samples, x->scr, c, sp, err);
         for (int k = 0; k < 3; k++) {
             hs_status st = hs_sah_sort(cv->ev[k], cv->cnt[k], 0, x->scr, c, err);
@@ -67,8 +63,58 @@ hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_sp
         verify_events(x, cv);
     }
     hs_split_none(sp);
-    hs_sah_sweep3(cv->ev, wt, cv->wsum, vox, &ru, c, sp);
+    hs_sah_sweep3(cv->ev, wt, cv->wsum, vox, ru, c, sp);
     return HS_OK;
+}
+
+/* The primitives (ids below n) of cut *cv that straddle the plane of *sp
+ * (lo < pos < hi), from one pass over the split axis' events in any
+ * order: starts below the plane less ends at or below it. */
+static uint64_t prims_straddling(const hctx *x, const cutv *cv, const hs_split *sp,
+                                 hs_counters *c) {
+    const hs_sah_event *e = cv->ev[sp->axis];
+    size_t m = cv->cnt[sp->axis];
+    uint32_t kp = hs_sah_fkey(sp->pos);
+    uint64_t starts = 0, ends = 0;
+    for (size_t j = 0; j < m; j++) {
+        hs_sah_event ev = e[j];
+        uint32_t k = hs_sah_event_key(ev);
+        unsigned t = hs_sah_event_type(ev);
+        unsigned prim = hs_sah_event_id(ev) < x->n;
+        starts += prim & (t == HS_EV_START) & (k < kp);
+        ends += prim & (t == HS_EV_END) & (k <= kp);
+    }
+    HS_COUNT(c, events, m);
+    return starts - ends;
+}
+
+/* The flat rule (sah_eval.h) on a cut that holds hierarchy nodes: its
+ * second pass weighs every straddler, and a cut node that straddles a
+ * thin voxel is usually refined further down (weighing it at once changed
+ * conference's hier trees by 5%: C_SAM +4.6%). So the first pass decides
+ * whether the second is due on the cut's primitives alone: more than half
+ * of them (at least HS_SAH_FLAT_MIN) straddle its plane, besides the
+ * rule's own test on the whole weight. Over a poor hierarchy whose nodes
+ * overlap a coplanar layer (16 meshes, each spanning the whole layer: the
+ * nodes are never refined before the safety net), the second pass then
+ * fires as it does for a cut of primitives, and the tree stays what the
+ * soup builders make (1e-3-thick coplanar, README: 169 references per
+ * triangle before, 11 after). */
+hs_status hs__cut_evaluate(hctx *x, cutv *cv, hs_aabb vox, hs_counters *c, hs_split *sp,
+                           hs_err *err) {
+    hs_sah_rules ru = x->rules;
+    int nodes = ru.flat == 2 && cv->nnode;
+    if (nodes) ru.flat = 1;
+    hs_status st = evaluate_once(x, cv, vox, &ru, c, sp, err);
+    if (st != HS_OK || !nodes) return st;
+    ru.flat = 2;
+    uint64_t np = (uint64_t)cv->nel - cv->nnode;
+    if (np < HS_SAH_FLAT_MIN || !hs_sah_flat_again(&ru, vox, cv->wsum, sp)) return HS_OK;
+    if (!((double)prims_straddling(x, cv, sp, c) > HS_SAH_FLAT_STRADDLE * (double)np)) return HS_OK;
+    uint64_t cands = sp->candidates;
+    st = evaluate_once(x, cv, vox, &ru, c, sp, err);
+    sp->candidates += cands;
+    return st;
 }
 
 /* ==== leaves ============================================================ */

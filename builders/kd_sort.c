@@ -308,6 +308,7 @@ typedef struct sweep_best {
     int axis;
     float pos;
     int planar_left; /* primitives in the plane go below */
+    double nl, nr;
 } sweep_best;
 
 /* The cheapest plane of the node, by the engine's exact sweep
@@ -335,6 +336,8 @@ static int sweep(sctx *x, const sstate *s, hs_aabb vox, hs_counters *c, sweep_be
     b->axis = sp.axis;
     b->pos = sp.pos;
     b->planar_left = sp.planar_below;
+    b->nl = sp.nl;
+    b->nr = sp.nr;
     return 1;
 }
 
@@ -556,18 +559,8 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
         spl[1][a] = (size_t)(wr - r0);
     }
 
-    /* Clip each straddler to both child voxels. */
-    hs_aabb cv[2] = {vox, vox};
-    if (axis == 0) {
-        cv[0].hi.x = b->pos;
-        cv[1].lo.x = b->pos;
-    } else if (axis == 1) {
-        cv[0].hi.y = b->pos;
-        cv[1].lo.y = b->pos;
-    } else {
-        cv[0].hi.z = b->pos;
-        cv[1].lo.z = b->pos;
-    }
+    /* Clip each straddler to both child voxels (one clip to this voxel,
+     * split at the plane: clip.h). */
     for (size_t j = 0; j < ns; j++) {
         const hs_tri *tr = &x->tris[x->strad[j]];
         hs_aabb cur = x->scur[j];
@@ -575,8 +568,8 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
          * clipped triangle, and is empty only when the triangle certainly
          * misses that child, so a side is dropped only then (and both
          * only for a triangle that misses this voxel). */
-        hs_aabb bl = hs_clip_tri_bounds(tr, cv[0], cur);
-        hs_aabb br = hs_clip_tri_bounds(tr, cv[1], cur);
+        hs_aabb bl, br;
+        hs_clip_tri_split_bounds(tr, vox, axis, b->pos, cur, &bl, &br);
         x->sbox[0][j] = bl;
         x->sbox[1][j] = br;
         cls[x->strad[j]] &= (uint8_t)~C_MASK; /* leave no C_S behind */
@@ -631,14 +624,42 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
 
 /* ==== decide =========================================================== */
 
+/* sort-clip's part of the flat rule (sah_eval.h): in a flat voxel (of
+ * nonzero area), and in a thin voxel where the rule's second pass was due
+ * (hs_sah_flat_again: under 1/16 of the largest extent, a weight of at
+ * least HS_SAH_FLAT_MIN), a plane that still has more than half of the
+ * primitives straddling it (after the second pass) makes a leaf. Such a
+ * plane does not separate the primitives in the layer's own sense: with
+ * perfect splits a triangle that covers the voxel is clipped to both
+ * children and copied into both at every level below, and the raised
+ * extent's charge (a straddler costs 7/6 in a cube-like voxel) lets that
+ * go on while a few triangles' edges are separated. 10^6 overlapping
+ * coplanar triangles took 58 M clips and 24 s for 30 references per
+ * triangle; with the rule 6.9 per triangle (README "Hard cases"); the
+ * 1e-3-thick variant went from 296 references per triangle to 59. No
+ * generated family has a flat voxel; on their thin voxels the rule
+ * changes no tree (scripts/tree_hashes.sh). */
+static int clip_stop(const sctx *x, hs_aabb vox, uint32_t N, const sweep_best *b) {
+    if (!x->clip || x->rules.flat < 2) return 0;
+    if (!(b->nl + b->nr - (double)N > HS_SAH_FLAT_STRADDLE * (double)N)) return 0;
+    if (hs_aabb_flat(vox)) return hs_aabb_area(vox) > 0;
+    hs_split q;
+    hs_split_none(&q);
+    q.found = 1;
+    q.nl = b->nl;
+    q.nr = b->nr;
+    return hs_sah_flat_again(&x->rules, vox, N, &q);
+}
+
 static hs_status decide(void *vctx, void *vst, hs_aabb vox, unsigned depth, hs_counters *c,
                         hs_kd_decision *out, hs_err *err) {
     sctx *x = vctx;
     sstate *s = vst;
     uint32_t N = s->nprims;
-    sweep_best b = {INFINITY, 0, 0.0f, 1};
+    sweep_best b = {INFINITY, 0, 0.0f, 1, 0, 0};
     int found = 0;
     if (N > 0 && depth < x->max_depth) found = sweep(x, s, vox, c, &b);
+    if (found && clip_stop(x, vox, N, &b)) found = 0;
     if (!found || hs_sah_leaf(&x->sah, N) <= b.cost) return make_leaf(x, s, out, err);
 
     classify(x, s, &b);

@@ -142,6 +142,26 @@ typedef struct hs_sah_rules {
 #define HS_SAH_FLAT_STRADDLE 0.5
 #define HS_SAH_FLAT_MIN 64
 
+/* The flat rule's test: 1 when the plane *b, found by the first pass over
+ * voxel vox (elements of total weight wsum), is to be costed again with
+ * the extents raised (flat == 2, a thin voxel, more than half of the
+ * weight straddling, at least the least weight). */
+static inline int hs_sah_flat_again(const hs_sah_rules *ru, hs_aabb vox, uint64_t wsum,
+                                    const hs_split *b) {
+    /* The test that is false at nearly every node of ordinary scenes
+     * first (a well-predicted branch). */
+    if (ru->flat < 2 || !b->found) return 0;
+    if (!(b->nl + b->nr - (double)wsum > HS_SAH_FLAT_STRADDLE * (double)wsum)) return 0;
+    if (wsum < HS_SAH_FLAT_MIN || !(hs_aabb_area(vox) > 0)) return 0;
+    double dm = 0, lo = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        double e = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
+        dm = e > dm ? e : dm;
+        lo = e < lo ? e : lo;
+    }
+    return lo < HS_SAH_FLAT_REL * dm && lo > 0;
+}
+
 /* sah, thin = faces = 1, flat = 2, stop_at_face = 0, HS_SAH_PART_VOXEL. */
 void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah);
 

@@ -122,23 +122,10 @@ static inline axis_geom hs__sah_geom(hs_aabb vox, int axis, const hs_sah_rules *
     return g;
 }
 
-/* The flat rule's test (sah_eval.h): 1 when the plane *b, found by the
- * first pass over a voxel with a thin extent, is to be costed again with
- * the extents raised. */
+/* The flat rule's test (sah_eval.h, hs_sah_flat_again). */
 static inline int hs__sah_flat_again(const hs_sah_rules *ru, hs_aabb vox, uint64_t wsum,
                                      const hs_split *b) {
-    /* The test that is false at nearly every node of ordinary scenes
-     * first (a well-predicted branch). */
-    if (ru->flat < 2 || !b->found) return 0;
-    if (!(b->nl + b->nr - (double)wsum > HS_SAH_FLAT_STRADDLE * (double)wsum)) return 0;
-    if (wsum < HS_SAH_FLAT_MIN || !(hs_aabb_area(vox) > 0)) return 0;
-    double dm = 0, lo = INFINITY;
-    for (int k = 0; k < 3; k++) {
-        double e = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
-        dm = e > dm ? e : dm;
-        lo = e < lo ? e : lo;
-    }
-    return lo < HS_SAH_FLAT_REL * dm && lo > 0;
+    return hs_sah_flat_again(ru, vox, wsum, b);
 }
 
 static inline void hs__sah_take(const axis_geom *g, int axis, float p, int below, double nl,

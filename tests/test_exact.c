@@ -251,6 +251,36 @@ static void random_vs_cgal(void) {
     CHECK(compared > 4000);
 }
 
+/* hs_clip_tri_split_bounds (sort-clip's one clip per straddler and
+ * split): each child's bounds contain the exact clipped polygon and are
+ * empty only where the triangle misses that child. */
+static int split_checked;
+static void split_check(const hs_tri *t, hs_aabb b, int k, hs_rng *rng) {
+    int axis = k % 3;
+    float lo = hs_vget(b.lo, axis), hi = hs_vget(b.hi, axis);
+    float pos = (float)(lo + (hi - lo) * (k % 5 == 0 ? 0.5 : hs_rng_range(rng, 0.05, 0.95)));
+    if (!(pos > lo && pos < hi)) return;
+    hs_aabb ch[2] = {b, b}, got[2];
+    if (axis == 0) ch[0].hi.x = ch[1].lo.x = pos;
+    if (axis == 1) ch[0].hi.y = ch[1].lo.y = pos;
+    if (axis == 2) ch[0].hi.z = ch[1].lo.z = pos;
+    hs_clip_tri_split_bounds(t, b, axis, pos, b, &got[0], &got[1]);
+    hs_err err;
+    for (int side = 0; side < 2; side++) {
+        hs_aabb x;
+        CHECK_OK(hs_exact_clip_bounds(t, ch[side], &x, &err), &err);
+        int meets = hs_exact_tri_box(t, ch[side], 0);
+        CHECK_MSG(meets == !hs_aabb_is_empty(x), "case %d side %d: exact bounds", k, side);
+        if (!meets) continue;
+        split_checked++;
+        for (int a = 0; a < 3; a++)
+            CHECK_MSG(!hs_aabb_is_empty(got[side]) &&
+                          hs_vget(got[side].lo, a) <= hs_vget(x.lo, a) &&
+                          hs_vget(got[side].hi, a) >= hs_vget(x.hi, a),
+                      "case %d side %d axis %d: split bounds miss the exact polygon", k, side, a);
+    }
+}
+
 /* The builders' clipped bounds (clip.h) contain the exact clipped polygon,
  * and the exact bounds are as tight as float allows. */
 static void clip_bounds(void) {
@@ -279,6 +309,7 @@ static void clip_bounds(void) {
         CHECK_MSG(meets == !hs_aabb_is_empty(x), "case %d: meets %d, exact bounds empty %d", k,
                   meets, hs_aabb_is_empty(x));
         hs_aabb f = hs_clip_tri_bounds(&t, b, b);
+        split_check(&t, b, k, &rng);
         if (!meets) continue;
         nonempty++;
         hs_aabb tb = hs_tri_bounds(&t);
@@ -305,8 +336,11 @@ static void clip_bounds(void) {
                       a);
         }
     }
-    printf("  4000 cases, %d clipped polygons: clip.h bounds contain every one\n", nonempty);
+    printf("  4000 cases, %d clipped polygons: clip.h bounds contain every one; %d split "
+           "children\n",
+           nonempty, split_checked);
     CHECK(nonempty > 600);
+    CHECK(split_checked > 600);
 }
 
 /* ==== ray oracle ======================================================= */

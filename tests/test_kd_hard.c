@@ -197,10 +197,39 @@ static void coplanar_case(uint32_t n, double thick, unsigned depth, double refs_
 /* 2,000 flat triangles at depth cap 16 (before the rule, sort: complete
  * to the cap, some 2^16 leaves and hundreds of references per triangle). */
 static void coplanar_flat(void) { coplanar_case(2000, 0, 16, 64, NMETHODS); }
-/* The same 1e-3 thick (the voxel a slab, no longer flat): sort and scan
- * (the first 2 methods). sort-clip and hier* are not bounded there yet
- * (README "Hard cases: coplanar": 169-296 references per triangle). */
-static void coplanar_thick(void) { coplanar_case(2000, 1e-3, 16, 64, 2); }
+/* The same 1e-3 thick (the voxel a slab, no longer flat), 5,000 at the
+ * default cap, every builder: before the flat rule weighed the primitives
+ * of cuts with hierarchy nodes (kd_cut.c) and sort-clip's second pass
+ * took small thin voxels (kd_sort.c), hier made 169, hier-scan 186 and
+ * sort-clip 296 references per triangle (README "Hard cases: coplanar");
+ * now 11, 11 and 42. */
+static void coplanar_thick(void) { coplanar_case(5000, 1e-3, 0, 64, NMETHODS); }
+/* sort-clip's work on 20,000 flat triangles (the clip stop of
+ * builders/kd_sort.c): before it, 995k clips (50 per triangle) and 25.9
+ * references per triangle (at 10^6: 58 M clips, 30 per triangle); now
+ * 11 and 6.6. Counted, eager and lazy: clips and references per
+ * triangle bounded, lazy == eager. */
+static void coplanar_clip_work(void) {
+    const uint32_t n = 20000;
+    hs_hier *h = hier_of(coplanar(n, 0, 16, 11));
+    CHECK(h);
+    hs_counters c, cl;
+    hs_kd_tree *t = build(h, HS_KD_SORT_CLIP, 0, 0, &c);
+    CHECK(t);
+    printf("sort-clip n=%u flat: %llu nodes, %.1f refs and %.1f clips per triangle\n", n,
+           (unsigned long long)t->nodes, (double)t->refs / n, (double)c.clips / n);
+    CHECK_MSG(c.clips <= 20ull * n, "%llu clips", (unsigned long long)c.clips);
+    CHECK_MSG(t->refs <= 12ull * n, "%llu refs", (unsigned long long)t->refs);
+    hs_kd_tree *lz = build(h, HS_KD_SORT_CLIP, 1, 0, &cl);
+    CHECK(lz);
+    char msg[512];
+    CHECK_MSG(tl_same_node(t->root, lz->root, msg), "lazy: %s", msg);
+    CHECK_EQ_U(cl.clips, c.clips);
+    hs_kd_free(lz);
+    hs_kd_free(t);
+    hs_hier_free(h);
+}
+
 /* 8,000 at the default cap (25), every builder. */
 static void coplanar_default_cap(void) { coplanar_case(8000, 0, 0, 64, NMETHODS); }
 
@@ -299,8 +328,9 @@ static int write_scene(int argc, char **argv) {
 
 int main(int argc, char **argv) {
     static const hs_test_case cases[] = {
-        HS_CASE(coplanar_flat),     HS_CASE(coplanar_thick), HS_CASE(coplanar_default_cap),
-        HS_CASE(coplanar_rule_off), HS_CASE(chain_1k),       HS_CASE(chain_20k)};
+        HS_CASE(coplanar_flat),     HS_CASE(coplanar_thick),     HS_CASE(coplanar_default_cap),
+        HS_CASE(coplanar_rule_off), HS_CASE(coplanar_clip_work), HS_CASE(chain_1k),
+        HS_CASE(chain_20k)};
     if (argc >= 2 && strcmp(argv[1], "write") == 0) return write_scene(argc, argv);
     return hs_test_main(argc, argv, cases, sizeof cases / sizeof cases[0]);
 }
