@@ -90,8 +90,9 @@ static uint64_t prims_straddling(const hctx *x, const cutv *cv, const hs_split *
 
 /* The flat rule (sah_eval.h) on a cut that holds hierarchy nodes: its
  * second pass weighs every straddler, and a cut node that straddles a
- * thin voxel is usually refined further down (weighing it at once changed
- * conference's hier trees by 5%: C_SAM +4.6%). So the first pass decides
+ * thin voxel is usually refined further down (weighing it at once made
+ * conference's trees costlier: C_SAM +4.6% hier, +5.3% hier-scan at 20k).
+ * So the first pass decides
  * whether the second is due on the cut's primitives alone: more than half
  * of them (at least HS_SAH_FLAT_MIN) straddle its plane, besides the
  * rule's own test on the whole weight. Over a poor hierarchy whose nodes

@@ -22,12 +22,15 @@
  *  - sort: a straddler's events are copied to both children unchanged
  *    (they may lie outside a child's voxel; the sweep only evaluates
  *    positions inside it, and its counts stay right);
- *  - sort-clip (perfect splits): a straddling triangle is clipped to each
- *    child voxel (Sutherland-Hodgman in double with error radii and exact
- *    side decisions, bounds rounded outward: they always contain the exact
- *    clipped triangle, see clip.h) and dropped from a side it certainly
+ *  - sort-clip (perfect splits): a straddling triangle is clipped to the
+ *    node's voxel and the polygon split at the plane (Sutherland-Hodgman
+ *    in double with error radii and exact side decisions, bounds rounded
+ *    outward: they always contain the exact clipped triangle, see clip.h,
+ *    hs_clip_tri_split_bounds) and dropped from a side it certainly
  *    misses; only the straddlers' new events are sorted, then merged into
- *    the child's spliced lists.
+ *    the child's spliced lists. In flat and thin voxels a plane that most
+ *    primitives straddle makes a leaf (clip_stop, the flat rule's part
+ *    that is sort-clip's own).
  * Voxel-boundary positions (flat geometry on a voxel face) take part in the
  * sweep's counts but are never planes themselves: a plane is strictly
  * inside the voxel, so no child is ever flat where its parent was not.
@@ -635,10 +638,11 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
  * extent's charge (a straddler costs 7/6 in a cube-like voxel) lets that
  * go on while a few triangles' edges are separated. 10^6 overlapping
  * coplanar triangles took 58 M clips and 24 s for 30 references per
- * triangle; with the rule 6.9 per triangle (README "Hard cases"); the
- * 1e-3-thick variant went from 296 references per triangle to 59. No
- * generated family has a flat voxel; on their thin voxels the rule
- * changes no tree (scripts/tree_hashes.sh). */
+ * triangle; with the rule 12 M clips and 6.9 per triangle (README "Hard
+ * cases"); the 1e-3-thick variant went from 296 references per triangle
+ * to 59. No generated family has a flat voxel; on their thin voxels the
+ * rule changes only the hard family's trees (fewer nodes and references,
+ * C_SAM the same to 9 digits; scripts/tree_hashes.sh). */
 static int clip_stop(const sctx *x, hs_aabb vox, uint32_t N, const sweep_best *b) {
     if (!x->clip || x->rules.flat < 2) return 0;
     if (!(b->nl + b->nr - (double)N > HS_SAH_FLAT_STRADDLE * (double)N)) return 0;

@@ -133,10 +133,13 @@ typedef struct hs_sah_rules {
  * walls, the slabs the face candidates cut off sheets on a face) have few
  * straddlers at their best plane or small weights, so their trees do not
  * change but for a few nodes (README "Hard cases: coplanar"). The cost is
- * a second evaluation where the second pass applies. The from-hierarchy
- * methods use flat == 2 on cuts of primitives only (a cut node straddling
- * a thin voxel is refined further down; weighing it here changed
- * conference's trees by 3%). */
+ * a second evaluation where the second pass applies. On a cut that holds
+ * hierarchy nodes the from-hierarchy methods run the second pass only
+ * when, besides this test, more than half of the cut's primitives (at
+ * least HS_SAH_FLAT_MIN) straddle the first pass's plane (builders/
+ * kd_cut.c: a cut node straddling a thin voxel is usually refined further
+ * down; weighing it at once made conference's hier trees 4.6% costlier).
+ * sort-clip adds a stop of its own (builders/kd_sort.c, clip_stop). */
 #define HS_SAH_FLAT_REL 0x1p-4
 #define HS_SAH_FLAT_EXT 0.25
 #define HS_SAH_FLAT_STRADDLE 0.5
