@@ -133,14 +133,37 @@ typedef struct hs_sah_rules {
  * walls, the slabs the face candidates cut off sheets on a face) have few
  * straddlers at their best plane or small weights, so their trees do not
  * change but for a few nodes (README "Hard cases: coplanar"). The cost is
- * a second evaluation where the second pass applies. The from-hierarchy
- * methods use flat == 2 on cuts of primitives only (a cut node straddling
- * a thin voxel is refined further down; weighing it here changed
- * conference's trees by 3%). */
+ * a second evaluation where the second pass applies. On a cut that holds
+ * hierarchy nodes the from-hierarchy methods run the second pass only
+ * when, besides this test, more than half of the cut's primitives (at
+ * least HS_SAH_FLAT_MIN) straddle the first pass's plane (builders/
+ * kd_cut.c: a cut node straddling a thin voxel is usually refined further
+ * down; weighing it at once made conference's hier trees 4.6% costlier).
+ * sort-clip adds a stop of its own (builders/kd_sort.c, clip_stop). */
 #define HS_SAH_FLAT_REL 0x1p-4
 #define HS_SAH_FLAT_EXT 0.25
 #define HS_SAH_FLAT_STRADDLE 0.5
 #define HS_SAH_FLAT_MIN 64
+
+/* The flat rule's test: 1 when the plane *b, found by the first pass over
+ * voxel vox (elements of total weight wsum), is to be costed again with
+ * the extents raised (flat == 2, a thin voxel, more than half of the
+ * weight straddling, at least the least weight). */
+static inline int hs_sah_flat_again(const hs_sah_rules *ru, hs_aabb vox, uint64_t wsum,
+                                    const hs_split *b) {
+    /* The test that is false at nearly every node of ordinary scenes
+     * first (a well-predicted branch). */
+    if (ru->flat < 2 || !b->found) return 0;
+    if (!(b->nl + b->nr - (double)wsum > HS_SAH_FLAT_STRADDLE * (double)wsum)) return 0;
+    if (wsum < HS_SAH_FLAT_MIN || !(hs_aabb_area(vox) > 0)) return 0;
+    double dm = 0, lo = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        double e = (double)hs_vget(vox.hi, k) - hs_vget(vox.lo, k);
+        dm = e > dm ? e : dm;
+        lo = e < lo ? e : lo;
+    }
+    return lo < HS_SAH_FLAT_REL * dm && lo > 0;
+}
 
 /* sah, thin = faces = 1, flat = 2, stop_at_face = 0, HS_SAH_PART_VOXEL. */
 void hs_sah_rules_default(hs_sah_rules *r, const hs_sah *sah);
