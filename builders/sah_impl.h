@@ -23,6 +23,16 @@ struct hs_sah_scratch {
     size_t sampcap; /* S the two above have room for */
 };
 
+/* The hot path's helpers below are inlined into the sweep whatever the
+ * compiler's size heuristics say: out of line, each plane paid a call that
+ * saved and restored a dozen registers, and the geometry lived in memory
+ * (10% of a sort build's instructions). */
+#if defined(__GNUC__)
+#define HS_SAH_HOT static inline __attribute__((always_inline))
+#else
+#define HS_SAH_HOT static inline
+#endif
+
 /* Grows *buf to at least n events (geometrically); 0 on OOM. */
 int hs__sah_grow(hs_sah_event **buf, size_t *cap, size_t n);
 
@@ -75,7 +85,7 @@ static inline void hs__sah_raise(axis_geom *g, hs_aabb vox, int raise) {
  * the costing area under the flat rule (sah_eval.h): zero extents are
  * raised (ru->flat >= 1), and with raise = 1 (the second pass) every thin
  * one. */
-static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru, int raise) {
+HS_SAH_HOT void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rules *ru, int raise) {
     g->sah = ru->sah;
     g->area = hs_aabb_area(vox);
     g->flat = hs_aabb_flat(vox);
@@ -89,7 +99,7 @@ static inline void hs__sah_geom_node(axis_geom *g, hs_aabb vox, const hs_sah_rul
 }
 
 /* The rest, for one axis (after hs__sah_geom_node on the same voxel). */
-static inline void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis, const hs_sah_rules *ru) {
+HS_SAH_HOT void hs__sah_geom_axis(axis_geom *g, hs_aabb vox, int axis, const hs_sah_rules *ru) {
     g->lo = hs_vget(vox.lo, axis);
     g->hi = hs_vget(vox.hi, axis);
     int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
@@ -169,38 +179,44 @@ static inline void hs__sah_finish(hs_split *best) {
 /* Costs the plane at p with counts below nl (lo < p), above nr (hi > p)
  * and np flat boxes on it (tried on either side, below first: below wins
  * ties); updates best on a strictly better rank. No width rule: the face
- * candidates' entry. */
-static inline void cost_face(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
-                             uint64_t np, hs_split *best) {
+ * candidates' entry. Counts go to double through int64_t (exact and the
+ * same value: weights sum far below 2^63; a uint64_t conversion is a
+ * branch and a fix-up on x86-64). */
+HS_SAH_HOT void cost_face(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
+                          uint64_t np, hs_split *best) {
     double hl = 0.5, hr = 0.5;
     if (!g->zero) {
         hl = ((double)p - g->lo) * g->s12 + g->p12;
         hr = (g->hi - (double)p) * g->s12 + g->p12;
     }
-    double a = (double)(nl + np), b = (double)nr;
+    double a = (double)(int64_t)(nl + np), b = (double)(int64_t)nr;
     double r = g->cih + g->ki * (hl * a + hr * b);
-    if ((a == 0 || b == 0) && !g->flat) r *= g->keep;
+    if ((nl + np == 0 || nr == 0) && !g->flat) r *= g->keep;
     if (r < best->rank) hs__sah_take(g, axis, p, 1, a, b, hl, hr, r, best);
     if (np) {
-        a = (double)nl;
-        b = (double)(nr + np);
+        a = (double)(int64_t)nl;
+        b = (double)(int64_t)(nr + np);
         r = g->cih + g->ki * (hl * a + hr * b);
-        if ((a == 0 || b == 0) && !g->flat) r *= g->keep;
+        if ((nl == 0 || nr + np == 0) && !g->flat) r *= g->keep;
         if (r < best->rank) hs__sah_take(g, axis, p, 0, a, b, hl, hr, r, best);
     }
 }
 
-/* The same for a plane at an element bound or a sample, under the
- * thin-slab and slab rules (sah_eval.h); returns 1 if the plane was
- * costed. */
-static inline int cost_plane(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
-                             uint64_t np, hs_split *best) {
-    uint32_t kp = hs_sah_fkey(p);
+/* The same for a plane at an element bound or a sample (p, its key kp),
+ * under the thin-slab and slab rules (sah_eval.h); returns 1 if the plane
+ * was costed. */
+HS_SAH_HOT int cost_plane_key(const axis_geom *g, int axis, float p, uint32_t kp, uint64_t nl,
+                              uint64_t nr, uint64_t np, hs_split *best) {
     if (!(kp >= g->wlo && kp <= g->whi) && g->thin &&
         (!hs_sah_slab_ok(g->slab, nl, nr) || !hs_sah_width_ok(g->klo, g->khi, kp, nl, nr, g->dmax)))
         return 0;
     cost_face(g, axis, p, nl, nr, np, best);
     return 1;
+}
+
+static inline int cost_plane(const axis_geom *g, int axis, float p, uint64_t nl, uint64_t nr,
+                             uint64_t np, hs_split *best) {
+    return cost_plane_key(g, axis, p, hs_sah_fkey(p), nl, nr, np, best);
 }
 
 /* A face candidate: the slab rule only; returns 1 if costed. */

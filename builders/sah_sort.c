@@ -169,8 +169,50 @@ hs_status hs_sah_sort(hs_sah_event *ev, size_t n, int stable, hs_sah_scratch *s,
     return HS_OK;
 }
 
+/* The a's at and after i that come before an event of order ob (order
+ * <= ob): returns the first index past them (a galloping search: steps
+ * doubling from i, then halving; O(log d) for d of them). */
+static size_t gallop(const hs_sah_event *a, size_t na, size_t i, uint64_t ob) {
+    size_t lo = i, hi = i, step = 1;
+    while (hi < na && hs_sah_event_order(a[hi]) <= ob) { /* a[lo - 1] <= ob */
+        lo = hi + 1;
+        hi += step;
+        step *= 2;
+    }
+    if (hi > na) hi = na;
+    /* a[hi] > ob or hi == na: the first a > ob is in [lo, hi]; halved
+     * without a branch on the data (a select), as the steps are random. */
+    const hs_sah_event *p = a + lo;
+    size_t len = hi - lo;
+    while (len > 1) {
+        size_t half = len / 2;
+        p = hs_sah_event_order(p[half]) <= ob ? p + half : p;
+        len -= half;
+    }
+    return (size_t)(p - a) + (len == 1 && hs_sah_event_order(*p) <= ob);
+}
+
+/* b much shorter than a (sort-clip's straddlers' new events into a child's
+ * kept ones, a cut's few refined-in elements): per b event, the a's before
+ * it are found by galloping and copied as a block; the output is the same
+ * as the branch-free merge's. Below that ratio the branch-free merge costs
+ * less. */
+#define MERGE_GALLOP_RATIO 16
+
 void hs_sah_merge(const hs_sah_event *a, size_t na, const hs_sah_event *b, size_t nb,
                   hs_sah_event *out) {
+    if (nb * MERGE_GALLOP_RATIO < na) {
+        size_t i = 0;
+        for (size_t j = 0; j < nb; j++) {
+            size_t r = gallop(a, na, i, hs_sah_event_order(b[j]));
+            memcpy(out, a + i, (r - i) * sizeof *out);
+            out += r - i;
+            i = r;
+            *out++ = b[j];
+        }
+        if (i < na) memcpy(out, a + i, (na - i) * sizeof *out);
+        return;
+    }
     /* Branch-free: which list the next event comes from is data dependent
      * (sort-clip merges its straddlers' events into every axis). */
     size_t i = 0, j = 0, k = 0;

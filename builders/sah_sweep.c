@@ -27,22 +27,70 @@
 #define SWEEP_INLINE static inline
 #endif
 
+/* Reads the group of events at e's position, three typed runs (ends,
+ * planars, starts), into their weights; returns the first event past it. */
+SWEEP_INLINE const hs_sah_event *sweep_group(const hs_sah_event *e, hs_sah_weights wt, int unit,
+                                             uint64_t *pe, uint64_t *pp, uint64_t *ps) {
+    uint64_t o = hs_sah_event_order(*e) & ~(uint64_t)3;
+    uint64_t we = 0, wp = 0, ws = 0;
+    if (unit) {
+        /* One loop over the group, no branch on the type: the sum of the
+         * types (planar 1, start 2) and the number of starts give the
+         * three counts. */
+        const hs_sah_event *e0 = e;
+        uint32_t key = hs_sah_event_key(*e);
+        uint64_t tsum = 0, starts = 0;
+        do {
+            uint32_t ty = (uint32_t)*e >> 30;
+            tsum += ty;
+            starts += ty >> 1;
+            e++;
+        } while (hs_sah_event_key(*e) == key);
+        *ps = starts;
+        *pp = tsum - 2 * starts;
+        *pe = (uint64_t)(e - e0) - tsum + starts;
+        return e;
+    }
+    while (hs_sah_event_order(*e) == o) {
+        we += EV_W(unit, wt, *e);
+        e++;
+    }
+    while (hs_sah_event_order(*e) == o + 1) {
+        wp += EV_W(unit, wt, *e);
+        e++;
+    }
+    while (hs_sah_event_order(*e) == o + 2) {
+        ws += EV_W(unit, wt, *e);
+        e++;
+    }
+    *pe = we;
+    *pp = wp;
+    *ps = ws;
+    return e;
+}
+
 /* The candidates of one axis, W&H's typed runs (ends, planars, starts at
  * one position). Besides the positions strictly inside the voxel, flat
  * elements lying on a voxel face get a candidate just inside that face, at
  * 2^-20 of the voxel's extent from it (g->kin above lo, g->kdn below hi;
  * hs_sah_face_keys): it cuts the empty space off a ground plane or a wall
  * that lies on the voxel's boundary, which no element bound inside the
- * voxel can do (sah_eval.h, hs_sah_face_keys). It is taken only when no event lies
- * between the face and the plane, so the counts are those of the face.
- * unit and stop are constants at each call below (sweep_axis_u<unit>s<stop>),
- * so each gets its own loop. */
+ * voxel can do (sah_eval.h, hs_sah_face_keys). It is taken only when no
+ * event lies between the face and the plane, so the counts are those of
+ * the face. The list is read in four parts, so that the loop over the
+ * positions inside the voxel tests nothing but its end: the events below
+ * the low face, the group at the low face (its face candidate), the
+ * positions strictly inside (the planes), the group at the high face (its
+ * face candidate); with stop = 0 the rest up to the sentinel is read too
+ * (it changes no count a plane sees, only the `events` counter).
+ * unit and stop are constants at each instance below, so each gets its
+ * own loops. */
 SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int unit, uint64_t nl,
                                  uint64_t nr, const axis_geom *g, int k, int stop, hs_split *best,
                                  uint64_t *evs) {
     const hs_sah_event *e_start = e;
     const uint32_t klo = g->klo, khi = g->khi, kin = g->kin, kdn = g->kdn;
-    uint64_t cands = 0;
+    uint64_t cands = 0, pe, pp, ps;
     /* Events below the low face (straddlers' starts and whatever ends
      * there) only move the counts: no candidate lies below klo, and a
      * position below klo is below kdn too, so prev may stay 0. */
@@ -52,45 +100,32 @@ SWEEP_INLINE uint64_t sweep_axis(const hs_sah_event *e, hs_sah_weights wt, int u
         nl += ty != HS_EV_END ? w : 0;
         nr -= ty != HS_EV_START ? w : 0;
     }
-    uint32_t prev = 0; /* last position seen (0: below everything) */
-    for (;;) {
-        hs_sah_event e0 = *e;
-        uint32_t key = hs_sah_event_key(e0);
-        if (stop ? key >= khi : e0 == HS_SAH_SENTINEL) {
-            /* stop: at or past the high face (the sentinel too), only the
-             * face candidate is left. */
-            if (stop && key == khi && kdn && prev < kdn) {
-                uint64_t pp = 0;
-                for (; hs_sah_event_key(*e) == khi; e++)
-                    pp += hs_sah_event_type(*e) == HS_EV_PLANAR;
-                if (pp) cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kdn), nl, nr, best);
-            }
-            break;
-        }
-        uint64_t pe = 0, pp = 0, ps = 0;
-        uint64_t o = hs_sah_event_order(e0) & ~(uint64_t)3;
-        while (hs_sah_event_order(*e) == o) {
-            pe += EV_W(unit, wt, *e);
-            e++;
-        }
-        while (hs_sah_event_order(*e) == o + 1) {
-            pp += EV_W(unit, wt, *e);
-            e++;
-        }
-        while (hs_sah_event_order(*e) == o + 2) {
-            ps += EV_W(unit, wt, *e);
-            e++;
-        }
-        if (key == khi && pp && kdn && prev < kdn)
-            cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kdn), nl, nr, best);
+    uint32_t prev = 0;                 /* last position seen (0: below everything) */
+    if (hs_sah_event_key(*e) == klo) { /* no plane; the low face's candidate */
+        e = sweep_group(e, wt, unit, &pe, &pp, &ps);
         nr -= pe + pp;
-        if (key > klo && key < khi)
-            cands += (uint64_t)cost_plane(g, k, hs_sah_funkey(key), nl, nr, pp, best);
         nl += ps + pp;
-        if (key == klo && pp && kin && hs_sah_event_key(*e) > kin)
+        if (pp && kin && hs_sah_event_key(*e) > kin)
             cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kin), nl, nr, best);
+        prev = klo;
+    }
+    for (;;) { /* positions strictly inside: the planes (the sentinel is above khi) */
+        uint32_t key = hs_sah_event_key(*e);
+        if (key >= khi) break;
+        e = sweep_group(e, wt, unit, &pe, &pp, &ps);
+        nr -= pe + pp;
+        cands += (uint64_t)cost_plane_key(g, k, hs_sah_funkey(key), key, nl, nr, pp, best);
+        nl += ps + pp;
         prev = key;
     }
+    /* The high face's group: its candidate, when flat elements lie there
+     * and no event lies between kdn and the face. */
+    if (hs_sah_event_key(*e) == khi && kdn && prev < kdn) {
+        e = sweep_group(e, wt, unit, &pe, &pp, &ps);
+        if (pp) cands += (uint64_t)cost_face_cand(g, k, hs_sah_funkey(kdn), nl, nr, best);
+    }
+    if (!stop)
+        while (*e != HS_SAH_SENTINEL) e++;
     *evs += (uint64_t)(e - e_start);
     return cands;
 }
@@ -116,9 +151,11 @@ uint64_t hs__sah_sweep_axis(const hs_sah_event *e, hs_sah_weights wt, uint64_t n
                 : sweep_axis_u0s0(e, wt, nl, nr, g, k, best, evs);
 }
 
-void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
-                   const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
-    uint64_t cands = 0, evs = 0;
+/* One node: the three axes, and the flat rule's second pass (sah_eval.h)
+ * where it applies; the axis sweep inlined (an instance per unit, stop). */
+SWEEP_INLINE void sweep_node(hs_sah_event *const ev[3], hs_sah_weights wt, int unit, int stop,
+                             uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, uint64_t *cands,
+                             uint64_t *evs, hs_split *best) {
     axis_geom g;
     hs_split in = *best;
     for (int raise = 0; raise < 2; raise++) {
@@ -130,8 +167,36 @@ void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum, 
         for (int k = 0; k < 3; k++) {
             if (!(hs_vget(vox.lo, k) < hs_vget(vox.hi, k))) continue;
             hs__sah_geom_axis(&g, vox, k, ru);
-            cands += hs__sah_sweep_axis(ev[k], wt, 0, wsum, &g, k, ru->stop_at_face, best, &evs);
+            *cands += sweep_axis(ev[k], wt, unit, 0, wsum, &g, k, stop, best, evs);
         }
+    }
+}
+
+#define NODE_INSTANCE(UNIT, STOP)                                                               \
+    static void sweep_node_u##UNIT##s##STOP(hs_sah_event *const ev[3], hs_sah_weights wt,       \
+                                            uint64_t wsum, hs_aabb vox, const hs_sah_rules *ru, \
+                                            uint64_t *cands, uint64_t *evs, hs_split *best) {   \
+        sweep_node(ev, wt, UNIT, STOP, wsum, vox, ru, cands, evs, best);                        \
+    }
+NODE_INSTANCE(0, 0)
+NODE_INSTANCE(0, 1)
+NODE_INSTANCE(1, 0)
+NODE_INSTANCE(1, 1)
+#undef NODE_INSTANCE
+
+void hs_sah_sweep3(hs_sah_event *const ev[3], hs_sah_weights wt, uint64_t wsum, hs_aabb vox,
+                   const hs_sah_rules *ru, hs_counters *c, hs_split *best) {
+    uint64_t cands = 0, evs = 0;
+    if (!wt.w) {
+        if (ru->stop_at_face)
+            sweep_node_u1s1(ev, wt, wsum, vox, ru, &cands, &evs, best);
+        else
+            sweep_node_u1s0(ev, wt, wsum, vox, ru, &cands, &evs, best);
+    } else {
+        if (ru->stop_at_face)
+            sweep_node_u0s1(ev, wt, wsum, vox, ru, &cands, &evs, best);
+        else
+            sweep_node_u0s0(ev, wt, wsum, vox, ru, &cands, &evs, best);
     }
     hs__sah_finish(best);
     best->candidates += cands;

@@ -580,6 +580,51 @@ static void event_keys(void) {
     hs_sah_scratch_free(s);
 }
 
+/* The merge (hs_sah_merge) equals the plain two-pointer merge (a's first
+ * among equal (position, type), each list's order kept) at every ratio of
+ * the two lengths: the branch-free path for comparable lengths and the
+ * galloping one for a short b, with runs of ties across the two. */
+static void event_merge(void) {
+    hs_sah_scratch *s = hs_sah_scratch_new();
+    hs_err err;
+    hs_rng r;
+    hs_rng_seed(&r, 12);
+    const size_t sizes[][2] = {{0, 0},    {0, 5},    {7, 0},     {1, 1},  {300, 300}, {500, 40},
+                               {1000, 3}, {2000, 1}, {5000, 17}, {64, 4}, {3, 900}};
+    for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++)
+        for (int range = 2; range <= 2000; range *= 10) {
+            size_t na = sizes[si][0], nb = sizes[si][1];
+            hs_sah_event *a = hs_xmalloc((na + 1) * sizeof *a),
+                         *b = hs_xmalloc((nb + 1) * sizeof *b);
+            hs_sah_event *o = hs_xmalloc((na + nb + 1) * sizeof *o);
+            hs_sah_event *ref = hs_xmalloc((na + nb + 1) * sizeof *ref);
+            for (size_t i = 0; i < na; i++)
+                a[i] = hs_sah_event_make((float)(int)hs_rng_range(&r, 0, range),
+                                         (unsigned)hs_rng_below(&r, 3), (uint32_t)i);
+            for (size_t i = 0; i < nb; i++)
+                b[i] = hs_sah_event_make((float)(int)hs_rng_range(&r, 0, range),
+                                         (unsigned)hs_rng_below(&r, 3), (uint32_t)(100000 + i));
+            hs_counters c;
+            memset(&c, 0, sizeof c);
+            CHECK_OK(hs_sah_sort(a, na, 1, s, &c, &err), &err);
+            CHECK_OK(hs_sah_sort(b, nb, 1, s, &c, &err), &err);
+            size_t i = 0, j = 0, k = 0;
+            while (i < na || j < nb)
+                ref[k++] = j < nb &&
+                                   (i == na || hs_sah_event_order(b[j]) < hs_sah_event_order(a[i]))
+                               ? b[j++]
+                               : a[i++];
+            hs_sah_merge(a, na, b, nb, o);
+            CHECK_MSG(na + nb == 0 || memcmp(o, ref, (na + nb) * sizeof *o) == 0,
+                      "merge of %zu and %zu events (positions 0..%d) differs", na, nb, range);
+            hs_free(a);
+            hs_free(b);
+            hs_free(o);
+            hs_free(ref);
+        }
+    hs_sah_scratch_free(s);
+}
+
 /* ==== the scan builder ================================================== */
 
 static hs_kd_tree *build(const hs_hier *h, int lazy, hs_counters *c) {
@@ -691,6 +736,6 @@ static void quality_vs_exact(void) {
 HS_TEST_MAIN(HS_CASE(sweep_bruteforce), HS_CASE(order_independent), HS_CASE(scan_vs_sweep),
              HS_CASE(scan_linear), HS_CASE(scan_finds_flat_sheet), HS_CASE(face_candidates),
              HS_CASE(thin_bruteforce), HS_CASE(thin_slab), HS_CASE(face_nesting),
-             HS_CASE(scan_small_is_sweep), HS_CASE(event_keys), HS_CASE(valid_soup),
-             HS_CASE(valid_courtyard), HS_CASE(valid_hard), HS_CASE(lazy_equals_eager),
-             HS_CASE(empty_scene), HS_CASE(quality_vs_exact))
+             HS_CASE(scan_small_is_sweep), HS_CASE(event_keys), HS_CASE(event_merge),
+             HS_CASE(valid_soup), HS_CASE(valid_courtyard), HS_CASE(valid_hard),
+             HS_CASE(lazy_equals_eager), HS_CASE(empty_scene), HS_CASE(quality_vs_exact))
