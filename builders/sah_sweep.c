@@ -5,13 +5,17 @@
  *
  * Workload: once per node, over every event of the node's three lists (a
  * few to 10^6+). The lists are sorted by (position, type), so the events
- * at one position come as three runs, ends, planars, starts (W&H 2006),
- * and the inner loop reads them as three runs: one compare per event and a
- * well-predicted exit from each run. (Counting each event into its type
- * without a branch, per-event multiplies and a compare of the next key,
- * was 10-15% slower on hier and sort at 1M triangles: the runs are short
- * and mostly empty, so their branches predict well.) A plane costs a few
- * multiplications (no division: planes are ranked, see sah_impl.h). */
+ * at one position come as three runs, ends, planars, starts (W&H 2006).
+ * Weighted events (hier's cuts) are read as three runs: one compare per
+ * event and an exit from each run (weighing each event into its type
+ * without a branch, per-event multiplies, was 10-15% slower on hier at 1M
+ * triangles). Unit weights (the sort methods) are read as one loop over
+ * the position's events that sums their types, with no branch on the type:
+ * with the three runs, a sort build of conference 10^5 ran 4% fewer
+ * instructions but mispredicted 13.7 M times against 12.1 M (cachegrind;
+ * README "Before/after"). A plane costs a few multiplications (no division:
+ * planes are ranked, see sah_impl.h); everything on the path from a node
+ * to its planes is inlined into one instance per (unit, stop). */
 #include "sah_impl.h"
 
 /* Weight of event e: 1 (unit) or the element's weight. */
@@ -27,8 +31,8 @@
 #define SWEEP_INLINE static inline
 #endif
 
-/* Reads the group of events at e's position, three typed runs (ends,
- * planars, starts), into their weights; returns the first event past it. */
+/* Reads the group of events at e's position into the weights of its ends,
+ * planars and starts; returns the first event past it. */
 SWEEP_INLINE const hs_sah_event *sweep_group(const hs_sah_event *e, hs_sah_weights wt, int unit,
                                              uint64_t *pe, uint64_t *pp, uint64_t *ps) {
     uint64_t o = hs_sah_event_order(*e) & ~(uint64_t)3;
