@@ -18,6 +18,7 @@
     X(hs__bvh_sweep_builder)    /* builders/bvh_sweep.c */    \
     X(hs__bvh_binned_builder)   /* builders/bvh_cut.c */      \
     X(hs__bvh_hier_builder)     /* builders/bvh_cut.c */      \
+    X(hs__bvh4_binned_builder)  /* builders/bvh4.c */         \
     X(hs__bvh_refit_builder)    /* builders/bvh_temporal.c */ \
     X(hs__bvh_temporal_builder) /* builders/bvh_temporal.c */
 
