@@ -69,7 +69,8 @@ typedef struct b4leaf {
 typedef struct hs_bvh4 {
     const hs_hier *h;
     hs_aabb root_box;
-    uint32_t root; /* code of the root */
+    float root_mag; /* largest |coordinate| of root_box */
+    uint32_t root;  /* code of the root */
     b4node *nodes;
     b4leaf *leaves;
     uint32_t *refs;
@@ -293,8 +294,8 @@ static int trace(const hs_bvh4 *t, const tray4 *r, float tmax, int any, hs_hit *
             if (mask) {
                 sentry e[4];
                 int m = 0;
-                for (int i = 0; i < 4; i++) {
-                    if (!(mask >> i & 1)) continue;
+                for (unsigned bits = (unsigned)mask; bits; bits &= bits - 1) {
+                    int i = __builtin_ctz(bits);
                     sentry s = {n->child[i], tn[i]};
                     int j = m++;
                     while (j > 0 && e[j - 1].tn > s.tn) {
@@ -346,7 +347,7 @@ static int bvh4_trace(hs_accel *a, const hs_ray *ray, int any, hs_hit *hit, hs_c
         }
         r.tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
         float om = fmaxf(fmaxf(fabsf(r.pre.org[0]), fabsf(r.pre.org[1])), fabsf(r.pre.org[2]));
-        r.wide = !(box_mag(&t->root_box) + om < 0x1p127f);
+        r.wide = !(t->root_mag + om < 0x1p127f);
         for (int k = 0; k < 3; k++) r.wide |= r.pre.dir[k] != 0.0f && isinf(r.pre.inv[k]);
         got = trace(t, &r, ray->tmax, any, hit, &rc);
     }
@@ -564,6 +565,7 @@ static hs_status bvh4_build(const hs_accel_builder *b, const hs_hier *h, const h
         x.cap_refs = (uint32_t)bt->refs;
         t->h = h;
         t->root_box = bt->root.box;
+        t->root_mag = box_mag(&t->root_box);
         t->nodes = aligned_alloc(64, (inner ? inner : 1) * sizeof *t->nodes);
         t->leaves = malloc((bt->leaves ? bt->leaves : 1) * sizeof *t->leaves);
         t->refs = malloc((bt->refs ? bt->refs : 1) * sizeof *t->refs);
