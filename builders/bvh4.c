@@ -174,7 +174,7 @@ static const float far_up = 1.0f + 2.0f * GAMMA3, near_down = 1.0f - 2.0f * GAMM
 typedef struct tray4 {
     hs_ray_pre pre;
     __m128 org[3], inv[3];
-    int nr[3], fr[3]; /* SoA rows of the near and far faces per axis */
+    int nr[3], fr[3]; /* SoA rows of the near and far faces per axis, in floats */
     float tmin;
     int wide; /* the double slab test */
 } tray4;
@@ -184,18 +184,24 @@ typedef struct tray4 {
  * return their second operand when a lane is NaN, so a NaN (the ray in a
  * face plane) keeps the running bound, as bvh.c's max_ss / min_ss do. */
 static inline int box4(const b4node *n, const tray4 *r, float tmax, float tn[4]) {
-    __m128 t0 = _mm_set1_ps(r->tmin), t1 = _mm_set1_ps(tmax);
     const __m128 nd = _mm_set1_ps(near_down), fu = _mm_set1_ps(far_up);
-    for (int k = 2; k >= 0; k--) {
-        __m128 a = _mm_mul_ps(
-            _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->b[r->nr[k]]), r->org[k]), r->inv[k]), nd);
-        __m128 f = _mm_mul_ps(
-            _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->b[r->fr[k]]), r->org[k]), r->inv[k]), fu);
-        t0 = _mm_max_ps(a, t0);
-        t1 = _mm_min_ps(f, t1);
-    }
+    const float *b = n->b[0]; /* rows at r->nr[k], r->fr[k] floats (unrolled: z, y, x) */
+    __m128 az = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(b + r->nr[2]), r->org[2]), r->inv[2]);
+    __m128 fz = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(b + r->fr[2]), r->org[2]), r->inv[2]);
+    __m128 ay = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(b + r->nr[1]), r->org[1]), r->inv[1]);
+    __m128 fy = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(b + r->fr[1]), r->org[1]), r->inv[1]);
+    __m128 ax = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(b + r->nr[0]), r->org[0]), r->inv[0]);
+    __m128 fx = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(b + r->fr[0]), r->org[0]), r->inv[0]);
+    __m128 t0 = _mm_max_ps(_mm_mul_ps(az, nd), _mm_set1_ps(r->tmin));
+    __m128 t1 = _mm_min_ps(_mm_mul_ps(fz, fu), _mm_set1_ps(tmax));
+    t0 = _mm_max_ps(_mm_mul_ps(ay, nd), t0);
+    t1 = _mm_min_ps(_mm_mul_ps(fy, fu), t1);
+    t0 = _mm_max_ps(_mm_mul_ps(ax, nd), t0);
+    t1 = _mm_min_ps(_mm_mul_ps(fx, fu), t1);
     _mm_storeu_ps(tn, t0);
-    return _mm_movemask_ps(_mm_cmple_ps(t0, t1)) & ((1 << n->n) - 1);
+    /* Empty slots (lo +inf, hi -inf) never pass: their near distance is
+     * +inf and far -inf for either direction sign, +-0 included. */
+    return _mm_movemask_ps(_mm_cmple_ps(t0, t1));
 }
 
 /* The same in double for one box (bvh.c's box_hit_d on an SoA lane). */
@@ -342,8 +348,8 @@ static int bvh4_trace(hs_accel *a, const hs_ray *ray, int any, hs_hit *hit, hs_c
         for (int k = 0; k < 3; k++) {
             r.org[k] = _mm_set1_ps(r.pre.org[k]);
             r.inv[k] = _mm_set1_ps(r.pre.inv[k]);
-            r.nr[k] = k + 3 * r.pre.neg[k];
-            r.fr[k] = k + 3 * (1 - r.pre.neg[k]);
+            r.nr[k] = 4 * (k + 3 * r.pre.neg[k]);
+            r.fr[k] = 4 * (k + 3 * (1 - r.pre.neg[k]));
         }
         r.tmin = ray->tmin > 0.0f ? ray->tmin : 0.0f;
         float om = fmaxf(fmaxf(fabsf(r.pre.org[0]), fabsf(r.pre.org[1])), fabsf(r.pre.org[2]));
