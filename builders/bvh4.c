@@ -21,7 +21,8 @@
  *
  * Node: 128 bytes, 64-aligned: the four child boxes in SoA (lo.x, lo.y,
  * lo.z, hi.x, hi.y, hi.z, four lanes each), four child codes (an inner
- * node's index, or HS4_LEAF | a leaf's index), the child count (2..4).
+ * node's index, or HS4_LEAF | a leaf's index), the child count (2..4);
+ * unused slots hold the inverted box (lo +inf, hi -inf), never hit.
  *
  * Traversal: stack-based; one SSE slab test of the four child boxes,
  * lane by lane the arithmetic of bvh.c's box test (near faces by the
