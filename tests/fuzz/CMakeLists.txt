@@ -17,7 +17,9 @@ function(hs_fuzz_harness name maxlen)
   target_link_libraries(replay_${name} PRIVATE hs_builders)
   set_target_properties(replay_${name} PROPERTIES LINKER_LANGUAGE CXX)
   add_test(NAME fuzz.replay_${name} COMMAND replay_${name} ${inputs})
-  set_tests_properties(fuzz.replay_${name} PROPERTIES TIMEOUT 600)
+  # fuzz_kd replays every input through every registered builder (a new
+  # builder shifts the one-builder-per-input choice of fuzzing runs).
+  set_tests_properties(fuzz.replay_${name} PROPERTIES TIMEOUT 600 ENVIRONMENT HS_FUZZ_ALL_BUILDERS=1)
   if(HS_FUZZ)
     add_executable(fuzz_${name} ${fz}/fuzz_${name}.c)
     target_link_libraries(fuzz_${name} PRIVATE hs_builders)

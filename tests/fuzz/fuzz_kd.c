@@ -12,7 +12,8 @@
  * build parameters (a, scan samples, dig, refinement order, depth cap, mesh
  * grouping), the builder (bits 3-7 of the first byte modulo the number of
  * registered builders, so every builder is fuzzed; each input builds one
- * eagerly and lazily) and rays. Per builder and mode the oracles are the
+ * eagerly and lazily; with HS_FUZZ_ALL_BUILDERS set, as the replay test
+ * does, every builder) and rays. Per builder and mode the oracles are the
  * documented claims of builders/accel.h (and, for k-d trees, kdtree.h,
  * kd_validate.h and kd_trace.h):
  *  - hs_accel_build returns HS_OK (or HS_ERR_NOMEM/HS_ERR_LIMIT), never
@@ -226,6 +227,91 @@ static int same_accel(const hs_accel *x, const hs_accel *y) {
     return 1;
 }
 
+/* The input's options byte by byte (set only where the builder reads
+ * them, its registry entry's options). */
+typedef struct fopts {
+    uint8_t f0, fa, fs, fd, fm;
+} fopts;
+
+/* Builds h with builder b eagerly and, where it reads HS_AOPT_LAZY, lazily,
+ * and checks every oracle; returns the builds made. */
+static int run_builder(const hs_accel_builder *b, const hs_hier *h, const fopts *o,
+                       const hs_ray *rays, const hs_hit *ref, unsigned nrays) {
+    uint8_t f0 = o->f0, fa = o->fa, fs = o->fs, fd = o->fd, fm = o->fm;
+    hs_err err;
+    hs_status st;
+    int builds = 0;
+    const char *name = b->name;
+    hs_accel *eager = NULL;
+    for (int lazy = 0; lazy < 2; lazy++) {
+        if (lazy && !(b->options & HS_AOPT_LAZY)) break;
+        hs_accel_params p;
+        hs_accel_params_default(b, &p);
+        /* Only the options the builder reads (its registry entry): the
+         * others keep its defaults, which it accepts. */
+        if (b->options & HS_AOPT_A) p.a = 2 + fa % 40;
+        if (b->options & HS_AOPT_SAMPLES) p.samples = 2 + fs % 63;
+        if (b->options & HS_AOPT_DIG) p.dig = fd % 6;
+        if (b->options & HS_AOPT_ORDER)
+            p.order = (f0 & 1) ? HS_ACCEL_ORDER_AREA : HS_ACCEL_ORDER_FIFO;
+        if (b->options & HS_AOPT_MAX_DEPTH) p.max_depth = (f0 & 4) ? 1 + fm % 30 : 0;
+        p.lazy = lazy;
+        hs_counters c;
+        memset(&c, 0, sizeof c);
+        hs_accel *t = NULL;
+        st = hs_accel_build(b, h, &p, &c, &t, &err);
+        if (st == HS_ERR_NOMEM || st == HS_ERR_LIMIT) continue;
+        if (st != HS_OK) fail("hs_accel_build", name, lazy, err.msg);
+        builds++;
+        if (hs_accel_validate(t, &err) != HS_OK)
+            fail("hs_accel_validate after build", name, lazy, err.msg);
+        for (unsigned k = 0; k < nrays; k++) {
+            hs_hit hit;
+            int got = hs_accel_intersect(t, &rays[k], &hit, &c);
+            int want = ref[k].prim != HS_NONE;
+            if (hit.flags & HS_HIT_FALLBACK) continue; /* OOM during expansion */
+            if (got != want || hit.prim != ref[k].prim ||
+                (want && memcmp(&hit.t, &ref[k].t, sizeof(float)) != 0)) {
+                char msg[300];
+                snprintf(msg, sizeof msg,
+                         "ray %u org (%a %a %a) dir (%a %a %a): tree prim %u t %a, brute prim "
+                         "%u t %a",
+                         k, rays[k].org.x, rays[k].org.y, rays[k].org.z, rays[k].dir.x,
+                         rays[k].dir.y, rays[k].dir.z, hit.prim, hit.t, ref[k].prim, ref[k].t);
+                if (getenv("HS_FUZZ_VERBOSE")) {
+                    uint32_t q = want ? ref[k].prim : (hit.prim < h->ntris ? hit.prim : 0);
+                    const hs_tri *tr = &h->tris[q];
+                    fprintf(stderr,
+                            "scene bounds (%a %a %a)..(%a %a %a); triangle %u:", h->bounds.lo.x,
+                            h->bounds.lo.y, h->bounds.lo.z, h->bounds.hi.x, h->bounds.hi.y,
+                            h->bounds.hi.z, q);
+                    for (int v = 0; v < 3; v++)
+                        fprintf(stderr, " (%a %a %a)", tr->v[v].x, tr->v[v].y, tr->v[v].z);
+                    fprintf(stderr, "\n");
+                }
+                fail("closest hit differs from brute force", name, lazy, msg);
+            }
+        }
+        if (lazy) {
+            st = hs_accel_expand_all(t, &c, &err);
+            if (st == HS_ERR_NOMEM) {
+                hs_accel_free(t);
+                continue;
+            }
+            if (st != HS_OK) fail("hs_accel_expand_all", name, lazy, err.msg);
+            if (hs_accel_validate(t, &err) != HS_OK)
+                fail("hs_accel_validate after expand_all", name, lazy, err.msg);
+            if (eager && !same_accel(eager, t))
+                fail("expanded lazy structure differs from the eager one", name, lazy, NULL);
+            hs_accel_free(t);
+        } else {
+            eager = t;
+        }
+    }
+    hs_accel_free(eager);
+    return builds;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (size > 8192) return 0;
     rd r = {data, size, 0};
@@ -266,80 +352,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         rays[k] = make_ray(&r, h, &seed);
         hits += (unsigned)hs_brute_intersect(h, &rays[k], &ref[k]);
     }
-    int builds = 0;
     /* One builder per input (bits 3.. of the first byte), eager then lazy:
-     * every builder is reached, and an input costs two builds. */
-    {
-        const hs_accel_builder *b = hs_accel_builder_at((size_t)(f0 >> 3) %
-                                                        hs_accel_builder_count());
-        const char *name = b->name;
-        hs_accel *eager = NULL;
-        for (int lazy = 0; lazy < 2; lazy++) {
-            if (lazy && !(b->options & HS_AOPT_LAZY)) break;
-            hs_accel_params p;
-            hs_accel_params_default(b, &p);
-            /* Only the options the builder reads (its registry entry): the
-             * others keep its defaults, which it accepts. */
-            if (b->options & HS_AOPT_A) p.a = 2 + fa % 40;
-            if (b->options & HS_AOPT_SAMPLES) p.samples = 2 + fs % 63;
-            if (b->options & HS_AOPT_DIG) p.dig = fd % 6;
-            if (b->options & HS_AOPT_ORDER)
-                p.order = (f0 & 1) ? HS_ACCEL_ORDER_AREA : HS_ACCEL_ORDER_FIFO;
-            if (b->options & HS_AOPT_MAX_DEPTH) p.max_depth = (f0 & 4) ? 1 + fm % 30 : 0;
-            p.lazy = lazy;
-            hs_counters c;
-            memset(&c, 0, sizeof c);
-            hs_accel *t = NULL;
-            st = hs_accel_build(b, h, &p, &c, &t, &err);
-            if (st == HS_ERR_NOMEM || st == HS_ERR_LIMIT) continue;
-            if (st != HS_OK) fail("hs_accel_build", name, lazy, err.msg);
-            builds++;
-            if (hs_accel_validate(t, &err) != HS_OK)
-                fail("hs_accel_validate after build", name, lazy, err.msg);
-            for (unsigned k = 0; k < nrays; k++) {
-                hs_hit hit;
-                int got = hs_accel_intersect(t, &rays[k], &hit, &c);
-                int want = ref[k].prim != HS_NONE;
-                if (hit.flags & HS_HIT_FALLBACK) continue; /* OOM during expansion */
-                if (got != want || hit.prim != ref[k].prim ||
-                    (want && memcmp(&hit.t, &ref[k].t, sizeof(float)) != 0)) {
-                    char msg[300];
-                    snprintf(msg, sizeof msg,
-                             "ray %u org (%a %a %a) dir (%a %a %a): tree prim %u t %a, brute prim "
-                             "%u t %a",
-                             k, rays[k].org.x, rays[k].org.y, rays[k].org.z, rays[k].dir.x,
-                             rays[k].dir.y, rays[k].dir.z, hit.prim, hit.t, ref[k].prim, ref[k].t);
-                    if (getenv("HS_FUZZ_VERBOSE")) {
-                        uint32_t q = want ? ref[k].prim : (hit.prim < h->ntris ? hit.prim : 0);
-                        const hs_tri *tr = &h->tris[q];
-                        fprintf(stderr,
-                                "scene bounds (%a %a %a)..(%a %a %a); triangle %u:", h->bounds.lo.x,
-                                h->bounds.lo.y, h->bounds.lo.z, h->bounds.hi.x, h->bounds.hi.y,
-                                h->bounds.hi.z, q);
-                        for (int v = 0; v < 3; v++)
-                            fprintf(stderr, " (%a %a %a)", tr->v[v].x, tr->v[v].y, tr->v[v].z);
-                        fprintf(stderr, "\n");
-                    }
-                    fail("closest hit differs from brute force", name, lazy, msg);
-                }
-            }
-            if (lazy) {
-                st = hs_accel_expand_all(t, &c, &err);
-                if (st == HS_ERR_NOMEM) {
-                    hs_accel_free(t);
-                    continue;
-                }
-                if (st != HS_OK) fail("hs_accel_expand_all", name, lazy, err.msg);
-                if (hs_accel_validate(t, &err) != HS_OK)
-                    fail("hs_accel_validate after expand_all", name, lazy, err.msg);
-                if (eager && !same_accel(eager, t))
-                    fail("expanded lazy structure differs from the eager one", name, lazy, NULL);
-                hs_accel_free(t);
-            } else {
-                eager = t;
-            }
-        }
-        hs_accel_free(eager);
+     * every builder is reached, and an input costs two builds. With
+     * HS_FUZZ_ALL_BUILDERS set (the fuzz.replay_kd test) every input runs
+     * through every registered builder, so that a regression input keeps
+     * testing the builder it was found on when builders are added (which
+     * moves the modulo). */
+    fopts fo = {f0, fa, fs, fd, fm};
+    int builds = 0;
+    if (getenv("HS_FUZZ_ALL_BUILDERS")) {
+        for (size_t i = 0; i < hs_accel_builder_count(); i++)
+            builds += run_builder(hs_accel_builder_at(i), h, &fo, rays, ref, nrays);
+    } else {
+        builds = run_builder(hs_accel_builder_at((size_t)(f0 >> 3) % hs_accel_builder_count()), h,
+                             &fo, rays, ref, nrays);
     }
     if (getenv("HS_FUZZ_VERBOSE"))
         fprintf(stderr, "fuzz_kd: %u triangles, %u hierarchy nodes, %u rays (%u hit), %d builds\n",
