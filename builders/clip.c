@@ -86,7 +86,97 @@ int hs_orient2d_exact(float ax, float ay, float bx, float by, float cx, float cy
     return exp_sign(t, 6);
 }
 
+int hs__orient3d_slow = 0;
+
+/* The float x as a signed integer times 2^e (e its lowest set bit); 0 for
+ * a zero; returns 0 for inf or NaN. lo, hi: x's lowest and one past its
+ * highest set bit, as powers of two. */
+static int float_bits(float x, int64_t *m, int *lo, int *hi) {
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    uint32_t E = (u >> 23) & 0xffu, M = u & 0x7fffffu;
+    if (E == 0xffu) return 0;
+    if (E) M |= 0x800000u;
+    int e = E ? (int)E - 150 : -149;
+    if (!M) {
+        *m = 0;
+        return 1;
+    }
+    int tz = __builtin_ctz(M);
+    M >>= tz;
+    e += tz;
+    *lo = e;
+    *hi = e + 32 - __builtin_clz(M);
+    *m = (u >> 31) ? -(int64_t)M : (int64_t)M;
+    return 1;
+}
+
+/* orient3d in integers: when the twelve coordinates, as integers times
+ * 2^kmin (kmin the lowest set bit among them), stay below 2^40, the
+ * differences stay below 2^41, each 2x2 minor below 2^83 and the
+ * determinant below 2^126: exact in __int128. 2 when that does not hold.
+ * Grid-aligned input (the common case of exact zeros, where no float
+ * filter can decide) takes this path. */
+static int orient3d_int(const hs_vec3 *const P[4]) {
+    int64_t m[4][3];
+    int lo[4][3], hi[4][3], kmin = INT32_MAX, kmax = INT32_MIN;
+    for (int i = 0; i < 4; i++)
+        for (int k = 0; k < 3; k++) {
+            lo[i][k] = INT32_MAX;
+            hi[i][k] = INT32_MIN;
+            if (!float_bits(hs_vget(*P[i], k), &m[i][k], &lo[i][k], &hi[i][k])) return 2;
+            if (m[i][k]) {
+                if (lo[i][k] < kmin) kmin = lo[i][k];
+                if (hi[i][k] > kmax) kmax = hi[i][k];
+            }
+        }
+    if (kmin == INT32_MAX) return 0; /* every coordinate 0 */
+    if (kmax - kmin > 40) return 2;
+    __int128 v[4][3];
+    for (int i = 0; i < 4; i++)
+        for (int k = 0; k < 3; k++)
+            v[i][k] = m[i][k] ? (__int128)m[i][k] * ((__int128)1 << (lo[i][k] - kmin)) : 0;
+    __int128 e1[3], e2[3], w[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = v[1][k] - v[0][k];
+        e2[k] = v[2][k] - v[0][k];
+        w[k] = v[3][k] - v[0][k];
+    }
+    __int128 det = w[0] * (e1[1] * e2[2] - e1[2] * e2[1]) + w[1] * (e1[2] * e2[0] - e1[0] * e2[2]) +
+                   w[2] * (e1[0] * e2[1] - e1[1] * e2[0]);
+    return (det > 0) - (det < 0);
+}
+
+/* orient3d in double with Shewchuk's (1997) error bound for double input
+ * (floats are exact doubles): the sign when |det| exceeds the bound, else
+ * 2. */
+static int orient3d_filter(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c, const hs_vec3 *d) {
+    double adx = (double)a->x - d->x, bdx = (double)b->x - d->x, cdx = (double)c->x - d->x;
+    double ady = (double)a->y - d->y, bdy = (double)b->y - d->y, cdy = (double)c->y - d->y;
+    double adz = (double)a->z - d->z, bdz = (double)b->z - d->z, cdz = (double)c->z - d->z;
+    double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy, cdxady = cdx * ady, adxcdy = adx * cdy;
+    double adxbdy = adx * bdy, bdxady = bdx * ady;
+    double det = adz * (bdxcdy - cdxbdy) + bdz * (cdxady - adxcdy) + cdz * (adxbdy - bdxady);
+    double perm = (fabs(bdxcdy) + fabs(cdxbdy)) * fabs(adz) +
+                  (fabs(cdxady) + fabs(adxcdy)) * fabs(bdz) +
+                  (fabs(adxbdy) + fabs(bdxady)) * fabs(cdz);
+    double bound = (7.0 + 56.0 * 0x1p-53) * 0x1p-53 * perm;
+    if (!isfinite(det) || !isfinite(perm)) return 2;
+    if (det > bound) return 1;
+    if (-det > bound) return -1;
+    return 2;
+}
+
 int hs_orient3d_exact(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c, const hs_vec3 *d) {
+    if (!hs__orient3d_slow) {
+        const hs_vec3 *const Q[4] = {a, b, c, d};
+        int o = orient3d_int(Q);
+        if (o != 2) return o;
+        /* Shewchuk's orient3d(a, b, c, d) is det[a - d; b - d; c - d],
+         * which is -det[b - a; c - a; d - a]. */
+        o = orient3d_filter(a, b, c, d);
+        if (o != 2) return -o;
+    }
     /* det[b - a; c - a; d - a] = -det[[a 1]; [b 1]; [c 1]; [d 1]]: the sum
      * over the 24 permutations (p, q, r, s) of the four points of
      * sgn * p_x q_y r_z (s gives the column of ones). */

@@ -163,6 +163,11 @@ int hs_tri_box_overlap(const hs_tri *t, hs_aabb b, double tol);
  * sign(det[b - a; c - a; d - a]) = sign(d - a . (b - a) x (c - a)). */
 int hs_orient2d_exact(float ax, float ay, float bx, float by, float cx, float cy);
 int hs_orient3d_exact(const hs_vec3 *a, const hs_vec3 *b, const hs_vec3 *c, const hs_vec3 *d);
+/* orient3d decides in __int128 when the coordinates span at most 40 bits
+ * (grid-aligned input: its exact zeros defeat any float filter), else by
+ * a double filter with Shewchuk's error bound, else by the expansion.
+ * Test-only: non-zero forces the expansion (tests compare the paths). */
+extern int hs__orient3d_slow;
 
 /* Largest float <= x and smallest float >= x (x finite). */
 float hs_round_down(double x);

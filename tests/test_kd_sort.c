@@ -1048,6 +1048,40 @@ static void exact_signs(void) {
         CHECK_EQ_U(hs_orient3d_exact(&qa, &qb, &qc, &qd), 0);
         CHECK_EQ_U(hs_orient2d_exact(q[0], q[1], q[3], q[4], 2 * q[3] - q[0], 2 * q[4] - q[1]), 0);
     }
+    /* The integer path and the double filter against the expansion alone
+     * (hs__orient3d_slow), on coordinates of every kind: random floats,
+     * small grids with exact zeros, points on a plane, large offsets,
+     * mixed scales, subnormals, and magnitudes near FLT_MAX. */
+    long same = 0;
+    for (int k = 0; k < 60000; k++) {
+        int kind = k % 6;
+        float p[12];
+        for (int i = 0; i < 12; i++) {
+            double u = hs_rng_range(&r, -1, 1);
+            switch (kind) {
+            case 0: p[i] = (float)(10 * u); break;
+            case 1: p[i] = (float)(int)(8 * u) * 0.25f; break;
+            case 2: p[i] = (float)(1e6 + 3 * u); break;
+            case 3: p[i] = (float)(u * ldexp(1.0, (int)hs_rng_range(&r, -60, 60))); break;
+            case 4: p[i] = (float)(u * 1e-40); break;
+            default: p[i] = (float)(u * 3e38); break;
+            }
+        }
+        hs_vec3 a = {p[0], p[1], p[2]}, b = {p[3], p[4], p[5]}, c = {p[6], p[7], p[8]},
+                d = {p[9], p[10], p[11]};
+        if (kind == 1 && (k / 6) % 2) { /* on the plane of a, b, c */
+            d.x = a.x + (b.x - a.x) - (c.x - a.x);
+            d.y = a.y + (b.y - a.y) - (c.y - a.y);
+            d.z = a.z + (b.z - a.z) - (c.z - a.z);
+        }
+        int fast = hs_orient3d_exact(&a, &b, &c, &d);
+        hs__orient3d_slow = 1;
+        int slow = hs_orient3d_exact(&a, &b, &c, &d);
+        hs__orient3d_slow = 0;
+        CHECK_MSG(fast == slow, "case %d kind %d: fast %d slow %d", k, kind, fast, slow);
+        same++;
+    }
+    CHECK(same == 60000);
     /* One ulp off a plane far from the origin (double cancels to 0 here). */
     hs_vec3 a = {1e6f, 3, 7}, b = {1e6f + 1, 3, 7}, c = {1e6f, 4, 7};
     hs_vec3 up = {1e6f + 0.5f, 3.5f, nextafterf(7, 8)}, dn = {1e6f + 0.5f, 3.5f, nextafterf(7, 6)};

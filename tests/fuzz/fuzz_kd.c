@@ -263,8 +263,17 @@ static int run_builder(const hs_accel_builder *b, const hs_hier *h, const fopts 
         if (st == HS_ERR_NOMEM || st == HS_ERR_LIMIT) continue;
         if (st != HS_OK) fail("hs_accel_build", name, lazy, err.msg);
         builds++;
+        if (getenv("HS_FUZZ_VERBOSE")) {
+            hs_accel_stats as;
+            hs_accel_stats_get(t, &as);
+            fprintf(stderr, "fuzz_kd: %s%s: %llu nodes, %llu refs, %.3f s\n", name,
+                    lazy ? " (lazy)" : "", (unsigned long long)as.nodes,
+                    (unsigned long long)as.refs, as.build_seconds);
+        }
+        double tv = hs_now();
         if (hs_accel_validate(t, &err) != HS_OK)
             fail("hs_accel_validate after build", name, lazy, err.msg);
+        if (getenv("HS_FUZZ_VERBOSE")) fprintf(stderr, "  validated in %.3f s\n", hs_now() - tv);
         for (unsigned k = 0; k < nrays; k++) {
             hs_hit hit;
             int got = hs_accel_intersect(t, &rays[k], &hit, &c);
