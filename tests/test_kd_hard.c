@@ -8,6 +8,8 @@
  * C_SAM), never on time. */
 #include "check.h"
 #include "kd_testlib.h"
+#include "analysis/metrics.h"
+#include "builders/accel.h"
 #include "builders/kd_build.h"
 #include "scenes/gltf.h"
 
@@ -250,6 +252,62 @@ static void coplanar_rule_off(void) {
     hs_hier_free(h);
 }
 
+/* `median`, the registry's example builder (builders/kd_median.c: no SAH,
+ * leaves of at most 4), through hs_accel, eager and lazy (expanded), at
+ * the depth cap `depth` (0: the default): valid, the two trees the same,
+ * at most 64 references per triangle, cheaper than one leaf. Before its
+ * duplication budget it grew complete to the cap: 2,000 flat triangles at
+ * cap 16 gave 19.7 M references (9,845 per triangle), 5,000 1e-3-thick
+ * ones 89.8 M at cap 16 and 3.1 G at the default cap (24). */
+static void median_case(uint32_t n, double thick, unsigned depth) {
+    hs_hier *h = hier_of(coplanar(n, thick, 16, 11));
+    CHECK(h);
+    const hs_accel_builder *b = hs_accel_builder_find("kd", "median");
+    CHECK(b);
+    if (!h || !b) {
+        hs_hier_free(h);
+        return;
+    }
+    hs_accel_params p;
+    hs_accel_params_default(b, &p);
+    p.max_depth = depth;
+    hs_accel *e = NULL, *l = NULL;
+    hs_err err;
+    CHECK_OK(hs_accel_build(b, h, &p, NULL, &e, &err), &err);
+    p.lazy = 1;
+    CHECK_OK(hs_accel_build(b, h, &p, NULL, &l, &err), &err);
+    if (e && l) {
+        CHECK_MSG(hs_accel_validate(e, &err) == HS_OK, "eager: %s", err.msg);
+        CHECK_OK(hs_accel_expand_all(l, NULL, &err), &err);
+        hs_accel_stats se, sl;
+        hs_accel_stats_get(e, &se);
+        hs_accel_stats_get(l, &sl);
+        hs_kd_metrics me, ml;
+        CHECK_OK(hs_metrics_get(e, &me, &err), &err);
+        CHECK_OK(hs_metrics_get(l, &ml, &err), &err);
+        double k = me.cost_tree.c_sam / p.sah.k_i;
+        printf("median n=%u thick=%g cap %u: %llu nodes, %llu refs (%.1f per triangle), depth "
+               "%llu, C_SAM/K_I %.1f\n",
+               n, thick, depth, (unsigned long long)se.nodes, (unsigned long long)se.refs,
+               (double)se.refs / n, (unsigned long long)se.depth_max, k);
+        CHECK_MSG((double)se.refs <= 64.0 * n, "%llu refs for %u triangles",
+                  (unsigned long long)se.refs, n);
+        CHECK_MSG(k < 0.8 * n, "C_SAM/K_I %.1f", k);
+        CHECK(sl.unbuilt == 0 && sl.nodes == se.nodes && sl.refs == se.refs &&
+              sl.depth_max == se.depth_max && ml.cost_tree.c_sam == me.cost_tree.c_sam);
+    }
+    hs_accel_free(e);
+    hs_accel_free(l);
+    hs_hier_free(h);
+}
+
+static void coplanar_median(void) {
+    median_case(2000, 0, 16);
+    median_case(5000, 1e-3, 16);
+    median_case(5000, 1e-3, 0);
+    median_case(20000, 0, 0);
+}
+
 /* ==== chains ============================================================ */
 
 /* hier and hier-scan, eager and lazy, on a chain: the largest leaf is
@@ -329,8 +387,8 @@ static int write_scene(int argc, char **argv) {
 int main(int argc, char **argv) {
     static const hs_test_case cases[] = {
         HS_CASE(coplanar_flat),     HS_CASE(coplanar_thick),     HS_CASE(coplanar_default_cap),
-        HS_CASE(coplanar_rule_off), HS_CASE(coplanar_clip_work), HS_CASE(chain_1k),
-        HS_CASE(chain_20k)};
+        HS_CASE(coplanar_rule_off), HS_CASE(coplanar_clip_work), HS_CASE(coplanar_median),
+        HS_CASE(chain_1k),          HS_CASE(chain_20k)};
     if (argc >= 2 && strcmp(argv[1], "write") == 0) return write_scene(argc, argv);
     return hs_test_main(argc, argv, cases, sizeof cases / sizeof cases[0]);
 }
