@@ -486,6 +486,8 @@ static const hs_accel_ops bvh_ops = {
     bvh_expand, bvh_expand_all, bvh_stats,    bvh_distinct, bvh_validate, bvh_destroy,
 };
 
+int hs__bvh_is(const hs_accel *a) { return a && a->ops == &bvh_ops; }
+
 hs_status hs__bvh_accel(hs_bvh *t, const hs_accel_builder *b, const hs_accel_params *p,
                         hs_accel **out, hs_err *err) {
     hs_accel *a = calloc(1, sizeof *a);

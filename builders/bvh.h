@@ -104,6 +104,9 @@ void hs__bvh_unbuilt(hs_bvh *t, hs_bvh_node *n, void *state, unsigned depth);
 /* Wraps t (owned) as an hs_accel built by b with params p. */
 hs_status hs__bvh_accel(hs_bvh *t, const hs_accel_builder *b, const hs_accel_params *p,
                         hs_accel **out, hs_err *err);
+/* 1 if a was made by hs__bvh_accel (its impl is an hs_bvh), else 0: other
+ * "bvh" structures (bvh-instanced's two levels) are not. */
+int hs__bvh_is(const hs_accel *a);
 
 /* The options every BVH builder reads. */
 #define HS__BVH_OPTS_COMMON (HS_AOPT_SAH | HS_AOPT_MAX_DEPTH)

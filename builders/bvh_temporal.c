@@ -42,6 +42,11 @@ static hs_status check_prev(const hs_accel_builder *b, const hs_hier *h, const h
     if (strcmp(hs_accel_structure(prev), "bvh") != 0)
         return hs_fail(err, HS_ERR_INPUT, "%s: the previous frame's structure is a %s, not a BVH",
                        b->name, hs_accel_structure(prev));
+    if (!hs__bvh_is(prev)) /* a "bvh" of another layout (bvh-instanced's two levels) */
+        return hs_fail(err, HS_ERR_INPUT,
+                       "%s: the previous frame's BVH was built by %s, whose two-level layout "
+                       "is not a BVH %s can refit (use bvh-binned, bvh-hier or bvh-sweep)",
+                       b->name, hs_accel_name(prev), b->name);
     if (prev->hier->ntris != h->ntris)
         return hs_fail(err, HS_ERR_INPUT,
                        "%s: the previous frame has %u triangles, this one %u: not one animation",

@@ -215,8 +215,13 @@ static void prev_refused(void) {
     hs_hier *h2 = NULL;
     CHECK_OK(hs_gen(&gp, &s2, &err), &err);
     CHECK_OK(hs_hier_from_scene(s2, NULL, &h2, &err), &err);
-    hs_accel *kd = NULL, *lazy = NULL, *other = NULL, *out = NULL;
+    hs_accel *kd = NULL, *lazy = NULL, *other = NULL, *out = NULL, *inst = NULL, *wide = NULL;
     CHECK_OK(hs_accel_build(hs_accel_builder_find("kd", "sort"), h0, NULL, NULL, &kd, &err), &err);
+    /* Structures of other layouts: before the check on the ops, bvh-refit
+     * read bvh-instanced's two levels as an hs_bvh ("an unbuilt node in a
+     * built BVH", garbage read). */
+    CHECK_OK(hs_accel_build(B("bvh-instanced"), h0, NULL, NULL, &inst, &err), &err);
+    CHECK_OK(hs_accel_build(B("bvh4-binned"), h0, NULL, NULL, &wide, &err), &err);
     hs_accel_params lp;
     hs_accel_params_default(B("bvh-binned"), &lp);
     lp.lazy = 1;
@@ -227,6 +232,13 @@ static void prev_refused(void) {
         hs_accel_params p;
         hs_accel_params_default(B(names[i]), &p);
         p.prev = kd;
+        CHECK(hs_accel_build(B(names[i]), h1, &p, NULL, &out, &err) == HS_ERR_INPUT &&
+              strstr(err.msg, "not a BVH"));
+        p.prev = inst;
+        CHECK_MSG(hs_accel_build(B(names[i]), h1, &p, NULL, &out, &err) == HS_ERR_INPUT &&
+                      strstr(err.msg, "built by bvh-instanced"),
+                  "%s over bvh-instanced: %s", names[i], err.msg);
+        p.prev = wide;
         CHECK(hs_accel_build(B(names[i]), h1, &p, NULL, &out, &err) == HS_ERR_INPUT &&
               strstr(err.msg, "not a BVH"));
         p.prev = lazy;
@@ -251,6 +263,8 @@ static void prev_refused(void) {
     CHECK(B("bvh-refit")->options & HS_AOPT_PREV);
     CHECK(!(B("bvh-binned")->options & HS_AOPT_PREV));
     hs_accel_free(kd);
+    hs_accel_free(inst);
+    hs_accel_free(wide);
     hs_accel_free(lazy);
     hs_accel_free(other);
     hs_hier_free(h0);
