@@ -468,7 +468,13 @@ hs_status hs_audit_run(const hs_audit_opts *o, const hs_hier *h, const hs_scene 
                 "at the top is then about a = %u elements, not %u)",
                 e->path, e->nchildren, o->params.a, e->nchildren);
     }
-    if (!q_ok)
+    if (!q_ok && !flat_ok) /* one node holds the scene: nothing is grouped to blame */
+        add_fix(a,
+                "the hierarchy is no better than one leaf over its %u triangles (q_binary "
+                "%.4f, one leaf %.4f): it has no structure below the flat node above, so "
+                "the fix above is the one",
+                a->n, a->cost.q_binary, a->q_one_leaf);
+    else if (!q_ok)
         add_fix(a,
                 "the hierarchy is no better than one leaf over its %u triangles (q_binary "
                 "%.4f, one leaf %.4f; sibling overlap %.1f weighted): its nodes group "

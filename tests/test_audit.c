@@ -240,6 +240,9 @@ static void flattened_fails(void) {
         CHECK(A.work_ratio > 0.95);
         CHECK(A.nfix >= 1 && strstr(A.fix[0], "flat-root") && strstr(A.fix[0], "--mesh-group") &&
               strstr(A.fix[0], "split"));
+        /* No fix blames a grouping of far-apart triangles: there is none. */
+        for (unsigned j = 0; j < A.nfix; j++)
+            CHECK_MSG(!strstr(A.fix[j], "far apart"), "fix %u: %s", j, A.fix[j]);
         if (i == 0) {
             char path[128], a[256];
             snprintf(path, sizeof path, "/tmp/hs_audit_flat_%ld.glb", (long)getpid());
