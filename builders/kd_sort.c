@@ -395,6 +395,7 @@ static void classify(sctx *x, const sstate *s, const sweep_best *b) {
         hs_sah_event ev = e[i];
         uint32_t k = hs_sah_event_key(ev);
         uint32_t p = hs_sah_event_id(ev);
+        if (i + 16 < m) __builtin_prefetch(&cls[hs_sah_event_id(e[i + 16])], 1); /* scattered */
         uint8_t v = tab[hs_sah_event_type(ev)][(k >= kp) + (k > kp)];
         uint8_t old = cls[p];
         cls[p] = v ? (uint8_t)((old & ~C_MASK) | v) : old;
@@ -526,6 +527,11 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
         for (size_t i = 0; i < m; i++) {
             hs_sah_event ev = e[i];
             uint32_t p = hs_sah_event_id(ev);
+            if (i + 16 < m) { /* ids in position order: scattered (as in the clip loop) */
+                uint32_t q = hs_sah_event_id(e[i + 16]);
+                __builtin_prefetch(&cls[q]);
+                __builtin_prefetch(&x->sidx[q]);
+            }
             unsigned k = cls[p] & C_MASK;
             unsigned ty = hs_sah_event_type(ev);
             if (k & C_S) {
@@ -566,6 +572,13 @@ static hs_status split_clip(sctx *x, sstate *s, hs_aabb vox, const sweep_best *b
      * split at the plane: clip.h). */
     for (size_t j = 0; j < ns; j++) {
         const hs_tri *tr = &x->tris[x->strad[j]];
+        /* Straddlers come in split-axis order, so their triangles are
+         * scattered over memory: fetch a few ahead (at 10^6 coplanar
+         * triangles the clip loop waited on these loads). */
+        if (j + 8 < ns) {
+            __builtin_prefetch(&x->tris[x->strad[j + 8]]);
+            __builtin_prefetch(&cls[x->strad[j + 8]], 1);
+        }
         hs_aabb cur = x->scur[j];
         /* Conservative (clip.h): a clipped box contains the exact
          * clipped triangle, and is empty only when the triangle certainly
